@@ -1,0 +1,31 @@
+# Quick start: `make demo` and `make test`. Both create .venv when missing and
+# install the project with its test dependencies first.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-stamp
+
+.PHONY: demo test fmus bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/fmu-switch demo
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+# Rebuild the reference FMUs from their C sources (needs cmake and a C compiler).
+fmus: $(STAMP)
+	cmake -S fmus -B build/fmus -DCMAKE_BUILD_TYPE=Release
+	cmake --build build/fmus --parallel 2
+
+bench: $(STAMP)
+	$(PY) bench/run_all.py
+
+clean:
+	rm -rf build .pytest_cache
