@@ -1,0 +1,393 @@
+"""Parameter sets and scenario files.
+
+Every physical quantity is a float in SI units. Names follow the paper:
+manipulator ``M, b`` (1), wall ``k_e, b_e`` (2), compliant wrist
+``M_t, k_t, b_t`` (15), controller ``M_a, k_p, k_d, k_f, b_f`` (3) with wall
+estimates ``ke_hat, be_hat`` (4), initial state ``x0, v0, x_t0, v_t0``.
+
+A :class:`Scenario` bundles them with the controller rate, the run length and
+the motion-force profile. Scenarios are TOML files; the package ships the
+paper's three (``paper-fig2``, ``paper-fig3``, ``paper-fig5``). Any parameter
+can be overridden by its flat name (``{"b_f": 9000}``), as ``--set b_f=9000``
+does on the command line.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+from .errors import ParameterError, ScenarioError
+
+__all__ = [
+    "Manipulator",
+    "Environment",
+    "Wrist",
+    "Controller",
+    "InitialState",
+    "Scenario",
+    "load_scenario",
+    "scenario_names",
+    "parse_assignment",
+    "PARAMETER_NAMES",
+]
+
+
+def _check(name: str, value: Any, *, lo: float | None = None, lo_open: bool = True,
+           hi: float | None = None) -> float:
+    """Return ``value`` as a finite float, or raise :class:`ParameterError`."""
+    allowed = "a finite number"
+    if lo is not None:
+        allowed = f"a finite number {'>' if lo_open else '>='} {lo:g}"
+    if hi is not None:
+        allowed += f" and <= {hi:g}"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ParameterError(name, value, allowed)
+    v = float(value)
+    if not math.isfinite(v):
+        raise ParameterError(name, value, allowed)
+    if lo is not None and (v <= lo if lo_open else v < lo):
+        raise ParameterError(name, value, allowed)
+    if hi is not None and v > hi:
+        raise ParameterError(name, value, allowed)
+    return v
+
+
+def _positive(obj, *names):
+    for n in names:
+        object.__setattr__(obj, n, _check(n, getattr(obj, n), lo=0.0))
+
+
+def _nonnegative(obj, *names):
+    for n in names:
+        object.__setattr__(obj, n, _check(n, getattr(obj, n), lo=0.0, lo_open=False))
+
+
+def _finite(obj, *names):
+    for n in names:
+        object.__setattr__(obj, n, _check(n, getattr(obj, n)))
+
+
+@dataclass(frozen=True, slots=True)
+class Manipulator:
+    """The contact degree of freedom of the manipulator, eq. (1)."""
+
+    #: equivalent mass [kg], > 0
+    M: float = 1.0
+    #: viscous joint friction [N s/m], >= 0 (the paper's examples use 0)
+    b: float = 0.0
+
+    def __post_init__(self):
+        _positive(self, "M")
+        _nonnegative(self, "b")
+
+
+@dataclass(frozen=True, slots=True)
+class Environment:
+    """Kelvin-Voigt wall at x = 0, eq. (2)."""
+
+    #: wall stiffness [N/m], > 0
+    k_e: float = 1e6
+    #: wall damping [N s/m], > 0
+    b_e: float = 10.0
+
+    def __post_init__(self):
+        _positive(self, "k_e", "b_e")
+
+
+@dataclass(frozen=True, slots=True)
+class Wrist:
+    """Compliant wrist between arm and end-effector, eq. (15)."""
+
+    #: end-effector (tip) mass [kg], > 0
+    M_t: float = 0.05
+    #: wrist stiffness [N/m], > 0
+    k_t: float = 5e4
+    #: wrist damping [N s/m], >= 0
+    b_t: float = 171.0
+
+    def __post_init__(self):
+        _positive(self, "M_t", "k_t")
+        _nonnegative(self, "b_t")
+
+
+@dataclass(frozen=True, slots=True)
+class Controller:
+    """Gains of the switched motion-force controller, eq. (3a)/(3b).
+
+    ``ke_hat`` and ``be_hat`` are the wall estimates of (4); ``None`` means
+    exact: ``k_e, b_e`` for a rigid manipulator, the reduced wall
+    ``k̄_e, b̄_e`` of (18) for one with a compliant wrist (19).
+    """
+
+    #: estimated manipulator mass [kg], > 0
+    M_a: float = 0.8
+    #: proportional motion gain [N/m], > 0
+    k_p: float = 4000.0
+    #: derivative motion gain [N s/m], > 0
+    k_d: float = 80.0
+    #: proportional force gain [-], >= 0
+    k_f: float = 1.0
+    #: damping in contact [N s/m], >= 0
+    b_f: float = 5.0
+    #: estimate of the wall stiffness used in (4) [N/m], > 0, or None for exact
+    ke_hat: float | None = None
+    #: estimate of the wall damping used in (4) [N s/m], > 0, or None for exact
+    be_hat: float | None = None
+
+    def __post_init__(self):
+        _positive(self, "M_a", "k_p", "k_d")
+        _nonnegative(self, "k_f", "b_f")
+        for n in ("ke_hat", "be_hat"):
+            if getattr(self, n) is not None:
+                _positive(self, n)
+
+
+@dataclass(frozen=True, slots=True)
+class InitialState:
+    """Initial state of the plant; tip defaults to the arm when not given."""
+
+    #: initial manipulator position [m]
+    x0: float = -0.01
+    #: initial manipulator velocity [m/s]
+    v0: float = 0.0
+    #: initial tip position [m] (compliant wrist), None: same as x0
+    x_t0: float | None = None
+    #: initial tip velocity [m/s] (compliant wrist), None: same as v0
+    v_t0: float | None = None
+
+    def __post_init__(self):
+        _finite(self, "x0", "v0")
+        for n in ("x_t0", "v_t0"):
+            if getattr(self, n) is not None:
+                _finite(self, n)
+
+
+_GROUPS = {
+    "manipulator": Manipulator,
+    "environment": Environment,
+    "wrist": Wrist,
+    "controller": Controller,
+    "initial": InitialState,
+}
+
+#: flat parameter name -> scenario group that owns it
+PARAMETER_NAMES: dict[str, str] = {
+    f.name: group for group, cls in _GROUPS.items() for f in fields(cls)
+}
+_RUN_FIELDS = {"rate": (0.0, True), "t_end": (0.0, True), "t0": (None, None)}
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """A complete study: plant, wall, optional wrist, controller, run settings.
+
+    Parameters
+    ----------
+    name : str
+        Scenario name, e.g. ``"paper-fig2"``.
+    manipulator, environment, controller, initial
+        Parameter groups.
+    wrist : Wrist or None
+        The compliant wrist of (15); ``None`` for the rigid manipulator (1).
+    rate : float
+        Controller sampling rate [Hz], > 0.
+    t0, t_end : float
+        Start and end time of a run [s].
+    profile : dict
+        The motion-force profile as read from the file (see ``trajectory``).
+    description : str
+        One paragraph saying what the scenario is.
+    """
+
+    name: str = "custom"
+    manipulator: Manipulator = field(default_factory=Manipulator)
+    environment: Environment = field(default_factory=Environment)
+    controller: Controller = field(default_factory=Controller)
+    initial: InitialState = field(default_factory=InitialState)
+    wrist: Wrist | None = None
+    rate: float = 100_000.0
+    t0: float = 0.0
+    t_end: float = 0.4
+    profile: Mapping[str, Any] = field(default_factory=dict)
+    description: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "rate", _check("rate", self.rate, lo=0.0))
+        object.__setattr__(self, "t0", _check("t0", self.t0))
+        object.__setattr__(self, "t_end", _check("t_end", self.t_end, lo=self.t0))
+
+    @property
+    def compliant(self) -> bool:
+        """True when the manipulator has a compliant wrist (15)."""
+        return self.wrist is not None
+
+    def parameters(self) -> dict[str, float | None]:
+        """All parameters as one flat dict of the paper's names."""
+        out: dict[str, float | None] = {}
+        for group in _GROUPS:
+            obj = getattr(self, group)
+            if obj is not None:
+                out.update(dataclasses.asdict(obj))
+        out.update(rate=self.rate, t0=self.t0, t_end=self.t_end)
+        return out
+
+    def with_overrides(self, overrides: Mapping[str, Any] | None = None, **kw) -> "Scenario":
+        """Return a copy with parameters replaced by flat name.
+
+        Parameters
+        ----------
+        overrides : mapping, optional
+            ``{"b_f": 9000, "rate": 20000}``; keyword arguments are merged in.
+
+        Raises
+        ------
+        ParameterError
+            For an unknown name or a value out of range. Setting a wrist
+            parameter on a rigid scenario adds a default wrist.
+        """
+        items = dict(overrides or {}, **kw)
+        changes: dict[str, dict[str, Any]] = {}
+        run: dict[str, Any] = {}
+        for name, value in items.items():
+            if name in _RUN_FIELDS:
+                run[name] = value
+            elif name in PARAMETER_NAMES:
+                changes.setdefault(PARAMETER_NAMES[name], {})[name] = value
+            else:
+                raise ParameterError(name, value, "one of " + ", ".join(
+                    sorted([*PARAMETER_NAMES, *_RUN_FIELDS])))
+        new = {}
+        for group, vals in changes.items():
+            current = getattr(self, group)
+            if current is None:  # wrist on a rigid scenario
+                current = _GROUPS[group]()
+            new[group] = replace(current, **vals)
+        return replace(self, **new, **run)
+
+
+def _group_from_table(group: str, table: Any, source: str):
+    cls = _GROUPS[group]
+    if not isinstance(table, dict):
+        raise ScenarioError(f"{source}: [{group}] must be a table, found {type(table).__name__}")
+    known = {f.name for f in fields(cls)}
+    for key in table:
+        if key not in known:
+            raise ScenarioError(
+                f"{source}: unknown key `{key}` in [{group}]; allowed: {', '.join(sorted(known))}")
+    return cls(**table)
+
+
+def scenario_from_dict(doc: Mapping[str, Any], source: str = "<scenario>") -> Scenario:
+    """Build a :class:`Scenario` from a parsed TOML document.
+
+    Raises
+    ------
+    ScenarioError
+        For unknown keys or tables.
+    ParameterError
+        For a value out of range.
+    """
+    allowed_top = {"name", "description", "simulation", "profile", *_GROUPS}
+    for key in doc:
+        if key not in allowed_top:
+            raise ScenarioError(f"{source}: unknown key `{key}`; allowed: {', '.join(sorted(allowed_top))}")
+    kw: dict[str, Any] = {}
+    for group in _GROUPS:
+        if group in doc:
+            kw[group] = _group_from_table(group, doc[group], source)
+    sim = doc.get("simulation", {})
+    for key in sim:
+        if key not in _RUN_FIELDS:
+            raise ScenarioError(
+                f"{source}: unknown key `{key}` in [simulation]; allowed: {', '.join(_RUN_FIELDS)}")
+    kw.update(sim)
+    profile = doc.get("profile", {})
+    if not isinstance(profile, dict):
+        raise ScenarioError(f"{source}: [profile] must be a table")
+    return Scenario(name=str(doc.get("name", Path(source).stem)),
+                    description=str(doc.get("description", "")), profile=profile, **kw)
+
+
+def scenario_names() -> list[str]:
+    """Names of the scenarios shipped with the package."""
+    folder = resources.files("fmu_switch") / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def load_scenario(name_or_path: str | Path | Scenario, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Load a shipped scenario by name, or a TOML file by path.
+
+    Parameters
+    ----------
+    name_or_path : str, Path or Scenario
+        ``"paper-fig2"``, or a path to a ``.toml`` file; a Scenario is passed through.
+    overrides : mapping, optional
+        Flat parameter overrides applied after loading.
+
+    Raises
+    ------
+    ScenarioError
+        Unknown name, unreadable file, TOML syntax error (with its line).
+    ParameterError
+        Unknown parameter or value out of range.
+    """
+    if isinstance(name_or_path, Scenario):
+        scenario = name_or_path
+    else:
+        text, source = _read_scenario_text(name_or_path)
+        try:
+            doc = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+        scenario = scenario_from_dict(doc, source)
+    return scenario.with_overrides(overrides) if overrides else scenario
+
+
+def _read_scenario_text(name_or_path: str | Path) -> tuple[str, str]:
+    s = str(name_or_path)
+    if s in scenario_names():
+        res = resources.files("fmu_switch") / "scenarios" / f"{s}.toml"
+        return res.read_text(encoding="utf-8"), f"{s}.toml"
+    path = Path(s)
+    if path.suffix == ".toml" or path.exists():
+        try:
+            return path.read_text(encoding="utf-8"), str(path)
+        except OSError as exc:
+            raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
+    raise ScenarioError(
+        f"unknown scenario {s!r}; expected one of {', '.join(scenario_names())} or a path to a .toml file")
+
+
+def parse_assignment(text: str) -> tuple[str, float]:
+    """Parse ``"name=value"`` as given to ``--set``.
+
+    Raises
+    ------
+    ParameterError
+        When the text has no ``=``, the name is unknown or the value is not a finite number.
+    """
+    if "=" not in text:
+        raise ParameterError(text, text, "the form name=value")
+    name, _, raw = text.partition("=")
+    name, raw = name.strip(), raw.strip()
+    if name not in PARAMETER_NAMES and name not in _RUN_FIELDS:
+        raise ParameterError(name, raw, "a parameter name, one of " + ", ".join(
+            sorted([*PARAMETER_NAMES, *_RUN_FIELDS])))
+    try:
+        value = float(raw)
+    except ValueError:
+        raise ParameterError(name, raw, "a finite number") from None
+    if not math.isfinite(value):
+        raise ParameterError(name, raw, "a finite number")
+    return name, value
