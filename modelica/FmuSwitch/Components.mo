@@ -1,0 +1,91 @@
+within FmuSwitch;
+package Components "Manipulator (1), Kelvin-Voigt wall (2), compliant wrist (15)"
+  extends Icons.Package;
+  import FmuSwitch.Interfaces;
+
+  model Manipulator "Equivalent mass M with joint friction b, driven by F_c (eq. (1))"
+    parameter Interfaces.Mass M(min=0) = 1 "Equivalent mass of the manipulator (M > 0)";
+    parameter Interfaces.TranslationalDampingConstant b(min=0) = 0
+      "Viscous friction in the joint (b >= 0)";
+    parameter Interfaces.Position x0 = -0.01 "Initial position (wall at x = 0)";
+    parameter Interfaces.Velocity v0 = 0 "Initial velocity";
+    Interfaces.ForceInput F_c "Control force";
+    Interfaces.Position x(start=x0, fixed=true) "Manipulator position";
+    Interfaces.Velocity v(start=v0, fixed=true) "Manipulator velocity";
+    Interfaces.Flange_b flange "Tool flange (to the wall or to the wrist)";
+  equation
+    assert(M > 0, "Manipulator: M must be > 0");
+    assert(b >= 0, "Manipulator: b must be >= 0");
+    flange.s = x;
+    der(x) = v;
+    // (1) M*der(v) + b*v = F_c - F_e, with flange.f = -F_e (or -F_t, (15a))
+    M*der(v) + b*v = F_c + flange.f;
+    annotation (Documentation(info="<html>
+<p>Eq. (1) of the paper, <code>M*der(v) + b*v = F_c - F_e</code>: the force
+<code>F_e</code> the manipulator exerts on what is connected to
+<code>flange</code> (wall, or wrist: then <code>F_t</code>, eq. (15a)) enters as
+the cut force <code>flange.f = -F_e</code>.</p></html>"));
+  end Manipulator;
+
+  model KelvinVoigtWall "Static Kelvin-Voigt wall at s = 0, contact for s > 0 (eq. (2))"
+    parameter Interfaces.TranslationalSpringConstant k_e(min=0) = 1e6
+      "Stiffness of the environment (k_e > 0)";
+    parameter Interfaces.TranslationalDampingConstant b_e(min=0) = 10
+      "Damping of the environment (b_e > 0)";
+    Interfaces.Flange_a flange "Contact point (the wall surface is at flange.s = 0)";
+    Interfaces.Force F_e "Force exerted on the wall";
+    Boolean contact "true while in contact (flange.s > 0)";
+  equation
+    assert(k_e >= 0, "KelvinVoigtWall: k_e must be >= 0");
+    assert(b_e >= 0, "KelvinVoigtWall: b_e must be >= 0");
+    contact = flange.s > 0;
+    // (2) Kelvin-Voigt wall: F_e = 0 for x <= 0, k_e*x + b_e*der(x) for x > 0
+    F_e = if contact then k_e*flange.s + b_e*der(flange.s) else 0;
+    flange.f = F_e;
+    annotation (Documentation(info="<html>
+<p>Eq. (2) of the paper, exactly: <code>F_e = 0</code> for <code>x &lt;= 0</code>
+and <code>F_e = k_e*x + b_e*der(x)</code> for <code>x &gt; 0</code>, with
+<code>x = flange.s</code>. The force is not clipped at zero: while the body
+moves out of the wall fast enough, <code>F_e</code> may become negative
+(the wall pulls) until <code>x</code> reaches 0, as in the paper's model. The
+switching condition <code>flange.s &gt; 0</code> generates a state event at
+make and break of contact.</p></html>"));
+  end KelvinVoigtWall;
+
+  model CompliantWrist "Wrist spring k_t and damper b_t with tip mass M_t (eq. (15b), (15c))"
+    parameter Interfaces.Mass M_t(min=0) = 0.05 "End-effector (tip) mass (M_t > 0)";
+    parameter Interfaces.TranslationalSpringConstant k_t(min=0) = 5e4
+      "Wrist stiffness (k_t >= 0)";
+    parameter Interfaces.TranslationalDampingConstant b_t(min=0) = 171
+      "Wrist damping (b_t >= 0)";
+    parameter Interfaces.Position x_t0 = -0.01 "Initial tip position (wall at x_t = 0)";
+    parameter Interfaces.Velocity v_t0 = 0 "Initial tip velocity";
+    Interfaces.Flange_a flange_a "Arm side (manipulator position x)";
+    Interfaces.Flange_b flange_b "Tip side (end-effector position x_t)";
+    Interfaces.Position x_t(start=x_t0, fixed=true) "End-effector position";
+    Interfaces.Velocity v_t(start=v_t0, fixed=true) "End-effector velocity";
+    Interfaces.Force F_t "Internal wrist force (on the tip, from the arm)";
+  equation
+    assert(M_t > 0, "CompliantWrist: M_t must be > 0");
+    assert(k_t >= 0, "CompliantWrist: k_t must be >= 0");
+    assert(b_t >= 0, "CompliantWrist: b_t must be >= 0");
+    flange_b.s = x_t;
+    der(x_t) = v_t;
+    // (15c) F_t = k_t*(x - x_t) + b_t*(der(x) - v_t)
+    F_t = k_t*(flange_a.s - x_t) + b_t*(der(flange_a.s) - v_t);
+    // (15a) the arm feels -F_t: M*der(v) + b*v = F_c - F_t
+    flange_a.f = F_t;
+    // (15b) M_t*der(v_t) = F_t - F_e, with flange_b.f = -F_e
+    M_t*der(v_t) = F_t + flange_b.f;
+    annotation (Documentation(info="<html>
+<p>Passive compliance between arm and end-effector (Fig. 4 of the paper):
+eq. (15c) <code>F_t = k_t*(x - x_t) + b_t*(der(x) - v_t)</code> and
+eq. (15b) <code>M_t*der(v_t) = F_t - F_e</code>. Connected to a
+<a href=\"modelica://FmuSwitch.Components.Manipulator\">Manipulator</a>, the arm
+receives <code>-F_t</code>, which is eq. (15a).</p></html>"));
+  end CompliantWrist;
+
+  annotation (Documentation(info="<html>
+<p>Acausal building blocks; the plants in
+<a href=\"modelica://FmuSwitch.Plants\">Plants</a> connect them.</p></html>"));
+end Components;

@@ -1,0 +1,113 @@
+within FmuSwitch;
+package Plants "Plants with the causal FMU interface (export these as FMUs)"
+  extends Icons.Package;
+  import FmuSwitch.Interfaces;
+  import FmuSwitch.Components;
+
+  model RigidContact "Manipulator against a Kelvin-Voigt wall, eqs. (1), (2)"
+    parameter Interfaces.Mass M(min=0) = 1 "Equivalent mass of the manipulator (M > 0)";
+    parameter Interfaces.TranslationalDampingConstant b(min=0) = 0
+      "Viscous friction in the joint (b >= 0)";
+    parameter Interfaces.TranslationalSpringConstant k_e(min=0) = 1e6
+      "Stiffness of the environment (k_e > 0)";
+    parameter Interfaces.TranslationalDampingConstant b_e(min=0) = 10
+      "Damping of the environment (b_e > 0)";
+    parameter Interfaces.Position x0 = -0.01 "Initial position (wall at x = 0)";
+    parameter Interfaces.Velocity v0 = 0 "Initial velocity";
+
+    Interfaces.ForceInput F_c "Control force";
+    Interfaces.PositionOutput x "Manipulator position (contact for x > 0)";
+    Interfaces.VelocityOutput v "Manipulator velocity";
+    Interfaces.ForceOutput F_e "Contact force on the wall";
+
+    Components.Manipulator arm(M=M, b=b, x0=x0, v0=v0) "Manipulator, eq. (1)";
+    Components.KelvinVoigtWall wall(k_e=k_e, b_e=b_e) "Wall at x = 0, eq. (2)";
+  equation
+    // (1) the manipulator is driven by the control force
+    arm.F_c = F_c;
+    // (1), (2) the manipulator presses on the wall
+    connect(arm.flange, wall.flange);
+    x = arm.x;
+    v = arm.v;
+    F_e = wall.F_e;
+    annotation (
+      experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
+      Documentation(info="<html>
+<p>The 1-DOF contact model of the paper:</p>
+<pre>
+  M*der(v) + b*v = F_c - F_e                          (1)
+  F_e = 0 for x &lt;= 0,  k_e*x + b_e*v for x &gt; 0     (2)
+</pre>
+<p>Causal interface for FMU export: input <code>F_c</code> [N], outputs
+<code>x</code> [m], <code>v</code> [m/s], <code>F_e</code> [N]; parameters
+<code>M, b, k_e, b_e</code> and the initial state <code>x0, v0</code>. Defaults
+are the paper's example (M = 1 kg, b = 0, k_e = 1e6 N/m, b_e = 10 N.s/m).</p>
+</html>"));
+  end RigidContact;
+
+  model CompliantContact "Manipulator with compliant wrist against a Kelvin-Voigt wall, eqs. (15), (2)"
+    parameter Interfaces.Mass M(min=0) = 1 "Equivalent mass of the manipulator (M > 0)";
+    parameter Interfaces.TranslationalDampingConstant b(min=0) = 0
+      "Viscous friction in the joint (b >= 0)";
+    parameter Interfaces.TranslationalSpringConstant k_e(min=0) = 1e6
+      "Stiffness of the environment (k_e > 0)";
+    parameter Interfaces.TranslationalDampingConstant b_e(min=0) = 10
+      "Damping of the environment (b_e > 0)";
+    parameter Interfaces.Mass M_t(min=0) = 0.05 "End-effector (tip) mass (M_t > 0)";
+    parameter Interfaces.TranslationalSpringConstant k_t(min=0) = 5e4
+      "Wrist stiffness (k_t >= 0)";
+    parameter Interfaces.TranslationalDampingConstant b_t(min=0) = 171
+      "Wrist damping (b_t >= 0)";
+    parameter Interfaces.Position x0 = -0.01 "Initial manipulator position";
+    parameter Interfaces.Velocity v0 = 0 "Initial manipulator velocity";
+    parameter Interfaces.Position x_t0 = -0.01 "Initial tip position (wall at x_t = 0)";
+    parameter Interfaces.Velocity v_t0 = 0 "Initial tip velocity";
+
+    Interfaces.ForceInput F_c "Control force";
+    Interfaces.PositionOutput x "Manipulator position";
+    Interfaces.VelocityOutput v "Manipulator velocity";
+    Interfaces.ForceOutput F_e "Contact force on the wall";
+    Interfaces.PositionOutput x_t "End-effector (tip) position (contact for x_t > 0)";
+    Interfaces.VelocityOutput v_t "End-effector (tip) velocity";
+    Interfaces.ForceOutput F_t "Internal wrist force";
+
+    Components.Manipulator arm(M=M, b=b, x0=x0, v0=v0) "Manipulator, eq. (15a)";
+    Components.CompliantWrist wrist(M_t=M_t, k_t=k_t, b_t=b_t, x_t0=x_t0, v_t0=v_t0)
+      "Wrist and tip, eqs. (15b), (15c)";
+    Components.KelvinVoigtWall wall(k_e=k_e, b_e=b_e) "Wall at x_t = 0, eq. (2)";
+  equation
+    // (15a) the manipulator is driven by the control force
+    arm.F_c = F_c;
+    // (15a), (15c) the arm drives the wrist
+    connect(arm.flange, wrist.flange_a);
+    // (15b), (2) the tip presses on the wall
+    connect(wrist.flange_b, wall.flange);
+    x = arm.x;
+    v = arm.v;
+    x_t = wrist.x_t;
+    v_t = wrist.v_t;
+    F_t = wrist.F_t;
+    F_e = wall.F_e;
+    annotation (
+      experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
+      Documentation(info="<html>
+<p>The manipulator with a compliant wrist of Section IV of the paper:</p>
+<pre>
+  M*der(v) + b*v = F_c - F_t                          (15a)
+  M_t*der(v_t)   = F_t - F_e(x_t, v_t)                (15b)
+  F_t = k_t*(x - x_t) + b_t*(v - v_t)                 (15c)
+  F_e = 0 for x_t &lt;= 0,  k_e*x_t + b_e*v_t for x_t &gt; 0   (2)
+</pre>
+<p>Causal interface for FMU export: input <code>F_c</code> [N], outputs
+<code>x, v, F_e, x_t, v_t, F_t</code>; parameters <code>M, b, k_e, b_e, M_t,
+k_t, b_t</code> and the initial state <code>x0, v0, x_t0, v_t0</code>. Defaults
+are the paper's Fig. 5 example (M_t = 0.05 kg, k_t = 5e4 N/m,
+b_t = 171 N.s/m).</p>
+</html>"));
+  end CompliantContact;
+
+  annotation (Documentation(info="<html>
+<p>Plants with a causal interface, ready for FMU export with
+<code>modelica/export_fmus.mos</code>. Variable names match the reference FMUs in
+<code>fmus/</code>.</p></html>"));
+end Plants;
