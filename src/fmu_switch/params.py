@@ -40,6 +40,8 @@ __all__ = [
     "scenario_names",
     "parse_assignment",
     "PARAMETER_NAMES",
+    "reduced_wall",
+    "wall_estimates",
 ]
 
 
@@ -391,3 +393,32 @@ def parse_assignment(text: str) -> tuple[str, float]:
     if not math.isfinite(value):
         raise ParameterError(name, raw, "a finite number")
     return name, value
+
+
+def reduced_wall(environment: Environment, wrist: Wrist) -> tuple[float, float]:
+    """Wall stiffness and damping seen by the arm through a compliant wrist.
+
+    .. math:: \\bar k_e = k_t \\frac{k_e}{k_t + k_e}, \\quad
+              \\bar b_e = b_t \\frac{k_e}{k_t + k_e}      \\qquad (18)
+
+    Returns
+    -------
+    (k_bar, b_bar) : tuple of float
+        [N/m], [N s/m].
+    """
+    ratio = environment.k_e / (wrist.k_t + environment.k_e)  # (18)
+    return wrist.k_t * ratio, wrist.b_t * ratio
+
+
+def wall_estimates(scenario: Scenario) -> tuple[float, float]:
+    """The ``(ke_hat, be_hat)`` used in (4) (or (19) with a wrist).
+
+    An estimate left ``None`` is exact: the wall (2) itself for a rigid
+    manipulator, the reduced wall (18) with a compliant wrist.
+    """
+    if scenario.wrist is None:
+        k, b = scenario.environment.k_e, scenario.environment.b_e
+    else:
+        k, b = reduced_wall(scenario.environment, scenario.wrist)
+    c = scenario.controller
+    return (k if c.ke_hat is None else c.ke_hat), (b if c.be_hat is None else c.be_hat)

@@ -1,0 +1,87 @@
+"""The switched motion-force controller of the paper, eq. (3a)/(3b).
+
+Pure functions of the measurements ``(x, v, F_e)``, the references
+``(x_d, dx_d, ddx_d, F_d)`` and the gains: no state, no time. The master
+(``cosim``) owns sampling, holding and recording.
+
+.. math::
+
+    F_c = \\begin{cases}
+        M_a \\ddot x_d + k_d(\\dot x_d - \\dot x) + k_p(x_d - x), & x \\le 0 \\quad (3a)\\\\
+        F_d + k_f (F_d - F_e) - b_f \\dot x, & x > 0 \\quad (3b)
+    \\end{cases}
+
+The paper switches on the measured position; ``switch_on="F_e"`` switches on
+the measured force instead (contact when ``F_e > 0``), which the paper calls
+similar for stiff walls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+from .params import Controller
+
+__all__ = ["SwitchedController", "SWITCH_SIGNALS"]
+
+#: the measured signal the controller switches on
+SWITCH_SIGNALS = ("x", "F_e")
+
+
+@dataclass(frozen=True, slots=True)
+class SwitchedController:
+    """Gains of (3a)/(3b) with the choice of switching signal.
+
+    Parameters
+    ----------
+    M_a, k_p, k_d, k_f, b_f : float
+        As in :class:`fmu_switch.params.Controller`.
+    switch_on : {"x", "F_e"}
+        Contact is ``x > 0`` (the paper) or ``F_e > 0``.
+
+    Examples
+    --------
+    >>> c = SwitchedController(M_a=0.8, k_p=4000.0, k_d=80.0, k_f=1.0, b_f=5.0)
+    >>> c.force(-0.01, 0.0, 0.0, x_d=0.0, dx_d=0.0, ddx_d=0.0, F_d=0.0)
+    40.0
+    >>> c.force(1e-6, 0.0, 1.0, x_d=0.0, dx_d=0.0, ddx_d=0.0, F_d=2.0)
+    3.0
+    """
+
+    M_a: float
+    k_p: float
+    k_d: float
+    k_f: float
+    b_f: float
+    switch_on: str = "x"
+
+    def __post_init__(self):
+        if self.switch_on not in SWITCH_SIGNALS:
+            raise ParameterError("switch_on", self.switch_on, "one of " + ", ".join(SWITCH_SIGNALS))
+
+    @classmethod
+    def from_params(cls, params: Controller, switch_on: str = "x") -> "SwitchedController":
+        """The controller of a scenario's :class:`~fmu_switch.params.Controller`."""
+        return cls(params.M_a, params.k_p, params.k_d, params.k_f, params.b_f, switch_on)
+
+    def in_contact(self, x: float, F_e: float) -> bool:
+        """Which branch applies: True for force control (3b)."""
+        return (x > 0.0) if self.switch_on == "x" else (F_e > 0.0)
+
+    def force(self, x: float, v: float, F_e: float, x_d: float, dx_d: float, ddx_d: float,
+              F_d: float) -> float:
+        """Control force F_c [N] for one sample (plain floats, the fast path)."""
+        if (x > 0.0) if self.switch_on == "x" else (F_e > 0.0):
+            return F_d + self.k_f * (F_d - F_e) - self.b_f * v                     # (3b)
+        return self.M_a * ddx_d + self.k_d * (dx_d - v) + self.k_p * (x_d - x)    # (3a)
+
+    def force_array(self, x, v, F_e, x_d, dx_d, ddx_d, F_d) -> np.ndarray:
+        """Vectorised :meth:`force` over arrays of samples."""
+        x, v, F_e = (np.asarray(a, dtype=float) for a in (x, v, F_e))
+        contact = x > 0.0 if self.switch_on == "x" else F_e > 0.0
+        force = F_d + self.k_f * (F_d - F_e) - self.b_f * v                         # (3b)
+        motion = self.M_a * ddx_d + self.k_d * (dx_d - v) + self.k_p * (x_d - x)    # (3a)
+        return np.where(contact, force, motion)

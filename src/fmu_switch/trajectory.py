@@ -1,0 +1,343 @@
+"""Desired motion-force trajectory: from a user's profile to x_d, dx_d, ddx_d, F_d.
+
+A profile is a list of segments in time order, starting in free motion:
+
+* a *free* segment gives positions ``x`` at knot times ``t`` (optionally
+  velocities ``v`` and accelerations ``a``, default 0). Through its knots x_d
+  is the piecewise quintic matching position, velocity and acceleration
+  (``scipy.interpolate.BPoly.from_derivatives``). A free segment followed by
+  contact ends at the wall, ``x = 0``, with velocity ``v >= 0``: the desired
+  impact velocity.
+* a *contact* segment gives the desired force ``F`` at knot times ``t``
+  (optionally its rate ``dF``, default 0), all after the impact time. F_d is
+  the piecewise cubic Hermite through them, starting at the impact with
+  ``F_d = be_hat v`` and ``dF_d = ke_hat v + be_hat a`` (the values (4) and
+  its derivative take there, so x_d stays C2 through the impact). The virtual
+  position is the exact solution of (4),
+  ``be_hat dx_d + ke_hat x_d = F_d``, with ``x_d = 0`` at the impact. For a
+  polynomial F_d that solution is closed-form: a polynomial particular
+  solution plus a decaying exponential with time constant
+  ``be_hat/ke_hat`` per knot interval, chosen so that x_d is continuous.
+* a free segment after contact starts from the state (x_d, dx_d, ddx_d) the
+  contact segment ends in, and runs through its own knots.
+
+x_d is therefore C2 with bounded ddx_d everywhere (Assumption 1), and (4)
+holds exactly on every contact segment, whose span is the intended contact
+window. Because (4) is stiff (``be_hat/ke_hat`` = 10 µs for the paper's wall),
+the first force knot must be reached quickly after impact, or F_d overshoots:
+a validation error names the segment when F_d <= 0 inside contact, when x_d
+leaves its side of the wall, or when times do not increase.
+
+In a scenario file::
+
+    [[profile.segments]]
+    mode = "free"
+    t = [0.0, 0.1]
+    x = [-0.01, 0.0]
+    v = [0.0, 0.02]
+
+    [[profile.segments]]
+    mode = "contact"
+    t = [0.10008, 0.17, 0.21, 0.25]
+    F = [1.0, 7.0, 7.0, 0.5]
+
+    [[profile.segments]]
+    mode = "free"
+    t = [0.27, 0.34]
+    x = [-0.002, -0.01]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+from scipy.interpolate import BPoly
+
+from .errors import ScenarioError
+from .params import Scenario, wall_estimates
+
+__all__ = ["Trajectory", "build_trajectory", "trajectory_for"]
+
+_SEGMENT_KEYS = {"free": {"mode", "t", "x", "v", "a"}, "contact": {"mode", "t", "F", "dF"}}
+#: samples per knot interval when checking signs of x_d and F_d
+_CHECK_SAMPLES = 200
+
+
+@dataclass(frozen=True)
+class _FreePiece:
+    """x_d as a piecewise quintic over [t_a, t_b]."""
+
+    t_a: float
+    t_b: float
+    x: BPoly
+
+    def derivatives(self, t):
+        return self.x(t), self.x.derivative(1)(t), self.x.derivative(2)(t), np.zeros_like(t)
+
+
+@dataclass(frozen=True)
+class _ContactPiece:
+    """x_d solving (4) exactly for a cubic-Hermite F_d over [t_a, t_b]."""
+
+    t_a: float
+    t_b: float
+    F: BPoly
+    ke: float
+    be: float
+    knots: np.ndarray       # knot times of F inside [t_a, t_b]
+    c: np.ndarray = field(default=None)  # homogeneous amplitude per knot interval
+
+    def _particular(self, t, order):
+        # ke x_p + be x_p' = F for polynomial F: x_p = sum_n (-tau)^n F^(n) / ke  (4)
+        tau = self.be / self.ke
+        return sum((-tau) ** n * self.F.derivative(n + order)(t) for n in range(4)) / self.ke
+
+    def derivatives(self, t):
+        tau = self.be / self.ke
+        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
+        h = self.c[k] * np.exp(-(t - self.knots[k]) / tau)
+        x = self._particular(t, 0) + h
+        dx = self._particular(t, 1) - h / tau
+        ddx = self._particular(t, 2) + h / tau**2
+        return x, dx, ddx, self.F(t)
+
+    def with_start(self, x0: float) -> "_ContactPiece":
+        """Fix the homogeneous terms so that x_d is continuous from x_d(t_a) = x0."""
+        tau = self.be / self.ke
+        c = np.empty(len(self.knots) - 1)
+        x_start = x0
+        for i in range(len(c)):
+            c[i] = x_start - self._particular(self.knots[i], 0)
+            dt = self.knots[i + 1] - self.knots[i]
+            # end of this interval, evaluated from the left (F^(n) jump at knots)
+            t_end = np.nextafter(self.knots[i + 1], -np.inf)
+            x_start = float(self._particular(t_end, 0) + c[i] * math.exp(-dt / tau))
+        return _ContactPiece(self.t_a, self.t_b, self.F, self.ke, self.be, self.knots, c)
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A C2 desired trajectory satisfying Assumption 1, with (4) in contact.
+
+    Call it with times to get ``(x_d, dx_d, ddx_d, F_d)``.
+
+    Attributes
+    ----------
+    ke_hat, be_hat : float
+        Wall estimates used in (4) [N/m], [N s/m].
+    contact_windows : tuple of (float, float)
+        Intended contact intervals ``(t_make, t_break)`` [s]: the contact segments.
+    """
+
+    pieces: tuple
+    ke_hat: float
+    be_hat: float
+    contact_windows: tuple[tuple[float, float], ...]
+
+    @property
+    def t_start(self) -> float:
+        """Time of the first knot [s]."""
+        return self.pieces[0].t_a
+
+    @property
+    def t_stop(self) -> float:
+        """Time of the last knot [s]; x_d is held constant after it."""
+        return self.pieces[-1].t_b
+
+    def __call__(self, t):
+        """Evaluate ``(x_d, dx_d, ddx_d, F_d)`` at times ``t`` (scalar or array).
+
+        Outside the knots the trajectory holds its end values (the last knot
+        has zero velocity and acceleration).
+        """
+        t = np.clip(np.asarray(t, dtype=float), self.t_start, self.t_stop)
+        out = [np.empty(t.shape) for _ in range(4)]
+        starts = np.array([p.t_a for p in self.pieces])
+        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.pieces) - 1)
+        for i, piece in enumerate(self.pieces):
+            mask = which == i
+            if mask.any():
+                for o, val in zip(out, piece.derivatives(t[mask])):
+                    o[mask] = val
+        return tuple(out)
+
+    def in_contact_window(self, t) -> np.ndarray:
+        """Boolean array: is ``t`` inside an intended contact window ``[t_make, t_break)``."""
+        t = np.asarray(t, dtype=float)
+        out = np.zeros(t.shape, dtype=bool)
+        for a, b in self.contact_windows:
+            out |= (t >= a) & (t < b)
+        return out
+
+
+def _floats(seg_no: int, mode: str, key: str, values: Any, n: int | None) -> list[float]:
+    where = f"profile segment {seg_no} ({mode})"
+    if not isinstance(values, (list, tuple)) or not values:
+        raise ScenarioError(f"{where}: `{key}` must be a non-empty list of numbers, found {values!r}")
+    out = []
+    for v in values:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ScenarioError(f"{where}: `{key}` must hold finite numbers, found {v!r}")
+        out.append(float(v))
+    if n is not None and len(out) != n:
+        raise ScenarioError(f"{where}: `{key}` has {len(out)} values but `t` has {n}")
+    return out
+
+
+def _read_segments(profile: Mapping[str, Any]) -> list[tuple[str, dict]]:
+    segments = profile.get("segments") if isinstance(profile, Mapping) else None
+    if not isinstance(segments, Sequence) or isinstance(segments, str) or not segments:
+        raise ScenarioError("profile: `segments` must be a non-empty list of tables")
+    unknown = set(profile) - {"segments", "description"}
+    if unknown:
+        raise ScenarioError(f"profile: unknown key(s) {sorted(unknown)}; allowed: segments, description")
+    out = []
+    t_last = -math.inf
+    for i, seg in enumerate(segments, start=1):
+        if not isinstance(seg, Mapping) or seg.get("mode") not in _SEGMENT_KEYS:
+            raise ScenarioError(f"profile segment {i}: `mode` must be \"free\" or \"contact\"")
+        mode = seg["mode"]
+        bad = set(seg) - _SEGMENT_KEYS[mode]
+        if bad:
+            raise ScenarioError(f"profile segment {i} ({mode}): unknown key(s) {sorted(bad)}; "
+                                f"allowed: {', '.join(sorted(_SEGMENT_KEYS[mode]))}")
+        t = _floats(i, mode, "t", seg.get("t"), None)
+        n = len(t)
+        data = {"t": t}
+        if mode == "free":
+            data["x"] = _floats(i, mode, "x", seg.get("x"), n)
+            data["v"] = _floats(i, mode, "v", seg.get("v", [0.0] * n), n)
+            data["a"] = _floats(i, mode, "a", seg.get("a", [0.0] * n), n)
+        else:
+            data["F"] = _floats(i, mode, "F", seg.get("F"), n)
+            data["dF"] = _floats(i, mode, "dF", seg.get("dF", [0.0] * n), n)
+            for k, (tk, Fk) in enumerate(zip(t, data["F"])):
+                if Fk < 0.0 or (Fk == 0.0 and k < n - 1):
+                    raise ScenarioError(
+                        f"profile segment {i} (contact): desired force F = {Fk} N at t = {tk} s "
+                        "must be > 0 (eq. (4) holds for F_d > 0; only the last knot may be 0)")
+        for tk in t:
+            if not tk > t_last:
+                raise ScenarioError(f"profile segment {i} ({mode}): knot time {tk} s is not after "
+                                    f"the previous knot at {t_last} s; times must increase strictly")
+            t_last = tk
+        if out and out[-1][0] == mode:
+            raise ScenarioError(f"profile segment {i} ({mode}): follows another {mode} segment; "
+                                "merge them into one")
+        out.append((mode, data))
+    if out[0][0] != "free":
+        raise ScenarioError("profile segment 1: a profile starts in free motion (mode = \"free\")")
+    if out[-1][0] == "free" and (out[-1][1]["v"][-1] != 0.0 or out[-1][1]["a"][-1] != 0.0):
+        raise ScenarioError("profile: the last knot must have zero velocity and acceleration "
+                            "(the trajectory is held after it)")
+    return out
+
+
+def build_trajectory(profile: Mapping[str, Any], ke_hat: float, be_hat: float) -> Trajectory:
+    """Build the C2 trajectory of a profile.
+
+    Parameters
+    ----------
+    profile : mapping
+        ``{"segments": [...]}`` as described in the module docstring.
+    ke_hat, be_hat : float
+        Wall estimates of (4) [N/m], [N s/m], both > 0.
+
+    Returns
+    -------
+    Trajectory
+
+    Raises
+    ------
+    ScenarioError
+        Naming the segment and the reason: unknown keys, non-increasing
+        times, a non-positive force, contact not entered at the wall, F_d <= 0
+        inside contact, or x_d on the wrong side of the wall.
+    """
+    segments = _read_segments(profile)
+    pieces: list = []
+    windows = []
+    state = None   # (t, x, v, a) where the previous segment ended
+    for i, (mode, d) in enumerate(segments, start=1):
+        if mode == "free":
+            t = np.array(d["t"])
+            ys = [[x, v, a] for x, v, a in zip(d["x"], d["v"], d["a"])]
+            if state is not None:          # leave the wall from where contact ended
+                t = np.concatenate([[state[0]], t])
+                ys = [list(state[1:])] + ys
+            if len(t) < 2:
+                raise ScenarioError(f"profile segment {i} (free): needs at least two knots")
+            pieces.append(_FreePiece(float(t[0]), float(t[-1]), BPoly.from_derivatives(t, ys)))
+            state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
+        else:
+            t_m, x_m, v_m, a_m = state
+            if x_m != 0.0 or v_m < 0.0:
+                raise ScenarioError(
+                    f"profile segment {i} (contact): the free motion before it must end at the "
+                    f"wall, x = 0 with v >= 0; it ends at t = {t_m} s with x = {x_m} m, v = {v_m} m/s")
+            t = np.concatenate([[t_m], d["t"]])
+            # (4) and its derivative at the impact, so x_d stays C2 there
+            ys = [[be_hat * v_m, ke_hat * v_m + be_hat * a_m]]
+            ys += [[F, dF] for F, dF in zip(d["F"], d["dF"])]
+            F = BPoly.from_derivatives(t, ys)
+            piece = _ContactPiece(float(t[0]), float(t[-1]), F, ke_hat, be_hat, t).with_start(0.0)
+            _check_force(i, piece)
+            pieces.append(piece)
+            windows.append((float(t[0]), float(t[-1])))
+            state = (float(t[-1]), *d_end(piece))
+    traj = Trajectory(tuple(pieces), float(ke_hat), float(be_hat), tuple(windows))
+    _check_sides(traj)
+    return traj
+
+
+def d_end(piece):
+    """(x, v, a) at the end of a piece, from the left."""
+    t = np.array([np.nextafter(piece.t_b, -np.inf)])
+    return tuple(float(y[0]) for y in piece.derivatives(t)[:3])
+
+
+def _check_force(seg_no: int, piece: _ContactPiece) -> None:
+    for a, b in zip(piece.knots[:-1], piece.knots[1:]):
+        s = np.linspace(a, b, _CHECK_SAMPLES)[1:-1]
+        F = piece.F(s)
+        if (F <= 0.0).any():
+            k = int(np.argmax(F <= 0.0))
+            raise ScenarioError(
+                f"profile segment {seg_no} (contact): F_d = {F[k]:.3g} N <= 0 at t = {s[k]:.6g} s "
+                f"between knots at {a:.6g} and {b:.6g} s; add a knot or smooth the force profile")
+
+
+def _check_sides(traj: Trajectory) -> None:
+    """x_d > 0 in contact; in free motion x_d <= 0 once it has left the wall."""
+    for piece in traj.pieces:
+        s = np.linspace(piece.t_a, piece.t_b, _CHECK_SAMPLES * 8)[1:-1]
+        x = traj(s)[0]
+        if isinstance(piece, _ContactPiece):
+            bad = x <= 0.0
+            why = "inside contact the virtual trajectory leaves the wall"
+        else:
+            # after a contact the trajectory may start inside the wall; it must cross out once
+            out = np.maximum.accumulate(x <= 0.0)
+            bad = out & (x > 0.0)
+            why = "free motion pushes into the wall"
+        if bad.any():
+            k = int(np.argmax(bad))
+            raise ScenarioError(f"profile: x_d = {x[k]:.3g} m at t = {s[k]:.6g} s: {why} "
+                                f"(piece {piece.t_a:.6g}..{piece.t_b:.6g} s); move the knots")
+
+
+def trajectory_for(scenario: Scenario) -> Trajectory:
+    """The trajectory of a scenario's profile, with its wall estimates.
+
+    Raises
+    ------
+    ScenarioError
+        When the scenario has no profile or the profile is invalid.
+    """
+    if not scenario.profile:
+        raise ScenarioError(f"scenario {scenario.name!r} has no [profile] table")
+    ke_hat, be_hat = wall_estimates(scenario)
+    return build_trajectory(scenario.profile, ke_hat, be_hat)
