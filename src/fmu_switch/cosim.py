@@ -1,0 +1,234 @@
+"""Fixed-rate co-simulation master: the switched controller against a plant FMU.
+
+Sampling (DESIGN.md): row k is time ``t_k = t0 + k h`` from an integer
+counter (never accumulated); the plant outputs x, v, F_e are measured at t_k;
+the control force F_c is computed from them by (3a)/(3b) and held over
+``[t_k, t_k + h)`` (zero-order hold) while the FMU steps once. The last row
+holds the measurement at t_end (its F_c is computed but not applied).
+
+The loop records straight into preallocated arrays: the FMU writes its
+outputs into the result buffer through the C function bound once in
+:class:`~fmu_switch.plant.PlantFMU`, so no Python object is made per step.
+The controller stays the Python code of :mod:`fmu_switch.controller`.
+
+How a run ended is data: ``df.attrs["status"]`` is ``"ok"``, ``"fmu-error"``
+(an FMI call returned Discard/Error/Fatal; ``attrs["error"]`` names function,
+status, time and the FMU's log) or ``"diverged"`` (non-finite or huge
+position); the rows computed before the stop are kept.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from typing import Any, Mapping
+
+import numpy as np
+import pandas as pd
+
+from .controller import SwitchedController
+from .errors import ParameterError
+from .measurement import MeasurementModel
+from .params import Scenario, load_scenario
+from .plant import WRIST_OUTPUTS, FmuCallError, PlantFMU, reference_fmu
+from .trajectory import trajectory_for
+
+__all__ = ["simulate", "run", "UNITS", "step_count"]
+
+#: units of the result columns
+UNITS = {"time": "s", "x": "m", "v": "m/s", "F_e": "N", "F_c": "N", "x_d": "m", "dx_d": "m/s",
+         "ddx_d": "m/s2", "F_d": "N", "mode": "", "x_t": "m", "v_t": "m/s", "F_t": "N",
+         "x_meas": "m", "v_meas": "m/s", "F_e_meas": "N"}
+#: a position beyond this is a diverged run [m]
+DIVERGED = 1e3
+
+
+def step_count(t0: float, t_end: float, rate: float) -> int:
+    """Number of controller periods in ``[t0, t_end]``.
+
+    Raises
+    ------
+    ParameterError
+        When ``(t_end - t0) * rate`` is not an integer (to 1e-9 relative):
+        the run would not end on a sample.
+    """
+    n_float = (t_end - t0) * rate
+    n = int(round(n_float))
+    if n < 1 or abs(n_float - n) > 1e-9 * max(1.0, n_float):
+        raise ParameterError("t_end", t_end, f"t0 + k / rate for an integer k >= 1 (rate = {rate:g} Hz, "
+                             f"t0 = {t0:g} s gives {n_float:.6g} periods)")
+    return n
+
+
+def _start_values(scenario: Scenario) -> dict[str, float]:
+    p = {"M": scenario.manipulator.M, "b": scenario.manipulator.b,
+         "k_e": scenario.environment.k_e, "b_e": scenario.environment.b_e,
+         "x0": scenario.initial.x0, "v0": scenario.initial.v0}
+    if scenario.wrist is not None:
+        i = scenario.initial
+        p.update(M_t=scenario.wrist.M_t, k_t=scenario.wrist.k_t, b_t=scenario.wrist.b_t,
+                 x_t0=i.x0 if i.x_t0 is None else i.x_t0, v_t0=i.v0 if i.v_t0 is None else i.v_t0)
+    return p
+
+
+def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
+        switch_on: str = "x") -> pd.DataFrame:
+    """Co-simulate ``scenario`` on an open plant; the FMU is (re)initialised first.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Parameters, profile, rate and run length.
+    plant : PlantFMU
+        An open plant FMU; reused across runs (sweeps open it once).
+    measurement : MeasurementModel, optional
+        What the controller sees; default ideal (the paper).
+    switch_on : {"x", "F_e"}
+        Contact criterion of the controller.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per sample; see the module docstring for ``attrs``.
+    """
+    meas = measurement or MeasurementModel()
+    ctrl = SwitchedController.from_params(scenario.controller, switch_on)
+    traj = trajectory_for(scenario)
+    h = 1.0 / scenario.rate
+    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
+    x_d, dx_d, ddx_d, F_d = traj(t)
+    skipped = plant.start(scenario.t0, _start_values(scenario), scenario.t_end)
+
+    n_out = len(plant.output_names)
+    Y = np.zeros((n + 1, n_out))                       # plant outputs, written by the FMU
+    F_c = np.zeros(n + 1)
+    contact = np.zeros(n + 1, dtype=bool)
+    status, error, last = "ok", None, n
+    get, put, step, comp, vr_out, vr_in = plant.handles
+    y_addr, fc_addr = Y.ctypes.data, F_c.ctypes.data
+    y = (ctypes.c_double * Y.size).from_address(y_addr)     # aliases Y, fast scalar reads
+    fc = (ctypes.c_double * (n + 1)).from_address(fc_addr)
+    row = 8 * n_out
+    xd, dxd, ddxd, Fd = x_d.tolist(), dx_d.tolist(), ddx_d.tolist(), F_d.tolist()
+    tl = t.tolist()
+    force, in_contact = ctrl.force, ctrl.in_contact
+    ideal = meas.ideal
+    if not ideal:
+        xm_arr, vm_arr, Fm_arr = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
+        noise = (np.random.default_rng(meas.seed).standard_normal(n + 1) * meas.force_noise).tolist()
+        q, delay = meas.encoder_resolution, meas.delay
+        xm_prev = None
+    fname = plant.function_names
+    k = 0
+    try:
+        for k in range(n + 1):
+            st = get(comp, vr_out, n_out, y_addr + k * row)
+            if st > 1:
+                raise FmuCallError(fname[0], st, tl[k], plant.log)
+            base = k * n_out
+            x, v, Fe = y[base], y[base + 1], y[base + 2]
+            if not -DIVERGED < x < DIVERGED:
+                status, error, last = "diverged", f"x = {x!r} m at t = {tl[k]:.9g} s", k
+                break
+            if not ideal:
+                xm = q * round(x / q) if q > 0.0 else x
+                vm = v if (q == 0.0 or xm_prev is None) else (xm - xm_prev) / h
+                xm_prev = xm
+                xm_arr[k], vm_arr[k], Fm_arr[k] = xm, vm, Fe + noise[k]
+                j = k - delay if k >= delay else 0
+                x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
+            f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])       # (3a)/(3b)
+            fc[k] = f
+            contact[k] = in_contact(x, Fe)
+            if k == n:
+                break
+            st = put(comp, vr_in, 1, fc_addr + 8 * k)
+            if st > 1:
+                raise FmuCallError(fname[1], st, tl[k], plant.log)
+            st = step(comp, tl[k], h, 1)
+            if st > 1:
+                raise FmuCallError(fname[2], st, tl[k], plant.log)
+    except FmuCallError as exc:
+        # the row of a failed get is incomplete; the row of a failed set/step is whole
+        status, error = "fmu-error", str(exc)
+        last = k - 1 if exc.function == fname[0] else k
+    rows = slice(0, last + 1)
+    data = {"time": t[rows]}
+    for i, name in enumerate(plant.output_names):
+        data[name] = Y[rows, i]
+    data.update(F_c=F_c[rows], x_d=x_d[rows], dx_d=dx_d[rows], ddx_d=ddx_d[rows], F_d=F_d[rows],
+                mode=pd.Categorical(np.where(contact[rows], "contact", "free"),
+                                    categories=["free", "contact"]))
+    if not ideal:
+        data.update(x_meas=xm_arr[rows], v_meas=vm_arr[rows], F_e_meas=Fm_arr[rows])
+    order = ["time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
+             *[c for c in WRIST_OUTPUTS if c in data], *[c for c in ("x_meas", "v_meas", "F_e_meas") if c in data]]
+    df = pd.DataFrame({c: data[c] for c in order})
+    df.attrs.update(
+        units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
+        fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
+        fmi_version=plant.fmi_version, rate=scenario.rate, h=h, switch_on=switch_on,
+        measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
+                     "delay": meas.delay, "seed": meas.seed},
+        contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
+        stopped_at=float(t[last]) if status != "ok" else None, skipped_parameters=skipped,
+    )
+    return df
+
+
+def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,
+             t_end: float | None = None, overrides: Mapping[str, Any] | None = None,
+             mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
+             switch_on: str = "x") -> pd.DataFrame:
+    """Co-simulate a scenario against a plant FMU at the controller's fixed rate.
+
+    Parameters
+    ----------
+    scenario : str or Scenario
+        A shipped scenario name (``"paper-fig2"``), a TOML path, or a Scenario.
+    fmu : str or Path, optional
+        The plant FMU; default the reference FMU (compliant when the scenario
+        has a wrist).
+    rate : float, optional
+        Controller rate [Hz]; default the scenario's.
+    t_end : float, optional
+        End time [s]; default the scenario's.
+    overrides : mapping, optional
+        Flat parameter overrides, as ``--set``.
+    mapping : mapping, optional
+        Our variable names -> the FMU's (``{"x": "body.s"}``).
+    measurement : MeasurementModel, optional
+        Quantisation, noise, delay; default ideal.
+    switch_on : {"x", "F_e"}
+        Contact criterion of the controller.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns time, x, v, F_e, F_c, x_d, dx_d, ddx_d, F_d, mode (+ x_t, v_t,
+        F_t for a wrist plant); ``attrs`` with units, parameters, FMU name and
+        GUID, rate, status.
+
+    Raises
+    ------
+    ParameterError, ScenarioError
+        Bad parameters or profile, before anything runs.
+    FmuError
+        The FMU cannot be opened or lacks a variable (named), before anything runs.
+
+    Examples
+    --------
+    >>> df = simulate("paper-fig3", rate=20_000)          # doctest: +SKIP
+    >>> df.loc[df["mode"] == "contact", "F_e"].max()      # doctest: +SKIP
+    """
+    extra = dict(overrides or {})
+    if rate is not None:
+        extra["rate"] = rate
+    if t_end is not None:
+        extra["t_end"] = t_end
+    sc = load_scenario(scenario, extra)
+    step_count(sc.t0, sc.t_end, sc.rate)                # fail before opening the FMU
+    path = fmu if fmu is not None else reference_fmu("CompliantContact" if sc.compliant else "RigidContact")
+    with PlantFMU(path, mapping) as plant:
+        return run(sc, plant, measurement=measurement, switch_on=switch_on)

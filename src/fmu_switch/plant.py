@@ -1,0 +1,361 @@
+"""Plant FMUs: load, map variables, run in co-simulation. The only fmpy user.
+
+:class:`PlantFMU` opens an FMI 2.0 or 3.0 Co-Simulation FMU, checks before
+anything runs that it has the variables the controller needs (input ``F_c``,
+outputs ``x``, ``v``, ``F_e``; ``x_t``, ``v_t``, ``F_t`` when present), maps
+them to the FMU's own names when those differ (``mapping={"x": "body.s"}``),
+and offers the calls the fixed-rate master needs, bound once to the FMU's
+C functions so the stepping loop pays no per-call wrapping.
+
+An FMU is native code and runs with the user's rights: open only FMUs you trust.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+import zipfile
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path, PurePosixPath
+from typing import Mapping
+
+from .errors import FmuError
+
+__all__ = ["PlantFMU", "FmuCallError", "reference_fmu", "REQUIRED_OUTPUTS", "WRIST_OUTPUTS",
+           "INPUT"]
+
+INPUT = "F_c"
+REQUIRED_OUTPUTS = ("x", "v", "F_e")
+WRIST_OUTPUTS = ("x_t", "v_t", "F_t")
+_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
+
+
+class FmuCallError(FmuError):
+    """An FMI function returned Discard, Error or Fatal.
+
+    Attributes
+    ----------
+    function : str
+        The FMI function, e.g. ``"fmi2DoStep"``.
+    status : int
+        Its return status (2 Discard, 3 Error, 4 Fatal).
+    time : float or None
+        Simulation time of the call [s].
+    log : list of str
+        The FMU's log messages up to the failure.
+    """
+
+    def __init__(self, function: str, status: int, time: float | None, log: list[str]):
+        self.function, self.status, self.time, self.log = function, status, time, list(log)
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+        at = "" if time is None else f" at t = {time:.9g} s"
+        tail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
+        super().__init__(f"{function} returned {label}{at}{tail}")
+
+
+def reference_fmu(name: str = "RigidContact", fmi_version: int = 2) -> Path:
+    """Path of a reference FMU shipped with the project.
+
+    Parameters
+    ----------
+    name : {"RigidContact", "CompliantContact"}
+    fmi_version : {2, 3}
+
+    Raises
+    ------
+    FmuError
+        When the FMU file is not there (not built yet: ``make fmus``).
+    """
+    if name not in ("RigidContact", "CompliantContact"):
+        raise FmuError(f"unknown reference FMU {name!r}; expected RigidContact or CompliantContact")
+    if fmi_version not in (2, 3):
+        raise FmuError(f"fmi_version = {fmi_version!r} is not allowed; expected 2 or 3")
+    sub = Path(f"{name}.fmu") if fmi_version == 2 else Path("fmi3") / f"{name}.fmu"
+    candidates = [Path(str(resources.files("fmu_switch"))) / "fmus" / sub,   # installed wheel
+                  Path(__file__).resolve().parents[2] / "fmus" / sub]       # source checkout
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise FmuError(f"reference FMU {sub} not found (looked in {', '.join(map(str, candidates))}); "
+                   "build it with `make fmus`")
+
+
+def _safe_extract(path: Path, folder: Path) -> None:
+    """Unzip ``path`` into ``folder``, refusing entries that would land outside it."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            for info in zf.infolist():
+                name = info.filename
+                parts = PurePosixPath(name.replace("\\", "/")).parts
+                if name.startswith(("/", "\\")) or ":" in name or ".." in parts:
+                    raise FmuError(f"{path}: zip entry {name!r} would be extracted outside the "
+                                   "FMU folder; refusing to open this FMU")
+            zf.extractall(folder)
+    except zipfile.BadZipFile as exc:
+        raise FmuError(f"{path}: not a valid FMU (zip archive): {exc}") from None
+    except OSError as exc:
+        raise FmuError(f"{path}: cannot extract: {exc}") from None
+
+
+@dataclass(frozen=True)
+class _Var:
+    name: str          # our name
+    fmu_name: str      # the FMU's name
+    vr: int
+
+
+class PlantFMU:
+    """A plant FMU opened for fixed-rate co-simulation.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.fmu`` file (FMI 2.0 or 3.0 with Co-Simulation).
+    mapping : mapping, optional
+        Our variable name -> the FMU's, for FMUs whose names differ:
+        ``{"x": "body.s", "F_c": "force.f"}``. Parameters can be mapped too.
+
+    Raises
+    ------
+    FmuError
+        When the file is missing or not an FMU, has no Co-Simulation
+        interface or no binary for this platform, or lacks a required
+        variable (named) or has it with the wrong type or causality.
+
+    Notes
+    -----
+    Use as a context manager, or call :meth:`close`: it frees the instance
+    and removes the temporary folder the FMU was extracted into.
+    """
+
+    def __init__(self, path, mapping: Mapping[str, str] | None = None):
+        import fmpy
+        from fmpy.model_description import read_model_description
+
+        self.path = Path(path)
+        self.mapping = dict(mapping or {})
+        self.log: list[str] = []
+        self._fmu = None
+        self._initialized = False
+        self._dir: Path | None = None
+        if not self.path.is_file():
+            raise FmuError(f"FMU file {self.path} does not exist")
+        try:
+            md = read_model_description(str(self.path), validate=True)
+        except Exception as exc:  # fmpy raises bare Exceptions with a message
+            raise FmuError(f"{self.path}: cannot read modelDescription.xml: {exc}") from None
+        self.model_description = md
+        self.fmi_version = int(md.fmiVersion.split(".")[0])
+        if md.coSimulation is None:
+            raise FmuError(f"{self.path}: the FMU has no Co-Simulation interface "
+                           "(Model Exchange only); a co-simulation needs one")
+        self.model_name, self.guid = md.modelName, md.guid
+        self._vars = {v.name: v for v in md.modelVariables}
+        self.input = self._resolve(INPUT, causality=("input",))
+        self.outputs = [self._resolve(n, causality=("output", "local")) for n in REQUIRED_OUTPUTS]
+        self.wrist_outputs = [self._resolve(n, causality=("output", "local"))
+                              for n in WRIST_OUTPUTS if self._fmu_name(n) in self._vars]
+        self.output_names = [v.name for v in self.outputs + self.wrist_outputs]
+        self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_"))
+        try:
+            _safe_extract(self.path, self._dir)
+            self._instantiate(fmpy)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- variables -------------------------------------------------------
+    def _fmu_name(self, name: str) -> str:
+        return self.mapping.get(name, name)
+
+    def _resolve(self, name: str, causality: tuple[str, ...]) -> _Var:
+        fmu_name = self._fmu_name(name)
+        var = self._vars.get(fmu_name)
+        mapped = f" (mapped from `{name}`)" if fmu_name != name else ""
+        if var is None:
+            raise FmuError(f"{self.path}: the FMU has no variable `{fmu_name}`{mapped}; "
+                           f"map it with --map {name}=<FMU variable>")
+        if var.type not in ("Real", "Float64"):
+            raise FmuError(f"{self.path}: variable `{fmu_name}`{mapped} has type {var.type}; "
+                           "expected Real (FMI 2) or Float64 (FMI 3)")
+        if var.causality not in causality:
+            raise FmuError(f"{self.path}: variable `{fmu_name}`{mapped} has causality "
+                           f"{var.causality}; expected {' or '.join(causality)}")
+        return _Var(name, fmu_name, var.valueReference)
+
+    def has(self, name: str) -> bool:
+        """True when the FMU has a Real variable for our ``name`` (after mapping)."""
+        var = self._vars.get(self._fmu_name(name))
+        return var is not None and var.type in ("Real", "Float64")
+
+    def parameter_names(self) -> list[str]:
+        """Our names of the FMU's tunable parameters and start values it accepts."""
+        inverse = {v: k for k, v in self.mapping.items()}
+        return [inverse.get(v.name, v.name) for v in self._vars.values()
+                if v.causality == "parameter" and v.type in ("Real", "Float64")]
+
+    # -- lifetime --------------------------------------------------------
+    def _logger(self, *args):
+        # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
+        status, message = (args[2], args[4]) if self.fmi_version == 2 else (args[1], args[3])
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        self.log.append(f"[{label}] {text}")
+
+    def _instantiate(self, fmpy) -> None:
+        md = self.model_description
+        kw = dict(guid=md.guid, modelIdentifier=md.coSimulation.modelIdentifier,
+                  unzipDirectory=str(self._dir), instanceName="plant")
+        try:
+            if self.fmi_version == 2:
+                from fmpy import fmi2
+                self._fmu = fmi2.FMU2Slave(**kw)
+                cb = fmi2.fmi2CallbackFunctions()
+                cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+                cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+                cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+                try:
+                    from fmpy.logging import addLoggerProxy
+                    addLoggerProxy(ctypes.byref(cb))  # formats the variadic message in C
+                except Exception:  # pragma: no cover - proxy missing on exotic platforms
+                    pass
+                self._callbacks = cb
+                self._fmu.instantiate(callbacks=cb, loggingOn=True)
+            elif self.fmi_version == 3:
+                from fmpy import fmi3
+                self._fmu = fmi3.FMU3Slave(**kw)
+                self._fmu.instantiate(loggingOn=True, logMessage=self._logger)
+            else:
+                raise FmuError(f"{self.path}: FMI version {md.fmiVersion} is not supported; expected 2.0 or 3.0")
+        except FmuError:
+            raise
+        except Exception as exc:
+            detail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
+            raise FmuError(f"{self.path}: cannot load or instantiate the FMU: {exc}{detail}") from None
+        self._bind()
+
+    def _bind(self) -> None:
+        """Fetch the C functions once, with plain integer/float argument types."""
+        dll = self._fmu.dll
+        c_void_p, c_size_t, c_double, c_int = ctypes.c_void_p, ctypes.c_size_t, ctypes.c_double, ctypes.c_int
+        proto_rw = ctypes.CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
+        if self.fmi_version == 2:
+            self._get = proto_rw(("fmi2GetReal", dll))
+            self._set = proto_rw(("fmi2SetReal", dll))
+            self._step = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)(("fmi2DoStep", dll))
+            self.function_names = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
+        else:
+            p5 = ctypes.CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_size_t)
+            get3, set3 = p5(("fmi3GetFloat64", dll)), p5(("fmi3SetFloat64", dll))
+            self._get = lambda c, vr, n, val: get3(c, vr, n, val, n)
+            self._set = lambda c, vr, n, val: set3(c, vr, n, val, n)
+            step3 = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int,
+                                     c_void_p, c_void_p, c_void_p, c_void_p)(("fmi3DoStep", dll))
+            flags = (ctypes.c_bool * 3)()
+            last = ctypes.c_double()
+            a = [ctypes.addressof(flags) + i * ctypes.sizeof(ctypes.c_bool) for i in range(3)]
+            la = ctypes.addressof(last)
+            self._fmi3_flags = (flags, last)   # keep alive
+            self._step = lambda c, t, h, no_set: step3(c, t, h, no_set, a[0], a[1], a[2], la)
+            self.function_names = ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
+        vr_type = ctypes.c_uint32 * len(self.outputs + self.wrist_outputs)
+        self._vr_out = vr_type(*[v.vr for v in self.outputs + self.wrist_outputs])
+        self._vr_in = (ctypes.c_uint32 * 1)(self.input.vr)
+
+    def start(self, t0: float, start_values: Mapping[str, float], t_end: float | None = None) -> list[str]:
+        """(Re)initialise the FMU at ``t0`` with parameter and start values.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time [s].
+        start_values : mapping
+            Our name -> value; names the FMU does not have are skipped and returned.
+        t_end : float, optional
+            Stop time passed to the FMU.
+
+        Returns
+        -------
+        list of str
+            The names in ``start_values`` that the FMU does not have.
+
+        Raises
+        ------
+        FmuCallError
+            When the FMU refuses a value or its initialisation.
+        """
+        fmu = self._fmu
+        skipped = []
+        try:
+            if self._initialized:
+                fmu.reset()
+            self.log.clear()
+            if self.fmi_version == 2:
+                fmu.setupExperiment(startTime=t0, stopTime=t_end)
+            for name, value in start_values.items():
+                if not self.has(name):
+                    skipped.append(name)
+                    continue
+                vr = self._vars[self._fmu_name(name)].valueReference
+                if self.fmi_version == 2:
+                    fmu.setReal([vr], [float(value)])
+                else:
+                    fmu.setFloat64([vr], [float(value)])
+            if self.fmi_version == 2:
+                fmu.enterInitializationMode()
+            else:
+                fmu.enterInitializationMode(startTime=t0, stopTime=t_end)
+            fmu.exitInitializationMode()
+        except Exception as exc:
+            function = getattr(exc, "function", "initialisation")
+            status = getattr(exc, "status", 3)
+            raise FmuCallError(function, status, t0, self.log) from None
+        self._initialized = True
+        return skipped
+
+    @property
+    def handles(self):
+        """``(get, set, step, component, vr_out, vr_in)`` for the stepping loop.
+
+        ``get(c, vr, n, address)`` and ``set(...)`` take integer addresses of
+        the value references and values; ``step(c, t, h, 1)``; each returns the
+        FMI status.
+        """
+        comp = self._fmu.component
+        return (self._get, self._set, self._step, comp,
+                ctypes.addressof(self._vr_out), ctypes.addressof(self._vr_in))
+
+    def close(self) -> None:
+        """Terminate and free the instance, and remove the extracted files."""
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            try:
+                if self._initialized:
+                    fmu.terminate()
+            except Exception:
+                pass
+            try:
+                fmu.freeInstance()
+            except Exception:
+                pass
+            try:
+                fmu.dll and getattr(fmu, "freeLibrary", lambda: None)()
+            except Exception:
+                pass
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __del__(self):  # pragma: no cover - safety net
+        try:
+            self.close()
+        except Exception:
+            pass
