@@ -1,0 +1,739 @@
+"""Certificate of the switched closed loop: Lemma 1, Definition 2, Theorem 1.
+
+For ``K2 > K1`` the slowest-converging switching of the unperturbed error
+dynamics (9) is the conewise linear *worst-case system* (10) of Lemma 1,
+
+.. math:: \\dot z = A_i z, \\; z \\in S_i, \\quad
+          S_1 = \\{z_2(\\Delta K z_1 + \\Delta B z_2) \\le 0\\}, \\;
+          S_2 = \\{z_2(\\Delta K z_1 + \\Delta B z_2) > 0\\},
+
+with ``ΔK = K1 - K2 < 0``, ``ΔB = B1 - B2``. Its switching lines are the
+``z1`` axis ``z2 = 0`` and the line ``ℓ: ΔK z1 + ΔB z2 = 0`` on which
+``A1 z = A2 z`` (the vector field is continuous there). Each of ``S1, S2``
+is a double cone (two opposite sectors); solutions turn clockwise.
+
+Theorem 1 certifies GUAS of (10), hence (Lemma 2, Theorem 2) ISS of the
+closed loop (7) for every trajectory satisfying Assumption 1, when
+
+* i.a: ``A1`` has a visible eigenvector in ``S1`` (11), or
+* i.b.1 / i.b.2: ``A2`` has one in ``S2``, or
+* ii: there is none and ``Λ = Λ1 Λ2 < 1`` with ``Λ_i`` from (12), (13) or
+  (14) by eigenvalue case.
+
+``Λ_i`` is the factor by which ``|z|`` (Euclidean) grows while the solution
+crosses one sector of ``S_i``: from ``z2 = 0`` to ``ℓ`` in ``S2``, from ``ℓ``
+to ``z2 = 0`` in ``S1``. ``Λ`` is therefore the growth over one visit of each
+cone, i.e. over half a revolution (the map from the positive to the negative
+``z1`` axis is ``z -> -Λ z``); over a full turn ``|z|`` grows by ``Λ**2``.
+:func:`numerical_lambda` measures exactly this with exact per-cone flows
+(matrix exponential) and crossing times from :func:`scipy.optimize.brentq`.
+
+Deviations from the printed formulas (each verified against the numerical
+return map, see ``tests/test_stability.py`` and ``docs/analysis.md``):
+
+* (11) lacks the condition ``ΔB < 0``: for ``ΔB >= 0`` no eigenvector of
+  ``A1`` (all of the form ``(1, λ)``, ``λ < 0``) lies in ``S1``, yet the printed
+  inequality holds trivially (its left side is negative).
+* (13) prints the factor ``|B_i L / (2ΔK - B_i ΔB)|`` without the exponent
+  ``(-1)^i`` that (12) and (14) carry; the return map needs it (for i = 1 the
+  factor is inverted).
+* (14) writes ``K L``; it is ``K_i L``.
+* (12) as printed (exponent ``(-1)^i`` on the bracket, ``(-1)^i`` inside the
+  arctangent) is right; ``arctan(a/Q)`` is evaluated as ``arctan2(a, Q)``,
+  equal modulo π and defined for ``Q = 0``.
+
+The public entry point is :func:`analyze`; :func:`theorem1` is its fast core
+on four numbers (no python-control), used by the design search and the maps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.optimize import brentq
+
+from .errors import AnalysisError, ParameterError
+from .modes import (Mode, ModeGains, ReducedModelCheck, eigen_case, mode_gains, modes,
+                    reduced_model_check)
+from .params import Scenario, load_scenario
+
+__all__ = [
+    "WorstCaseSystem",
+    "worst_case_system",
+    "Eigenvector",
+    "visible_eigenvectors",
+    "lambda_i",
+    "Theorem1",
+    "theorem1",
+    "NumericalReturnMap",
+    "numerical_lambda",
+    "StabilityResult",
+    "analyze",
+]
+
+CONDITIONS = ("i.a", "i.b.1", "i.b.2", "ii", "none")
+
+
+# --------------------------------------------------------------------------
+# Lemma 1: the worst-case system
+# --------------------------------------------------------------------------
+
+def _check_gains(K1, B1, K2, B2):
+    out = []
+    for name, v in (("K1", K1), ("B1", B1), ("K2", K2), ("B2", B2)):
+        try:
+            f = float(v)
+        except (TypeError, ValueError):
+            raise ParameterError(name, v, "a finite number > 0") from None
+        if not (math.isfinite(f) and f > 0):
+            raise ParameterError(name, v, "a finite number > 0")
+        out.append(f)
+    K1, B1, K2, B2 = out
+    if not K2 > K1:
+        raise AnalysisError(
+            f"Lemma 1 and Theorem 1 need K2 > K1 (a wall stiffer than the motion "
+            f"controller), found K1 = {K1:g}, K2 = {K2:g}; for K2 <= K1 the "
+            f"worst-case switching is a different system, so no certificate is given")
+    return K1, B1, K2, B2
+
+
+@dataclass(frozen=True, slots=True)
+class WorstCaseSystem:
+    """The conewise linear system (10) of Lemma 1 (requires ``K2 > K1``).
+
+    Attributes
+    ----------
+    K1, B1, K2, B2 : float
+        Mode gains of (7).
+    """
+
+    K1: float
+    B1: float
+    K2: float
+    B2: float
+
+    @property
+    def dK(self) -> float:
+        """``ΔK = K1 - K2 < 0``."""
+        return self.K1 - self.K2
+
+    @property
+    def dB(self) -> float:
+        """``ΔB = B1 - B2``."""
+        return self.B1 - self.B2
+
+    @property
+    def L(self) -> float:
+        """``L = sqrt(ΔK² + ΔB²)`` of (12)."""
+        return math.hypot(self.dK, self.dB)
+
+    def A(self, i: int) -> np.ndarray:
+        """``A_i`` of (7)."""
+        K, B = (self.K1, self.B1) if i == 1 else (self.K2, self.B2)
+        return np.array([[0.0, 1.0], [-K, -B]])
+
+    def gains(self, i: int) -> tuple[float, float]:
+        """``(K_i, B_i)``."""
+        return (self.K1, self.B1) if i == 1 else (self.K2, self.B2)
+
+    @property
+    def line_normal(self) -> np.ndarray:
+        """Normal ``(ΔK, ΔB)`` of the switching line ``ℓ``."""
+        return np.array([self.dK, self.dB])
+
+    @property
+    def line_entry(self) -> np.ndarray:
+        """Unit vector on ``ℓ`` where a solution leaving the positive ``z1``
+        axis (in ``S2``) enters ``S1``: ``(-ΔB, ΔK)/L`` (``z2 < 0``)."""
+        return np.array([-self.dB, self.dK]) / self.L
+
+    def switching_function(self, z) -> np.ndarray:
+        """``s(z) = z2 (ΔK z1 + ΔB z2)``; ``S1: s <= 0``, ``S2: s > 0`` (Lemma 1)."""
+        z = np.asarray(z, dtype=float)
+        return z[..., 1] * (self.dK * z[..., 0] + self.dB * z[..., 1])
+
+    def cone(self, z) -> np.ndarray:
+        """Index (1 or 2) of the cone of Lemma 1 containing ``z``."""
+        return np.where(self.switching_function(z) <= 0.0, 1, 2)
+
+    def vector_field(self, z) -> np.ndarray:
+        """Right-hand side of (10) at a single point ``z``."""
+        z = np.asarray(z, dtype=float)
+        return self.A(int(self.cone(z))) @ z
+
+
+def worst_case_system(K1: float, B1: float, K2: float, B2: float) -> WorstCaseSystem:
+    """Lemma 1's worst-case system for the given gains.
+
+    Parameters
+    ----------
+    K1, B1, K2, B2 : float
+        Mode gains of (7), all > 0.
+
+    Returns
+    -------
+    WorstCaseSystem
+
+    Raises
+    ------
+    ParameterError
+        If a gain is not a positive finite number.
+    AnalysisError
+        If ``K2 <= K1``: Lemma 1 does not apply.
+    """
+    return WorstCaseSystem(*_check_gains(K1, B1, K2, B2))
+
+
+# --------------------------------------------------------------------------
+# Definition 2: visible eigenvectors
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True, slots=True)
+class Eigenvector:
+    """A real eigenvector of ``A_i`` and whether it is visible in ``S_i``.
+
+    Attributes
+    ----------
+    mode : int
+        ``i``.
+    eigenvalue : float
+        ``λ < 0``.
+    vector : ndarray
+        ``(1, λ)/|(1, λ)|``.
+    visible : bool
+        True if the line through it meets the closure of ``S_i`` (Definition 2;
+        ``S_i`` is symmetric under ``z -> -z``).
+    """
+
+    mode: int
+    eigenvalue: float
+    vector: np.ndarray
+    visible: bool
+
+
+def _visible(wc: WorstCaseSystem, i: int, lam: float) -> bool:
+    # v = (1, λ): s(v) = λ (ΔK + ΔB λ); closure of S1: s <= 0, closure of S2: s >= 0 (Lemma 1)
+    s = lam * (wc.dK + wc.dB * lam)
+    return s <= 0.0 if i == 1 else s >= 0.0
+
+
+def _real_eigenvalues(K: float, B: float) -> list[float]:
+    case = eigen_case(K, B)
+    if case == "complex":
+        return []
+    if case == "repeated":
+        return [-B / 2.0]
+    root = math.sqrt(B * B - 4.0 * K)
+    return [(-B - root) / 2.0, (-B + root) / 2.0]  # λ_a, λ_b of (14)
+
+
+def visible_eigenvectors(wc: WorstCaseSystem) -> list[Eigenvector]:
+    """All real eigenvectors of ``A1, A2`` with their visibility (Definition 2).
+
+    Parameters
+    ----------
+    wc : WorstCaseSystem
+
+    Returns
+    -------
+    list of Eigenvector
+        Empty when both modes have complex eigenvalues.
+    """
+    out = []
+    for i in (1, 2):
+        for lam in _real_eigenvalues(*wc.gains(i)):
+            v = np.array([1.0, lam]) / math.hypot(1.0, lam)
+            out.append(Eigenvector(i, lam, v, _visible(wc, i, lam)))
+    return out
+
+
+def _visible_by_theorem(wc: WorstCaseSystem) -> dict[str, bool]:
+    """Conditions i.a (11), i.b.1, i.b.2 as closed-form inequalities.
+
+    Used as a cross-check of the geometric test; (11) carries the ``ΔB < 0``
+    the printed version lacks (module docstring). Boundaries are closed, as
+    the closure in Definition 2 asks.
+    """
+    K1, B1, K2, B2, dK, dB = wc.K1, wc.B1, wc.K2, wc.B2, wc.dK, wc.dB
+    ia = ib1 = ib2 = False
+    if eigen_case(K1, B1) != "complex":
+        r1 = math.sqrt(max(B1 * B1 - 4 * K1, 0.0))
+        # (11), with ΔB < 0 added; 2K1/(B1 - r1) = (B1 + r1)/2 = |λ_a|
+        ia = dB < 0 and dK / dB <= (B1 + r1) / 2.0
+    if eigen_case(K2, B2) != "complex":
+        r2 = math.sqrt(max(B2 * B2 - 4 * K2, 0.0))
+        ib1 = dB < 0 and dK / dB >= 2.0 * K2 / (B2 + r2)  # i.b.1
+        ib2 = dB >= 0  # i.b.2
+    return {"i.a": ia, "i.b.1": ib1, "i.b.2": ib2}
+
+
+# --------------------------------------------------------------------------
+# Theorem 1 ii: Λ_i in closed form
+# --------------------------------------------------------------------------
+
+def lambda_i(i: int, K: float, B: float, dK: float, dB: float) -> float | None:
+    """Growth factor ``Λ_i`` of ``|z|`` across one sector of ``S_i``.
+
+    Parameters
+    ----------
+    i : {1, 2}
+        Mode / cone index.
+    K, B : float
+        ``K_i, B_i`` > 0.
+    dK, dB : float
+        ``ΔK = K1 - K2 < 0`` and ``ΔB = B1 - B2``.
+
+    Returns
+    -------
+    float or None
+        ``Λ_i`` from (12) (complex), (13) (repeated) or (14) (real
+        eigenvalues); ``None`` when the solution never leaves the sector
+        (a visible eigenvector of ``A_i`` in ``S_i``).
+
+    Raises
+    ------
+    ValueError
+        If ``i`` is not 1 or 2.
+
+    Notes
+    -----
+    ``s = (-1)^i``. With ``L = sqrt(ΔK² + ΔB²)`` and ``Q = B ΔK - 2 K ΔB``:
+
+    .. math::
+        \\Lambda_i = \\left(\\frac{2 K L}{\\sqrt{4\\omega^2\\Delta K^2 + Q^2}}\\right)^{s}
+                     e^{-\\frac{B}{2\\omega}\\varphi}                    \\quad (12)
+
+        \\Lambda_i = \\left|\\frac{B L}{2\\Delta K - B\\Delta B}\\right|^{s}
+                     e^{s\\frac{2\\Delta K}{2\\Delta K - B\\Delta B}}    \\quad (13)
+
+        \\Lambda_i = \\left|\\frac{\\Delta K\\lambda_b + K\\Delta B}{K L}\\right|^{\\phi_1}
+                     \\left|\\frac{\\Delta K\\lambda_a + K\\Delta B}{K L}\\right|^{\\phi_2}
+                                                                        \\quad (14)
+
+    The bracket of (12) is the printed ``(K/ω)((ΔK)²/L² + Q²/(4ω²L²))^{-1/2}``
+    rewritten without the division by ``ω`` (same value, no cancellation near
+    a repeated root). In (13) the exponent ``s`` on the first factor is our
+    correction (module docstring).
+    """
+    if i not in (1, 2):
+        raise ValueError(f"`i` must be 1 or 2, found {i!r}")
+    s = -1.0 if i == 1 else 1.0  # (-1)^i
+    L = math.hypot(dK, dB)
+    case = eigen_case(K, B)
+    if case == "complex":
+        w = 0.5 * math.sqrt(4.0 * K - B * B)  # ω_i of (12)
+        Q = B * dK - 2.0 * K * dB  # Q of (12)
+        # (12): φ_i = mod(-arctan((-1)^i 2 ω ΔK / Q), π); arctan2 differs by π at most
+        phi = math.fmod(-math.atan2(s * 2.0 * w * dK, Q), math.pi)
+        if phi < 0:
+            phi += math.pi
+        if phi == 0.0:  # pragma: no cover - only for ΔK = 0, excluded by K2 > K1
+            phi = math.pi
+        amp = 2.0 * K * L / math.hypot(2.0 * w * dK, Q)  # (12) bracket
+        return amp ** s * math.exp(-B / (2.0 * w) * phi)  # (12)
+    if case == "repeated":
+        D = 2.0 * dK - B * dB  # (13) denominator
+        # exit time 4|ΔK|/(B|D|): forward t = -4ΔK/(B D) (i = 2), backward τ = 4ΔK/(B D)
+        # (i = 1); the sector is left iff that time is positive, i.e. s D > 0
+        if not s * D > 0:
+            return None
+        return abs(B * L / D) ** s * math.exp(s * 2.0 * dK / D)  # (13), exponent s on the factor
+    root = math.sqrt(B * B - 4.0 * K)
+    la, lb = (-B - root) / 2.0, (-B + root) / 2.0  # λ_a, λ_b of (14)
+    Pa = dK * la + K * dB  # ΔK λ_a + K_i ΔB
+    Pb = dK * lb + K * dB  # ΔK λ_b + K_i ΔB
+    rho = Pa / Pb
+    # exit time t = ln(ρ)/(λ_a - λ_b) forward (i = 2) or τ = ln(ρ)/(λ_b - λ_a) backward (i = 1)
+    if not (rho > 0 and ((rho < 1) if i == 2 else (rho > 1))):
+        return None
+    phi1 = s * la / (lb - la)  # φ_1 of (14)
+    phi2 = s * lb / (la - lb)  # φ_2 of (14)
+    KL = K * L  # printed "K L"; it is K_i L
+    return math.exp(phi1 * math.log(abs(Pb / KL)) + phi2 * math.log(abs(Pa / KL)))  # (14)
+
+
+@dataclass(frozen=True)
+class Theorem1:
+    """Outcome of Theorem 1 on four gains.
+
+    Attributes
+    ----------
+    guas : bool
+        Certified: the origin of (10) is GUAS, so (7) is ISS (Theorem 2).
+    condition : str
+        First condition that holds, in the order ``"i.a", "i.b.1", "i.b.2",
+        "ii"``; ``"none"`` if none holds.
+    conditions : dict
+        Every condition with its truth value.
+    Lambda_1, Lambda_2, Lambda : float or None
+        ``Λ_i`` (None where the sector is never left) and ``Λ = Λ1 Λ2``.
+    eigenvectors : list of Eigenvector
+        Real eigenvectors with visibility.
+    system : WorstCaseSystem
+    """
+
+    guas: bool
+    condition: str
+    conditions: dict
+    Lambda_1: float | None
+    Lambda_2: float | None
+    Lambda: float | None
+    eigenvectors: list
+    system: WorstCaseSystem
+
+    @property
+    def visible(self) -> bool:
+        """True if some eigenvector is visible (condition i)."""
+        return any(e.visible for e in self.eigenvectors)
+
+
+def theorem1(K1: float, B1: float, K2: float, B2: float) -> Theorem1:
+    """Theorem 1 on the mode gains of (7).
+
+    Parameters
+    ----------
+    K1, B1, K2, B2 : float
+        Mode gains, all > 0, ``K2 > K1``.
+
+    Returns
+    -------
+    Theorem1
+
+    Raises
+    ------
+    ParameterError
+        If a gain is not a positive finite number.
+    AnalysisError
+        If ``K2 <= K1`` (Lemma 1 does not apply).
+    """
+    wc = worst_case_system(K1, B1, K2, B2)
+    eig = visible_eigenvectors(wc)
+    vis1 = any(e.visible for e in eig if e.mode == 1)
+    vis2 = any(e.visible for e in eig if e.mode == 2)
+    conds = {
+        "i.a": vis1,  # (11)
+        "i.b.1": vis2 and wc.dB < 0,  # i.b.1
+        "i.b.2": vis2 and wc.dB >= 0,  # i.b.2
+    }
+    L1 = None if vis1 else lambda_i(1, wc.K1, wc.B1, wc.dK, wc.dB)
+    L2 = None if vis2 else lambda_i(2, wc.K2, wc.B2, wc.dK, wc.dB)
+    Lam = L1 * L2 if (L1 is not None and L2 is not None) else None  # Theorem 1 ii
+    conds["ii"] = (not vis1 and not vis2) and Lam is not None and Lam < 1.0
+    condition = next((c for c in CONDITIONS[:-1] if conds[c]), "none")
+    return Theorem1(condition != "none", condition, conds, L1, L2, Lam, eig, wc)
+
+
+# --------------------------------------------------------------------------
+# Numerical return map
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class NumericalReturnMap:
+    """``Λ_i`` measured on solutions of (10).
+
+    Attributes
+    ----------
+    Lambda_1, Lambda_2, Lambda : float or None
+        Growth of ``|z|`` across a sector of ``S1`` (from ``ℓ`` to
+        ``z2 = 0``), of ``S2`` (from ``z2 = 0`` to ``ℓ``), and their product;
+        None when the solution stays in the sector (up to the search horizon).
+    t_1, t_2 : float or None
+        Time spent in the sector.
+    half_turn_error : float or None
+        ``|z_end + Λ z_0| / Λ`` for the chained half revolution: 0 up to
+        rounding when the solution arrives on the negative ``z1`` axis.
+    """
+
+    Lambda_1: float | None
+    Lambda_2: float | None
+    Lambda: float | None
+    t_1: float | None
+    t_2: float | None
+    half_turn_error: float | None
+
+
+def _flow_shifted(A: np.ndarray, sigma: float, z0: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """``e^{(A + σI) t} z0`` for a vector of times (stacked expm)."""
+    As = A + sigma * np.eye(2)
+    M = expm(t[:, None, None] * As[None, :, :])
+    return M @ z0
+
+
+def _first_crossing(A: np.ndarray, z0: np.ndarray, normal: np.ndarray) -> tuple[float, np.ndarray] | None:
+    """First ``t > 0`` with ``normal · e^{At} z0 = 0``, and ``log|z(t)|``-safe point.
+
+    The flow is exact (matrix exponential). The search brackets the root on
+    a geometric time grid fine enough that two roots (at least half a turn
+    apart for complex modes; at most one root otherwise) cannot share a cell,
+    then refines with brentq. ``e^{At} = e^{-σt} e^{(A+σI)t}`` with
+    ``σ = B/2`` keeps the numbers representable: the sign of the line
+    function does not depend on the factor ``e^{-σt}``.
+    """
+    K, B = -A[1, 0], -A[1, 1]
+    sigma = B / 2.0
+    disc = B * B - 4.0 * K
+    fast = math.sqrt(K) if disc < 0 else (B + math.sqrt(max(disc, 0.0))) / 2.0
+    if disc < 0:
+        t_max = math.pi / (0.5 * math.sqrt(-disc))  # the line is met within half a period
+    else:
+        spread = math.sqrt(max(disc, 0.0))  # λ_b - λ_a
+        # e^{(A+σI)t} grows like e^{spread t/2}: keep that below e^400; the root, if any,
+        # lies below ln(1e300)/spread. Repeated root: polynomial growth only.
+        t_max = 800.0 / spread if spread > 0 else 1e4 / sigma
+    t_min = 1e-7 / fast
+    n = int(math.ceil(math.log(t_max / t_min) / math.log(1.01))) + 1
+    t = np.concatenate([[0.0], np.geomspace(t_min, t_max, n)])
+    h = _flow_shifted(A, sigma, z0, t) @ normal
+    sign0 = np.sign(h[0])
+    changed = np.nonzero(np.sign(h[1:]) != sign0)[0]
+    if changed.size == 0:
+        return None
+    k = changed[0] + 1
+    f = lambda tt: float(_flow_shifted(A, sigma, z0, np.array([tt]))[0] @ normal)  # noqa: E731
+    tc = brentq(f, t[k - 1], t[k], xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
+    zs = _flow_shifted(A, sigma, z0, np.array([tc]))[0]
+    return tc, zs * math.exp(-sigma * tc)
+
+
+def numerical_lambda(K1: float, B1: float, K2: float, B2: float) -> NumericalReturnMap:
+    """Measure ``Λ_1, Λ_2`` on solutions of the worst-case system (10).
+
+    Starting at ``z = (1, 0)`` the solution enters ``S2``; mode 2 is
+    followed exactly (``expm``) until it meets ``ℓ`` (brentq on
+    ``ΔK z1 + ΔB z2``), giving ``Λ_2 = |z|``. From there (or, if ``S2``
+    traps the solution, from the unit entry point of ``ℓ``) mode 1 is followed
+    until ``z2 = 0``, giving ``Λ_1``.
+
+    Parameters
+    ----------
+    K1, B1, K2, B2 : float
+        Mode gains, all > 0, ``K2 > K1``.
+
+    Returns
+    -------
+    NumericalReturnMap
+
+    Raises
+    ------
+    ParameterError, AnalysisError
+        As :func:`worst_case_system`.
+    """
+    wc = worst_case_system(K1, B1, K2, B2)
+    z0 = np.array([1.0, 0.0])
+    cross2 = _first_crossing(wc.A(2), z0, wc.line_normal)
+    if cross2 is None:
+        t2 = L2 = None
+        start1 = wc.line_entry
+    else:
+        t2, za = cross2
+        L2 = float(np.linalg.norm(za))
+        start1 = za / L2
+    cross1 = _first_crossing(wc.A(1), start1, np.array([0.0, 1.0]))
+    if cross1 is None:
+        t1 = L1 = None
+    else:
+        t1, zb = cross1
+        L1 = float(np.linalg.norm(zb))
+    Lam = L1 * L2 if (L1 is not None and L2 is not None) else None
+    err = None
+    if Lam is not None:
+        z_end = zb * L2
+        err = float(np.linalg.norm(z_end + Lam * z0) / Lam)
+    return NumericalReturnMap(L1, L2, Lam, t1, t2, err)
+
+
+# --------------------------------------------------------------------------
+# The result object and analyze()
+# --------------------------------------------------------------------------
+
+def _num(v):
+    v = complex(v)
+    return float(v.real) if v.imag == 0 else [float(v.real), float(v.imag)]
+
+
+@dataclass(frozen=True)
+class StabilityResult:
+    """Everything :func:`analyze` finds about a design.
+
+    Attributes
+    ----------
+    scenario : str
+        Scenario name.
+    guas : bool
+        Certified by Theorem 1 (GUAS of (10), hence ISS of (7)).
+    condition : str
+        ``"i.a"``, ``"i.b.1"``, ``"i.b.2"``, ``"ii"`` or ``"none"``.
+    conditions : dict
+        Each condition of Theorem 1 with its truth value.
+    K1, B1, K2, B2 : float
+        Mode gains, (8a)-(8b) or (20).
+    Lambda, Lambda_1, Lambda_2 : float or None
+        Closed forms (12)-(14); None where not defined (visible eigenvector).
+    numerical : NumericalReturnMap or None
+        The same measured on solutions of (10).
+    modes : tuple of Mode
+        Free motion and contact.
+    eigenvectors : list of Eigenvector
+        Real eigenvectors and their visibility.
+    compliant : bool
+        True with a wrist (reduced wall (18)).
+    k_wall, b_wall : float
+        Wall in ``K2, B2``: ``k_e, b_e`` or ``k̄_e, b̄_e``.
+    reduced_check : tuple of ReducedModelCheck or None
+        For a wrist: slow eigenvalues of (15) vs the reduced model.
+    explanation : str
+        One paragraph saying why.
+    """
+
+    scenario: str
+    guas: bool
+    condition: str
+    conditions: dict
+    K1: float
+    B1: float
+    K2: float
+    B2: float
+    Lambda: float | None
+    Lambda_1: float | None
+    Lambda_2: float | None
+    numerical: NumericalReturnMap | None
+    modes: tuple = field(repr=False)
+    eigenvectors: list = field(repr=False)
+    compliant: bool = False
+    k_wall: float = float("nan")
+    b_wall: float = float("nan")
+    reduced_check: tuple | None = field(default=None, repr=False)
+    explanation: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (``None`` -> ``null``, complex as ``[re, im]``)."""
+        mode_list = []
+        for m in self.modes:
+            d = m.to_dict()
+            vis = []
+            for lam in (m.poles[:1] if m.case == "repeated" else m.poles):
+                match = [e for e in self.eigenvectors if e.mode == m.index
+                         and np.isclose(e.eigenvalue, complex(lam).real, rtol=1e-12, atol=0)]
+                vis.append(bool(match and match[0].visible))
+            d["visible"] = vis
+            mode_list.append(d)
+        num = None
+        if self.numerical is not None:
+            n = self.numerical
+            num = {"Lambda": n.Lambda, "Lambda_1": n.Lambda_1, "Lambda_2": n.Lambda_2,
+                   "t_1": n.t_1, "t_2": n.t_2, "half_turn_error": n.half_turn_error}
+        return {
+            "scenario": self.scenario, "guas": self.guas, "condition": self.condition,
+            "conditions": dict(self.conditions),
+            "K1": self.K1, "B1": self.B1, "K2": self.K2, "B2": self.B2,
+            "Lambda": self.Lambda, "Lambda_1": self.Lambda_1, "Lambda_2": self.Lambda_2,
+            "numerical": num, "compliant": self.compliant,
+            "k_wall": self.k_wall, "b_wall": self.b_wall,
+            "modes": mode_list,
+            "reduced_check": None if self.reduced_check is None
+            else [r.to_dict() for r in self.reduced_check],
+            "explanation": self.explanation,
+        }
+
+    def report(self) -> str:
+        """A readable multi-line report."""
+        f = lambda v: "undefined" if v is None else f"{v:.6g}"  # noqa: E731
+        lines = [f"scenario {self.scenario}: "
+                 + ("CERTIFIED (GUAS of the worst-case system, ISS of the closed loop)"
+                    if self.guas else "NOT certified by Theorem 1"),
+                 f"  condition: {self.condition}"]
+        wall = "reduced wall (18)" if self.compliant else "wall (2)"
+        lines.append(f"  {wall}: k = {self.k_wall:.6g} N/m, b = {self.b_wall:.6g} N s/m")
+        lines.append(f"  K1 = {self.K1:.6g} 1/s^2, B1 = {self.B1:.6g} 1/s   (8a)")
+        lines.append(f"  K2 = {self.K2:.6g} 1/s^2, B2 = {self.B2:.6g} 1/s   "
+                     + ("(20)" if self.compliant else "(8b)"))
+        for m in self.modes:
+            poles = ", ".join(f"{complex(p):.6g}" for p in m.poles)
+            lines.append(f"  mode {m.index} ({m.name}): {m.case} poles {poles}; "
+                         f"wn = {m.wn[0]:.6g} rad/s, zeta = {m.zeta[0]:.4g}")
+            for e in self.eigenvectors:
+                if e.mode == m.index:
+                    lines.append(f"    eigenvector ({e.vector[0]:.4g}, {e.vector[1]:.4g}) "
+                                 f"lambda = {e.eigenvalue:.6g}: "
+                                 + ("visible" if e.visible else "not visible"))
+        lines.append(f"  Lambda_1 = {f(self.Lambda_1)}, Lambda_2 = {f(self.Lambda_2)}, "
+                     f"Lambda = {f(self.Lambda)}   (Theorem 1 ii)")
+        if self.numerical is not None:
+            n = self.numerical
+            lines.append(f"  numerical return map: Lambda_1 = {f(n.Lambda_1)}, "
+                         f"Lambda_2 = {f(n.Lambda_2)}, Lambda = {f(n.Lambda)}")
+        if self.reduced_check is not None:
+            for r in self.reduced_check:
+                lines.append(f"  reduced model (17)-(18) vs full (15), {r.mode}: slow "
+                             f"eigenvalues within {100 * r.rel_error:.3g} %")
+        lines.append("  " + self.explanation)
+        return "\n".join(lines)
+
+
+def _explain(t: Theorem1) -> str:
+    c = t.condition
+    if c == "i.a":
+        return ("A1 (free motion) has a real eigenvector inside S1 with a stable eigenvalue: "
+                "worst-case solutions settle along it without switching (no bouncing).")
+    if c in ("i.b.1", "i.b.2"):
+        return ("A2 (contact) has a real eigenvector inside S2 with a stable eigenvalue: "
+                "worst-case solutions settle in contact without switching (no bouncing).")
+    if c == "ii":
+        return (f"No visible eigenvector; the worst-case solution keeps switching but |z| "
+                f"shrinks by Lambda = {t.Lambda:.4g} < 1 per half revolution (one visit of "
+                f"each cone), so bouncing decays.")
+    return (f"No visible eigenvector and Lambda = {t.Lambda:.4g} >= 1: the worst-case switching "
+            f"grows |z| by that factor per half revolution; more damping in contact (b_f, or "
+            f"a wrist with larger b_t) lowers Lambda.")
+
+
+def analyze(scenario_or_name: Scenario | str, overrides: Mapping[str, Any] | None = None,
+            *, check: bool = True) -> StabilityResult:
+    """Certify a design with Theorem 1.
+
+    Parameters
+    ----------
+    scenario_or_name : Scenario or str
+        A scenario, a shipped scenario name (``"paper-fig2"``) or a TOML path.
+    overrides : mapping, optional
+        Flat parameter overrides (``{"b_f": 9000}``).
+    check : bool
+        Also measure ``Λ_i`` numerically (:func:`numerical_lambda`).
+
+    Returns
+    -------
+    StabilityResult
+
+    Raises
+    ------
+    ParameterError
+        Unknown parameter or value out of range.
+    ScenarioError
+        Unknown scenario or unreadable file.
+    AnalysisError
+        If ``K2 <= K1``.
+
+    Examples
+    --------
+    >>> from fmu_switch.stability import analyze
+    >>> r = analyze("paper-fig3")
+    >>> r.guas, r.condition
+    (True, 'ii')
+    """
+    scenario = load_scenario(scenario_or_name, overrides)
+    g: ModeGains = mode_gains(scenario)
+    t = theorem1(*g.as_tuple())
+    num = numerical_lambda(*g.as_tuple()) if check else None
+    ms = modes(g)
+    red: tuple[ReducedModelCheck, ReducedModelCheck] | None = (
+        reduced_model_check(scenario) if scenario.wrist is not None else None)
+    return StabilityResult(
+        scenario=scenario.name, guas=t.guas, condition=t.condition, conditions=t.conditions,
+        K1=g.K1, B1=g.B1, K2=g.K2, B2=g.B2,
+        Lambda=t.Lambda, Lambda_1=t.Lambda_1, Lambda_2=t.Lambda_2,
+        numerical=num, modes=ms, eigenvectors=t.eigenvectors, compliant=g.compliant,
+        k_wall=g.k_wall, b_wall=g.b_wall, reduced_check=red, explanation=_explain(t))
