@@ -72,7 +72,7 @@ def _start_values(scenario: Scenario) -> dict[str, float]:
 
 
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
-        switch_on: str = "x") -> pd.DataFrame:
+        switch_on: str = "x", start_values: Mapping[str, float] | None = None) -> pd.DataFrame:
     """Co-simulate ``scenario`` on an open plant; the FMU is (re)initialised first.
 
     Parameters
@@ -85,6 +85,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         What the controller sees; default ideal (the paper).
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
+    start_values : mapping, optional
+        Further FMU variables to set before initialisation, by the FMU's name
+        (e.g. parameters of a user's FMU that the scenario does not know).
 
     Returns
     -------
@@ -98,7 +101,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
     t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
     x_d, dx_d, ddx_d, F_d = traj(t)
-    skipped = plant.start(scenario.t0, _start_values(scenario), scenario.t_end)
+    skipped = plant.start(scenario.t0, {**_start_values(scenario), **dict(start_values or {})},
+                          scenario.t_end)
 
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs, written by the FMU
@@ -180,7 +184,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
 def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,
              t_end: float | None = None, overrides: Mapping[str, Any] | None = None,
              mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
-             switch_on: str = "x") -> pd.DataFrame:
+             switch_on: str = "x", start_values: Mapping[str, float] | None = None) -> pd.DataFrame:
     """Co-simulate a scenario against a plant FMU at the controller's fixed rate.
 
     Parameters
@@ -202,6 +206,8 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
         Quantisation, noise, delay; default ideal.
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
+    start_values : mapping, optional
+        Further FMU variables to set before initialisation.
 
     Returns
     -------
@@ -231,4 +237,4 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     step_count(sc.t0, sc.t_end, sc.rate)                # fail before opening the FMU
     path = fmu if fmu is not None else reference_fmu("CompliantContact" if sc.compliant else "RigidContact")
     with PlantFMU(path, mapping) as plant:
-        return run(sc, plant, measurement=measurement, switch_on=switch_on)
+        return run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values)

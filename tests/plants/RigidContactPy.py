@@ -7,6 +7,7 @@ suite swaps it in for the reference FMU and compares results.
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
+from pythonfmu.enums import Fmi2Status
 from scipy.integrate import solve_ivp
 
 
@@ -20,11 +21,12 @@ class RigidContactPy(Fmi2Slave):
         self.F_c = 0.0
         self.M, self.b, self.k_e, self.b_e = 1.0, 0.0, 1e6, 10.0
         self.x0, self.v0 = -0.01, 0.0
+        self.fail_at = 1e300   # fault injection for the tests: do_step fails from this time on
         self.x, self.v, self.F_e = self.x0, self.v0, 0.0
         self.register_variable(Real("F_c", causality=Fmi2Causality.input))
         for name in ("x", "v", "F_e"):
             self.register_variable(Real(name, causality=Fmi2Causality.output))
-        for name in ("M", "b", "k_e", "b_e", "x0", "v0"):
+        for name in ("M", "b", "k_e", "b_e", "x0", "v0", "fail_at"):
             self.register_variable(Real(name, causality=Fmi2Causality.parameter,
                                         variability=Fmi2Variability.tunable))
 
@@ -37,6 +39,9 @@ class RigidContactPy(Fmi2Slave):
         self.F_e = self.k_e * self.x + self.b_e * self.v if self.x > 0.0 else 0.0
 
     def do_step(self, current_time, step_size):
+        if current_time >= self.fail_at:
+            self.log(f"injected fault at t = {current_time}", status=Fmi2Status.error)
+            return False
         t, t_end, y = current_time, current_time + step_size, np.array([self.x, self.v])
 
         def rhs(_, s, contact):

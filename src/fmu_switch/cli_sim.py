@@ -1,0 +1,82 @@
+"""``fmu-switch simulate``: co-simulate a scenario against a plant FMU."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .cli import add_set_option, overrides_from
+from .errors import ParameterError
+
+__all__ = ["register", "parse_mapping"]
+
+
+def parse_mapping(items: list[str]) -> dict[str, str]:
+    """Parse ``--map ours=theirs`` items.
+
+    Raises
+    ------
+    ParameterError
+        For an item without ``=`` or an unknown variable name of ours.
+    """
+    from .plant import INPUT, REQUIRED_OUTPUTS, WRIST_OUTPUTS
+    from .params import PARAMETER_NAMES
+    known = {INPUT, *REQUIRED_OUTPUTS, *WRIST_OUTPUTS, *PARAMETER_NAMES}
+    out = {}
+    for item in items:
+        ours, sep, theirs = item.partition("=")
+        if not sep or not ours.strip() or not theirs.strip():
+            raise ParameterError("--map", item, "the form name=FMU.variable, e.g. x=body.s")
+        if ours.strip() not in known:
+            raise ParameterError("--map", item, "a variable of ours on the left: " + ", ".join(sorted(known)))
+        out[ours.strip()] = theirs.strip()
+    return out
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from .cosim import simulate
+    from .measurement import MeasurementModel
+    from .results import save_result
+    meas = MeasurementModel(encoder_resolution=args.encoder_resolution, force_noise=args.force_noise,
+                            delay=args.delay, seed=args.seed)
+    df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
+                  overrides=overrides_from(args), mapping=parse_mapping(args.map),
+                  measurement=meas, switch_on=args.switch_on)
+    path = save_result(df, args.out)
+    a = df.attrs
+    contact = df["mode"] == "contact"
+    print(f"{a['scenario']}: {len(df)} samples at {a['rate']:g} Hz on {a['model_name']} "
+          f"(FMI {a['fmi_version']}), status {a['status']}")
+    print(f"  peak F_e {df['F_e'].max():.4g} N, contact in {contact.mean() * 100:.1f} % of samples")
+    print(f"  wrote {path} and {path.with_suffix('.json')}")
+    if args.plot:
+        from .plots import plot_run
+        plot_run(df, args.plot)
+        print(f"  wrote {args.plot}")
+    if a["status"] != "ok":
+        print(f"fmu-switch simulate: run stopped: {a['error']}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``simulate`` sub-command."""
+    p = sub.add_parser("simulate", help="co-simulate a scenario against a plant FMU",
+                       description="Run the switched controller at a fixed rate against a plant FMU "
+                                   "and write the result as CSV (+ JSON sidecar).")
+    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML file")
+    p.add_argument("--fmu", help="plant FMU (default: the reference FMU)")
+    p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
+                   help="map a variable to the FMU's name, e.g. x=body.s (repeatable)")
+    p.add_argument("--rate", type=float, help="controller rate [Hz]")
+    p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
+    add_set_option(p)
+    p.add_argument("--encoder-resolution", type=float, default=0.0, metavar="M",
+                   help="position quantum [m]; velocity then from backward differences")
+    p.add_argument("--force-noise", type=float, default=0.0, metavar="N", help="force noise std [N]")
+    p.add_argument("--delay", type=int, default=0, choices=[0, 1], help="measurement delay [samples]")
+    p.add_argument("--seed", type=int, default=0, help="seed of the force noise")
+    p.add_argument("--switch-on", choices=["x", "F_e"], default="x", help="contact criterion")
+    p.add_argument("--out", required=True, help="result CSV file")
+    p.add_argument("--plot", help="also write a figure (PNG)")
+    p.set_defaults(func=_simulate)
