@@ -18,13 +18,20 @@ Accuracy. rumoca's default solver settings (``auto``: rtol = atol = 1e-6)
 give errors of about 1 % of the peak velocity in the drop; with the RK45
 solver (``solver="rk-like"``), rtol = 1e-10, atol = 1e-12 and its state-event
 location the error at every output point is below 1e-7 of each signal's peak
-(measured ~3e-8 for v and F_e, ~2e-9 for x). That bound, ``TOL_RUMOCA``, is
-what rumoca is held to against the independent solution. The reference FMUs
-are held to 1e-6 of the peak against an exact solution (issue 2, item 4), so
-rumoca vs FMU may differ by up to ``TOL_RUMOCA + 1e-6`` plus the error of the
-zero-order hold of ``F_c`` on the FMU side (the held value is the exact mean
-of ``F_c`` over each communication step of 1e-5 s, so that error is O(h^2),
-below 1e-8 of the peak here); ``TOL_FMU = 2e-6`` covers that.
+(measured 3.6e-8 for v and F_e, 2.4e-9 for x, ~5e-11 for the compliant
+plant). That bound, ``TOL_RUMOCA``, is what rumoca is held to against the
+independent solution.
+
+Against the FMU, three errors add up: rumoca's (< 1e-7 of the peak), the
+FMU's (at most 1e-6 of the peak against an exact solution by its contract,
+issue 2 item 4; measured ~1e-11 with a constant force), and the zero-order
+hold of ``F_c`` over each communication step h on the FMU side. The held
+value is the exact mean of ``F_c`` over the step, so the hold error is
+O(h^2): measured 2.8e-5, 1.1e-6, 2.8e-7, 7e-8, 1.8e-8 of the peak velocity
+at h = 1e-4, 2e-5, 1e-5, 5e-6, 2.5e-6 s. With h = 2.5e-6 s it stays below
+rumoca's error; ``TOL_FMU = 1.2e-6`` is the sum of the three bounds
+(1e-7 + 1e-6 + 1e-7). Measured rumoca vs FMU: <= 4e-8 (rigid) and
+<= 2e-8 (compliant) of the peak.
 """
 
 from __future__ import annotations
@@ -50,12 +57,14 @@ SIM_CONFIG = dict(solver="rk-like", rtol=1e-10, atol=1e-12)
 #: output grid of the rumoca runs [s] and run length [s]
 DT_OUT = 1e-4
 T_END = 0.3
-#: communication step of the FMU co-simulation [s]
-H_FMU = 1e-5
+#: communication step of the FMU co-simulation [s]: small enough that the
+#: zero-order hold of F_c costs less than rumoca's error (see above)
+H_FMU = 2.5e-6
 #: max error / peak of the signal, rumoca vs independent solution
 TOL_RUMOCA = 1e-7
-#: max error / peak of the signal, rumoca vs reference FMU
-TOL_FMU = 2e-6
+#: max error / peak of the signal, rumoca vs reference FMU:
+#: TOL_RUMOCA + the FMU's own bound (1e-6) + the hold error bound (1e-7)
+TOL_FMU = 1.2e-6
 
 # Balance as rumoca 0.10.2 counts it: (equations, unknowns, states). rumoca
 # keeps a connector alias of a differentiated position as an extra state
