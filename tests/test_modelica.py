@@ -169,10 +169,30 @@ def test_no_modelica_standard_library():
         assert not re.search(r"\bModelica\s*[.(]", code), path
 
 
-def test_equations_carry_paper_numbers():
-    text = (PACKAGE_DIR / "Components.mo").read_text()
-    for tag in ("(1)", "(2)", "(15a)", "(15b)", "(15c)"):
-        assert f"// {tag}" in text, tag
+def equation_lines(text: str) -> list[str]:
+    """The statement lines of every ``equation`` section (no asserts)."""
+    lines, inside = [], False
+    for line in text.splitlines():
+        word = line.strip()
+        if word == "equation":
+            inside = True
+        elif inside and (word.startswith(("end ", "annotation")) or not word):
+            inside = False
+        elif inside and not word.startswith(("assert(", "//")):
+            lines.append(word)
+    return lines
+
+
+def test_every_equation_carries_its_paper_number():
+    tags = set()
+    for name in ("Components.mo", "Plants.mo", "Tests.mo"):
+        lines = equation_lines((PACKAGE_DIR / name).read_text())
+        assert lines, name
+        for line in lines:
+            tag = re.search(r"//\s*\((1|2|15[abc])\)", line)
+            assert tag, f"{name}: untagged equation: {line}"
+            tags.add(tag.group(1))
+    assert tags == {"1", "2", "15a", "15b", "15c"}
 
 
 def test_export_script_names_the_plants():

@@ -16,10 +16,9 @@ package Components "Manipulator (1), Kelvin-Voigt wall (2), compliant wrist (15)
   equation
     assert(M > 0, "Manipulator: M must be > 0");
     assert(b >= 0, "Manipulator: b must be >= 0");
-    flange.s = x;
-    der(x) = v;
-    // (1) M*der(v) + b*v = F_c - F_e, with flange.f = -F_e (or -F_t, (15a))
-    M*der(v) + b*v = F_c + flange.f;
+    flange.s = x;                     // (1) the flange moves with the manipulator
+    der(x) = v;                       // (1) v = der(x)
+    M*der(v) + b*v = F_c + flange.f;  // (1) M*der(v) + b*v = F_c - F_e, flange.f = -F_e (-F_t in (15a))
     annotation (Documentation(info="<html>
 <p>Eq. (1) of the paper, <code>M*der(v) + b*v = F_c - F_e</code>: the force
 <code>F_e</code> the manipulator exerts on what is connected to
@@ -38,10 +37,9 @@ the cut force <code>flange.f = -F_e</code>.</p></html>"));
   equation
     assert(k_e >= 0, "KelvinVoigtWall: k_e must be >= 0");
     assert(b_e >= 0, "KelvinVoigtWall: b_e must be >= 0");
-    contact = flange.s > 0;
-    // (2) Kelvin-Voigt wall: F_e = 0 for x <= 0, k_e*x + b_e*der(x) for x > 0
-    F_e = if contact then k_e*flange.s + b_e*der(flange.s) else 0;
-    flange.f = F_e;
+    contact = flange.s > 0;  // (2) contact for x > 0 (state event at make and break)
+    F_e = if contact then k_e*flange.s + b_e*der(flange.s) else 0;  // (2) Kelvin-Voigt wall
+    flange.f = F_e;          // (2) F_e is the force exerted on the wall
     annotation (Documentation(info="<html>
 <p>Eq. (2) of the paper, exactly: <code>F_e = 0</code> for <code>x &lt;= 0</code>
 and <code>F_e = k_e*x + b_e*der(x)</code> for <code>x &gt; 0</code>, with
@@ -69,14 +67,11 @@ make and break of contact.</p></html>"));
     assert(M_t > 0, "CompliantWrist: M_t must be > 0");
     assert(k_t >= 0, "CompliantWrist: k_t must be >= 0");
     assert(b_t >= 0, "CompliantWrist: b_t must be >= 0");
-    flange_b.s = x_t;
-    der(x_t) = v_t;
-    // (15c) F_t = k_t*(x - x_t) + b_t*(der(x) - v_t)
-    F_t = k_t*(flange_a.s - x_t) + b_t*(der(flange_a.s) - v_t);
-    // (15a) the arm feels -F_t: M*der(v) + b*v = F_c - F_t
-    flange_a.f = F_t;
-    // (15b) M_t*der(v_t) = F_t - F_e, with flange_b.f = -F_e
-    M_t*der(v_t) = F_t + flange_b.f;
+    flange_b.s = x_t;                 // (15b) the tip flange moves with the tip
+    der(x_t) = v_t;                   // (15b) v_t = der(x_t)
+    F_t = k_t*(flange_a.s - x_t) + b_t*(der(flange_a.s) - v_t);  // (15c) wrist force
+    flange_a.f = F_t;                 // (15a) the arm feels -F_t: M*der(v) + b*v = F_c - F_t
+    M_t*der(v_t) = F_t + flange_b.f;  // (15b) M_t*der(v_t) = F_t - F_e, flange_b.f = -F_e
     annotation (Documentation(info="<html>
 <p>Passive compliance between arm and end-effector (Fig. 4 of the paper):
 eq. (15c) <code>F_t = k_t*(x - x_t) + b_t*(der(x) - v_t)</code> and

@@ -23,13 +23,11 @@ package Plants "Plants with the causal FMU interface (export these as FMUs)"
     Components.Manipulator arm(M=M, b=b, x0=x0, v0=v0) "Manipulator, eq. (1)";
     Components.KelvinVoigtWall wall(k_e=k_e, b_e=b_e) "Wall at x = 0, eq. (2)";
   equation
-    // (1) the manipulator is driven by the control force
-    arm.F_c = F_c;
-    // (1), (2) the manipulator presses on the wall
-    connect(arm.flange, wall.flange);
-    x = arm.x;
-    v = arm.v;
-    F_e = wall.F_e;
+    arm.F_c = F_c;                     // (1) the control force drives the manipulator
+    connect(arm.flange, wall.flange);  // (1), (2) the manipulator presses on the wall
+    x = arm.x;                         // (1) output
+    v = arm.v;                         // (1) output
+    F_e = wall.F_e;                    // (2) output
     annotation (
       experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
       Documentation(info="<html>
@@ -76,18 +74,15 @@ are the paper's example (M = 1 kg, b = 0, k_e = 1e6 N/m, b_e = 10 N.s/m).</p>
       "Wrist and tip, eqs. (15b), (15c)";
     Components.KelvinVoigtWall wall(k_e=k_e, b_e=b_e) "Wall at x_t = 0, eq. (2)";
   equation
-    // (15a) the manipulator is driven by the control force
-    arm.F_c = F_c;
-    // (15a), (15c) the arm drives the wrist
-    connect(arm.flange, wrist.flange_a);
-    // (15b), (2) the tip presses on the wall
-    connect(wrist.flange_b, wall.flange);
-    x = arm.x;
-    v = arm.v;
-    x_t = wrist.x_t;
-    v_t = wrist.v_t;
-    F_t = wrist.F_t;
-    F_e = wall.F_e;
+    arm.F_c = F_c;                         // (15a) the control force drives the manipulator
+    connect(arm.flange, wrist.flange_a);   // (15a), (15c) the arm drives the wrist
+    connect(wrist.flange_b, wall.flange);  // (15b), (2) the tip presses on the wall
+    x = arm.x;                             // (15a) output
+    v = arm.v;                             // (15a) output
+    x_t = wrist.x_t;                       // (15b) output
+    v_t = wrist.v_t;                       // (15b) output
+    F_t = wrist.F_t;                       // (15c) output
+    F_e = wall.F_e;                        // (2) output
     annotation (
       experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
       Documentation(info="<html>

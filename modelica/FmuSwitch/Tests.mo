@@ -9,7 +9,7 @@ package Tests "Closed models (F_c a given function of time) used by the checks"
     constant Real pi = 3.14159265358979323846;
     Plants.RigidContact plant "Plant under test";
   equation
-    plant.F_c = F0 + F1*sin(2*pi*f*time);
+    plant.F_c = F0 + F1*sin(2*pi*f*time);  // (1) F_c a given function of time
     annotation (experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
       Documentation(info="<html><p>Closed test model:
 <code>F_c(t) = F0 + F1*sin(2*pi*f*t)</code> drops the manipulator from
@@ -24,7 +24,7 @@ contact several times.</p></html>"));
     constant Real pi = 3.14159265358979323846;
     Plants.CompliantContact plant "Plant under test";
   equation
-    plant.F_c = F0 + F1*sin(2*pi*f*time);
+    plant.F_c = F0 + F1*sin(2*pi*f*time);  // (15a) F_c a given function of time
     annotation (experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
       Documentation(info="<html><p>Closed test model: as
 <a href=\"modelica://FmuSwitch.Tests.RigidDrop\">RigidDrop</a>, with the
