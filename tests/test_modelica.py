@@ -210,30 +210,34 @@ def test_export_script_names_the_plants():
 # 2. interface: Modelica == spec == FMU
 # --------------------------------------------------------------------------
 
-def modelica_interface(plant: str) -> dict[str, tuple[str, str, float | None]]:
-    """Top-level interface of a plant as rumoca sees it."""
+Interface = dict[str, tuple]
+
+
+def modelica_interface(plant: str) -> Interface:
+    """Top-level interface of a plant as rumoca sees it:
+    name -> (causality, unit, default, quantity, min)."""
     m = load(f"FmuSwitch.Plants.{plant}")
-    out: dict[str, tuple[str, str, float | None]] = {}
+    # rumoca 0.10.2 leaves VariableInfo.quantity empty; its flat Modelica has it
+    quantity = dict(re.findall(r'Real (\w+)\(quantity = "([^"]+)"', m.render("flat-modelica")))
+    out: Interface = {}
     for causality, view in (("input", m.inputs), ("output", m.outputs)):
         for v in view:
-            out[v.name] = (causality, v.unit, None)
+            out[v.name] = (causality, v.unit, None, quantity.get(v.name), v.min)
     for p in m.parameters:
         if "." not in p.name:
-            out[p.name] = ("parameter", p.unit, p.value)
+            out[p.name] = ("parameter", p.unit, p.value, quantity.get(p.name), p.min)
     return out
 
 
 @pytest.mark.parametrize("plant", sorted(INTERFACES))
 def test_modelica_interface(plant):
-    assert modelica_interface(plant) == INTERFACES[plant]
+    got = modelica_interface(plant)
+    assert {n: a[:3] for n, a in got.items()} == INTERFACES[plant]
+    for name, (causality, _, _, quantity, lower) in got.items():
+        assert quantity, name
+        assert lower == (0.0 if name in NONNEGATIVE else None), name
     m = load(f"FmuSwitch.Plants.{plant}")
-    for p in m.parameters:
-        if "." in p.name:
-            continue
-        assert p.description, p.name
-        if p.name in NONNEGATIVE:
-            assert p.min == 0.0, p.name
-    for v in list(m.inputs) + list(m.outputs):
+    for v in list(m.inputs) + list(m.outputs) + [p for p in m.parameters if "." not in p.name]:
         assert v.description, v.name
 
 
@@ -244,22 +248,32 @@ def fmu_path(plant: str) -> Path:
     return path
 
 
-def fmu_interface(path: Path) -> dict[str, tuple[str, str, float | None]]:
+def fmu_interface(path: Path) -> Interface:
+    """Inputs, outputs and parameters of an FMU's modelDescription.xml:
+    name -> (causality, unit, start of a parameter, quantity, min)."""
     from fmpy import read_model_description
 
     md = read_model_description(str(path))
-    out: dict[str, tuple[str, str, float | None]] = {}
+    out: Interface = {}
     for v in md.modelVariables:
         if v.causality not in ("input", "output", "parameter"):
             continue
-        unit = v.unit or (v.declaredType.unit if v.declaredType is not None else None)
+        t = v.declaredType
+
+        def attr(name):
+            value = getattr(v, name, None)
+            return value if value is not None else getattr(t, name, None)
+
         start = float(v.start) if v.causality == "parameter" else None
-        out[v.name] = (v.causality, unit, start)
+        lower = attr("min")
+        out[v.name] = (v.causality, attr("unit"), start, attr("quantity"),
+                       None if lower is None else float(lower))
     return out
 
 
 @pytest.mark.parametrize("plant", sorted(INTERFACES))
 def test_fmu_interface_equals_modelica(plant):
+    """Same names, causalities, units, quantities, defaults and lower bounds."""
     assert fmu_interface(fmu_path(plant)) == modelica_interface(plant)
 
 
