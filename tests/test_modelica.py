@@ -5,7 +5,8 @@ What is checked, with rumoca (a Modelica compiler in Rust with a Python API,
 
 1. every model of ``modelica/FmuSwitch`` compiles and is balanced
    (equations = unknowns, asserted against the counts below);
-2. the plants' causal interface (names, causalities, units, defaults) is the
+2. the plants' causal interface (names, causalities, units, quantities,
+   defaults, lower bounds) is the
    one the project relies on, and equals the reference FMUs'
    ``modelDescription.xml``;
 3. the closed test models ``FmuSwitch.Tests.RigidDrop`` / ``CompliantDrop``
@@ -36,7 +37,6 @@ rumoca's error; ``TOL_FMU = 1.2e-6`` is the sum of the three bounds
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
