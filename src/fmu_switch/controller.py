@@ -18,7 +18,8 @@ similar for stiff walls.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
@@ -57,10 +58,12 @@ class SwitchedController:
     k_f: float
     b_f: float
     switch_on: str = "x"
+    _law: Callable = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if self.switch_on not in SWITCH_SIGNALS:
             raise ParameterError("switch_on", self.switch_on, "one of " + ", ".join(SWITCH_SIGNALS))
+        object.__setattr__(self, "_law", self._make_law())
 
     @classmethod
     def from_params(cls, params: Controller, switch_on: str = "x") -> "SwitchedController":
@@ -71,17 +74,42 @@ class SwitchedController:
         """Which branch applies: True for force control (3b)."""
         return (x > 0.0) if self.switch_on == "x" else (F_e > 0.0)
 
+    def contact_array(self, x, F_e) -> np.ndarray:
+        """Vectorised :meth:`in_contact`."""
+        return np.asarray(x) > 0.0 if self.switch_on == "x" else np.asarray(F_e) > 0.0
+
     def force(self, x: float, v: float, F_e: float, x_d: float, dx_d: float, ddx_d: float,
               F_d: float) -> float:
-        """Control force F_c [N] for one sample (plain floats, the fast path)."""
-        if (x > 0.0) if self.switch_on == "x" else (F_e > 0.0):
-            return F_d + self.k_f * (F_d - F_e) - self.b_f * v                     # (3b)
-        return self.M_a * ddx_d + self.k_d * (dx_d - v) + self.k_p * (x_d - x)    # (3a)
+        """Control force F_c [N] for one sample (plain floats)."""
+        return self._law(x, v, F_e, x_d, dx_d, ddx_d, F_d)
+
+    def force_function(self) -> Callable[..., float]:
+        """The law as a plain function ``f(x, v, F_e, x_d, dx_d, ddx_d, F_d)``.
+
+        The stepping loop calls it once per sample; the gains are bound as
+        default arguments, which saves the attribute look-ups of a method.
+        """
+        return self._law
+
+    def _make_law(self):
+        if self.switch_on == "x":
+            def law(x, v, F_e, x_d, dx_d, ddx_d, F_d, M_a=self.M_a, k_p=self.k_p, k_d=self.k_d,
+                    k_f=self.k_f, b_f=self.b_f):
+                if x > 0.0:
+                    return F_d + k_f * (F_d - F_e) - b_f * v                 # (3b)
+                return M_a * ddx_d + k_d * (dx_d - v) + k_p * (x_d - x)      # (3a)
+        else:
+            def law(x, v, F_e, x_d, dx_d, ddx_d, F_d, M_a=self.M_a, k_p=self.k_p, k_d=self.k_d,
+                    k_f=self.k_f, b_f=self.b_f):
+                if F_e > 0.0:
+                    return F_d + k_f * (F_d - F_e) - b_f * v                 # (3b)
+                return M_a * ddx_d + k_d * (dx_d - v) + k_p * (x_d - x)      # (3a)
+        return law
 
     def force_array(self, x, v, F_e, x_d, dx_d, ddx_d, F_d) -> np.ndarray:
         """Vectorised :meth:`force` over arrays of samples."""
         x, v, F_e = (np.asarray(a, dtype=float) for a in (x, v, F_e))
-        contact = x > 0.0 if self.switch_on == "x" else F_e > 0.0
+        contact = self.contact_array(x, F_e)
         force = F_d + self.k_f * (F_d - F_e) - self.b_f * v                         # (3b)
         motion = self.M_a * ddx_d + self.k_d * (dx_d - v) + self.k_p * (x_d - x)    # (3a)
         return np.where(contact, force, motion)

@@ -105,18 +105,19 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                           scenario.t_end)
 
     n_out = len(plant.output_names)
-    Y = np.zeros((n + 1, n_out))                       # plant outputs, written by the FMU
+    Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
     F_c = np.zeros(n + 1)
-    contact = np.zeros(n + 1, dtype=bool)
     status, error, last = "ok", None, n
-    get, put, step, comp, vr_out, vr_in = plant.handles
-    y_addr, fc_addr = Y.ctypes.data, F_c.ctypes.data
-    y = (ctypes.c_double * Y.size).from_address(y_addr)     # aliases Y, fast scalar reads
-    fc = (ctypes.c_double * (n + 1)).from_address(fc_addr)
-    row = 8 * n_out
+    get, put, step, comp, vr_out, vr_in, _, inp = plant.handles
+    # The FMU writes its outputs straight into row k of Y through a reused
+    # pointer object; ctypes views give scalar access without numpy overhead.
+    y_addr, row = Y.ctypes.data, 8 * n_out
+    y = (ctypes.c_double * Y.size).from_address(y_addr)
+    fc = (ctypes.c_double * (n + 1)).from_address(F_c.ctypes.data)
+    row_ptr, t_k, hh = ctypes.c_void_p(), ctypes.c_double(), ctypes.c_double(h)
     xd, dxd, ddxd, Fd = x_d.tolist(), dx_d.tolist(), ddx_d.tolist(), F_d.tolist()
     tl = t.tolist()
-    force, in_contact = ctrl.force, ctrl.in_contact
+    force = ctrl.force_function()
     ideal = meas.ideal
     if not ideal:
         xm_arr, vm_arr, Fm_arr = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
@@ -127,11 +128,12 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     k = 0
     try:
         for k in range(n + 1):
-            st = get(comp, vr_out, n_out, y_addr + k * row)
+            row_ptr.value = y_addr + k * row
+            st = get(comp, vr_out, n_out, row_ptr)
             if st > 1:
                 raise FmuCallError(fname[0], st, tl[k], plant.log)
-            base = k * n_out
-            x, v, Fe = y[base], y[base + 1], y[base + 2]
+            b = k * n_out
+            x, v, Fe = y[b], y[b + 1], y[b + 2]
             if not -DIVERGED < x < DIVERGED:
                 status, error, last = "diverged", f"x = {x!r} m at t = {tl[k]:.9g} s", k
                 break
@@ -144,26 +146,33 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
             f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])       # (3a)/(3b)
             fc[k] = f
-            contact[k] = in_contact(x, Fe)
             if k == n:
                 break
-            st = put(comp, vr_in, 1, fc_addr + 8 * k)
+            inp[0] = f                                              # held over [t_k, t_k + h)
+            st = put(comp, vr_in, 1, inp)
             if st > 1:
                 raise FmuCallError(fname[1], st, tl[k], plant.log)
-            st = step(comp, tl[k], h, 1)
+            t_k.value = tl[k]
+            st = step(comp, t_k, hh, 1)
             if st > 1:
                 raise FmuCallError(fname[2], st, tl[k], plant.log)
     except FmuCallError as exc:
         # the row of a failed get is incomplete; the row of a failed set/step is whole
         status, error = "fmu-error", str(exc)
         last = k - 1 if exc.function == fname[0] else k
+    # which branch of (3) each row used, from what the controller saw
+    if ideal:
+        seen_x, seen_F = Y[:, 0], Y[:, 2]
+    else:
+        idx = np.maximum(np.arange(n + 1) - meas.delay, 0)
+        seen_x, seen_F = xm_arr[idx], Fm_arr[idx]
+    contact = ctrl.contact_array(seen_x, seen_F)
     rows = slice(0, last + 1)
     data = {"time": t[rows]}
     for i, name in enumerate(plant.output_names):
         data[name] = Y[rows, i]
     data.update(F_c=F_c[rows], x_d=x_d[rows], dx_d=dx_d[rows], ddx_d=ddx_d[rows], F_d=F_d[rows],
-                mode=pd.Categorical(np.where(contact[rows], "contact", "free"),
-                                    categories=["free", "contact"]))
+                mode=pd.Categorical.from_codes(contact[rows].astype(np.int8), categories=["free", "contact"]))
     if not ideal:
         data.update(x_meas=xm_arr[rows], v_meas=vm_arr[rows], F_e_meas=Fm_arr[rows])
     order = ["time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",

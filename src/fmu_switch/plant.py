@@ -237,32 +237,39 @@ class PlantFMU:
         self._bind()
 
     def _bind(self) -> None:
-        """Fetch the C functions once, with plain integer/float argument types."""
-        dll = self._fmu.dll
-        c_void_p, c_size_t, c_double, c_int = ctypes.c_void_p, ctypes.c_size_t, ctypes.c_double, ctypes.c_int
-        proto_rw = ctypes.CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p)
+        """Fetch the C functions once, for the stepping loop.
+
+        They come from a handle of our own on the FMU's library (the same
+        loaded code) with ``argtypes`` left unset: ctypes then passes the
+        pointer and c_double objects as they are, which costs about half of
+        a call through fmpy's typed wrappers. fmpy's own functions stay as they are.
+        """
+        lib = ctypes.CDLL(self._fmu.dll._name)
+        n_out = len(self.outputs + self.wrist_outputs)
+        self._vr_out = (ctypes.c_uint32 * n_out)(*[v.vr for v in self.outputs + self.wrist_outputs])
+        self._vr_in = (ctypes.c_uint32 * 1)(self.input.vr)
+        self._out = (ctypes.c_double * n_out)()
+        self._in = (ctypes.c_double * 1)()
         if self.fmi_version == 2:
-            self._get = proto_rw(("fmi2GetReal", dll))
-            self._set = proto_rw(("fmi2SetReal", dll))
-            self._step = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)(("fmi2DoStep", dll))
+            get, put, step = lib.fmi2GetReal, lib.fmi2SetReal, lib.fmi2DoStep
+            for f in (get, put, step):
+                f.argtypes, f.restype = None, ctypes.c_int
+            self._get, self._set, self._step = get, put, step
             self.function_names = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
         else:
-            p5 = ctypes.CFUNCTYPE(c_int, c_void_p, c_void_p, c_size_t, c_void_p, c_size_t)
-            get3, set3 = p5(("fmi3GetFloat64", dll)), p5(("fmi3SetFloat64", dll))
-            self._get = lambda c, vr, n, val: get3(c, vr, n, val, n)
-            self._set = lambda c, vr, n, val: set3(c, vr, n, val, n)
-            step3 = ctypes.CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int,
-                                     c_void_p, c_void_p, c_void_p, c_void_p)(("fmi3DoStep", dll))
+            get3, set3, step3 = lib.fmi3GetFloat64, lib.fmi3SetFloat64, lib.fmi3DoStep
+            for f in (get3, set3, step3):
+                f.argtypes, f.restype = None, ctypes.c_int
+            size = ctypes.c_size_t
+            self._get = lambda c, vr, n, val: get3(c, vr, size(n), val, size(n))
+            self._set = lambda c, vr, n, val: set3(c, vr, size(n), val, size(n))
             flags = (ctypes.c_bool * 3)()
             last = ctypes.c_double()
-            a = [ctypes.addressof(flags) + i * ctypes.sizeof(ctypes.c_bool) for i in range(3)]
-            la = ctypes.addressof(last)
+            refs = [ctypes.byref(flags, i * ctypes.sizeof(ctypes.c_bool)) for i in range(3)]
+            last_ref = ctypes.byref(last)
             self._fmi3_flags = (flags, last)   # keep alive
-            self._step = lambda c, t, h, no_set: step3(c, t, h, no_set, a[0], a[1], a[2], la)
+            self._step = lambda c, t, h, no_set: step3(c, t, h, ctypes.c_bool(no_set), *refs, last_ref)
             self.function_names = ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
-        vr_type = ctypes.c_uint32 * len(self.outputs + self.wrist_outputs)
-        self._vr_out = vr_type(*[v.vr for v in self.outputs + self.wrist_outputs])
-        self._vr_in = (ctypes.c_uint32 * 1)(self.input.vr)
 
     def start(self, t0: float, start_values: Mapping[str, float], t_end: float | None = None) -> list[str]:
         """(Re)initialise the FMU at ``t0`` with parameter and start values.
@@ -317,15 +324,15 @@ class PlantFMU:
 
     @property
     def handles(self):
-        """``(get, set, step, component, vr_out, vr_in)`` for the stepping loop.
+        """``(get, set, step, component, vr_out, vr_in, out, inp)`` for the stepping loop.
 
-        ``get(c, vr, n, address)`` and ``set(...)`` take integer addresses of
-        the value references and values; ``step(c, t, h, 1)``; each returns the
-        FMI status.
+        ``get(component, vr_out, n, out)`` fills the ctypes array ``out`` with
+        the outputs (``output_names`` order); ``set(component, vr_in, 1, inp)``
+        applies ``inp[0]`` as F_c; ``step(component, c_double(t), c_double(h), 1)``.
+        Each returns the FMI status.
         """
-        comp = self._fmu.component
-        return (self._get, self._set, self._step, comp,
-                ctypes.addressof(self._vr_out), ctypes.addressof(self._vr_in))
+        comp = ctypes.c_void_p(self._fmu.component)
+        return (self._get, self._set, self._step, comp, self._vr_out, self._vr_in, self._out, self._in)
 
     def close(self) -> None:
         """Terminate and free the instance, and remove the extracted files."""

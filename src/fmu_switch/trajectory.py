@@ -66,6 +66,14 @@ _SEGMENT_KEYS = {"free": {"mode", "t", "x", "v", "a"}, "contact": {"mode", "t", 
 _CHECK_SAMPLES = 200
 
 
+def _derivative_polys(poly: BPoly, n: int) -> tuple:
+    """``(p, p', ..., p^(n))``, built once: ``BPoly.derivative`` makes a new object per call."""
+    out = [poly]
+    for _ in range(n):
+        out.append(out[-1].derivative())
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class _FreePiece:
     """x_d as a piecewise quintic over [t_a, t_b]."""
@@ -74,8 +82,12 @@ class _FreePiece:
     t_b: float
     x: BPoly
 
+    def __post_init__(self):
+        object.__setattr__(self, "_d", _derivative_polys(self.x, 2))
+
     def derivatives(self, t):
-        return self.x(t), self.x.derivative(1)(t), self.x.derivative(2)(t), np.zeros_like(t)
+        d = self._d
+        return d[0](t), d[1](t), d[2](t), np.zeros_like(t)
 
 
 @dataclass(frozen=True)
@@ -90,19 +102,21 @@ class _ContactPiece:
     knots: np.ndarray       # knot times of F inside [t_a, t_b]
     c: np.ndarray = field(default=None)  # homogeneous amplitude per knot interval
 
+    def __post_init__(self):
+        object.__setattr__(self, "_dF", _derivative_polys(self.F, 5))
+
     def _particular(self, t, order):
         # ke x_p + be x_p' = F for polynomial F: x_p = sum_n (-tau)^n F^(n) / ke  (4)
         tau = self.be / self.ke
-        return sum((-tau) ** n * self.F.derivative(n + order)(t) for n in range(4)) / self.ke
+        return sum((-tau) ** n * self._dF[n + order](t) for n in range(4)) / self.ke
 
     def derivatives(self, t):
         tau = self.be / self.ke
         k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
         h = self.c[k] * np.exp(-(t - self.knots[k]) / tau)
-        x = self._particular(t, 0) + h
-        dx = self._particular(t, 1) - h / tau
-        ddx = self._particular(t, 2) + h / tau**2
-        return x, dx, ddx, self.F(t)
+        D = [d(t) for d in self._dF]                     # F_d and its derivatives, once
+        xp = [sum((-tau) ** n * D[n + m] for n in range(4)) / self.ke for m in range(3)]  # (4)
+        return xp[0] + h, xp[1] - h / tau, xp[2] + h / tau**2, D[0]
 
     def with_start(self, x0: float) -> "_ContactPiece":
         """Fix the homogeneous terms so that x_d is continuous from x_d(t_a) = x0."""
