@@ -1,0 +1,124 @@
+# Reference FMUs of fmu_switch: RigidContact and CompliantContact, each as
+# FMI 2.0 (ME + CS) and FMI 3.0 (ME + CS with event mode / early return),
+# all from the same model sources.
+#
+#   cmake -S fmus -B build/fmus -DCMAKE_BUILD_TYPE=Release
+#   cmake --build build/fmus --parallel 2
+#
+# writes fmus/<Model>.fmu (FMI 2.0) and fmus/fmi3/<Model>.fmu (FMI 3.0).
+# With -DFMUS_SANITIZE=ON (own build dir, e.g. build/fmus-asan) everything is
+# compiled with -fsanitize=address,undefined, the FMUs stay in the build dir,
+# and the scripted call-sequence drivers in fmus/test/ are built as well.
+cmake_minimum_required(VERSION 3.16)
+project(fmu_switch_fmus C)
+
+option(FMUS_SANITIZE "Build with -fsanitize=address,undefined (tests)" OFF)
+set(MODELS RigidContact CompliantContact)
+set(FMI_VERSIONS 2)
+if (EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/fmi3Functions.c)
+  list(APPEND FMI_VERSIONS 3)
+endif ()
+
+if (NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif ()
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+
+if (MSVC)
+  set(WARN /W4)
+else ()
+  set(WARN -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+endif ()
+if (FMUS_SANITIZE)
+  set(SAN -fsanitize=address,undefined -fno-omit-frame-pointer
+          -fno-sanitize-recover=all -g -O1)
+endif ()
+
+# FMI platform folder names
+if (WIN32)
+  set(PLAT2 win64)
+  set(PLAT3 x86_64-windows)
+elseif (APPLE)
+  set(PLAT2 darwin64)
+  set(PLAT3 x86_64-darwin)
+else ()
+  set(PLAT2 linux64)
+  set(PLAT3 x86_64-linux)
+endif ()
+
+set(INC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+set(SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+set(SHARED_SOURCES ${SRC}/fmu_core.c ${SRC}/flow.c)
+set(HEADERS2 ${INC}/fmi2Functions.h ${INC}/fmi2FunctionTypes.h
+             ${INC}/fmi2TypesPlatform.h ${INC}/fmu_model.h)
+set(HEADERS3 ${INC}/fmi3Functions.h ${INC}/fmi3FunctionTypes.h
+             ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h)
+
+foreach (MODEL ${MODELS})
+  set(MDIR ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL})
+  foreach (V ${FMI_VERSIONS})
+    set(T ${MODEL}_fmi${V})
+    set(STAGE ${CMAKE_CURRENT_BINARY_DIR}/fmu${V}/${MODEL})
+    if (V EQUAL 2)
+      set(PLAT ${PLAT2})
+      set(XML ${MDIR}/modelDescription.xml)
+      set(HEADERS ${HEADERS2})
+      set(OUT_FMU ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL}.fmu)
+    else ()
+      set(PLAT ${PLAT3})
+      set(XML ${CMAKE_CURRENT_SOURCE_DIR}/fmi3/${MODEL}.xml)
+      set(HEADERS ${HEADERS3})
+      set(OUT_FMU ${CMAKE_CURRENT_SOURCE_DIR}/fmi3/${MODEL}.fmu)
+    endif ()
+    if (FMUS_SANITIZE)
+      set(OUT_FMU ${CMAKE_CURRENT_BINARY_DIR}/${T}.fmu)
+    endif ()
+    set(SOURCES ${SHARED_SOURCES} ${SRC}/fmi${V}Functions.c ${MDIR}/model.c)
+
+    add_library(${T} SHARED ${SOURCES})
+    target_include_directories(${T} PRIVATE ${MDIR} ${INC})
+    target_compile_options(${T} PRIVATE ${WARN} ${SAN})
+    target_link_options(${T} PRIVATE ${SAN})
+    if (NOT WIN32)
+      target_link_libraries(${T} PRIVATE m)
+    endif ()
+    set_target_properties(${T} PROPERTIES OUTPUT_NAME ${MODEL} PREFIX ""
+      C_VISIBILITY_PRESET hidden
+      LIBRARY_OUTPUT_DIRECTORY ${STAGE}/binaries/${PLAT}
+      RUNTIME_OUTPUT_DIRECTORY ${STAGE}/binaries/${PLAT})
+
+    # FMU layout: modelDescription.xml, binaries/<platform>/, sources/ (flat,
+    # so that `fmpy compile` rebuilds it with sources/ as include directory)
+    set(COPY_SOURCES ${SOURCES} ${HEADERS} ${MDIR}/config.h)
+    if (V EQUAL 3)
+      configure_file(${CMAKE_CURRENT_SOURCE_DIR}/fmi3/buildDescription.xml.in
+                     ${STAGE}/sources/buildDescription.xml @ONLY)
+    endif ()
+    add_custom_command(TARGET ${T} POST_BUILD
+      COMMAND ${CMAKE_COMMAND} -E copy ${XML} ${STAGE}/modelDescription.xml
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${STAGE}/sources
+      COMMAND ${CMAKE_COMMAND} -E copy ${COPY_SOURCES} ${STAGE}/sources/
+      COMMAND ${CMAKE_COMMAND} -E tar cf ${OUT_FMU} --format=zip
+              "--mtime=2024-01-01 00:00:00 UTC" modelDescription.xml binaries sources
+      WORKING_DIRECTORY ${STAGE}
+      COMMENT "Packing ${OUT_FMU}"
+      VERBATIM)
+  endforeach ()
+endforeach ()
+
+if (FMUS_SANITIZE)
+  # scripted call sequences against every API entry point, under ASan/UBSan
+  foreach (MODEL ${MODELS})
+    foreach (V ${FMI_VERSIONS})
+      set(T driver_${MODEL}_fmi${V})
+      set(MDIR ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL})
+      add_executable(${T} ${CMAKE_CURRENT_SOURCE_DIR}/test/driver_fmi${V}.c
+                     ${SHARED_SOURCES} ${SRC}/fmi${V}Functions.c ${MDIR}/model.c)
+      target_include_directories(${T} PRIVATE ${MDIR} ${INC})
+      target_compile_options(${T} PRIVATE ${WARN} ${SAN})
+      target_link_options(${T} PRIVATE ${SAN})
+      target_link_libraries(${T} PRIVATE m)
+    endforeach ()
+  endforeach ()
+endif ()

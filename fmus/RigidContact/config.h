@@ -1,0 +1,37 @@
+/* RigidContact: manipulator (1) against the Kelvin-Voigt wall (2). */
+#ifndef CONFIG_H
+#define CONFIG_H
+
+#define MODEL_IDENTIFIER_STRING "RigidContact"
+#define INSTANTIATION_TOKEN "{5120953b-7d44-4d14-bd7c-325b7507433c}"
+
+#define NX 2  /* continuous states: x, v */
+#define NZ 1  /* event indicators: the contact gap x */
+#define NU 1  /* inputs: F_c */
+
+/* typical magnitudes (m, m/s): ME solvers scale absolute tolerances by them */
+#define STATE_NOMINALS {1e-2, 1e-1}
+
+typedef enum {
+    vr_time = 0,
+    vr_x    = 1,   /* manipulator position, m */
+    vr_v    = 2,   /* manipulator velocity, m/s */
+    vr_F_e  = 3,   /* contact force (2), N */
+    vr_F_c  = 4,   /* control force, N (input) */
+    vr_M    = 5,
+    vr_b    = 6,
+    vr_k_e  = 7,
+    vr_b_e  = 8,
+    vr_x0   = 9,
+    vr_v0   = 10,
+    vr_der_x = 11,
+    vr_der_v = 12
+} ValueReference;
+
+typedef struct {
+    double x, v, F_e, F_c;
+    double M, b, k_e, b_e, x0, v0;
+    double der_x, der_v;
+} ModelData;
+
+#endif

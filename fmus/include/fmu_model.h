@@ -1,0 +1,218 @@
+/*
+ * fmu_model.h -- the interface between the shared FMI code (fmus/src) and one
+ * model (fmus/<Model>/config.h + model.c).
+ *
+ * The shared code is compiled once per FMU together with that model's
+ * config.h, which defines
+ *   MODEL_IDENTIFIER_STRING, INSTANTIATION_TOKEN,
+ *   NX (continuous states), NZ (event indicators, 1 = the contact gap),
+ *   NU (inputs), the ValueReference enum and the ModelData struct
+ *   (every Real variable of the model as a double field).
+ *
+ * Contract for model.c: the dynamics must be affine in (state, input) for a
+ * fixed contact mode, and the gap must be affine in the state.  The shared
+ * Co-Simulation integrator (flow.c) relies on that to integrate each mode with
+ * its exact flow.  The paper's plants, (1)+(2) and (15)+(2), are of this form.
+ */
+#ifndef FMU_MODEL_H
+#define FMU_MODEL_H
+
+#include <stddef.h>
+#include <stdbool.h>
+#include "config.h"
+
+/* Status values coincide numerically in FMI 2.0 and FMI 3.0. */
+typedef enum { OK = 0, Warning = 1, Discard = 2, Error = 3, Fatal = 4 } Status;
+
+/* Where an instance is in the FMI state machine (one bit each, so a function
+   can declare the set of states it may be called in). */
+typedef enum {
+    StartAndEnd        = 1 << 0,
+    Instantiated       = 1 << 1,
+    InitializationMode = 1 << 2,
+    EventMode          = 1 << 3,
+    ContinuousTimeMode = 1 << 4,
+    StepMode           = 1 << 5,  /* FMI 2 stepComplete / FMI 3 step mode */
+    Terminated         = 1 << 6,
+    ErrorState         = 1 << 7,
+} ModelState;
+
+typedef enum { ModelExchange = 0, CoSimulation = 1 } InterfaceType;
+
+/* Causality/variability classes that decide when a variable may be set. */
+typedef enum {
+    VarIndependent, /* time */
+    VarParameter,   /* fixed parameter: set before exit of initialization */
+    VarInput,       /* continuous input: set in any active state */
+    VarOutput,      /* computed, never set */
+    VarLocal        /* computed (derivatives), never set */
+} VarKind;
+
+typedef struct {
+    unsigned int vr;
+    const char  *name;
+    VarKind      kind;
+    size_t       offset;        /* offsetof(ModelData, field); time: unused */
+    double       min, max;      /* physical range of a parameter */
+    bool         minExclusive;  /* min < value rather than min <= value */
+    bool         maxExclusive;
+} VariableInfo;
+
+/* Mode of the piecewise-linear plant: free motion or contact, as in (2). */
+enum { MODE_FREE = 0, MODE_CONTACT = 1 };
+
+/* augmented flow dimension: w = [z; u; 1] */
+#define NA (NX + NU + 1)
+
+typedef struct {
+    double h;               /* sub-step length of Phi, 0 if empty */
+    double Phi[NA * NA];    /* exp(Aug * h), row major */
+} FlowCacheEntry;
+
+typedef struct {
+    bool   ready;                 /* matrices built for current parameters */
+    double Aug[2][NA * NA];       /* augmented system matrix per mode */
+    double gRow[NA];              /* gap = gRow . w */
+    double dgRow[2][NA];          /* d gap / dt in mode m */
+    double ddgRow[2][NA];         /* d2 gap / dt2 in mode m */
+    double rate[2];               /* bound on the fastest rate, 1/s */
+    FlowCacheEntry cache[2];      /* per mode: last step-start sub-step */
+    ModelData built;              /* parameters the matrices were built for */
+    unsigned long nExpm;          /* statistics: matrix exponentials */
+    unsigned long nCrossings;     /* statistics: located mode changes */
+} Flow;
+
+/* Everything that makes up the FMU state (get/set/serialize copies this). */
+typedef struct {
+    ModelState state;
+    double     time;
+    double     startTime;
+    double     stopTime;
+    bool       stopTimeDefined;
+    int        mode;            /* MODE_FREE or MODE_CONTACT */
+    bool       modeValid;       /* false after the continuous state was set */
+    ModelData  d;
+} Snapshot;
+
+typedef struct ModelInstance ModelInstance;
+
+typedef void (*LogFunction)(ModelInstance *comp, Status status,
+                            const char *category, const char *message);
+
+struct ModelInstance {
+    char         *instanceName;
+    InterfaceType type;
+    int           fmiVersion;   /* 2 or 3 */
+    bool          logEvents;    /* category logEvents enabled */
+    bool          logAll;       /* loggingOn */
+    LogFunction   log;          /* set by the FMI 2 / FMI 3 layer */
+    void         *fmiEnv;       /* layer specific callbacks */
+    void       *(*alloc)(ModelInstance *comp, size_t n);
+    void        (*dealloc)(ModelInstance *comp, void *p);
+
+    Snapshot      s;
+    Flow          flow;
+
+    /* FMI 3 Co-Simulation */
+    bool          eventModeUsed;
+    bool          earlyReturnAllowed;
+    /* ME event-update results */
+    bool          newDiscreteStatesNeeded;
+    bool          terminateSimulation;
+    bool          valuesOfContinuousStatesChanged;
+};
+
+/* ---------- implemented by model.c ---------- */
+extern const VariableInfo modelVariables[];
+extern const size_t       nModelVariables;
+
+/* start values of all variables (parameters, inputs, initial state) */
+void   setStartValues(ModelData *d);
+/* the initial state from the start parameters (x0, v0, ...) */
+void   initialStates(const ModelData *d, double z[NX]);
+void   getStates(const ModelData *d, double z[NX]);
+void   setStates(ModelData *d, const double z[NX]);
+/* dz = f(z, u) in the given mode; affine in (z, u) */
+void   derivatives(const ModelData *d, int mode, const double z[NX],
+                   const double u[NU], double dz[NX]);
+void   getInputs(const ModelData *d, double u[NU]);
+/* the contact gap (event indicator): contact for gap > 0, as in (2) */
+double contactGap(const double z[NX]);
+/* outputs and derivative variables from the state in the given mode */
+void   calculateValues(ModelData *d, int mode);
+
+/* ---------- shared helpers (fmu_core.c) ---------- */
+void   logMessage(ModelInstance *comp, Status status, const char *category,
+                  const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+#define logError(comp, ...) logMessage(comp, Error, "logStatusError", __VA_ARGS__)
+#define logWarning(comp, ...) logMessage(comp, Warning, "logStatusWarning", __VA_ARGS__)
+void   logEvent(ModelInstance *comp, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+const char *stateName(ModelState state);
+bool   invalidState(ModelInstance *comp, const char *function, int allowed);
+bool   nullPointer(ModelInstance *comp, const char *function,
+                   const char *argument, const void *p);
+
+ModelInstance *createInstance(const char *instanceName, InterfaceType type,
+                              int fmiVersion, const char *token,
+                              bool loggingOn, LogFunction log, void *env,
+                              void *(*alloc)(ModelInstance *, size_t),
+                              void (*dealloc)(ModelInstance *, void *));
+void   freeInstance(ModelInstance *comp);
+void   resetInstance(ModelInstance *comp);
+Status setDebugLogging(ModelInstance *comp, bool loggingOn, size_t nCategories,
+                       const char *const categories[]);
+
+Status enterInitializationMode(ModelInstance *comp, double startTime,
+                               bool stopTimeDefined, double stopTime);
+Status exitInitializationMode(ModelInstance *comp);
+
+Status getFloat64(ModelInstance *comp, const unsigned int vr[], size_t nvr,
+                  double value[]);
+Status setFloat64(ModelInstance *comp, const unsigned int vr[], size_t nvr,
+                  const double value[]);
+Status unknownReferences(ModelInstance *comp, const char *function,
+                         const unsigned int vr[], size_t nvr);
+
+/* the mode the plant is in (or enters) at its current state */
+int    modeFromState(ModelInstance *comp);
+void   ensureMode(ModelInstance *comp);
+
+/* Model Exchange */
+Status getContinuousStates(ModelInstance *comp, double x[], size_t nx);
+Status setContinuousStates(ModelInstance *comp, const double x[], size_t nx);
+Status getDerivatives(ModelInstance *comp, double dx[], size_t nx);
+Status getEventIndicators(ModelInstance *comp, double z[], size_t nz);
+Status getNominals(ModelInstance *comp, double x[], size_t nx);
+Status updateDiscreteStates(ModelInstance *comp);
+
+/* FMU state */
+Status getFMUState(ModelInstance *comp, void **state);
+Status setFMUState(ModelInstance *comp, const void *state);
+Status freeFMUState(ModelInstance *comp, void **state);
+size_t serializedSize(void);
+Status serializeFMUState(ModelInstance *comp, const void *state,
+                         unsigned char bytes[], size_t size);
+Status deserializeFMUState(ModelInstance *comp, const unsigned char bytes[],
+                           size_t size, void **state);
+
+/* ---------- Co-Simulation integrator (flow.c) ---------- */
+/* Advance the plant by h with the inputs held.  With stopAtEvent the
+   integration stops right after the first contact make/break; *advanced is
+   the time actually covered and *event tells whether a mode change stopped
+   it.  Returns OK or Error (logged). */
+Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
+                    double *advanced, bool *event);
+Status buildFlow(ModelInstance *comp);
+/* exp(A*tau) for an n x n row-major matrix (Pade 13, scaling and squaring) */
+void   expmTimes(int n, const double *A, double tau, double *E);
+
+#endif

@@ -1,0 +1,405 @@
+/*
+ * flow.c -- exact Co-Simulation integrator for piecewise-linear plants.
+ *
+ * Why not a general ODE solver: with the contact mode fixed, the plants (1)+(2)
+ * and (15)+(2) are linear time-invariant, and doStep holds the input F_c
+ * constant over the step.  With the augmented state w = [z; u; 1] each mode
+ * is dw/dt = Aug_m w, whose flow is exactly w(t + h) = exp(Aug_m h) w(t).  So
+ * the only errors are rounding errors: no step-size control, no order, no
+ * tolerance, and the stiff contact mode (eigenvalues ~1e3..1e5 1/s) costs
+ * nothing extra.  A fixed-rate master repeats the same h, so exp(Aug_m h) is
+ * cached per mode and a step without contact change is one small
+ * matrix-vector product.
+ *
+ * Contact make and break: the gap g = gRow . w is a linear functional of the
+ * flow.  A step is cut into sub-intervals short against the fastest time
+ * scale (rate * delta <= THETA, rate >= spectral radius of Aug_m), so that
+ * within one the gap has at most one extremum.  On each sub-interval the
+ * gap and its rate are known at both ends; a sign change of the gap, or an
+ * extremum towards the boundary (rate changes sign; its location is found
+ * and the gap evaluated there), reveals a crossing even when the gap touches
+ * zero inside the step and returns -- a grazing contact is not skipped.
+ * The crossing time is then found by safeguarded Newton-bisection on the
+ * exact flow to 4 ulp of the absolute time, and the integration restarts
+ * in the new mode from the point just past the crossing (so the state is
+ * always on the side of the boundary that matches its mode, as in (2):
+ * contact for gap > 0, free for gap <= 0).
+ */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+#include "fmu_model.h"
+
+#define THETA          0.25      /* max rate * sub-interval length */
+#define MAX_CROSSINGS  100000    /* per doStep: guards against chattering */
+#define MAX_SUBSTEPS   100000000.0
+#define MAX_ITER       200
+
+/* ------------------------------------------------------ small dense algebra */
+
+static void matmul(int n, const double *A, const double *B, double *C) {
+    int i, j, k;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double s = 0.0;
+            for (k = 0; k < n; k++) s += A[i * n + k] * B[k * n + j];
+            C[i * n + j] = s;
+        }
+}
+
+static void matvec(int n, const double *A, const double *x, double *y) {
+    int i, k;
+    for (i = 0; i < n; i++) {
+        double s = 0.0;
+        for (k = 0; k < n; k++) s += A[i * n + k] * x[k];
+        y[i] = s;
+    }
+}
+
+static double dot(int n, const double *a, const double *b) {
+    double s = 0.0;
+    int i;
+    for (i = 0; i < n; i++) s += a[i] * b[i];
+    return s;
+}
+
+static double norm1(int n, const double *A) {
+    double m = 0.0;
+    int i, j;
+    for (j = 0; j < n; j++) {
+        double s = 0.0;
+        for (i = 0; i < n; i++) s += fabs(A[i * n + j]);
+        if (s > m) m = s;
+    }
+    return m;
+}
+
+/* Solve P X = Q (n x n, row major, in place in Q) by LU with partial pivoting. */
+static void solve(int n, double *P, double *Q) {
+    int i, j, k;
+    for (k = 0; k < n; k++) {
+        int p = k;
+        double amax = fabs(P[k * n + k]);
+        for (i = k + 1; i < n; i++)
+            if (fabs(P[i * n + k]) > amax) { amax = fabs(P[i * n + k]); p = i; }
+        if (p != k)
+            for (j = 0; j < n; j++) {
+                double t = P[k * n + j]; P[k * n + j] = P[p * n + j]; P[p * n + j] = t;
+                t = Q[k * n + j]; Q[k * n + j] = Q[p * n + j]; Q[p * n + j] = t;
+            }
+        for (i = k + 1; i < n; i++) {
+            double f = P[i * n + k] / P[k * n + k];
+            if (f == 0.0) continue;
+            for (j = k; j < n; j++) P[i * n + j] -= f * P[k * n + j];
+            for (j = 0; j < n; j++) Q[i * n + j] -= f * Q[k * n + j];
+        }
+    }
+    for (k = n - 1; k >= 0; k--)
+        for (j = 0; j < n; j++) {
+            double s = Q[k * n + j];
+            for (i = k + 1; i < n; i++) s -= P[k * n + i] * Q[i * n + j];
+            Q[k * n + j] = s / P[k * n + k];
+        }
+}
+
+/* exp(A tau): diagonal Pade approximant of degree 13 with scaling and
+   squaring (Higham, SIAM J. Matrix Anal. Appl. 26 (2005) 1179), the method
+   behind scipy.linalg.expm.  The matrices here are at most 6 x 6. */
+void expmTimes(int n, const double *A, double tau, double *E) {
+    static const double b[14] = {
+        64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
+        1187353796428800.0, 129060195264000.0, 10559470521600.0,
+        670442572800.0, 33522128640.0, 1323241920.0, 40840800.0,
+        960960.0, 16380.0, 182.0, 1.0};
+    const double theta13 = 5.371920351148152;
+    double X[NA * NA], X2[NA * NA], X4[NA * NA], X6[NA * NA];
+    double T[NA * NA], U[NA * NA], V[NA * NA], P[NA * NA];
+    double nrm, scale;
+    int i, s = 0, nn = n * n;
+
+    for (i = 0; i < nn; i++) X[i] = A[i] * tau;
+    nrm = norm1(n, X);
+    if (nrm > theta13) {
+        s = (int)ceil(log2(nrm / theta13));
+        if (s < 0) s = 0;
+    }
+    scale = ldexp(1.0, -s);
+    for (i = 0; i < nn; i++) X[i] *= scale;
+    matmul(n, X, X, X2);
+    matmul(n, X2, X2, X4);
+    matmul(n, X4, X2, X6);
+    /* U = X [X6 (b13 X6 + b11 X4 + b9 X2) + b7 X6 + b5 X4 + b3 X2 + b1 I] */
+    for (i = 0; i < nn; i++) T[i] = b[13] * X6[i] + b[11] * X4[i] + b[9] * X2[i];
+    matmul(n, X6, T, U);
+    for (i = 0; i < nn; i++) U[i] += b[7] * X6[i] + b[5] * X4[i] + b[3] * X2[i];
+    for (i = 0; i < n; i++) U[i * n + i] += b[1];
+    matmul(n, X, U, T);
+    memcpy(U, T, sizeof(double) * (size_t)nn);
+    /* V = X6 (b12 X6 + b10 X4 + b8 X2) + b6 X6 + b4 X4 + b2 X2 + b0 I */
+    for (i = 0; i < nn; i++) T[i] = b[12] * X6[i] + b[10] * X4[i] + b[8] * X2[i];
+    matmul(n, X6, T, V);
+    for (i = 0; i < nn; i++) V[i] += b[6] * X6[i] + b[4] * X4[i] + b[2] * X2[i];
+    for (i = 0; i < n; i++) V[i * n + i] += b[0];
+    /* (V - U) E = (V + U) */
+    for (i = 0; i < nn; i++) { P[i] = V[i] - U[i]; E[i] = V[i] + U[i]; }
+    solve(n, P, E);
+    for (; s > 0; s--) {
+        matmul(n, E, E, T);
+        memcpy(E, T, sizeof(double) * (size_t)nn);
+    }
+}
+
+/* ---------------------------------------------------------- mode matrices */
+
+/* An upper bound of the spectral radius that is close to it:
+   rho(A) <= ||A^16||^(1/16), computed on A / ||A|| against overflow.  The
+   plain norm would overestimate stiff mechanical modes by ~omega (it sees
+   k/M, not sqrt(k/M)) and cut steps needlessly fine. */
+static double rateBound(const double *A) {
+    double B[NA * NA], T[NA * NA], s = norm1(NA, A), r;
+    int i;
+    if (s == 0.0) return 0.0;
+    for (i = 0; i < NA * NA; i++) B[i] = A[i] / s;
+    for (i = 0; i < 4; i++) {
+        matmul(NA, B, B, T);
+        memcpy(B, T, sizeof(B));
+    }
+    r = norm1(NA, B);
+    return r > 0.0 ? s * pow(r, 1.0 / 16.0) : 0.0;
+}
+
+Status buildFlow(ModelInstance *comp) {
+    Flow *F = &comp->flow;
+    const ModelData *d = &comp->s.d;
+    double z0[NX], u0[NU], c[NX], e[NX], f[NX], u[NU];
+    int m, i, j;
+
+    for (i = 0; i < NX; i++) z0[i] = 0.0;
+    for (i = 0; i < NU; i++) u0[i] = 0.0;
+    for (m = 0; m < 2; m++) {
+        double *A = F->Aug[m];
+        memset(A, 0, sizeof(F->Aug[m]));
+        /* probe the affine right-hand side column by column */
+        derivatives(d, m, z0, u0, c);
+        for (j = 0; j < NX; j++) {
+            memcpy(e, z0, sizeof(e));
+            e[j] = 1.0;
+            derivatives(d, m, e, u0, f);
+            for (i = 0; i < NX; i++) A[i * NA + j] = f[i] - c[i];
+        }
+        for (j = 0; j < NU; j++) {
+            memcpy(u, u0, sizeof(u));
+            u[j] = 1.0;
+            derivatives(d, m, z0, u, f);
+            for (i = 0; i < NX; i++) A[i * NA + NX + j] = f[i] - c[i];
+        }
+        for (i = 0; i < NX; i++) A[i * NA + NA - 1] = c[i];
+        for (i = 0; i < NA * NA; i++)
+            if (!isfinite(A[i])) {
+                logError(comp, "Mode %d matrix entry (%d, %d) = %g is not finite; "
+                         "check the parameters.", m, i / NA, i % NA, A[i]);
+                return Error;
+            }
+        F->rate[m] = rateBound(A);
+        F->cache[m].h = 0.0;
+    }
+    /* gap row: g = gRow . w */
+    {
+        const double g0 = contactGap(z0);
+        for (j = 0; j < NA; j++) F->gRow[j] = 0.0;
+        for (j = 0; j < NX; j++) {
+            memcpy(e, z0, sizeof(e));
+            e[j] = 1.0;
+            F->gRow[j] = contactGap(e) - g0;
+        }
+        F->gRow[NA - 1] = g0;
+    }
+    for (m = 0; m < 2; m++)
+        for (j = 0; j < NA; j++) {
+            double s1 = 0.0, s2 = 0.0;
+            for (i = 0; i < NA; i++) s1 += F->gRow[i] * F->Aug[m][i * NA + j];
+            F->dgRow[m][j] = s1;
+            (void)s2;
+        }
+    for (m = 0; m < 2; m++)
+        for (j = 0; j < NA; j++) {
+            double s = 0.0;
+            for (i = 0; i < NA; i++) s += F->dgRow[m][i] * F->Aug[m][i * NA + j];
+            F->ddgRow[m][j] = s;
+        }
+    F->built = *d;
+    F->ready = true;
+    return OK;
+}
+
+/* ------------------------------------------------------- crossing location */
+
+/* Find the switch of the class (value > 0) of f(tau) = row . exp(Aug tau) w
+   inside the bracket (lo, hi], class(f(lo)) != class(f(hi)).  Returns the
+   right end hi of the final bracket (hi - lo <= tol) and the flow there in
+   wHi (which holds the flow at the initial hi on entry). */
+static double refine(Flow *F, const double *Aug, const double *row,
+                     const double *drow, const double *w, double lo, double flo,
+                     double hi, double fhi, double tol, double *wHi) {
+    double E[NA * NA], wt[NA];
+    const int clo = flo > 0;
+    double tau, width = hi - lo;
+    int it;
+
+    tau = (fhi != flo) ? hi - fhi * (hi - lo) / (fhi - flo) : 0.5 * (lo + hi);
+    for (it = 0; it < MAX_ITER && hi - lo > tol; it++) {
+        double f, fp, tn;
+        if (!(tau > lo && tau < hi)) tau = 0.5 * (lo + hi);
+        if (!(tau > lo && tau < hi)) break;  /* bracket at resolution limit */
+        expmTimes(NA, Aug, tau, E);
+        F->nExpm++;
+        matvec(NA, E, w, wt);
+        f = dot(NA, row, wt);
+        fp = dot(NA, drow, wt);
+        if ((f > 0) == clo) { lo = tau; flo = f; }
+        else { hi = tau; fhi = f; memcpy(wHi, wt, sizeof(wt)); }
+        /* Newton from the new point; bisect when it leaves the bracket or
+           the bracket does not at least halve every second iteration */
+        tn = (fp != 0.0 && isfinite(fp)) ? tau - f / fp : 0.5 * (lo + hi);
+        if (fabs(tn - tau) < 0.5 * tol)      /* converged from one side: */
+            tn = tau + copysign(tol, tn - tau); /* step across to close it */
+        if (!(tn > lo && tn < hi)) tn = 0.5 * (lo + hi);
+        if ((it & 1) && hi - lo > 0.5 * width) tn = 0.5 * (lo + hi);
+        if (it & 1) width = hi - lo;
+        tau = tn;
+    }
+    (void)flo; (void)fhi;
+    return hi;
+}
+
+/* Does the plant leave mode m within (0, delta] of the sub-interval that
+   starts at wa?  ga, dga, gb, dgb: gap and its rate at both ends, wb: flow
+   at the end.  On a crossing returns true, the local time tau of the point
+   just past it and the flow there in wOut. */
+static bool leaves(Flow *F, int m, const double *wa, double ga, double dga,
+                   const double *wb, double gb, double dgb, double delta,
+                   double tol, double *tau, double *wOut) {
+    const double *Aug = F->Aug[m];
+    /* class(g) = g > 0 is the mode that (2) assigns; wrong side = other mode */
+    const bool wrongB = (gb > 0) != (m == MODE_CONTACT);
+    /* an extremum towards the boundary inside: a maximum in free motion, a
+       minimum in contact */
+    const bool ext = m == MODE_FREE ? (dga > 0 && dgb < 0) : (dga < 0 && dgb > 0);
+    (void)ga;
+    if (ext) {
+        double we[NA], ge, te;
+        memcpy(we, wb, sizeof(we));
+        te = refine(F, Aug, F->dgRow[m], F->ddgRow[m], wa, 0.0, dga, delta, dgb,
+                    fmax(tol, 1e-9 * delta), we);
+        ge = dot(NA, F->gRow, we);
+        if ((ge > 0) != (m == MODE_CONTACT)) {         /* dips across: (0, te] */
+            memcpy(wOut, we, sizeof(we));
+            *tau = refine(F, Aug, F->gRow, F->dgRow[m], wa, 0.0, ga, te, ge, tol, wOut);
+            return true;
+        }
+        if (wrongB) {                                  /* crosses after: (te, delta] */
+            memcpy(wOut, wb, sizeof(we));
+            *tau = refine(F, Aug, F->gRow, F->dgRow[m], wa, te, ge, delta, gb, tol, wOut);
+            return true;
+        }
+        return false;
+    }
+    if (wrongB) {
+        memcpy(wOut, wb, sizeof(double) * NA);
+        *tau = refine(F, Aug, F->gRow, F->dgRow[m], wa, 0.0, ga, delta, gb, tol, wOut);
+        return true;
+    }
+    return false;
+}
+
+/* --------------------------------------------------------------- doStep */
+
+Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
+                    double *advanced, bool *event) {
+    Flow *F = &comp->flow;
+    double w[NA], wb[NA], wn[NA], Phi[NA * NA];
+    double tloc = 0.0, tol;
+    int m, nCross = 0;
+
+    *event = false;
+    *advanced = 0.0;
+    if (!F->ready && buildFlow(comp) != OK) return Error;
+    getStates(&comp->s.d, w);
+    getInputs(&comp->s.d, w + NX);
+    w[NA - 1] = 1.0;
+    m = modeFromState(comp);
+    /* crossing times to 4 ulp of the absolute time */
+    tol = 4.0 * DBL_EPSILON * (fabs(comp->s.time) + h);
+
+    while (h - tloc > tol) {
+        const double rem = h - tloc;
+        double nsub = ceil(F->rate[m] * rem / THETA), delta, ga, dga;
+        const double *P;
+        long k, n;
+        bool crossed = false;
+
+        if (nsub < 1.0) nsub = 1.0;
+        if (nsub > MAX_SUBSTEPS) {
+            logError(comp, "DoStep: step %g s needs %g sub-intervals at rate %g 1/s; "
+                     "use a shorter communication step.", rem, nsub, F->rate[m]);
+            return Error;
+        }
+        n = (long)nsub;
+        delta = rem / nsub;
+        if (tloc == 0.0) {              /* a fixed-rate master repeats delta */
+            FlowCacheEntry *c = &F->cache[m];
+            if (c->h != delta) {
+                expmTimes(NA, F->Aug[m], delta, c->Phi);
+                F->nExpm++;
+                c->h = delta;
+            }
+            P = c->Phi;
+        } else {                        /* remainder after a crossing */
+            expmTimes(NA, F->Aug[m], delta, Phi);
+            F->nExpm++;
+            P = Phi;
+        }
+        ga = dot(NA, F->gRow, w);
+        dga = dot(NA, F->dgRow[m], w);
+        for (k = 0; k < n; k++) {
+            double gb, dgb, tau;
+            matvec(NA, P, w, wb);
+            gb = dot(NA, F->gRow, wb);
+            dgb = dot(NA, F->dgRow[m], wb);
+            if (leaves(F, m, w, ga, dga, wb, gb, dgb, delta, tol, &tau, wn)) {
+                tloc += (double)k * delta + tau;
+                memcpy(w, wn, sizeof(w));
+                m = 1 - m;
+                crossed = true;
+                F->nCrossings++;
+                logEvent(comp, "t = %.17g s: contact %s inside DoStep (gap %.3g m, "
+                         "gap rate %.6g m/s).", comp->s.time + tloc,
+                         m == MODE_CONTACT ? "made" : "broken",
+                         dot(NA, F->gRow, w), dot(NA, F->dgRow[m], w));
+                break;
+            }
+            memcpy(w, wb, sizeof(w));
+            ga = gb;
+            dga = dgb;
+        }
+        if (!crossed) { tloc = h; break; }
+        if (++nCross > MAX_CROSSINGS) {
+            logError(comp, "DoStep: more than %d contact changes within one step of "
+                     "%g s at t = %.17g s (chattering).", MAX_CROSSINGS, h, comp->s.time);
+            return Error;
+        }
+        if (stopAtEvent) { *event = true; break; }
+    }
+    if (tloc > h) tloc = h;
+    setStates(&comp->s.d, w);
+    comp->s.mode = m;
+    comp->s.modeValid = true;
+    *advanced = (h - tloc <= tol) ? h : tloc;
+    for (m = 0; m < NX; m++)
+        if (!isfinite(w[m])) {
+            logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", m,
+                     w[m], comp->s.time + *advanced);
+            return Error;
+        }
+    return OK;
+}

@@ -1,0 +1,345 @@
+"""The FMI 2.0 reference FMUs fmus/RigidContact.fmu and fmus/CompliantContact.fmu.
+
+Accuracy against the exact piecewise-linear solution (tests/fmu_exact.py),
+Model Exchange under fmpy's CVode, ``fmpy validate`` / ``fmpy simulate``,
+FMU state round trips and refusal of bad input.
+"""
+import functools
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi1 import FMICallException
+from fmpy.logging import addLoggerProxy
+from ctypes import byref
+from fmpy import calloc, free
+
+sys.path.insert(0, str(Path(__file__).parent))
+import fmu_exact as fe  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+FMUS = {"RigidContact": ROOT / "fmus" / "RigidContact.fmu",
+        "CompliantContact": ROOT / "fmus" / "CompliantContact.fmu"}
+FMPY = str(Path(sys.executable).with_name("fmpy"))
+H_REF = 1e-6                  # reference grid; the input changes every TICK
+TICK = 1e-3
+N_TICKS = 50                  # 50 ms
+STEPS = [1e-6, 1e-5, 1e-4, 1e-3]
+RTOL_PEAK = 1e-6              # error <= 1e-6 of the signal's peak
+
+
+def plant_of(name):
+    return fe.rigid_plant() if name == "RigidContact" else fe.compliant_plant()
+
+
+def initial_state(name, x0):
+    return [x0, 0.0] if name == "RigidContact" else [x0, 0.0, x0, 0.0]
+
+
+def start_values(name, x0):
+    sv = {"x0": x0, "v0": 0.0}
+    if name == "CompliantContact":
+        sv.update(x_t0=x0, v_t0=0.0)
+    return sv
+
+
+def forces(name, scenario):
+    """Held force per 1 ms tick (N) and the start position (m)."""
+    if scenario == "drop":                       # constant push onto the wall
+        return np.full(N_TICKS, 10.0), -1e-3
+    if name == "RigidContact":                   # random pushes: repeated bounces
+        return np.random.default_rng(2).uniform(50.0, 250.0, N_TICKS), -5e-4
+    rng = np.random.default_rng(1)               # alternating push/pull: chatter
+    k = np.arange(N_TICKS)
+    return (-1.0) ** k * rng.uniform(200.0, 600.0, N_TICKS) + rng.uniform(0.0, 80.0, N_TICKS), -2e-4
+
+
+@functools.lru_cache(maxsize=None)
+def reference(name, scenario):
+    F, x0 = forces(name, scenario)
+    per = round(TICK / H_REF)
+    return fe.simulate_held(plant_of(name), initial_state(name, x0), np.repeat(F, per), H_REF)
+
+
+@functools.lru_cache(maxsize=None)
+def unzipped(name):
+    return extract(str(FMUS[name]))
+
+
+def signals(name):
+    return ["x", "v", "F_e"] + (["x_t", "v_t", "F_t"] if name == "CompliantContact" else [])
+
+
+def vrs(name):
+    md = read_model_description(str(FMUS[name]))
+    return {v.name: v.valueReference for v in md.modelVariables}
+
+
+class Log:
+    """Collects the FMU's log messages (fmi2CallbackLogger)."""
+
+    def __init__(self):
+        self.messages = []
+
+    def callbacks(self):
+        def logger(env, instance, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+        self._logger = fmi2CallbackLoggerTYPE(logger)
+        cb = fmi2CallbackFunctions()
+        cb.logger = self._logger
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(cb))     # formats the C varargs before Python sees them
+        self._cb = cb
+        return cb
+
+    def text(self):
+        return "\n".join(m for _, _, m in self.messages)
+
+
+def slave(name, sv=None, log=None, cls=FMU2Slave):
+    md = read_model_description(str(FMUS[name]))
+    fmu = cls(guid=md.guid, unzipDirectory=unzipped(name),
+              modelIdentifier=md.coSimulation.modelIdentifier, instanceName="test")
+    fmu.instantiate(callbacks=log.callbacks() if log else None)
+    if sv:
+        ref = vrs(name)
+        fmu.setReal([ref[k] for k in sv], list(sv.values()))
+    return fmu
+
+
+def run_cs(name, F_ticks, x0, h):
+    """Drive the FMU in CS at step h with F held per tick; outputs at t_k."""
+    ref = vrs(name)
+    fmu = slave(name, start_values(name, x0))
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    per = round(TICK / h)
+    u = np.repeat(F_ticks, per)
+    out_vr = [ref[s] for s in signals(name)]
+    Y = np.empty((len(u) + 1, len(out_vr)))
+    Y[0] = fmu.getReal(out_vr)
+    vr_F = [ref["F_c"]]
+    for k, uk in enumerate(u):
+        fmu.setReal(vr_F, [uk])
+        fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        Y[k + 1] = fmu.getReal(out_vr)
+    fmu.terminate()
+    fmu.freeInstance()
+    return {s: Y[:, i] for i, s in enumerate(signals(name))}
+
+
+def rel_errors(name, scenario, h, got):
+    r = reference(name, scenario)
+    stride = round(h / H_REF)
+    return {s: np.abs(got[s] - r[s][::stride]).max() / np.abs(r[s]).max() for s in signals(name)}
+
+
+# ------------------------------------------------------------------ accuracy
+
+@pytest.mark.parametrize("name", list(FMUS))
+@pytest.mark.parametrize("scenario", ["drop", "random"])
+def test_reference_has_contacts(name, scenario):
+    """The scenarios exercise what they claim: contact make and break."""
+    n = len(reference(name, scenario)["crossings"])
+    assert n >= (1 if scenario == "drop" else 10), n
+
+
+@pytest.mark.parametrize("name", list(FMUS))
+@pytest.mark.parametrize("scenario", ["drop", "random"])
+@pytest.mark.parametrize("h", STEPS)
+def test_cs_matches_exact_solution(name, scenario, h):
+    """Error at every communication point <= 1e-6 of the signal's peak."""
+    F, x0 = forces(name, scenario)
+    got = run_cs(name, F, x0, h)
+    err = rel_errors(name, scenario, h, got)
+    assert max(err.values()) <= RTOL_PEAK, err
+
+
+@pytest.mark.parametrize("name", list(FMUS))
+def test_me_cvode_matches_exact_solution(name):
+    """Model Exchange under CVode locates contact via the event indicator."""
+    rtol = 1e-8
+    x0 = -1e-3
+    r = reference(name, "drop")
+    sv = dict(start_values(name, x0), F_c=10.0)
+    res = simulate_fmu(str(FMUS[name]), fmi_type="ModelExchange", start_values=sv,
+                       stop_time=0.02, output_interval=1e-5, relative_tolerance=rtol)
+    # fmpy adds rows at events; compare at the regular grid points
+    t = res["time"]
+    keep = np.isclose(t / 1e-5, np.round(t / 1e-5), rtol=0, atol=1e-6)
+    _, first = np.unique(np.round(t[keep] / 1e-5).astype(int), return_index=True)
+    rows = res[keep][first]
+    idx = np.round(rows["time"] / H_REF).astype(int)
+    for s in ["x", "v"]:
+        err = np.abs(rows[s] - r[s][idx]).max() / np.abs(r[s]).max()
+        assert err < 1e3 * rtol, (s, err)
+    # the contact time (first row with x > 0) agrees to the output grid
+    gap = "x" if name == "RigidContact" else "x_t"
+    t_contact = r["crossings"][0][0]
+    assert abs(rows["time"][np.argmax(rows[gap] > 0)] - t_contact) <= 1e-5 + 1e-12
+
+
+# ------------------------------------------------------------- fmpy commands
+
+@pytest.mark.parametrize("name", list(FMUS))
+def test_fmpy_validate(name):
+    res = subprocess.run([FMPY, "validate", str(FMUS[name])], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "No problems found" in res.stdout
+
+
+def test_fmpy_simulate_command(tmp_path):
+    out = tmp_path / "out.csv"
+    res = subprocess.run([FMPY, "simulate", str(FMUS["RigidContact"]), "--start-values",
+                          "F_c", "10", "x0", "-0.001", "--output-interval", "1e-5",
+                          "--output-file", str(out)], capture_output=True, text=True,
+                         cwd=tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    data = np.genfromtxt(out, delimiter=",", names=True)
+    assert data["time"][-1] == pytest.approx(0.1)       # DefaultExperiment
+    assert np.allclose(np.diff(data["time"]), 1e-5)
+    assert data["x"][0] == -0.001
+    # free fall under 10 N until contact at sqrt(2 * 0.001 / 10) s, exactly (1)
+    t = data["time"]
+    free = t < 0.014
+    assert np.allclose(data["x"][free], -0.001 + 5.0 * t[free] ** 2, rtol=0, atol=1e-12)
+    assert data["F_e"].max() == pytest.approx(reference("RigidContact", "drop")["F_e"].max(),
+                                              rel=1e-6)
+
+
+def test_default_experiment_and_units():
+    for name, path in FMUS.items():
+        md = read_model_description(str(path))
+        de = md.defaultExperiment
+        assert (float(de.startTime), float(de.stopTime), float(de.stepSize)) == (0.0, 0.1, 1e-5)
+        units = {v.name: (v.unit or (v.declaredType.unit if v.declaredType else None))
+                 for v in md.modelVariables}
+        assert units["M"] == "kg" and units["b"] == "N.s/m" and units["k_e"] == "N/m"
+        assert units["x"] == "m" and units["v"] == "m/s" and units["F_c"] == "N"
+        causality = {v.name: v.causality for v in md.modelVariables}
+        assert causality["F_c"] == "input"
+        assert {causality[s] for s in signals(name)} == {"output"}
+        assert md.coSimulation.canHandleVariableCommunicationStepSize
+        assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+        assert md.numberOfEventIndicators == 1
+
+
+# ----------------------------------------------------------------- FMU state
+
+@pytest.mark.parametrize("name", list(FMUS))
+def test_state_round_trip_reproduces_continuation(name):
+    ref = vrs(name)
+    out_vr = [ref[s] for s in signals(name)]
+    F, x0 = forces(name, "random")
+    h = 1e-4
+    u = np.repeat(F, round(TICK / h))
+    fmu = slave(name, start_values(name, x0))
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+
+    def advance(k0, k1):
+        Y = []
+        for k in range(k0, k1):
+            fmu.setReal([ref["F_c"]], [u[k]])
+            fmu.doStep(k * h, h)
+            Y.append(fmu.getReal(out_vr))
+        return np.array(Y)
+
+    advance(0, 120)
+    state = fmu.getFMUstate()
+    blob = fmu.serializeFMUstate(state)
+    first = advance(120, 400)
+    fmu.setFMUstate(state)
+    second = advance(120, 400)
+    restored = fmu.deSerializeFMUstate(blob)
+    fmu.setFMUstate(restored)
+    third = advance(120, 400)
+    fmu.freeFMUstate(state)
+    fmu.freeFMUstate(restored)
+    fmu.terminate()
+    fmu.freeInstance()
+    assert np.abs(first).max() > 0
+    assert np.array_equal(first, second) and np.array_equal(first, third)
+
+
+# ----------------------------------------------------------------- bad input
+
+BAD_PARAMETERS = [("M", 0.0), ("M", -1.0), ("b", -0.5), ("k_e", -1e6), ("k_e", 0.0),
+                  ("b_e", -10.0), ("x0", float("nan")), ("v0", float("inf")),
+                  ("M", float("-inf"))]
+
+
+@pytest.mark.parametrize("name", list(FMUS))
+@pytest.mark.parametrize("var,value", BAD_PARAMETERS + [("M_t", 0.0), ("k_t", -1.0), ("b_t", -1.0)])
+def test_bad_parameter_is_refused_with_message(name, var, value):
+    if var not in vrs(name):
+        pytest.skip(f"{name} has no {var}")
+    log = Log()
+    fmu = slave(name, log=log)
+    with pytest.raises(FMICallException) as exc:
+        fmu.setReal([vrs(name)[var]], [value])
+    assert exc.value.status == 3                               # fmi2Error
+    text = log.text()
+    assert f"{var} (vr " in text and ("%g" % value) in text, text
+    # the refused value was not applied and the instance still works
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.setReal([vrs(name)["F_c"]], [10.0])
+    fmu.doStep(0.0, 1e-3)
+    x = fmu.getReal([vrs(name)["x"]])[0]
+    exact = fe.simulate_held(plant_of(name), initial_state(name, -0.01), [10.0], 1e-3)
+    assert x == pytest.approx(exact["x"][-1], rel=1e-13)   # default parameters in use
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("name", list(FMUS))
+def test_bad_calls_are_refused_with_message(name):
+    ref = vrs(name)
+    log = Log()
+    fmu = slave(name, log=log)
+    bad = [
+        (lambda: fmu.getReal([999]), "999"),
+        (lambda: fmu.setReal([999], [1.0]), "999"),
+        (lambda: fmu.getInteger([1]), "1"),
+        (lambda: fmu.setReal([ref["F_c"]], [float("nan")]), "F_c"),
+        (lambda: fmu.setReal([ref["x"]], [0.5]), "output"),
+    ]
+    for call, needle in bad:
+        n = len(log.messages)
+        with pytest.raises(FMICallException):
+            call()
+        assert any(needle in m for _, _, m in log.messages[n:]), log.messages[n:]
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    for call, needle in [(lambda: fmu.setReal([ref["M"]], [2.0]), "fixed parameter"),
+                         (lambda: fmu.doStep(0.5, 1e-3), "currentCommunicationPoint = 0.5"),
+                         (lambda: fmu.doStep(0.0, -1e-3), "-0.001"),
+                         (lambda: fmu.doStep(0.0, float("nan")), "nan")]:
+        n = len(log.messages)
+        with pytest.raises(FMICallException):
+            call()
+        assert any(needle in m for _, _, m in log.messages[n:]), (needle, log.messages[n:])
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_me_interface_refuses_cs_calls_and_wrong_guid():
+    log = Log()
+    md = read_model_description(str(FMUS["RigidContact"]))
+    fmu = FMU2Model(guid="{00000000-0000-0000-0000-000000000000}",
+                    unzipDirectory=unzipped("RigidContact"),
+                    modelIdentifier=md.modelExchange.modelIdentifier, instanceName="bad")
+    with pytest.raises(Exception):
+        fmu.instantiate(callbacks=log.callbacks())
+    assert "does not match" in log.text() and "{00000000" in log.text()
