@@ -28,8 +28,11 @@ def _cone(dK, dB, z):
     return 1 if z[1] * (dK * z[0] + dB * z[1]) <= 0 else 2
 
 
-def half_turns(K1, B1, K2, B2, n=2, rtol=1e-12):
-    """Follow the worst-case solution from ``z = (1, 0)`` through ``n`` half turns.
+def half_turns(K1, B1, K2, B2, n=2, rtol=1e-12, start="axis"):
+    """Follow the worst-case solution through ``n`` half turns.
+
+    ``start="axis"`` starts at ``z = (1, 0)``; ``start="line"`` at the unit
+    point ``(-dB, dK)/L`` of the line ``dK z1 + dB z2 = 0`` (``z2 < 0``).
 
     Returns
     -------
@@ -41,8 +44,11 @@ def half_turns(K1, B1, K2, B2, n=2, rtol=1e-12):
     dK, dB = K1 - K2, B1 - B2
     A = {1: _A(K1, B1), 2: _A(K2, B2)}
     lines = {"axis": lambda z: z[1], "line": lambda z: dK * z[0] + dB * z[1]}
-    z = np.array([1.0, 0.0])
-    on = "axis"
+    if start == "axis":
+        z = np.array([1.0, 0.0])
+    else:
+        z = np.array([-dB, dK]) / math.hypot(dK, dB)
+    on = start
     visits = []
     for _ in range(2 * n):
         # which cone lies ahead of z: probe a short step along the flow
@@ -58,9 +64,12 @@ def half_turns(K1, B1, K2, B2, n=2, rtol=1e-12):
         lam = np.roots([1.0, B, K])
         slowest = min(abs(l.real) for l in lam)
         if np.iscomplexobj(lam) and abs(lam[0].imag) > 0:
-            horizon = 1.01 * math.pi / abs(lam[0].imag)
+            horizon = 1.01 * math.pi / abs(lam[0].imag)  # the other line comes within half a period
         else:
-            horizon = 200.0 / slowest
+            # real: leaving takes ln(1/rho)/(lb - la) with rho ~ the angle between the
+            # eigenvector and the line (>= 1e-3 in the tests); after 60 slow time
+            # constants a solution still inside has converged along the eigenvector
+            horizon = 60.0 / slowest
         fastest = max(abs(l) for l in lam)
         sol = solve_ivp(lambda t, y: A[i] @ y, (0.0, horizon), z, method="DOP853",
                         rtol=rtol, atol=1e-300, events=event, first_step=1e-4 / fastest)

@@ -481,13 +481,18 @@ def _first_crossing(A: np.ndarray, z0: np.ndarray, normal: np.ndarray) -> tuple[
         t_max = math.pi / (0.5 * math.sqrt(-disc))  # the line is met within half a period
     else:
         spread = math.sqrt(max(disc, 0.0))  # λ_b - λ_a
-        # e^{(A+σI)t} grows like e^{spread t/2}: keep that below e^400; the root, if any,
-        # lies below ln(1e300)/spread. Repeated root: polynomial growth only.
-        t_max = 800.0 / spread if spread > 0 else 1e4 / sigma
+        # e^{(A+σI)t} grows like e^{spread t/2}: keep that below e^300. A root beyond
+        # needs ρ < e^{-600} in (14), an eigenvector on ℓ to within rounding.
+        # Repeated root: polynomial growth only.
+        t_max = 600.0 / spread if spread > 0 else 700.0 / sigma
     t_min = 1e-7 / fast
     n = int(math.ceil(math.log(t_max / t_min) / math.log(1.01))) + 1
     t = np.concatenate([[0.0], np.geomspace(t_min, t_max, n)])
-    h = _flow_shifted(A, sigma, z0, t) @ normal
+    with np.errstate(over="ignore", invalid="ignore"):
+        h = _flow_shifted(A, sigma, z0, t) @ normal
+    bad = np.nonzero(~np.isfinite(h))[0]
+    if bad.size:  # beyond representable numbers: search only before
+        h, t = h[:bad[0]], t[:bad[0]]
     sign0 = np.sign(h[0])
     changed = np.nonzero(np.sign(h[1:]) != sign0)[0]
     if changed.size == 0:
@@ -496,7 +501,12 @@ def _first_crossing(A: np.ndarray, z0: np.ndarray, normal: np.ndarray) -> tuple[
     f = lambda tt: float(_flow_shifted(A, sigma, z0, np.array([tt]))[0] @ normal)  # noqa: E731
     tc = brentq(f, t[k - 1], t[k], xtol=1e-300, rtol=4 * np.finfo(float).eps, maxiter=500)
     zs = _flow_shifted(A, sigma, z0, np.array([tc]))[0]
-    return tc, zs * math.exp(-sigma * tc)
+    z = zs * math.exp(-sigma * tc)
+    if not (np.all(np.isfinite(z)) and np.linalg.norm(z) > 1e-250):
+        # decayed below 1e-250 before leaving: the solution has converged inside the
+        # cone (a visible or, within REPEATED_RTOL, almost visible eigenvector)
+        return None
+    return tc, z
 
 
 def numerical_lambda(K1: float, B1: float, K2: float, B2: float) -> NumericalReturnMap:

@@ -1,0 +1,132 @@
+"""Sub-commands ``analyze``, ``design`` and ``map`` of ``fmu-switch``.
+
+* ``fmu-switch analyze SCENARIO [--set NAME=VALUE ...] [--json] [--portrait FILE.png]``
+* ``fmu-switch design SCENARIO --vary NAME [--target 1.0] [--range LO:HI] [--largest] [--json]``
+* ``fmu-switch map SCENARIO --x NAME:LO:HI --y NAME:LO:HI --out FILE.png [--n N] [--target T]``
+
+Bad input raises :class:`~fmu_switch.errors.ParameterError`, which
+:func:`fmu_switch.cli.main` turns into a one-line message and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from .cli import add_set_option, overrides_from
+from .design import design, parse_axis, phase_portrait, stability_map
+from .errors import ParameterError
+from .stability import analyze
+
+__all__ = ["register"]
+
+
+def _finite(name: str, text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise ParameterError(name, text, "a finite number") from None
+    if not math.isfinite(v):
+        raise ParameterError(name, text, "a finite number")
+    return v
+
+
+def _json_default(o):
+    try:
+        import numpy as np
+        if isinstance(o, np.generic):
+            return o.item()
+    except ImportError:  # pragma: no cover
+        pass
+    raise TypeError(f"not JSON serializable: {type(o).__name__}")
+
+
+def _dump(obj) -> str:
+    return json.dumps(obj, indent=2, default=_json_default, allow_nan=False)
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    result = analyze(args.scenario, overrides_from(args))
+    if args.portrait:
+        phase_portrait(args.scenario, args.portrait, overrides=overrides_from(args))
+    if args.json:
+        print(_dump(result.to_dict()))
+    else:
+        print(result.report())
+        if args.portrait:
+            print(f"  phase portrait written to {args.portrait}")
+    return 0
+
+
+def _cmd_design(args: argparse.Namespace) -> int:
+    lo = hi = None
+    if args.range is not None:
+        parts = args.range.split(":")
+        if len(parts) != 2:
+            raise ParameterError("--range", args.range, "the form LO:HI with 0 < LO < HI")
+        lo, hi = (_finite("--range", p) for p in parts)
+    target = _finite("target", args.target)
+    result = design(args.scenario, args.vary, target, overrides=overrides_from(args),
+                    lo=lo, hi=hi, largest=args.largest)
+    print(_dump(result.to_dict()) if args.json else result.report())
+    return 0
+
+
+def _cmd_map(args: argparse.Namespace) -> int:
+    x, y = parse_axis(args.x), parse_axis(args.y)
+    target = _finite("target", args.target)
+    if not args.out.lower().endswith(".png"):
+        raise ParameterError("--out", args.out, "a file name ending in .png (the CSV goes beside it)")
+    result = stability_map(args.scenario, x, y, overrides=overrides_from(args), n=args.n,
+                           target=target, out=args.out)
+    df = result.data
+    n_cert = int(df["guas"].sum())
+    print(f"{result.png}: Lambda over {x[0]} x {y[0]} ({len(df)} points, {n_cert} certified)")
+    print(f"{result.csv}: the same as CSV")
+    return 0
+
+
+def register(subparsers) -> None:
+    """Add ``analyze``, ``design`` and ``map`` to the ``fmu-switch`` parser.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        As returned by ``parser.add_subparsers``.
+    """
+    p = subparsers.add_parser(
+        "analyze", help="certify a design with Theorem 1 (Lambda, visible eigenvectors)",
+        description="Theorem 1 of Heck et al. on the error dynamics (7): per-mode poles and "
+                    "eigenvectors, their visibility, Lambda_1, Lambda_2, Lambda, the verdict.")
+    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML path")
+    add_set_option(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--portrait", metavar="FILE.png", help="also write a phase portrait (Fig. 1)")
+    p.set_defaults(func=_cmd_analyze)
+
+    p = subparsers.add_parser(
+        "design", help="smallest (or largest) value of one parameter that certifies the design",
+        description="Bound on one parameter for Lambda < target or a visible eigenvector.")
+    p.add_argument("scenario")
+    p.add_argument("--vary", required=True, metavar="NAME",
+                   help="b_f, b_t, k_t, k_d, k_p, k_f, M, b, k_e, b_e")
+    p.add_argument("--target", default="1.0", help="required Lambda < TARGET, 0 < TARGET <= 1")
+    p.add_argument("--range", metavar="LO:HI", help="search range (default: value x 1e-4 .. 1e4)")
+    p.add_argument("--largest", action="store_true", help="find the largest certified value")
+    add_set_option(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_design)
+
+    p = subparsers.add_parser(
+        "map", help="stability map of Lambda over two parameters (PNG + CSV)",
+        description="Lambda on a log grid of two parameters with the Lambda = target contour "
+                    "and the visible-eigenvector regions hatched.")
+    p.add_argument("scenario")
+    p.add_argument("--x", required=True, metavar="NAME:LO:HI")
+    p.add_argument("--y", required=True, metavar="NAME:LO:HI")
+    p.add_argument("--out", required=True, metavar="FILE.png")
+    p.add_argument("--n", type=int, default=61, help="grid points per axis (default 61)")
+    p.add_argument("--target", default="1.0", help="contour level (default 1)")
+    add_set_option(p)
+    p.set_defaults(func=_cmd_map)
