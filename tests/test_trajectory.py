@@ -45,7 +45,9 @@ def test_eq4_holds_in_contact(name):
     assert np.abs(resid).max() <= 1e-12 * np.abs(F[w]).max()
     assert F[w].max() == pytest.approx(7.0, rel=1e-12)
     assert F[w].min() > 0.0 and np.all(x[w] > 0.0)
-    assert np.all(F[~w] == 0.0)
+    # outside the windows F_d is (4) on x_d too: a pull-off force
+    assert np.allclose(F[~w], traj.ke_hat * x[~w] + traj.be_hat * dx[~w], rtol=1e-12, atol=1e-12)
+    assert np.all(F[t > 0.26] < 0.0)
     # the derivative of (4) holds too: dF_d = ke dx_d + be ddx_d, closed form
     piece = next(p for p in traj.pieces if hasattr(p, "F"))
     tc = t[w]

@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -30,7 +31,11 @@ def _panel(axes, df, label=None, color=None, refs=True):
     ax_f.plot(t, df["F_e"], color=color or "C0", lw=1.0, label=label or "F_e")
     if refs:
         ax_x.plot(t, df["x_d"] * 1e3, "k--", lw=0.8, label="x_d")
-        ax_f.plot(t, df["F_d"], "k--", lw=0.8, label="F_d")
+        # F_d is the desired contact force inside the contact windows only
+        inside = np.zeros(len(t), dtype=bool)
+        for a, b in df.attrs.get("contact_windows") or []:
+            inside |= (t >= a) & (t < b)
+        ax_f.plot(t, np.where(inside, df["F_d"], np.nan), "k--", lw=0.8, label="F_d")
 
 
 def plot_run(df, path=None, title=None, force_limits=None):

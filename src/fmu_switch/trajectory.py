@@ -23,7 +23,10 @@ A profile is a list of segments in time order, starting in free motion:
 
 x_d is therefore C2 with bounded ddx_d everywhere (Assumption 1), and (4)
 holds exactly on every contact segment, whose span is the intended contact
-window. Because (4) is stiff (``be_hat/ke_hat`` = 10 µs for the paper's wall),
+window. F_d is (4) evaluated on x_d at every time, also outside the windows
+(where it is negative, a pull-off force): the error dynamics (7)-(8d) take
+F_d from x_d by (5) whenever the loop is in contact, so the controller (3b)
+does too, and F_d is C1 across every make and break. Because (4) is stiff (``be_hat/ke_hat`` = 10 µs for the paper's wall),
 the first force knot must be reached quickly after impact, or F_d overshoots:
 a validation error names the segment when F_d <= 0 inside contact, when x_d
 leaves its side of the wall, or when times do not increase.
@@ -85,9 +88,10 @@ class _FreePiece:
     def __post_init__(self):
         object.__setattr__(self, "_d", _derivative_polys(self.x, 2))
 
-    def derivatives(self, t):
+    def derivatives(self, t, ke, be):
         d = self._d
-        return d[0](t), d[1](t), d[2](t), np.zeros_like(t)
+        x, dx = d[0](t), d[1](t)
+        return x, dx, d[2](t), ke * x + be * dx          # (4) on the virtual trajectory
 
 
 @dataclass(frozen=True)
@@ -110,7 +114,7 @@ class _ContactPiece:
         tau = self.be / self.ke
         return sum((-tau) ** n * self._dF[n + order](t) for n in range(4)) / self.ke
 
-    def derivatives(self, t):
+    def derivatives(self, t, ke=None, be=None):
         tau = self.be / self.ke
         k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
         h = self.c[k] * np.exp(-(t - self.knots[k]) / tau)
@@ -174,7 +178,7 @@ class Trajectory:
         for i, piece in enumerate(self.pieces):
             mask = which == i
             if mask.any():
-                for o, val in zip(out, piece.derivatives(t[mask])):
+                for o, val in zip(out, piece.derivatives(t[mask], self.ke_hat, self.be_hat)):
                     o[mask] = val
         return tuple(out)
 
@@ -308,7 +312,7 @@ def build_trajectory(profile: Mapping[str, Any], ke_hat: float, be_hat: float) -
 
 
 def d_end(piece):
-    """(x, v, a) at the end of a piece, from the left."""
+    """(x, v, a) at the end of a contact piece, from the left."""
     t = np.array([np.nextafter(piece.t_b, -np.inf)])
     return tuple(float(y[0]) for y in piece.derivatives(t)[:3])
 

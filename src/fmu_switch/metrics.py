@@ -1,0 +1,120 @@
+"""Per-run numbers: contact losses, peak force, tracking errors, force lag.
+
+All are computed from a co-simulation result (:func:`fmu_switch.simulate`)
+and the intended contact windows in its ``attrs``. The plant is in contact
+when its contact point is inside the wall: ``x > 0`` for the rigid
+manipulator (2), ``x_t > 0`` for the tip of a compliant wrist (15).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["RunMetrics", "run_metrics", "plant_contact", "contact_losses", "force_lag",
+           "TRANSIENT"]
+
+#: the part of intended contact treated as impact transient [s] (the paper's 20 ms, Sec. V-D)
+TRANSIENT = 0.02
+#: largest force lag searched [s]
+_MAX_LAG = 0.05
+
+
+def plant_contact(df: pd.DataFrame) -> np.ndarray:
+    """Boolean per row: is the plant's contact point inside the wall."""
+    gap = df["x_t"] if "x_t" in df else df["x"]
+    return gap.to_numpy() > 0.0
+
+
+def contact_losses(time: np.ndarray, contact: np.ndarray, t_from: float, t_to: float) -> np.ndarray:
+    """Times of contact -> free transitions in ``[t_from, t_to)``."""
+    drop = np.flatnonzero(contact[:-1] & ~contact[1:]) + 1
+    t = time[drop]
+    return t[(t >= t_from) & (t < t_to)]
+
+
+def force_lag(time: np.ndarray, F_e: np.ndarray, F_d: np.ndarray, t_from: float, t_to: float,
+              max_lag: float = _MAX_LAG) -> float:
+    """Delay τ >= 0 that best aligns F_e(t) with F_d(t - τ) over ``[t_from, t_to)`` [s].
+
+    The least-squares shift on the sample grid, from 0 to ``max_lag``. Zero
+    for a response that follows F_d without lag.
+    """
+    h = time[1] - time[0]
+    sel = np.flatnonzero((time >= t_from) & (time < t_to))
+    if sel.size < 3:
+        return float("nan")
+    shifts = np.arange(0, int(round(max_lag / h)) + 1)
+    shifts = shifts[sel[0] - shifts >= 0]
+    cost = [np.mean((F_e[sel] - F_d[sel - s]) ** 2) for s in shifts]
+    return float(shifts[int(np.argmin(cost))] * h)
+
+
+def _rms(a: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """Numbers of one run (SI units)."""
+
+    #: largest contact force [N]
+    peak_force: float
+    #: first sample in contact [s] (NaN: never)
+    first_contact: float
+    #: contact losses from the first contact to the end of the intended window
+    contact_losses: int
+    #: time from the first contact to the last loss of contact in the window [s] (0: none)
+    bounce_duration: float
+    #: RMS of F_e - F_d over the intended contact window [N]
+    force_rms: float
+    #: the same after the first TRANSIENT seconds of the window [N]
+    force_rms_settled: float
+    #: RMS of x - x_d in free motion (outside the window) [m]
+    position_rms_free: float
+    #: delay of F_e behind F_d after the transient [s]
+    force_lag: float
+    #: fraction of the intended window spent in contact
+    contact_fraction: float
+
+    def to_dict(self) -> dict:
+        """The metrics as a dict."""
+        return asdict(self)
+
+
+def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
+    """Compute :class:`RunMetrics` of a result.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    windows : list of (float, float), optional
+        Intended contact windows; default ``df.attrs["contact_windows"]``.
+        The metrics use the first window.
+    """
+    windows = windows if windows is not None else df.attrs.get("contact_windows") or []
+    t = df["time"].to_numpy()
+    c = plant_contact(df)
+    F_e, F_d = df["F_e"].to_numpy(), df["F_d"].to_numpy()
+    first = float(t[np.argmax(c)]) if c.any() else float("nan")
+    if windows:
+        a, b = windows[0]
+    else:
+        a = b = float("nan")
+    in_w = (t >= a) & (t < b)
+    settled = (t >= a + TRANSIENT) & (t < b)
+    losses = contact_losses(t, c, first, b) if c.any() else np.array([])
+    return RunMetrics(
+        peak_force=float(F_e.max()) if F_e.size else float("nan"),
+        first_contact=first,
+        contact_losses=int(losses.size),
+        bounce_duration=float(losses[-1] - first) if losses.size else 0.0,
+        force_rms=_rms(F_e[in_w] - F_d[in_w]),
+        force_rms_settled=_rms(F_e[settled] - F_d[settled]),
+        position_rms_free=_rms((df["x"] - df["x_d"]).to_numpy()[~in_w]),
+        force_lag=force_lag(t, F_e, F_d, a + TRANSIENT, b),
+        contact_fraction=float(c[in_w].mean()) if in_w.any() else float("nan"),
+    )
