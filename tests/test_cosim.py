@@ -50,6 +50,7 @@ def test_zero_order_hold_between_samples(twin_fmu):
     fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier)
     fmu.instantiate()
     fmu.setupExperiment(startTime=0.0)
+    fmu.setReal([vr["x0"], vr["v0"]], [s.initial.x0, s.initial.v0])
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()
     h = 1e-4
