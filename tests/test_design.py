@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 
 from fmu_switch import AnalysisError, ParameterError
-from fmu_switch.design import design, parse_axis, phase_portrait, stability_map
-from fmu_switch.stability import analyze, numerical_lambda, theorem1
+from fmu_switch.stability import (analyze, design, numerical_lambda, parse_axis, phase_portrait,
+                                  stability_map, theorem1)
 
 
 def test_bt_threshold_paper_fig5():

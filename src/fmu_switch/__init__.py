@@ -17,3 +17,16 @@ __all__ = [
     "Controller", "Environment", "InitialState", "Manipulator", "Scenario", "Wrist",
     "load_scenario", "scenario_names", "__version__",
 ]
+
+# ---- analysis API (issue 3: modes.py, stability.py) --------------------------
+# Loaded on first use: python-control and pandas take about a second to import.
+_ANALYSIS_API = ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
+                 "design", "stability_map", "phase_portrait")
+__all__ += list(_ANALYSIS_API)
+
+
+def __getattr__(name):
+    if name in _ANALYSIS_API:
+        from . import stability
+        return getattr(stability, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -15,9 +15,8 @@ import json
 import math
 
 from .cli import add_set_option, overrides_from
-from .design import design, parse_axis, phase_portrait, stability_map
 from .errors import ParameterError
-from .stability import analyze
+from .stability import analyze, design, parse_axis, phase_portrait, stability_map
 
 __all__ = ["register"]
 

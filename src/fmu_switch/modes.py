@@ -36,6 +36,7 @@ import numpy as np
 
 from .errors import ParameterError
 from .params import Scenario
+from .params import reduced_wall as _reduced_wall
 
 __all__ = [
     "REPEATED_RTOL",
@@ -107,11 +108,9 @@ def reduced_wall(scenario: Scenario) -> tuple[float, float]:
     analysis uses (18) as printed; :func:`reduced_model_check` measures what
     that costs against the full model (15).
     """
-    env, wrist = scenario.environment, scenario.wrist
-    if wrist is None:
-        return env.k_e, env.b_e
-    ratio = env.k_e / (wrist.k_t + env.k_e)  # (18)
-    return wrist.k_t * ratio, wrist.b_t * ratio  # (18)
+    if scenario.wrist is None:
+        return scenario.environment.k_e, scenario.environment.b_e
+    return _reduced_wall(scenario.environment, scenario.wrist)  # (18), one implementation
 
 
 @dataclass(frozen=True, slots=True)
