@@ -142,14 +142,14 @@ double contactGap(const double z[NX]);
 void   calculateValues(ModelData *d, int mode);
 
 /* ---------- shared helpers (fmu_core.c) ---------- */
-void   logMessage(ModelInstance *comp, Status status, const char *category,
+void   fmuLog(ModelInstance *comp, Status status, const char *category,
                   const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
 #endif
     ;
-#define logError(comp, ...) logMessage(comp, Error, "logStatusError", __VA_ARGS__)
-#define logWarning(comp, ...) logMessage(comp, Warning, "logStatusWarning", __VA_ARGS__)
+#define logError(comp, ...) fmuLog(comp, Error, "logStatusError", __VA_ARGS__)
+#define logWarning(comp, ...) fmuLog(comp, Warning, "logStatusWarning", __VA_ARGS__)
 void   logEvent(ModelInstance *comp, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))

@@ -15,7 +15,7 @@
 
 /* ------------------------------------------------------------------ logging */
 
-void logMessage(ModelInstance *comp, Status status, const char *category,
+void fmuLog(ModelInstance *comp, Status status, const char *category,
                 const char *fmt, ...) {
     char buf[1024];
     va_list args;
