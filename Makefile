@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/fmu-switch demo
+	$(VENV)/bin/fmu-switch reproduce --out demo-out
 
 test: $(STAMP)
 	$(PY) -m pytest

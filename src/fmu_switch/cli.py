@@ -18,7 +18,7 @@ from .params import parse_assignment
 __all__ = ["main", "build_parser", "add_set_option", "overrides_from"]
 
 #: modules that add sub-commands, in the order shown by --help
-_COMMAND_MODULES = ["cli_demo", "cli_analysis", "cli_sim"]
+_COMMAND_MODULES = ["cli_analysis", "cli_sim", "cli_reproduce"]
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:

@@ -1,0 +1,30 @@
+"""``fmu-switch reproduce``: redo the paper's study into a folder."""
+
+from __future__ import annotations
+
+import argparse
+
+__all__ = ["register"]
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import RATE, reproduce
+    r = reproduce(args.out, rate=args.rate or RATE)
+    held = r.claims["held"]
+    print(f"\n{len(r.claims)} claims of Sections IV and V-D: {int(held.sum())} held, "
+          f"{int((~held).sum())} not held (see claims.csv and the README for why)")
+    for _, c in r.claims.iterrows():
+        print(f"  [{'held' if c['held'] else 'NOT '}] {c['claim']}: paper {c['paper']}, ours {c['measured']}")
+    print(f"\nrate of the reproduction: {args.rate or RATE:g} Hz; whole run {r.seconds:.1f} s")
+    print(f"results in {r.out.resolve()}")
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``reproduce`` sub-command."""
+    p = sub.add_parser("reproduce", help="reproduce the paper's figures and numbers",
+                       description="Run paper-fig2, -fig3, -fig5 (and the reduced wrist model) on the "
+                                   "reference FMUs; write CSVs, summary, claims and figures.")
+    p.add_argument("--out", default="reproduction", help="output folder (default: reproduction)")
+    p.add_argument("--rate", type=float, help="controller rate of the main runs [Hz] (default 100000)")
+    p.set_defaults(func=_reproduce)

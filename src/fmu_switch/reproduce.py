@@ -1,0 +1,289 @@
+"""Reproduce the paper: Figs. 2, 3 and 5, its stated numbers, and past it.
+
+:func:`reproduce` runs the three scenarios on the reference FMUs (rigid for
+``paper-fig2``/``paper-fig3``, compliant for ``paper-fig5``) and the reduced
+model (17)-(18) of the wrist on the rigid FMU beside the full one, and
+writes into one folder:
+
+* ``<run>.csv`` (+ ``.json``): the full co-simulation result of each run;
+* ``summary.csv``: one row per run, the :mod:`~fmu_switch.metrics` and Λ
+  computed next to Λ as the paper states it;
+* ``claims.csv``: each claim of Sections IV and V-D, the measured value, and
+  whether it holds;
+* ``rates.csv`` / ``rates.png``: the metrics at several controller rates,
+  ideal and with the measurement models on; ``lowest_rates.csv``: the lowest
+  rate at which the b_f = 9000 and wrist designs still work;
+* ``fig2.png``, ``fig3.png``, ``fig5.png`` laid out as the paper's figures and
+  ``comparison.png`` with the three together.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from .cosim import run
+from .measurement import MeasurementModel
+from .metrics import TRANSIENT, contact_losses, plant_contact, run_metrics
+from .params import Controller, Environment, load_scenario, reduced_wall
+from .plant import PlantFMU, reference_fmu
+from .plots import plot_run, plot_runs
+
+__all__ = ["reproduce", "PAPER_VALUES", "REALISTIC_MEASUREMENT", "RATES", "Reproduction",
+           "reduced_scenario"]
+
+#: what the paper states (Sections IV and V-D)
+PAPER_VALUES = {"Lambda_fig2": 10.16, "Lambda_fig3": 0.98, "b_t_threshold": 170.0,
+                "b_t_used": 171.0, "F_d_max": 7.0, "contact_duration": 0.15, "transient": 0.02}
+#: measurement models of the "beyond the paper" study: a 1 µm encoder with
+#: velocity from backward differences, 0.05 N force-sensor noise, one sample of delay
+REALISTIC_MEASUREMENT = MeasurementModel(encoder_resolution=1e-6, force_noise=0.05, delay=1, seed=1)
+#: controller rates of the convergence study [Hz]
+RATES = (1_000, 2_000, 5_000, 10_000, 20_000, 50_000, 100_000)
+#: the rate of the reproduction itself [Hz]
+RATE = 100_000.0
+
+
+def reduced_scenario(name: str = "paper-fig5"):
+    """The wrist scenario with the wrist replaced by the reduced wall (17)-(18)."""
+    s = load_scenario(name)
+    k_bar, b_bar = reduced_wall(s.environment, s.wrist)                   # (18)
+    c = s.controller
+    ctrl = replace(c, ke_hat=c.ke_hat if c.ke_hat is not None else k_bar,
+                   be_hat=c.be_hat if c.be_hat is not None else b_bar)
+    return replace(s, name=f"{name}-reduced", wrist=None, environment=Environment(k_bar, b_bar),
+                   controller=ctrl)
+
+
+@dataclass
+class Reproduction:
+    """What :func:`reproduce` produced (also written to ``out``)."""
+
+    out: Path
+    runs: dict
+    summary: pd.DataFrame
+    claims: pd.DataFrame
+    rates: pd.DataFrame
+    lowest_rates: pd.DataFrame
+    seconds: float
+
+
+def _works_fig3(m, ref) -> bool:
+    """b_f = 9000 still does what Section IV says: no contact loss, force tracked."""
+    return m.contact_losses == 0 and m.force_rms_settled <= 1.5 * ref.force_rms_settled + 0.05
+
+
+def _works_fig5(m, ref, window) -> bool:
+    """The wrist still does what Section V-D says: settled within 20 ms, force tracked."""
+    settled = m.contact_losses == 0 or (m.first_contact + m.bounce_duration <= window[0] + TRANSIENT)
+    return settled and m.force_rms_settled <= 1.5 * ref.force_rms_settled + 0.05
+
+
+def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
+              progress: Callable[[str], None] | None = print) -> Reproduction:
+    """Redo the paper's study and write CSVs and figures into ``out``.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder (created).
+    rate : float
+        Controller rate of the main runs [Hz].
+    rates : sequence of float
+        Rates of the convergence and lowest-rate study [Hz].
+    progress : callable, optional
+        Receives one line per run; ``None`` for silence.
+
+    Returns
+    -------
+    Reproduction
+    """
+    from .stability import analyze, design
+
+    t_start = time.perf_counter()
+    say = progress or (lambda _: None)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    scenarios = {n: load_scenario(n, {"rate": rate}) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
+    scenarios["paper-fig5-reduced"] = replace(reduced_scenario(), rate=rate)
+    plants = {"rigid": PlantFMU(reference_fmu("RigidContact")),
+              "compliant": PlantFMU(reference_fmu("CompliantContact"))}
+    n_runs = len(scenarios) + 2 * len(rates) * 3
+    counter = iter(range(1, n_runs + 1))
+
+    def simulate_one(sc, meas=None):
+        t0 = time.perf_counter()
+        df = run(sc, plants["compliant" if sc.compliant else "rigid"], measurement=meas)
+        say(f"[{next(counter):3d}/{n_runs}] {sc.name:20s} {sc.rate:>9.0f} Hz "
+            f"{'measured' if meas else 'ideal':8s} {df.attrs['status']:9s} {time.perf_counter() - t0:5.2f} s")
+        return df
+
+    try:
+        runs = {name: simulate_one(sc) for name, sc in scenarios.items()}
+        from .results import save_result
+        for name, df in runs.items():
+            save_result(df, out / f"{name}.csv")
+
+        # -- summary: metrics and Theorem 1 ---------------------------------
+        analyses = {n: analyze(n) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
+        analyses["paper-fig5-reduced"] = analyses["paper-fig5"]
+        paper_lambda = {"paper-fig2": PAPER_VALUES["Lambda_fig2"], "paper-fig3": PAPER_VALUES["Lambda_fig3"]}
+        rows = []
+        for name, df in runs.items():
+            a = analyses[name]
+            rows.append({"run": name, "plant": df.attrs["model_name"], "rate_Hz": df.attrs["rate"],
+                         "Lambda": a.Lambda, "Lambda_paper": paper_lambda.get(name, np.nan),
+                         "certified": a.guas, "condition": a.condition,
+                         **run_metrics(df).to_dict()})
+        summary = pd.DataFrame(rows)
+        summary.to_csv(out / "summary.csv", index=False)
+        metrics = {r["run"]: r for r in rows}
+
+        # -- rates: ideal and realistic measurement ---------------------------
+        rate_rows, rate_metrics = [], {}
+        for name in ("paper-fig2", "paper-fig3", "paper-fig5"):
+            for meas in (None, REALISTIC_MEASUREMENT):
+                for r in rates:
+                    df = simulate_one(replace(scenarios[name], rate=float(r)), meas)
+                    m = run_metrics(df)
+                    rate_metrics[(name, meas is not None, r)] = m
+                    rate_rows.append({"run": name, "measurement": "realistic" if meas else "ideal",
+                                      "rate_Hz": r, "status": df.attrs["status"], **m.to_dict()})
+        rates_df = pd.DataFrame(rate_rows)
+        rates_df.to_csv(out / "rates.csv", index=False)
+        window = runs["paper-fig5"].attrs["contact_windows"][0]
+        ref3, ref5 = run_metrics(runs["paper-fig3"]), run_metrics(runs["paper-fig5"])
+        low_rows = []
+        for name, works in (("paper-fig3", lambda m: _works_fig3(m, ref3)),
+                            ("paper-fig5", lambda m: _works_fig5(m, ref5, window))):
+            for measured in (False, True):
+                ok = [works(rate_metrics[(name, measured, r)]) for r in rates]
+                # lowest rate from which on every higher rate works too
+                lowest = None
+                for i in range(len(rates) - 1, -1, -1):
+                    if not ok[i]:
+                        break
+                    lowest = rates[i]
+                low_rows.append({"run": name, "measurement": "realistic" if measured else "ideal",
+                                 "lowest_rate_Hz": lowest, "works_at": [r for r, o in zip(rates, ok) if o]})
+        lowest_df = pd.DataFrame(low_rows)
+        lowest_df.to_csv(out / "lowest_rates.csv", index=False)
+
+        # -- claims ---------------------------------------------------------
+        claims = _claims(runs, analyses, metrics, design)
+        claims.to_csv(out / "claims.csv", index=False)
+
+        # -- figures --------------------------------------------------------
+        for name, fig in (("paper-fig2", "fig2"), ("paper-fig3", "fig3"), ("paper-fig5", "fig5")):
+            plot_run(runs[name], out / f"{fig}.png",
+                     title=f"{name}: {_title(scenarios[name])}")
+        plot_runs({n: runs[n] for n in ("paper-fig2", "paper-fig3", "paper-fig5")}, out / "comparison.png")
+        plot_runs({"paper-fig5 (full wrist, (15))": runs["paper-fig5"],
+                   "paper-fig5-reduced ((17)-(18))": runs["paper-fig5-reduced"]}, out / "fig5_reduced.png")
+        _plot_rates(rates_df, out / "rates.png")
+    finally:
+        for p in plants.values():
+            p.close()
+    seconds = time.perf_counter() - t_start
+    return Reproduction(out, runs, summary, claims, rates_df, lowest_df, seconds)
+
+
+def _title(sc) -> str:
+    c = sc.controller
+    if sc.wrist is not None:
+        return f"wrist M_t = {sc.wrist.M_t:g}, k_t = {sc.wrist.k_t:g}, b_t = {sc.wrist.b_t:g}, b_f = {c.b_f:g}"
+    return f"rigid, b_f = {c.b_f:g}"
+
+
+def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
+    rows = []
+
+    def claim(section, text, paper, measured, held, how):
+        rows.append({"section": section, "claim": text, "paper": paper, "measured": measured,
+                     "held": bool(held), "how_measured": how})
+
+    a2, a3, a5 = analyses["paper-fig2"], analyses["paper-fig3"], analyses["paper-fig5"]
+    m2, m3, m5, m5r = (metrics[k] for k in ("paper-fig2", "paper-fig3", "paper-fig5", "paper-fig5-reduced"))
+    claim("IV", "b_f = 5: Lambda = 10.16", 10.16, round(a2.Lambda, 4), round(a2.Lambda, 2) == 10.16,
+          "Theorem 1 (12) closed form, checked by the numerical return map")
+    modes2 = {m.index: m for m in a2.modes}
+    vis1 = any(e.visible for e in a2.eigenvectors if e.mode == 1)
+    claim("IV", "b_f = 5: eigenvectors of A2 complex, of A1 real but not visible", "complex / real, not visible",
+          f"A2 {modes2[2].case}, A1 {modes2[1].case}, visible: {vis1}",
+          modes2[2].case == "complex" and modes2[1].case == "real" and not vis1, "eigen-case of (7), Definition 2")
+    claim("IV", "b_f = 5: not certified (worst-case system unstable)", "Lambda > 1",
+          f"guas = {a2.guas}", not a2.guas, "Theorem 1")
+    claim("IV", "b_f = 5: the manipulator bounces, losing contact during the intended contact",
+          "repeated contact loss", f"{m2['contact_losses']} losses", m2["contact_losses"] >= 2,
+          "contact -> free transitions of x > 0 from the first contact to the end of the window")
+    claim("IV", "b_f = 5: does not track F_d (max 7 N) during the intended contact", "no tracking",
+          f"RMS(F_e - F_d) = {m2['force_rms_settled']:.3g} N", m2["force_rms_settled"] > 0.1 * 7.0,
+          f"RMS after the first {TRANSIENT * 1e3:g} ms of the window; held above 10 % of 7 N")
+    claim("IV", "b_f = 9000: Lambda = 0.98", 0.98, round(a3.Lambda, 4), round(a3.Lambda, 2) == 0.98,
+          "Theorem 1 (12) closed form, checked by the numerical return map")
+    claim("IV", "b_f = 9000: certified (GUAS of (10), ISS of (7))", "certified", f"guas = {a3.guas}",
+          a3.guas, "Theorem 1")
+    claim("IV", "b_f = 9000: no bouncing", "no contact loss", f"{m3['contact_losses']} losses",
+          m3["contact_losses"] == 0, "contact -> free transitions of x > 0")
+    claim("IV", "b_f = 9000: force tracking lags (sluggish response)", "visible lag",
+          f"lag {m3['force_lag'] * 1e3:.3g} ms", m3["force_lag"] >= 1e-3,
+          "least-squares delay of F_e behind F_d after the transient; held from 1 ms")
+    bf_grid = np.logspace(0, 7, 300)
+    from .stability import analyze as _an
+    ib = [_an("paper-fig2", {"b_f": float(b)}, check=False).condition.startswith("i.b") for b in bf_grid]
+    claim("IV", "changing only b_f cannot give a visible eigenvector in S2 (i.b)", "impossible",
+          f"i.b holds for {int(np.sum(ib))} of {bf_grid.size} b_f in [1, 1e7]", not any(ib),
+          "Theorem 1 on a log grid of b_f")
+    d = design("paper-fig5", "b_t")
+    claim("V-D", "b_t > 170 N s/m gives Lambda < 1 (M_t = 0.05 kg, k_t = 5e4 N/m, b_f = 5)", 170.0,
+          round(d.value, 2), abs(d.value - 170.0) <= 1.0,
+          "smallest b_t with Lambda < 1 on the reduced model (18), (20): brentq on Lambda(b_t) = 1")
+    claim("V-D", "b_t = 171: certified", "Lambda < 1", round(a5.Lambda, 4) if a5.Lambda else None,
+          a5.guas, "Theorem 1 on (20)")
+    claim("V-D", "wrist: peak impact force lower than Fig. 2", f"< {m2['peak_force']:.3g} N",
+          f"{m5['peak_force']:.3g} N", m5["peak_force"] < m2["peak_force"], "max F_e")
+    t_make = runs["paper-fig5"].attrs["contact_windows"][0][0]
+    df5 = runs["paper-fig5"]
+    losses = contact_losses(df5["time"].to_numpy(), plant_contact(df5), 0.0,
+                            runs["paper-fig5"].attrs["contact_windows"][0][1])
+    late = losses[losses > t_make + TRANSIENT]
+    claim("V-D", "wrist: make and break only in the first 20 ms of intended contact", "<= 20 ms",
+          f"{losses.size} losses, {late.size} after 20 ms", late.size == 0,
+          "contact -> free transitions of the tip x_t > 0")
+    claim("V-D", "wrist: afterwards F_e tracks F_d without the lag of Fig. 3",
+          f"lag < {m3['force_lag'] * 1e3:.3g} ms",
+          f"lag {m5['force_lag'] * 1e3:.3g} ms, RMS {m5['force_rms_settled']:.3g} N",
+          m5["force_lag"] < 0.5 * m3["force_lag"] and m5["force_rms_settled"] < m3["force_rms_settled"],
+          "least-squares delay and RMS after the transient, against paper-fig3")
+    t = df5["time"].to_numpy()
+    w = (t >= t_make + TRANSIENT) & (t < runs["paper-fig5"].attrs["contact_windows"][0][1])
+    dF = np.sqrt(np.mean((df5["F_e"].to_numpy()[w] - runs["paper-fig5-reduced"]["F_e"].to_numpy()[w]) ** 2))
+    claim("V-B", "after the fast dynamics damp out, the full wrist model (15) follows the reduced model (17)",
+          "converges", f"RMS(F_e full - reduced) = {dF:.3g} N", dF < 0.05 * 7.0,
+          "same controller and profile on both plants; RMS after the transient; held below 5 % of 7 N")
+    return pd.DataFrame(rows)
+
+
+def _plot_rates(df: pd.DataFrame, path) -> None:
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), constrained_layout=True)
+    for i, run_name in enumerate(sorted(df["run"].unique())):
+        for meas, ls in (("ideal", "-"), ("realistic", "--")):
+            d = df[(df["run"] == run_name) & (df["measurement"] == meas)]
+            axes[0].loglog(d["rate_Hz"], d["force_rms_settled"], ls, marker="o", ms=3, color=f"C{i}",
+                           label=f"{run_name}, {meas}")
+            axes[1].semilogx(d["rate_Hz"], d["contact_losses"], ls, marker="o", ms=3, color=f"C{i}")
+    axes[0].set_xlabel("controller rate [Hz]")
+    axes[0].set_ylabel("RMS(F_e - F_d) after 20 ms [N]")
+    axes[1].set_xlabel("controller rate [Hz]")
+    axes[1].set_ylabel("contact losses")
+    axes[0].legend(fontsize=7)
+    for ax in axes:
+        ax.grid(True, which="both", lw=0.3)
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
