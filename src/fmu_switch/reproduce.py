@@ -107,10 +107,12 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
 
     t_start = time.perf_counter()
     say = progress or (lambda _: None)
+    scenarios = {n: load_scenario(n, {"rate": rate}) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
+    scenarios["paper-fig5-reduced"] = reduced_scenario().with_overrides(rate=rate)
+    for r in rates:
+        load_scenario("paper-fig2", {"rate": r})     # every rate checked before anything runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    scenarios = {n: load_scenario(n, {"rate": rate}) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
-    scenarios["paper-fig5-reduced"] = replace(reduced_scenario(), rate=rate)
     plants = {"rigid": PlantFMU(reference_fmu("RigidContact")),
               "compliant": PlantFMU(reference_fmu("CompliantContact"))}
     n_runs = len(scenarios) + 2 * len(rates) * 3
