@@ -750,7 +750,7 @@ def analyze(scenario_or_name: Scenario | str, overrides: Mapping[str, Any] | Non
     Examples
     --------
     >>> from fmu_switch.stability import analyze
-    >>> r = analyze("paper-fig3")
+    >>> r = analyze("paper-fig5")
     >>> r.guas, r.condition
     (True, 'ii')
     """
@@ -945,7 +945,7 @@ def design(scenario_or_name: Scenario | str, vary: str, target: float = 1.0, *,
     >>> from fmu_switch.stability import design
     >>> r = design("paper-fig5", "b_t")
     >>> r.side, round(r.value, 1)
-    ('above', 160.4)
+    ('above', 163.8)
     """
     name = _check_name(vary)
     target = _check_target(target)
@@ -1014,6 +1014,16 @@ def design(scenario_or_name: Scenario | str, vary: str, target: float = 1.0, *,
 
 def parse_axis(text: str) -> tuple[str, float, float]:
     """Parse ``NAME:LO:HI`` as given to ``map --x/--y``.
+
+    Parameters
+    ----------
+    text : str
+        E.g. ``"b_t:10:1000"``.
+
+    Returns
+    -------
+    (name, lo, hi) : tuple
+        Name from :data:`DESIGN_PARAMETERS`, ``0 < lo < hi``.
 
     Raises
     ------
