@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 
 from fmu_switch.cli import main
-from fmu_switch.reproduce import PAPER_VALUES, reduced_scenario, reproduce
+from fmu_switch.reproduction import PAPER_VALUES, reduced_scenario, reproduce
 from fmu_switch.stability import analyze
 
 

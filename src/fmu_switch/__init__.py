@@ -18,15 +18,29 @@ __all__ = [
     "load_scenario", "scenario_names", "__version__",
 ]
 
-# ---- analysis API (issue 3: modes.py, stability.py) --------------------------
-# Loaded on first use: python-control and pandas take about a second to import.
-_ANALYSIS_API = ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
-                 "design", "stability_map", "phase_portrait")
-__all__ += list(_ANALYSIS_API)
+# The rest of the API is loaded on first use: fmpy, python-control, pandas and
+# matplotlib take about a second to import, which `fmu-switch --help` or a
+# parameter check should not pay.
+_LAZY = {
+    "stability": ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
+                  "design", "stability_map", "phase_portrait"),
+    "cosim": ("simulate", "run"),
+    "plant": ("PlantFMU", "reference_fmu"),
+    "controller": ("SwitchedController",),
+    "measurement": ("MeasurementModel",),
+    "trajectory": ("Trajectory", "build_trajectory", "trajectory_for"),
+    "metrics": ("run_metrics", "RunMetrics"),
+    "results": ("save_result", "load_result"),
+    "plots": ("plot_run", "plot_runs"),
+    "reproduction": ("reproduce",),
+}
+_LAZY_NAMES = {name: module for module, names in _LAZY.items() for name in names}
+__all__ += list(_LAZY_NAMES)
 
 
 def __getattr__(name):
-    if name in _ANALYSIS_API:
-        from . import stability
-        return getattr(stability, name)
+    module = _LAZY_NAMES.get(name)
+    if module is not None:
+        import importlib
+        return getattr(importlib.import_module(f".{module}", __name__), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

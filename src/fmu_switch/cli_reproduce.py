@@ -8,7 +8,7 @@ __all__ = ["register"]
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import RATE, reproduce
+    from .reproduction import RATE, reproduce
     r = reproduce(args.out, rate=args.rate or RATE)
     held = r.claims["held"]
     print(f"\n{len(r.claims)} claims of Sections IV and V-D: {int(held.sum())} held, "

@@ -1,4 +1,4 @@
-"""Reproduce the paper: Figs. 2, 3 and 5, its stated numbers, and past it.
+"""Reproduce the paper: Figs. 2, 3 and 5, its stated numbers, and past it (``fmu_switch.reproduce``).
 
 :func:`reproduce` runs the three scenarios on the reference FMUs (rigid for
 ``paper-fig2``/``paper-fig3``, compliant for ``paper-fig5``) and the reduced
