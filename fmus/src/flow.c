@@ -115,8 +115,10 @@ void expmTimes(int n, const double *A, double tau, double *E) {
     double X[NA * NA], X2[NA * NA], X4[NA * NA], X6[NA * NA];
     double T[NA * NA], U[NA * NA], V[NA * NA], P[NA * NA];
     double nrm, scale;
-    int i, s = 0, nn = n * n;
+    int i, s = 0, nn;
 
+    if (n < 1 || n > NA) return;   /* sized for the augmented system only */
+    nn = n * n;
     for (i = 0; i < nn; i++) X[i] = A[i] * tau;
     nrm = norm1(n, X);
     if (nrm > theta13) {
