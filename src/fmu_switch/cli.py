@@ -18,7 +18,7 @@ from .params import parse_assignment
 __all__ = ["main", "build_parser", "add_set_option", "overrides_from"]
 
 #: modules that add sub-commands, in the order shown by --help
-_COMMAND_MODULES = ["cli_analysis", "cli_sim", "cli_reproduce"]
+_COMMAND_MODULES = ["cli_analysis", "cli_sim", "cli_reproduce", "cli_sweep", "cli_export"]
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:

@@ -1,0 +1,1 @@
+"""pytest plugin of fmu_switch (registered through the ``pytest11`` entry point)."""
