@@ -180,3 +180,13 @@ def test_result_csv_round_trip(tmp_path):
     back = load_result(path)
     pd.testing.assert_frame_equal(back, df, check_exact=True)
     assert back.attrs["guid"] == df.attrs["guid"] and back.attrs["units"]["x_t"] == "m"
+
+
+@pytest.mark.parametrize("name, model", [("paper-fig2", "RigidContact"), ("paper-fig5", "CompliantContact")])
+def test_fmi3_fmu_gives_the_fmi2_result(name, model):
+    """The FMI 3.0 build of the same model sources drives identically."""
+    a = simulate(name, rate=20_000, t_end=0.3)
+    b = simulate(name, rate=20_000, t_end=0.3, fmu=reference_fmu(model, fmi_version=3))
+    assert b.attrs["fmi_version"] == 3 and b.attrs["status"] == "ok"
+    for col in ["x", "v", "F_e", "F_c"]:
+        assert np.array_equal(a[col].to_numpy(), b[col].to_numpy()), col
