@@ -23,6 +23,8 @@ test: $(STAMP)
 fmus: $(STAMP)
 	cmake -S fmus -B build/fmus -DCMAKE_BUILD_TYPE=Release
 	cmake --build build/fmus --parallel 2
+	for f in fmus/RigidContact.fmu fmus/CompliantContact.fmu fmus/fmi3/RigidContact.fmu fmus/fmi3/CompliantContact.fmu; do \
+	  $(VENV)/bin/fmpy validate $$f || exit 1; done
 
 bench: $(STAMP)
 	$(PY) bench/run_all.py

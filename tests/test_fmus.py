@@ -343,3 +343,20 @@ def test_me_interface_refuses_cs_calls_and_wrong_guid():
     with pytest.raises(Exception):
         fmu.instantiate(callbacks=log.callbacks())
     assert "does not match" in log.text() and "{00000000" in log.text()
+
+
+@pytest.mark.skipif(__import__("shutil").which("cmake") is None, reason="needs cmake")
+@pytest.mark.parametrize("path", [FMUS["RigidContact"],
+                                  ROOT / "fmus" / "fmi3" / "CompliantContact.fmu"])
+def test_fmpy_compile_rebuilds_from_sources(tmp_path, path):
+    """The shipped sources/ rebuild the binary (as on another platform)."""
+    copy = tmp_path / path.name
+    copy.write_bytes(path.read_bytes())
+    res = subprocess.run([FMPY, "compile", str(copy)], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    sv = {"F_c": 10.0, "x0": -1e-3}
+    kw = dict(start_values=sv, stop_time=0.03, output_interval=1e-4)
+    a = simulate_fmu(str(path), **kw)
+    b = simulate_fmu(str(copy), **kw)
+    for s in ["x", "v", "F_e"]:
+        assert np.allclose(a[s], b[s], rtol=1e-12, atol=0), s

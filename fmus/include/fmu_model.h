@@ -212,7 +212,8 @@ Status deserializeFMUState(ModelInstance *comp, const unsigned char bytes[],
 Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                     double *advanced, bool *event);
 Status buildFlow(ModelInstance *comp);
-/* exp(A*tau) for an n x n row-major matrix (Pade 13, scaling and squaring) */
-void   expmTimes(int n, const double *A, double tau, double *E);
+/* exp(A*tau) for the NA x NA row-major augmented matrix (dim must be NA;
+   Pade 13 with scaling and squaring) */
+void   expmTimes(int dim, const double *A, double tau, double *E);
 
 #endif

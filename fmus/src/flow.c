@@ -105,7 +105,7 @@ static void solve(int n, double *P, double *Q) {
 /* exp(A tau): diagonal Pade approximant of degree 13 with scaling and
    squaring (Higham, SIAM J. Matrix Anal. Appl. 26 (2005) 1179), the method
    behind scipy.linalg.expm.  The matrices here are at most 6 x 6. */
-void expmTimes(int n, const double *A, double tau, double *E) {
+void expmTimes(int dim, const double *A, double tau, double *E) {
     static const double b[14] = {
         64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
         1187353796428800.0, 129060195264000.0, 10559470521600.0,
@@ -115,10 +115,10 @@ void expmTimes(int n, const double *A, double tau, double *E) {
     double X[NA * NA], X2[NA * NA], X4[NA * NA], X6[NA * NA];
     double T[NA * NA], U[NA * NA], V[NA * NA], P[NA * NA];
     double nrm, scale;
-    int i, s = 0, nn;
+    const int n = NA, nn = NA * NA;  /* sized for the augmented system only */
+    int i, s = 0;
 
-    if (n < 1 || n > NA) return;   /* sized for the augmented system only */
-    nn = n * n;
+    if (dim != NA) return;
     for (i = 0; i < nn; i++) X[i] = A[i] * tau;
     nrm = norm1(n, X);
     if (nrm > theta13) {
