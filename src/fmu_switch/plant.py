@@ -161,6 +161,7 @@ class PlantFMU:
         self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_"))
         try:
             _safe_extract(self.path, self._dir)
+            self._check_binary(fmpy)
             self._instantiate(fmpy)
         except BaseException:
             self.close()
@@ -195,6 +196,18 @@ class PlantFMU:
         inverse = {v: k for k, v in self.mapping.items()}
         return [inverse.get(v.name, v.name) for v in self._vars.values()
                 if v.causality == "parameter" and v.type in ("Real", "Float64")]
+
+    def _check_binary(self, fmpy) -> None:
+        """The shared library for this platform must be in the FMU."""
+        from fmpy import sharedLibraryExtension
+        folder = fmpy.platform if self.fmi_version == 2 else fmpy.platform_tuple
+        lib = self._dir / "binaries" / folder / (self.model_description.coSimulation.modelIdentifier
+                                                  + sharedLibraryExtension)
+        if not lib.is_file():
+            have = sorted(p.name for p in (self._dir / "binaries").glob("*")) if (self._dir / "binaries").is_dir() else []
+            raise FmuError(f"{self.path}: no binary for this platform (expected binaries/{folder}/"
+                           f"{lib.name}; the FMU has {', '.join(have) or 'no binaries'}); rebuild it "
+                           "from its sources with `fmpy compile` if it ships them")
 
     # -- lifetime --------------------------------------------------------
     def _logger(self, *args):

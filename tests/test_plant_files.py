@@ -1,0 +1,88 @@
+"""Opening FMUs: every broken or hostile file gets a clear error naming it,
+and nothing is left behind or written outside a temporary folder."""
+
+import tempfile
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from fmu_switch import FmuError
+from fmu_switch.plant import PlantFMU, reference_fmu
+
+
+def _write(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
+
+
+def _drop_cs(xml: bytes) -> bytes:
+    """Remove the CoSimulation element (self-closing or with children)."""
+    import re
+    return re.sub(rb"<CoSimulation\b[^>]*?/>|<CoSimulation\b.*?</CoSimulation>", b"", xml, flags=re.S)
+
+
+def _temp_dirs():
+    return set(Path(tempfile.gettempdir()).glob("fmu_switch_*"))
+
+
+def _rewrite(src: Path, dst: Path, edit_xml=None, drop=(), add=()):
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            if any(item.filename.startswith(d) for d in drop):
+                continue
+            data = zin.read(item)
+            if item.filename == "modelDescription.xml" and edit_xml:
+                data = edit_xml(data)
+            zout.writestr(item, data)
+        for name, data in add:
+            zout.writestr(name, data)
+    return dst
+
+
+@pytest.fixture
+def fmu():
+    return reference_fmu("RigidContact")
+
+
+CASES = {
+    "missing": (lambda src, p: p / "nothere.fmu", "does not exist"),
+    "not a zip": (lambda src, p: _write(p / "x.fmu", b"hello"), "cannot read modelDescription.xml"),
+    "truncated": (lambda src, p: _write(p / "t.fmu", src.read_bytes()[:3000]), "cannot read modelDescription.xml"),
+    "malformed xml": (lambda src, p: _rewrite(src, p / "m.fmu", lambda d: d[:-40]), "cannot read modelDescription.xml"),
+    "schema": (lambda src, p: _rewrite(src, p / "s.fmu", lambda d: d.replace(b'causality="input"', b'causality="sideways"')),
+               "cannot read modelDescription.xml"),
+    "no binary": (lambda src, p: _rewrite(src, p / "b.fmu", drop=("binaries/",)), "no binary for this platform"),
+    "zip slip": (lambda src, p: _rewrite(src, p / "z.fmu", add=(("../../evil.txt", b"x"),)),
+                 "would be extracted outside the FMU folder"),
+    "absolute entry": (lambda src, p: _rewrite(src, p / "a.fmu", add=(("/tmp/evil_abs.txt", b"x"),)),
+                       "would be extracted outside the FMU folder"),
+    "ME only": (lambda src, p: _rewrite(src, p / "me.fmu", _drop_cs), "no Co-Simulation interface"),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_bad_fmu_files(case, fmu, tmp_path):
+    make, message = CASES[case]
+    path = make(fmu, tmp_path)
+    before = _temp_dirs()
+    with pytest.raises(FmuError) as err:
+        PlantFMU(path)
+    assert message in str(err.value)
+    assert str(path) in str(err.value)
+    assert _temp_dirs() == before                           # extraction folder removed
+    assert not (tmp_path.parent / "evil.txt").exists() and not Path("/tmp/evil_abs.txt").exists()
+
+
+def test_wrong_variable_type(tmp_path, fmu):
+    path = _rewrite(fmu, tmp_path / "w.fmu", lambda d: d)
+    with pytest.raises(FmuError, match=r"variable `M` .* causality parameter; expected input"):
+        PlantFMU(path, mapping={"F_c": "M"})
+
+
+def test_close_removes_extraction(fmu):
+    before = _temp_dirs()
+    with PlantFMU(fmu) as plant:
+        assert len(_temp_dirs() - before) == 1
+        assert plant.output_names == ["x", "v", "F_e"]
+    assert _temp_dirs() == before
