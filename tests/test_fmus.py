@@ -360,3 +360,29 @@ def test_fmpy_compile_rebuilds_from_sources(tmp_path, path):
     b = simulate_fmu(str(copy), **kw)
     for s in ["x", "v", "F_e"]:
         assert np.allclose(a[s], b[s], rtol=1e-12, atol=0), s
+
+
+def test_grazing_contact_inside_one_step_is_not_skipped():
+    """A brief contact that starts and ends inside one step changes the result.
+
+    From x0 = -4.9e-5 m, v0 = 0.2 m/s under F_c = -400 N the free parabola
+    peaks at x = +1e-6 m after 0.5 ms and is back at x < 0 after 1 ms: both
+    ends of the 1 ms step are free, only the extremum check sees the contact.
+    """
+    x0, v0, F, h = -4.9e-5, 0.2, -400.0, 1e-3
+    exact = fe.simulate_held(fe.rigid_plant(), [x0, v0], [F], h)
+    assert [m for _, m in exact["crossings"]] == [fe.CONTACT, fe.FREE]
+    fmu = slave("RigidContact", {"x0": x0, "v0": v0})
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.setReal([vrs("RigidContact")["F_c"]], [F])
+    fmu.doStep(0.0, h)
+    x, v = fmu.getReal([1, 2])
+    fmu.terminate()
+    fmu.freeInstance()
+    free_x = x0 + v0 * h + 0.5 * F * h ** 2          # what skipping the contact gives
+    assert x < 0 and exact["x"][-1] < 0
+    assert abs(x - exact["x"][-1]) <= 1e-9 * abs(exact["x"][-1])
+    assert abs(v - exact["v"][-1]) <= 1e-9 * abs(exact["v"][-1])
+    assert abs(x - free_x) > 1e3 * abs(x - exact["x"][-1])
