@@ -277,11 +277,13 @@ BAD_PARAMETERS = [("M", 0.0), ("M", -1.0), ("b", -0.5), ("k_e", -1e6), ("k_e", 0
                   ("M", float("-inf"))]
 
 
-@pytest.mark.parametrize("name", list(FMUS))
-@pytest.mark.parametrize("var,value", BAD_PARAMETERS + [("M_t", 0.0), ("k_t", -1.0), ("b_t", -1.0)])
+WRIST_BAD_PARAMETERS = [("M_t", 0.0), ("k_t", -1.0), ("b_t", -1.0)]
+
+
+@pytest.mark.parametrize("name, var, value",
+                         [(n, v, x) for n in FMUS for v, x in BAD_PARAMETERS]
+                         + [("CompliantContact", v, x) for v, x in WRIST_BAD_PARAMETERS])
 def test_bad_parameter_is_refused_with_message(name, var, value):
-    if var not in vrs(name):
-        pytest.skip(f"{name} has no {var}")
     log = Log()
     fmu = slave(name, log=log)
     with pytest.raises(FMICallException) as exc:

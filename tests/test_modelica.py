@@ -243,8 +243,7 @@ def test_modelica_interface(plant):
 
 def fmu_path(plant: str) -> Path:
     path = FMU_DIR / f"{plant}.fmu"
-    if not path.exists():
-        pytest.skip(f"{path.relative_to(ROOT)} not built yet")
+    assert path.exists(), f"{path.relative_to(ROOT)} is missing: build it with `make fmus`"
     return path
 
 
