@@ -33,6 +33,8 @@ _LAZY = {
     "results": ("save_result", "load_result"),
     "plots": ("plot_run", "plot_runs"),
     "reproduction": ("reproduce",),
+    "controller_fmu": ("build_controller_fmu",),
+    "container": ("build_loop",),
 }
 _LAZY_NAMES = {name: module for module, names in _LAZY.items() for name in names}
 __all__ += list(_LAZY_NAMES)
