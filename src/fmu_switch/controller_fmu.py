@@ -108,6 +108,7 @@ class SwitchedController(Fmi2Slave):
         self._switch_on = s["switch_on"]
         self._initializing = True
         self._k = 0
+        self._start_time = self.t0
         self._held = None
         self._law = None
         self._traj = None
@@ -166,18 +167,25 @@ class SwitchedController(Fmi2Slave):
             return self._law_at(self._k)
         return self._held
 
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._start_time = start_time
+
     def enter_initialization_mode(self):
         self._initializing = True
+        self._k = self._sample_at(self._start_time)
 
     def exit_initialization_mode(self):
         self._setup()
         self._initializing = False
         self._held = None
-        self._k = 0
+        self._k = self._sample_at(self._start_time)
+
+    def _sample_at(self, t):
+        return int(round((t - self.t0) / self.h))
 
     def do_step(self, current_time, step_size):
-        k_now = int(round((current_time - self.t0) / self.h))
-        k_next = int(round((current_time + step_size - self.t0) / self.h))
+        k_now = self._sample_at(current_time)
+        k_next = self._sample_at(current_time + step_size)
         if not self._feedthrough:
             # one sample of delay: the measurements of t_k give F_c over [t_(k+1), t_(k+2))
             self._held = self._law_at(k_now + 1) if k_next > k_now else self._get_F_c()

@@ -1,0 +1,78 @@
+"""``fmu-switch export-controller`` and ``fmu-switch export-loop``: FMUs for other tools.
+
+``export-controller`` writes the switched controller of a scenario as a
+Co-Simulation FMU (:mod:`fmu_switch.controller_fmu`); ``export-loop`` joins it
+with a plant FMU into one container FMU (:mod:`fmu_switch.container`) that
+``fmpy simulate ClosedLoop.fmu --output-interval 1e-5`` runs as it is.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from .cli import add_set_option, overrides_from
+
+__all__ = ["register"]
+
+
+def _overrides(args) -> dict:
+    extra = overrides_from(args)
+    if args.rate is not None:
+        extra["rate"] = args.rate
+    if args.t_end is not None:
+        extra["t_end"] = args.t_end
+    return extra
+
+
+def _export_controller(args: argparse.Namespace) -> int:
+    from .controller_fmu import build_controller_fmu
+    path = build_controller_fmu(args.scenario, args.out, overrides=_overrides(args),
+                                feedthrough=args.delay == 0, switch_on=args.switch_on)
+    print(f"wrote {path} (inputs x, v, F_e; output F_c; delay {args.delay} sample)")
+    return 0
+
+
+def _export_loop(args: argparse.Namespace) -> int:
+    from .cli_sim import parse_mapping
+    from .container import build_loop
+    from .params import load_scenario
+    sc = load_scenario(args.scenario, _overrides(args))
+    path = build_loop(sc, args.out, plant_fmu=args.fmu, mapping=parse_mapping(args.map),
+                      feedthrough=args.delay == 0, switch_on=args.switch_on)
+    print(f"wrote {path}: {sc.name}, controller at {sc.rate:g} Hz, {sc.t0:g}..{sc.t_end:g} s, "
+          f"measurement delay {args.delay} sample")
+    print(f"  run it: fmpy simulate {path} --output-interval {1 / sc.rate:g}")
+    return 0
+
+
+def _common(p) -> None:
+    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML file")
+    p.add_argument("--rate", type=float, help="controller rate [Hz]")
+    p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
+    add_set_option(p)
+    p.add_argument("--delay", type=int, default=0, choices=[0, 1],
+                   help="measurement delay [samples]: 0 = F_c from the same sample (as "
+                        "`fmu-switch simulate`), 1 = from the previous one")
+    p.add_argument("--switch-on", choices=["x", "F_e"], default="x", help="contact criterion")
+
+
+def register(sub) -> None:
+    """Add the ``export-controller`` and ``export-loop`` sub-commands."""
+    p = sub.add_parser("export-controller", help="write the switched controller as a CS FMU",
+                       description="Build the controller (3a)/(3b) of a scenario as an FMI 2.0 "
+                                   "Co-Simulation FMU with pythonfmu: inputs x, v, F_e, output F_c, "
+                                   "the gains as parameters, the reference embedded.")
+    _common(p)
+    p.add_argument("--out", default="SwitchedController.fmu", help="FMU file or folder")
+    p.set_defaults(func=_export_controller)
+
+    p = sub.add_parser("export-loop", help="write plant + controller as one container FMU",
+                       description="Join a plant FMU and the scenario's controller FMU in fmpy's "
+                                   "container: one FMI 2.0 CS FMU of the closed loop at the "
+                                   "controller's rate.")
+    _common(p)
+    p.add_argument("--fmu", help="plant FMU, FMI 2.0 CS (default: the reference FMU)")
+    p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
+                   help="map a variable to the plant FMU's name, e.g. x=body.s (repeatable)")
+    p.add_argument("--out", default="ClosedLoop.fmu", help="container FMU to write")
+    p.set_defaults(func=_export_loop)
