@@ -242,9 +242,13 @@ def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
           f"i.b holds for {int(np.sum(ib))} of {bf_grid.size} b_f in [1, 1e7]", not any(ib),
           "Theorem 1 on a log grid of b_f")
     d = design("paper-fig5", "b_t")
-    claim("V-D", "b_t > 170 N s/m gives Lambda < 1 (M_t = 0.05 kg, k_t = 5e4 N/m, b_f = 5)", 170.0,
+    lam170 = _an("paper-fig5", {"b_t": 170.0}, check=False).Lambda
+    claim("V-D", "b_t > 170 N s/m gives Lambda < 1 (M_t = 0.05 kg, k_t = 5e4 N/m, b_f = 5)", "Lambda < 1",
+          f"Lambda(170) = {lam170:.4f}; certified for b_t > {d.value:.2f}", d.value <= 170.0,
+          "Theorem 1 on the reduced model (18), (20)")
+    claim("V-D", "b_t > 170 N s/m is required for Lambda < 1 (the threshold is 170)", 170.0,
           round(d.value, 2), abs(d.value - 170.0) <= 1.0,
-          "smallest b_t with Lambda < 1 on the reduced model (18), (20): brentq on Lambda(b_t) = 1")
+          "smallest b_t with Lambda < 1: brentq on Lambda(b_t) = 1; held within 1 N s/m")
     claim("V-D", "b_t = 171: certified", "Lambda < 1", round(a5.Lambda, 4) if a5.Lambda else None,
           a5.guas, "Theorem 1 on (20)")
     claim("V-D", "wrist: peak impact force lower than Fig. 2", f"< {m2['peak_force']:.3g} N",
