@@ -33,6 +33,7 @@ _LAZY = {
     "results": ("save_result", "load_result"),
     "plots": ("plot_run", "plot_runs"),
     "reproduction": ("reproduce",),
+    "sweep": ("run_sweep", "sweep_report", "load_sweep", "load_table"),
     "controller_fmu": ("build_controller_fmu",),
     "container": ("build_loop",),
 }
