@@ -12,23 +12,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 
 from .cli import add_set_option, overrides_from
 from .errors import ParameterError
+from .params import parse_number
 from .stability import analyze, design, parse_axis, phase_portrait, stability_map
 
 __all__ = ["register"]
-
-
-def _finite(name: str, text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise ParameterError(name, text, "a finite number") from None
-    if not math.isfinite(v):
-        raise ParameterError(name, text, "a finite number")
-    return v
 
 
 def _json_default(o):
@@ -64,8 +54,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         parts = args.range.split(":")
         if len(parts) != 2:
             raise ParameterError("--range", args.range, "the form LO:HI with 0 < LO < HI")
-        lo, hi = (_finite("--range", p) for p in parts)
-    target = _finite("target", args.target)
+        lo, hi = (parse_number("--range", p) for p in parts)
+    target = parse_number("target", args.target)
     result = design(args.scenario, args.vary, target, overrides=overrides_from(args),
                     lo=lo, hi=hi, largest=args.largest)
     print(_dump(result.to_dict()) if args.json else result.report())
@@ -74,7 +64,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _cmd_map(args: argparse.Namespace) -> int:
     x, y = parse_axis(args.x), parse_axis(args.y)
-    target = _finite("target", args.target)
+    target = parse_number("target", args.target)
     if not args.out.lower().endswith(".png"):
         raise ParameterError("--out", args.out, "a file name ending in .png (the CSV goes beside it)")
     result = stability_map(args.scenario, x, y, overrides=overrides_from(args), n=args.n,

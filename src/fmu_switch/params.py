@@ -39,6 +39,7 @@ __all__ = [
     "load_scenario",
     "scenario_names",
     "parse_assignment",
+    "parse_number",
     "PARAMETER_NAMES",
     "reduced_wall",
     "wall_estimates",
@@ -386,13 +387,24 @@ def parse_assignment(text: str) -> tuple[str, float]:
     if name not in PARAMETER_NAMES and name not in _RUN_FIELDS:
         raise ParameterError(name, raw, "a parameter name, one of " + ", ".join(
             sorted([*PARAMETER_NAMES, *_RUN_FIELDS])))
+    return name, parse_number(name, raw)
+
+
+def parse_number(name: str, text: str) -> float:
+    """Parse a finite number given as text for parameter ``name``.
+
+    Raises
+    ------
+    ParameterError
+        When ``text`` is not a number or not finite.
+    """
     try:
-        value = float(raw)
+        value = float(text)
     except ValueError:
-        raise ParameterError(name, raw, "a finite number") from None
+        raise ParameterError(name, text, "a finite number") from None
     if not math.isfinite(value):
-        raise ParameterError(name, raw, "a finite number")
-    return name, value
+        raise ParameterError(name, text, "a finite number")
+    return value
 
 
 def reduced_wall(environment: Environment, wrist: Wrist) -> tuple[float, float]:

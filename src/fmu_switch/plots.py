@@ -56,31 +56,32 @@ def plot_run(df, path=None, title=None, force_limits=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6.4, 5.0), constrained_layout=True)
-    _panel(axes, df)
-    for ax in axes:
-        shade_contact(ax, df.attrs.get("contact_windows"))
-        ax.grid(True, lw=0.3)
-        ax.legend(loc="upper left", fontsize=8)
-    axes[0].set_ylabel("x [mm]")
-    axes[1].set_ylabel("F_e [N]")
-    axes[1].set_xlabel("t [s]")
-    if force_limits:
-        axes[1].set_ylim(*force_limits)
-    axes[0].set_title(title or df.attrs.get("scenario", ""))
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=150)
-        plt.close(fig)
-    return fig
+    return plot_runs({"": df}, path, force_limits=force_limits,
+                     title=title or df.attrs.get("scenario", ""))
 
 
-def plot_runs(runs: dict, path=None, force_limits=None):
-    """Overlay several results (label -> DataFrame) in one figure of the same layout."""
+def plot_runs(runs: dict, path=None, force_limits=None, title=None):
+    """Overlay several results (label -> DataFrame) in one figure of the same layout.
+
+    Parameters
+    ----------
+    runs : dict
+        Label -> result; the references and the shading come from the first.
+    path : str or Path, optional
+        Write the figure there (PNG, 150 dpi).
+    force_limits : (float, float), optional
+        y-limits of the force panel [N].
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6.4, 5.0), constrained_layout=True)
     first = True
     for i, (label, df) in enumerate(runs.items()):
-        _panel(axes, df, label=label, color=f"C{i}", refs=first)
+        _panel(axes, df, label=label or None, color=f"C{i}", refs=first)
         if first:
             for ax in axes:
                 shade_contact(ax, df.attrs.get("contact_windows"))
@@ -93,6 +94,8 @@ def plot_runs(runs: dict, path=None, force_limits=None):
     axes[1].set_xlabel("t [s]")
     if force_limits:
         axes[1].set_ylim(*force_limits)
+    if title:
+        axes[0].set_title(title)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=150)
