@@ -56,8 +56,21 @@ def _common(p) -> None:
     p.add_argument("--switch-on", choices=["x", "F_e"], default="x", help="contact criterion")
 
 
+def _export_modelica(args: argparse.Namespace) -> int:
+    from .params import load_scenario
+    sc = load_scenario(args.scenario, _overrides(args))
+    text = f"  FmuSwitch.Controllers.SwitchedController controller{modelica_modifier(sc, '    ')};\n"
+    if args.out:
+        from pathlib import Path
+        Path(args.out).write_text(text, encoding="utf-8")
+        print(f"wrote {args.out}")
+    else:
+        print(text, end="")
+    return 0
+
+
 def register(sub) -> None:
-    """Add the ``export-controller`` and ``export-loop`` sub-commands."""
+    """Add the ``export-controller``, ``export-loop`` and ``export-modelica`` sub-commands."""
     p = sub.add_parser("export-controller", help="write the switched controller as a CS FMU",
                        description="Build the controller (3a)/(3b) of a scenario as an FMI 2.0 "
                                    "Co-Simulation FMU with pythonfmu: inputs x, v, F_e, output F_c, "
@@ -76,3 +89,72 @@ def register(sub) -> None:
                    help="map a variable to the plant FMU's name, e.g. x=body.s (repeatable)")
     p.add_argument("--out", default="ClosedLoop.fmu", help="container FMU to write")
     p.set_defaults(func=_export_loop)
+
+    p = sub.add_parser("export-modelica", help="write the controller of a scenario as a Modelica declaration",
+                       description="Print (or write) a FmuSwitch.Controllers.SwitchedController "
+                                   "declaration with the scenario's gains, period and reference tables.")
+    p.add_argument("scenario", help="scenario name or TOML file")
+    p.add_argument("--rate", type=float, help="controller rate [Hz]")
+    p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
+    add_set_option(p)
+    p.add_argument("--out", help="file to write (default: standard output)")
+    p.set_defaults(func=_export_modelica)
+
+
+# -- the reference as Modelica tables (FmuSwitch.Controllers.reference) -------------
+
+def modelica_reference(scenario) -> dict:
+    """The trajectory of a scenario as the tables of ``FmuSwitch.Controllers.reference``.
+
+    Each interval of the piecewise reference becomes one row: start time
+    ``tk``, ``kind`` (0 free: ``a`` is x_d; 1 contact: ``a`` is F_d), the power
+    coefficients ``a[i, j+1]`` of ``s**j`` with ``s = t - tk[i]`` (converted
+    from scipy's Bernstein form), and for contact the homogeneous amplitude
+    ``c`` of (4) at ``tk``.
+
+    Returns
+    -------
+    dict
+        ``n, tk, kind, a, c, tStop, ke_hat, be_hat``.
+    """
+    from scipy.interpolate import PPoly
+    from .params import load_scenario, wall_estimates
+    from .trajectory import trajectory_for
+    sc = load_scenario(scenario)
+    traj = trajectory_for(sc)
+    tk, kind, a, c = [], [], [], []
+    for piece in traj.pieces:
+        contact = hasattr(piece, "knots")
+        pp = PPoly.from_bernstein_basis(piece.F if contact else piece.x)
+        order = pp.c.shape[0]
+        for i in range(pp.c.shape[1]):
+            tk.append(float(pp.x[i]))
+            kind.append(int(contact))
+            coef = [0.0] * 6
+            for j in range(order):
+                coef[order - 1 - j] = float(pp.c[j, i])
+            a.append(coef)
+            c.append(float(piece.c[i]) if contact else 0.0)
+    ke_hat, be_hat = wall_estimates(sc)
+    return {"n": len(tk), "tk": tk, "kind": kind, "a": a, "c": c, "tStop": float(traj.t_stop),
+            "ke_hat": float(ke_hat), "be_hat": float(be_hat)}
+
+
+def modelica_modifier(scenario, indent: str = "      ") -> str:
+    """The ``SwitchedController`` modifier of a scenario: gains, period, reference tables."""
+    from .params import load_scenario
+    sc = load_scenario(scenario)
+    ref = modelica_reference(sc)
+    g = sc.controller
+    num = repr
+    rows = (";\n" + indent + "   ").join(", ".join(num(v) for v in row) for row in ref["a"])
+    parts = [
+        f"M_a={num(g.M_a)}, k_p={num(g.k_p)}, k_d={num(g.k_d)}, k_f={num(g.k_f)}, b_f={num(g.b_f)}",
+        f"ke_hat={num(ref['ke_hat'])}, be_hat={num(ref['be_hat'])}, h={num(1 / sc.rate)}, t0={num(sc.t0)}",
+        f"n={ref['n']}, tStop={num(ref['tStop'])}",
+        "tk={" + ", ".join(num(v) for v in ref["tk"]) + "}",
+        "kind={" + ", ".join(str(v) for v in ref["kind"]) + "}",
+        "c={" + ", ".join(num(v) for v in ref["c"]) + "}",
+        "a=[" + rows + "]",
+    ]
+    return "(\n" + indent + (",\n" + indent).join(parts) + ")"
