@@ -46,7 +46,13 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    """Add the ``sweep`` and ``sweep-report`` sub-commands."""
+    """Add the ``sweep`` and ``sweep-report`` sub-commands.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-command table of ``fmu-switch``.
+    """
     p = sub.add_parser("sweep", help="run a parameter sweep on Dask into a resumable store",
                        description="Expand a sweep file (TOML: scenario, rate, t_end, [set], [grid], "
                                    "[random]) into runs; co-simulate each, with its metrics, bouncing "

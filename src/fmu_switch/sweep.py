@@ -80,7 +80,8 @@ from .params import PARAMETER_NAMES, Scenario, load_scenario
 
 __all__ = [
     "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict",
-    "run_id", "bounce_label", "run_one", "run_batch", "worker_plant_loads",
+    "run_id", "bounce_label", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs",
+    "RESULT_VERSION",
     "ResultStore", "SweepSummary", "run_sweep", "load_table",
     "SweepReport", "sweep_report", "confusion_table", "STORE_NAME", "FAILED_STATUSES",
 ]
@@ -94,6 +95,9 @@ SWEEPABLE = tuple(sorted([*PARAMETER_NAMES, "rate", "t_end", "t0"]))
 _TOP_KEYS = ("name", "description", "scenario", "rate", "t_end", "fmu", "switch_on", "batch",
              "set", "grid", "random", "map")
 _SCHEMA_VERSION = "1"
+#: version of what a run computes; part of every run id, so that a change of
+#: the label or the metrics reruns stored runs instead of mixing definitions
+RESULT_VERSION = 2
 
 
 class SweepFileError(ScenarioError):
@@ -296,6 +300,18 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     Every run's scenario is built (so a value out of range is reported now,
     with the run), and every run length is checked against the rate.
 
+    Parameters
+    ----------
+    doc : mapping
+        The parsed TOML document (see the module docstring).
+    source : str
+        Name of the file, for messages.
+    base_dir : Path, optional
+        Folder that relative ``scenario`` and ``fmu`` paths start from;
+        default the working directory.
+    text : str
+        The file's text, kept in the store.
+
     Raises
     ------
     SweepFileError
@@ -439,9 +455,21 @@ def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
     """Identity of a run: SHA-256 (16 hex digits) of all that determines its result.
 
     All scenario parameters (floats by their exact ``repr``), the profile,
-    the FMU's digest, the variable mapping and the contact criterion.
+    the FMU's digest, the variable mapping, the contact criterion and
+    :data:`RESULT_VERSION`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's scenario.
+    fmu_digest : str
+        SHA-256 of the FMU file.
+    switch_on : str
+        Contact criterion of the controller.
+    mapping : mapping, optional
+        Variable mapping of the FMU.
     """
-    doc = {"parameters": scenario.parameters(), "profile": scenario.profile,
+    doc = {"version": RESULT_VERSION, "parameters": scenario.parameters(), "profile": scenario.profile,
            "fmu": fmu_digest, "switch_on": switch_on, "mapping": dict(mapping or {})}
     blob = json.dumps(doc, sort_keys=True, default=str, allow_nan=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
@@ -451,27 +479,34 @@ def bounce_label(df) -> dict:
     """Persistent bouncing, read from a run.
 
     With the intended contact window ``[a, b)`` (the first of
-    ``df.attrs["contact_windows"]``) and the impact transient
-    ``T = metrics.TRANSIENT`` (20 ms, the paper's Sec. V-D), the run shows
-    **persistent bouncing** when, after the transient, the contact point
-    (``x_t``, or ``x`` for a rigid manipulator) is still hopping on the wall:
+    ``df.attrs["contact_windows"]``) and ``T = metrics.TRANSIENT`` (20 ms,
+    the paper's impact transient, Sec. V-D), the *settled window* is
+    ``[a + T, b - T)``: the impact transient is left out at the start and a
+    release interval of the same length at the end, where ``F_d`` ramps down
+    to pull-off and the tip may leave early or graze the wall. The run shows
+    **persistent bouncing** when in the settled window the contact point
+    (``x_t``, or ``x`` for a rigid manipulator) is still hopping:
 
-    * it re-impacts, i.e. makes contact (a free -> contact sample pair) at some
-      ``t`` in ``[a + T, b)``, or
-    * it is out of contact at the first sample ``t >= a + T`` (still in the
-      air after the transient, or bounced off for good).
+    * it re-impacts: a free -> contact sample pair at some ``t`` in the
+      settled window, or
+    * it is out of contact at the window's first sample (still in the air
+      after the transient, or bounced off for good).
 
-    A single loss of contact near the end of the window that is not followed
-    by a new impact (the release while ``F_d`` ramps down) is not bouncing;
+    A single loss of contact not followed by a new impact is not bouncing;
     it shows in ``settled_losses``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result (:func:`fmu_switch.cosim.run`).
 
     Returns
     -------
     dict
-        ``bouncing`` (bool, or None without a contact window or for a run
-        that stopped before ``b``), ``bounces`` (re-impacts in ``[a + T, b)``),
-        ``settled_losses`` (contact losses in ``[a + T, b)``),
-        ``settled_contact_fraction``.
+        ``bouncing`` (bool; None without a contact window longer than
+        ``2 T`` or for a run that stopped before ``b``), ``bounces``
+        (re-impacts in the settled window), ``settled_losses`` (contact
+        losses there), ``settled_contact_fraction``.
     """
     from .metrics import TRANSIENT, plant_contact
     windows = df.attrs.get("contact_windows") or []
@@ -480,11 +515,11 @@ def bounce_label(df) -> dict:
     if not windows or t.size < 2:
         return none
     a, b = windows[0]
-    s = a + TRANSIENT
-    if t[-1] < b - 0.5 * (t[1] - t[0]) or s >= b:
+    s, e = a + TRANSIENT, b - TRANSIENT
+    if t[-1] < b - 0.5 * (t[1] - t[0]) or s >= e:
         return none
     c = plant_contact(df)
-    sel = (t >= s) & (t < b)
+    sel = (t >= s) & (t < e)
     if not sel.any():
         return none
     makes = np.flatnonzero(~c[:-1] & c[1:]) + 1
@@ -503,6 +538,11 @@ def verdict(scenario: Scenario) -> dict:
     numerical and reduced-model checks, which cost 10 ms a run). Where the
     theorem does not apply (``K2 <= K1``) ``certified`` is None and
     ``analysis_error`` says why.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's parameters.
     """
     from .errors import AnalysisError
     from .modes import mode_gains
@@ -582,6 +622,15 @@ def _clean(v):
 
 def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
     """Co-simulate one scenario on an open plant and evaluate it.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    plant : PlantFMU
+        An open plant, reused across runs.
+    switch_on : str
+        Contact criterion of the controller.
 
     Returns
     -------
@@ -904,7 +953,18 @@ def _fmu_payloads(spec: SweepSpec, runs_scen: Sequence[Scenario]) -> tuple[dict,
 
 
 def plan_runs(spec: SweepSpec) -> tuple[list[RunSpec], dict]:
-    """Expand a sweep into :class:`RunSpec` (duplicates merged) and its FMU payloads."""
+    """Expand a sweep into :class:`RunSpec` (duplicates merged) and its FMU payloads.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+
+    Returns
+    -------
+    (list of RunSpec, dict)
+        The runs in order, and ``digest -> {"digest", "name", "data", "mapping"}``.
+    """
     points = spec.points()
     scens = [spec.scenario_for(p) for p in points]
     payloads, digests = _fmu_payloads(spec, scens)
@@ -947,7 +1007,9 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
     retry_failed : bool
         Run again the stored runs whose status is ``"error"`` (an exception).
     progress : bool
-        Show the progress line on ``stream`` (default stderr).
+        Show the progress line on ``stream``.
+    stream : file, optional
+        Where the progress line goes; default stderr.
 
     Returns
     -------
@@ -1008,7 +1070,7 @@ def _start_client(workers, scheduler):
         return client, [client]
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR,
+                           dashboard_address=":0", silence_logs=logging.ERROR,
                            local_directory=tempfile.gettempdir())
     client = Client(cluster)
     return client, [client, cluster]
@@ -1068,6 +1130,11 @@ def _execute(spec, pending, payloads, client, n, store, summary, bar) -> None:
 
 def confusion_table(table):
     """Theorem 1 (certified / not) against the runs (bouncing / not).
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        Columns ``status``, ``certified``, ``bouncing`` (:func:`load_table`).
 
     Counts over the runs with ``status == "ok"`` where both the verdict and
     the label are defined; rows ``certified``, ``not certified``, columns
