@@ -12,7 +12,7 @@ import argparse
 
 from .cli import add_set_option, overrides_from
 
-__all__ = ["register"]
+__all__ = ["register", "modelica_reference", "modelica_modifier"]
 
 
 def _overrides(args) -> dict:
@@ -70,7 +70,13 @@ def _export_modelica(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    """Add the ``export-controller``, ``export-loop`` and ``export-modelica`` sub-commands."""
+    """Add the ``export-controller``, ``export-loop`` and ``export-modelica`` sub-commands.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``fmu-switch``.
+    """
     p = sub.add_parser("export-controller", help="write the switched controller as a CS FMU",
                        description="Build the controller (3a)/(3b) of a scenario as an FMI 2.0 "
                                    "Co-Simulation FMU with pythonfmu: inputs x, v, F_e, output F_c, "
@@ -112,6 +118,11 @@ def modelica_reference(scenario) -> dict:
     from scipy's Bernstein form), and for contact the homogeneous amplitude
     ``c`` of (4) at ``tk``.
 
+    Parameters
+    ----------
+    scenario : str or Scenario
+        Scenario name, TOML path or Scenario.
+
     Returns
     -------
     dict
@@ -141,7 +152,20 @@ def modelica_reference(scenario) -> dict:
 
 
 def modelica_modifier(scenario, indent: str = "      ") -> str:
-    """The ``SwitchedController`` modifier of a scenario: gains, period, reference tables."""
+    """The ``SwitchedController`` modifier of a scenario: gains, period, reference tables.
+
+    Parameters
+    ----------
+    scenario : str or Scenario
+        Scenario name, TOML path or Scenario.
+    indent : str
+        Indentation of the continuation lines.
+
+    Returns
+    -------
+    str
+        ``"(M_a=..., ..., a=[...])"``, as in ``FmuSwitch.Examples``.
+    """
     from .params import load_scenario
     sc = load_scenario(scenario)
     ref = modelica_reference(sc)

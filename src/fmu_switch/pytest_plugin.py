@@ -146,7 +146,13 @@ def plant_fmu(pytestconfig) -> PlantUnderTest:
 
 
 def run_name(df) -> str:
-    """The name of a run, as the assertions print it."""
+    """The name of a run, as the assertions print it.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result; ``attrs["run"]`` when the ``cosim`` fixture made it.
+    """
     a = getattr(df, "attrs", {}) or {}
     if "run" in a:
         return a["run"]
@@ -194,7 +200,13 @@ def _window(df):
 
 
 def assert_run_ok(df) -> None:
-    """The run reached its end (no FMU error, no divergence)."""
+    """The run reached its end (no FMU error, no divergence).
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result (``cosim`` fixture or :func:`fmu_switch.simulate`).
+    """
     __tracebackhide__ = True
     a = df.attrs
     if a.get("status", "ok") != "ok":
@@ -246,6 +258,14 @@ def assert_no_contact_loss(df, after_ms: float = 20.0) -> None:
 
     Contact is the plant's: ``x > 0`` (``x_t > 0`` with a wrist), as in
     :func:`fmu_switch.metrics.plant_contact`.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    after_ms : float
+        Losses in the first ``after_ms`` milliseconds after the first contact
+        (the impact transient) are allowed [ms].
     """
     __tracebackhide__ = True
     from .metrics import contact_losses, plant_contact
@@ -272,7 +292,19 @@ def assert_no_contact_loss(df, after_ms: float = 20.0) -> None:
 def assert_force_rms_below(df, bound: float, after_ms: float = 20.0) -> float:
     """RMS of ``F_e - F_d`` over the intended contact window, after ``after_ms``, below ``bound`` [N].
 
-    Returns the measured RMS [N].
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    bound : float
+        Largest allowed RMS [N] (strict).
+    after_ms : float
+        Start of the evaluated part after the window opens [ms] (impact transient).
+
+    Returns
+    -------
+    float
+        The measured RMS [N].
     """
     __tracebackhide__ = True
     import numpy as np
@@ -294,7 +326,17 @@ def assert_force_rms_below(df, bound: float, after_ms: float = 20.0) -> float:
 def assert_free_position_rms_below(df, bound: float) -> float:
     """RMS of ``x - x_d`` in free motion (outside the intended contact window) below ``bound`` [m].
 
-    Returns the measured RMS [m].
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    bound : float
+        Largest allowed RMS [m] (strict).
+
+    Returns
+    -------
+    float
+        The measured RMS [m].
     """
     __tracebackhide__ = True
     import numpy as np
