@@ -79,6 +79,9 @@ STRUCTURE = {
     "FmuSwitch.Plants.CompliantContact": (21, 21, 6),
     "FmuSwitch.Tests.RigidDrop": (12, 12, 3),
     "FmuSwitch.Tests.CompliantDrop": (22, 22, 6),
+    "FmuSwitch.Examples.PaperFig2": (16, 16, 3),
+    "FmuSwitch.Examples.PaperFig3": (16, 16, 3),
+    "FmuSwitch.Examples.PaperFig5": (26, 26, 6),
 }
 
 # The causal interface: name -> (causality, unit, default). Defaults are the

@@ -295,27 +295,3 @@ def test_property_closed_form_matches_numerics(gains):
         assert L1 is not None and L2 is not None
     numeric_guas = trapped1 or trapped2 or (L1 * L2 < 1.0)
     assert numeric_guas == t.guas
-
-
-# ---------------------------------------------------------------- documentation
-
-@pytest.mark.parametrize("module", ["fmu_switch.modes", "fmu_switch.stability", "fmu_switch.cli_analysis"])
-def test_public_docstrings_document_every_argument(module):
-    import importlib
-    import inspect
-    mod = importlib.import_module(module)
-    assert mod.__doc__ and mod.__all__
-    for name in mod.__all__:
-        obj = getattr(mod, name)
-        if not callable(obj):
-            continue
-        doc = inspect.getdoc(obj) or ""
-        assert doc, f"{module}.{name} has no docstring"
-        if inspect.isclass(obj):
-            continue
-        params = [p for p in inspect.signature(obj).parameters if p not in ("self",)]
-        if params:
-            assert "Parameters\n----------" in doc, f"{module}.{name}: no Parameters section"
-            section = doc.split("Parameters\n----------", 1)[1]
-            for p in params:
-                assert p in section, f"{module}.{name}: argument `{p}` undocumented"

@@ -22,13 +22,30 @@ _COMMAND_MODULES = ["cli_analysis", "cli_sim", "cli_reproduce", "cli_sweep", "cl
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
-    """Add ``--set name=value`` (repeatable) to a sub-command."""
+    """Add ``--set name=value`` (repeatable) to a sub-command.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The sub-command's parser.
+    """
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="NAME=VALUE", help="override a parameter (repeatable), e.g. b_f=9000")
 
 
 def overrides_from(args: argparse.Namespace) -> dict[str, float]:
-    """Parse the ``--set`` assignments of ``args`` into a dict."""
+    """Parse the ``--set`` assignments of ``args`` into a dict.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments with an ``overrides`` list.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name or a value that is not a finite number.
+    """
     return dict(parse_assignment(a) for a in getattr(args, "overrides", []) or [])
 
 
@@ -48,7 +65,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments without the program name; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        Exit status: 0 success, 1 a run that stopped early, 2 bad input or
+        a failure reported by :class:`~fmu_switch.errors.FmuSwitchError`.
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

@@ -21,7 +21,13 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    """Add the ``reproduce`` sub-command."""
+    """Add the ``reproduce`` sub-command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``fmu-switch``.
+    """
     p = sub.add_parser("reproduce", help="reproduce the paper's figures and numbers",
                        description="Run paper-fig2, -fig3, -fig5 (and the reduced wrist model) on the "
                                    "reference FMUs; write CSVs, summary, claims and figures.")

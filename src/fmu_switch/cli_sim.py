@@ -14,6 +14,16 @@ __all__ = ["register", "parse_mapping"]
 def parse_mapping(items: list[str]) -> dict[str, str]:
     """Parse ``--map ours=theirs`` items.
 
+    Parameters
+    ----------
+    items : list of str
+        ``["x=body.s", ...]``.
+
+    Returns
+    -------
+    dict
+        Our name -> the FMU's name.
+
     Raises
     ------
     ParameterError
@@ -60,7 +70,13 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def register(sub) -> None:
-    """Add the ``simulate`` sub-command."""
+    """Add the ``simulate`` sub-command.
+
+    Parameters
+    ----------
+    sub : argparse._SubParsersAction
+        The sub-parsers of ``fmu-switch``.
+    """
     p = sub.add_parser("simulate", help="co-simulate a scenario against a plant FMU",
                        description="Run the switched controller at a fixed rate against a plant FMU "
                                    "and write the result as CSV (+ JSON sidecar).")

@@ -46,6 +46,17 @@ DIVERGED = 1e3
 def step_count(t0: float, t_end: float, rate: float) -> int:
     """Number of controller periods in ``[t0, t_end]``.
 
+    Parameters
+    ----------
+    t0, t_end : float
+        Start and end of the run [s].
+    rate : float
+        Controller rate [Hz].
+
+    Returns
+    -------
+    int
+
     Raises
     ------
     ParameterError

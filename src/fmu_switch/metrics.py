@@ -23,13 +23,29 @@ _MAX_LAG = 0.05
 
 
 def plant_contact(df: pd.DataFrame) -> np.ndarray:
-    """Boolean per row: is the plant's contact point inside the wall."""
+    """Boolean per row: is the plant's contact point inside the wall.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result (``x``, and ``x_t`` for a wrist).
+    """
     gap = df["x_t"] if "x_t" in df else df["x"]
     return gap.to_numpy() > 0.0
 
 
 def contact_losses(time: np.ndarray, contact: np.ndarray, t_from: float, t_to: float) -> np.ndarray:
-    """Times of contact -> free transitions in ``[t_from, t_to)``."""
+    """Times of contact -> free transitions in ``[t_from, t_to)``.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times [s].
+    contact : numpy.ndarray of bool
+        In contact at each sample.
+    t_from, t_to : float
+        The interval counted [s].
+    """
     drop = np.flatnonzero(contact[:-1] & ~contact[1:]) + 1
     t = time[drop]
     return t[(t >= t_from) & (t < t_to)]
@@ -41,6 +57,17 @@ def force_lag(time: np.ndarray, F_e: np.ndarray, F_d: np.ndarray, t_from: float,
 
     The least-squares shift on the sample grid, from 0 to ``max_lag``. Zero
     for a response that follows F_d without lag.
+
+    Parameters
+    ----------
+    time : numpy.ndarray
+        Sample times [s], equally spaced.
+    F_e, F_d : numpy.ndarray
+        Contact force and desired force [N].
+    t_from, t_to : float
+        The interval compared [s].
+    max_lag : float
+        Largest delay searched [s].
     """
     h = time[1] - time[0]
     sel = np.flatnonzero((time >= t_from) & (time < t_to))

@@ -375,6 +375,15 @@ def _read_scenario_text(name_or_path: str | Path) -> tuple[str, str]:
 def parse_assignment(text: str) -> tuple[str, float]:
     """Parse ``"name=value"`` as given to ``--set``.
 
+    Parameters
+    ----------
+    text : str
+        ``"b_f=9000"``.
+
+    Returns
+    -------
+    (str, float)
+
     Raises
     ------
     ParameterError
@@ -392,6 +401,13 @@ def parse_assignment(text: str) -> tuple[str, float]:
 
 def parse_number(name: str, text: str) -> float:
     """Parse a finite number given as text for parameter ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter, named in the error.
+    text : str
+        The number as text.
 
     Raises
     ------
@@ -413,6 +429,13 @@ def reduced_wall(environment: Environment, wrist: Wrist) -> tuple[float, float]:
     .. math:: \\bar k_e = k_t \\frac{k_e}{k_t + k_e}, \\quad
               \\bar b_e = b_t \\frac{k_e}{k_t + k_e}      \\qquad (18)
 
+    Parameters
+    ----------
+    environment : Environment
+        The wall (2).
+    wrist : Wrist
+        The compliant wrist (15).
+
     Returns
     -------
     (k_bar, b_bar) : tuple of float
@@ -427,6 +450,10 @@ def wall_estimates(scenario: Scenario) -> tuple[float, float]:
 
     An estimate left ``None`` is exact: the wall (2) itself for a rigid
     manipulator, the reduced wall (18) with a compliant wrist.
+
+    Parameters
+    ----------
+    scenario : Scenario
     """
     if scenario.wrist is None:
         k, b = scenario.environment.k_e, scenario.environment.b_e

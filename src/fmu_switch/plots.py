@@ -19,7 +19,14 @@ __all__ = ["plot_run", "plot_runs", "shade_contact"]
 
 
 def shade_contact(ax, windows) -> None:
-    """Shade the intended contact windows ``[(t_make, t_break), ...]`` in grey."""
+    """Shade the intended contact windows in grey.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    windows : list of (float, float)
+        ``[(t_make, t_break), ...]`` [s].
+    """
     for a, b in windows or []:
         ax.axvspan(a, b, color="0.85", zorder=0, lw=0)
 

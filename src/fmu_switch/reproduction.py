@@ -50,7 +50,13 @@ RATE = 100_000.0
 
 
 def reduced_scenario(name: str = "paper-fig5"):
-    """The wrist scenario with the wrist replaced by the reduced wall (17)-(18)."""
+    """The wrist scenario with the wrist replaced by the reduced wall (17)-(18).
+
+    Parameters
+    ----------
+    name : str
+        A scenario with a wrist.
+    """
     s = load_scenario(name)
     k_bar, b_bar = reduced_wall(s.environment, s.wrist)                   # (18)
     c = s.controller

@@ -21,7 +21,13 @@ __all__ = ["save_result", "load_result", "sidecar_path"]
 
 
 def sidecar_path(path) -> Path:
-    """The JSON file that holds a result CSV's attributes."""
+    """The JSON file that holds a result CSV's attributes.
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV.
+    """
     return Path(path).with_suffix(".json")
 
 
@@ -39,6 +45,13 @@ def _jsonable(obj):
 
 def save_result(df: pd.DataFrame, path) -> Path:
     """Write ``df`` as ``path`` (CSV) and its attrs as ``path`` with suffix .json.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    path : str or Path
+        The CSV file.
 
     Returns
     -------
@@ -64,7 +77,13 @@ def save_result(df: pd.DataFrame, path) -> Path:
 
 
 def load_result(path) -> pd.DataFrame:
-    """Read a result written by :func:`save_result` (attrs restored when the sidecar exists)."""
+    """Read a result written by :func:`save_result` (attrs restored when the sidecar exists).
+
+    Parameters
+    ----------
+    path : str or Path
+        The CSV file.
+    """
     path = Path(path)
     df = pd.read_csv(path)
     if "mode" in df:

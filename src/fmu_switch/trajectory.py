@@ -350,6 +350,10 @@ def _check_sides(traj: Trajectory) -> None:
 def trajectory_for(scenario: Scenario) -> Trajectory:
     """The trajectory of a scenario's profile, with its wall estimates.
 
+    Parameters
+    ----------
+    scenario : Scenario
+
     Raises
     ------
     ScenarioError
