@@ -168,7 +168,8 @@ def test_bounce_label_on_known_contact_patterns():
     k = np.arange(400)
     held = (k >= 100) & (k < 250)
     lab = bounce_label(_df(held))
-    assert lab == {"bouncing": False, "bounces": 0, "settled_losses": 0, "settled_contact_fraction": 1.0}
+    assert lab == {"bouncing": False, "bounces": 0, "off_wall": False, "settled_losses": 0,
+                   "settled_contact_fraction": 1.0}
     # bounces in the impact transient only: not persistent
     early = held & ~((k >= 103) & (k < 107)) & ~((k >= 112) & (k < 115))
     assert bounce_label(_df(early))["bouncing"] is False
@@ -187,7 +188,16 @@ def test_bounce_label_on_known_contact_patterns():
     assert bounce_label(_df(graze)) == bounce_label(_df(held))
     # in the air at the end of the transient and never back: bounced off
     off = (k >= 100) & (k < 115)
-    assert bounce_label(_df(off))["bouncing"] is True
+    lab = bounce_label(_df(off))
+    assert lab["bouncing"] is True and lab["off_wall"] is True and lab["bounces"] == 0
+    # a late first impact starts the transient late: settled from k = 160, resting
+    late_arrival = (k >= 140) & (k < 250) & ~((k >= 145) & (k < 150))
+    lab = bounce_label(_df(late_arrival))
+    assert lab["bouncing"] is False and lab["settled_contact_fraction"] == 1.0
+    assert bounce_label(_df(late_arrival & (k != 170)))["bounces"] == 1
+    # never in contact, or first contact too late for a settled window: no label
+    assert bounce_label(_df(np.zeros(400, bool)))["bouncing"] is None
+    assert bounce_label(_df((k >= 215) & (k < 250)))["bouncing"] is None
     # no label for a run that stopped before the window's end, or a window shorter than 2 T
     assert bounce_label(_df(held[:200]))["bouncing"] is None
     assert bounce_label(_df(held, window=(0.0995, 0.1395)))["bouncing"] is None

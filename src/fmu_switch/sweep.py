@@ -97,7 +97,7 @@ _TOP_KEYS = ("name", "description", "scenario", "rate", "t_end", "fmu", "switch_
 _SCHEMA_VERSION = "1"
 #: version of what a run computes; part of every run id, so that a change of
 #: the label or the metrics reruns stored runs instead of mixing definitions
-RESULT_VERSION = 2
+RESULT_VERSION = 3
 
 
 class SweepFileError(ScenarioError):
@@ -479,18 +479,19 @@ def bounce_label(df) -> dict:
     """Persistent bouncing, read from a run.
 
     With the intended contact window ``[a, b)`` (the first of
-    ``df.attrs["contact_windows"]``) and ``T = metrics.TRANSIENT`` (20 ms,
-    the paper's impact transient, Sec. V-D), the *settled window* is
-    ``[a + T, b - T)``: the impact transient is left out at the start and a
-    release interval of the same length at the end, where ``F_d`` ramps down
-    to pull-off and the tip may leave early or graze the wall. The run shows
-    **persistent bouncing** when in the settled window the contact point
-    (``x_t``, or ``x`` for a rigid manipulator) is still hopping:
+    ``df.attrs["contact_windows"]``), the first sample in contact ``t_c``
+    and ``T = metrics.TRANSIENT`` (20 ms, the paper's impact transient,
+    Sec. V-D), the *settled window* is ``[max(a, t_c) + T, b - T)``: the
+    impact transient is left out at the start, and a release interval of the
+    same length at the end, where ``F_d`` ramps down to pull-off and the tip
+    may leave early or graze the wall. The run shows **persistent bouncing**
+    when, in the settled window, the contact point (``x_t``, or ``x`` for a
+    rigid manipulator) is not resting on the wall:
 
     * it re-impacts: a free -> contact sample pair at some ``t`` in the
-      settled window, or
-    * it is out of contact at the window's first sample (still in the air
-      after the transient, or bounced off for good).
+      settled window (``bounces`` counts them), or
+    * it is off the wall at the settled window's first sample: still in the
+      air after the transient, or bounced off for good (``off_wall``).
 
     A single loss of contact not followed by a new impact is not bouncing;
     it shows in ``settled_losses``.
@@ -503,30 +504,32 @@ def bounce_label(df) -> dict:
     Returns
     -------
     dict
-        ``bouncing`` (bool; None without a contact window longer than
-        ``2 T`` or for a run that stopped before ``b``), ``bounces``
-        (re-impacts in the settled window), ``settled_losses`` (contact
-        losses there), ``settled_contact_fraction``.
+        ``bouncing`` (bool; None without a contact window, when the first
+        contact comes too late to leave a settled window, or for a run that
+        stopped before ``b``), ``bounces``, ``off_wall``, ``settled_losses``
+        (contact losses in the settled window), ``settled_contact_fraction``.
     """
     from .metrics import TRANSIENT, plant_contact
     windows = df.attrs.get("contact_windows") or []
     t = df["time"].to_numpy()
-    none = {"bouncing": None, "bounces": None, "settled_losses": None, "settled_contact_fraction": None}
+    none = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
+            "settled_contact_fraction": None}
     if not windows or t.size < 2:
         return none
     a, b = windows[0]
-    s, e = a + TRANSIENT, b - TRANSIENT
-    if t[-1] < b - 0.5 * (t[1] - t[0]) or s >= e:
-        return none
     c = plant_contact(df)
-    sel = (t >= s) & (t < e)
+    if t[-1] < b - 0.5 * (t[1] - t[0]) or not c.any():
+        return none
+    s, e = max(a, float(t[np.argmax(c)])) + TRANSIENT, b - TRANSIENT
+    eps = 1e-6 * (t[1] - t[0])  # a sample at s or e up to rounding counts as at it
+    sel = (t >= s - eps) & (t < e - eps)
     if not sel.any():
         return none
     makes = np.flatnonzero(~c[:-1] & c[1:]) + 1
     drops = np.flatnonzero(c[:-1] & ~c[1:]) + 1
     bounces = int(np.count_nonzero(sel[makes]))
-    first = int(np.argmax(sel))
-    return {"bouncing": bool(bounces > 0 or not c[first]), "bounces": bounces,
+    off = not c[int(np.argmax(sel))]
+    return {"bouncing": bool(bounces > 0 or off), "bounces": bounces, "off_wall": bool(off),
             "settled_losses": int(np.count_nonzero(sel[drops])),
             "settled_contact_fraction": float(c[sel].mean())}
 
@@ -853,7 +856,7 @@ def load_table(out: str | Path, *, plan_only: bool = True):
         recs.append(rec)
     df = pd.DataFrame(recs)
     lead = ["index", "run_id", *(json.loads(rows[0][2]) if rows else {}), "status", "error",
-            "certified", "condition", "Lambda", "bouncing", "bounces", "settled_losses"]
+            "certified", "condition", "Lambda", "bouncing", "bounces", "off_wall", "settled_losses"]
     lead = [c for c in dict.fromkeys(lead) if c in df]
     tail = [c for c in ("elapsed", "worker") if c in df]
     df = df[[*lead, *[c for c in df if c not in lead and c not in tail], *tail]]
@@ -1270,6 +1273,7 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
 
 
 def _summary_text(spec, table, status, ct) -> str:
+    import pandas as pd
     n = len(table)
     lines = [f"sweep {spec.get('name', '?')}: {n} runs of {spec.get('scenario', '?')} "
              f"({', '.join(f'{k} {v}' for k, v in status.items())})"]
@@ -1292,6 +1296,16 @@ def _summary_text(spec, table, status, ct) -> str:
                      f"({100.0 * nn / (nb + nn):.1f} %)")
     if cb + cn:
         lines.append(f"  certified and no bouncing: {cn} of {cb + cn}")
+    ok = table[(table["status"] == "ok") & table["bouncing"].notna()]
+    if len(ok) and "condition" in ok:
+        by = pd.crosstab(ok["condition"].fillna("n/a"), ok["bouncing"].astype(bool).map(
+            {True: "bouncing", False: "no bouncing"}))
+        lines.append("By Theorem 1 condition (i.a, i.b.*: a visible eigenvector, bounceless; "
+                     "ii: Lambda < 1, bouncing decays; none: not certified):")
+        lines.append(by.to_string())
+    unlabeled = int(((table["status"] == "ok") & table["bouncing"].isna()).sum())
+    if unlabeled:
+        lines.append(f"  {unlabeled} ok runs without a label (no contact, or too late for a settled window)")
     failed = table[table["status"].isin(FAILED_STATUSES)]
     if len(failed):
         lines.append("")
