@@ -1290,7 +1290,8 @@ def _summary_text(spec, table, status, ct) -> str:
     lines.append(ct.to_string())
     cb, cn = ct.loc["certified", "bouncing"], ct.loc["certified", "no bouncing"]
     nb, nn = ct.loc["not certified", "bouncing"], ct.loc["not certified", "no bouncing"]
-    lines.append(f"  certified but bouncing (the theorem contradicted): {cb}")
+    lines.append(f"  certified but bouncing after the transient: {cb} (Theorem 1 ii lets bouncing "
+                 f"occur and decay; only i.a, i.b.* promise none)")
     if nb + nn:
         lines.append(f"  not certified yet no bouncing (conservatism): {nn} of {nb + nn} "
                      f"({100.0 * nn / (nb + nn):.1f} %)")
@@ -1298,8 +1299,9 @@ def _summary_text(spec, table, status, ct) -> str:
         lines.append(f"  certified and no bouncing: {cn} of {cb + cn}")
     ok = table[(table["status"] == "ok") & table["bouncing"].notna()]
     if len(ok) and "condition" in ok:
-        by = pd.crosstab(ok["condition"].fillna("n/a"), ok["bouncing"].astype(bool).map(
-            {True: "bouncing", False: "no bouncing"}))
+        by = pd.crosstab(ok["condition"].fillna("n/a").rename("condition"),
+                         ok["bouncing"].astype(bool).map({True: "bouncing", False: "no bouncing"})
+                         .rename("simulation"))
         lines.append("By Theorem 1 condition (i.a, i.b.*: a visible eigenvector, bounceless; "
                      "ii: Lambda < 1, bouncing decays; none: not certified):")
         lines.append(by.to_string())
