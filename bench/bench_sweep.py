@@ -76,12 +76,14 @@ def main() -> None:
     rates = {n: [] for n in counts}
     shares = {n: [] for n in counts}   # CPU seconds the workers got per wall second
     cpu_per_run = {n: [] for n in counts}
+    main_share = {n: [] for n in counts}  # this process: client, scheduler, store writes
     for _ in range(args.repeats):
         for n in counts:
             with tempfile.TemporaryDirectory() as d:
-                c0 = clients[n].run(cpu_s)
+                c0, m0 = clients[n].run(cpu_s), cpu_s()
                 s = run_sweep(spec, d, client=clients[n], progress=False)
-                c1 = clients[n].run(cpu_s)
+                c1, m1 = clients[n].run(cpu_s), cpu_s()
+                main_share[n].append((m1 - m0) / s.wall)
                 assert s.done == args.runs and s.failed == 0
                 rates[n].append(s.rate)
                 used = sum(c1[w] - c0[w] for w in c0)
@@ -106,6 +108,8 @@ def main() -> None:
           f"{max(rates[2]) / max(rates[1]):.2f}")
     print("  (CPU share: CPU seconds each worker got per wall second; below 1 the cores were "
           "busy with other jobs)")
+    print("  scheduler + client + store (this process), CPU share: "
+          + ", ".join(f"{n} workers {statistics.median(main_share[n]):.2f}" for n in counts))
     print(f"  in-process serial (no Dask, one PlantFMU): {serial:.1f} runs/s; "
           f"1 worker reaches {100 * med[1] / serial:.0f} % of it")
     for n in counts:

@@ -423,3 +423,27 @@ def test_store_survives_reopen_and_keeps_the_sweep_file(tmp_path, client):
         assert st_.meta("sweep_file") == SMALL
         assert json.loads(st_.meta("spec"))["runs"] == 9
         assert st_.db.execute("PRAGMA journal_mode").fetchone() == ("wal",)
+
+
+def test_user_fmu_on_an_existing_scheduler(tmp_path, client, capsys):
+    """`fmu = PATH` (relative to the sweep file) and `--scheduler`: the cluster is not ours to close."""
+    import shutil
+    from fmu_switch.plant import reference_fmu
+    shutil.copy(reference_fmu("CompliantContact"), tmp_path / "MyPlant.fmu")
+    path = write(tmp_path, SMALL.replace('batch = 2', 'fmu = "MyPlant.fmu"').replace(
+        "k_t = [1e4, 5e4, 3e5]", "k_t = [5e4]"))
+    spec = load_sweep(path)
+    runs, payloads = plan_runs(spec)
+    assert [p["name"] for p in payloads.values()] == ["MyPlant.fmu"]
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--scheduler", client.scheduler.address,
+                 "--quiet"]) == 0
+    assert "ran 3 runs (0 failed)" in capsys.readouterr().out
+    assert client.submit(sum, [1, 2]).result() == 3  # the scheduler is still up
+    table = load_table(out)
+    # the same bytes as the reference FMU: the same ids and numbers as a reference run
+    ref = tmp_path / "ref"
+    run_sweep(sweep_from_dict({**{"scenario": "paper-fig5", "rate": 5000.0, "t_end": 0.3},
+                               "grid": {"b_t": [5.0, 60.0, 400.0], "k_t": [5e4]}}), ref,
+              client=client, progress=False)
+    pd.testing.assert_frame_equal(table.drop(columns=TIMING), load_table(ref).drop(columns=TIMING))
