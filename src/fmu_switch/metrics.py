@@ -12,6 +12,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import pandas as pd
+from scipy.signal import correlate
 
 __all__ = ["RunMetrics", "run_metrics", "plant_contact", "contact_losses", "force_lag",
            "TRANSIENT"]
@@ -73,10 +74,17 @@ def force_lag(time: np.ndarray, F_e: np.ndarray, F_d: np.ndarray, t_from: float,
     sel = np.flatnonzero((time >= t_from) & (time < t_to))
     if sel.size < 3:
         return float("nan")
-    shifts = np.arange(0, int(round(max_lag / h)) + 1)
-    shifts = shifts[sel[0] - shifts >= 0]
-    cost = [np.mean((F_e[sel] - F_d[sel - s]) ** 2) for s in shifts]
-    return float(shifts[int(np.argmin(cost))] * h)
+    a, b = int(sel[0]), int(sel[-1]) + 1          # the window is contiguous
+    S = min(int(round(max_lag / h)), a)           # shifts 0..S stay inside the record
+    e = F_e[a:b]
+    # sum over the window of (e - F_d shifted by s)^2 for every s at once:
+    # squares by cumulative sums, the cross term by one FFT correlation
+    c = np.concatenate([[0.0], np.cumsum(F_d.astype(float) ** 2)])
+    s = np.arange(S + 1)
+    d2 = c[b - s] - c[a - s]
+    cross = correlate(F_d[a - S:b], e, mode="valid", method="fft")[::-1]   # index s
+    cost = np.sum(e**2) - 2.0 * cross + d2
+    return float(s[int(np.argmin(cost))] * h)
 
 
 def _rms(a: np.ndarray) -> float:
