@@ -22,7 +22,8 @@ from hypothesis import strategies as st
 from fmu_switch import load_scenario
 from fmu_switch.cli import main
 from fmu_switch.errors import FmuSwitchError
-from fmu_switch.sweep import (STORE_NAME, ResultStore, SweepFileError, bounce_label, confusion_table,
+from fmu_switch.metrics import bounce_label
+from fmu_switch.sweep import (STORE_NAME, ResultStore, SweepFileError, confusion_table,
                               load_sweep, load_table, plan_runs, run_id, run_one, run_sweep,
                               sweep_from_dict, sweep_report, verdict, worker_plant_loads)
 

@@ -15,7 +15,7 @@ import pandas as pd
 from scipy.signal import correlate
 
 __all__ = ["RunMetrics", "run_metrics", "plant_contact", "contact_losses", "force_lag",
-           "TRANSIENT"]
+           "bounce_label", "TRANSIENT"]
 
 #: the part of intended contact treated as impact transient [s] (the paper's 20 ms, Sec. V-D)
 TRANSIENT = 0.02
@@ -153,3 +153,61 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
         force_lag=force_lag(t, F_e, F_d, a + TRANSIENT, b),
         contact_fraction=float(c[in_w].mean()) if in_w.any() else float("nan"),
     )
+
+
+def bounce_label(df) -> dict:
+    """Persistent bouncing, read from a run.
+
+    With the intended contact window ``[a, b)`` (the first of
+    ``df.attrs["contact_windows"]``), the first sample in contact ``t_c``
+    and ``T = metrics.TRANSIENT`` (20 ms, the paper's impact transient,
+    Sec. V-D), the *settled window* is ``[max(a, t_c) + T, b - T)``: the
+    impact transient is left out at the start, and a release interval of the
+    same length at the end, where ``F_d`` ramps down to pull-off and the tip
+    may leave early or graze the wall. The run shows **persistent bouncing**
+    when, in the settled window, the contact point (``x_t``, or ``x`` for a
+    rigid manipulator) is not resting on the wall:
+
+    * it re-impacts: a free -> contact sample pair at some ``t`` in the
+      settled window (``bounces`` counts them), or
+    * it is off the wall at the settled window's first sample: still in the
+      air after the transient, or bounced off for good (``off_wall``).
+
+    A single loss of contact not followed by a new impact is not bouncing;
+    it shows in ``settled_losses``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result (:func:`fmu_switch.cosim.run`).
+
+    Returns
+    -------
+    dict
+        ``bouncing`` (bool; None without a contact window, when the first
+        contact comes too late to leave a settled window, or for a run that
+        stopped before ``b``), ``bounces``, ``off_wall``, ``settled_losses``
+        (contact losses in the settled window), ``settled_contact_fraction``.
+    """
+    windows = df.attrs.get("contact_windows") or []
+    t = df["time"].to_numpy()
+    none = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
+            "settled_contact_fraction": None}
+    if not windows or t.size < 2:
+        return none
+    a, b = windows[0]
+    c = plant_contact(df)
+    if t[-1] < b - 0.5 * (t[1] - t[0]) or not c.any():
+        return none
+    s, e = max(a, float(t[np.argmax(c)])) + TRANSIENT, b - TRANSIENT
+    eps = 1e-6 * (t[1] - t[0])  # a sample at s or e up to rounding counts as at it
+    sel = (t >= s - eps) & (t < e - eps)
+    if not sel.any():
+        return none
+    makes = np.flatnonzero(~c[:-1] & c[1:]) + 1
+    drops = np.flatnonzero(c[:-1] & ~c[1:]) + 1
+    bounces = int(np.count_nonzero(sel[makes]))
+    off = not c[int(np.argmax(sel))]
+    return {"bouncing": bool(bounces > 0 or off), "bounces": bounces, "off_wall": bool(off),
+            "settled_losses": int(np.count_nonzero(sel[drops])),
+            "settled_contact_fraction": float(c[sel].mean())}

@@ -29,7 +29,7 @@ import pandas as pd
 
 from .cosim import run
 from .measurement import MeasurementModel
-from .metrics import TRANSIENT, contact_losses, plant_contact, run_metrics
+from .metrics import TRANSIENT, bounce_label, contact_losses, plant_contact, run_metrics
 from .params import Controller, Environment, load_scenario, reduced_wall
 from .plant import PlantFMU, reference_fmu
 from .plots import plot_run, plot_runs
@@ -147,7 +147,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
             rows.append({"run": name, "plant": df.attrs["model_name"], "rate_Hz": df.attrs["rate"],
                          "Lambda": a.Lambda, "Lambda_paper": paper_lambda.get(name, np.nan),
                          "certified": a.guas, "condition": a.condition,
-                         **run_metrics(df).to_dict()})
+                         **run_metrics(df).to_dict(), **bounce_label(df)})
         summary = pd.DataFrame(rows)
         summary.to_csv(out / "summary.csv", index=False)
         metrics = {r["run"]: r for r in rows}
@@ -229,6 +229,10 @@ def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
     claim("IV", "b_f = 5: the manipulator bounces, losing contact during the intended contact",
           "repeated contact loss", f"{m2['contact_losses']} losses", m2["contact_losses"] >= 2,
           "contact -> free transitions of x > 0 from the first contact to the end of the window")
+    claim("IV", "b_f = 5: still bouncing after the impact transient (persistent bouncing)", "bouncing",
+          f"bouncing = {m2['bouncing']} (off the wall {m2['off_wall']}, re-impacts {m2['bounces']})",
+          bool(m2["bouncing"]), "metrics.bounce_label: off the wall or re-impacting 20 ms after the "
+          "first contact, before the last 20 ms of the window")
     claim("IV", "b_f = 5: does not track F_d (max 7 N) during the intended contact", "no tracking",
           f"RMS(F_e - F_d) = {m2['force_rms_settled']:.3g} N", m2["force_rms_settled"] > 0.1 * 7.0,
           f"RMS after the first {TRANSIENT * 1e3:g} ms of the window; held above 10 % of 7 N")
@@ -236,8 +240,9 @@ def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
           "Theorem 1 (12) closed form, checked by the numerical return map")
     claim("IV", "b_f = 9000: certified (GUAS of (10), ISS of (7))", "certified", f"guas = {a3.guas}",
           a3.guas, "Theorem 1")
-    claim("IV", "b_f = 9000: no bouncing", "no contact loss", f"{m3['contact_losses']} losses",
-          m3["contact_losses"] == 0, "contact -> free transitions of x > 0")
+    claim("IV", "b_f = 9000: no bouncing", "no contact loss",
+          f"{m3['contact_losses']} losses, bouncing = {m3['bouncing']}",
+          m3["contact_losses"] == 0 and not m3["bouncing"], "contact -> free transitions of x > 0; bounce_label")
     claim("IV", "b_f = 9000: force tracking lags (sluggish response)", "visible lag",
           f"lag {m3['force_lag'] * 1e3:.3g} ms", m3["force_lag"] >= 1e-3,
           "least-squares delay of F_e behind F_d after the transient; held from 1 ms")
@@ -264,6 +269,10 @@ def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
     losses = contact_losses(df5["time"].to_numpy(), plant_contact(df5), 0.0,
                             runs["paper-fig5"].attrs["contact_windows"][0][1])
     late = losses[losses > t_make + TRANSIENT]
+    early = losses[losses <= t_make + TRANSIENT]
+    claim("V-D", "wrist: the tip makes and breaks contact in the first 20 ms (fast dynamics of (15))",
+          ">= 1 loss in 20 ms", f"{early.size} losses", early.size >= 1,
+          "contact -> free transitions of the tip x_t > 0 up to 20 ms after the intended make")
     claim("V-D", "wrist: make and break only in the first 20 ms of intended contact", "<= 20 ms",
           f"{losses.size} losses, {late.size} after 20 ms", late.size == 0,
           "contact -> free transitions of the tip x_t > 0")

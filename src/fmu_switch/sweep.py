@@ -3,7 +3,7 @@
 A sweep file (TOML) names a base scenario and the parameters to vary; every
 run is one co-simulation (:func:`fmu_switch.cosim.run`) with its metrics
 (:func:`fmu_switch.metrics.run_metrics`), a bouncing label read from the run
-(:func:`bounce_label`) and the Theorem 1 verdict of its parameters
+(:func:`fmu_switch.metrics.bounce_label`) and the Theorem 1 verdict of its parameters
 (:func:`fmu_switch.stability.theorem1` on the mode gains (8a)-(8b)/(20)).
 
 Sweep file
@@ -80,7 +80,7 @@ from .params import PARAMETER_NAMES, Scenario, load_scenario
 
 __all__ = [
     "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict",
-    "run_id", "bounce_label", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs",
+    "run_id", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs",
     "RESULT_VERSION",
     "ResultStore", "SweepSummary", "run_sweep", "load_table",
     "SweepReport", "sweep_report", "confusion_table", "STORE_NAME", "FAILED_STATUSES",
@@ -475,65 +475,6 @@ def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def bounce_label(df) -> dict:
-    """Persistent bouncing, read from a run.
-
-    With the intended contact window ``[a, b)`` (the first of
-    ``df.attrs["contact_windows"]``), the first sample in contact ``t_c``
-    and ``T = metrics.TRANSIENT`` (20 ms, the paper's impact transient,
-    Sec. V-D), the *settled window* is ``[max(a, t_c) + T, b - T)``: the
-    impact transient is left out at the start, and a release interval of the
-    same length at the end, where ``F_d`` ramps down to pull-off and the tip
-    may leave early or graze the wall. The run shows **persistent bouncing**
-    when, in the settled window, the contact point (``x_t``, or ``x`` for a
-    rigid manipulator) is not resting on the wall:
-
-    * it re-impacts: a free -> contact sample pair at some ``t`` in the
-      settled window (``bounces`` counts them), or
-    * it is off the wall at the settled window's first sample: still in the
-      air after the transient, or bounced off for good (``off_wall``).
-
-    A single loss of contact not followed by a new impact is not bouncing;
-    it shows in ``settled_losses``.
-
-    Parameters
-    ----------
-    df : pandas.DataFrame
-        A co-simulation result (:func:`fmu_switch.cosim.run`).
-
-    Returns
-    -------
-    dict
-        ``bouncing`` (bool; None without a contact window, when the first
-        contact comes too late to leave a settled window, or for a run that
-        stopped before ``b``), ``bounces``, ``off_wall``, ``settled_losses``
-        (contact losses in the settled window), ``settled_contact_fraction``.
-    """
-    from .metrics import TRANSIENT, plant_contact
-    windows = df.attrs.get("contact_windows") or []
-    t = df["time"].to_numpy()
-    none = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
-            "settled_contact_fraction": None}
-    if not windows or t.size < 2:
-        return none
-    a, b = windows[0]
-    c = plant_contact(df)
-    if t[-1] < b - 0.5 * (t[1] - t[0]) or not c.any():
-        return none
-    s, e = max(a, float(t[np.argmax(c)])) + TRANSIENT, b - TRANSIENT
-    eps = 1e-6 * (t[1] - t[0])  # a sample at s or e up to rounding counts as at it
-    sel = (t >= s - eps) & (t < e - eps)
-    if not sel.any():
-        return none
-    makes = np.flatnonzero(~c[:-1] & c[1:]) + 1
-    drops = np.flatnonzero(c[:-1] & ~c[1:]) + 1
-    bounces = int(np.count_nonzero(sel[makes]))
-    off = not c[int(np.argmax(sel))]
-    return {"bouncing": bool(bounces > 0 or off), "bounces": bounces, "off_wall": bool(off),
-            "settled_losses": int(np.count_nonzero(sel[drops])),
-            "settled_contact_fraction": float(c[sel].mean())}
-
-
 def verdict(scenario: Scenario) -> dict:
     """Theorem 1 of a scenario: ``certified``, ``condition``, ``Lambda``, mode gains.
 
@@ -641,11 +582,11 @@ def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
         ``status`` (``"ok"``, ``"fmu-error"``, ``"diverged"`` from the
         co-simulation, ``"nan"`` for non-finite outputs), ``error``, the
         metrics of :class:`~fmu_switch.metrics.RunMetrics` (for ``"ok"``
-        runs), :func:`bounce_label`, :func:`verdict`, ``samples``.
+        runs), :func:`~fmu_switch.metrics.bounce_label`, :func:`verdict`, ``samples``.
         Exceptions propagate; :func:`run_batch` records them.
     """
     from .cosim import run
-    from .metrics import run_metrics
+    from .metrics import bounce_label, run_metrics
     df = run(scenario, plant, switch_on=switch_on)
     status, error = df.attrs["status"], df.attrs.get("error")
     out: dict[str, Any] = {}
