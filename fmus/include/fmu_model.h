@@ -112,6 +112,10 @@ struct ModelInstance {
 
     Snapshot      s;
     Flow          flow;
+    /* FMU states handed out and not yet freed (fmu_core.c): a pointer the
+       master passes back is used only when it is on this list, and
+       freeInstance frees what is left */
+    struct StateNode *states;
 
     /* FMI 3 Co-Simulation */
     bool          eventModeUsed;

@@ -32,8 +32,10 @@
 
 #define THETA          0.25      /* max rate * sub-interval length */
 #define MAX_CROSSINGS  100000    /* per doStep: guards against chattering */
-#define MAX_SUBSTEPS   100000000.0
+#define MAX_SUBSTEPS   1e7       /* bounds one doStep to ~0.3 s of CPU */
 #define MAX_ITER       200
+#define MAX_EXPM       100000    /* per doStep: ~0.1 s; bounds crossing and
+                                    extremum searches of a fast oscillation */
 
 /* ------------------------------------------------------ small dense algebra */
 
@@ -121,6 +123,13 @@ void expmTimes(int dim, const double *A, double tau, double *E) {
     if (dim != NA) return;
     for (i = 0; i < nn; i++) X[i] = A[i] * tau;
     nrm = norm1(n, X);
+    if (!(nrm <= DBL_MAX)) {
+        /* A tau overflows (stiff extreme parameters times a long step): no
+           finite exponential; the caller finds the non-finite state and
+           reports it.  (Also keeps the scaling exponent s below finite.) */
+        for (i = 0; i < nn; i++) E[i] = NAN;
+        return;
+    }
     if (nrm > theta13) {
         s = (int)ceil(log2(nrm / theta13));
         if (s < 0) s = 0;
@@ -316,12 +325,20 @@ static bool leaves(Flow *F, int m, const double *wa, double ga, double dga,
 
 /* --------------------------------------------------------------- doStep */
 
+static bool finiteFlow(const double *P) {
+    int i;
+    for (i = 0; i < NA * NA; i++)
+        if (!isfinite(P[i])) return false;
+    return true;
+}
+
 Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                     double *advanced, bool *event) {
     Flow *F = &comp->flow;
     double w[NA], wb[NA], wn[NA], Phi[NA * NA];
     double tloc = 0.0, tol;
     int m, nCross = 0;
+    unsigned long expm0 = F->nExpm;
 
     *event = false;
     *advanced = 0.0;
@@ -353,13 +370,21 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             if (c->h != delta) {
                 expmTimes(NA, F->Aug[m], delta, c->Phi);
                 F->nExpm++;
-                c->h = delta;
+                c->h = finiteFlow(c->Phi) ? delta : 0.0;   /* cache only a good one */
             }
             P = c->Phi;
         } else {                        /* remainder after a crossing */
             expmTimes(NA, F->Aug[m], delta, Phi);
             F->nExpm++;
             P = Phi;
+        }
+        if (P == Phi || F->cache[m].h == 0.0) {
+            if (!finiteFlow(P)) {
+                logError(comp, "DoStep: the flow of mode %d over %g s is not finite (the "
+                         "mode matrix times the step overflows); check the parameters or "
+                         "use a shorter communication step.", m, delta);
+                return Error;
+            }
         }
         ga = dot(NA, F->gRow, w);
         dga = dot(NA, F->dgRow[m], w);
@@ -368,6 +393,13 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             matvec(NA, P, w, wb);
             gb = dot(NA, F->gRow, wb);
             dgb = dot(NA, F->dgRow[m], wb);
+            if (F->nExpm - expm0 > MAX_EXPM) {
+                logError(comp, "DoStep: more than %d matrix exponentials for one step of "
+                         "%g s at t = %.17g s (the contact gap oscillates at up to %g 1/s); "
+                         "use a shorter communication step.", MAX_EXPM, h, comp->s.time,
+                         F->rate[m]);
+                return Error;
+            }
             if (leaves(F, m, w, ga, dga, wb, gb, dgb, delta, tol, &tau, wn)) {
                 tloc += (double)k * delta + tau;
                 memcpy(w, wn, sizeof(w));

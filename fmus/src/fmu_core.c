@@ -69,6 +69,8 @@ bool nullPointer(ModelInstance *comp, const char *function,
 
 /* ------------------------------------------------------- instance life cycle */
 
+static void freeAllFMUStates(ModelInstance *comp);
+
 ModelInstance *createInstance(const char *instanceName, InterfaceType type,
                               int fmiVersion, const char *token,
                               bool loggingOn, LogFunction log, void *env,
@@ -125,6 +127,7 @@ void freeInstance(ModelInstance *comp) {
     void (*dealloc)(ModelInstance *, void *);
     if (!comp) return;
     dealloc = comp->dealloc;
+    freeAllFMUStates(comp);   /* FMI: freeInstance frees all the FMU allocated */
     dealloc(comp, comp->instanceName);
     comp->instanceName = NULL;
     dealloc(comp, comp);
@@ -445,6 +448,52 @@ Status updateDiscreteStates(ModelInstance *comp) {
 
 /* ---------------------------------------------------------------- FMU state */
 
+/* An FMU state is a node on the instance's list.  The master hands back
+   opaque pointers; one that is not on the list (freed before, made by
+   another instance, or garbage) is refused without being dereferenced, so a
+   stale or foreign pointer cannot make the FMU read or free memory it does
+   not own.  fmi2FreeInstance / fmi3FreeInstance free the states that the
+   master did not free (the standard: FreeInstance frees all memory the FMU
+   allocated). */
+struct StateNode {
+    Snapshot          s;      /* first: the snapshot is what is copied */
+    struct StateNode *next;
+};
+
+static struct StateNode **findState(ModelInstance *comp, const void *state) {
+    struct StateNode **p;
+    for (p = &comp->states; *p; p = &(*p)->next)
+        if ((const void *)*p == state) return p;
+    return NULL;
+}
+
+static bool foreignState(ModelInstance *comp, const char *function, const void *state) {
+    if (findState(comp, state)) return false;
+    logError(comp, "%s: FMUstate %p was not made by this instance or was already freed.",
+             function, state);
+    return true;
+}
+
+static struct StateNode *newState(ModelInstance *comp, const char *function) {
+    struct StateNode *n = (struct StateNode *)comp->alloc(comp, sizeof(struct StateNode));
+    if (!n) {
+        logError(comp, "%s: out of memory (%zu bytes).", function, sizeof(struct StateNode));
+        return NULL;
+    }
+    memset(n, 0, sizeof(*n));
+    n->next = comp->states;
+    comp->states = n;
+    return n;
+}
+
+static void freeAllFMUStates(ModelInstance *comp) {
+    while (comp->states) {
+        struct StateNode *n = comp->states;
+        comp->states = n->next;
+        comp->dealloc(comp, n);
+    }
+}
+
 /* Serialized layout: header, then the Snapshot bytes.  The header guards
    against restoring a state of another model or another build. */
 typedef struct {
@@ -459,11 +508,11 @@ typedef struct {
 Status getFMUState(ModelInstance *comp, void **state) {
     if (nullPointer(comp, "GetFMUstate", "FMUstate", state)) return Error;
     if (*state == NULL) {
-        *state = comp->alloc(comp, sizeof(Snapshot));
-        if (!*state) {
-            logError(comp, "GetFMUstate: out of memory (%zu bytes).", sizeof(Snapshot));
-            return Error;
-        }
+        struct StateNode *n = newState(comp, "GetFMUstate");
+        if (!n) return Error;
+        *state = n;
+    } else if (foreignState(comp, "GetFMUstate", *state)) {
+        return Error;
     }
     memcpy(*state, &comp->s, sizeof(Snapshot));
     return OK;
@@ -484,14 +533,23 @@ static bool sameParameters(const ModelData *a, const ModelData *b) {
 Status setFMUState(ModelInstance *comp, const void *state) {
     const Snapshot *snap = (const Snapshot *)state;
     if (nullPointer(comp, "SetFMUstate", "FMUstate", state)) return Error;
+    if (foreignState(comp, "SetFMUstate", state)) return Error;
     if (!sameParameters(&snap->d, &comp->flow.built)) comp->flow.ready = false;
     memcpy(&comp->s, snap, sizeof(Snapshot));
     return OK;
 }
 
 Status freeFMUState(ModelInstance *comp, void **state) {
+    struct StateNode **p, *n;
     if (!state || !*state) return OK;
-    comp->dealloc(comp, *state);
+    p = findState(comp, *state);
+    if (!p) {
+        foreignState(comp, "FreeFMUstate", *state);
+        return Error;
+    }
+    n = *p;
+    *p = n->next;
+    comp->dealloc(comp, n);
     *state = NULL;
     return OK;
 }
@@ -504,6 +562,7 @@ Status serializeFMUState(ModelInstance *comp, const void *state,
     if (nullPointer(comp, "SerializeFMUstate", "FMUstate", state) ||
         nullPointer(comp, "SerializeFMUstate", "serializedState", bytes))
         return Error;
+    if (foreignState(comp, "SerializeFMUstate", state)) return Error;
     if (size < serializedSize()) {
         logError(comp, "SerializeFMUstate: size = %zu is too small, %zu bytes needed.",
                  size, serializedSize());
@@ -519,14 +578,67 @@ Status serializeFMUState(ModelInstance *comp, const void *state,
     return OK;
 }
 
+/* Check the snapshot bytes field by field before they become a Snapshot:
+   the enum and bool fields are read as raw integers (a corrupt byte must
+   not be loaded as a bool or ModelState), times, inputs and states must be
+   finite and parameters in their ranges, as if set one by one. */
+static bool corruptSnapshot(ModelInstance *comp, const unsigned char *b) {
+    unsigned int state = 0;
+    int mode = 0;
+    unsigned char stopDefined, modeValid;
+    double t[3], z[NX], x;
+    ModelData data;
+    size_t i;
+    if (sizeof(ModelState) != sizeof(state)) return true;
+    memcpy(&state, b + offsetof(Snapshot, state), sizeof(state));
+    memcpy(&mode, b + offsetof(Snapshot, mode), sizeof(mode));
+    stopDefined = b[offsetof(Snapshot, stopTimeDefined)];
+    modeValid = b[offsetof(Snapshot, modeValid)];
+    memcpy(&t[0], b + offsetof(Snapshot, time), sizeof(double));
+    memcpy(&t[1], b + offsetof(Snapshot, startTime), sizeof(double));
+    memcpy(&t[2], b + offsetof(Snapshot, stopTime), sizeof(double));
+    memcpy(&data, b + offsetof(Snapshot, d), sizeof(data));
+    if (state != Instantiated && state != InitializationMode && state != EventMode &&
+        state != ContinuousTimeMode && state != StepMode && state != Terminated &&
+        state != ErrorState) {
+        logError(comp, "DeSerializeFMUstate: corrupt state: machine state %u.", state);
+        return true;
+    }
+    if ((mode != MODE_FREE && mode != MODE_CONTACT) || stopDefined > 1 || modeValid > 1) {
+        logError(comp, "DeSerializeFMUstate: corrupt state: mode %d, flags %u, %u.", mode,
+                 (unsigned)stopDefined, (unsigned)modeValid);
+        return true;
+    }
+    if (!isfinite(t[0]) || !isfinite(t[1]) || (stopDefined && !(t[2] >= t[1]))) {
+        logError(comp, "DeSerializeFMUstate: corrupt state: time %g, start %g, stop %g.",
+                 t[0], t[1], t[2]);
+        return true;
+    }
+    getStates(&data, z);
+    for (i = 0; i < NX; i++)
+        if (!isfinite(z[i])) {
+            logError(comp, "DeSerializeFMUstate: corrupt state: state %zu = %g.", i, z[i]);
+            return true;
+        }
+    for (i = 0; i < nModelVariables; i++) {
+        const VariableInfo *v = &modelVariables[i];
+        if (v->kind != VarParameter && v->kind != VarInput) continue;
+        memcpy(&x, (const unsigned char *)&data + v->offset, sizeof(x));
+        if (!isfinite(x) || outOfRange(v, x)) {
+            logError(comp, "DeSerializeFMUstate: corrupt state: %s = %g.", v->name, x);
+            return true;
+        }
+    }
+    return false;
+}
+
 Status deserializeFMUState(ModelInstance *comp, const unsigned char bytes[],
                            size_t size, void **state) {
     StateHeader h;
-    Snapshot tmp;
-    const Snapshot *snap = &tmp;
     if (nullPointer(comp, "DeSerializeFMUstate", "serializedState", bytes) ||
         nullPointer(comp, "DeSerializeFMUstate", "FMUstate", state))
         return Error;
+    if (*state != NULL && foreignState(comp, "DeSerializeFMUstate", *state)) return Error;
     if (size != serializedSize()) {
         logError(comp, "DeSerializeFMUstate: size = %zu, expected %zu bytes.",
                  size, serializedSize());
@@ -536,26 +648,18 @@ Status deserializeFMUState(ModelInstance *comp, const unsigned char bytes[],
     if (memcmp(h.magic, "FMUSWST", 8) != 0 || h.version != STATE_VERSION ||
         h.size != sizeof(Snapshot) ||
         strncmp(h.model, MODEL_IDENTIFIER_STRING, sizeof(h.model)) != 0) {
+        h.model[sizeof(h.model) - 1] = '\0';
         logError(comp, "DeSerializeFMUstate: the bytes are not a state of model %s "
                  "(layout version %u, found model '%.31s' version %u).",
                  MODEL_IDENTIFIER_STRING, STATE_VERSION, h.model, h.version);
         return Error;
     }
-    memcpy(&tmp, bytes + sizeof(h), sizeof(tmp));  /* bytes may be unaligned */
-    if ((snap->mode != MODE_FREE && snap->mode != MODE_CONTACT) ||
-        !(snap->state & (Instantiated | InitializationMode | EventMode |
-                         ContinuousTimeMode | StepMode | Terminated | ErrorState))) {
-        logError(comp, "DeSerializeFMUstate: corrupt state (mode %d, machine state %d).",
-                 snap->mode, (int)snap->state);
-        return Error;
-    }
+    if (corruptSnapshot(comp, bytes + sizeof(h))) return Error;
     if (*state == NULL) {
-        *state = comp->alloc(comp, sizeof(Snapshot));
-        if (!*state) {
-            logError(comp, "DeSerializeFMUstate: out of memory (%zu bytes).", sizeof(Snapshot));
-            return Error;
-        }
+        struct StateNode *n = newState(comp, "DeSerializeFMUstate");
+        if (!n) return Error;
+        *state = n;
     }
-    memcpy(*state, &tmp, sizeof(Snapshot));
+    memcpy(*state, bytes + sizeof(h), sizeof(Snapshot));  /* bytes may be unaligned */
     return OK;
 }
