@@ -13,8 +13,14 @@ The controller stays the Python code of :mod:`fmu_switch.controller`.
 
 How a run ended is data: ``df.attrs["status"]`` is ``"ok"``, ``"fmu-error"``
 (an FMI call returned Discard/Error/Fatal; ``attrs["error"]`` names function,
-status, time and the FMU's log) or ``"diverged"`` (non-finite or huge
-position); the rows computed before the stop are kept.
+status, time and the FMU's log) or ``"diverged"`` (``|x| > 1e3`` m, or nan/inf
+in x, v, F_e, the wrist outputs or the controller's F_c); the rows computed
+before the stop are kept, ``attrs["stopped_at"]`` is the time of the last
+row and ``attrs["fault"]`` the same facts as a dict (``cause``, and
+``function``, ``status``, ``status_name``, ``time``, ``log`` for an FMU
+error; ``variable``, ``value``, ``time`` for a divergence). A failed
+``GetReal`` at t_k drops row k (it is incomplete); a failed ``SetReal`` or
+``doStep`` at t_k keeps row k (measured, F_c computed) and ends there.
 """
 
 from __future__ import annotations
@@ -82,6 +88,14 @@ def _start_values(scenario: Scenario) -> dict[str, float]:
     return p
 
 
+def _non_finite(v: float, F_e: float, F_c: float, t: float) -> dict | None:
+    """The first of v, F_e, F_c that is nan or inf at ``t``, as a fault record."""
+    for name, value in (("v", v), ("F_e", F_e), ("F_c", F_c)):
+        if not math.isfinite(value):
+            return {"cause": "diverged", "variable": name, "value": value, "time": t}
+    return None       # only the sum overflowed
+
+
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
         switch_on: str = "x", start_values: Mapping[str, float] | None = None) -> pd.DataFrame:
     """Co-simulate ``scenario`` on an open plant; the FMU is (re)initialised first.
@@ -136,7 +150,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         q, delay = meas.encoder_resolution, meas.delay
         xm_prev = None
     fname = plant.function_names
+    lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
     k = 0
+    fault = None
     try:
         for k in range(n + 1):
             row_ptr.value = y_addr + k * row
@@ -145,8 +161,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 raise FmuCallError(fname[0], st, tl[k], plant.log)
             b = k * n_out
             x, v, Fe = y[b], y[b + 1], y[b + 2]
-            if not -DIVERGED < x < DIVERGED:
+            if not lo < x < hi:
                 status, error, last = "diverged", f"x = {x!r} m at t = {tl[k]:.9g} s", k
+                fault = {"cause": "diverged", "variable": "x", "value": x, "time": tl[k]}
                 break
             if not ideal:
                 xm = q * round(x / q) if q > 0.0 else x
@@ -157,6 +174,12 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
             f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])       # (3a)/(3b)
             fc[k] = f
+            if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
+                fault = _non_finite(y[b + 1], y[b + 2], f, tl[k])
+                if fault is not None:
+                    status, last = "diverged", k
+                    error = f"{fault['variable']} = {fault['value']!r} at t = {tl[k]:.9g} s"
+                    break
             if k == n:
                 break
             inp[0] = f                                              # held over [t_k, t_k + h)
@@ -171,6 +194,21 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         # the row of a failed get is incomplete; the row of a failed set/step is whole
         status, error = "fmu-error", str(exc)
         last = k - 1 if exc.function == fname[0] else k
+        fault = {"cause": "fmu-error", "function": exc.function, "status": exc.status,
+                 "status_name": exc.status_name, "time": exc.time, "log": list(exc.log)}
+    # outputs beyond x, v, F_e (the wrist's) are checked here, once: the first
+    # non-finite row ends the run if nothing ended it before
+    if n_out > 3 and last >= 0:
+        bad = ~np.isfinite(Y[:last + 1, 3:]).all(axis=1)
+        if bad.any():
+            j = int(np.argmax(bad))
+            col = int(np.argmax(~np.isfinite(Y[j, 3:])))
+            name = plant.output_names[3 + col]
+            if j < last or status == "ok":
+                status, last = "diverged", j
+                error = f"{name} = {float(Y[j, 3 + col])!r} at t = {tl[j]:.9g} s"
+                fault = {"cause": "diverged", "variable": name, "value": float(Y[j, 3 + col]),
+                         "time": tl[j]}
     # which branch of (3) each row used, from what the controller saw
     if ideal:
         seen_x, seen_F = Y[:, 0], Y[:, 2]
@@ -196,7 +234,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
                      "delay": meas.delay, "seed": meas.seed},
         contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
-        stopped_at=float(t[last]) if status != "ok" else None, skipped_parameters=skipped,
+        stopped_at=float(t[last]) if status != "ok" and last >= 0 else None,
+        fault=fault, skipped_parameters=skipped,
     )
     return df
 

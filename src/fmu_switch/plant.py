@@ -45,11 +45,14 @@ class FmuCallError(FmuError):
         Simulation time of the call [s].
     log : list of str
         The FMU's log messages up to the failure.
+    status_name : str
+        ``"Discard"``, ``"Error"``, ``"Fatal"`` (or ``"illegal status N"``).
     """
 
     def __init__(self, function: str, status: int, time: float | None, log: list[str]):
         self.function, self.status, self.time, self.log = function, status, time, list(log)
         label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+        self.status_name = label
         at = "" if time is None else f" at t = {time:.9g} s"
         tail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
         super().__init__(f"{function} returned {label}{at}{tail}")

@@ -3,7 +3,18 @@ independent FMU of the same plant, integrated by scipy with event location.
 
 Built in the tests with ``pythonfmu build -f RigidContactPy.py``; the test
 suite swaps it in for the reference FMU and compares results.
+
+Fault injection for the tests (parameters, off by default; each acts from
+the given simulation time on): ``fail_at`` do_step reports failure
+(fmi2Discard), ``nan_at`` the output v is nan, ``inf_at`` the output F_e
+overflows to inf.  A test that cannot set start values (the command line)
+sets them by the environment: ``FMU_SWITCH_TWIN_FAULTS="fail_at=0.05"``.
+(No fault raises: a Python exception inside a pythonfmu slave makes it
+return fmi2Fatal and, in pythonfmu 0.7, corrupts the host interpreter's
+memory -- seen as a later segfault.)
 """
+
+import os
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
@@ -22,13 +33,21 @@ class RigidContactPy(Fmi2Slave):
         self.M, self.b, self.k_e, self.b_e = 1.0, 0.0, 1e6, 10.0
         self.x0, self.v0 = -0.01, 0.0
         self.fail_at = 1e300   # fault injection for the tests: do_step fails from this time on
+        self.nan_at = self.inf_at = 1e300
+        for item in filter(None, os.environ.get("FMU_SWITCH_TWIN_FAULTS", "").split(",")):
+            name, _, value = item.partition("=")
+            setattr(self, name.strip(), float(value))
+        self.time = 0.0
         self.x, self.v, self.F_e = self.x0, self.v0, 0.0
         self.register_variable(Real("F_c", causality=Fmi2Causality.input))
         for name in ("x", "v", "F_e"):
             self.register_variable(Real(name, causality=Fmi2Causality.output))
-        for name in ("M", "b", "k_e", "b_e", "x0", "v0", "fail_at"):
+        for name in ("M", "b", "k_e", "b_e", "x0", "v0", "fail_at", "nan_at", "inf_at"):
             self.register_variable(Real(name, causality=Fmi2Causality.parameter,
                                         variability=Fmi2Variability.tunable))
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self.time = start_time
 
     def exit_initialization_mode(self):
         self.x, self.v = self.x0, self.v0
@@ -37,6 +56,10 @@ class RigidContactPy(Fmi2Slave):
     def _outputs(self):
         # (2) Kelvin-Voigt wall
         self.F_e = self.k_e * self.x + self.b_e * self.v if self.x > 0.0 else 0.0
+        if self.time >= self.nan_at:
+            self.v = float("nan")
+        if self.time >= self.inf_at:
+            self.F_e = self.F_e * 1e308 * 1e308 if self.F_e else float("inf")
 
     def do_step(self, current_time, step_size):
         if current_time >= self.fail_at:
@@ -66,5 +89,6 @@ class RigidContactPy(Fmi2Slave):
             else:
                 t = t_end
         self.x, self.v = float(y[0]), float(y[1])
+        self.time = t_end
         self._outputs()
         return True
