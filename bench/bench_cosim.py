@@ -2,7 +2,10 @@
 
 On ``paper-fig2`` at 100 kHz (40,000 steps), in one process, interleaved:
 
-* ``fmu_switch``: :func:`fmu_switch.cosim.run` (bound C calls, preallocated arrays);
+* ``fmu_switch``: :func:`fmu_switch.cosim.run` (the compiled exchange: set,
+  step and get of a sample in one call; preallocated arrays);
+* ``fmu_switch, Python exchange``: the same with ``native=False``, the three
+  FMI calls made from Python through the bound C functions (the fallback);
 * ``plain fmpy``: the loop a user writes with fmpy's public API, getReal,
   setReal, doStep every step, with the same controller and references;
 * ``doStep only``: the FMU's own fmi2DoStep called in a tight loop through
@@ -66,8 +69,8 @@ def main():
     args = ap.parse_args()
     s = load_scenario(args.scenario, {"rate": args.rate})
     n = step_count(s.t0, s.t_end, s.rate)
-    cases = {"fmu_switch": lambda p: run(s, p), "plain fmpy": lambda p: plain_fmpy_loop(s, p),
-             "doStep only": lambda p: do_step_only(s, p)}
+    cases = {"fmu_switch": lambda p: run(s, p), "fmu_switch, Python exchange": lambda p: run(s, p, native=False),
+             "plain fmpy": lambda p: plain_fmpy_loop(s, p), "doStep only": lambda p: do_step_only(s, p)}
     times = {k: [] for k in cases}
     with PlantFMU(reference_fmu("CompliantContact" if s.compliant else "RigidContact")) as plant:
         for f in cases.values():      # warm-up
@@ -79,10 +82,15 @@ def main():
                 times[name].append((time.perf_counter() - t) / n)
     med = {k: statistics.median(v) for k, v in times.items()}
     print(f"{args.scenario} at {args.rate:g} Hz, {n} steps, median of {args.repeats} repeats")
+    from fmu_switch.fastpath import fallback_reason, load_advance
+    if load_advance() is None:
+        print(f"  (compiled exchange unavailable: {fallback_reason}; both fmu_switch rows use Python)")
     for k, v in med.items():
-        print(f"  {k:12s} {v * 1e6:8.3f} us/step   (min {min(times[k]) * 1e6:.3f})")
-    print(f"  plain fmpy / fmu_switch  = {med['plain fmpy'] / med['fmu_switch']:.2f}x  (target >= 3)")
-    print(f"  fmu_switch / doStep only = {med['fmu_switch'] / med['doStep only']:.2f}x")
+        print(f"  {k:28s} {v * 1e6:8.3f} us/step   (min {min(times[k]) * 1e6:.3f})")
+    print(f"  plain fmpy / fmu_switch                  = {med['plain fmpy'] / med['fmu_switch']:.2f}x  (target >= 3)")
+    print(f"  plain fmpy / fmu_switch, Python exchange = "
+          f"{med['plain fmpy'] / med['fmu_switch, Python exchange']:.2f}x")
+    print(f"  fmu_switch / doStep only                 = {med['fmu_switch'] / med['doStep only']:.2f}x")
 
 
 if __name__ == "__main__":

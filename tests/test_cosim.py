@@ -190,3 +190,17 @@ def test_fmi3_fmu_gives_the_fmi2_result(name, model):
     assert b.attrs["fmi_version"] == 3 and b.attrs["status"] == "ok"
     for col in ["x", "v", "F_e", "F_c"]:
         assert np.array_equal(a[col].to_numpy(), b[col].to_numpy()), col
+
+
+@pytest.mark.parametrize("name, model, version", [("paper-fig2", "RigidContact", 2),
+                                                  ("paper-fig5", "CompliantContact", 2),
+                                                  ("paper-fig5", "CompliantContact", 3)])
+def test_compiled_exchange_equals_python_exchange(name, model, version):
+    """The compiled exchange (fastpath) and the Python fallback give the same run, bit for bit."""
+    from fmu_switch.fastpath import fallback_reason, load_advance
+    assert load_advance() is not None, fallback_reason
+    s = load_scenario(name, {"rate": 20_000, "t_end": 0.3})
+    with PlantFMU(reference_fmu(model, fmi_version=version)) as plant:
+        fast = run(s, plant)
+        slow = run(s, plant, native=False)
+    pd.testing.assert_frame_equal(fast, slow, check_exact=True)

@@ -96,7 +96,7 @@ def test_failing_call_at_step_k(scenario, monkeypatch, which, status, name, rows
     # each of get/set/step is called once per sample: the (k+1)-th call is at t_k = 0.05 s
     with PlantFMU(reference_fmu()) as plant:
         _inject(plant, which, K, status, monkeypatch)
-        df = run(scenario, plant)
+        df = run(scenario, plant, native=False)          # the injection is in the Python calls
     f = df.attrs["fault"]
     assert df.attrs["status"] == "fmu-error"
     assert (f["function"], f["status"]) == (name, status)

@@ -34,6 +34,7 @@ import pandas as pd
 
 from .controller import SwitchedController
 from .errors import ParameterError
+from .fastpath import load_advance, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario
 from .plant import WRIST_OUTPUTS, FmuCallError, PlantFMU, reference_fmu
@@ -97,7 +98,8 @@ def _non_finite(v: float, F_e: float, F_c: float, t: float) -> dict | None:
 
 
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
-        switch_on: str = "x", start_values: Mapping[str, float] | None = None) -> pd.DataFrame:
+        switch_on: str = "x", start_values: Mapping[str, float] | None = None,
+        native: bool = True) -> pd.DataFrame:
     """Co-simulate ``scenario`` on an open plant; the FMU is (re)initialised first.
 
     Parameters
@@ -113,6 +115,10 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     start_values : mapping, optional
         Further FMU variables to set before initialisation, by the FMU's name
         (e.g. parameters of a user's FMU that the scenario does not know).
+    native : bool
+        Use the compiled exchange (:mod:`fmu_switch.fastpath`) when it is
+        available; ``False`` makes the three FMI calls of a sample from Python
+        (the same numbers, bit for bit, about twice the time per step).
 
     Returns
     -------
@@ -151,14 +157,20 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         xm_prev = None
     fname = plant.function_names
     lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
-    k = 0
+    # One exchange per sample: set F_c[k], step over [t_k, t_k + h), get the
+    # outputs of t_(k+1) into row k + 1 of Y; compiled when possible (fastpath).
+    advance = load_advance() if native else None
+    if advance is not None:
+        ctx = make_context(plant, F_c, Y, scenario.t0, h)
+        ctx_ref = ctypes.byref(ctx)
+    k = -1                                              # no row yet
     fault = None
     try:
+        row_ptr.value = y_addr
+        st = get(comp, vr_out, n_out, row_ptr)          # outputs of t_0
+        if st > 1:
+            raise FmuCallError(fname[0], st, tl[0], plant.log)
         for k in range(n + 1):
-            row_ptr.value = y_addr + k * row
-            st = get(comp, vr_out, n_out, row_ptr)
-            if st > 1:
-                raise FmuCallError(fname[0], st, tl[k], plant.log)
             b = k * n_out
             x, v, Fe = y[b], y[b + 1], y[b + 2]
             if not lo < x < hi:
@@ -173,7 +185,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 j = k - delay if k >= delay else 0
                 x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
             f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])       # (3a)/(3b)
-            fc[k] = f
+            fc[k] = f                                               # held over [t_k, t_k + h)
             if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
                 fault = _non_finite(y[b + 1], y[b + 2], f, tl[k])
                 if fault is not None:
@@ -182,7 +194,13 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                     break
             if k == n:
                 break
-            inp[0] = f                                              # held over [t_k, t_k + h)
+            if advance is not None:
+                st = advance(ctx_ref, k)
+                if st > 1:
+                    raise FmuCallError(fname[ctx.failed], st, tl[k + 1] if ctx.failed == 0 else tl[k],
+                                       plant.log)
+                continue
+            inp[0] = f
             st = put(comp, vr_in, 1, inp)
             if st > 1:
                 raise FmuCallError(fname[1], st, tl[k], plant.log)
@@ -190,10 +208,15 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             st = step(comp, t_k, hh, 1)
             if st > 1:
                 raise FmuCallError(fname[2], st, tl[k], plant.log)
+            row_ptr.value = y_addr + (k + 1) * row
+            st = get(comp, vr_out, n_out, row_ptr)
+            if st > 1:
+                raise FmuCallError(fname[0], st, tl[k + 1], plant.log)
     except FmuCallError as exc:
-        # the row of a failed get is incomplete; the row of a failed set/step is whole
+        # row k is whole: a failed set/step is at t_k, a failed get is of row k + 1
+        # (or of row 0, before any row exists)
         status, error = "fmu-error", str(exc)
-        last = k - 1 if exc.function == fname[0] else k
+        last = k
         fault = {"cause": "fmu-error", "function": exc.function, "status": exc.status,
                  "status_name": exc.status_name, "time": exc.time, "log": list(exc.log)}
     # outputs beyond x, v, F_e (the wrist's) are checked here, once: the first

@@ -266,6 +266,10 @@ class PlantFMU:
         self._vr_in = (ctypes.c_uint32 * 1)(self.input.vr)
         self._out = (ctypes.c_double * n_out)()
         self._in = (ctypes.c_double * 1)()
+        names = (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if self.fmi_version == 2
+                 else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"))
+        #: addresses of (set, step, get) for the compiled exchange (fastpath)
+        self.c_function_addresses = tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)
         if self.fmi_version == 2:
             get, put, step = lib.fmi2GetReal, lib.fmi2SetReal, lib.fmi2DoStep
             for f in (get, put, step):

@@ -1,0 +1,58 @@
+/* One co-simulation exchange in one call: set F_c of sample k, step the FMU
+ * over [t_k, t_k + h), get the outputs of sample k + 1 into the result row.
+ *
+ * Why C: from Python, each call through ctypes costs far more than the
+ * reference FMU's own step (about 0.25 us against 0.04 us); doing the three
+ * FMI calls of a sample in one call removes two thirds of that. The
+ * controller stays in Python; fmu_switch.fastpath compiles this file on
+ * first use and falls back to three ctypes calls when no C compiler exists.
+ *
+ * The FMI functions are called through pointers taken from the FMU's own
+ * library (no FMI header needed: the signatures are spelled out below).
+ */
+#include <stddef.h>
+#include <stdbool.h>
+
+typedef int (*rw2_t)(void *, const unsigned int *, size_t, double *);
+typedef int (*step2_t)(void *, double, double, int);
+typedef int (*rw3_t)(void *, const unsigned int *, size_t, double *, size_t);
+typedef int (*step3_t)(void *, double, double, bool, bool *, bool *, bool *, double *);
+
+typedef struct {
+    void *component;
+    void *set;            /* fmi2SetReal / fmi3SetFloat64 */
+    void *step;           /* fmi2DoStep / fmi3DoStep */
+    void *get;            /* fmi2GetReal / fmi3GetFloat64 */
+    const unsigned int *vr_in;
+    const unsigned int *vr_out;
+    size_t n_out;
+    double *F_c;          /* F_c[k], the held input of sample k */
+    double *Y;            /* result rows, n_out values each */
+    double t0, h;
+    int fmi_version;      /* 2 or 3 */
+    int failed;           /* which call failed: 0 get, 1 set, 2 step */
+} fmu_switch_ctx;
+
+int fmu_switch_advance(fmu_switch_ctx *c, int k)
+{
+    int s;
+    double t = c->t0 + (double)k * c->h;   /* t_k = t0 + k h, as the master's time column */
+    double *row = c->Y + (size_t)(k + 1) * c->n_out;
+    if (c->fmi_version == 2) {
+        s = ((rw2_t)c->set)(c->component, c->vr_in, 1, c->F_c + k);
+        if (s > 1) { c->failed = 1; return s; }
+        s = ((step2_t)c->step)(c->component, t, c->h, 1);
+        if (s > 1) { c->failed = 2; return s; }
+        s = ((rw2_t)c->get)(c->component, c->vr_out, c->n_out, row);
+    } else {
+        bool event = false, terminate = false, early = false;
+        double last = t;
+        s = ((rw3_t)c->set)(c->component, c->vr_in, 1, c->F_c + k, 1);
+        if (s > 1) { c->failed = 1; return s; }
+        s = ((step3_t)c->step)(c->component, t, c->h, true, &event, &terminate, &early, &last);
+        if (s > 1) { c->failed = 2; return s; }
+        s = ((rw3_t)c->get)(c->component, c->vr_out, c->n_out, row, c->n_out);
+    }
+    if (s > 1) c->failed = 0;
+    return s;
+}

@@ -1,0 +1,123 @@
+"""The compiled exchange of the stepping loop, with its pure-Python fallback.
+
+From Python every ctypes call costs about 0.25 µs, several times the
+reference FMU's own step. :func:`load_advance` compiles ``_native/advance.c``
+once (with the system's C compiler, into a per-user cache) and returns its
+``fmu_switch_advance``: set F_c of sample k, step, and get the outputs of
+sample k + 1 in one call. The controller stays Python; where no compiler is
+found, or ``FMU_SWITCH_PURE_PYTHON=1`` is set, :func:`load_advance` returns
+``None`` and the master makes the three FMI calls itself (same results, bit
+for bit; :data:`fallback_reason` says why).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+__all__ = ["load_advance", "AdvanceContext", "fallback_reason", "make_context"]
+
+#: why the pure-Python exchange is used ("" while the compiled one is)
+fallback_reason = ""
+
+
+class AdvanceContext(ctypes.Structure):
+    """Mirror of ``fmu_switch_ctx`` in ``_native/advance.c``."""
+
+    _fields_ = [("component", ctypes.c_void_p), ("set", ctypes.c_void_p), ("step", ctypes.c_void_p),
+                ("get", ctypes.c_void_p), ("vr_in", ctypes.c_void_p), ("vr_out", ctypes.c_void_p),
+                ("n_out", ctypes.c_size_t), ("F_c", ctypes.c_void_p), ("Y", ctypes.c_void_p),
+                ("t0", ctypes.c_double), ("h", ctypes.c_double), ("fmi_version", ctypes.c_int),
+                ("failed", ctypes.c_int)]
+
+
+def _cache_dir() -> Path:
+    base = os.environ.get("FMU_SWITCH_CACHE") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "fmu_switch")
+    return Path(base)
+
+
+@functools.lru_cache(maxsize=None)
+def load_advance():
+    """The compiled ``fmu_switch_advance``, or ``None`` for the Python fallback.
+
+    Returns
+    -------
+    ctypes function or None
+        Called as ``advance(byref(context), k)``; returns the FMI status of
+        the first call that failed (``context.failed``: 0 get, 1 set, 2 step)
+        or of the last one.
+    """
+    global fallback_reason
+    if os.environ.get("FMU_SWITCH_PURE_PYTHON"):
+        fallback_reason = "FMU_SWITCH_PURE_PYTHON is set"
+        return None
+    source = (resources.files("fmu_switch") / "_native" / "advance.c").read_bytes()
+    key = hashlib.sha256(source + sysconfig.get_platform().encode() + sys.version.encode()).hexdigest()[:16]
+    suffix = ".dll" if sys.platform == "win32" else ".so"
+    for folder in (_cache_dir(), Path(tempfile.gettempdir()) / f"fmu_switch-{os.getuid() if hasattr(os, 'getuid') else 'u'}"):
+        lib = folder / f"advance-{key}{suffix}"
+        if not lib.exists():
+            try:
+                _compile(source, lib)
+            except OSError:
+                continue            # folder not writable: try the next
+            except RuntimeError as exc:
+                fallback_reason = str(exc)
+                return None
+        try:
+            fn = ctypes.CDLL(str(lib)).fmu_switch_advance
+        except OSError as exc:
+            fallback_reason = f"cannot load {lib}: {exc}"
+            return None
+        fn.argtypes, fn.restype = None, ctypes.c_int
+        fallback_reason = ""
+        return fn
+    fallback_reason = "no writable cache folder for the compiled exchange"
+    return None
+
+
+def _compile(source: bytes, lib: Path) -> None:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    if cc is None:
+        raise RuntimeError("no C compiler found (cc, gcc, clang)")
+    lib.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+        src = Path(tmp) / "advance.c"
+        src.write_bytes(source)
+        out = Path(tmp) / lib.name
+        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(out), str(src)],
+                              capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"compiling the exchange failed: {proc.stderr.strip()[:500]}")
+        os.replace(out, lib)        # atomic: concurrent workers see a whole library or none
+
+
+def make_context(plant, F_c, Y, t0: float, h: float) -> AdvanceContext:
+    """The context of one run: the plant's C functions, its value references, the result arrays.
+
+    Parameters
+    ----------
+    plant : fmu_switch.plant.PlantFMU
+        An initialised plant.
+    F_c : numpy.ndarray
+        The control forces, one per sample (read by the exchange).
+    Y : numpy.ndarray
+        The plant outputs, ``(n + 1, n_out)`` C-contiguous (written by the exchange).
+    t0, h : float
+        Start time and sample period [s]: the exchange steps from ``t0 + k h``.
+    """
+    set_fn, step_fn, get_fn = plant.c_function_addresses
+    _, _, _, comp, vr_out, vr_in, _, _ = plant.handles
+    return AdvanceContext(comp.value, set_fn, step_fn, get_fn, ctypes.addressof(vr_in),
+                          ctypes.addressof(vr_out), len(plant.output_names), F_c.ctypes.data,
+                          Y.ctypes.data, t0, h, plant.fmi_version, -1)
