@@ -60,3 +60,24 @@ def test_cli_reproduce_bad_rate(capsys, tmp_path):
     assert main(["reproduce", "--out", str(out), "--rate", "-5"]) == 2
     assert "parameter `rate` = -5.0 is not allowed; expected a finite number > 0" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_approach_velocity_study(repro):
+    import pandas as pd
+    a = pd.read_csv(repro.out / "approach.csv")
+    assert sorted(a["impact_velocity"].unique()) == [0.01, 0.02, 0.03, 0.04]
+    fig2, fig5 = a[a["run"] == "paper-fig2"], a[a["run"] == "paper-fig5"]
+    # the run at 0.02 m/s is the scenario itself
+    base = repro.summary.set_index("run")
+    assert fig2.set_index("impact_velocity").loc[0.02, "peak_force"] == base.loc["paper-fig2", "peak_force"]
+    assert (fig5["contact_losses"] == 0).all() and (fig2["contact_losses"] >= 2).all()
+
+
+def test_with_approach_velocity_sets_impact():
+    from fmu_switch import load_scenario
+    from fmu_switch.reproduction import with_approach_velocity
+    from fmu_switch.trajectory import trajectory_for
+    s = with_approach_velocity(load_scenario("paper-fig2"), 0.04)
+    x, dx, ddx, F = trajectory_for(s)(np.array([0.07, 0.1]))
+    assert dx[0] == pytest.approx(0.04) and dx[1] == pytest.approx(0.04) and x[1] == 0.0
+    assert F[1] == pytest.approx(10.0 * 0.04)                 # (4) at the impact

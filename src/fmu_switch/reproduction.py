@@ -10,6 +10,8 @@ writes into one folder:
   computed next to Λ as the paper states it;
 * ``claims.csv``: each claim of Sections IV and V-D, the measured value, and
   whether it holds;
+* ``approach.csv``: paper-fig2 and -fig5 at desired impact velocities
+  0.01 to 0.04 m/s (the paper does not state its own);
 * ``rates.csv`` / ``rates.png``: the metrics at several controller rates,
   ideal and with the measurement models on; ``lowest_rates.csv``: the lowest
   rate at which the b_f = 9000 and wrist designs still work;
@@ -35,7 +37,7 @@ from .plant import PlantFMU, reference_fmu
 from .plots import plot_run, plot_runs
 
 __all__ = ["reproduce", "PAPER_VALUES", "REALISTIC_MEASUREMENT", "RATES", "Reproduction",
-           "reduced_scenario"]
+           "reduced_scenario", "with_approach_velocity", "APPROACH_VELOCITIES"]
 
 #: what the paper states (Sections IV and V-D)
 PAPER_VALUES = {"Lambda_fig2": 10.16, "Lambda_fig3": 0.98, "b_t_threshold": 170.0,
@@ -47,6 +49,35 @@ REALISTIC_MEASUREMENT = MeasurementModel(encoder_resolution=1e-6, force_noise=0.
 RATES = (1_000, 2_000, 5_000, 10_000, 20_000, 50_000, 100_000)
 #: the rate of the reproduction itself [Hz]
 RATE = 100_000.0
+#: desired impact velocities of the sensitivity study [m/s] (the scenarios use 0.02)
+APPROACH_VELOCITIES = (0.01, 0.02, 0.03, 0.04)
+
+
+def with_approach_velocity(scenario, velocity: float):
+    """The paper profile with another desired impact velocity.
+
+    The constant-velocity approach (from t = 0.04 s to the impact at 0.1 s)
+    runs at ``velocity``, and the first force knot moves to where a monotone
+    rise from the impact value ``be_hat velocity`` of (4) reaches it,
+    ``2 (F_1 - be_hat v) / (ke_hat v)`` after the impact; nothing else changes.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        ``paper-fig2``, ``-fig3`` or ``-fig5`` (their profile layout).
+    velocity : float
+        Desired impact velocity [m/s], > 0.
+    """
+    from .params import wall_estimates
+    ke, be = wall_estimates(scenario)
+    segs = [dict(seg) for seg in scenario.profile["segments"]]
+    t_make = segs[0]["t"][-1]
+    segs[0].update(x=[segs[0]["x"][0], -velocity * (t_make - segs[0]["t"][1]), 0.0],
+                   v=[0.0, velocity, velocity])
+    F1 = max(segs[1]["F"][0], be * velocity * 1.1)
+    segs[1].update(t=[t_make + 2 * (F1 - be * velocity) / (ke * velocity), *segs[1]["t"][1:]],
+                   F=[F1, *segs[1]["F"][1:]])
+    return replace(scenario, profile={**scenario.profile, "segments": segs})
 
 
 def reduced_scenario(name: str = "paper-fig5"):
@@ -121,7 +152,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
     out.mkdir(parents=True, exist_ok=True)
     plants = {"rigid": PlantFMU(reference_fmu("RigidContact")),
               "compliant": PlantFMU(reference_fmu("CompliantContact"))}
-    n_runs = len(scenarios) + 2 * len(rates) * 3
+    n_runs = len(scenarios) + 2 * len(rates) * 3 + 2 * len(APPROACH_VELOCITIES)
     counter = iter(range(1, n_runs + 1))
 
     def simulate_one(sc, meas=None):
@@ -181,6 +212,15 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
                                  "lowest_rate_Hz": lowest, "works_at": [r for r, o in zip(rates, ok) if o]})
         lowest_df = pd.DataFrame(low_rows)
         lowest_df.to_csv(out / "lowest_rates.csv", index=False)
+
+        # -- sensitivity to the (unknown) impact velocity -----------------------
+        approach_rows = []
+        for name in ("paper-fig2", "paper-fig5"):
+            for vel in APPROACH_VELOCITIES:
+                df = simulate_one(with_approach_velocity(scenarios[name], vel))
+                m = run_metrics(df)
+                approach_rows.append({"run": name, "impact_velocity": vel, **m.to_dict(), **bounce_label(df)})
+        pd.DataFrame(approach_rows).to_csv(out / "approach.csv", index=False)
 
         # -- claims ---------------------------------------------------------
         claims = _claims(runs, analyses, metrics, design)
