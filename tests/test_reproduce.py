@@ -69,7 +69,9 @@ def test_approach_velocity_study(repro):
     fig2, fig5 = a[a["run"] == "paper-fig2"], a[a["run"] == "paper-fig5"]
     # the run at 0.02 m/s is the scenario itself
     base = repro.summary.set_index("run")
-    assert fig2.set_index("impact_velocity").loc[0.02, "peak_force"] == base.loc["paper-fig2", "peak_force"]
+    # (up to the rounding of the first force knot time, 0.1 + 2 (4 - 0.2) / 2e4)
+    assert fig2.set_index("impact_velocity").loc[0.02, "peak_force"] == pytest.approx(
+        base.loc["paper-fig2", "peak_force"], rel=1e-9)
     assert (fig5["contact_losses"] == 0).all() and (fig2["contact_losses"] >= 2).all()
 
 
