@@ -81,7 +81,7 @@ def test_interface_and_start_values(fmus):
 def test_fmu_carries_the_package_code(fmus):
     with zipfile.ZipFile(fmus[True]) as z:
         for name in ("controller.py", "trajectory.py", "params.py", "errors.py"):
-            assert z.read(f"resources/fmu_switch/{name}") == (SRC / name).read_bytes(), name
+            assert z.read(f"resources/fmu_switch_embedded/{name}") == (SRC / name).read_bytes(), name
 
 
 @pytest.mark.parametrize("override", [{}, {"k_p": 9000.0, "b_f": 300.0}])
@@ -140,3 +140,33 @@ def test_bad_scenario_fails_before_building(tmp_path):
     with pytest.raises(ParameterError, match="switch_on"):
         build_controller_fmu("paper-fig2", tmp_path, switch_on="F")
     assert not list(tmp_path.iterdir())
+
+
+def test_loading_the_controller_fmu_does_not_shadow_the_package(tmp_path):
+    """The embedded copy must not hide the installed fmu_switch from the host
+    process (or processes it spawns) once the FMU has run in-process."""
+    import subprocess
+    import sys
+    code = f"""
+import sys, importlib.machinery, fmpy
+from fmpy import fmi2
+from fmpy.model_description import read_model_description
+from fmu_switch.controller_fmu import build_controller_fmu
+fmu = str(build_controller_fmu("paper-fig2", out={str(tmp_path)!r}))
+md = read_model_description(fmu)
+slave = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(fmu),
+                       modelIdentifier=md.coSimulation.modelIdentifier)
+slave.instantiate()                      # the slave script runs in this interpreter
+slave.setupExperiment(startTime=0.0)
+slave.enterInitializationMode()
+slave.exitInitializationMode()
+slave.doStep(0.0, 1e-5)
+# what a fresh process with this sys.path (a spawned Dask worker) would import
+spec = importlib.machinery.PathFinder.find_spec("fmu_switch", sys.path)
+print(spec.origin)
+slave.terminate()
+slave.freeInstance()
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    import fmu_switch
+    assert out.stdout.strip().splitlines()[-1] == fmu_switch.__file__

@@ -6,7 +6,7 @@ FMU: the slave class below calls
 function the co-simulation master calls) and evaluates the reference with
 :func:`fmu_switch.trajectory.build_trajectory` from the scenario's profile,
 which is embedded in the FMU's resources (``scenario.json``) together with a
-copy of the modules it needs (``fmu_switch/{controller,trajectory,params,
+copy of the modules it needs (``fmu_switch_embedded/{controller,trajectory,params,
 errors}.py``). Nothing of the law is rewritten here.
 
 Interface of ``SwitchedController.fmu``:
@@ -78,14 +78,17 @@ import os
 import sys
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
+# The package copy travels as `fmu_switch_embedded` (its imports are relative),
+# so adding this folder to sys.path never shadows an installed fmu_switch in
+# the process that loads the FMU, nor in processes it spawns.
 if _HERE not in sys.path:
-    sys.path.insert(0, _HERE)
+    sys.path.append(_HERE)
 
 import numpy as np
 from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 
-from fmu_switch.controller import SwitchedController as _PackageController
-from fmu_switch.trajectory import build_trajectory
+from fmu_switch_embedded.controller import SwitchedController as _PackageController
+from fmu_switch_embedded.trajectory import build_trajectory
 
 _BLOCK = 4096   # reference samples evaluated at once
 
@@ -262,7 +265,7 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
         script.write_text(_SLAVE_SOURCE, encoding="utf-8")
         spec_file = tmp / "scenario.json"
         spec_file.write_text(json.dumps(_spec(sc, feedthrough, switch_on), indent=1), encoding="utf-8")
-        pkg = tmp / "fmu_switch"
+        pkg = tmp / "fmu_switch_embedded"
         pkg.mkdir()
         for name in _MODULES:
             shutil.copy2(package / name, pkg / name)
