@@ -7,9 +7,12 @@ the control force F_c is computed from them by (3a)/(3b) and held over
 holds the measurement at t_end (its F_c is computed but not applied).
 
 The loop records straight into preallocated arrays: the FMU writes its
-outputs into the result buffer through the C function bound once in
-:class:`~fmu_switch.plant.PlantFMU`, so no Python object is made per step.
-The controller stays the Python code of :mod:`fmu_switch.controller`.
+outputs into the result buffer, so no Python object is made per step. Per
+sample the controller (the Python code of :mod:`fmu_switch.controller`)
+computes F_c, then one *exchange* sets it, steps the FMU and gets the next
+outputs: one call of the compiled :mod:`fmu_switch.fastpath` helper, or, as
+its fallback, three calls of the FMU's C functions bound once in
+:class:`~fmu_switch.plant.PlantFMU`.
 
 How a run ended is data: ``df.attrs["status"]`` is ``"ok"``, ``"fmu-error"``
 (an FMI call returned Discard/Error/Fatal; ``attrs["error"]`` names function,
