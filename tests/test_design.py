@@ -123,3 +123,34 @@ def test_phase_portrait(tmp_path):
         assert p.exists() and p.stat().st_size > 1000
     p = phase_portrait((1.0, 4.5, 5.0, 5.0), tmp_path / "g.png")
     assert p.exists()
+
+
+@pytest.mark.parametrize("scenario, name, largest", [("paper-fig5", "k_t", False),
+                                                     ("paper-fig2", "k_e", False),
+                                                     ("paper-fig2", "M", False),
+                                                     ("paper-fig2", "b_f", True),
+                                                     ("paper-fig5", "b_t", False)])
+def test_reported_interval_is_certified_and_its_outside_is_not(scenario, name, largest):
+    """Every value the result calls certified is, and just outside both ends it is not."""
+    r = design(scenario, name, largest=largest)
+    a, b = r.interval
+    inside = np.geomspace(a, b, 9)[1:-1]
+    assert all(analyze(scenario, {name: float(p)}, check=False).guas for p in inside)
+    for end, beyond in ((a, a * 0.98), (b, b * 1.02)):
+        at_range_end = (end == r.lo and r.at_range_limit) or end in (r.lo, r.hi)
+        if not at_range_end:
+            try:
+                assert not analyze(scenario, {name: float(beyond)}, check=False).guas
+            except AnalysisError:
+                pass                     # beyond the applicability bound: not certified either
+
+
+def test_interval_for_a_closed_certified_set():
+    r = design("paper-fig5", "k_t")
+    a, b = r.interval
+    assert r.other_end == pytest.approx(b) and r.side == "above"
+    assert a == pytest.approx(2004.01, rel=1e-5) and b == pytest.approx(51687.3, rel=1e-5)
+    assert "2004.01 < k_t < 51687.3" in r.report()
+    assert r.to_dict()["interval"] == [pytest.approx(a), pytest.approx(b)]
+    # the largest certified k_t is the same upper end, found from the other side
+    assert design("paper-fig5", "k_t", largest=True).value == pytest.approx(b, rel=1e-9)

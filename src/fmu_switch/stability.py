@@ -876,22 +876,41 @@ class DesignResult:
     at_range_limit: bool
     scenario: str
     limit: str = "Lambda"
+    other_end: float | None = None
+    more: bool = False
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """The certified interval found, ``(low, high)`` (a range end where it reaches one)."""
+        if self.side == "above":
+            return (self.value, self.hi if self.other_end is None else self.other_end)
+        return (self.lo if self.other_end is None else self.other_end, self.value)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict (``parameter``, ``value``, ``Lambda``, ...)."""
+        """JSON-ready dict (``parameter``, ``value``, ``Lambda``, ``interval``, ...)."""
         return {"parameter": self.parameter, "value": self.value, "Lambda": self.Lambda,
                 "side": self.side, "condition": self.condition, "target": self.target,
                 "range": [self.lo, self.hi], "at_range_limit": self.at_range_limit,
-                "limit": self.limit, "scenario": self.scenario}
+                "limit": self.limit, "scenario": self.scenario,
+                "interval": list(self.interval), "bounded_on_both_sides": self.other_end is not None,
+                "more_certified_ranges": self.more}
 
     def report(self) -> str:
         """One readable paragraph."""
         unit = UNITS.get(self.parameter, "")
         cmp = ">" if self.side == "above" else "<"
         lam = "" if self.Lambda is None else f" (Lambda = {self.Lambda:.6g} there)"
-        text = (f"{self.scenario}: certified for {self.parameter} {cmp} {self.value:.6g} {unit}"
-                f"{lam}; condition {self.condition} holds on that side, target Lambda < "
-                f"{self.target:g}.")
+        if self.other_end is None:
+            where = f"{self.parameter} {cmp} {self.value:.6g} {unit}"
+        else:
+            a, b = self.interval
+            where = f"{a:.6g} < {self.parameter} < {b:.6g} {unit}"
+        text = (f"{self.scenario}: certified for {where}{lam}; condition {self.condition} holds "
+                f"on that side, target Lambda < {self.target:g}.")
+        if self.other_end is not None:
+            end = "Above" if self.side == "above" else "Below"
+            text += (f" {end} {self.other_end:.6g} the design is not certified"
+                     + (" (further out some values are certified again)." if self.more else "."))
         if self.limit == "applicability":
             where = "Below" if self.side == "above" else "Above"
             text += (f" {where} {self.value:.6g} K2 <= K1, where Lemma 1 and Theorem 1 do not "
@@ -1008,8 +1027,24 @@ def design(scenario_or_name: Scenario | str, vary: str, target: float = 1.0, *,
     cond = t_in.condition if t_in is not None else "none"
     if cond == "none":  # exactly on the boundary: take the scan point inside
         cond = certs[k].condition
+    # The certified run that starts at the bound need not reach the end of the
+    # range (Lambda can rise again): find where it ends, so that the result
+    # never claims certified values that are not.
+    other_end, more = None, False
+    if not largest:
+        gaps = np.nonzero(~ok[k:])[0]
+        if gaps.size:
+            j = k + int(gaps[0])
+            other_end = math.exp(brentq(f, math.log(grid[j - 1]), math.log(grid[j]), xtol=1e-13))
+            more = bool(ok[j:].any())
+    else:
+        gaps = np.nonzero(~ok[:k + 1])[0]
+        if gaps.size:
+            j = int(gaps[-1])
+            other_end = math.exp(brentq(f, math.log(grid[j]), math.log(grid[j + 1]), xtol=1e-13))
+            more = bool(ok[:j].any())
     return DesignResult(name, float(value), side, lam, cond, target, lo, hi, bool(at_limit),
-                        scenario.name, limit)
+                        scenario.name, limit, other_end, more)
 
 
 def parse_axis(text: str) -> tuple[str, float, float]:
