@@ -44,3 +44,39 @@ def test_bad_input_exit_2(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err
     assert not out.exists()
+
+
+def test_other_plant_kind_is_warned(tmp_path, capsys):
+    """A rigid FMU for a wrist scenario (or the reverse) runs, but says so."""
+    from fmu_switch.plant import reference_fmu
+    assert main(["simulate", "paper-fig5", "--fmu", str(reference_fmu("RigidContact")), "--rate", "5000",
+                 "--out", str(tmp_path / "a.csv")]) == 0
+    err = capsys.readouterr().err
+    assert "warning: RigidContact.fmu has no parameter M_t, k_t, b_t, x_t0, v_t0" in err
+    assert main(["simulate", "paper-fig2", "--fmu", str(reference_fmu("CompliantContact")), "--rate", "5000",
+                 "--out", str(tmp_path / "b.csv")]) == 0
+    assert "has a compliant wrist (x_t, v_t, F_t) that scenario 'paper-fig2' does not describe" in \
+        capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "paper-fig2", "--plot", "x.txt"], "`--plot` = 'x.txt' is not allowed; expected a file name ending in .png"),
+    (["simulate", "paper-fig2", "--rate", "1e12", "--t-end", "1"], "at most 1e+08 samples per run"),
+    (["reproduce", "--rate", "0"], "parameter `rate` = 0.0 is not allowed; expected a finite number > 0"),
+])
+def test_more_bad_input_exit_2(tmp_path, capsys, argv, message):
+    out = tmp_path / "o.csv"
+    extra = ["--out", str(out)] if argv[0] == "simulate" else ["--out", str(tmp_path / "dir")]
+    assert main([*argv, *extra]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists() and not (tmp_path / "dir").exists()
+
+
+def test_unwritable_output_is_exit_2(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    assert main(["reproduce", "--out", str(blocker)]) == 2
+    assert "cannot write" in capsys.readouterr().err
+    assert main(["simulate", "paper-fig2", "--rate", "5000", "--out", str(blocker / "run.csv")]) == 2
+    assert "cannot write" in capsys.readouterr().err

@@ -43,3 +43,11 @@ def test_run_metrics_on_synthetic_run():
     free = (t < 0.1) | (t >= 0.25)
     assert m.position_rms_free == pytest.approx(np.sqrt(np.mean(np.where(t < 0.1, 2e-5, 0.0)[free] ** 2)))
     assert m.contact_fraction == pytest.approx(1 - 0.005 / 0.15, abs=2 * h / 0.15)
+
+
+def test_run_metrics_of_a_run_without_samples():
+    """A run stopped before its second sample (e.g. GetReal failed at t_0) has no metrics, not a crash."""
+    df = pd.DataFrame({"time": [], "x": [], "x_d": [], "F_e": [], "F_d": []})
+    df.attrs["contact_windows"] = [[0.1, 0.25]]
+    m = run_metrics(df)
+    assert m.contact_losses == 0 and np.isnan(m.peak_force) and np.isnan(m.force_rms)

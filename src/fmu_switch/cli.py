@@ -85,6 +85,12 @@ def main(argv: list[str] | None = None) -> int:
     except FmuSwitchError as exc:
         print(f"fmu-switch {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        # an output path that cannot be written (missing folder, a file where a
+        # folder should be, no permission): the user's input, not our bug
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"fmu-switch {args.command}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"fmu-switch {args.command}: interrupted", file=sys.stderr)
         return 130

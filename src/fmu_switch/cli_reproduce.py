@@ -9,13 +9,14 @@ __all__ = ["register"]
 
 def _reproduce(args: argparse.Namespace) -> int:
     from .reproduction import RATE, reproduce
-    r = reproduce(args.out, rate=args.rate or RATE)
+    rate = RATE if args.rate is None else args.rate
+    r = reproduce(args.out, rate=rate)
     held = r.claims["held"]
     print(f"\n{len(r.claims)} claims of Sections IV and V-D: {int(held.sum())} held, "
           f"{int((~held).sum())} not held (see claims.csv and the README for why)")
     for _, c in r.claims.iterrows():
         print(f"  [{'held' if c['held'] else 'NOT '}] {c['claim']}: paper {c['paper']}, ours {c['measured']}")
-    print(f"\nrate of the reproduction: {args.rate or RATE:g} Hz; whole run {r.seconds:.1f} s")
+    print(f"\nrate of the reproduction: {rate:g} Hz; whole run {r.seconds:.1f} s")
     print(f"results in {r.out.resolve()}")
     return 0
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from .cli import add_set_option, overrides_from
 from .errors import ParameterError
@@ -43,15 +44,27 @@ def parse_mapping(items: list[str]) -> dict[str, str]:
     return out
 
 
+#: figure formats accepted by --plot
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
 def _simulate(args: argparse.Namespace) -> int:
+    import warnings
     from .cosim import simulate
+    from .errors import FmuSwitchWarning
     from .measurement import MeasurementModel
     from .results import save_result
+    if args.plot and Path(args.plot).suffix.lower() not in PLOT_SUFFIXES:
+        raise ParameterError("--plot", args.plot, "a file name ending in " + ", ".join(PLOT_SUFFIXES))
     meas = MeasurementModel(encoder_resolution=args.encoder_resolution, force_noise=args.force_noise,
                             delay=args.delay, seed=args.seed)
-    df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
-                  overrides=overrides_from(args), mapping=parse_mapping(args.map),
-                  measurement=meas, switch_on=args.switch_on)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", FmuSwitchWarning)
+        df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
+                      overrides=overrides_from(args), mapping=parse_mapping(args.map),
+                      measurement=meas, switch_on=args.switch_on)
+    for w in caught:
+        print(f"fmu-switch simulate: warning: {w.message}", file=sys.stderr)
     path = save_result(df, args.out)
     a = df.attrs
     contact = df["mode"] == "contact"

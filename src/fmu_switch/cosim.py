@@ -16,7 +16,8 @@ its fallback, three calls of the FMU's C functions bound once in
 
 How a run ended is data: ``df.attrs["status"]`` is ``"ok"``, ``"fmu-error"``
 (an FMI call returned Discard/Error/Fatal; ``attrs["error"]`` names function,
-status, time and the FMU's log) or ``"diverged"`` (``|x| > 1e3`` m, or nan/inf
+status, time and the FMU's log), ``"terminated"`` (an FMI 3 FMU set
+``terminateSimulation`` in a step) or ``"diverged"`` (``|x| > 1e3`` m, or nan/inf
 in x, v, F_e, the wrist outputs or the controller's F_c); the rows computed
 before the stop are kept, ``attrs["stopped_at"]`` is the time of the last
 row and ``attrs["fault"]`` the same facts as a dict (``cause``, and
@@ -30,13 +31,14 @@ from __future__ import annotations
 
 import ctypes
 import math
+import warnings
 from typing import Any, Mapping
 
 import numpy as np
 import pandas as pd
 
 from .controller import SwitchedController
-from .errors import ParameterError
+from .errors import FmuSwitchWarning, ParameterError
 from .fastpath import load_advance, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario
@@ -51,6 +53,8 @@ UNITS = {"time": "s", "x": "m", "v": "m/s", "F_e": "N", "F_c": "N", "x_d": "m", 
          "x_meas": "m", "v_meas": "m/s", "F_e_meas": "N"}
 #: a position beyond this is a diverged run [m]
 DIVERGED = 1e3
+#: most samples of one run (1e8 samples of x, v, F_e, F_c, ... take about 10 GB)
+MAX_STEPS = 100_000_000
 
 
 def step_count(t0: float, t_end: float, rate: float) -> int:
@@ -78,6 +82,9 @@ def step_count(t0: float, t_end: float, rate: float) -> int:
     if n < 1 or abs(n_float - n) > 1e-9 * max(1.0, n_float):
         raise ParameterError("t_end", t_end, f"t0 + k / rate for an integer k >= 1 (rate = {rate:g} Hz, "
                              f"t0 = {t0:g} s gives {n_float:.6g} periods)")
+    if n > MAX_STEPS:
+        raise ParameterError("rate", rate, f"at most {MAX_STEPS:.0e} samples per run: (t_end - t0) * rate "
+                             f"<= {MAX_STEPS:.0e}; this run would have {n:.3g}")
     return n
 
 
@@ -90,6 +97,19 @@ def _start_values(scenario: Scenario) -> dict[str, float]:
         p.update(M_t=scenario.wrist.M_t, k_t=scenario.wrist.k_t, b_t=scenario.wrist.b_t,
                  x_t0=i.x0 if i.x_t0 is None else i.x_t0, v_t0=i.v0 if i.v_t0 is None else i.v_t0)
     return p
+
+
+def _warn_mismatch(scenario: Scenario, plant: PlantFMU, skipped: list[str]) -> None:
+    """Say when the FMU is not the plant the scenario describes (the run goes on)."""
+    if skipped:
+        warnings.warn(f"{plant.path.name} has no parameter {', '.join(skipped)} of scenario "
+                      f"{scenario.name!r}: the FMU's own values are used"
+                      + (" (a rigid plant for a wrist scenario)" if scenario.compliant and not plant.wrist_outputs
+                         else ""), FmuSwitchWarning, stacklevel=3)
+    if not scenario.compliant and plant.wrist_outputs:
+        warnings.warn(f"{plant.path.name} has a compliant wrist ({', '.join(v.name for v in plant.wrist_outputs)}) "
+                      f"that scenario {scenario.name!r} does not describe: the FMU's own wrist parameters are used",
+                      FmuSwitchWarning, stacklevel=3)
 
 
 def _non_finite(v: float, F_e: float, F_c: float, t: float) -> dict | None:
@@ -137,6 +157,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     x_d, dx_d, ddx_d, F_d = traj(t)
     skipped = plant.start(scenario.t0, {**_start_values(scenario), **dict(start_values or {})},
                           scenario.t_end)
+    _warn_mismatch(scenario, plant, skipped)
 
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
@@ -160,6 +181,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         xm_prev = None
     fname = plant.function_names
     lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
+    fmi3 = plant.fmi_version == 3
     # One exchange per sample: set F_c[k], step over [t_k, t_k + h), get the
     # outputs of t_(k+1) into row k + 1 of Y; compiled when possible (fastpath).
     advance = load_advance() if native else None
@@ -177,6 +199,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             b = k * n_out
             x, v, Fe = y[b], y[b + 1], y[b + 2]
             if not lo < x < hi:
+                fc[k] = math.nan                        # not computed: the run stops here
                 status, error, last = "diverged", f"x = {x!r} m at t = {tl[k]:.9g} s", k
                 fault = {"cause": "diverged", "variable": "x", "value": x, "time": tl[k]}
                 break
@@ -211,6 +234,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             st = step(comp, t_k, hh, 1)
             if st > 1:
                 raise FmuCallError(fname[2], st, tl[k], plant.log)
+            if fmi3 and plant.terminate_requested():
+                raise FmuCallError(fname[3], 0, tl[k], plant.log)
             row_ptr.value = y_addr + (k + 1) * row
             st = get(comp, vr_out, n_out, row_ptr)
             if st > 1:
@@ -220,7 +245,10 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         # (or of row 0, before any row exists)
         status, error = "fmu-error", str(exc)
         last = k
-        fault = {"cause": "fmu-error", "function": exc.function, "status": exc.status,
+        if exc.function == fname[3]:    # FMI 3: the FMU asked to stop; not an error of the FMU
+            status = "terminated"
+            error = f"the FMU set terminateSimulation in the step from t = {tl[k]:.9g} s"
+        fault = {"cause": status, "function": exc.function, "status": exc.status,
                  "status_name": exc.status_name, "time": exc.time, "log": list(exc.log)}
     # outputs beyond x, v, F_e (the wrist's) are checked here, once: the first
     # non-finite row ends the run if nothing ended it before

@@ -11,6 +11,7 @@ __all__ = [
     "ScenarioError",
     "AnalysisError",
     "FmuError",
+    "FmuSwitchWarning",
 ]
 
 
@@ -46,3 +47,8 @@ class AnalysisError(FmuSwitchError, ValueError):
 
 class FmuError(FmuSwitchError, RuntimeError):
     """An FMU could not be loaded, or one of its functions failed."""
+
+
+class FmuSwitchWarning(UserWarning):
+    """Something the user should know that does not stop the work (e.g. an FMU
+    that lacks parameters of the scenario)."""

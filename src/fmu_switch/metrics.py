@@ -131,6 +131,9 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
         The metrics use the first window.
     """
     windows = windows if windows is not None else df.attrs.get("contact_windows") or []
+    if len(df) < 2:       # a run that stopped before its second sample: nothing to measure
+        nan = float("nan")
+        return RunMetrics(nan, nan, 0, 0.0, nan, nan, nan, nan, nan)
     t = df["time"].to_numpy()
     c = plant_contact(df)
     F_e, F_d = df["F_e"].to_numpy(), df["F_d"].to_numpy()

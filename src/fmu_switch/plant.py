@@ -275,7 +275,9 @@ class PlantFMU:
             for f in (get, put, step):
                 f.argtypes, f.restype = None, ctypes.c_int
             self._get, self._set, self._step = get, put, step
-            self.function_names = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")
+            # the 4th name is FMI 3's terminateSimulation request, which FMI 2 CS has not
+            self.function_names = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "(terminateSimulation)")
+            self.terminate_requested = lambda: False
         else:
             get3, set3, step3 = lib.fmi3GetFloat64, lib.fmi3SetFloat64, lib.fmi3DoStep
             for f in (get3, set3, step3):
@@ -289,7 +291,10 @@ class PlantFMU:
             last_ref = ctypes.byref(last)
             self._fmi3_flags = (flags, last)   # keep alive
             self._step = lambda c, t, h, no_set: step3(c, t, h, ctypes.c_bool(no_set), *refs, last_ref)
-            self.function_names = ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
+            # the 4th name: fmi3DoStep returned OK but asked the master to stop
+            self.function_names = ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep",
+                                   "fmi3DoStep (terminateSimulation)")
+            self.terminate_requested = lambda: bool(flags[1])
 
     def start(self, t0: float, start_values: Mapping[str, float], t_end: float | None = None) -> list[str]:
         """(Re)initialise the FMU at ``t0`` with parameter and start values.

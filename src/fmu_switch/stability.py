@@ -1100,6 +1100,10 @@ class StabilityMap:
     csv: Path | None = None
 
 
+#: most grid points per axis of a stability map (a 1001 x 1001 map is a million Theorem 1 checks)
+MAX_MAP_POINTS = 1001
+
+
 def stability_map(scenario_or_name: Scenario | str, x: tuple | str, y: tuple | str, *,
                   overrides: Mapping[str, Any] | None = None, n: int | tuple = 61,
                   target: float = 1.0, out: str | Path | None = None) -> StabilityMap:
@@ -1115,7 +1119,7 @@ def stability_map(scenario_or_name: Scenario | str, x: tuple | str, y: tuple | s
     overrides : mapping, optional
         Parameter overrides applied first.
     n : int or (int, int)
-        Grid points per axis (>= 2).
+        Grid points per axis, 2 to :data:`MAX_MAP_POINTS`.
     target : float
         Level of the contour drawn (``0 < target <= 1``).
     out : str or Path, optional
@@ -1137,8 +1141,9 @@ def stability_map(scenario_or_name: Scenario | str, x: tuple | str, y: tuple | s
     target = _check_target(target)
     nx, ny = (n, n) if np.isscalar(n) else n
     for label, v in (("n", nx), ("n", ny)):
-        if int(v) != v or v < 2:
-            raise ParameterError(label, v, "an integer >= 2")
+        # a million grid points take minutes and gigabytes: refuse more
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not 2 <= v <= MAX_MAP_POINTS:
+            raise ParameterError(label, v, f"an integer from 2 to {MAX_MAP_POINTS} (grid points per axis)")
     nx, ny = int(nx), int(ny)
     scenario = load_scenario(scenario_or_name, overrides)
     xs = np.geomspace(ax[0][1], ax[0][2], nx)
@@ -1168,6 +1173,7 @@ def stability_map(scenario_or_name: Scenario | str, x: tuple | str, y: tuple | s
     if out is not None:
         png = Path(out)
         csv = png.with_suffix(".csv")
+        png.parent.mkdir(parents=True, exist_ok=True)
         df.to_csv(csv, index=False)
         _plot_map(df, ax, xs, ys, target, scenario, png)
     return StabilityMap(df, tuple(ax[0]), tuple(ax[1]), target, png, csv)
@@ -1317,6 +1323,7 @@ def phase_portrait(scenario_or_name: Scenario | str | tuple, out: str | Path, *,
     axes.set_title(f"{title}: S1 blue, S2 orange; Λ = {lam}, {t1.condition}")
     axes.legend(loc="lower left", fontsize="x-small")
     out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=120)
     plt.close(fig)
     return out

@@ -30,7 +30,7 @@ typedef struct {
     double *Y;            /* result rows, n_out values each */
     double t0, h;
     int fmi_version;      /* 2 or 3 */
-    int failed;           /* which call failed: 0 get, 1 set, 2 step */
+    int failed;           /* which call failed: 0 get, 1 set, 2 step, 3 step asked to terminate */
 } fmu_switch_ctx;
 
 int fmu_switch_advance(fmu_switch_ctx *c, int k)
@@ -51,6 +51,7 @@ int fmu_switch_advance(fmu_switch_ctx *c, int k)
         if (s > 1) { c->failed = 1; return s; }
         s = ((step3_t)c->step)(c->component, t, c->h, true, &event, &terminate, &early, &last);
         if (s > 1) { c->failed = 2; return s; }
+        if (terminate) { c->failed = 3; return 2; }   /* the FMU asks the master to stop (cosim: "terminated") */
         s = ((rw3_t)c->get)(c->component, c->vr_out, c->n_out, row, c->n_out);
     }
     if (s > 1) c->failed = 0;
