@@ -683,8 +683,13 @@ class StabilityResult:
                      + ("(20)" if self.compliant else "(8b)"))
         for m in self.modes:
             poles = ", ".join(f"{complex(p):.6g}" for p in m.poles)
+            # control.damp gives wn, zeta per pole: one pair for complex poles,
+            # one per pole (zeta = 1 each) for real ones; the mode's own are sqrt(K), B/(2 sqrt(K))
+            K, B = (self.K1, self.B1) if m.index == 1 else (self.K2, self.B2)
+            per_pole = ("" if m.case != "real" else
+                        "; per pole (control.damp): wn = " + ", ".join(f"{w:.6g}" for w in m.wn) + " rad/s")
             lines.append(f"  mode {m.index} ({m.name}): {m.case} poles {poles}; "
-                         f"wn = {m.wn[0]:.6g} rad/s, zeta = {m.zeta[0]:.4g}")
+                         f"wn = {math.sqrt(K):.6g} rad/s, zeta = {B / (2 * math.sqrt(K)):.4g}{per_pole}")
             for e in self.eigenvectors:
                 if e.mode == m.index:
                     lines.append(f"    eigenvector ({e.vector[0]:.4g}, {e.vector[1]:.4g}) "
