@@ -32,9 +32,11 @@ import pandas as pd
 from .cosim import run
 from .measurement import MeasurementModel
 from .metrics import TRANSIENT, bounce_label, contact_losses, plant_contact, run_metrics
-from .params import Controller, Environment, load_scenario, reduced_wall
+from .params import Environment, load_scenario, reduced_wall, wall_estimates
 from .plant import PlantFMU, reference_fmu
 from .plots import plot_run, plot_runs
+from .results import save_result
+from .stability import analyze, design
 
 __all__ = ["reproduce", "PAPER_VALUES", "REALISTIC_MEASUREMENT", "RATES", "Reproduction",
            "reduced_scenario", "with_approach_velocity", "APPROACH_VELOCITIES"]
@@ -68,7 +70,6 @@ def with_approach_velocity(scenario, velocity: float):
     velocity : float
         Desired impact velocity [m/s], > 0.
     """
-    from .params import wall_estimates
     ke, be = wall_estimates(scenario)
     segs = [dict(seg) for seg in scenario.profile["segments"]]
     t_make = segs[0]["t"][-1]
@@ -140,7 +141,6 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
     -------
     Reproduction
     """
-    from .stability import analyze, design
 
     t_start = time.perf_counter()
     say = progress or (lambda _: None)
@@ -164,7 +164,6 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
 
     try:
         runs = {name: simulate_one(sc) for name, sc in scenarios.items()}
-        from .results import save_result
         for name, df in runs.items():
             save_result(df, out / f"{name}.csv")
 
@@ -223,7 +222,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         pd.DataFrame(approach_rows).to_csv(out / "approach.csv", index=False)
 
         # -- claims ---------------------------------------------------------
-        claims = _claims(runs, analyses, metrics, design)
+        claims = _claims(runs, analyses, metrics)
         claims.to_csv(out / "claims.csv", index=False)
 
         # -- figures --------------------------------------------------------
@@ -248,7 +247,7 @@ def _title(sc) -> str:
     return f"rigid, b_f = {c.b_f:g}"
 
 
-def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
+def _claims(runs, analyses, metrics) -> pd.DataFrame:
     rows = []
 
     def claim(section, text, paper, measured, held, how):
@@ -287,13 +286,12 @@ def _claims(runs, analyses, metrics, design) -> pd.DataFrame:
           f"lag {m3['force_lag'] * 1e3:.3g} ms", m3["force_lag"] >= 1e-3,
           "least-squares delay of F_e behind F_d after the transient; held from 1 ms")
     bf_grid = np.logspace(0, 7, 300)
-    from .stability import analyze as _an
-    ib = [_an("paper-fig2", {"b_f": float(b)}, check=False).condition.startswith("i.b") for b in bf_grid]
+    ib = [analyze("paper-fig2", {"b_f": float(b)}, check=False).condition.startswith("i.b") for b in bf_grid]
     claim("IV", "changing only b_f cannot give a visible eigenvector in S2 (i.b)", "impossible",
           f"i.b holds for {int(np.sum(ib))} of {bf_grid.size} b_f in [1, 1e7]", not any(ib),
           "Theorem 1 on a log grid of b_f")
     d = design("paper-fig5", "b_t")
-    lam170 = _an("paper-fig5", {"b_t": 170.0}, check=False).Lambda
+    lam170 = analyze("paper-fig5", {"b_t": 170.0}, check=False).Lambda
     claim("V-D", "b_t > 170 N s/m gives Lambda < 1 (M_t = 0.05 kg, k_t = 5e4 N/m, b_f = 5)", "Lambda < 1",
           f"Lambda(170) = {lam170:.4f}; certified for b_t > {d.value:.2f}", d.value <= 170.0,
           "Theorem 1 on the reduced model (18), (20)")
