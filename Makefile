@@ -19,10 +19,12 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m pytest
 
-# Rebuild the reference FMUs from their C sources (needs cmake and a C compiler).
+# Rebuild the reference FMUs from their C sources (needs cmake and a C compiler):
+# pack them in build/fmus/, then copy them to the committed package data.
 fmus: $(STAMP)
 	cmake -S fmus -B build/fmus -DCMAKE_BUILD_TYPE=Release
 	cmake --build build/fmus --parallel 2
+	cmake --build build/fmus --target copy_fmus
 	for f in fmus/RigidContact.fmu fmus/CompliantContact.fmu fmus/fmi3/RigidContact.fmu fmus/fmi3/CompliantContact.fmu; do \
 	  $(VENV)/bin/fmpy validate $$f || exit 1; done
 

@@ -1,14 +1,27 @@
 # Reference FMUs of fmu_switch: RigidContact and CompliantContact, each as
 # FMI 2.0 (ME + CS) and FMI 3.0 (ME + CS with event mode / early return),
-# all from the same model sources.
+# all from the same model sources.  Layout as in the Modelica Reference-FMUs:
+#
+#   include/            FMI headers and fmu_model.h (shared code <-> model)
+#   src/                the shared FMI code, buildDescription.xml.in (FMI 3.0)
+#   <Model>/            config.h, model.c, FMI2.xml and FMI3.xml (the model
+#                       descriptions, packed as modelDescription.xml)
+#   test/               call-sequence drivers and fuzzers (sanitizer builds)
 #
 #   cmake -S fmus -B build/fmus -DCMAKE_BUILD_TYPE=Release
 #   cmake --build build/fmus --parallel 2
 #
-# writes fmus/<Model>.fmu (FMI 2.0) and fmus/fmi3/<Model>.fmu (FMI 3.0).
+# packs build/fmus/fmi2/<Model>.fmu and build/fmus/fmi3/<Model>.fmu; nothing
+# is written outside the build dir.  The explicit step
+#
+#   cmake --build build/fmus --target copy_fmus      (what `make fmus` runs)
+#
+# copies them to fmus/<Model>.fmu and fmus/fmi3/<Model>.fmu, the committed
+# FMUs that the Python package ships and loads.
 # With -DFMUS_SANITIZE=ON (own build dir, e.g. build/fmus-asan) everything is
-# compiled with -fsanitize=address,undefined, the FMUs stay in the build dir,
-# and the scripted call-sequence drivers in fmus/test/ are built as well.
+# compiled with -fsanitize=address,undefined, the FMUs stay in the build dir
+# (there is no copy_fmus target), and the scripted call-sequence drivers in
+# fmus/test/ are built as well.
 cmake_minimum_required(VERSION 3.16)
 project(fmu_switch_fmus C)
 
@@ -55,25 +68,24 @@ set(HEADERS2 ${INC}/fmi2Functions.h ${INC}/fmi2FunctionTypes.h
 set(HEADERS3 ${INC}/fmi3Functions.h ${INC}/fmi3FunctionTypes.h
              ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h)
 
+set(PACKED_FMUS)      # pairs: packed FMU in the build dir, its committed copy
 foreach (MODEL ${MODELS})
   set(MDIR ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL})
   foreach (V ${FMI_VERSIONS})
     set(T ${MODEL}_fmi${V})
     set(STAGE ${CMAKE_CURRENT_BINARY_DIR}/fmu${V}/${MODEL})
+    set(XML ${MDIR}/FMI${V}.xml)
+    set(OUT_FMU ${CMAKE_CURRENT_BINARY_DIR}/fmi${V}/${MODEL}.fmu)
     if (V EQUAL 2)
       set(PLAT ${PLAT2})
-      set(XML ${MDIR}/modelDescription.xml)
       set(HEADERS ${HEADERS2})
-      set(OUT_FMU ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL}.fmu)
+      set(COPY_TO ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL}.fmu)
     else ()
       set(PLAT ${PLAT3})
-      set(XML ${CMAKE_CURRENT_SOURCE_DIR}/fmi3/${MODEL}.xml)
       set(HEADERS ${HEADERS3})
-      set(OUT_FMU ${CMAKE_CURRENT_SOURCE_DIR}/fmi3/${MODEL}.fmu)
+      set(COPY_TO ${CMAKE_CURRENT_SOURCE_DIR}/fmi3/${MODEL}.fmu)
     endif ()
-    if (FMUS_SANITIZE)
-      set(OUT_FMU ${CMAKE_CURRENT_BINARY_DIR}/${T}.fmu)
-    endif ()
+    list(APPEND PACKED_FMUS ${OUT_FMU} ${COPY_TO})
     set(SOURCES ${SHARED_SOURCES} ${SRC}/fmi${V}Functions.c ${MDIR}/model.c)
 
     add_library(${T} SHARED ${SOURCES})
@@ -88,24 +100,52 @@ foreach (MODEL ${MODELS})
       LIBRARY_OUTPUT_DIRECTORY ${STAGE}/binaries/${PLAT}
       RUNTIME_OUTPUT_DIRECTORY ${STAGE}/binaries/${PLAT})
 
-    # FMU layout: modelDescription.xml, binaries/<platform>/, sources/ (flat,
-    # so that `fmpy compile` rebuilds it with sources/ as include directory)
+    # FMU layout: modelDescription.xml (from FMI<V>.xml), binaries/<platform>/,
+    # sources/ (flat, so that `fmpy compile` rebuilds it with sources/ as
+    # include directory).  Re-packed when the binary, the XML or a source
+    # changes.
     set(COPY_SOURCES ${SOURCES} ${HEADERS} ${MDIR}/config.h)
+    set(EXTRA_DEPS)
     if (V EQUAL 3)
-      configure_file(${CMAKE_CURRENT_SOURCE_DIR}/fmi3/buildDescription.xml.in
+      configure_file(${SRC}/buildDescription.xml.in
                      ${STAGE}/sources/buildDescription.xml @ONLY)
+      list(APPEND EXTRA_DEPS ${STAGE}/sources/buildDescription.xml)
     endif ()
-    add_custom_command(TARGET ${T} POST_BUILD
+    file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/fmi${V})
+    add_custom_command(OUTPUT ${OUT_FMU}
       COMMAND ${CMAKE_COMMAND} -E copy ${XML} ${STAGE}/modelDescription.xml
       COMMAND ${CMAKE_COMMAND} -E make_directory ${STAGE}/sources
       COMMAND ${CMAKE_COMMAND} -E copy ${COPY_SOURCES} ${STAGE}/sources/
       COMMAND ${CMAKE_COMMAND} -E tar cf ${OUT_FMU} --format=zip
               "--mtime=2024-01-01 00:00:00 UTC" modelDescription.xml binaries sources
+      DEPENDS ${T} ${XML} ${COPY_SOURCES} ${EXTRA_DEPS}
       WORKING_DIRECTORY ${STAGE}
       COMMENT "Packing ${OUT_FMU}"
       VERBATIM)
+    add_custom_target(${T}_fmu ALL DEPENDS ${OUT_FMU})
   endforeach ()
 endforeach ()
+
+if (NOT FMUS_SANITIZE)
+  # the explicit step that updates the committed FMUs (package data) from the
+  # build dir; never part of `all`, never in a sanitizer build
+  set(COPY_COMMANDS)
+  set(COPY_DEPENDS)
+  while (PACKED_FMUS)
+    list(POP_FRONT PACKED_FMUS FROM TO)
+    list(APPEND COPY_COMMANDS COMMAND ${CMAKE_COMMAND} -E copy_if_different ${FROM} ${TO})
+    list(APPEND COPY_DEPENDS ${FROM})
+  endwhile ()
+  add_custom_target(copy_fmus ${COPY_COMMANDS}
+    DEPENDS ${COPY_DEPENDS}
+    COMMENT "Copying the packed FMUs to fmus/<Model>.fmu and fmus/fmi3/<Model>.fmu"
+    VERBATIM)
+  foreach (MODEL ${MODELS})
+    foreach (V ${FMI_VERSIONS})
+      add_dependencies(copy_fmus ${MODEL}_fmi${V}_fmu)
+    endforeach ()
+  endforeach ()
+endif ()
 
 if (FMUS_SANITIZE)
   # scripted call sequences against every API entry point, under ASan/UBSan

@@ -24,8 +24,11 @@
 /* Status values coincide numerically in FMI 2.0 and FMI 3.0. */
 typedef enum { OK = 0, Warning = 1, Discard = 2, Error = 3, Fatal = 4 } Status;
 
-/* Where an instance is in the FMI state machine (one bit each, so a function
-   can declare the set of states it may be called in). */
+/* Where an instance is in the FMI state machine: one bit each, so that a
+   set of states is a mask.  The allowed states of every API function are
+   one table of masks per FMI version (MASK_fmi2... at the top of
+   fmi2Functions.c, MASK_fmi3... in fmi3Functions.c), checked by one
+   function, invalidState (fmu_core.c). */
 typedef enum {
     StartAndEnd        = 1 << 0,
     Instantiated       = 1 << 1,
@@ -36,6 +39,17 @@ typedef enum {
     Terminated         = 1 << 6,
     ErrorState         = 1 << 7,
 } ModelState;
+
+/* State sets the tables share.  StartAndEnd (no instance) is in none. */
+#define ANY_ACTIVE   (Instantiated | InitializationMode | EventMode | \
+                      ContinuousTimeMode | StepMode | Terminated | ErrorState)
+#define AFTER_INIT   (EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
+/* where a variable may be set at all (which one: VarKind, setFloat64) */
+#define SETTABLE     (Instantiated | InitializationMode | EventMode | \
+                      ContinuousTimeMode | StepMode)
+/* before the end of initialization: fixed parameters may be set, and the
+   state follows its start parameters (x0, v0, ...) */
+#define INITIALIZING (Instantiated | InitializationMode)
 
 typedef enum { ModelExchange = 0, CoSimulation = 1 } InterfaceType;
 
@@ -161,6 +175,8 @@ void   logEvent(ModelInstance *comp, const char *fmt, ...)
     ;
 
 const char *stateName(ModelState state);
+/* the state-machine check: false if comp is in one of the allowed states,
+   else logs "<function>: must not be called in state <state>." */
 bool   invalidState(ModelInstance *comp, const char *function, int allowed);
 bool   nullPointer(ModelInstance *comp, const char *function,
                    const char *argument, const void *p);

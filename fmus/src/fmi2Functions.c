@@ -8,15 +8,70 @@
 #include "fmi2Functions.h"
 #include "fmu_model.h"
 
-#define ANY_ACTIVE (Instantiated | InitializationMode | EventMode | \
-                    ContinuousTimeMode | StepMode | Terminated | ErrorState)
-#define AFTER_INIT (EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
+/* ------------------------------------------------------------------------
+ * The FMI 2.0 state machine, as one table: for every function, the set of
+ * states (ModelState bits, fmu_model.h) it may be called in.  ENTER(f)
+ * refuses a call of f with a NULL instance, or in a state outside MASK_f,
+ * with fmi2Error and the message "f: must not be called in state S.".
+ * Whether a function is for Model Exchange or Co-Simulation only is checked
+ * after the state (CHECK_ME / CHECK_CS).
+ */
+
+/* life cycle */
+#define MASK_fmi2SetDebugLogging               ANY_ACTIVE
+#define MASK_fmi2SetupExperiment               Instantiated
+#define MASK_fmi2EnterInitializationMode       Instantiated
+#define MASK_fmi2ExitInitializationMode        InitializationMode
+#define MASK_fmi2Terminate                     (EventMode | ContinuousTimeMode | StepMode | ErrorState)
+#define MASK_fmi2Reset                         ANY_ACTIVE
+/* get and set (Integer, Boolean, String: no such variables, any state) */
+#define MASK_fmi2GetReal                       ANY_ACTIVE
+#define MASK_fmi2GetInteger                    ANY_ACTIVE
+#define MASK_fmi2GetBoolean                    ANY_ACTIVE
+#define MASK_fmi2GetString                     ANY_ACTIVE
+#define MASK_fmi2SetReal                       SETTABLE
+#define MASK_fmi2SetInteger                    ANY_ACTIVE
+#define MASK_fmi2SetBoolean                    ANY_ACTIVE
+#define MASK_fmi2SetString                     ANY_ACTIVE
+/* FMU state, derivatives */
+#define MASK_fmi2GetFMUstate                   ANY_ACTIVE
+#define MASK_fmi2SetFMUstate                   ANY_ACTIVE
+#define MASK_fmi2FreeFMUstate                  ANY_ACTIVE
+#define MASK_fmi2SerializedFMUstateSize        ANY_ACTIVE
+#define MASK_fmi2SerializeFMUstate             ANY_ACTIVE
+#define MASK_fmi2DeSerializeFMUstate           ANY_ACTIVE
+#define MASK_fmi2GetDirectionalDerivative      ANY_ACTIVE
+/* Model Exchange */
+#define MASK_fmi2EnterEventMode                (EventMode | ContinuousTimeMode)
+#define MASK_fmi2NewDiscreteStates             EventMode
+#define MASK_fmi2EnterContinuousTimeMode       EventMode
+#define MASK_fmi2CompletedIntegratorStep       ContinuousTimeMode
+#define MASK_fmi2SetTime                       (Instantiated | InitializationMode | EventMode | \
+                                                ContinuousTimeMode)
+#define MASK_fmi2SetContinuousStates           (ContinuousTimeMode | EventMode)
+#define MASK_fmi2GetDerivatives                (AFTER_INIT | InitializationMode)
+#define MASK_fmi2GetEventIndicators            (AFTER_INIT | InitializationMode)
+#define MASK_fmi2GetContinuousStates           (AFTER_INIT | InitializationMode)
+#define MASK_fmi2GetNominalsOfContinuousStates ANY_ACTIVE
+/* Co-Simulation */
+#define MASK_fmi2SetRealInputDerivatives       ANY_ACTIVE
+#define MASK_fmi2GetRealOutputDerivatives      ANY_ACTIVE
+#define MASK_fmi2DoStep                        StepMode
+#define MASK_fmi2CancelStep                    StepMode
+#define MASK_fmi2GetStatus                     (StepMode | Terminated | ErrorState)
+#define MASK_fmi2GetRealStatus                 (StepMode | Terminated | ErrorState)
+#define MASK_fmi2GetIntegerStatus              (StepMode | Terminated | ErrorState)
+#define MASK_fmi2GetBooleanStatus              (StepMode | Terminated | ErrorState)
+#define MASK_fmi2GetStringStatus               (StepMode | Terminated | ErrorState)
 
 #define COMP ((ModelInstance *)c)
-#define CHECK_STATE(name, allowed)                                       \
+/* f is the plain function name: # and ## keep it from being expanded to the
+   (possibly prefixed) name of fmi2Functions.h */
+#define ENTER(f) ENTER_AS(#f, MASK_##f)
+#define ENTER_AS(name, mask)                                             \
     do {                                                                 \
         if (!c) return fmi2Error;                                        \
-        if (invalidState(COMP, name, allowed)) return fmi2Error;        \
+        if (invalidState(COMP, name, mask)) return fmi2Error;            \
     } while (0)
 
 
@@ -43,7 +98,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn,
                                size_t nCategories, const fmi2String categories[]) {
-    CHECK_STATE("fmi2SetDebugLogging", ANY_ACTIVE);
+    ENTER(fmi2SetDebugLogging);
     return (fmi2Status)setDebugLogging(COMP, loggingOn != fmi2False, nCategories, categories);
 }
 
@@ -90,7 +145,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
                                fmi2Real tolerance, fmi2Real startTime,
                                fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
     (void)toleranceDefined; (void)tolerance;  /* exact flow: nothing to tune */
-    CHECK_STATE("fmi2SetupExperiment", Instantiated);
+    ENTER(fmi2SetupExperiment);
     if (!isfinite(startTime)) {
         logError(COMP, "fmi2SetupExperiment: startTime = %g is not finite.", startTime);
         return fmi2Error;
@@ -108,101 +163,100 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
 }
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
-    CHECK_STATE("fmi2EnterInitializationMode", Instantiated);
+    ENTER(fmi2EnterInitializationMode);
     return (fmi2Status)enterInitializationMode(COMP, COMP->s.startTime,
                                                COMP->s.stopTimeDefined, COMP->s.stopTime);
 }
 
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
-    CHECK_STATE("fmi2ExitInitializationMode", InitializationMode);
+    ENTER(fmi2ExitInitializationMode);
     return (fmi2Status)exitInitializationMode(COMP);
 }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
-    CHECK_STATE("fmi2Terminate", EventMode | ContinuousTimeMode | StepMode | ErrorState);
+    ENTER(fmi2Terminate);
     COMP->s.state = Terminated;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
-    CHECK_STATE("fmi2Reset", ANY_ACTIVE);
+    ENTER(fmi2Reset);
     resetInstance(COMP);
     return fmi2OK;
 }
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
-    CHECK_STATE("fmi2GetReal", ANY_ACTIVE);
+    ENTER(fmi2GetReal);
     return (fmi2Status)getFloat64(COMP, vr, nvr, value);
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
     (void)value;
-    CHECK_STATE("fmi2GetInteger", ANY_ACTIVE);
+    ENTER(fmi2GetInteger);
     return (fmi2Status)unknownReferences(COMP, "fmi2GetInteger", vr, nvr);
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
     (void)value;
-    CHECK_STATE("fmi2GetBoolean", ANY_ACTIVE);
+    ENTER(fmi2GetBoolean);
     return (fmi2Status)unknownReferences(COMP, "fmi2GetBoolean", vr, nvr);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
     (void)value;
-    CHECK_STATE("fmi2GetString", ANY_ACTIVE);
+    ENTER(fmi2GetString);
     return (fmi2Status)unknownReferences(COMP, "fmi2GetString", vr, nvr);
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
-    CHECK_STATE("fmi2SetReal", Instantiated | InitializationMode | EventMode |
-                                   ContinuousTimeMode | StepMode);
+    ENTER(fmi2SetReal);
     return (fmi2Status)setFloat64(COMP, vr, nvr, value);
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
     (void)value;
-    CHECK_STATE("fmi2SetInteger", ANY_ACTIVE);
+    ENTER(fmi2SetInteger);
     return (fmi2Status)unknownReferences(COMP, "fmi2SetInteger", vr, nvr);
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
     (void)value;
-    CHECK_STATE("fmi2SetBoolean", ANY_ACTIVE);
+    ENTER(fmi2SetBoolean);
     return (fmi2Status)unknownReferences(COMP, "fmi2SetBoolean", vr, nvr);
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
     (void)value;
-    CHECK_STATE("fmi2SetString", ANY_ACTIVE);
+    ENTER(fmi2SetString);
     return (fmi2Status)unknownReferences(COMP, "fmi2SetString", vr, nvr);
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    CHECK_STATE("fmi2GetFMUstate", ANY_ACTIVE);
+    ENTER(fmi2GetFMUstate);
     return (fmi2Status)getFMUState(COMP, FMUstate);
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-    CHECK_STATE("fmi2SetFMUstate", ANY_ACTIVE);
+    ENTER(fmi2SetFMUstate);
     return (fmi2Status)setFMUState(COMP, FMUstate);
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *FMUstate) {
-    CHECK_STATE("fmi2FreeFMUstate", ANY_ACTIVE);
+    ENTER(fmi2FreeFMUstate);
     return (fmi2Status)freeFMUState(COMP, FMUstate);
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate,
                                       size_t *size) {
-    CHECK_STATE("fmi2SerializedFMUstateSize", ANY_ACTIVE);
+    ENTER(fmi2SerializedFMUstateSize);
     if (nullPointer(COMP, "fmi2SerializedFMUstateSize", "FMUstate", FMUstate) ||
         nullPointer(COMP, "fmi2SerializedFMUstateSize", "size", size))
         return fmi2Error;
@@ -212,14 +266,14 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate,
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
                                  fmi2Byte serializedState[], size_t size) {
-    CHECK_STATE("fmi2SerializeFMUstate", ANY_ACTIVE);
+    ENTER(fmi2SerializeFMUstate);
     return (fmi2Status)serializeFMUState(COMP, FMUstate,
                                          (unsigned char *)serializedState, size);
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
                                    size_t size, fmi2FMUstate *FMUstate) {
-    CHECK_STATE("fmi2DeSerializeFMUstate", ANY_ACTIVE);
+    ENTER(fmi2DeSerializeFMUstate);
     return (fmi2Status)deserializeFMUState(COMP, (const unsigned char *)serializedState,
                                            size, FMUstate);
 }
@@ -232,7 +286,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
                                         fmi2Real dvUnknown[]) {
     (void)vUnknown_ref; (void)nUnknown; (void)vKnown_ref; (void)nKnown;
     (void)dvKnown; (void)dvUnknown;
-    CHECK_STATE("fmi2GetDirectionalDerivative", ANY_ACTIVE);
+    ENTER(fmi2GetDirectionalDerivative);
     logError(COMP, "fmi2GetDirectionalDerivative: not provided "
              "(providesDirectionalDerivative = false).");
     return fmi2Error;
@@ -249,7 +303,7 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c,
     } while (0)
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) {
-    CHECK_STATE("fmi2EnterEventMode", EventMode | ContinuousTimeMode);
+    ENTER(fmi2EnterEventMode);
     CHECK_ME("fmi2EnterEventMode");
     COMP->s.state = EventMode;
     return fmi2OK;
@@ -257,7 +311,7 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     Status status;
-    CHECK_STATE("fmi2NewDiscreteStates", EventMode);
+    ENTER(fmi2NewDiscreteStates);
     CHECK_ME("fmi2NewDiscreteStates");
     if (nullPointer(COMP, "fmi2NewDiscreteStates", "fmi2eventInfo", info)) return fmi2Error;
     status = updateDiscreteStates(COMP);
@@ -271,7 +325,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
-    CHECK_STATE("fmi2EnterContinuousTimeMode", EventMode);
+    ENTER(fmi2EnterContinuousTimeMode);
     CHECK_ME("fmi2EnterContinuousTimeMode");
     COMP->s.state = ContinuousTimeMode;
     return fmi2OK;
@@ -282,7 +336,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
                                        fmi2Boolean *enterEventMode,
                                        fmi2Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    CHECK_STATE("fmi2CompletedIntegratorStep", ContinuousTimeMode);
+    ENTER(fmi2CompletedIntegratorStep);
     CHECK_ME("fmi2CompletedIntegratorStep");
     if (nullPointer(COMP, "fmi2CompletedIntegratorStep", "enterEventMode", enterEventMode) ||
         nullPointer(COMP, "fmi2CompletedIntegratorStep", "terminateSimulation",
@@ -294,8 +348,7 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
 }
 
 fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
-    CHECK_STATE("fmi2SetTime", Instantiated | InitializationMode | EventMode |
-                                   ContinuousTimeMode);
+    ENTER(fmi2SetTime);
     CHECK_ME("fmi2SetTime");
     if (!isfinite(time)) {
         logError(COMP, "fmi2SetTime: time = %g is not finite.", time);
@@ -306,32 +359,32 @@ fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) {
 }
 
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
-    CHECK_STATE("fmi2SetContinuousStates", ContinuousTimeMode | EventMode);
+    ENTER(fmi2SetContinuousStates);
     CHECK_ME("fmi2SetContinuousStates");
     return (fmi2Status)setContinuousStates(COMP, x, nx);
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
-    CHECK_STATE("fmi2GetDerivatives", AFTER_INIT | InitializationMode);
+    ENTER(fmi2GetDerivatives);
     CHECK_ME("fmi2GetDerivatives");
     return (fmi2Status)getDerivatives(COMP, derivatives, nx);
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
-    CHECK_STATE("fmi2GetEventIndicators", AFTER_INIT | InitializationMode);
+    ENTER(fmi2GetEventIndicators);
     CHECK_ME("fmi2GetEventIndicators");
     return (fmi2Status)getEventIndicators(COMP, eventIndicators, ni);
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
-    CHECK_STATE("fmi2GetContinuousStates", AFTER_INIT | InitializationMode);
+    ENTER(fmi2GetContinuousStates);
     CHECK_ME("fmi2GetContinuousStates");
     return (fmi2Status)getContinuousStates(COMP, x, nx);
 }
 
 fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[],
                                              size_t nx) {
-    CHECK_STATE("fmi2GetNominalsOfContinuousStates", ANY_ACTIVE);
+    ENTER(fmi2GetNominalsOfContinuousStates);
     CHECK_ME("fmi2GetNominalsOfContinuousStates");
     return (fmi2Status)getNominals(COMP, x_nominal, nx);
 }
@@ -350,7 +403,7 @@ fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference
                                        size_t nvr, const fmi2Integer order[],
                                        const fmi2Real value[]) {
     (void)vr; (void)order; (void)value;
-    CHECK_STATE("fmi2SetRealInputDerivatives", ANY_ACTIVE);
+    ENTER(fmi2SetRealInputDerivatives);
     if (nvr == 0) return fmi2OK;
     logError(COMP, "fmi2SetRealInputDerivatives: the input is held constant over a step "
              "(canInterpolateInputs = false); nvr = %zu.", nvr);
@@ -361,7 +414,7 @@ fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReferenc
                                         size_t nvr, const fmi2Integer order[],
                                         fmi2Real value[]) {
     (void)vr; (void)order; (void)value;
-    CHECK_STATE("fmi2GetRealOutputDerivatives", ANY_ACTIVE);
+    ENTER(fmi2GetRealOutputDerivatives);
     if (nvr == 0) return fmi2OK;
     logError(COMP, "fmi2GetRealOutputDerivatives: not provided "
              "(maxOutputDerivativeOrder = 0); nvr = %zu.", nvr);
@@ -376,7 +429,7 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     Status status;
     const double t = COMP ? COMP->s.time : 0.0;
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
-    CHECK_STATE("fmi2DoStep", StepMode);
+    ENTER(fmi2DoStep);
     CHECK_CS("fmi2DoStep");
     if (!isfinite(communicationStepSize) || communicationStepSize < 0) {
         logError(COMP, "fmi2DoStep: communicationStepSize = %g must be finite and >= 0.",
@@ -401,13 +454,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
 }
 
 fmi2Status fmi2CancelStep(fmi2Component c) {
-    CHECK_STATE("fmi2CancelStep", StepMode);
+    ENTER(fmi2CancelStep);
     logError(COMP, "fmi2CancelStep: doStep is synchronous, there is nothing to cancel.");
     return fmi2Error;
 }
 
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
-    CHECK_STATE("fmi2GetStatus", StepMode | Terminated | ErrorState);
+    ENTER(fmi2GetStatus);
     if (nullPointer(COMP, "fmi2GetStatus", "value", value)) return fmi2Error;
     if (s == fmi2DoStepStatus) { *value = fmi2OK; return fmi2OK; }
     logError(COMP, "fmi2GetStatus: status kind %d is not available.", (int)s);
@@ -415,7 +468,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *va
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *value) {
-    CHECK_STATE("fmi2GetRealStatus", StepMode | Terminated | ErrorState);
+    ENTER(fmi2GetRealStatus);
     if (nullPointer(COMP, "fmi2GetRealStatus", "value", value)) return fmi2Error;
     if (s == fmi2LastSuccessfulTime) { *value = COMP->s.time; return fmi2OK; }
     logError(COMP, "fmi2GetRealStatus: status kind %d is not available.", (int)s);
@@ -425,14 +478,14 @@ fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s,
                                 fmi2Integer *value) {
     (void)value;
-    CHECK_STATE("fmi2GetIntegerStatus", StepMode | Terminated | ErrorState);
+    ENTER(fmi2GetIntegerStatus);
     logError(COMP, "fmi2GetIntegerStatus: status kind %d is not available.", (int)s);
     return fmi2Discard;
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
                                 fmi2Boolean *value) {
-    CHECK_STATE("fmi2GetBooleanStatus", StepMode | Terminated | ErrorState);
+    ENTER(fmi2GetBooleanStatus);
     if (nullPointer(COMP, "fmi2GetBooleanStatus", "value", value)) return fmi2Error;
     if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
     logError(COMP, "fmi2GetBooleanStatus: status kind %d is not available.", (int)s);
@@ -442,7 +495,7 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s,
                                fmi2String *value) {
     (void)value;
-    CHECK_STATE("fmi2GetStringStatus", StepMode | Terminated | ErrorState);
+    ENTER(fmi2GetStringStatus);
     logError(COMP, "fmi2GetStringStatus: status kind %d is not available.", (int)s);
     return fmi2Discard;
 }

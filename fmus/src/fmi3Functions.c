@@ -18,16 +18,87 @@
 #include "fmi3Functions.h"
 #include "fmu_model.h"
 
-#define ANY_ACTIVE (Instantiated | InitializationMode | EventMode | \
-                    ContinuousTimeMode | StepMode | Terminated | ErrorState)
-#define AFTER_INIT (EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
-#define SETTABLE (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
+/* ------------------------------------------------------------------------
+ * The FMI 3.0 state machine, as one table: for every function, the set of
+ * states (ModelState bits, fmu_model.h) it may be called in.  ENTER(f)
+ * refuses a call of f with a NULL instance, or in a state outside MASK_f,
+ * with fmi3Error and the message "f: must not be called in state S.".
+ * Whether a function is for Model Exchange or Co-Simulation only is checked
+ * after the state (CHECK_TYPE).  The functions this FMU does not provide
+ * (configuration mode, clocks, dependencies, directional / adjoint
+ * derivatives, output derivatives, Scheduled Execution) are not in the
+ * table: they return fmi3Error with "not provided" in every state.
+ */
+
+/* life cycle */
+#define MASK_fmi3SetDebugLogging               ANY_ACTIVE
+#define MASK_fmi3EnterInitializationMode       Instantiated
+#define MASK_fmi3ExitInitializationMode        InitializationMode
+#define MASK_fmi3EnterEventMode                (ContinuousTimeMode | StepMode | EventMode)
+#define MASK_fmi3Terminate                     (EventMode | ContinuousTimeMode | StepMode | ErrorState)
+#define MASK_fmi3Reset                         ANY_ACTIVE
+/* get and set (types other than Float64: no such variables) */
+#define MASK_fmi3GetFloat64                    ANY_ACTIVE
+#define MASK_fmi3GetFloat32                    ANY_ACTIVE
+#define MASK_fmi3GetInt8                       ANY_ACTIVE
+#define MASK_fmi3GetUInt8                      ANY_ACTIVE
+#define MASK_fmi3GetInt16                      ANY_ACTIVE
+#define MASK_fmi3GetUInt16                     ANY_ACTIVE
+#define MASK_fmi3GetInt32                      ANY_ACTIVE
+#define MASK_fmi3GetUInt32                     ANY_ACTIVE
+#define MASK_fmi3GetInt64                      ANY_ACTIVE
+#define MASK_fmi3GetUInt64                     ANY_ACTIVE
+#define MASK_fmi3GetBoolean                    ANY_ACTIVE
+#define MASK_fmi3GetString                     ANY_ACTIVE
+#define MASK_fmi3GetBinary                     ANY_ACTIVE
+#define MASK_fmi3GetClock                      ANY_ACTIVE
+#define MASK_fmi3SetFloat64                    SETTABLE
+#define MASK_fmi3SetFloat32                    SETTABLE
+#define MASK_fmi3SetInt8                       SETTABLE
+#define MASK_fmi3SetUInt8                      SETTABLE
+#define MASK_fmi3SetInt16                      SETTABLE
+#define MASK_fmi3SetUInt16                     SETTABLE
+#define MASK_fmi3SetInt32                      SETTABLE
+#define MASK_fmi3SetUInt32                     SETTABLE
+#define MASK_fmi3SetInt64                      SETTABLE
+#define MASK_fmi3SetUInt64                     SETTABLE
+#define MASK_fmi3SetBoolean                    SETTABLE
+#define MASK_fmi3SetString                     SETTABLE
+#define MASK_fmi3SetBinary                     SETTABLE
+#define MASK_fmi3SetClock                      SETTABLE
+/* FMU state */
+#define MASK_fmi3GetFMUState                   ANY_ACTIVE
+#define MASK_fmi3SetFMUState                   ANY_ACTIVE
+#define MASK_fmi3FreeFMUState                  ANY_ACTIVE
+#define MASK_fmi3SerializedFMUStateSize        ANY_ACTIVE
+#define MASK_fmi3SerializeFMUState             ANY_ACTIVE
+#define MASK_fmi3DeserializeFMUState           ANY_ACTIVE
+/* event mode (Model Exchange and Co-Simulation) */
+#define MASK_fmi3EvaluateDiscreteStates        (EventMode | InitializationMode)
+#define MASK_fmi3UpdateDiscreteStates          EventMode
+/* Model Exchange */
+#define MASK_fmi3EnterContinuousTimeMode       EventMode
+#define MASK_fmi3CompletedIntegratorStep       ContinuousTimeMode
+#define MASK_fmi3SetTime                       (EventMode | ContinuousTimeMode)
+#define MASK_fmi3SetContinuousStates           (ContinuousTimeMode | EventMode)
+#define MASK_fmi3GetContinuousStateDerivatives (AFTER_INIT | InitializationMode)
+#define MASK_fmi3GetEventIndicators            (AFTER_INIT | InitializationMode)
+#define MASK_fmi3GetContinuousStates           (AFTER_INIT | InitializationMode)
+#define MASK_fmi3GetNominalsOfContinuousStates ANY_ACTIVE
+#define MASK_fmi3GetNumberOfEventIndicators    ANY_ACTIVE
+#define MASK_fmi3GetNumberOfContinuousStates   ANY_ACTIVE
+/* Co-Simulation */
+#define MASK_fmi3EnterStepMode                 (EventMode | InitializationMode)
+#define MASK_fmi3DoStep                        StepMode
 
 #define COMP ((ModelInstance *)instance)
-#define CHECK_STATE(name, allowed)                                       \
+/* f is the plain function name: # and ## keep it from being expanded to the
+   (possibly prefixed) name of fmi3Functions.h */
+#define ENTER(f) ENTER_AS(#f, MASK_##f)
+#define ENTER_AS(name, mask)                                             \
     do {                                                                 \
         if (!instance) return fmi3Error;                                 \
-        if (invalidState(COMP, name, allowed)) return fmi3Error;        \
+        if (invalidState(COMP, name, mask)) return fmi3Error;            \
     } while (0)
 
 typedef struct {
@@ -65,7 +136,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn,
                                size_t nCategories, const fmi3String categories[]) {
-    CHECK_STATE("fmi3SetDebugLogging", ANY_ACTIVE);
+    ENTER(fmi3SetDebugLogging);
     return (fmi3Status)setDebugLogging(COMP, loggingOn, nCategories, categories);
 }
 
@@ -133,13 +204,13 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance instance, fmi3Boolean tolera
                                        fmi3Float64 tolerance, fmi3Float64 startTime,
                                        fmi3Boolean stopTimeDefined, fmi3Float64 stopTime) {
     (void)toleranceDefined; (void)tolerance;   /* exact flow: nothing to tune */
-    CHECK_STATE("fmi3EnterInitializationMode", Instantiated);
+    ENTER(fmi3EnterInitializationMode);
     return (fmi3Status)enterInitializationMode(COMP, startTime, stopTimeDefined, stopTime);
 }
 
 fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
     Status status;
-    CHECK_STATE("fmi3ExitInitializationMode", InitializationMode);
+    ENTER(fmi3ExitInitializationMode);
     status = exitInitializationMode(COMP);
     if (status <= Warning && COMP->type == CoSimulation && COMP->eventModeUsed)
         COMP->s.state = EventMode;
@@ -147,7 +218,7 @@ fmi3Status fmi3ExitInitializationMode(fmi3Instance instance) {
 }
 
 fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
-    CHECK_STATE("fmi3EnterEventMode", ContinuousTimeMode | StepMode | EventMode);
+    ENTER(fmi3EnterEventMode);
     if (COMP->type == CoSimulation && !COMP->eventModeUsed) {
         logError(COMP, "fmi3EnterEventMode: instance was created with eventModeUsed = false.");
         return fmi3Error;
@@ -157,13 +228,13 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance) {
 }
 
 fmi3Status fmi3Terminate(fmi3Instance instance) {
-    CHECK_STATE("fmi3Terminate", EventMode | ContinuousTimeMode | StepMode | ErrorState);
+    ENTER(fmi3Terminate);
     COMP->s.state = Terminated;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance instance) {
-    CHECK_STATE("fmi3Reset", ANY_ACTIVE);
+    ENTER(fmi3Reset);
     resetInstance(COMP);
     return fmi3OK;
 }
@@ -178,53 +249,53 @@ static Status checkValues(ModelInstance *comp, const char *function, size_t nvr,
 
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           fmi3Float64 values[], size_t nValues) {
-    CHECK_STATE("fmi3GetFloat64", ANY_ACTIVE);
+    ENTER(fmi3GetFloat64);
     if (checkValues(COMP, "fmi3GetFloat64", nvr, nValues) != OK) return fmi3Error;
     return (fmi3Status)getFloat64(COMP, vr, nvr, values);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                           const fmi3Float64 values[], size_t nValues) {
-    CHECK_STATE("fmi3SetFloat64", SETTABLE);
+    ENTER(fmi3SetFloat64);
     if (checkValues(COMP, "fmi3SetFloat64", nvr, nValues) != OK) return fmi3Error;
     return (fmi3Status)setFloat64(COMP, vr, nvr, values);
 }
 
 /* the models have Float64 variables only */
-#define NO_VARIABLES(fn, T, allowed)                                               \
+#define NO_VARIABLES(fn, T)                                                        \
     fmi3Status fn(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr, \
                   T values[], size_t nValues) {                                     \
         (void)values; (void)nValues;                                                \
-        CHECK_STATE(#fn, allowed);                                                  \
+        ENTER_AS(#fn, MASK_##fn);                                                   \
         return (fmi3Status)unknownReferences(COMP, #fn, vr, nvr);                   \
     }
-NO_VARIABLES(fmi3GetFloat32, fmi3Float32, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetInt8, fmi3Int8, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetUInt8, fmi3UInt8, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetInt16, fmi3Int16, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetUInt16, fmi3UInt16, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetInt32, fmi3Int32, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetUInt32, fmi3UInt32, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetInt64, fmi3Int64, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetUInt64, fmi3UInt64, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetBoolean, fmi3Boolean, ANY_ACTIVE)
-NO_VARIABLES(fmi3GetString, fmi3String, ANY_ACTIVE)
-NO_VARIABLES(fmi3SetFloat32, const fmi3Float32, SETTABLE)
-NO_VARIABLES(fmi3SetInt8, const fmi3Int8, SETTABLE)
-NO_VARIABLES(fmi3SetUInt8, const fmi3UInt8, SETTABLE)
-NO_VARIABLES(fmi3SetInt16, const fmi3Int16, SETTABLE)
-NO_VARIABLES(fmi3SetUInt16, const fmi3UInt16, SETTABLE)
-NO_VARIABLES(fmi3SetInt32, const fmi3Int32, SETTABLE)
-NO_VARIABLES(fmi3SetUInt32, const fmi3UInt32, SETTABLE)
-NO_VARIABLES(fmi3SetInt64, const fmi3Int64, SETTABLE)
-NO_VARIABLES(fmi3SetUInt64, const fmi3UInt64, SETTABLE)
-NO_VARIABLES(fmi3SetBoolean, const fmi3Boolean, SETTABLE)
-NO_VARIABLES(fmi3SetString, const fmi3String, SETTABLE)
+NO_VARIABLES(fmi3GetFloat32, fmi3Float32)
+NO_VARIABLES(fmi3GetInt8, fmi3Int8)
+NO_VARIABLES(fmi3GetUInt8, fmi3UInt8)
+NO_VARIABLES(fmi3GetInt16, fmi3Int16)
+NO_VARIABLES(fmi3GetUInt16, fmi3UInt16)
+NO_VARIABLES(fmi3GetInt32, fmi3Int32)
+NO_VARIABLES(fmi3GetUInt32, fmi3UInt32)
+NO_VARIABLES(fmi3GetInt64, fmi3Int64)
+NO_VARIABLES(fmi3GetUInt64, fmi3UInt64)
+NO_VARIABLES(fmi3GetBoolean, fmi3Boolean)
+NO_VARIABLES(fmi3GetString, fmi3String)
+NO_VARIABLES(fmi3SetFloat32, const fmi3Float32)
+NO_VARIABLES(fmi3SetInt8, const fmi3Int8)
+NO_VARIABLES(fmi3SetUInt8, const fmi3UInt8)
+NO_VARIABLES(fmi3SetInt16, const fmi3Int16)
+NO_VARIABLES(fmi3SetUInt16, const fmi3UInt16)
+NO_VARIABLES(fmi3SetInt32, const fmi3Int32)
+NO_VARIABLES(fmi3SetUInt32, const fmi3UInt32)
+NO_VARIABLES(fmi3SetInt64, const fmi3Int64)
+NO_VARIABLES(fmi3SetUInt64, const fmi3UInt64)
+NO_VARIABLES(fmi3SetBoolean, const fmi3Boolean)
+NO_VARIABLES(fmi3SetString, const fmi3String)
 
 fmi3Status fmi3GetBinary(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                          size_t valueSizes[], fmi3Binary values[], size_t nValues) {
     (void)valueSizes; (void)values; (void)nValues;
-    CHECK_STATE("fmi3GetBinary", ANY_ACTIVE);
+    ENTER(fmi3GetBinary);
     return (fmi3Status)unknownReferences(COMP, "fmi3GetBinary", vr, nvr);
 }
 
@@ -232,21 +303,21 @@ fmi3Status fmi3SetBinary(fmi3Instance instance, const fmi3ValueReference vr[], s
                          const size_t valueSizes[], const fmi3Binary values[],
                          size_t nValues) {
     (void)valueSizes; (void)values; (void)nValues;
-    CHECK_STATE("fmi3SetBinary", SETTABLE);
+    ENTER(fmi3SetBinary);
     return (fmi3Status)unknownReferences(COMP, "fmi3SetBinary", vr, nvr);
 }
 
 fmi3Status fmi3GetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                         fmi3Clock values[]) {
     (void)values;
-    CHECK_STATE("fmi3GetClock", ANY_ACTIVE);
+    ENTER(fmi3GetClock);
     return (fmi3Status)unknownReferences(COMP, "fmi3GetClock", vr, nvr);
 }
 
 fmi3Status fmi3SetClock(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
                         const fmi3Clock values[]) {
     (void)values;
-    CHECK_STATE("fmi3SetClock", SETTABLE);
+    ENTER(fmi3SetClock);
     return (fmi3Status)unknownReferences(COMP, "fmi3SetClock", vr, nvr);
 }
 
@@ -277,23 +348,23 @@ fmi3Status fmi3GetVariableDependencies(fmi3Instance instance, fmi3ValueReference
 }
 
 fmi3Status fmi3GetFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    CHECK_STATE("fmi3GetFMUState", ANY_ACTIVE);
+    ENTER(fmi3GetFMUState);
     return (fmi3Status)getFMUState(COMP, FMUState);
 }
 
 fmi3Status fmi3SetFMUState(fmi3Instance instance, fmi3FMUState FMUState) {
-    CHECK_STATE("fmi3SetFMUState", ANY_ACTIVE);
+    ENTER(fmi3SetFMUState);
     return (fmi3Status)setFMUState(COMP, FMUState);
 }
 
 fmi3Status fmi3FreeFMUState(fmi3Instance instance, fmi3FMUState *FMUState) {
-    CHECK_STATE("fmi3FreeFMUState", ANY_ACTIVE);
+    ENTER(fmi3FreeFMUState);
     return (fmi3Status)freeFMUState(COMP, FMUState);
 }
 
 fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUState,
                                       size_t *size) {
-    CHECK_STATE("fmi3SerializedFMUStateSize", ANY_ACTIVE);
+    ENTER(fmi3SerializedFMUStateSize);
     if (nullPointer(COMP, "fmi3SerializedFMUStateSize", "FMUState", FMUState) ||
         nullPointer(COMP, "fmi3SerializedFMUStateSize", "size", size))
         return fmi3Error;
@@ -303,13 +374,13 @@ fmi3Status fmi3SerializedFMUStateSize(fmi3Instance instance, fmi3FMUState FMUSta
 
 fmi3Status fmi3SerializeFMUState(fmi3Instance instance, fmi3FMUState FMUState,
                                  fmi3Byte serializedState[], size_t size) {
-    CHECK_STATE("fmi3SerializeFMUState", ANY_ACTIVE);
+    ENTER(fmi3SerializeFMUState);
     return (fmi3Status)serializeFMUState(COMP, FMUState, serializedState, size);
 }
 
 fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte serializedState[],
                                    size_t size, fmi3FMUState *FMUState) {
-    CHECK_STATE("fmi3DeserializeFMUState", ANY_ACTIVE);
+    ENTER(fmi3DeserializeFMUState);
     return (fmi3Status)deserializeFMUState(COMP, serializedState, size, FMUState);
 }
 
@@ -397,7 +468,7 @@ fmi3Status fmi3SetShiftFraction(fmi3Instance instance, const fmi3ValueReference 
 }
 
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance instance) {
-    CHECK_STATE("fmi3EvaluateDiscreteStates", EventMode | InitializationMode);
+    ENTER(fmi3EvaluateDiscreteStates);
     return fmi3OK;
 }
 
@@ -409,7 +480,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
                                     fmi3Boolean *nextEventTimeDefined,
                                     fmi3Float64 *nextEventTime) {
     Status status;
-    CHECK_STATE("fmi3UpdateDiscreteStates", EventMode);
+    ENTER(fmi3UpdateDiscreteStates);
     status = updateDiscreteStates(COMP);
     if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = COMP->newDiscreteStatesNeeded;
     if (terminateSimulation) *terminateSimulation = COMP->terminateSimulation;
@@ -433,7 +504,7 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
     } while (0)
 
 fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance) {
-    CHECK_STATE("fmi3EnterContinuousTimeMode", EventMode);
+    ENTER(fmi3EnterContinuousTimeMode);
     CHECK_TYPE("fmi3EnterContinuousTimeMode", ModelExchange);
     COMP->s.state = ContinuousTimeMode;
     return fmi3OK;
@@ -444,7 +515,7 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
                                        fmi3Boolean *enterEventMode,
                                        fmi3Boolean *terminateSimulation) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    CHECK_STATE("fmi3CompletedIntegratorStep", ContinuousTimeMode);
+    ENTER(fmi3CompletedIntegratorStep);
     if (nullPointer(COMP, "fmi3CompletedIntegratorStep", "enterEventMode", enterEventMode) ||
         nullPointer(COMP, "fmi3CompletedIntegratorStep", "terminateSimulation",
                     terminateSimulation))
@@ -455,7 +526,7 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
 }
 
 fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
-    CHECK_STATE("fmi3SetTime", EventMode | ContinuousTimeMode);
+    ENTER(fmi3SetTime);
     CHECK_TYPE("fmi3SetTime", ModelExchange);
     if (!isfinite(time)) {
         logError(COMP, "fmi3SetTime: time = %g is not finite.", time);
@@ -466,39 +537,39 @@ fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time) {
 }
 
 fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t nx) {
-    CHECK_STATE("fmi3SetContinuousStates", ContinuousTimeMode | EventMode);
+    ENTER(fmi3SetContinuousStates);
     CHECK_TYPE("fmi3SetContinuousStates", ModelExchange);
     return (fmi3Status)setContinuousStates(COMP, x, nx);
 }
 
 fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 dx[],
                                              size_t nx) {
-    CHECK_STATE("fmi3GetContinuousStateDerivatives", AFTER_INIT | InitializationMode);
+    ENTER(fmi3GetContinuousStateDerivatives);
     CHECK_TYPE("fmi3GetContinuousStateDerivatives", ModelExchange);
     return (fmi3Status)getDerivatives(COMP, dx, nx);
 }
 
 fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 ind[], size_t ni) {
-    CHECK_STATE("fmi3GetEventIndicators", AFTER_INIT | InitializationMode);
+    ENTER(fmi3GetEventIndicators);
     CHECK_TYPE("fmi3GetEventIndicators", ModelExchange);
     return (fmi3Status)getEventIndicators(COMP, ind, ni);
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t nx) {
-    CHECK_STATE("fmi3GetContinuousStates", AFTER_INIT | InitializationMode);
+    ENTER(fmi3GetContinuousStates);
     CHECK_TYPE("fmi3GetContinuousStates", ModelExchange);
     return (fmi3Status)getContinuousStates(COMP, x, nx);
 }
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
                                              size_t nx) {
-    CHECK_STATE("fmi3GetNominalsOfContinuousStates", ANY_ACTIVE);
+    ENTER(fmi3GetNominalsOfContinuousStates);
     CHECK_TYPE("fmi3GetNominalsOfContinuousStates", ModelExchange);
     return (fmi3Status)getNominals(COMP, nominals, nx);
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
-    CHECK_STATE("fmi3GetNumberOfEventIndicators", ANY_ACTIVE);
+    ENTER(fmi3GetNumberOfEventIndicators);
     if (nullPointer(COMP, "fmi3GetNumberOfEventIndicators", "nEventIndicators", n))
         return fmi3Error;
     *n = NZ;
@@ -506,7 +577,7 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n) {
 }
 
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
-    CHECK_STATE("fmi3GetNumberOfContinuousStates", ANY_ACTIVE);
+    ENTER(fmi3GetNumberOfContinuousStates);
     if (nullPointer(COMP, "fmi3GetNumberOfContinuousStates", "nContinuousStates", n))
         return fmi3Error;
     *n = NX;
@@ -516,7 +587,7 @@ fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n) {
 /* ------------------------------------------------------------ Co-Simulation */
 
 fmi3Status fmi3EnterStepMode(fmi3Instance instance) {
-    CHECK_STATE("fmi3EnterStepMode", EventMode | InitializationMode);
+    ENTER(fmi3EnterStepMode);
     CHECK_TYPE("fmi3EnterStepMode", CoSimulation);
     COMP->s.state = StepMode;
     return fmi3OK;
@@ -539,7 +610,7 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     double t, covered = 0.0;
     bool stopAtEvent;
     (void)noSetFMUStatePriorToCurrentPoint;
-    CHECK_STATE("fmi3DoStep", StepMode);
+    ENTER(fmi3DoStep);
     CHECK_TYPE("fmi3DoStep", CoSimulation);
     if (nullPointer(COMP, "fmi3DoStep", "eventHandlingNeeded", eventHandlingNeeded) ||
         nullPointer(COMP, "fmi3DoStep", "terminateSimulation", terminateSimulation) ||

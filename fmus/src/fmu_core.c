@@ -240,7 +240,7 @@ int modeFromState(ModelInstance *comp) {
 }
 
 void ensureMode(ModelInstance *comp) {
-    if (comp->s.state & (Instantiated | InitializationMode)) {
+    if (comp->s.state & INITIALIZING) {
         applyInitialStates(comp);
         comp->s.mode = modeFromState(comp);
     } else if (!comp->s.modeValid) {
@@ -329,7 +329,7 @@ Status setFloat64(ModelInstance *comp, const unsigned int vr[], size_t nvr,
         }
         switch (v->kind) {
         case VarParameter:
-            if (!(comp->s.state & (Instantiated | InitializationMode))) {
+            if (!(comp->s.state & INITIALIZING)) {
                 logError(comp, "SetReal: %s (vr %u) = %g: %s is a fixed parameter and "
                          "cannot be set in state %s.", v->name, v->vr, value[i],
                          v->name, stateName(comp->s.state));
