@@ -22,7 +22,8 @@
 #define MASK_fmi2SetupExperiment               Instantiated
 #define MASK_fmi2EnterInitializationMode       Instantiated
 #define MASK_fmi2ExitInitializationMode        InitializationMode
-#define MASK_fmi2Terminate                     (EventMode | ContinuousTimeMode | StepMode | ErrorState)
+#define MASK_fmi2Terminate                     (EventMode | ContinuousTimeMode | StepMode | \
+                                                ErrorState)
 #define MASK_fmi2Reset                         ANY_ACTIVE
 /* get and set (Integer, Boolean, String: no such variables, any state) */
 #define MASK_fmi2GetReal                       ANY_ACTIVE

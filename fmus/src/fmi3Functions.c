@@ -35,7 +35,8 @@
 #define MASK_fmi3EnterInitializationMode       Instantiated
 #define MASK_fmi3ExitInitializationMode        InitializationMode
 #define MASK_fmi3EnterEventMode                (ContinuousTimeMode | StepMode | EventMode)
-#define MASK_fmi3Terminate                     (EventMode | ContinuousTimeMode | StepMode | ErrorState)
+#define MASK_fmi3Terminate                     (EventMode | ContinuousTimeMode | StepMode | \
+                                                ErrorState)
 #define MASK_fmi3Reset                         ANY_ACTIVE
 /* get and set (types other than Float64: no such variables) */
 #define MASK_fmi3GetFloat64                    ANY_ACTIVE

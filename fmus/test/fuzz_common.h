@@ -1,6 +1,11 @@
 /*
  * fuzz_common.h -- shared part of the FMI call-sequence fuzzers
- * (fuzz_fmi2.c, fuzz_fmi3.c) for the reference FMUs.
+ * (fuzz_fmi2.c, fuzz_fmi3.c) for the reference FMUs: the script reader,
+ * the oracles, the harness's model of instances and FMU states with the
+ * operations both FMI versions have in common, and the driver.  The
+ * version files hold only what differs between FMI 2.0 and FMI 3.0
+ * (instantiation, callbacks, doStep, get/set, Model Exchange and event
+ * calls, the remaining entry points, the regression cases).
  *
  * An input is a byte string read as a script: each call takes an opcode
  * byte and the arguments it needs from the following bytes (value
@@ -214,6 +219,305 @@ static void explained(const char *function, int status, long before) {
 static void refused(const char *function, int status, long before) {
     if (status != 3) FAIL("%s out of order returned %d, expected Error (3)", function, status);
     if (nLogged == before) FAIL("%s out of order returned Error without a log message", function);
+}
+
+/* ------------------------------------------------------ harness model */
+/* What the FMI 2 and FMI 3 harnesses share: the instance and FMU-state
+   slots, the call oracle CALL, and the operations that are the same in
+   both versions apart from the names of the functions (FMU states, the
+   end of an input).  The including file first defines its version's names:
+     FMI_INSTANCE, FMI_STATE, FMI_BYTE                       the types,
+     FMI_FREE_INSTANCE, FMI_GET_STATE, FMI_SET_STATE, FMI_FREE_STATE,
+     FMI_STATE_SIZE, FMI_SERIALIZE, FMI_DESERIALIZE          the functions,
+     FMI_GET_REAL and FMI_GET_REALS(c, vr, n, y)             GetReal / GetFloat64,
+   FUZZ_COUNTS_BLOCKS when it counts the blocks the FMU allocates
+   (liveBlocks), and then defines oneOp() and regressions(). */
+#if !defined(FMI_INSTANCE) || !defined(FMI_DESERIALIZE) || !defined(FMI_GET_REALS) || \
+    !defined(FMI_GET_REAL)
+#error "fuzz_common.h: define the FMI_* names of the version first (see fuzz_fmi2.c)"
+#endif
+
+#define NAME_(f) #f
+#define NAME(f) NAME_(f)   /* the name of the version's function, for messages */
+
+#define NINST   2
+#define NSTATES 4
+#define NSTALE  8
+/* The harness's own model of the state machine, written from the standard
+   (independent of the FMU's MASK_ tables): sets of ModelState bits. */
+#define ANY (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | \
+             StepMode | Terminated | ErrorState)
+#define POST_INIT (EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
+#define WRITABLE (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
+
+typedef struct {
+    FMI_INSTANCE c;
+    bool cs;          /* Co-Simulation, else Model Exchange */
+    bool eventMode;   /* FMI 3 CS: eventModeUsed */
+    bool early;       /* FMI 3 CS: earlyReturnAllowed */
+    bool logs;        /* has a logger: refusals must be explained */
+    bool known;       /* state and time below are what the FMU has */
+    int state;        /* ModelState */
+    double time;
+    double start;     /* FMI 2: fmi2SetupExperiment's startTime, to which
+                         EnterInitializationMode resets the time */
+    bool inStep;      /* FMI 3: inside fmi3DoStep (intermediate update) */
+    double stepFrom, stepTo;
+    long updates;
+} Inst;
+
+typedef struct {
+    FMI_STATE p;
+    int owner;        /* instance slot that made it */
+    bool known;
+    int state;
+    double time, start;
+} State;
+
+static Inst inst[NINST];
+static State states[NSTATES];
+static FMI_STATE stale[NSTALE];
+static int nStale;
+static FMI_BYTE ser[4096];
+static size_t serSize;
+static bool serKnown;
+static int serState;
+static double serTime, serStart;
+static int VR_TIME, VR_X, VR_V, VR_FC;
+#ifdef FUZZ_COUNTS_BLOCKS
+static long liveBlocks = 0;   /* blocks the FMU allocated and did not free */
+#endif
+
+static void findVariables(void) {
+    VR_TIME = variableIndex("time"); VR_X = variableIndex("x");
+    VR_V = variableIndex("v"); VR_FC = variableIndex("F_c");
+}
+
+static void makeStale(FMI_STATE p) {
+    if (p) stale[nStale++ % NSTALE] = p;
+}
+
+static FMI_STATE anyStale(void) {
+    return nStale ? stale[u8() % (nStale < NSTALE ? nStale : NSTALE)] : NULL;
+}
+
+/* the instance slot the script names (its instance may be NULL) */
+static Inst *pick(void) { return &inst[u8() % NINST]; }
+
+/* Check a call against the model: forbidden -> refused, else explained.
+   needCs: 1 Co-Simulation only, 0 Model Exchange only, 2 both. */
+static bool allowed(const Inst *I, int mask, int needCs) {
+    if (!I->known) return true;  /* unknown after a corrupt state: no order oracle */
+    if (!(I->state & mask)) return false;
+    if (needCs == 1 && !I->cs) return false;
+    if (needCs == 0 && I->cs) return false;
+    return true;
+}
+
+#define CALL(I, name, mask, needCs, expr)                                   \
+    do {                                                                    \
+        const long before_ = nLogged;                                       \
+        const bool ok_ = allowed(I, mask, needCs);                          \
+        status = (int)(expr);                                               \
+        if (I->logs) {                                                      \
+            if (!ok_ && I->known) refused(name, status, before_);           \
+            else explained(name, status, before_);                          \
+        } else if (!ok_ && I->known && status != Error) {                   \
+            FAIL("%s out of order returned %d", name, status);              \
+        }                                                                   \
+        permitted = ok_;                                                    \
+    } while (0)
+
+/* a refusal the regression cases expect: Error, and a message with needle */
+#define REFUSES(call, needle)                                                   \
+    do {                                                                        \
+        const long before_ = nLogged;                                           \
+        const int st_ = (int)(call);                                            \
+        if (st_ != Error || nLogged == before_ || !strstr(lastMessage, needle)) \
+            FAIL("%s: status %d, expected Error with a message containing '%s'", \
+                 #call, st_, needle);                                           \
+    } while (0)
+
+static void dropInstance(Inst *I) {
+    int s;
+    const int slot = (int)(I - inst);
+    if (!I->c) return;
+    /* states still held by the master: the FMU must free them itself */
+    for (s = 0; s < NSTATES; s++)
+        if (states[s].p && states[s].owner == slot) {
+            makeStale(states[s].p);
+            states[s].p = NULL;
+        }
+    FMI_FREE_INSTANCE(I->c);
+    memset(I, 0, sizeof(*I));
+}
+
+static void checkFinite(Inst *I) {
+    const unsigned int vr[2] = {(unsigned int)VR_X, (unsigned int)VR_V};
+    double y[2];
+    if ((int)FMI_GET_REALS(I->c, vr, 2, y) != OK)
+        FAIL("%s(x, v) after a good step", NAME(FMI_GET_REAL));
+    if (!isfinite(y[0]) || !isfinite(y[1]))
+        FAIL("x = %g, v = %g after a step that returned OK", y[0], y[1]);
+}
+
+static double communicationPoint(const Inst *I) {
+    switch (u8() % 8) {
+    case 0: return I->time + 1.0;
+    case 1: return I->time - 1e-3;
+    case 2: return value();
+    case 3: return I->time + 1e-12 * fmax(1.0, fabs(I->time));   /* within rounding */
+    default: return I->time;
+    }
+}
+
+/* FMU states: get, set, free, serialize, deserialize -- with stale and
+   foreign pointers, wrong sizes and corrupted buffers */
+static void opState(Inst *I) {
+    State *S = &states[u8() % NSTATES];
+    const int slot = (int)(I - inst);
+    int status;
+    bool permitted;
+    switch (u8() % 5) {
+    case 0: {   /* get: into a new or the slot's existing state */
+        FMI_STATE p = S->p && S->owner == slot ? S->p : NULL;
+        if (S->p && S->owner != slot) { makeStale(S->p); S->p = NULL; }  /* keep it, don't reuse */
+        CALL(I, NAME(FMI_GET_STATE), ANY, 2, FMI_GET_STATE(I->c, &p));
+        if (status == OK) {
+            S->p = p; S->owner = slot; S->known = I->known; S->state = I->state; S->time = I->time;
+            S->start = I->start;
+        }
+        break;
+    }
+    case 1: {   /* set: from a state of ours, another instance's, NULL or a freed one */
+        const uint8_t which = u8() % 8;
+        FMI_STATE p = which == 0 ? NULL : which == 1 ? anyStale() : S->p;
+        CALL(I, NAME(FMI_SET_STATE), ANY, 2, FMI_SET_STATE(I->c, p));
+        if (status == OK && permitted) {
+            if (p == S->p && p && S->owner == slot && S->known) {
+                I->state = S->state; I->time = S->time; I->start = S->start; I->known = true;
+            } else {
+                I->known = false;
+            }
+        }
+        break;
+    }
+    case 2: {   /* free: ours, or a pointer freed before (must not double free) */
+        if (u8() % 6 == 0) {
+            FMI_STATE p = anyStale();
+            CALL(I, NAME(FMI_FREE_STATE), ANY, 2, FMI_FREE_STATE(I->c, &p));
+        } else if (S->p && S->owner == slot) {
+            FMI_STATE p = S->p;
+            CALL(I, NAME(FMI_FREE_STATE), ANY, 2, FMI_FREE_STATE(I->c, &p));
+            if (status == OK) {
+                if (p != NULL) FAIL("%s left the pointer set", NAME(FMI_FREE_STATE));
+                makeStale(S->p);
+                S->p = NULL;
+            }
+        } else {
+            FMI_STATE p = NULL;
+            CALL(I, NAME(FMI_FREE_STATE), ANY, 2, FMI_FREE_STATE(I->c, &p));
+        }
+        break;
+    }
+    case 3: {   /* serialize with an exact, short, long or zero size */
+        size_t need = 0, size;
+        FMI_STATE p = S->p && S->owner == slot ? S->p : u8() % 4 == 0 ? anyStale() : NULL;
+        CALL(I, NAME(FMI_STATE_SIZE), ANY, 2, FMI_STATE_SIZE(I->c, p, &need));
+        if (status != OK || need > sizeof(ser) - 64) break;
+        switch (u8() % 6) {
+        case 0: size = need - 1; break;
+        case 1: size = 0; break;
+        case 2: size = need + 17; break;
+        default: size = need;
+        }
+        CALL(I, NAME(FMI_SERIALIZE), ANY, 2,
+             FMI_SERIALIZE(I->c, p, u8() % 16 ? ser : NULL, size));
+        if (status == OK) {
+            serSize = need;
+            serKnown = p == S->p && S->known;
+            serState = S->state;
+            serTime = S->time;
+            serStart = S->start;
+        }
+        break;
+    }
+    default: {  /* deserialize a good, corrupted, truncated or foreign buffer */
+        size_t size = serSize, k;
+        FMI_BYTE buf[4096 + 64];
+        bool intact = serKnown;
+        FMI_STATE p = S->p && S->owner == slot ? S->p : NULL;
+        memcpy(buf, ser, sizeof(ser));
+        switch (u8() % 12) {
+        case 0: if (size) buf[u32() % size] ^= (FMI_BYTE)(1u << (u8() % 8)); intact = false; break;
+        case 1: for (k = u8() % 16; k > 0 && size; k--) buf[u32() % size] = (FMI_BYTE)u8();
+                intact = false; break;
+        case 2: size = size ? u32() % size : 0; intact = false; break;         /* truncated */
+        case 3: size += 1 + u8() % 32; intact = false; break;                  /* too long */
+        case 4: if (size >= 8) {                                              /* a double */
+                    const double d = value();
+                    const size_t at = 8 * (u32() % (size / 8));
+                    memcpy(buf + at, &d, sizeof(d));
+                    intact = false;
+                } break;
+        case 5: if (size >= 4) {                                              /* an int */
+                    const uint32_t w = u8() % 2 ? u32() : (uint32_t)(u8() % 260);
+                    const size_t at = 4 * (u32() % (size / 4));
+                    memcpy(buf + at, &w, sizeof(w));
+                    intact = false;
+                } break;
+        case 6: for (k = 56; k < size; k++) buf[k] = (FMI_BYTE)u8();          /* body only */
+                intact = false; break;
+        case 7: for (k = 0; k < size; k++) buf[k] = (FMI_BYTE)u8();
+                intact = false; break;
+        case 8: if (u8() % 2) p = anyStale(); break;                          /* stale target */
+        default: break;
+        }
+        {
+            const FMI_STATE given = p;
+            const bool targetStale = p && !(S->p == p && S->owner == slot);
+            const bool nullBuf = u8() % 32 == 0;
+            CALL(I, NAME(FMI_DESERIALIZE), ANY, 2,
+                 FMI_DESERIALIZE(I->c, nullBuf ? NULL : buf, size, &p));
+            if (status == OK && !targetStale) {
+                if (given && given != p) FAIL("%s replaced a given state", NAME(FMI_DESERIALIZE));
+                /* a state of the other instance in this slot is left to its
+                   owner's FreeInstance */
+                S->p = p; S->owner = slot;
+                S->known = intact; S->state = serState; S->time = serTime; S->start = serStart;
+            }
+        }
+        break;
+    }
+    }
+}
+
+static void oneOp(void);   /* the version's script step */
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+    int k;
+    R.p = data; R.n = size; R.i = 0;
+    inputStart = clock();
+    memset(inst, 0, sizeof(inst));
+    memset(states, 0, sizeof(states));
+    nStale = 0; serSize = 0; serKnown = false;
+    findVariables();
+    while (more()) oneOp();
+    /* the end: sometimes free the states first, sometimes leave them to
+       FreeInstance, which must free them */
+    if (size && data[0] & 1)
+        for (k = 0; k < NSTATES; k++)
+            if (states[k].p && inst[states[k].owner].c) {
+                FMI_FREE_STATE(inst[states[k].owner].c, &states[k].p);
+                states[k].p = NULL;
+            }
+    for (k = 0; k < NINST; k++) dropInstance(&inst[k]);
+#ifdef FUZZ_COUNTS_BLOCKS
+    if (liveBlocks != 0)
+        FAIL("%ld blocks allocated by the FMU are still live after %s", liveBlocks,
+             NAME(FMI_FREE_INSTANCE));
+#endif
+    return 0;
 }
 
 /* ---------------------------------------------------------- the driver */

@@ -2,21 +2,28 @@
  * fuzz_fmi2.c -- fuzz target: random FMI 2.0 call sequences (Co-Simulation
  * and Model Exchange) against one reference model, linked statically with
  * its sources and built with sanitizers by tests/test_fuzz_fmus.py.  The
- * script language, the oracles and the driver are in fuzz_common.h.
+ * script language, the oracles, the harness model with the FMU-state
+ * operations and the driver are in fuzz_common.h.
  */
 #include "fmi2Functions.h"
+
+/* the FMI 2.0 names of what the shared harness in fuzz_common.h calls */
+#define FMI_INSTANCE      fmi2Component
+#define FMI_STATE         fmi2FMUstate
+#define FMI_BYTE          fmi2Byte
+#define FMI_FREE_INSTANCE fmi2FreeInstance
+#define FMI_GET_STATE     fmi2GetFMUstate
+#define FMI_SET_STATE     fmi2SetFMUstate
+#define FMI_FREE_STATE    fmi2FreeFMUstate
+#define FMI_STATE_SIZE    fmi2SerializedFMUstateSize
+#define FMI_SERIALIZE     fmi2SerializeFMUstate
+#define FMI_DESERIALIZE   fmi2DeSerializeFMUstate
+#define FMI_GET_REAL      fmi2GetReal
+#define FMI_GET_REALS(c, vr, n, y) fmi2GetReal(c, vr, n, y)
+#define FUZZ_COUNTS_BLOCKS   /* every block allocated through the callbacks */
 #include "fuzz_common.h"
 
-#define NINST   2
-#define NSTATES 4
-#define NSTALE  8
-#define ANY (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | \
-             StepMode | Terminated | ErrorState)
-#define AFTER_INIT (EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
-
 /* ------------------------------------------------ allocation accounting */
-
-static long liveBlocks = 0;
 
 static void *allocate(size_t n, size_t size) {
     void *p = calloc(n ? n : 1, size ? size : 1);
@@ -46,86 +53,6 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 static const fmi2CallbackFunctions CALLBACKS = {logger, allocate, release, NULL, NULL};
 static const fmi2CallbackFunctions NO_LOGGER = {NULL, allocate, release, NULL, NULL};
 static const fmi2CallbackFunctions NO_ALLOC = {logger, NULL, release, NULL, NULL};
-
-/* ------------------------------------------------------ harness model */
-
-typedef struct {
-    fmi2Component c;
-    bool cs;          /* Co-Simulation, else Model Exchange */
-    bool logs;        /* has a logger: refusals must be explained */
-    bool known;       /* state and time below are what the FMU has */
-    int state;        /* ModelState */
-    double time;
-    double start;     /* fmi2SetupExperiment's startTime: EnterInitializationMode resets to it */
-} Inst;
-
-typedef struct {
-    fmi2FMUstate p;
-    int owner;        /* instance slot that made it */
-    bool known;
-    int state;
-    double time, start;
-} State;
-
-static Inst inst[NINST];
-static State states[NSTATES];
-static fmi2FMUstate stale[NSTALE];
-static int nStale;
-static fmi2Byte ser[4096];
-static size_t serSize;
-static bool serKnown;
-static int serState;
-static double serTime, serStart;
-
-static int VR_TIME, VR_X, VR_V, VR_FC;
-
-static void makeStale(fmi2FMUstate p) {
-    if (p) stale[nStale++ % NSTALE] = p;
-}
-
-static fmi2FMUstate anyStale(void) {
-    return nStale ? stale[u8() % (nStale < NSTALE ? nStale : NSTALE)] : NULL;
-}
-
-/* the slot's instance handle, or NULL when empty */
-static Inst *pick(void) { return &inst[u8() % NINST]; }
-
-/* Check a call against the model: forbidden -> refused, else explained. */
-static bool allowed(const Inst *I, int mask, int needCs) {
-    if (!I->known) return true;  /* unknown after a corrupt state: no order oracle */
-    if (!(I->state & mask)) return false;
-    if (needCs == 1 && !I->cs) return false;
-    if (needCs == 0 && I->cs) return false;
-    return true;
-}
-
-#define CALL(I, name, mask, needCs, expr)                                   \
-    do {                                                                    \
-        const long before_ = nLogged;                                       \
-        const bool ok_ = allowed(I, mask, needCs);                          \
-        status = (int)(expr);                                               \
-        if (I->logs) {                                                      \
-            if (!ok_ && I->known) refused(name, status, before_);           \
-            else explained(name, status, before_);                          \
-        } else if (!ok_ && I->known && status != fmi2Error) {               \
-            FAIL("%s out of order returned %d", name, status);              \
-        }                                                                   \
-        permitted = ok_;                                                    \
-    } while (0)
-
-static void dropInstance(Inst *I) {
-    int s;
-    const int slot = (int)(I - inst);
-    if (!I->c) return;
-    /* states still held by the master: the FMU must free them itself */
-    for (s = 0; s < NSTATES; s++)
-        if (states[s].p && states[s].owner == slot) {
-            makeStale(states[s].p);
-            states[s].p = NULL;
-        }
-    fmi2FreeInstance(I->c);
-    memset(I, 0, sizeof(*I));
-}
 
 static void instantiate(Inst *I) {
     static const char *names[] = {"fuzz", "", NULL, "a-longer instance name"};
@@ -183,14 +110,6 @@ static void bringUp(Inst *I) {
         I->state = ContinuousTimeMode;
 }
 
-static void checkFinite(Inst *I) {
-    const fmi2ValueReference vr[2] = {(fmi2ValueReference)VR_X, (fmi2ValueReference)VR_V};
-    double y[2];
-    if (fmi2GetReal(I->c, vr, 2, y) != fmi2OK) FAIL("fmi2GetReal(x, v) after a good step");
-    if (!isfinite(y[0]) || !isfinite(y[1]))
-        FAIL("x = %g, v = %g after a step that returned OK", y[0], y[1]);
-}
-
 static void doStep(Inst *I, double cp, double h) {
     int status;
     bool permitted;
@@ -213,16 +132,6 @@ static void doStep(Inst *I, double cp, double h) {
     }
 }
 
-static double communicationPoint(const Inst *I) {
-    switch (u8() % 8) {
-    case 0: return I->time + 1.0;
-    case 1: return I->time - 1e-3;
-    case 2: return value();
-    case 3: return I->time + 1e-12 * fmax(1.0, fabs(I->time));   /* within rounding */
-    default: return I->time;
-    }
-}
-
 /* ------------------------------------------------------------ the ops */
 
 static void opSetReal(Inst *I) {
@@ -241,8 +150,7 @@ static void opSetReal(Inst *I) {
     {
         const bool nullVr = u8() % 16 == 0, nullX = u8() % 16 == 0;
         if (n > 0 && (nullVr || nullX)) expectOk = false;
-        CALL(I, "fmi2SetReal", Instantiated | InitializationMode | EventMode |
-                                   ContinuousTimeMode | StepMode, 2,
+        CALL(I, "fmi2SetReal", WRITABLE, 2,
              fmi2SetReal(I->c, nullVr ? NULL : vr, n, nullX ? NULL : x));
     }
     if (permitted && I->known && expectOk != (status == fmi2OK))
@@ -273,125 +181,6 @@ static void opGetReal(Inst *I) {
         for (k = 0; k < n; k++)
             if ((int)vr[k] == VR_TIME && y[k] != I->time)
                 FAIL("time = %.17g, but the master is at %.17g", y[k], I->time);
-}
-
-static void opState(Inst *I) {
-    State *S = &states[u8() % NSTATES];
-    const int slot = (int)(I - inst);
-    int status;
-    bool permitted;
-    switch (u8() % 5) {
-    case 0: {   /* get: into a new or the slot's existing state */
-        fmi2FMUstate p = S->p && S->owner == slot ? S->p : NULL;
-        if (S->p && S->owner != slot) { makeStale(S->p); S->p = NULL; }  /* keep it, don't reuse */
-        CALL(I, "fmi2GetFMUstate", ANY, 2, fmi2GetFMUstate(I->c, &p));
-        if (status == fmi2OK) {
-            S->p = p; S->owner = slot; S->known = I->known; S->state = I->state; S->time = I->time;
-            S->start = I->start;
-        }
-        break;
-    }
-    case 1: {   /* set: from a state of ours, another instance's, NULL or a freed one */
-        const uint8_t which = u8() % 8;
-        fmi2FMUstate p = which == 0 ? NULL : which == 1 ? anyStale() : S->p;
-        CALL(I, "fmi2SetFMUstate", ANY, 2, fmi2SetFMUstate(I->c, p));
-        if (status == fmi2OK && permitted) {
-            if (p == S->p && p && S->owner == slot && S->known) {
-                I->state = S->state; I->time = S->time; I->start = S->start; I->known = true;
-            } else {
-                I->known = false;
-            }
-        }
-        break;
-    }
-    case 2: {   /* free: ours, or a pointer freed before (must not double free) */
-        if (u8() % 6 == 0) {
-            fmi2FMUstate p = anyStale();
-            CALL(I, "fmi2FreeFMUstate", ANY, 2, fmi2FreeFMUstate(I->c, &p));
-        } else if (S->p && S->owner == slot) {
-            fmi2FMUstate p = S->p;
-            CALL(I, "fmi2FreeFMUstate", ANY, 2, fmi2FreeFMUstate(I->c, &p));
-            if (status == fmi2OK) {
-                if (p != NULL) FAIL("fmi2FreeFMUstate left the pointer set");
-                makeStale(S->p);
-                S->p = NULL;
-            }
-        } else {
-            fmi2FMUstate p = NULL;
-            CALL(I, "fmi2FreeFMUstate", ANY, 2, fmi2FreeFMUstate(I->c, &p));
-        }
-        break;
-    }
-    case 3: {   /* serialize with an exact, short, long or zero size */
-        size_t need = 0, size;
-        fmi2FMUstate p = S->p && S->owner == slot ? S->p : u8() % 4 == 0 ? anyStale() : NULL;
-        CALL(I, "fmi2SerializedFMUstateSize", ANY, 2, fmi2SerializedFMUstateSize(I->c, p, &need));
-        if (status != fmi2OK || need > sizeof(ser) - 64) break;
-        switch (u8() % 6) {
-        case 0: size = need - 1; break;
-        case 1: size = 0; break;
-        case 2: size = need + 17; break;
-        default: size = need;
-        }
-        CALL(I, "fmi2SerializeFMUstate", ANY, 2,
-             fmi2SerializeFMUstate(I->c, p, u8() % 16 ? ser : NULL, size));
-        if (status == fmi2OK) {
-            serSize = need;
-            serKnown = p == S->p && S->known;
-            serState = S->state;
-            serTime = S->time;
-            serStart = S->start;
-        }
-        break;
-    }
-    default: {  /* deserialize a good, corrupted, truncated or foreign buffer */
-        size_t size = serSize, k;
-        fmi2Byte buf[4096 + 64];
-        bool intact = serKnown;
-        fmi2FMUstate p = S->p && S->owner == slot ? S->p : NULL;
-        memcpy(buf, ser, sizeof(ser));
-        switch (u8() % 12) {
-        case 0: if (size) buf[u32() % size] ^= (fmi2Byte)(1u << (u8() % 8)); intact = false; break;
-        case 1: for (k = u8() % 16; k > 0 && size; k--) buf[u32() % size] = (fmi2Byte)u8();
-                intact = false; break;
-        case 2: size = size ? u32() % size : 0; intact = false; break;         /* truncated */
-        case 3: size += 1 + u8() % 32; intact = false; break;                  /* too long */
-        case 4: if (size >= 8) {                                              /* a double */
-                    const double d = value();
-                    const size_t at = 8 * (u32() % (size / 8));
-                    memcpy(buf + at, &d, sizeof(d));
-                    intact = false;
-                } break;
-        case 5: if (size >= 4) {                                              /* an int */
-                    const uint32_t w = u8() % 2 ? u32() : (uint32_t)(u8() % 260);
-                    const size_t at = 4 * (u32() % (size / 4));
-                    memcpy(buf + at, &w, sizeof(w));
-                    intact = false;
-                } break;
-        case 6: for (k = 56; k < size; k++) buf[k] = (fmi2Byte)u8();          /* body only */
-                intact = false; break;
-        case 7: for (k = 0; k < size; k++) buf[k] = (fmi2Byte)u8();
-                intact = false; break;
-        case 8: if (u8() % 2) p = anyStale(); break;                          /* stale target */
-        default: break;
-        }
-        {
-            const fmi2FMUstate given = p;
-            const bool targetStale = p && !(S->p == p && S->owner == slot);
-            const bool nullBuf = u8() % 32 == 0;
-            CALL(I, "fmi2DeSerializeFMUstate", ANY, 2,
-                 fmi2DeSerializeFMUstate(I->c, nullBuf ? NULL : buf, size, &p));
-            if (status == fmi2OK && !targetStale) {
-                if (given && given != p) FAIL("fmi2DeSerializeFMUstate replaced a given state");
-                /* a state of the other instance in this slot is left to its
-                   owner's fmi2FreeInstance */
-                S->p = p; S->owner = slot;
-                S->known = intact; S->state = serState; S->time = serTime; S->start = serStart;
-            }
-        }
-        break;
-    }
-    }
 }
 
 static void opME(Inst *I) {
@@ -434,15 +223,15 @@ static void opME(Inst *I) {
              fmi2SetContinuousStates(I->c, null ? NULL : x, nx));
         break;
     case 6:
-        CALL(I, "fmi2GetContinuousStates", AFTER_INIT | InitializationMode, 0,
+        CALL(I, "fmi2GetContinuousStates", POST_INIT | InitializationMode, 0,
              fmi2GetContinuousStates(I->c, null ? NULL : x, nx));
         break;
     case 7:
-        CALL(I, "fmi2GetDerivatives", AFTER_INIT | InitializationMode, 0,
+        CALL(I, "fmi2GetDerivatives", POST_INIT | InitializationMode, 0,
              fmi2GetDerivatives(I->c, null ? NULL : x, nx));
         break;
     case 8:
-        CALL(I, "fmi2GetEventIndicators", AFTER_INIT | InitializationMode, 0,
+        CALL(I, "fmi2GetEventIndicators", POST_INIT | InitializationMode, 0,
              fmi2GetEventIndicators(I->c, null ? NULL : x, u8() % 8 ? (size_t)NZ : nx));
         break;
     default:
@@ -588,34 +377,9 @@ static void oneOp(void) {
     }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-    int k;
-    R.p = data; R.n = size; R.i = 0;
-    inputStart = clock();
-    memset(inst, 0, sizeof(inst));
-    memset(states, 0, sizeof(states));
-    nStale = 0; serSize = 0; serKnown = false;
-    VR_TIME = variableIndex("time"); VR_X = variableIndex("x");
-    VR_V = variableIndex("v"); VR_FC = variableIndex("F_c");
-    while (more()) oneOp();
-    /* the end: sometimes free the states first, sometimes leave them to
-       fmi2FreeInstance, which must free them */
-    if (size && data[0] & 1)
-        for (k = 0; k < NSTATES; k++)
-            if (states[k].p && inst[states[k].owner].c) {
-                fmi2FreeFMUstate(inst[states[k].owner].c, &states[k].p);
-                states[k].p = NULL;
-            }
-    for (k = 0; k < NINST; k++) dropInstance(&inst[k]);
-    if (liveBlocks != 0)
-        FAIL("%ld blocks allocated through the callbacks are still live after "
-             "fmi2FreeInstance", liveBlocks);
-    return 0;
-}
-
 /* ------------------------------------------------ regression cases */
 /* Bugs the fuzzer found, as readable call sequences (the inputs that found
-   them are in fmus/test/fuzz_corpus/fmi2/). */
+   them are in fmus/test/fuzz_corpus/). */
 
 static fmi2Component upCs(const char *pars[], const double vals[], int n) {
     fmi2Component c = fmi2Instantiate("reg", fmi2CoSimulation, INSTANTIATION_TOKEN, "",
@@ -635,23 +399,13 @@ static fmi2Component upCs(const char *pars[], const double vals[], int n) {
     return c;
 }
 
-#define REFUSES(call, needle)                                                   \
-    do {                                                                        \
-        const long before_ = nLogged;                                           \
-        const fmi2Status st_ = (call);                                          \
-        if (st_ != fmi2Error || nLogged == before_ || !strstr(lastMessage, needle)) \
-            FAIL("%s: status %d, expected Error with a message containing '%s'", \
-                 #call, st_, needle);                                           \
-    } while (0)
-
 static void regressions(void) {
     fmi2Component c;
     fmi2FMUstate s = NULL, copy, d = NULL;
     fmi2Byte buf[4096];
     size_t size = 0;
     clock_t t0;
-    VR_TIME = variableIndex("time"); VR_X = variableIndex("x");
-    VR_V = variableIndex("v"); VR_FC = variableIndex("F_c");
+    findVariables();
 
     /* 1. leak: FMU states the master still holds are freed by fmi2FreeInstance */
     c = upCs(NULL, NULL, 0);

@@ -3,9 +3,27 @@
  * with and without event mode, early return and intermediate update, and
  * Model Exchange) against one reference model, linked statically with its
  * sources and built with sanitizers by tests/test_fuzz_fmus.py.  The script
- * language, the oracles and the driver are in fuzz_common.h.
+ * language, the oracles, the harness model with the FMU-state operations
+ * and the driver are in fuzz_common.h.
  */
 #include "fmi3Functions.h"
+
+/* the FMI 3.0 names of what the shared harness in fuzz_common.h calls */
+#define FMI_INSTANCE      fmi3Instance
+#define FMI_STATE         fmi3FMUState
+#define FMI_BYTE          fmi3Byte
+#define FMI_FREE_INSTANCE fmi3FreeInstance
+#define FMI_GET_STATE     fmi3GetFMUState
+#define FMI_SET_STATE     fmi3SetFMUState
+#define FMI_FREE_STATE    fmi3FreeFMUState
+#define FMI_STATE_SIZE    fmi3SerializedFMUStateSize
+#define FMI_SERIALIZE     fmi3SerializeFMUState
+#define FMI_DESERIALIZE   fmi3DeserializeFMUState
+#define FMI_GET_REAL      fmi3GetFloat64
+#define FMI_GET_REALS(c, vr, n, y) fmi3GetFloat64(c, vr, n, y, n)
+#ifdef FUZZ_WRAP_ALLOC
+#define FUZZ_COUNTS_BLOCKS   /* every block the FMU callocs (see below) */
+#endif
 #include "fuzz_common.h"
 
 /* Leaks, FMI 3: the FMI 3 layer allocates with calloc/free.  Linked with
@@ -17,7 +35,6 @@ void *__real_calloc(size_t n, size_t size);
 void __real_free(void *p);
 #define NTRACK 8192
 static void *tracked[NTRACK];
-static long liveBlocks = 0;
 static size_t slotOf(const void *p) { return ((uintptr_t)p >> 4) * 2654435761u % NTRACK; }
 void *__wrap_calloc(size_t n, size_t size) {
     void *p = __real_calloc(n, size);
@@ -52,47 +69,6 @@ void __wrap_free(void *p) {
 }
 #endif
 
-#define NINST   2
-#define NSTATES 4
-#define NSTALE  8
-#define ANY (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | \
-             StepMode | Terminated | ErrorState)
-#define AFTER_INIT (EventMode | ContinuousTimeMode | StepMode | Terminated | ErrorState)
-#define SETTABLE (Instantiated | InitializationMode | EventMode | ContinuousTimeMode | StepMode)
-
-typedef struct {
-    fmi3Instance c;
-    bool cs;          /* Co-Simulation, else Model Exchange */
-    bool eventMode;   /* CS: eventModeUsed */
-    bool early;       /* CS: earlyReturnAllowed */
-    bool logs;
-    bool known;
-    int state;
-    double time;
-    bool inStep;      /* inside fmi3DoStep (intermediate update) */
-    double stepFrom, stepTo;
-    long updates;
-} Inst;
-
-typedef struct {
-    fmi3FMUState p;
-    int owner;
-    bool known;
-    int state;
-    double time;
-} State;
-
-static Inst inst[NINST];
-static State states[NSTATES];
-static fmi3FMUState stale[NSTALE];
-static int nStale;
-static fmi3Byte ser[4096];
-static size_t serSize;
-static bool serKnown;
-static int serState;
-static double serTime;
-static int VR_TIME, VR_X, VR_V, VR_FC;
-
 static void logMessage(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category,
                        fmi3String message) {
     (void)env;
@@ -117,46 +93,6 @@ static void intermediateUpdate(fmi3InstanceEnvironment env, fmi3Float64 time,
              I->stepFrom, I->stepTo);
     if (fmi3GetFloat64(I->c, vr, 2, y, 2) != fmi3OK) FAIL("fmi3GetFloat64 in intermediateUpdate");
     I->updates++;
-}
-
-static void makeStale(fmi3FMUState p) { if (p) stale[nStale++ % NSTALE] = p; }
-static fmi3FMUState anyStale(void) {
-    return nStale ? stale[u8() % (nStale < NSTALE ? nStale : NSTALE)] : NULL;
-}
-
-static bool allowed(const Inst *I, int mask, int needCs) {
-    if (!I->known) return true;
-    if (!(I->state & mask)) return false;
-    if (needCs == 1 && !I->cs) return false;
-    if (needCs == 0 && I->cs) return false;
-    return true;
-}
-
-#define CALL(I, name, mask, needCs, expr)                                   \
-    do {                                                                    \
-        const long before_ = nLogged;                                       \
-        const bool ok_ = allowed(I, mask, needCs);                          \
-        status = (int)(expr);                                               \
-        if (I->logs) {                                                      \
-            if (!ok_ && I->known) refused(name, status, before_);           \
-            else explained(name, status, before_);                          \
-        } else if (!ok_ && I->known && status != fmi3Error) {               \
-            FAIL("%s out of order returned %d", name, status);              \
-        }                                                                   \
-        permitted = ok_;                                                    \
-    } while (0)
-
-static void dropInstance(Inst *I) {
-    int s;
-    const int slot = (int)(I - inst);
-    if (!I->c) return;
-    for (s = 0; s < NSTATES; s++)
-        if (states[s].p && states[s].owner == slot) {
-            makeStale(states[s].p);
-            states[s].p = NULL;
-        }
-    fmi3FreeInstance(I->c);
-    memset(I, 0, sizeof(*I));
 }
 
 static void instantiate(Inst *I) {
@@ -242,14 +178,6 @@ static void bringUp(Inst *I) {
         I->state = ContinuousTimeMode;
 }
 
-static void checkFinite(Inst *I) {
-    const fmi3ValueReference vr[2] = {(fmi3ValueReference)VR_X, (fmi3ValueReference)VR_V};
-    double y[2];
-    if (fmi3GetFloat64(I->c, vr, 2, y, 2) != fmi3OK) FAIL("fmi3GetFloat64(x, v) after a good step");
-    if (!isfinite(y[0]) || !isfinite(y[1]))
-        FAIL("x = %g, v = %g after a step that returned OK", y[0], y[1]);
-}
-
 static void doStep(Inst *I, double cp, double h) {
     int status;
     bool permitted;
@@ -285,16 +213,6 @@ static void doStep(Inst *I, double cp, double h) {
     }
 }
 
-static double communicationPoint(const Inst *I) {
-    switch (u8() % 8) {
-    case 0: return I->time + 1.0;
-    case 1: return I->time - 1e-3;
-    case 2: return value();
-    case 3: return I->time + 1e-12 * fmax(1.0, fabs(I->time));
-    default: return I->time;
-    }
-}
-
 static void opSetReal(Inst *I) {
     fmi3ValueReference vr[4];
     double x[4];
@@ -312,7 +230,7 @@ static void opSetReal(Inst *I) {
     {
         const bool nullVr = u8() % 16 == 0, nullX = u8() % 16 == 0;
         if (n > 0 && (nullVr || nullX)) expectOk = false;
-        CALL(I, "fmi3SetFloat64", SETTABLE, 2,
+        CALL(I, "fmi3SetFloat64", WRITABLE, 2,
              fmi3SetFloat64(I->c, nullVr ? NULL : vr, n, nullX ? NULL : x, nValues));
     }
     if (permitted && I->known && expectOk != (status == fmi3OK))
@@ -345,123 +263,6 @@ static void opGetReal(Inst *I) {
         for (k = 0; k < n; k++)
             if ((int)vr[k] == VR_TIME && y[k] != I->time)
                 FAIL("time = %.17g, but the master is at %.17g", y[k], I->time);
-}
-
-static void opState(Inst *I) {
-    State *S = &states[u8() % NSTATES];
-    const int slot = (int)(I - inst);
-    int status;
-    bool permitted;
-    switch (u8() % 5) {
-    case 0: {   /* get: into a new or the slot's existing state */
-        fmi3FMUState p = S->p && S->owner == slot ? S->p : NULL;
-        if (S->p && S->owner != slot) { makeStale(S->p); S->p = NULL; }  /* keep it, don't reuse */
-        CALL(I, "fmi3GetFMUState", ANY, 2, fmi3GetFMUState(I->c, &p));
-        if (status == fmi3OK) {
-            S->p = p; S->owner = slot; S->known = I->known; S->state = I->state; S->time = I->time;
-        }
-        break;
-    }
-    case 1: {   /* set: from a state of ours, another instance's, NULL or a freed one */
-        const uint8_t which = u8() % 8;
-        fmi3FMUState p = which == 0 ? NULL : which == 1 ? anyStale() : S->p;
-        CALL(I, "fmi3SetFMUState", ANY, 2, fmi3SetFMUState(I->c, p));
-        if (status == fmi3OK && permitted) {
-            if (p == S->p && p && S->owner == slot && S->known) {
-                I->state = S->state; I->time = S->time; I->known = true;
-            } else {
-                I->known = false;
-            }
-        }
-        break;
-    }
-    case 2: {   /* free: ours, or a pointer freed before (must not double free) */
-        if (u8() % 6 == 0) {
-            fmi3FMUState p = anyStale();
-            CALL(I, "fmi3FreeFMUState", ANY, 2, fmi3FreeFMUState(I->c, &p));
-        } else if (S->p && S->owner == slot) {
-            fmi3FMUState p = S->p;
-            CALL(I, "fmi3FreeFMUState", ANY, 2, fmi3FreeFMUState(I->c, &p));
-            if (status == fmi3OK) {
-                if (p != NULL) FAIL("fmi3FreeFMUState left the pointer set");
-                makeStale(S->p);
-                S->p = NULL;
-            }
-        } else {
-            fmi3FMUState p = NULL;
-            CALL(I, "fmi3FreeFMUState", ANY, 2, fmi3FreeFMUState(I->c, &p));
-        }
-        break;
-    }
-    case 3: {   /* serialize with an exact, short, long or zero size */
-        size_t need = 0, size;
-        fmi3FMUState p = S->p && S->owner == slot ? S->p : u8() % 4 == 0 ? anyStale() : NULL;
-        CALL(I, "fmi3SerializedFMUStateSize", ANY, 2, fmi3SerializedFMUStateSize(I->c, p, &need));
-        if (status != fmi3OK || need > sizeof(ser) - 64) break;
-        switch (u8() % 6) {
-        case 0: size = need - 1; break;
-        case 1: size = 0; break;
-        case 2: size = need + 17; break;
-        default: size = need;
-        }
-        CALL(I, "fmi3SerializeFMUState", ANY, 2,
-             fmi3SerializeFMUState(I->c, p, u8() % 16 ? ser : NULL, size));
-        if (status == fmi3OK) {
-            serSize = need;
-            serKnown = p == S->p && S->known;
-            serState = S->state;
-            serTime = S->time;
-        }
-        break;
-    }
-    default: {  /* deserialize a good, corrupted, truncated or foreign buffer */
-        size_t size = serSize, k;
-        fmi3Byte buf[4096 + 64];
-        bool intact = serKnown;
-        fmi3FMUState p = S->p && S->owner == slot ? S->p : NULL;
-        memcpy(buf, ser, sizeof(ser));
-        switch (u8() % 12) {
-        case 0: if (size) buf[u32() % size] ^= (fmi3Byte)(1u << (u8() % 8)); intact = false; break;
-        case 1: for (k = u8() % 16; k > 0 && size; k--) buf[u32() % size] = (fmi3Byte)u8();
-                intact = false; break;
-        case 2: size = size ? u32() % size : 0; intact = false; break;         /* truncated */
-        case 3: size += 1 + u8() % 32; intact = false; break;                  /* too long */
-        case 4: if (size >= 8) {                                              /* a double */
-                    const double d = value();
-                    const size_t at = 8 * (u32() % (size / 8));
-                    memcpy(buf + at, &d, sizeof(d));
-                    intact = false;
-                } break;
-        case 5: if (size >= 4) {                                              /* an int */
-                    const uint32_t w = u8() % 2 ? u32() : (uint32_t)(u8() % 260);
-                    const size_t at = 4 * (u32() % (size / 4));
-                    memcpy(buf + at, &w, sizeof(w));
-                    intact = false;
-                } break;
-        case 6: for (k = 56; k < size; k++) buf[k] = (fmi3Byte)u8();          /* body only */
-                intact = false; break;
-        case 7: for (k = 0; k < size; k++) buf[k] = (fmi3Byte)u8();
-                intact = false; break;
-        case 8: if (u8() % 2) p = anyStale(); break;                          /* stale target */
-        default: break;
-        }
-        {
-            const fmi3FMUState given = p;
-            const bool targetStale = p && !(S->p == p && S->owner == slot);
-            const bool nullBuf = u8() % 32 == 0;
-            CALL(I, "fmi3DeserializeFMUState", ANY, 2,
-                 fmi3DeserializeFMUState(I->c, nullBuf ? NULL : buf, size, &p));
-            if (status == fmi3OK && !targetStale) {
-                if (given && given != p) FAIL("fmi3DeserializeFMUState replaced a given state");
-                /* a state of the other instance in this slot is left to its
-                   owner's FreeInstance */
-                S->p = p; S->owner = slot;
-                S->known = intact; S->state = serState; S->time = serTime;
-            }
-        }
-        break;
-    }
-    }
 }
 
 static void opEvents(Inst *I) {
@@ -511,15 +312,15 @@ static void opEvents(Inst *I) {
              fmi3SetContinuousStates(I->c, null ? NULL : x, nx));
         break;
     case 7:
-        CALL(I, "fmi3GetContinuousStates", AFTER_INIT | InitializationMode, 0,
+        CALL(I, "fmi3GetContinuousStates", POST_INIT | InitializationMode, 0,
              fmi3GetContinuousStates(I->c, null ? NULL : x, nx));
         break;
     case 8:
-        CALL(I, "fmi3GetContinuousStateDerivatives", AFTER_INIT | InitializationMode, 0,
+        CALL(I, "fmi3GetContinuousStateDerivatives", POST_INIT | InitializationMode, 0,
              fmi3GetContinuousStateDerivatives(I->c, null ? NULL : x, nx));
         break;
     case 9:
-        CALL(I, "fmi3GetEventIndicators", AFTER_INIT | InitializationMode, 0,
+        CALL(I, "fmi3GetEventIndicators", POST_INIT | InitializationMode, 0,
              fmi3GetEventIndicators(I->c, null ? NULL : x, u8() % 8 ? (size_t)NZ : nx));
         break;
     case 10:
@@ -562,14 +363,14 @@ static void opOther(Inst *I) {
     case 2: CALL(I, "fmi3GetUInt64", ANY, 2, fmi3GetUInt64(I->c, vr, n, v.u, n)); break;
     case 3: CALL(I, "fmi3GetBoolean", ANY, 2, fmi3GetBoolean(I->c, vr, n, v.b, n)); break;
     case 4: CALL(I, "fmi3GetString", ANY, 2, fmi3GetString(I->c, vr, n, v.s, n)); break;
-    case 5: CALL(I, "fmi3SetInt32", SETTABLE, 2, fmi3SetInt32(I->c, vr, n, v.i, n)); break;
-    case 6: CALL(I, "fmi3SetString", SETTABLE, 2, fmi3SetString(I->c, vr, n, v.s, n)); break;
-    case 7: CALL(I, "fmi3SetBoolean", SETTABLE, 2, fmi3SetBoolean(I->c, vr, n, v.b, n)); break;
+    case 5: CALL(I, "fmi3SetInt32", WRITABLE, 2, fmi3SetInt32(I->c, vr, n, v.i, n)); break;
+    case 6: CALL(I, "fmi3SetString", WRITABLE, 2, fmi3SetString(I->c, vr, n, v.s, n)); break;
+    case 7: CALL(I, "fmi3SetBoolean", WRITABLE, 2, fmi3SetBoolean(I->c, vr, n, v.b, n)); break;
     case 8: CALL(I, "fmi3GetBinary", ANY, 2, fmi3GetBinary(I->c, vr, n, sizes, v.bin, n)); break;
-    case 9: CALL(I, "fmi3SetBinary", SETTABLE, 2,
+    case 9: CALL(I, "fmi3SetBinary", WRITABLE, 2,
                  fmi3SetBinary(I->c, vr, n, sizes, (const fmi3Binary *)v.bin, n)); break;
     case 10: CALL(I, "fmi3GetClock", ANY, 2, fmi3GetClock(I->c, vr, n, v.c)); break;
-    case 11: CALL(I, "fmi3SetClock", SETTABLE, 2, fmi3SetClock(I->c, vr, n, v.c)); break;
+    case 11: CALL(I, "fmi3SetClock", WRITABLE, 2, fmi3SetClock(I->c, vr, n, v.c)); break;
     /* not provided: Error with a message in any state */
     case 12: CALL(I, "fmi3GetNumberOfVariableDependencies", 0, 2,
                   fmi3GetNumberOfVariableDependencies(I->c, vr[0], &dep)); break;
@@ -618,7 +419,7 @@ static void opNull(void) {
 }
 
 static void oneOp(void) {
-    Inst *I = &inst[u8() % NINST];
+    Inst *I = pick();
     int status;
     bool permitted;
     const uint8_t op = u8() % 24;
@@ -682,48 +483,14 @@ static void oneOp(void) {
     }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-    int k;
-    R.p = data; R.n = size; R.i = 0;
-    inputStart = clock();
-    memset(inst, 0, sizeof(inst));
-    memset(states, 0, sizeof(states));
-    nStale = 0; serSize = 0; serKnown = false;
-    VR_TIME = variableIndex("time"); VR_X = variableIndex("x");
-    VR_V = variableIndex("v"); VR_FC = variableIndex("F_c");
-    while (more()) oneOp();
-    if (size && data[0] & 1)
-        for (k = 0; k < NSTATES; k++)
-            if (states[k].p && inst[states[k].owner].c) {
-                fmi3FreeFMUState(inst[states[k].owner].c, &states[k].p);
-                states[k].p = NULL;
-            }
-    for (k = 0; k < NINST; k++) dropInstance(&inst[k]);
-#ifdef FUZZ_WRAP_ALLOC
-    if (liveBlocks != 0)
-        FAIL("%ld blocks allocated by the FMU are still live after fmi3FreeInstance", liveBlocks);
-#endif
-    return 0;
-}
-
 /* ------------------------------------------------ regression cases */
 /* The FMI 3 face of the bugs the fuzzer found (see fuzz_fmi2.c). */
-
-#define REFUSES(call, needle)                                                   \
-    do {                                                                        \
-        const long before_ = nLogged;                                           \
-        const fmi3Status st_ = (call);                                          \
-        if (st_ != fmi3Error || nLogged == before_ || !strstr(lastMessage, needle)) \
-            FAIL("%s: status %d, expected Error with a message containing '%s'", \
-                 #call, st_, needle);                                           \
-    } while (0)
 
 static void regressions(void) {
     Inst J;
     fmi3FMUState s = NULL, copy;
     fmi3Byte buf[4096];
-    VR_TIME = variableIndex("time"); VR_X = variableIndex("x");
-    VR_V = variableIndex("v"); VR_FC = variableIndex("F_c");
+    findVariables();
     memset(&J, 0, sizeof(J));
     J.c = fmi3InstantiateCoSimulation("reg", INSTANTIATION_TOKEN, NULL, fmi3False, fmi3False,
                                       fmi3False, fmi3False, NULL, 0, &J, logMessage, NULL);
