@@ -23,7 +23,8 @@ import numpy as np
 
 from fmu_switch import load_scenario
 from fmu_switch.controller import SwitchedController
-from fmu_switch.cosim import _start_values, run, step_count
+from fmu_switch.cosim import run, step_count
+from fmu_switch.interface import plant_start_values
 from fmu_switch.plant import PlantFMU, reference_fmu
 from fmu_switch.trajectory import trajectory_for
 
@@ -36,7 +37,7 @@ def plain_fmpy_loop(scenario, plant: PlantFMU):
     h = 1.0 / scenario.rate
     t = scenario.t0 + np.arange(n + 1) * h
     x_d, dx_d, ddx_d, F_d = (a.tolist() for a in trajectory_for(scenario)(t))
-    plant.start(scenario.t0, _start_values(scenario), scenario.t_end)
+    plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end)
     vr_out = [v.vr for v in plant.outputs]
     vr_in = [plant.input.vr]
     rows = []
@@ -53,9 +54,9 @@ def plain_fmpy_loop(scenario, plant: PlantFMU):
 def do_step_only(scenario, plant: PlantFMU):
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
     h = 1.0 / scenario.rate
-    plant.start(scenario.t0, _start_values(scenario), scenario.t_end)
+    plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end)
     import ctypes
-    step, comp = plant.handles[2], plant.handles[3]
+    step, comp = plant.step_functions.step, plant.step_functions.component
     c_double, hh, t0 = ctypes.c_double, ctypes.c_double(h), scenario.t0
     for k in range(n):
         step(comp, c_double(t0 + k * h), hh, 1)
@@ -67,7 +68,7 @@ def main():
     ap.add_argument("--scenario", default="paper-fig2")
     ap.add_argument("--rate", type=float, default=100_000.0)
     args = ap.parse_args()
-    s = load_scenario(args.scenario, {"rate": args.rate})
+    s = load_scenario(args.scenario, overrides={"rate": args.rate})
     n = step_count(s.t0, s.t_end, s.rate)
     cases = {"fmu_switch": lambda p: run(s, p), "fmu_switch, Python exchange": lambda p: run(s, p, native=False),
              "plain fmpy": lambda p: plain_fmpy_loop(s, p), "doStep only": lambda p: do_step_only(s, p)}

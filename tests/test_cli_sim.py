@@ -33,8 +33,8 @@ def test_simulate_writes_columns(tmp_path, capsys, name):
     (["--set", "k_p=-1"], "parameter `k_p` = -1.0 is not allowed; expected a finite number > 0"),
     (["--set", "kp=3"], "parameter `kp` = '3' is not allowed; expected a parameter name"),
     (["--set", "b_f=inf"], "parameter `b_f` = 'inf' is not allowed; expected a finite number"),
-    (["--map", "x"], "`--map` = 'x' is not allowed; expected the form name=FMU.variable"),
-    (["--map", "y=body.s"], "expected a variable of ours on the left"),
+    (["--map", "x"], "`--map` = 'x' is not allowed; expected the form ours=theirs"),
+    (["--map", "y=body.s"], "expected a name of ours on the left"),
     (["--rate", "3000", "--t-end", "0.1001"], "parameter `t_end` = 0.1001 is not allowed"),
     (["--fmu", "nothere.fmu"], "FMU file nothere.fmu does not exist"),
 ])

@@ -87,7 +87,7 @@ def test_fmu_carries_the_package_code(fmus):
 @pytest.mark.parametrize("override", [{}, {"k_p": 9000.0, "b_f": 300.0}])
 def test_feedthrough_is_the_law_at_every_sample(fmus, override):
     """F_c after setting sample k's inputs == SwitchedController.force(.., ref(t_k))."""
-    s = load_scenario("paper-fig2", override)
+    s = load_scenario("paper-fig2", overrides=override)
     law = SwitchedController.from_params(s.controller)
     h, n = 1 / s.rate, 3000
     t = np.arange(n) * h + 0.095                           # across the impact at 0.1 s

@@ -36,7 +36,7 @@ def test_sampling_rows_and_controller_semantics():
 
 def test_zero_order_hold_between_samples(twin_fmu):
     """Stepping twice at h/2 with F_c held equals one step of h: the hold is real."""
-    s = load_scenario("paper-fig3", {"rate": 10_000, "t_end": 0.12})
+    s = load_scenario("paper-fig3", overrides={"rate": 10_000, "t_end": 0.12})
     with PlantFMU(reference_fmu()) as plant:
         df = run(s, plant)
     # rerun the same held forces through a fresh instance at half steps
@@ -69,7 +69,7 @@ def test_zero_order_hold_between_samples(twin_fmu):
 @pytest.mark.parametrize("name", ["paper-fig3", "paper-fig5"])
 def test_converges_to_continuous_closed_loop(name):
     """As the rate grows, the sampled loop approaches the continuous one (scipy, events)."""
-    s = load_scenario(name, {"t_end": 0.2})
+    s = load_scenario(name, overrides={"t_end": 0.2})
     rates = [10_000, 20_000, 40_000, 80_000]
     t_ref = np.arange(0, 0.2 + 1e-12, 1e-4)
     ts, ys = continuous_closed_loop(s, t_ref)
@@ -124,7 +124,7 @@ def test_mapping_drives_fmu_with_other_names(tmp_path, twin_fmu):
 
 
 def test_fmu_failure_keeps_rows_and_reports(twin_fmu):
-    s = load_scenario("paper-fig3", {"rate": 2_000, "t_end": 0.2})
+    s = load_scenario("paper-fig3", overrides={"rate": 2_000, "t_end": 0.2})
     with PlantFMU(twin_fmu) as plant:
         df = run(s, plant, start_values={"fail_at": 0.05})
     assert df.attrs["status"] == "fmu-error"
@@ -199,7 +199,7 @@ def test_compiled_exchange_equals_python_exchange(name, model, version):
     """The compiled exchange (fastpath) and the Python fallback give the same run, bit for bit."""
     from fmu_switch.fastpath import fallback_reason, load_advance
     assert load_advance() is not None, fallback_reason
-    s = load_scenario(name, {"rate": 20_000, "t_end": 0.3})
+    s = load_scenario(name, overrides={"rate": 20_000, "t_end": 0.3})
     with PlantFMU(reference_fmu(model, fmi_version=version)) as plant:
         fast = run(s, plant)
         slow = run(s, plant, native=False)

@@ -9,7 +9,8 @@ import pandas as pd
 import pytest
 
 from fmu_switch import AnalysisError, ParameterError
-from fmu_switch.stability import (analyze, design, numerical_lambda, parse_axis, phase_portrait,
+from fmu_switch.plots import phase_portrait
+from fmu_switch.stability import (analyze, design, numerical_lambda, parse_axis,
                                   stability_map, theorem1)
 
 
@@ -20,11 +21,11 @@ def test_bt_threshold_paper_fig5():
     assert r.Lambda == pytest.approx(1.0, rel=1e-9)
     # the return map on both sides of the bound
     for f, above in ((1 - 1e-6, False), (1 + 1e-6, True)):
-        a = analyze("paper-fig5", {"b_t": r.value * f})
+        a = analyze("paper-fig5", overrides={"b_t": r.value * f})
         assert a.guas == above
         assert (a.numerical.Lambda < 1) == above
     # the paper's claim "b_t > 170 gives Λ < 1" holds, but is not the tight bound
-    assert analyze("paper-fig5", {"b_t": 170}).guas
+    assert analyze("paper-fig5", overrides={"b_t": 170}).guas
     assert r.value < 170
 
 
@@ -118,11 +119,23 @@ def test_stability_map_rejects_same_axis():
 
 
 def test_phase_portrait(tmp_path):
+    """Fig. 1: the eigenvector lines are Theorem 1's, solid exactly when visible; Λ in the title."""
+    from fmu_switch.modes import mode_gains
+    from fmu_switch.params import load_scenario
     for name, over in (("paper-fig5", None), ("paper-fig2", {"k_d": 1000, "b_f": 5000})):
-        p = phase_portrait(name, tmp_path / f"{name}.png", overrides=over)
-        assert p.exists() and p.stat().st_size > 1000
-    p = phase_portrait((1.0, 4.5, 5.0, 5.0), tmp_path / "g.png")
-    assert p.exists()
+        path = tmp_path / f"{name}.png"
+        fig = phase_portrait(name, path, overrides=over)
+        assert path.stat().st_size > 1000
+        t1 = theorem1(*mode_gains(load_scenario(name, overrides=over)).as_tuple())
+        ax = fig.axes[0]
+        eig = [ln for ln in ax.lines if ln.get_label().startswith("eigenvector")]
+        assert len(eig) == len(t1.eigenvectors)
+        assert [ln.get_linestyle() == "-" for ln in eig] == [e.visible for e in t1.eigenvectors]
+        lam = "undefined" if t1.Lambda is None else f"{t1.Lambda:.4g}"
+        assert f"Λ = {lam}, {t1.condition}" in ax.get_title()
+        assert "[m]" in ax.get_xlabel() and "[m]" in ax.get_ylabel()
+    fig = phase_portrait((1.0, 4.5, 5.0, 5.0))                  # gains directly, no file
+    assert fig.axes[0].get_title().startswith("worst-case system")
 
 
 @pytest.mark.parametrize("scenario, name, largest", [("paper-fig5", "k_t", False),
@@ -135,12 +148,12 @@ def test_reported_interval_is_certified_and_its_outside_is_not(scenario, name, l
     r = design(scenario, name, largest=largest)
     a, b = r.interval
     inside = np.geomspace(a, b, 9)[1:-1]
-    assert all(analyze(scenario, {name: float(p)}, check=False).guas for p in inside)
+    assert all(analyze(scenario, overrides={name: float(p)}, check=False).guas for p in inside)
     for end, beyond in ((a, a * 0.98), (b, b * 1.02)):
         at_range_end = (end == r.lo and r.at_range_limit) or end in (r.lo, r.hi)
         if not at_range_end:
             try:
-                assert not analyze(scenario, {name: float(beyond)}, check=False).guas
+                assert not analyze(scenario, overrides={name: float(beyond)}, check=False).guas
             except AnalysisError:
                 pass                     # beyond the applicability bound: not certified either
 

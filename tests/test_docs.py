@@ -9,7 +9,14 @@ import pytest
 
 import fmu_switch
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(fmu_switch.__path__, "fmu_switch."))
+#: every module of the package and of its subpackages (``__main__`` runs the CLI on import)
+MODULES = sorted(m.name for m in pkgutil.walk_packages(fmu_switch.__path__, "fmu_switch.")
+                 if not m.name.endswith("__main__"))
+
+
+def test_subpackages_are_walked():
+    assert {"fmu_switch.stability.theorem", "fmu_switch.sweep.store", "fmu_switch.plots.maps",
+            "fmu_switch.cli.options", "fmu_switch.interface"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("module", MODULES)

@@ -31,7 +31,7 @@ K, T_FAULT = 100, 0.05
 
 @pytest.fixture(scope="module")
 def scenario():
-    return load_scenario("paper-fig2", {"t_end": 0.1, "rate": 2_000})
+    return load_scenario("paper-fig2", overrides={"t_end": 0.1, "rate": 2_000})
 
 
 @pytest.fixture(scope="module")

@@ -50,17 +50,17 @@ def step_held(fmu: Path, start: dict, outputs: list[str], fmpy_steps: bool = Fal
     F = held_force(t)
     with PlantFMU(fmu) as plant:
         plant.start(0.0, start, T_END)
-        get, put, step, comp, vr_out, vr_in, out, inp = plant.handles
+        fn = plant.step_functions
         Y = np.zeros((n + 1, len(plant.output_names)))
         for k in range(n + 1):
-            get(comp, vr_out, len(plant.output_names), out)
-            Y[k] = out[:]
+            fn.get(fn.component, fn.vr_out, len(plant.output_names), fn.out)
+            Y[k] = fn.out[:]
             if k == n:
                 break
-            inp[0] = F[k]
-            put(comp, vr_in, 1, inp)
+            fn.inp[0] = F[k]
+            fn.set(fn.component, fn.vr_in, 1, fn.inp)
             h = t[k + 1] - t[k] if fmpy_steps else H
-            step(comp, ctypes.c_double(t[k]), ctypes.c_double(h), 1)
+            fn.step(fn.component, ctypes.c_double(t[k]), ctypes.c_double(h), 1)
         names = plant.output_names
     df = pd.DataFrame(Y, columns=names)
     df.insert(0, "time", t)

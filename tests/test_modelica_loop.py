@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 from fmu_switch import run_metrics, simulate
-from fmu_switch.cli_export import modelica_modifier, modelica_reference
+from fmu_switch.modelica import modelica_modifier, modelica_reference
 from fmu_switch.metrics import plant_contact
 
 rumoca = pytest.importorskip("rumoca")

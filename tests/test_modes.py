@@ -76,7 +76,7 @@ def test_perturbations_match_plant_simulation(mode):
     """Integrate (1) with (3a) or (3b) and the wall (2), and the error dynamics
     (7) with w_i of (8c)/(8d): the errors must agree. ke_hat, be_hat differ from
     the wall and k_f = 1.5, so the (1 + k_f) factor on w_f matters."""
-    s = load_scenario("paper-fig2", {"k_e": 2e4, "b_e": 30.0, "ke_hat": 2.5e4, "be_hat": 20.0,
+    s = load_scenario("paper-fig2", overrides={"k_e": 2e4, "b_e": 30.0, "ke_hat": 2.5e4, "be_hat": 20.0,
                                      "k_f": 1.5, "M_a": 0.7, "b": 2.0, "b_f": 40.0})
     M, b = s.manipulator.M, s.manipulator.b
     ke, be = s.environment.k_e, s.environment.b_e
@@ -115,7 +115,7 @@ def test_perturbations_match_plant_simulation(mode):
 
 
 def test_printed_8d_would_be_wrong_with_kf():
-    s = load_scenario("paper-fig2", {"ke_hat": 2e6, "k_f": 1.0})
+    s = load_scenario("paper-fig2", overrides={"ke_hat": 2e6, "k_f": 1.0})
     x = np.array([1e-3]); z = np.zeros(1)
     _, w2 = perturbations(s, x, z, z)
     w_f = (2e6 - 1e6) * 1e-3
@@ -136,7 +136,7 @@ def _wrist_rhs(s, mode, y):
 
 
 def test_wrist_matrices_against_rhs():
-    s = load_scenario("paper-fig5", {"b": 1.5})
+    s = load_scenario("paper-fig5", overrides={"b": 1.5})
     for mode, A in zip(("free", "contact"), wrist_matrices(s)):
         J = np.column_stack([_wrist_rhs(s, mode, col) for col in np.eye(4)])
         assert np.allclose(A, J, rtol=1e-14, atol=0)

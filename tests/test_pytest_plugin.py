@@ -5,7 +5,7 @@ FMUs (the plugin is active through the ``pytest11`` entry point). The
 ``pytester`` tests run a user's suite as a user would: a plant FMU from
 another tool (the pythonfmu twin of the rigid plant, its variables renamed
 as a Modelica export might name them) given by ``--plant-fmu`` and mapped by
-``--map``; one user test passes, one fails, and the failure message is
+``--plant-map``; one user test passes, one fails, and the failure message is
 checked for the run, the time, the measured value and the bound.
 """
 
@@ -113,7 +113,7 @@ def user_fmu(tmp_path_factory, twin_fmu):
 
 def test_user_suite_with_plant_fmu_and_map(pytester, user_fmu):
     pytester.makepyfile(test_user=USER_TESTS)
-    maps = [a for ours, theirs in USER_NAMES.items() for a in ("--map", f"{ours}={theirs}")]
+    maps = [a for ours, theirs in USER_NAMES.items() for a in ("--plant-map", f"{ours}={theirs}")]
     result = pytester.runpytest("--plant-fmu", str(user_fmu), *maps, "-s", "-p", "no:cacheprovider")
     result.assert_outcomes(passed=1, failed=1)
     out = result.stdout.str()
@@ -138,14 +138,14 @@ def test_unmapped_user_fmu_says_which_map_is_missing(pytester, user_fmu):
     pytester.makepyfile(test_user=USER_TESTS)
     result = pytester.runpytest("--plant-fmu", str(user_fmu), "-k", "bounces", "-p", "no:cacheprovider")
     result.assert_outcomes(failed=1)
-    result.stdout.fnmatch_lines(["*has no variable `F_c`*map it with --map F_c=<FMU variable>*"])
+    result.stdout.fnmatch_lines(["*has no variable `F_c`*F_c=<FMU variable>*"])
 
 
 def test_bad_options_are_usage_errors(pytester, user_fmu):
     pytester.makepyfile(test_user=USER_TESTS)
-    result = pytester.runpytest("--plant-fmu", str(user_fmu), "--map", "position=arm.pos")
+    result = pytester.runpytest("--plant-fmu", str(user_fmu), "--plant-map", "position=arm.pos")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
-    result.stderr.fnmatch_lines(["*--map:*position=arm.pos*a variable of ours on the left*"])
+    result.stderr.fnmatch_lines(["*--plant-map:*position=arm.pos*a name of ours on the left*"])
     result = pytester.runpytest("--plant-fmu", "missing.fmu")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     result.stderr.fnmatch_lines(["*--plant-fmu: missing.fmu does not exist*"])

@@ -20,13 +20,34 @@ from hypothesis import strategies as st
 
 from fmu_switch import AnalysisError, ParameterError
 from fmu_switch.modes import eigen_case
-from fmu_switch.stability import (_visible_by_theorem, analyze, lambda_i, numerical_lambda,
-                                  theorem1, visible_eigenvectors, worst_case_system)
+from fmu_switch.stability import (analyze, lambda_i, numerical_lambda, theorem1, visible_eigenvectors,
+                                  worst_case_system)
 
 sys.path.insert(0, str(Path(__file__).parent))
 from worst_case import half_turns  # noqa: E402
 
 RTOL = 1e-6
+
+
+def _visible_by_theorem(wc) -> dict[str, bool]:
+    """Conditions i.a (11), i.b.1, i.b.2 as closed-form inequalities.
+
+    A cross-check of the geometric test of the library; (11) carries the ``ΔB < 0``
+    the printed version lacks (module docstring). Boundaries are closed, as
+    the closure in Definition 2 asks.
+    """
+    K1, B1, K2, B2, dK, dB = wc.K1, wc.B1, wc.K2, wc.B2, wc.dK, wc.dB
+    ia = ib1 = ib2 = False
+    if eigen_case(K1, B1) != "complex":
+        r1 = math.sqrt(max(B1 * B1 - 4 * K1, 0.0))
+        # (11), with ΔB < 0 added; 2K1/(B1 - r1) = (B1 + r1)/2 = |λ_a|
+        ia = dB < 0 and dK / dB <= (B1 + r1) / 2.0
+    if eigen_case(K2, B2) != "complex":
+        r2 = math.sqrt(max(B2 * B2 - 4 * K2, 0.0))
+        ib1 = dB < 0 and dK / dB >= 2.0 * K2 / (B2 + r2)  # i.b.1
+        ib2 = dB >= 0  # i.b.2
+    return {"i.a": ia, "i.b.1": ib1, "i.b.2": ib2}
+
 
 
 def independent(K1, B1, K2, B2):
@@ -90,7 +111,7 @@ def test_paper_fig5_certified():
 
 
 def test_ke_hat_does_not_change_the_certificate():
-    a, b = analyze("paper-fig5"), analyze("paper-fig5", {"ke_hat": 1e5, "be_hat": 50.0})
+    a, b = analyze("paper-fig5"), analyze("paper-fig5", overrides={"ke_hat": 1e5, "be_hat": 50.0})
     assert (a.K2, a.B2, a.Lambda) == (b.K2, b.B2, b.Lambda)
 
 
@@ -210,7 +231,7 @@ def test_k2_not_above_k1_is_refused():
     with pytest.raises(AnalysisError, match="K2 > K1"):
         theorem1(2.0, 1.0, 2.0, 1.0)
     with pytest.raises(AnalysisError, match="K2 > K1"):
-        analyze("paper-fig2", {"k_p": 3e6})
+        analyze("paper-fig2", overrides={"k_p": 3e6})
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf")])
@@ -226,7 +247,7 @@ def test_result_to_dict_is_json():
     assert [m["name"] for m in d["modes"]] == ["free", "contact"]
     assert d["modes"][1]["visible"] == [False, False]
     assert len(d["modes"][1]["eigenvectors"]) == 2
-    d = analyze("paper-fig2", {"k_d": 1000, "b_f": 5000}).to_dict()
+    d = analyze("paper-fig2", overrides={"k_d": 1000, "b_f": 5000}).to_dict()
     assert d["Lambda"] is None and d["condition"] == "i.a"
     assert d["modes"][0]["visible"] == [True, False] or d["modes"][0]["visible"] == [False, True]
 

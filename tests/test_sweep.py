@@ -217,7 +217,7 @@ def test_run_id_is_the_content_of_the_run():
 def test_verdict_is_theorem_1_of_analyze():
     from fmu_switch.stability import analyze
     for ov in ({}, {"b_t": 20.0}, {"k_t": 3e5}, {"b_t": 1000.0, "k_t": 1e4}):
-        sc = load_scenario("paper-fig5", ov)
+        sc = load_scenario("paper-fig5", overrides=ov)
         v, r = verdict(sc), analyze(sc, check=False)
         assert (v["certified"], v["condition"]) == (r.guas, r.condition)
         assert v["Lambda"] == r.Lambda and v["K2"] == r.K2 and v["B2"] == r.B2
@@ -395,7 +395,7 @@ def test_plan_merges_duplicates_and_names_the_fmu(tmp_path):
     assert [p["name"] for p in plan_runs(spec2)[1].values()] == ["RigidContact.fmu"]
 
 
-@pytest.mark.parametrize("module", ["fmu_switch.sweep", "fmu_switch.cli_sweep"])
+@pytest.mark.parametrize("module", ["fmu_switch.sweep", "fmu_switch.cli.sweep"])
 def test_public_docstrings_document_every_argument(module):
     import importlib
     import inspect

@@ -6,14 +6,16 @@ a fixed controller rate against a plant FMU (``simulate``), and reproduce the
 paper's figures (``reproduce``).
 """
 
-from .errors import AnalysisError, FmuError, FmuSwitchError, ParameterError, ScenarioError
+from .errors import (AnalysisError, FmuCallError, FmuError, FmuSwitchError, FmuSwitchWarning, ParameterError,
+                     ScenarioError, SweepFileError)
 from .params import (Controller, Environment, InitialState, Manipulator, Scenario, Wrist,
                      load_scenario, scenario_names)
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "AnalysisError", "FmuError", "FmuSwitchError", "ParameterError", "ScenarioError",
+    "AnalysisError", "FmuCallError", "FmuError", "FmuSwitchError", "FmuSwitchWarning", "ParameterError",
+    "ScenarioError", "SweepFileError",
     "Controller", "Environment", "InitialState", "Manipulator", "Scenario", "Wrist",
     "load_scenario", "scenario_names", "__version__",
 ]
@@ -23,15 +25,17 @@ __all__ = [
 # parameter check should not pay.
 _LAZY = {
     "stability": ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
-                  "design", "stability_map", "phase_portrait"),
+                  "design", "stability_map"),
     "cosim": ("simulate", "run"),
-    "plant": ("PlantFMU", "reference_fmu"),
+    "plant": ("PlantFMU",),
+    "interface": ("reference_fmu", "parse_mapping", "plant_start_values"),
     "controller": ("SwitchedController",),
     "measurement": ("MeasurementModel",),
     "trajectory": ("Trajectory", "build_trajectory", "trajectory_for"),
     "metrics": ("run_metrics", "RunMetrics"),
     "results": ("save_result", "load_result"),
-    "plots": ("plot_run", "plot_runs"),
+    "plots": ("plot_run", "plot_runs", "phase_portrait", "plot_stability_map", "plot_sweep_map",
+              "plot_rates"),
     "reproduction": ("reproduce",),
     "sweep": ("run_sweep", "sweep_report", "load_sweep", "load_table"),
     "controller_fmu": ("build_controller_fmu",),
@@ -39,6 +43,11 @@ _LAZY = {
 }
 _LAZY_NAMES = {name: module for module, names in _LAZY.items() for name in names}
 __all__ += list(_LAZY_NAMES)
+
+
+def __dir__():
+    # the lazy names too, so that tab completion and dir() show the whole API
+    return sorted(set(globals()) | set(__all__))
 
 
 def __getattr__(name):

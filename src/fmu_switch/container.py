@@ -42,19 +42,14 @@ from pathlib import Path
 from typing import Any, Mapping
 
 from .errors import FmuError
+from .interface import (INPUT, REQUIRED_OUTPUTS, SIGNAL_UNITS, parse_mapping, plant_start_values,
+                        reference_fmu_for)
 from .params import Scenario, load_scenario
 
 __all__ = ["build_loop", "LOOP_OUTPUTS"]
 
 #: outputs of the controller shown by the container
 LOOP_OUTPUTS = ("F_c", "x_d", "dx_d", "ddx_d", "F_d")
-_UNITS = {"x": "m", "v": "m/s", "F_e": "N", "x_t": "m", "v_t": "m/s", "F_t": "N", "F_c": "N",
-          "x_d": "m", "dx_d": "m/s", "ddx_d": "m/s2", "F_d": "N"}
-
-
-def _plant_start_values(sc: Scenario) -> dict[str, float]:
-    from .cosim import _start_values
-    return _start_values(sc)
 
 
 def _f64(var):
@@ -112,7 +107,7 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
     from fmpy import read_model_description
     from .controller_fmu import CONTROLLER_PARAMETERS, build_controller_fmu
     from .cosim import step_count
-    from .plant import INPUT, REQUIRED_OUTPUTS, PlantFMU, reference_fmu
+    from .plant import PlantFMU
     try:
         from fmpy.container_fmu.cli import create_container_fmu
         from fmpy.container_fmu.config import Component, Configuration, Connection
@@ -120,17 +115,16 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
         raise FmuError("export-loop needs fmpy >= 0.3.26 (module fmpy.container_fmu)") from None
     from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
 
-    sc = load_scenario(scenario, overrides)
+    sc = load_scenario(scenario, overrides=overrides)
     step_count(sc.t0, sc.t_end, sc.rate)
-    mapping = dict(mapping or {})
-    plant_path = Path(plant_fmu) if plant_fmu is not None else reference_fmu(
-        "CompliantContact" if sc.compliant else "RigidContact")
+    mapping = parse_mapping(mapping)
+    plant_path = Path(plant_fmu) if plant_fmu is not None else reference_fmu_for(sc)
     with PlantFMU(plant_path, mapping) as plant:          # checks names, causalities, CS
         if plant.fmi_version != 2:
             raise FmuError(f"{plant_path}: export-loop joins FMI 2.0 plants; this one is FMI "
                            f"{plant.fmi_version}")
         outputs = list(plant.output_names)
-        has = {n: plant.has(n) for n in _plant_start_values(sc)}
+        has = {n: plant.has(n) for n in plant_start_values(sc)}
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fmu_switch_loop_") as tmp:
@@ -161,14 +155,14 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
         for name in outputs:
             add(ModelVariable(type="Real", variability="continuous", causality="output",
                               initial="calculated", name=name, unit=None,
-                              description=f"plant output {mapping.get(name, name)} [{_UNITS[name]}]"),
+                              description=f"plant output {mapping.get(name, name)} [{SIGNAL_UNITS[name]}]"),
                 [(plant_c, theirs(name))])
         for name in LOOP_OUTPUTS:
             add(ModelVariable(type="Real", variability="discrete", causality="output",
                               initial="calculated", name=name,
-                              description=f"controller output [{_UNITS[name]}]"),
+                              description=f"controller output [{SIGNAL_UNITS[name]}]"),
                 [(ctrl_c, cv[name])])
-        for name, value in _plant_start_values(sc).items():
+        for name, value in plant_start_values(sc).items():
             if has[name]:
                 add(ModelVariable(type="Real", variability="fixed", causality="parameter",
                                   initial="exact", name=name, start=repr(float(value)),

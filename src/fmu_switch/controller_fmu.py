@@ -247,7 +247,7 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
     from .errors import ParameterError
     from .trajectory import trajectory_for
 
-    sc = load_scenario(scenario, overrides)
+    sc = load_scenario(scenario, overrides=overrides)
     if switch_on not in SWITCH_SIGNALS:
         raise ParameterError("switch_on", switch_on, "one of " + ", ".join(SWITCH_SIGNALS))
     trajectory_for(sc)                       # a bad profile fails here, with its message
@@ -273,4 +273,43 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
             FmuBuilder.build_FMU(script, dest=dest, project_files=[spec_file, pkg])
         except Exception as exc:
             raise FmuError(f"pythonfmu could not build the controller FMU: {exc}") from None
+    _add_units(dest)
     return dest
+
+
+def _add_units(fmu: Path) -> None:
+    """Give every variable of the built FMU its unit (pythonfmu 0.7 writes none).
+
+    Adds ``<UnitDefinitions>`` (with SI base-unit exponents) after the
+    ``<CoSimulation>`` element, as the FMI 2.0 schema orders them, and a
+    ``unit`` attribute on each ``<Real>`` whose variable the plant contract
+    knows; the archive is rewritten atomically.
+    """
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    from .interface import BASE_UNITS, UNITS
+    from .results import atomic_write
+    with zipfile.ZipFile(fmu) as z:
+        entries = [(info, z.read(info)) for info in z.infolist()]
+    md = next(data for info, data in entries if info.filename == "modelDescription.xml")
+    root = ET.fromstring(md)
+    used = set()
+    for var in root.iter("ScalarVariable"):
+        unit = UNITS.get(var.get("name"), "")
+        real = var.find("Real")
+        if real is not None and unit and unit != "1":
+            real.set("unit", unit)
+            used.add(unit)
+    defs = ET.Element("UnitDefinitions")
+    for unit in sorted(used):
+        ET.SubElement(ET.SubElement(defs, "Unit", name=unit), "BaseUnit",
+                      {k: str(v) for k, v in BASE_UNITS[unit].items()})
+    children = list(root)
+    at = next((i + 1 for i, el in enumerate(children) if el.tag in ("CoSimulation", "ModelExchange")), 0)
+    root.insert(at, defs)
+    text = ET.tostring(root, encoding="utf-8", xml_declaration=True)
+    with atomic_write(fmu) as tmp:
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as out:
+            for info, data in entries:
+                out.writestr(info, text if info.filename == "modelDescription.xml" else data)

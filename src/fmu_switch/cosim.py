@@ -38,19 +38,18 @@ import numpy as np
 import pandas as pd
 
 from .controller import SwitchedController
-from .errors import FmuSwitchWarning, ParameterError
+from .errors import FmuCallError, FmuSwitchWarning, ParameterError
+from .interface import MEASURED, MODES, SIGNAL_UNITS, WRIST_OUTPUTS, plant_start_values, reference_fmu_for
 from .fastpath import load_advance, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario
-from .plant import WRIST_OUTPUTS, FmuCallError, PlantFMU, reference_fmu
+from .plant import PlantFMU
 from .trajectory import trajectory_for
 
 __all__ = ["simulate", "run", "UNITS", "step_count"]
 
-#: units of the result columns
-UNITS = {"time": "s", "x": "m", "v": "m/s", "F_e": "N", "F_c": "N", "x_d": "m", "dx_d": "m/s",
-         "ddx_d": "m/s2", "F_d": "N", "mode": "", "x_t": "m", "v_t": "m/s", "F_t": "N",
-         "x_meas": "m", "v_meas": "m/s", "F_e_meas": "N"}
+#: units of the result columns (the plant contract's table)
+UNITS = SIGNAL_UNITS
 #: a position beyond this is a diverged run [m]
 DIVERGED = 1e3
 #: most samples of one run (1e8 samples of x, v, F_e, F_c, ... take about 10 GB)
@@ -88,17 +87,6 @@ def step_count(t0: float, t_end: float, rate: float) -> int:
     return n
 
 
-def _start_values(scenario: Scenario) -> dict[str, float]:
-    p = {"M": scenario.manipulator.M, "b": scenario.manipulator.b,
-         "k_e": scenario.environment.k_e, "b_e": scenario.environment.b_e,
-         "x0": scenario.initial.x0, "v0": scenario.initial.v0}
-    if scenario.wrist is not None:
-        i = scenario.initial
-        p.update(M_t=scenario.wrist.M_t, k_t=scenario.wrist.k_t, b_t=scenario.wrist.b_t,
-                 x_t0=i.x0 if i.x_t0 is None else i.x_t0, v_t0=i.v0 if i.v_t0 is None else i.v_t0)
-    return p
-
-
 def _warn_mismatch(scenario: Scenario, plant: PlantFMU, skipped: list[str]) -> None:
     """Say when the FMU is not the plant the scenario describes (the run goes on)."""
     if skipped:
@@ -110,6 +98,18 @@ def _warn_mismatch(scenario: Scenario, plant: PlantFMU, skipped: list[str]) -> N
         warnings.warn(f"{plant.path.name} has a compliant wrist ({', '.join(v.name for v in plant.wrist_outputs)}) "
                       f"that scenario {scenario.name!r} does not describe: the FMU's own wrist parameters are used",
                       FmuSwitchWarning, stacklevel=3)
+
+
+def _warn_slow_rate(scenario: Scenario) -> None:
+    """Say when the controller cannot even resolve the contact oscillation (the run goes on)."""
+    from .modes import mode_gains
+    f_n = math.sqrt(mode_gains(scenario).K2) / (2 * math.pi)      # contact mode (8b)/(20) [Hz]
+    if scenario.rate / 2 < f_n:
+        warnings.warn(f"controller rate {scenario.rate:g} Hz: its Nyquist frequency {scenario.rate / 2:g} Hz "
+                      f"is below the contact mode's natural frequency {f_n:.4g} Hz (sqrt(K2)/2π, "
+                      f"{'(20)' if scenario.compliant else '(8b)'}); the sampled loop is far from the "
+                      f"continuous one that Theorem 1 certifies: use a rate above {2 * f_n:.3g} Hz "
+                      f"(the paper's loop is continuous; 100 kHz here)", FmuSwitchWarning, stacklevel=3)
 
 
 def _non_finite(v: float, F_e: float, F_c: float, t: float) -> dict | None:
@@ -155,15 +155,18 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
     t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
     x_d, dx_d, ddx_d, F_d = traj(t)
-    skipped = plant.start(scenario.t0, {**_start_values(scenario), **dict(start_values or {})},
+    skipped = plant.start(scenario.t0, {**plant_start_values(scenario), **dict(start_values or {})},
                           scenario.t_end)
     _warn_mismatch(scenario, plant, skipped)
+    _warn_slow_rate(scenario)
 
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
     F_c = np.zeros(n + 1)
     status, error, last = "ok", None, n
-    get, put, step, comp, vr_out, vr_in, _, inp = plant.handles
+    fns = plant.step_functions                         # locals: no attribute look-up per step
+    get, put, step, comp = fns.get, fns.set, fns.step, fns.component
+    vr_out, vr_in, inp = fns.vr_out, fns.vr_in, fns.inp
     # The FMU writes its outputs straight into row k of Y through a reused
     # pointer object; ctypes views give scalar access without numpy overhead.
     y_addr, row = Y.ctypes.data, 8 * n_out
@@ -275,11 +278,11 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     for i, name in enumerate(plant.output_names):
         data[name] = Y[rows, i]
     data.update(F_c=F_c[rows], x_d=x_d[rows], dx_d=dx_d[rows], ddx_d=ddx_d[rows], F_d=F_d[rows],
-                mode=pd.Categorical.from_codes(contact[rows].astype(np.int8), categories=["free", "contact"]))
+                mode=pd.Categorical.from_codes(contact[rows].astype(np.int8), categories=list(MODES)))
     if not ideal:
         data.update(x_meas=xm_arr[rows], v_meas=vm_arr[rows], F_e_meas=Fm_arr[rows])
     order = ["time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
-             *[c for c in WRIST_OUTPUTS if c in data], *[c for c in ("x_meas", "v_meas", "F_e_meas") if c in data]]
+             *[c for c in WRIST_OUTPUTS if c in data], *[c for c in MEASURED if c in data]]
     df = pd.DataFrame({c: data[c] for c in order})
     df.attrs.update(
         units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
@@ -297,7 +300,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
 def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,
              t_end: float | None = None, overrides: Mapping[str, Any] | None = None,
              mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
-             switch_on: str = "x", start_values: Mapping[str, float] | None = None) -> pd.DataFrame:
+             switch_on: str = "x", start_values: Mapping[str, float] | None = None,
+             native: bool = True) -> pd.DataFrame:
     """Co-simulate a scenario against a plant FMU at the controller's fixed rate.
 
     Parameters
@@ -321,6 +325,10 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
         Contact criterion of the controller.
     start_values : mapping, optional
         Further FMU variables to set before initialisation.
+    native : bool
+        Use the compiled exchange (set, step and get of a sample in one C
+        call, :mod:`fmu_switch.fastpath`) when it can be built; ``False``
+        forces the pure-Python exchange. Both give the same numbers bit for bit.
 
     Returns
     -------
@@ -346,8 +354,9 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
         extra["rate"] = rate
     if t_end is not None:
         extra["t_end"] = t_end
-    sc = load_scenario(scenario, extra)
+    sc = load_scenario(scenario, overrides=extra)
     step_count(sc.t0, sc.t_end, sc.rate)                # fail before opening the FMU
-    path = fmu if fmu is not None else reference_fmu("CompliantContact" if sc.compliant else "RigidContact")
+    path = fmu if fmu is not None else reference_fmu_for(sc)
     with PlantFMU(path, mapping) as plant:
-        return run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values)
+        return run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
+                   native=native)

@@ -11,6 +11,9 @@ __all__ = [
     "ScenarioError",
     "AnalysisError",
     "FmuError",
+    "FmuCallError",
+    "SweepFileError",
+    "FMI_STATUS",
     "FmuSwitchWarning",
 ]
 
@@ -45,8 +48,42 @@ class AnalysisError(FmuSwitchError, ValueError):
     """The stability analysis does not apply to these parameters (e.g. K2 <= K1)."""
 
 
+class SweepFileError(ScenarioError):
+    """A sweep file cannot be read or is inconsistent (a :class:`ScenarioError`)."""
+
+
 class FmuError(FmuSwitchError, RuntimeError):
     """An FMU could not be loaded, or one of its functions failed."""
+
+
+#: names of the FMI status codes, by value
+FMI_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+
+
+class FmuCallError(FmuError):
+    """An FMI function returned Discard, Error or Fatal.
+
+    Attributes
+    ----------
+    function : str
+        The FMI function, e.g. ``"fmi2DoStep"``.
+    status : int
+        Its return status (2 Discard, 3 Error, 4 Fatal).
+    time : float or None
+        Simulation time of the call [s].
+    log : list of str
+        The FMU's log messages up to the failure.
+    status_name : str
+        ``"Discard"``, ``"Error"``, ``"Fatal"`` (or ``"illegal status N"``).
+    """
+
+    def __init__(self, function: str, status: int, time: float | None, log: list[str]):
+        self.function, self.status, self.time, self.log = function, status, time, list(log)
+        label = FMI_STATUS[status] if 0 <= status < len(FMI_STATUS) else f"illegal status {status}"
+        self.status_name = label
+        at = "" if time is None else f" at t = {time:.9g} s"
+        tail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
+        super().__init__(f"{function} returned {label}{at}{tail}")
 
 
 class FmuSwitchWarning(UserWarning):

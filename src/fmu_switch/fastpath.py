@@ -116,8 +116,8 @@ def make_context(plant, F_c, Y, t0: float, h: float) -> AdvanceContext:
     t0, h : float
         Start time and sample period [s]: the exchange steps from ``t0 + k h``.
     """
-    set_fn, step_fn, get_fn = plant.c_function_addresses
-    _, _, _, comp, vr_out, vr_in, _, _ = plant.handles
-    return AdvanceContext(comp.value, set_fn, step_fn, get_fn, ctypes.addressof(vr_in),
-                          ctypes.addressof(vr_out), len(plant.output_names), F_c.ctypes.data,
+    fns = plant.step_functions
+    set_fn, step_fn, get_fn = fns.addresses
+    return AdvanceContext(fns.component.value, set_fn, step_fn, get_fn, ctypes.addressof(fns.vr_in),
+                          ctypes.addressof(fns.vr_out), len(plant.output_names), F_c.ctypes.data,
                           Y.ctypes.data, t0, h, plant.fmi_version, -1)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .params import _check
+from .params import check_number
 from .errors import ParameterError
 
 __all__ = ["MeasurementModel"]
@@ -46,8 +46,8 @@ class MeasurementModel:
 
     def __post_init__(self):
         object.__setattr__(self, "encoder_resolution",
-                           _check("encoder_resolution", self.encoder_resolution, lo=0.0, lo_open=False))
-        object.__setattr__(self, "force_noise", _check("force_noise", self.force_noise, lo=0.0, lo_open=False))
+                           check_number("encoder_resolution", self.encoder_resolution, lo=0.0, lo_open=False))
+        object.__setattr__(self, "force_noise", check_number("force_noise", self.force_noise, lo=0.0, lo_open=False))
         if self.delay not in (0, 1) or isinstance(self.delay, bool):
             raise ParameterError("delay", self.delay, "0 or 1 samples")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

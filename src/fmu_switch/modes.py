@@ -247,10 +247,13 @@ class Mode:
         return np.array([[0.0, 1.0], [-self.K, -self.B]])
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready summary; complex numbers as ``[re, im]`` pairs."""
+        """JSON-ready summary; every pole and eigenvector entry as ``[re, im]``.
+
+        One schema whatever the eigenvalue case: a real pole is ``[re, 0.0]``.
+        """
         def num(v):
             v = complex(v)
-            return v.real if v.imag == 0 else [v.real, v.imag]
+            return [float(v.real), float(v.imag)]
         return {
             "name": self.name, "index": self.index, "K": self.K, "B": self.B,
             "case": self.case,

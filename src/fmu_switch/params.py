@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import sys
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
@@ -41,44 +42,71 @@ __all__ = [
     "parse_assignment",
     "parse_number",
     "PARAMETER_NAMES",
+    "check_number",
     "reduced_wall",
     "wall_estimates",
 ]
 
 
-def _check(name: str, value: Any, *, lo: float | None = None, lo_open: bool = True,
-           hi: float | None = None) -> float:
-    """Return ``value`` as a finite float, or raise :class:`ParameterError`."""
+def check_number(name: str, value: Any, *, lo: float | None = None, lo_open: bool = True,
+                 hi: float | None = None, hi_open: bool = False) -> float:
+    """Return ``value`` as a finite float, or raise :class:`ParameterError`.
+
+    The one check of a number given to the library: a real number (``int``,
+    ``float`` or a numpy scalar; not ``bool``, not text: text is parsed by
+    :func:`parse_number` where a command line gives it), finite, within the
+    bounds.
+
+    Parameters
+    ----------
+    name : str
+        The parameter, named in the error.
+    value : object
+        The value to check.
+    lo, hi : float, optional
+        Bounds.
+    lo_open, hi_open : bool
+        Whether the bound itself is excluded (default ``> lo`` and ``<= hi``).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ParameterError
+        Naming ``name``, the value and the allowed range.
+    """
     allowed = "a finite number"
     if lo is not None:
-        allowed = f"a finite number {'>' if lo_open else '>='} {lo:g}"
+        allowed += f" {'>' if lo_open else '>='} {lo:g}"
     if hi is not None:
-        allowed += f" and <= {hi:g}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        allowed += f"{' and' if lo is not None else ''} {'<' if hi_open else '<='} {hi:g}"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(name, value, allowed)
     v = float(value)
     if not math.isfinite(v):
         raise ParameterError(name, value, allowed)
     if lo is not None and (v <= lo if lo_open else v < lo):
         raise ParameterError(name, value, allowed)
-    if hi is not None and v > hi:
+    if hi is not None and (v >= hi if hi_open else v > hi):
         raise ParameterError(name, value, allowed)
     return v
 
 
 def _positive(obj, *names):
     for n in names:
-        object.__setattr__(obj, n, _check(n, getattr(obj, n), lo=0.0))
+        object.__setattr__(obj, n, check_number(n, getattr(obj, n), lo=0.0))
 
 
 def _nonnegative(obj, *names):
     for n in names:
-        object.__setattr__(obj, n, _check(n, getattr(obj, n), lo=0.0, lo_open=False))
+        object.__setattr__(obj, n, check_number(n, getattr(obj, n), lo=0.0, lo_open=False))
 
 
 def _finite(obj, *names):
     for n in names:
-        object.__setattr__(obj, n, _check(n, getattr(obj, n)))
+        object.__setattr__(obj, n, check_number(n, getattr(obj, n)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -226,9 +254,9 @@ class Scenario:
     description: str = ""
 
     def __post_init__(self):
-        object.__setattr__(self, "rate", _check("rate", self.rate, lo=0.0))
-        object.__setattr__(self, "t0", _check("t0", self.t0))
-        object.__setattr__(self, "t_end", _check("t_end", self.t_end, lo=self.t0))
+        object.__setattr__(self, "rate", check_number("rate", self.rate, lo=0.0))
+        object.__setattr__(self, "t0", check_number("t0", self.t0))
+        object.__setattr__(self, "t_end", check_number("t_end", self.t_end, lo=self.t0))
 
     @property
     def compliant(self) -> bool:
@@ -328,12 +356,12 @@ def scenario_names() -> list[str]:
     return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
 
 
-def load_scenario(name_or_path: str | Path | Scenario, overrides: Mapping[str, Any] | None = None) -> Scenario:
+def load_scenario(scenario: str | Path | Scenario, *, overrides: Mapping[str, Any] | None = None) -> Scenario:
     """Load a shipped scenario by name, or a TOML file by path.
 
     Parameters
     ----------
-    name_or_path : str, Path or Scenario
+    scenario : str, Path or Scenario
         ``"paper-fig2"``, or a path to a ``.toml`` file; a Scenario is passed through.
     overrides : mapping, optional
         Flat parameter overrides applied after loading.
@@ -345,10 +373,8 @@ def load_scenario(name_or_path: str | Path | Scenario, overrides: Mapping[str, A
     ParameterError
         Unknown parameter or value out of range.
     """
-    if isinstance(name_or_path, Scenario):
-        scenario = name_or_path
-    else:
-        text, source = _read_scenario_text(name_or_path)
+    if not isinstance(scenario, Scenario):
+        text, source = _read_scenario_text(scenario)
         try:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:

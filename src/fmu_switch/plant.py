@@ -17,72 +17,14 @@ import shutil
 import tempfile
 import zipfile
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path, PurePosixPath
 from typing import Mapping
 
-from .errors import FmuError
+from .errors import FMI_STATUS, FmuCallError, FmuError
+from .interface import INPUT, REQUIRED_OUTPUTS, WRIST_OUTPUTS, parse_mapping, reference_fmu
 
-__all__ = ["PlantFMU", "FmuCallError", "reference_fmu", "REQUIRED_OUTPUTS", "WRIST_OUTPUTS",
-           "INPUT"]
+__all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu"]
 
-INPUT = "F_c"
-REQUIRED_OUTPUTS = ("x", "v", "F_e")
-WRIST_OUTPUTS = ("x_t", "v_t", "F_t")
-_STATUS = ["OK", "Warning", "Discard", "Error", "Fatal", "Pending"]
-
-
-class FmuCallError(FmuError):
-    """An FMI function returned Discard, Error or Fatal.
-
-    Attributes
-    ----------
-    function : str
-        The FMI function, e.g. ``"fmi2DoStep"``.
-    status : int
-        Its return status (2 Discard, 3 Error, 4 Fatal).
-    time : float or None
-        Simulation time of the call [s].
-    log : list of str
-        The FMU's log messages up to the failure.
-    status_name : str
-        ``"Discard"``, ``"Error"``, ``"Fatal"`` (or ``"illegal status N"``).
-    """
-
-    def __init__(self, function: str, status: int, time: float | None, log: list[str]):
-        self.function, self.status, self.time, self.log = function, status, time, list(log)
-        label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
-        self.status_name = label
-        at = "" if time is None else f" at t = {time:.9g} s"
-        tail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
-        super().__init__(f"{function} returned {label}{at}{tail}")
-
-
-def reference_fmu(name: str = "RigidContact", fmi_version: int = 2) -> Path:
-    """Path of a reference FMU shipped with the project.
-
-    Parameters
-    ----------
-    name : {"RigidContact", "CompliantContact"}
-    fmi_version : {2, 3}
-
-    Raises
-    ------
-    FmuError
-        When the FMU file is not there (not built yet: ``make fmus``).
-    """
-    if name not in ("RigidContact", "CompliantContact"):
-        raise FmuError(f"unknown reference FMU {name!r}; expected RigidContact or CompliantContact")
-    if fmi_version not in (2, 3):
-        raise FmuError(f"fmi_version = {fmi_version!r} is not allowed; expected 2 or 3")
-    sub = Path(f"{name}.fmu") if fmi_version == 2 else Path("fmi3") / f"{name}.fmu"
-    candidates = [Path(str(resources.files("fmu_switch"))) / "fmus" / sub,   # installed wheel
-                  Path(__file__).resolve().parents[2] / "fmus" / sub]       # source checkout
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise FmuError(f"reference FMU {sub} not found (looked in {', '.join(map(str, candidates))}); "
-                   "build it with `make fmus`")
 
 
 def _safe_extract(path: Path, folder: Path) -> None:
@@ -107,6 +49,40 @@ class _Var:
     name: str          # our name
     fmu_name: str      # the FMU's name
     vr: int
+
+
+@dataclass(frozen=True)
+class StepFunctions:
+    """The calls of one plant instance that the stepping loop makes, bound once.
+
+    Each function returns the FMI status. ``get(component, vr_out, n, out)``
+    fills ``out`` (a ctypes array or pointer) with the outputs in
+    ``PlantFMU.output_names`` order; ``set(component, vr_in, 1, inp)`` applies
+    ``inp[0]`` as F_c; ``step(component, c_double(t), c_double(h), 1)``.
+
+    Attributes
+    ----------
+    get, set, step : callable
+        The FMU's get-real, set-real and do-step functions.
+    component : ctypes.c_void_p
+        The FMU instance.
+    vr_out, vr_in : ctypes array of c_uint32
+        Value references of the outputs and of F_c.
+    out, inp : ctypes array of c_double
+        Buffers for the outputs and the input.
+    addresses : tuple of int
+        C addresses of (set, step, get), for the compiled exchange.
+    """
+
+    get: object
+    set: object
+    step: object
+    component: ctypes.c_void_p
+    vr_out: object
+    vr_in: object
+    out: object
+    inp: object
+    addresses: tuple
 
 
 class PlantFMU:
@@ -138,7 +114,7 @@ class PlantFMU:
         from fmpy.model_description import read_model_description
 
         self.path = Path(path)
-        self.mapping = dict(mapping or {})
+        self.mapping = parse_mapping(mapping)
         self.log: list[str] = []
         self._fmu = None
         self._initialized = False
@@ -180,7 +156,7 @@ class PlantFMU:
         mapped = f" (mapped from `{name}`)" if fmu_name != name else ""
         if var is None:
             raise FmuError(f"{self.path}: the FMU has no variable `{fmu_name}`{mapped}; "
-                           f"map it with --map {name}=<FMU variable>")
+                           f"map our `{name}` to the FMU's own variable ({name}=<FMU variable>)")
         if var.type not in ("Real", "Float64"):
             raise FmuError(f"{self.path}: variable `{fmu_name}`{mapped} has type {var.type}; "
                            "expected Real (FMI 2) or Float64 (FMI 3)")
@@ -217,7 +193,7 @@ class PlantFMU:
         # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
         status, message = (args[2], args[4]) if self.fmi_version == 2 else (args[1], args[3])
         text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
-        label = _STATUS[status] if 0 <= status < len(_STATUS) else str(status)
+        label = FMI_STATUS[status] if 0 <= status < len(FMI_STATUS) else str(status)
         self.log.append(f"[{label}] {text}")
 
     def _instantiate(self, fmpy) -> None:
@@ -268,8 +244,8 @@ class PlantFMU:
         self._in = (ctypes.c_double * 1)()
         names = (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if self.fmi_version == 2
                  else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"))
-        #: addresses of (set, step, get) for the compiled exchange (fastpath)
-        self.c_function_addresses = tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)
+        # addresses of (set, step, get) for the compiled exchange (fastpath)
+        self._addresses = tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)
         if self.fmi_version == 2:
             get, put, step = lib.fmi2GetReal, lib.fmi2SetReal, lib.fmi2DoStep
             for f in (get, put, step):
@@ -348,16 +324,12 @@ class PlantFMU:
         return skipped
 
     @property
-    def handles(self):
-        """``(get, set, step, component, vr_out, vr_in, out, inp)`` for the stepping loop.
-
-        ``get(component, vr_out, n, out)`` fills the ctypes array ``out`` with
-        the outputs (``output_names`` order); ``set(component, vr_in, 1, inp)``
-        applies ``inp[0]`` as F_c; ``step(component, c_double(t), c_double(h), 1)``.
-        Each returns the FMI status.
-        """
-        comp = ctypes.c_void_p(self._fmu.component)
-        return (self._get, self._set, self._step, comp, self._vr_out, self._vr_in, self._out, self._in)
+    def step_functions(self) -> "StepFunctions":
+        """The bound C calls and buffers of the stepping loop, as a :class:`StepFunctions`."""
+        return StepFunctions(get=self._get, set=self._set, step=self._step,
+                             component=ctypes.c_void_p(self._fmu.component), vr_out=self._vr_out,
+                             vr_in=self._vr_in, out=self._out, inp=self._in,
+                             addresses=self._addresses)
 
     def close(self) -> None:
         """Terminate and free the instance, and remove the extracted files."""

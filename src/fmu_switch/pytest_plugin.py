@@ -9,8 +9,8 @@ Command-line options
     ``--plant-fmu PATH``
         the plant FMU under test (FMI 2.0/3.0 Co-Simulation); default the
         reference FMU of the scenario (rigid or compliant).
-    ``--map OURS=THEIRS``
-        repeatable: our variable name -> the FMU's (``--map x=arm.pos``).
+    ``--plant-map OURS=THEIRS``
+        repeatable: our variable name -> the FMU's (``--plant-map x=arm.pos``).
 
 Fixtures
     ``rigid_plant_fmu``, ``compliant_plant_fmu``
@@ -80,7 +80,7 @@ def pytest_addoption(parser):
     group = parser.getgroup("fmu_switch", "fmu_switch: plant FMU under test")
     group.addoption("--plant-fmu", dest="fmu_switch_plant", metavar="PATH", default=None,
                     help="plant FMU to test (default: the reference FMU of each scenario)")
-    group.addoption("--map", dest="fmu_switch_map", action="append", default=[],
+    group.addoption("--plant-map", dest="fmu_switch_map", action="append", default=[],
                     metavar="OURS=THEIRS",
                     help="map one of our variables to the plant FMU's name, e.g. x=arm.pos "
                          "(repeatable)")
@@ -107,12 +107,12 @@ def _plant_from_config(config) -> PlantUnderTest:
     items = config.getoption("fmu_switch_map", None) or []
     mapping = {}
     if items:
-        from .cli_sim import parse_mapping
         from .errors import ParameterError
+        from .interface import parse_mapping
         try:
             mapping = parse_mapping(items)
         except ParameterError as exc:
-            raise pytest.UsageError(f"--map: {exc}") from None
+            raise pytest.UsageError(f"--plant-map: {exc}") from None
     if raw is None:
         return PlantUnderTest(None, mapping)
     path = Path(raw).expanduser()
@@ -128,20 +128,20 @@ def _plant_from_config(config) -> PlantUnderTest:
 @pytest.fixture(scope="session")
 def rigid_plant_fmu() -> Path:
     """Path of the reference FMU of the rigid plant (1)-(2) (FMI 2.0)."""
-    from .plant import reference_fmu
+    from .interface import reference_fmu
     return reference_fmu("RigidContact")
 
 
 @pytest.fixture(scope="session")
 def compliant_plant_fmu() -> Path:
     """Path of the reference FMU of the compliant-wrist plant (15), (2) (FMI 2.0)."""
-    from .plant import reference_fmu
+    from .interface import reference_fmu
     return reference_fmu("CompliantContact")
 
 
 @pytest.fixture(scope="session")
 def plant_fmu(pytestconfig) -> PlantUnderTest:
-    """The plant under test: ``--plant-fmu`` and ``--map``, or the reference FMU."""
+    """The plant under test: ``--plant-fmu`` and ``--plant-map``, or the reference FMU."""
     return pytestconfig.stash[_PLANT_KEY]
 
 
@@ -240,7 +240,7 @@ def assert_certified(scenario="paper-fig5", overrides: Mapping[str, Any] | None 
         wrist = base.wrist is not None
         keep = {k: v for k, v in params.items() if wrist or k not in ("M_t", "k_t", "b_t", "x_t0", "v_t0")}
         scenario = base.with_overrides(keep)
-    sc = load_scenario(scenario, overrides)
+    sc = load_scenario(scenario, overrides=overrides)
     r = analyze(sc, check=False)
     if not r.guas:
         lam = "n/a" if r.Lambda is None else f"{r.Lambda:.4g}"

@@ -33,9 +33,10 @@ from .cosim import run
 from .measurement import MeasurementModel
 from .metrics import TRANSIENT, bounce_label, contact_losses, plant_contact, run_metrics
 from .params import Environment, load_scenario, reduced_wall, wall_estimates
-from .plant import PlantFMU, reference_fmu
-from .plots import plot_run, plot_runs
-from .results import save_result
+from .interface import REFERENCE_FMUS, reference_fmu
+from .plant import PlantFMU
+from .plots import plot_rates, plot_run, plot_runs
+from .results import save_result, write_csv
 from .stability import analyze, design
 
 __all__ = ["reproduce", "PAPER_VALUES", "REALISTIC_MEASUREMENT", "RATES", "Reproduction",
@@ -144,14 +145,13 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
 
     t_start = time.perf_counter()
     say = progress or (lambda _: None)
-    scenarios = {n: load_scenario(n, {"rate": rate}) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
+    scenarios = {n: load_scenario(n, overrides={"rate": rate}) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
     scenarios["paper-fig5-reduced"] = reduced_scenario().with_overrides(rate=rate)
     for r in rates:
-        load_scenario("paper-fig2", {"rate": r})     # every rate checked before anything runs
+        load_scenario("paper-fig2", overrides={"rate": r})     # every rate checked before anything runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    plants = {"rigid": PlantFMU(reference_fmu("RigidContact")),
-              "compliant": PlantFMU(reference_fmu("CompliantContact"))}
+    plants = {kind: PlantFMU(reference_fmu(name)) for kind, name in REFERENCE_FMUS.items()}
     n_runs = len(scenarios) + 2 * len(rates) * 3 + 2 * len(APPROACH_VELOCITIES)
     counter = iter(range(1, n_runs + 1))
 
@@ -179,7 +179,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
                          "certified": a.guas, "condition": a.condition,
                          **run_metrics(df).to_dict(), **bounce_label(df)})
         summary = pd.DataFrame(rows)
-        summary.to_csv(out / "summary.csv", index=False)
+        write_csv(summary, out / "summary.csv")
         metrics = {r["run"]: r for r in rows}
 
         # -- rates: ideal and realistic measurement ---------------------------
@@ -193,7 +193,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
                     rate_rows.append({"run": name, "measurement": "realistic" if meas else "ideal",
                                       "rate_Hz": r, "status": df.attrs["status"], **m.to_dict()})
         rates_df = pd.DataFrame(rate_rows)
-        rates_df.to_csv(out / "rates.csv", index=False)
+        write_csv(rates_df, out / "rates.csv")
         window = runs["paper-fig5"].attrs["contact_windows"][0]
         ref3, ref5 = run_metrics(runs["paper-fig3"]), run_metrics(runs["paper-fig5"])
         low_rows = []
@@ -210,7 +210,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
                 low_rows.append({"run": name, "measurement": "realistic" if measured else "ideal",
                                  "lowest_rate_Hz": lowest, "works_at": [r for r, o in zip(rates, ok) if o]})
         lowest_df = pd.DataFrame(low_rows)
-        lowest_df.to_csv(out / "lowest_rates.csv", index=False)
+        write_csv(lowest_df, out / "lowest_rates.csv")
 
         # -- sensitivity to the (unknown) impact velocity -----------------------
         approach_rows = []
@@ -219,11 +219,11 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
                 df = simulate_one(with_approach_velocity(scenarios[name], vel))
                 m = run_metrics(df)
                 approach_rows.append({"run": name, "impact_velocity": vel, **m.to_dict(), **bounce_label(df)})
-        pd.DataFrame(approach_rows).to_csv(out / "approach.csv", index=False)
+        write_csv(pd.DataFrame(approach_rows), out / "approach.csv")
 
         # -- claims ---------------------------------------------------------
         claims = _claims(runs, analyses, metrics)
-        claims.to_csv(out / "claims.csv", index=False)
+        write_csv(claims, out / "claims.csv")
 
         # -- figures --------------------------------------------------------
         for name, fig in (("paper-fig2", "fig2"), ("paper-fig3", "fig3"), ("paper-fig5", "fig5")):
@@ -232,7 +232,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         plot_runs({n: runs[n] for n in ("paper-fig2", "paper-fig3", "paper-fig5")}, out / "comparison.png")
         plot_runs({"paper-fig5 (full wrist, (15))": runs["paper-fig5"],
                    "paper-fig5-reduced ((17)-(18))": runs["paper-fig5-reduced"]}, out / "fig5_reduced.png")
-        _plot_rates(rates_df, out / "rates.png")
+        plot_rates(rates_df, out / "rates.png")
     finally:
         for p in plants.values():
             p.close()
@@ -286,12 +286,12 @@ def _claims(runs, analyses, metrics) -> pd.DataFrame:
           f"lag {m3['force_lag'] * 1e3:.3g} ms", m3["force_lag"] >= 1e-3,
           "least-squares delay of F_e behind F_d after the transient; held from 1 ms")
     bf_grid = np.logspace(0, 7, 300)
-    ib = [analyze("paper-fig2", {"b_f": float(b)}, check=False).condition.startswith("i.b") for b in bf_grid]
+    ib = [analyze("paper-fig2", overrides={"b_f": float(b)}, check=False).condition.startswith("i.b") for b in bf_grid]
     claim("IV", "changing only b_f cannot give a visible eigenvector in S2 (i.b)", "impossible",
           f"i.b holds for {int(np.sum(ib))} of {bf_grid.size} b_f in [1, 1e7]", not any(ib),
           "Theorem 1 on a log grid of b_f")
     d = design("paper-fig5", "b_t")
-    lam170 = analyze("paper-fig5", {"b_t": 170.0}, check=False).Lambda
+    lam170 = analyze("paper-fig5", overrides={"b_t": 170.0}, check=False).Lambda
     claim("V-D", "b_t > 170 N s/m gives Lambda < 1 (M_t = 0.05 kg, k_t = 5e4 N/m, b_f = 5)", "Lambda < 1",
           f"Lambda(170) = {lam170:.4f}; certified for b_t > {d.value:.2f}", d.value <= 170.0,
           "Theorem 1 on the reduced model (18), (20)")
@@ -326,23 +326,3 @@ def _claims(runs, analyses, metrics) -> pd.DataFrame:
           "converges", f"RMS(F_e full - reduced) = {dF:.3g} N", dF < 0.05 * 7.0,
           "same controller and profile on both plants; RMS after the transient; held below 5 % of 7 N")
     return pd.DataFrame(rows)
-
-
-def _plot_rates(df: pd.DataFrame, path) -> None:
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(1, 2, figsize=(9.6, 3.8), constrained_layout=True)
-    for i, run_name in enumerate(sorted(df["run"].unique())):
-        for meas, ls in (("ideal", "-"), ("realistic", "--")):
-            d = df[(df["run"] == run_name) & (df["measurement"] == meas)]
-            axes[0].loglog(d["rate_Hz"], d["force_rms_settled"], ls, marker="o", ms=3, color=f"C{i}",
-                           label=f"{run_name}, {meas}")
-            axes[1].semilogx(d["rate_Hz"], d["contact_losses"], ls, marker="o", ms=3, color=f"C{i}")
-    axes[0].set_xlabel("controller rate [Hz]")
-    axes[0].set_ylabel("RMS(F_e - F_d) after 20 ms [N]")
-    axes[1].set_xlabel("controller rate [Hz]")
-    axes[1].set_ylabel("contact losses")
-    axes[0].legend(fontsize=7)
-    for ax in axes:
-        ax.grid(True, which="both", lw=0.3)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)

@@ -1,23 +1,130 @@
-"""Result files: a co-simulation DataFrame as CSV plus a JSON sidecar.
+"""Result files: a co-simulation DataFrame as CSV plus a JSON sidecar; every
+file of the package written atomically.
 
 The CSV is plain numbers with one header line, so both ``pandas.read_csv``
 and ``fmpy.util.read_csv`` (the FMI cross-check format) read it; ``mode`` is
 written as 0 (free, (3a)) or 1 (contact, (3b)). The DataFrame's ``attrs``
 (units, parameters, FMU name and GUID, rate, status) go to ``FILE.json``
-beside it; :func:`load_result` puts both back together.
+beside it; :func:`load_result` puts both back together, ``mode`` again as
+the same categorical (free, contact) that :func:`fmu_switch.simulate` returns.
+
+Every file the package writes (results, tables, figures, reports) goes through
+:func:`atomic_write`: it is written under a temporary name in the same folder
+and renamed when whole, so an interrupted command (Ctrl-C, kill, a full disk)
+leaves either the previous file or none, never a truncated one.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from .errors import FmuSwitchError
+from .interface import MODES
 
-__all__ = ["save_result", "load_result", "sidecar_path"]
+__all__ = ["save_result", "load_result", "sidecar_path", "atomic_write", "write_csv", "write_text",
+           "save_figure"]
+
+
+@contextlib.contextmanager
+def atomic_write(path):
+    """Yield a temporary path beside ``path``; rename it to ``path`` when the block ends cleanly.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to write; its folder is created.
+
+    Yields
+    ------
+    Path
+        Where to write (same folder and suffix, hidden name).
+
+    Notes
+    -----
+    On an exception (``KeyboardInterrupt`` included) the temporary file is
+    removed and ``path`` is left as it was.
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".part{path.suffix}", dir=path.parent)
+    os.close(fd)
+    tmp = Path(tmp)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_csv(df: pd.DataFrame, path, **kwargs) -> Path:
+    """Write a DataFrame as CSV atomically.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        The table.
+    path : str or Path
+        The CSV file.
+    **kwargs
+        Passed to :meth:`pandas.DataFrame.to_csv` (default ``index=False``).
+
+    Returns
+    -------
+    Path
+    """
+    kwargs.setdefault("index", False)
+    with atomic_write(path) as tmp:
+        df.to_csv(tmp, **kwargs)
+    return Path(path)
+
+
+def write_text(path, text: str) -> Path:
+    """Write a text file (UTF-8) atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+    text : str
+        Its content.
+
+    Returns
+    -------
+    Path
+    """
+    with atomic_write(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return Path(path)
+
+
+def save_figure(fig, path, dpi: int = 150) -> Path:
+    """Save a matplotlib figure atomically (format from the suffix).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    path : str or Path
+        ``.png``, ``.pdf`` or ``.svg`` file.
+    dpi : int
+        Resolution of raster formats.
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    with atomic_write(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=path.suffix.lstrip(".").lower() or "png")
+    return path
 
 
 def sidecar_path(path) -> Path:
@@ -68,9 +175,9 @@ def save_result(df: pd.DataFrame, path) -> Path:
     if "mode" in out:
         out["mode"] = (out["mode"].astype(str) == "contact").astype(int)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        out.to_csv(path, index=False, float_format="%.17g")
-        sidecar_path(path).write_text(json.dumps(_jsonable(dict(df.attrs)), indent=1))
+        # sidecar first: a CSV that exists always has its attributes beside it
+        write_text(sidecar_path(path), json.dumps(_jsonable(dict(df.attrs)), indent=1))
+        write_csv(out, path, float_format="%.17g")
     except OSError as exc:
         raise FmuSwitchError(f"cannot write result {path}: {exc.strerror}") from None
     return path
@@ -87,8 +194,8 @@ def load_result(path) -> pd.DataFrame:
     path = Path(path)
     df = pd.read_csv(path)
     if "mode" in df:
-        df["mode"] = pd.Categorical(np.where(df["mode"] == 1, "contact", "free"),
-                                    categories=["free", "contact"])
+        df["mode"] = pd.Categorical.from_codes(df["mode"].to_numpy(dtype=np.int8),
+                                               categories=list(MODES))
     side = sidecar_path(path)
     if side.exists():
         df.attrs.update(json.loads(side.read_text()))

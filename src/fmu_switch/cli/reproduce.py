@@ -8,7 +8,7 @@ __all__ = ["register"]
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduction import RATE, reproduce
+    from ..reproduction import RATE, reproduce
     rate = RATE if args.rate is None else args.rate
     r = reproduce(args.out, rate=rate)
     held = r.claims["held"]

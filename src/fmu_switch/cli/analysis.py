@@ -13,10 +13,10 @@ from __future__ import annotations
 import argparse
 import json
 
-from .cli import add_set_option, overrides_from
-from .errors import ParameterError
-from .params import parse_number
-from .stability import analyze, design, parse_axis, phase_portrait, stability_map
+from .options import add_set_option, overrides_from
+from ..errors import ParameterError
+from ..params import parse_number
+from ..stability import analyze, design, parse_axis, stability_map
 
 __all__ = ["register"]
 
@@ -36,8 +36,9 @@ def _dump(obj) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    result = analyze(args.scenario, overrides_from(args))
+    result = analyze(args.scenario, overrides=overrides_from(args))
     if args.portrait:
+        from ..plots import phase_portrait
         phase_portrait(args.scenario, args.portrait, overrides=overrides_from(args))
     if args.json:
         print(_dump(result.to_dict()))
@@ -55,7 +56,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
         if len(parts) != 2:
             raise ParameterError("--range", args.range, "the form LO:HI with 0 < LO < HI")
         lo, hi = (parse_number("--range", p) for p in parts)
-    target = parse_number("target", args.target)
+    target = parse_number("--target", args.target)
     result = design(args.scenario, args.vary, target, overrides=overrides_from(args),
                     lo=lo, hi=hi, largest=args.largest)
     print(_dump(result.to_dict()) if args.json else result.report())
@@ -64,7 +65,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 def _cmd_map(args: argparse.Namespace) -> int:
     x, y = parse_axis(args.x), parse_axis(args.y)
-    target = parse_number("target", args.target)
+    target = parse_number("--target", args.target)
     if not args.out.lower().endswith(".png"):
         raise ParameterError("--out", args.out, "a file name ending in .png (the CSV goes beside it)")
     result = stability_map(args.scenario, x, y, overrides=overrides_from(args), n=args.n,

@@ -1,19 +1,14 @@
-"""Figures laid out as the paper's Figs. 2, 3 and 5.
+"""Co-simulation results laid out as the paper's Figs. 2, 3 and 5.
 
 Top: position x with the desired x_d; bottom: contact force F_e with the
 desired F_d; the intended contact phase is shaded grey, as in the paper.
-matplotlib runs with the Agg backend: no display is needed.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import matplotlib
 import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from ._figure import finish, new_figure
 
 __all__ = ["plot_run", "plot_runs", "shade_contact"]
 
@@ -85,7 +80,8 @@ def plot_runs(runs: dict, path=None, force_limits=None, title=None):
     -------
     matplotlib.figure.Figure
     """
-    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(6.4, 5.0), constrained_layout=True)
+    fig = new_figure((6.4, 5.0))
+    axes = fig.subplots(2, 1, sharex=True)
     first = True
     for i, (label, df) in enumerate(runs.items()):
         _panel(axes, df, label=label or None, color=f"C{i}", refs=first)
@@ -103,8 +99,4 @@ def plot_runs(runs: dict, path=None, force_limits=None, title=None):
         axes[1].set_ylim(*force_limits)
     if title:
         axes[0].set_title(title)
-    if path is not None:
-        Path(path).parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=150)
-        plt.close(fig)
-    return fig
+    return finish(fig, path)

@@ -19,7 +19,7 @@ def _positive_int(text: str) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from .sweep import load_sweep, run_sweep
+    from ..sweep import load_sweep, run_sweep
     spec = load_sweep(args.file)
     where = (f"the scheduler at {args.scheduler}" if args.scheduler
              else f"a local cluster of {args.workers or 'one worker per core'}"
@@ -39,7 +39,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from .sweep import sweep_report
+    from ..sweep import sweep_report
     r = sweep_report(args.dir, x=args.x, y=args.y, folder=args.report_dir)
     sys.stdout.write(r.text)
     return 0

@@ -6,42 +6,10 @@ import argparse
 import sys
 from pathlib import Path
 
-from .cli import add_set_option, overrides_from
-from .errors import ParameterError
+from .options import add_set_option, mapping_from, overrides_from
+from ..errors import ParameterError
 
-__all__ = ["register", "parse_mapping"]
-
-
-def parse_mapping(items: list[str]) -> dict[str, str]:
-    """Parse ``--map ours=theirs`` items.
-
-    Parameters
-    ----------
-    items : list of str
-        ``["x=body.s", ...]``.
-
-    Returns
-    -------
-    dict
-        Our name -> the FMU's name.
-
-    Raises
-    ------
-    ParameterError
-        For an item without ``=`` or an unknown variable name of ours.
-    """
-    from .plant import INPUT, REQUIRED_OUTPUTS, WRIST_OUTPUTS
-    from .params import PARAMETER_NAMES
-    known = {INPUT, *REQUIRED_OUTPUTS, *WRIST_OUTPUTS, *PARAMETER_NAMES}
-    out = {}
-    for item in items:
-        ours, sep, theirs = item.partition("=")
-        if not sep or not ours.strip() or not theirs.strip():
-            raise ParameterError("--map", item, "the form name=FMU.variable, e.g. x=body.s")
-        if ours.strip() not in known:
-            raise ParameterError("--map", item, "a variable of ours on the left: " + ", ".join(sorted(known)))
-        out[ours.strip()] = theirs.strip()
-    return out
+__all__ = ["register"]
 
 
 #: figure formats accepted by --plot
@@ -50,10 +18,10 @@ PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 def _simulate(args: argparse.Namespace) -> int:
     import warnings
-    from .cosim import simulate
-    from .errors import FmuSwitchWarning
-    from .measurement import MeasurementModel
-    from .results import save_result
+    from ..cosim import simulate
+    from ..errors import FmuSwitchWarning
+    from ..measurement import MeasurementModel
+    from ..results import save_result
     if args.plot and Path(args.plot).suffix.lower() not in PLOT_SUFFIXES:
         raise ParameterError("--plot", args.plot, "a file name ending in " + ", ".join(PLOT_SUFFIXES))
     meas = MeasurementModel(encoder_resolution=args.encoder_resolution, force_noise=args.force_noise,
@@ -61,7 +29,7 @@ def _simulate(args: argparse.Namespace) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FmuSwitchWarning)
         df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
-                      overrides=overrides_from(args), mapping=parse_mapping(args.map),
+                      overrides=overrides_from(args), mapping=mapping_from(args),
                       measurement=meas, switch_on=args.switch_on)
     for w in caught:
         print(f"fmu-switch simulate: warning: {w.message}", file=sys.stderr)
@@ -73,7 +41,7 @@ def _simulate(args: argparse.Namespace) -> int:
     print(f"  peak F_e {df['F_e'].max():.4g} N, contact in {contact.mean() * 100:.1f} % of samples")
     print(f"  wrote {path} and {path.with_suffix('.json')}")
     if args.plot:
-        from .plots import plot_run
+        from ..plots import plot_run
         plot_run(df, args.plot)
         print(f"  wrote {args.plot}")
     if a["status"] != "ok":

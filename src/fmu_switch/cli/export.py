@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import argparse
 
-from .cli import add_set_option, overrides_from
+from .options import add_set_option, mapping_from, overrides_from
 
-__all__ = ["register", "modelica_reference", "modelica_modifier"]
+__all__ = ["register"]
 
 
 def _overrides(args) -> dict:
@@ -25,7 +25,7 @@ def _overrides(args) -> dict:
 
 
 def _export_controller(args: argparse.Namespace) -> int:
-    from .controller_fmu import build_controller_fmu
+    from ..controller_fmu import build_controller_fmu
     path = build_controller_fmu(args.scenario, args.out, overrides=_overrides(args),
                                 feedthrough=args.delay == 0, switch_on=args.switch_on)
     print(f"wrote {path} (inputs x, v, F_e; output F_c; delay {args.delay} sample)")
@@ -33,11 +33,10 @@ def _export_controller(args: argparse.Namespace) -> int:
 
 
 def _export_loop(args: argparse.Namespace) -> int:
-    from .cli_sim import parse_mapping
-    from .container import build_loop
-    from .params import load_scenario
-    sc = load_scenario(args.scenario, _overrides(args))
-    path = build_loop(sc, args.out, plant_fmu=args.fmu, mapping=parse_mapping(args.map),
+    from ..container import build_loop
+    from ..params import load_scenario
+    sc = load_scenario(args.scenario, overrides=_overrides(args))
+    path = build_loop(sc, args.out, plant_fmu=args.fmu, mapping=mapping_from(args),
                       feedthrough=args.delay == 0, switch_on=args.switch_on)
     print(f"wrote {path}: {sc.name}, controller at {sc.rate:g} Hz, {sc.t0:g}..{sc.t_end:g} s, "
           f"measurement delay {args.delay} sample")
@@ -57,8 +56,9 @@ def _common(p) -> None:
 
 
 def _export_modelica(args: argparse.Namespace) -> int:
-    from .params import load_scenario
-    sc = load_scenario(args.scenario, _overrides(args))
+    from ..modelica import modelica_modifier
+    from ..params import load_scenario
+    sc = load_scenario(args.scenario, overrides=_overrides(args))
     text = f"  FmuSwitch.Controllers.SwitchedController controller{modelica_modifier(sc, '    ')};\n"
     if args.out:
         from pathlib import Path
@@ -105,80 +105,3 @@ def register(sub) -> None:
     add_set_option(p)
     p.add_argument("--out", help="file to write (default: standard output)")
     p.set_defaults(func=_export_modelica)
-
-
-# -- the reference as Modelica tables (FmuSwitch.Controllers.reference) -------------
-
-def modelica_reference(scenario) -> dict:
-    """The trajectory of a scenario as the tables of ``FmuSwitch.Controllers.reference``.
-
-    Each interval of the piecewise reference becomes one row: start time
-    ``tk``, ``kind`` (0 free: ``a`` is x_d; 1 contact: ``a`` is F_d), the power
-    coefficients ``a[i, j+1]`` of ``s**j`` with ``s = t - tk[i]`` (converted
-    from scipy's Bernstein form), and for contact the homogeneous amplitude
-    ``c`` of (4) at ``tk``.
-
-    Parameters
-    ----------
-    scenario : str or Scenario
-        Scenario name, TOML path or Scenario.
-
-    Returns
-    -------
-    dict
-        ``n, tk, kind, a, c, tStop, ke_hat, be_hat``.
-    """
-    from scipy.interpolate import PPoly
-    from .params import load_scenario, wall_estimates
-    from .trajectory import trajectory_for
-    sc = load_scenario(scenario)
-    traj = trajectory_for(sc)
-    tk, kind, a, c = [], [], [], []
-    for piece in traj.pieces:
-        contact = hasattr(piece, "knots")
-        pp = PPoly.from_bernstein_basis(piece.F if contact else piece.x)
-        order = pp.c.shape[0]
-        for i in range(pp.c.shape[1]):
-            tk.append(float(pp.x[i]))
-            kind.append(int(contact))
-            coef = [0.0] * 6
-            for j in range(order):
-                coef[order - 1 - j] = float(pp.c[j, i])
-            a.append(coef)
-            c.append(float(piece.c[i]) if contact else 0.0)
-    ke_hat, be_hat = wall_estimates(sc)
-    return {"n": len(tk), "tk": tk, "kind": kind, "a": a, "c": c, "tStop": float(traj.t_stop),
-            "ke_hat": float(ke_hat), "be_hat": float(be_hat)}
-
-
-def modelica_modifier(scenario, indent: str = "      ") -> str:
-    """The ``SwitchedController`` modifier of a scenario: gains, period, reference tables.
-
-    Parameters
-    ----------
-    scenario : str or Scenario
-        Scenario name, TOML path or Scenario.
-    indent : str
-        Indentation of the continuation lines.
-
-    Returns
-    -------
-    str
-        ``"(M_a=..., ..., a=[...])"``, as in ``FmuSwitch.Examples``.
-    """
-    from .params import load_scenario
-    sc = load_scenario(scenario)
-    ref = modelica_reference(sc)
-    g = sc.controller
-    num = repr
-    rows = (";\n" + indent + "   ").join(", ".join(num(v) for v in row) for row in ref["a"])
-    parts = [
-        f"M_a={num(g.M_a)}, k_p={num(g.k_p)}, k_d={num(g.k_d)}, k_f={num(g.k_f)}, b_f={num(g.b_f)}",
-        f"ke_hat={num(ref['ke_hat'])}, be_hat={num(ref['be_hat'])}, h={num(1 / sc.rate)}, t0={num(sc.t0)}",
-        f"n={ref['n']}, tStop={num(ref['tStop'])}",
-        "tk={" + ", ".join(num(v) for v in ref["tk"]) + "}",
-        "kind={" + ", ".join(str(v) for v in ref["kind"]) + "}",
-        "c={" + ", ".join(num(v) for v in ref["c"]) + "}",
-        "a=[" + rows + "]",
-    ]
-    return "(\n" + indent + (",\n" + indent).join(parts) + ")"

@@ -1,0 +1,63 @@
+"""Options that several sub-commands share: ``--set``, ``--map``."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..errors import ParameterError
+from ..interface import parse_mapping
+from ..params import parse_assignment
+
+__all__ = ["add_set_option", "overrides_from", "mapping_from"]
+
+
+def add_set_option(parser: argparse.ArgumentParser) -> None:
+    """Add ``--set name=value`` (repeatable) to a sub-command.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The sub-command's parser.
+    """
+    parser.add_argument("--set", dest="overrides", action="append", default=[],
+                        metavar="NAME=VALUE", help="override a parameter (repeatable), e.g. b_f=9000")
+
+
+def overrides_from(args: argparse.Namespace) -> dict[str, float]:
+    """Parse the ``--set`` assignments of ``args`` into a dict.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments with an ``overrides`` list.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name or a value that is not a finite number.
+    """
+    return dict(parse_assignment(a) for a in getattr(args, "overrides", []) or [])
+
+
+def mapping_from(args: argparse.Namespace) -> dict[str, str]:
+    """Parse the ``--map ours=theirs`` items of ``args`` into a name mapping.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments with a ``map`` list.
+
+    Returns
+    -------
+    dict
+        Our name -> the FMU's name.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``--map``: an item without ``=`` or an unknown name of ours.
+    """
+    try:
+        return parse_mapping(getattr(args, "map", None) or [])
+    except ParameterError as exc:
+        raise ParameterError("--map", exc.value, exc.allowed) from None

@@ -1,0 +1,18 @@
+"""Every figure of fmu_switch, as :class:`matplotlib.figure.Figure` objects.
+
+No module here selects a matplotlib backend or uses pyplot's figure registry:
+in a notebook a returned figure shows with the notebook's backend, in a
+script it is written with ``path=`` (atomically) and freed with the object.
+
+* :mod:`~fmu_switch.plots.runs`: results as the paper's Figs. 2, 3 and 5;
+* :mod:`~fmu_switch.plots.maps`: stability maps, Fig. 1's phase portrait,
+  sweep maps;
+* :mod:`~fmu_switch.plots.rates`: the controller-rate study.
+"""
+
+from .maps import LAMBDA_RANGE, phase_portrait, plot_stability_map, plot_sweep_map
+from .rates import plot_rates
+from .runs import plot_run, plot_runs, shade_contact
+
+__all__ = ["plot_run", "plot_runs", "shade_contact", "plot_stability_map", "phase_portrait",
+           "plot_sweep_map", "plot_rates", "LAMBDA_RANGE"]

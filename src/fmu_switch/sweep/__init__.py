@@ -1,0 +1,32 @@
+"""Parameter sweeps on Dask with a durable, resumable result store.
+
+A sweep file (TOML) names a base scenario and the parameters to vary; every
+run is one co-simulation (:func:`fmu_switch.cosim.run`) with its metrics
+(:func:`fmu_switch.metrics.run_metrics`), a bouncing label read from the run
+(:func:`fmu_switch.metrics.bounce_label`) and the Theorem 1 verdict of its
+parameters (:func:`fmu_switch.stability.theorem1` on the mode gains
+(8a)-(8b)/(20)). One module per part:
+
+* :mod:`~fmu_switch.sweep.spec`: the sweep file and its expansion into runs;
+* :mod:`~fmu_switch.sweep.worker`: one run (and one batch) on a worker;
+* :mod:`~fmu_switch.sweep.store`: the SQLite store (resume, no duplicates);
+* :mod:`~fmu_switch.sweep.runner`: the Dask cluster, batches, progress;
+* :mod:`~fmu_switch.sweep.report`: tables, confusion table, map.
+
+``docs/sweeps.md`` describes the file format and the measured figures.
+"""
+
+from .report import SweepReport, confusion_table, sweep_report
+from .runner import SweepSummary, plan_runs, run_sweep
+from .spec import SWEEPABLE, RunSpec, SweepFileError, SweepSpec, load_sweep, sweep_from_dict
+from .store import STORE_NAME, ResultStore, load_table
+from .worker import (FAILED_STATUSES, RESULT_VERSION, run_batch, run_id, run_one, verdict,
+                     worker_plant_loads)
+
+__all__ = [
+    "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict", "SWEEPABLE",
+    "run_id", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs",
+    "RESULT_VERSION",
+    "ResultStore", "SweepSummary", "run_sweep", "load_table",
+    "SweepReport", "sweep_report", "confusion_table", "STORE_NAME", "FAILED_STATUSES",
+]
