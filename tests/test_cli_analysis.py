@@ -92,3 +92,22 @@ def test_bad_input_exit_2(capsys, argv, words):
     for w in words:
         assert w in err
     assert "Traceback" not in err
+
+
+def test_output_into_a_closed_pipe_is_quiet():
+    """`fmu-switch analyze ... | head -2`: the reader is gone; no "Broken pipe" on stderr, exit 0."""
+    import subprocess
+    import sys
+    proc = subprocess.Popen([sys.executable, "-m", "fmu_switch.cli", "analyze", "paper-fig2"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()                  # as `head` does, before anything is written
+    _, err = proc.communicate(timeout=300)
+    assert err.decode() == "" and proc.returncode == 0
+
+
+def test_version(capsys):
+    import fmu_switch
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"fmu-switch {fmu_switch.__version__}"

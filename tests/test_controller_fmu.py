@@ -78,6 +78,26 @@ def test_interface_and_start_values(fmus):
     assert float(by["ke_hat"].start) == s.environment.k_e and float(by["be_hat"].start) == s.environment.b_e
 
 
+def test_variables_carry_fmi_units(fmus):
+    """Every variable of the contract has its unit, defined in UnitDefinitions; fmpy validates it."""
+    from fmpy import read_model_description
+    from fmpy.validation import validate_fmu
+    from fmu_switch.interface import BASE_UNITS
+    md = read_model_description(str(fmus[True]))
+    units = {u.name: u for u in md.unitDefinitions}
+    by = {v.name: v for v in md.modelVariables}
+    expected = {"x": "m", "v": "m/s", "F_e": "N", "F_c": "N", "x_d": "m", "dx_d": "m/s", "ddx_d": "m/s2",
+                "F_d": "N", "M_a": "kg", "k_p": "N/m", "k_d": "N s/m", "b_f": "N s/m", "ke_hat": "N/m",
+                "be_hat": "N s/m", "h": "s", "t0": "s"}
+    assert {n: by[n].unit for n in expected} == expected
+    assert by["k_f"].unit is None                                  # dimensionless
+    for name in set(expected.values()):
+        base = units[name].baseUnit
+        got = {k: getattr(base, k) for k in ("kg", "m", "s") if getattr(base, k)}
+        assert got == BASE_UNITS[name], name
+    assert validate_fmu(str(fmus[True])) == []
+
+
 def test_fmu_carries_the_package_code(fmus):
     with zipfile.ZipFile(fmus[True]) as z:
         for name in ("controller.py", "trajectory.py", "params.py", "errors.py"):

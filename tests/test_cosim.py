@@ -204,3 +204,16 @@ def test_compiled_exchange_equals_python_exchange(name, model, version):
         fast = run(s, plant)
         slow = run(s, plant, native=False)
     pd.testing.assert_frame_equal(fast, slow, check_exact=True)
+
+
+def test_rate_below_contact_frequency_warns():
+    """paper-fig2 contact mode: sqrt(K2)/2π = sqrt(2e6)/2π = 225.1 Hz; 20 Hz cannot resolve it."""
+    import math
+    import warnings
+    from fmu_switch import FmuSwitchWarning
+    f_n = math.sqrt((1 + 1.0) * 1e6 / 1.0) / (2 * math.pi)               # (8b) with k_f = 1, M = 1
+    with pytest.warns(FmuSwitchWarning, match=rf"Nyquist frequency 10 Hz .* {f_n:.4g} Hz"):
+        simulate("paper-fig2", rate=20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FmuSwitchWarning)
+        simulate("paper-fig2", rate=1_000, t_end=0.05)                  # Nyquist 500 Hz > 225 Hz: quiet

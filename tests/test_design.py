@@ -113,6 +113,19 @@ def test_stability_map(tmp_path):
     assert m.data.attrs["units"]["b_f"] == "N s/m"
 
 
+def test_stability_map_plot_scale_and_certified_side():
+    """The colour scale spans Λ = 0.1..10 (log10 -1..1); the certified side is shaded where guas."""
+    m = stability_map("paper-fig5", ("b_t", 20.0, 2000.0), ("k_t", 5e3, 5e5), n=15)
+    fig = m.plot()
+    ax, cax = fig.axes
+    mesh = ax.collections[0]
+    assert (mesh.norm.vmin, mesh.norm.vmax) == (-1.0, 1.0)
+    assert [t.get_text() for t in cax.get_yticklabels()] == ["0.1", "0.3", "1", "3", "10"]
+    labels = ax.get_legend_handles_labels()[1]
+    assert "certified (Theorem 1)" in labels and m.data["guas"].any() and not m.data["guas"].all()
+    assert ax.get_xlabel() == "b_t [N s/m]" and ax.get_ylabel() == "k_t [N/m]"
+
+
 def test_stability_map_rejects_same_axis():
     with pytest.raises(ParameterError, match="other than"):
         stability_map("paper-fig2", "b_f:1:10", "b_f:1:10")

@@ -15,7 +15,13 @@ set -eu
 HERE=$(dirname "$0")
 ROOT="$HERE/../.."
 OUT=${1:-out/fmpy_batch}
-FMPY=${FMPY:-fmpy}
+# fmpy of the project's venv (made by `make demo` / `make test`), else the one on PATH
+if [ -z "${FMPY:-}" ]; then
+  if [ -x "$ROOT/.venv/bin/fmpy" ]; then FMPY="$ROOT/.venv/bin/fmpy"
+  elif command -v fmpy >/dev/null 2>&1; then FMPY=fmpy
+  else echo "run_batch.sh: fmpy not found: run 'make test' (creates .venv) or set FMPY" >&2; exit 2
+  fi
+fi
 mkdir -p "$OUT"
 for b_t in 20 171 500; do
   for k_t in 2e4 5e4; do

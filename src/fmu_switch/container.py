@@ -45,6 +45,7 @@ from .errors import FmuError
 from .interface import (INPUT, REQUIRED_OUTPUTS, SIGNAL_UNITS, parse_mapping, plant_start_values,
                         reference_fmu_for)
 from .params import Scenario, load_scenario
+from .results import atomic_write
 
 __all__ = ["build_loop", "LOOP_OUTPUTS"]
 
@@ -199,5 +200,6 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
             create_container_fmu(config, unzip, tmp / "ClosedLoop.fmu")
         except Exception as exc:
             raise FmuError(f"fmpy could not build the container FMU: {exc}") from None
-        shutil.move(str(tmp / "ClosedLoop.fmu"), out)
+        with atomic_write(out) as part:          # never a half-copied FMU at `out`
+            shutil.copyfile(tmp / "ClosedLoop.fmu", part)
     return out

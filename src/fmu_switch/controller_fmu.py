@@ -269,21 +269,27 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
         pkg.mkdir()
         for name in _MODULES:
             shutil.copy2(package / name, pkg / name)
+        built = tmp / "build" / dest.name
+        built.parent.mkdir()
         try:
-            FmuBuilder.build_FMU(script, dest=dest, project_files=[spec_file, pkg])
+            FmuBuilder.build_FMU(script, dest=built, project_files=[spec_file, pkg])
         except Exception as exc:
             raise FmuError(f"pythonfmu could not build the controller FMU: {exc}") from None
-    _add_units(dest)
+        _complete_model_description(built, dest)
     return dest
 
 
-def _add_units(fmu: Path) -> None:
-    """Give every variable of the built FMU its unit (pythonfmu 0.7 writes none).
+def _complete_model_description(fmu: Path, dest: Path) -> None:
+    """Write ``fmu`` to ``dest`` with what pythonfmu 0.7 leaves out of its modelDescription.xml.
 
-    Adds ``<UnitDefinitions>`` (with SI base-unit exponents) after the
-    ``<CoSimulation>`` element, as the FMI 2.0 schema orders them, and a
-    ``unit`` attribute on each ``<Real>`` whose variable the plant contract
-    knows; the archive is rewritten atomically.
+    * units: ``<UnitDefinitions>`` (with SI base-unit exponents) after the
+      ``<CoSimulation>`` element, as the FMI 2.0 schema orders them, and a
+      ``unit`` attribute on each ``<Real>`` whose variable the plant contract
+      knows;
+    * ``<InitialUnknowns>``: the outputs, calculated during initialisation
+      (FMI 2.0 section 2.2.8; ``fmpy validate`` asks for them).
+
+    ``dest`` is written atomically.
     """
     import xml.etree.ElementTree as ET
     import zipfile
@@ -294,9 +300,10 @@ def _add_units(fmu: Path) -> None:
         entries = [(info, z.read(info)) for info in z.infolist()]
     md = next(data for info, data in entries if info.filename == "modelDescription.xml")
     root = ET.fromstring(md)
+    units = {**UNITS, "h": "s"}                  # h: the controller's sample period
     used = set()
     for var in root.iter("ScalarVariable"):
-        unit = UNITS.get(var.get("name"), "")
+        unit = units.get(var.get("name"), "")
         real = var.find("Real")
         if real is not None and unit and unit != "1":
             real.set("unit", unit)
@@ -308,8 +315,17 @@ def _add_units(fmu: Path) -> None:
     children = list(root)
     at = next((i + 1 for i, el in enumerate(children) if el.tag in ("CoSimulation", "ModelExchange")), 0)
     root.insert(at, defs)
+    structure = root.find("ModelStructure")
+    if structure is not None and structure.find("InitialUnknowns") is None:
+        outputs = [i for i, var in enumerate(root.iter("ScalarVariable"), start=1)
+                   if var.get("causality") == "output" and var.get("initial", "calculated") != "exact"]
+        unknowns = ET.Element("InitialUnknowns")
+        for i in outputs:
+            ET.SubElement(unknowns, "Unknown", index=str(i))
+        kids = list(structure)               # order: Outputs, Derivatives, InitialUnknowns
+        structure.insert(len([k for k in kids if k.tag in ("Outputs", "Derivatives")]), unknowns)
     text = ET.tostring(root, encoding="utf-8", xml_declaration=True)
-    with atomic_write(fmu) as tmp:
+    with atomic_write(dest) as tmp:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as out:
             for info, data in entries:
                 out.writestr(info, text if info.filename == "modelDescription.xml" else data)

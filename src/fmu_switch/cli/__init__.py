@@ -51,7 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()                 # a closed pipe shows here, not at interpreter exit
+        return status
     except FmuSwitchError as exc:
         print(f"fmu-switch {args.command}: error: {exc}", file=sys.stderr)
         return 2

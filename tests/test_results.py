@@ -1,0 +1,72 @@
+"""Result files: atomic writes (an interrupt never leaves a truncated file), round trips."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from fmu_switch import simulate
+from fmu_switch.results import atomic_write, load_result, save_result, write_csv
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    return simulate("paper-fig2", rate=10_000, t_end=0.12)
+
+
+def _interrupt_mid_write(monkeypatch):
+    """to_csv writes half of its text, then Ctrl-C arrives."""
+    real = pd.DataFrame.to_csv
+
+    def half_then_interrupt(self, path, *args, **kwargs):
+        text = real(self, None, *args, **kwargs)
+        with open(path, "w") as f:
+            f.write(text[: len(text) // 2])               # cut mid-number
+        raise KeyboardInterrupt
+    monkeypatch.setattr(pd.DataFrame, "to_csv", half_then_interrupt)
+
+
+def test_interrupted_result_leaves_no_file(tmp_path, monkeypatch, short_run):
+    target = tmp_path / "run.csv"
+    _interrupt_mid_write(monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        save_result(short_run, target)
+    assert not target.exists()
+    # the sidecar may be whole (it is written first) but no partial file is left behind
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert leftovers == []
+
+
+def test_interrupted_rewrite_keeps_the_old_file(tmp_path, monkeypatch):
+    target = tmp_path / "table.csv"
+    old = pd.DataFrame({"a": [1.0, 2.0]})
+    write_csv(old, target)
+    before = target.read_bytes()
+    _interrupt_mid_write(monkeypatch)
+    with pytest.raises(KeyboardInterrupt):
+        write_csv(pd.DataFrame({"a": np.arange(1000) / 7}), target)
+    assert target.read_bytes() == before
+
+
+def test_atomic_write_renames_only_when_whole(tmp_path):
+    target = tmp_path / "sub" / "x.txt"
+    with atomic_write(target) as tmp:
+        tmp.write_text("whole")
+        assert not target.exists() and tmp.parent == target.parent
+    assert target.read_text() == "whole"
+
+
+def test_round_trip_keeps_values_and_mode_type(tmp_path, short_run):
+    path = save_result(short_run, tmp_path / "run.csv")
+    back = load_result(path)
+    assert list(back.columns) == list(short_run.columns)
+    assert back["mode"].dtype == short_run["mode"].dtype            # same categorical, same order
+    assert list(back["mode"].cat.categories) == ["free", "contact"]
+    assert (back["mode"] == short_run["mode"]).all()
+    num = [c for c in short_run.columns if c != "mode"]
+    np.testing.assert_array_equal(back[num].to_numpy(), short_run[num].to_numpy())   # %.17g: exact
+    assert back.attrs["rate"] == short_run.attrs["rate"] == 10_000.0
+    assert json.loads(path.with_suffix(".json").read_text())["units"]["F_e"] == "N"
