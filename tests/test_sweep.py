@@ -128,7 +128,7 @@ def test_run_count_is_grid_product_times_samples(sizes, samples):
     ('scenario = "paper-fig5"\n[random]\nsamples = 0\nb_t = [1.0, 2.0]', ["`samples`", "integer >= 1"]),
     ('scenario = "paper-fig5"\n[random]\nsamples = 2\nb_t = {lo = 1, high = 2}', ["unknown key `lo`", "high, log, low"]),
     ('scenario = "paper-fig5"\n[grid]\nb_t = [1.0]\n[random]\nsamples = 2\nb_t = [1.0, 2.0]', ["`b_t`", "both"]),
-    ('scenario = "paper-fig5"\n[grid]\nb_t = [100.0, -1.0]', ["run 1", "b_t = -1", "`b_t`", ">= 0"]),
+    ('scenario = "paper-fig5"\n[grid]\nb_t = [100.0, -1.0]', ["run 2 of 2", "b_t = -1", "`b_t`", ">= 0"]),
     ('scenario = "paper-fig5"\nrate = 3000.0\nt_end = 0.4001', ["`t_end`", "integer k"]),
     ('scenario = "paper-fig5"\nswitch_on = "y"', ["`switch_on`", '"x" or "F_e"']),
     ('scenario = "paper-fig5"\nfmu = "nope.fmu"', ["`fmu`", "does not exist"]),

@@ -15,7 +15,7 @@ import pandas as pd
 from scipy.signal import correlate
 
 __all__ = ["RunMetrics", "run_metrics", "plant_contact", "contact_losses", "force_lag",
-           "bounce_label", "TRANSIENT"]
+           "bounce_label", "force_tracking_error", "free_position_error", "TRANSIENT"]
 
 #: the part of intended contact treated as impact transient [s] (the paper's 20 ms, Sec. V-D)
 TRANSIENT = 0.02
@@ -119,6 +119,50 @@ class RunMetrics:
         return asdict(self)
 
 
+def force_tracking_error(df: pd.DataFrame, window, after: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``F_e - F_d`` over the intended contact window ``[a + after, b)``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    window : (float, float)
+        The intended contact window ``(a, b)`` [s].
+    after : float
+        Part of the window left out at its start (impact transient) [s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The times [s] and the errors [N] there.
+    """
+    t = df["time"].to_numpy()
+    a, b = window
+    sel = (t >= a + after) & (t < b)
+    return t[sel], (df["F_e"].to_numpy() - df["F_d"].to_numpy())[sel]
+
+
+def free_position_error(df: pd.DataFrame, window) -> tuple[np.ndarray, np.ndarray]:
+    """``x - x_d`` in free motion: outside the intended contact window ``[a, b)``.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        A co-simulation result.
+    window : (float, float)
+        The intended contact window ``(a, b)`` [s].
+
+    Returns
+    -------
+    (numpy.ndarray, numpy.ndarray)
+        The times [s] and the errors [m] there.
+    """
+    t = df["time"].to_numpy()
+    a, b = window
+    sel = ~((t >= a) & (t < b))
+    return t[sel], (df["x"].to_numpy() - df["x_d"].to_numpy())[sel]
+
+
 def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
     """Compute :class:`RunMetrics` of a result.
 
@@ -143,16 +187,15 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
     else:
         a = b = float("nan")
     in_w = (t >= a) & (t < b)
-    settled = (t >= a + TRANSIENT) & (t < b)
     losses = contact_losses(t, c, first, b) if c.any() else np.array([])
     return RunMetrics(
         peak_force=float(F_e.max()) if F_e.size else float("nan"),
         first_contact=first,
         contact_losses=int(losses.size),
         bounce_duration=float(losses[-1] - first) if losses.size else 0.0,
-        force_rms=_rms(F_e[in_w] - F_d[in_w]),
-        force_rms_settled=_rms(F_e[settled] - F_d[settled]),
-        position_rms_free=_rms((df["x"] - df["x_d"]).to_numpy()[~in_w]),
+        force_rms=_rms(force_tracking_error(df, (a, b))[1]),
+        force_rms_settled=_rms(force_tracking_error(df, (a, b), TRANSIENT)[1]),
+        position_rms_free=_rms(free_position_error(df, (a, b))[1]),
         force_lag=force_lag(t, F_e, F_d, a + TRANSIENT, b),
         contact_fraction=float(c[in_w].mean()) if in_w.any() else float("nan"),
     )

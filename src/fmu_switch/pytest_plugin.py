@@ -308,15 +308,14 @@ def assert_force_rms_below(df, bound: float, after_ms: float = 20.0) -> float:
     """
     __tracebackhide__ = True
     import numpy as np
+    from .metrics import force_tracking_error
     assert_run_ok(df)
     a, b = _window(df)
-    t = df["time"].to_numpy()
-    sel = (t >= a + after_ms * 1e-3) & (t < b)
-    err = (df["F_e"] - df["F_d"]).to_numpy()[sel]
+    t, err = force_tracking_error(df, (a, b), after_ms * 1e-3)
     rms = float(np.sqrt(np.mean(err ** 2))) if err.size else float("nan")
     if not rms < bound:
         k = int(np.argmax(np.abs(err))) if err.size else 0
-        worst = f"; largest |F_e - F_d| = {abs(err[k]):.4g} N at t = {t[sel][k]:.6g} s" if err.size else ""
+        worst = f"; largest |F_e - F_d| = {abs(err[k]):.4g} N at t = {t[k]:.6g} s" if err.size else ""
         raise AssertionError(
             f"run {run_name(df)!r}: force-tracking RMS = {rms:.4g} N over t = "
             f"{a + after_ms * 1e-3:.4g}..{b:.4g} s, bound: below {bound:g} N{worst}")
@@ -340,16 +339,14 @@ def assert_free_position_rms_below(df, bound: float) -> float:
     """
     __tracebackhide__ = True
     import numpy as np
+    from .metrics import free_position_error
     assert_run_ok(df)
-    a, b = _window(df)
-    t = df["time"].to_numpy()
-    sel = ~((t >= a) & (t < b))
-    err = (df["x"] - df["x_d"]).to_numpy()[sel]
+    t, err = free_position_error(df, _window(df))
     rms = float(np.sqrt(np.mean(err ** 2)))
     if not rms < bound:
         k = int(np.argmax(np.abs(err)))
         raise AssertionError(
             f"run {run_name(df)!r}: position tracking RMS in free motion = {rms:.4g} m, "
             f"bound: below {bound:g} m; largest |x - x_d| = {abs(err[k]):.4g} m at "
-            f"t = {t[sel][k]:.6g} s")
+            f"t = {t[k]:.6g} s")
     return rms

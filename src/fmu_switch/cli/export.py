@@ -28,8 +28,12 @@ def _export_controller(args: argparse.Namespace) -> int:
     from ..controller_fmu import build_controller_fmu
     path = build_controller_fmu(args.scenario, args.out, overrides=_overrides(args),
                                 feedthrough=args.delay == 0, switch_on=args.switch_on)
-    print(f"wrote {path} (inputs x, v, F_e; output F_c; delay {args.delay} sample)")
+    print(f"wrote {path} (inputs x, v, F_e; output F_c; {_delay_text(args.delay)})")
     return 0
+
+
+def _delay_text(delay: int) -> str:
+    return "no measurement delay" if delay == 0 else f"measurement delay of {delay} sample{'s' * (delay != 1)}"
 
 
 def _export_loop(args: argparse.Namespace) -> int:
@@ -39,7 +43,7 @@ def _export_loop(args: argparse.Namespace) -> int:
     path = build_loop(sc, args.out, plant_fmu=args.fmu, mapping=mapping_from(args),
                       feedthrough=args.delay == 0, switch_on=args.switch_on)
     print(f"wrote {path}: {sc.name}, controller at {sc.rate:g} Hz, {sc.t0:g}..{sc.t_end:g} s, "
-          f"measurement delay {args.delay} sample")
+          f"{_delay_text(args.delay)}")
     print(f"  run it: fmpy simulate {path} --output-interval {1 / sc.rate:g}")
     return 0
 
