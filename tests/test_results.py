@@ -31,7 +31,14 @@ def _interrupt_mid_write(monkeypatch):
 
 def test_interrupted_result_leaves_no_file(tmp_path, monkeypatch, short_run):
     target = tmp_path / "run.csv"
-    _interrupt_mid_write(monkeypatch)
+    real = np.savetxt
+
+    def half_then_interrupt(fname, X, *args, **kwargs):
+        real(fname, X[: len(X) // 2], *args, **kwargs)     # half the rows are on disk
+        with open(fname, "a") as f:
+            f.write("0.00012")                              # cut mid-number
+        raise KeyboardInterrupt
+    monkeypatch.setattr(np, "savetxt", half_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
         save_result(short_run, target)
     assert not target.exists()
@@ -57,6 +64,14 @@ def test_atomic_write_renames_only_when_whole(tmp_path):
         tmp.write_text("whole")
         assert not target.exists() and tmp.parent == target.parent
     assert target.read_text() == "whole"
+
+
+def test_result_csv_is_what_pandas_writes(tmp_path, short_run):
+    """The fast writer (numpy.savetxt) gives the bytes of to_csv(index=False, float_format="%.17g")."""
+    out = short_run.copy()
+    out["mode"] = (out["mode"].astype(str) == "contact").astype(int)
+    path = save_result(short_run, tmp_path / "run.csv")
+    assert path.read_text() == out.to_csv(index=False, float_format="%.17g")
 
 
 def test_round_trip_keeps_values_and_mode_type(tmp_path, short_run):

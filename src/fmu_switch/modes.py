@@ -37,6 +37,7 @@ import numpy as np
 from .errors import ParameterError
 from .params import Scenario
 from .params import reduced_wall as _reduced_wall
+from .threads import small_matrix_work
 
 __all__ = [
     "REPEATED_RTOL",
@@ -287,6 +288,7 @@ def _make_mode(index: int, K: float, B: float) -> Mode:
                 np.asarray(wn), np.asarray(zeta), dict(info))
 
 
+@small_matrix_work()
 def modes(scenario_or_gains: Scenario | ModeGains | tuple) -> tuple[Mode, Mode]:
     """Both modes of (7).
 
@@ -438,6 +440,7 @@ def _match(full: np.ndarray, reduced: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
+@small_matrix_work()
 def reduced_model_check(scenario: Scenario) -> tuple[ReducedModelCheck, ReducedModelCheck]:
     """Compare the slow eigenvalues of (15) with the reduced model (17)-(18).
 

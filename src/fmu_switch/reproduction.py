@@ -32,12 +32,13 @@ import pandas as pd
 from .cosim import run
 from .measurement import MeasurementModel
 from .metrics import TRANSIENT, bounce_label, contact_losses, plant_contact, run_metrics
+from .modes import mode_gains
 from .params import Environment, load_scenario, reduced_wall, wall_estimates
 from .interface import REFERENCE_FMUS, reference_fmu
 from .plant import PlantFMU
 from .plots import plot_rates, plot_run, plot_runs
 from .results import save_result, write_csv
-from .stability import analyze, design
+from .stability import analyze, design, theorem1
 
 __all__ = ["reproduce", "PAPER_VALUES", "REALISTIC_MEASUREMENT", "RATES", "Reproduction",
            "reduced_scenario", "with_approach_velocity", "APPROACH_VELOCITIES"]
@@ -136,7 +137,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
     rates : sequence of float
         Rates of the convergence and lowest-rate study [Hz].
     progress : callable, optional
-        Receives one line per run; ``None`` for silence.
+        Receives one line per run and one per phase; ``None`` for silence.
 
     Returns
     -------
@@ -145,6 +146,9 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
 
     t_start = time.perf_counter()
     say = progress or (lambda _: None)
+
+    def phase(text):
+        say(f"-- {time.perf_counter() - t_start:5.1f} s: {text}")
     scenarios = {n: load_scenario(n, overrides={"rate": rate}) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
     scenarios["paper-fig5-reduced"] = reduced_scenario().with_overrides(rate=rate)
     for r in rates:
@@ -163,11 +167,14 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         return df
 
     try:
+        phase(f"main runs at {rate:g} Hz")
         runs = {name: simulate_one(sc) for name, sc in scenarios.items()}
+        phase(f"writing {len(runs)} run CSVs")
         for name, df in runs.items():
             save_result(df, out / f"{name}.csv")
 
         # -- summary: metrics and Theorem 1 ---------------------------------
+        phase("Theorem 1 and metrics of the main runs (summary.csv)")
         analyses = {n: analyze(n) for n in ("paper-fig2", "paper-fig3", "paper-fig5")}
         analyses["paper-fig5-reduced"] = analyses["paper-fig5"]
         paper_lambda = {"paper-fig2": PAPER_VALUES["Lambda_fig2"], "paper-fig3": PAPER_VALUES["Lambda_fig3"]}
@@ -183,6 +190,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         metrics = {r["run"]: r for r in rows}
 
         # -- rates: ideal and realistic measurement ---------------------------
+        phase(f"rate study: {len(rates)} rates x 3 scenarios, ideal and measured")
         rate_rows, rate_metrics = [], {}
         for name in ("paper-fig2", "paper-fig3", "paper-fig5"):
             for meas in (None, REALISTIC_MEASUREMENT):
@@ -213,6 +221,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         write_csv(lowest_df, out / "lowest_rates.csv")
 
         # -- sensitivity to the (unknown) impact velocity -----------------------
+        phase(f"approach study: {len(APPROACH_VELOCITIES)} impact velocities x 2 scenarios")
         approach_rows = []
         for name in ("paper-fig2", "paper-fig5"):
             for vel in APPROACH_VELOCITIES:
@@ -222,10 +231,12 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         write_csv(pd.DataFrame(approach_rows), out / "approach.csv")
 
         # -- claims ---------------------------------------------------------
+        phase("claims: Theorem 1 on a b_f grid, design of b_t (claims.csv)")
         claims = _claims(runs, analyses, metrics)
         write_csv(claims, out / "claims.csv")
 
         # -- figures --------------------------------------------------------
+        phase("figures: fig2, fig3, fig5, comparison, fig5_reduced, rates (PNG)")
         for name, fig in (("paper-fig2", "fig2"), ("paper-fig3", "fig3"), ("paper-fig5", "fig5")):
             plot_run(runs[name], out / f"{fig}.png",
                      title=f"{name}: {_title(scenarios[name])}")
@@ -233,6 +244,7 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         plot_runs({"paper-fig5 (full wrist, (15))": runs["paper-fig5"],
                    "paper-fig5-reduced ((17)-(18))": runs["paper-fig5-reduced"]}, out / "fig5_reduced.png")
         plot_rates(rates_df, out / "rates.png")
+        phase("done")
     finally:
         for p in plants.values():
             p.close()
@@ -286,7 +298,9 @@ def _claims(runs, analyses, metrics) -> pd.DataFrame:
           f"lag {m3['force_lag'] * 1e3:.3g} ms", m3["force_lag"] >= 1e-3,
           "least-squares delay of F_e behind F_d after the transient; held from 1 ms")
     bf_grid = np.logspace(0, 7, 300)
-    ib = [analyze("paper-fig2", overrides={"b_f": float(b)}, check=False).condition.startswith("i.b") for b in bf_grid]
+    # Theorem 1 on the gains alone: analyze() would also build both modes (python-control) 300 times
+    ib = [theorem1(*mode_gains(load_scenario("paper-fig2", overrides={"b_f": float(b)})).as_tuple())
+          .condition.startswith("i.b") for b in bf_grid]
     claim("IV", "changing only b_f cannot give a visible eigenvector in S2 (i.b)", "impossible",
           f"i.b holds for {int(np.sum(ib))} of {bf_grid.size} b_f in [1, 1e7]", not any(ib),
           "Theorem 1 on a log grid of b_f")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 __all__ = ["register"]
 
@@ -10,7 +11,8 @@ __all__ = ["register"]
 def _reproduce(args: argparse.Namespace) -> int:
     from ..reproduction import RATE, reproduce
     rate = RATE if args.rate is None else args.rate
-    r = reproduce(args.out, rate=rate)
+    # progress (a line per run and per phase) on stderr as it happens; results on stdout
+    r = reproduce(args.out, rate=rate, progress=lambda line: print(line, file=sys.stderr, flush=True))
     held = r.claims["held"]
     print(f"\n{len(r.claims)} claims of Sections IV and V-D: {int(held.sum())} held, "
           f"{int((~held).sum())} not held (see claims.csv and the README for why)")

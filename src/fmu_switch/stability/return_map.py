@@ -16,6 +16,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from .theorem import worst_case_system
+from ..threads import small_matrix_work
 
 __all__ = ["NumericalReturnMap", "numerical_lambda", "first_crossing", "flow_shifted"]
 
@@ -130,6 +131,7 @@ def first_crossing(A: np.ndarray, z0: np.ndarray, normal: np.ndarray) -> tuple[f
     return tc, z
 
 
+@small_matrix_work()
 def numerical_lambda(K1: float, B1: float, K2: float, B2: float) -> NumericalReturnMap:
     """Measure ``Λ_1, Λ_2`` on solutions of the worst-case system (10).
 
