@@ -316,3 +316,17 @@ def test_property_closed_form_matches_numerics(gains):
         assert L1 is not None and L2 is not None
     numeric_guas = trapped1 or trapped2 or (L1 * L2 < 1.0)
     assert numeric_guas == t.guas
+
+
+@pytest.mark.parametrize("bad", ["1.0", True, None, float("nan"), -1.0, 0])
+def test_gains_are_checked_as_params_checks_numbers(bad):
+    """One validation: a gain given as text is refused as a scenario parameter is."""
+    from fmu_switch import load_scenario
+    from fmu_switch.modes import error_statespace
+    with pytest.raises(ParameterError, match="K1"):
+        theorem1(bad, 80.0, 2e6, 25.0)
+    with pytest.raises(ParameterError, match="K of mode"):
+        error_statespace(bad, 80.0, "free")
+    if isinstance(bad, str):
+        with pytest.raises(ParameterError, match="k_p"):
+            load_scenario("paper-fig2", overrides={"k_p": bad})

@@ -35,7 +35,7 @@ import control
 import numpy as np
 
 from .errors import ParameterError
-from .params import Scenario
+from .params import Scenario, check_number
 from .params import reduced_wall as _reduced_wall
 from .threads import small_matrix_work
 
@@ -192,9 +192,7 @@ def error_statespace(K: float, B: float, name: str = "mode") -> control.StateSpa
     ParameterError
         If ``K`` or ``B`` is not a positive finite number.
     """
-    for label, v in (("K", K), ("B", B)):
-        if not (np.isfinite(v) and v > 0):
-            raise ParameterError(f"{label} of mode {name}", v, "a finite number > 0")
+    K, B = (check_number(f"{label} of mode {name}", v, lo=0.0) for label, v in (("K", K), ("B", B)))
     A = [[0.0, 1.0], [-K, -B]]  # (7)
     N = [[0.0], [1.0]]  # (7)
     return control.ss(A, N, np.eye(2), np.zeros((2, 1)), name=name,

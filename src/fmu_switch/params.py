@@ -43,9 +43,29 @@ __all__ = [
     "parse_number",
     "PARAMETER_NAMES",
     "check_number",
+    "is_finite_number",
     "reduced_wall",
     "wall_estimates",
 ]
+
+
+def is_finite_number(value: Any) -> bool:
+    """True for a finite real number (``int``, ``float``, numpy scalar), not ``bool``, not text.
+
+    The predicate behind :func:`check_number`, for readers of files (scenario,
+    profile, sweep) that raise their own error with the file and the key.
+
+    Parameters
+    ----------
+    value : object
+        The value to test.
+
+    Returns
+    -------
+    bool
+    """
+    return (not isinstance(value, bool) and isinstance(value, numbers.Real)
+            and math.isfinite(float(value)))
 
 
 def check_number(name: str, value: Any, *, lo: float | None = None, lo_open: bool = True,
@@ -82,11 +102,9 @@ def check_number(name: str, value: Any, *, lo: float | None = None, lo_open: boo
         allowed += f" {'>' if lo_open else '>='} {lo:g}"
     if hi is not None:
         allowed += f"{' and' if lo is not None else ''} {'<' if hi_open else '<='} {hi:g}"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+    if not is_finite_number(value):
         raise ParameterError(name, value, allowed)
     v = float(value)
-    if not math.isfinite(v):
-        raise ParameterError(name, value, allowed)
     if lo is not None and (v <= lo if lo_open else v < lo):
         raise ParameterError(name, value, allowed)
     if hi is not None and (v >= hi if hi_open else v > hi):

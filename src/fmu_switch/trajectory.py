@@ -60,7 +60,7 @@ import numpy as np
 from scipy.interpolate import BPoly
 
 from .errors import ScenarioError
-from .params import Scenario, wall_estimates
+from .params import Scenario, is_finite_number, wall_estimates
 
 __all__ = ["Trajectory", "build_trajectory", "trajectory_for"]
 
@@ -197,7 +197,7 @@ def _floats(seg_no: int, mode: str, key: str, values: Any, n: int | None) -> lis
         raise ScenarioError(f"{where}: `{key}` must be a non-empty list of numbers, found {values!r}")
     out = []
     for v in values:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        if not is_finite_number(v):
             raise ScenarioError(f"{where}: `{key}` must hold finite numbers, found {v!r}")
         out.append(float(v))
     if n is not None and len(out) != n:

@@ -53,7 +53,7 @@ else:  # pragma: no cover
 import numpy as np
 
 from ..errors import ParameterError, SweepFileError
-from ..params import PARAMETER_NAMES, Scenario, load_scenario
+from ..params import PARAMETER_NAMES, Scenario, is_finite_number, load_scenario
 
 __all__ = ["SweepSpec", "RunSpec", "SweepFileError", "load_sweep", "sweep_from_dict", "SWEEPABLE"]
 
@@ -176,7 +176,7 @@ class SweepSpec:
 
 
 def _number(source, where, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    if not is_finite_number(value):
         raise SweepFileError(f"{source}: {where} must be a finite number; found {value!r}")
     return float(value)
 
