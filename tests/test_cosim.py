@@ -123,13 +123,13 @@ def test_mapping_drives_fmu_with_other_names(tmp_path, twin_fmu):
     assert np.array_equal(a["x"].to_numpy(), b["x"].to_numpy())
 
 
-def test_fmu_failure_keeps_rows_and_reports(twin_fmu):
+def test_fmu_stop_request_keeps_rows_and_reports(twin_fmu):
     s = load_scenario("paper-fig3", overrides={"rate": 2_000, "t_end": 0.2})
     with PlantFMU(twin_fmu) as plant:
         df = run(s, plant, start_values={"fail_at": 0.05})
-    assert df.attrs["status"] == "fmu-error"
+    assert df.attrs["status"] == "terminated"
     assert "fmi2DoStep" in df.attrs["error"] and "t = 0.05 s" in df.attrs["error"]
-    assert "injected fault" in df.attrs["error"]
+    assert any("injected fault" in m for m in df.attrs["fault"]["log"])
     assert df["time"].iloc[-1] == pytest.approx(0.05) and len(df) == 101
     assert np.isfinite(df[["x", "v", "F_c"]].to_numpy()).all()
 

@@ -3,7 +3,8 @@ computed, and says when and why (``attrs["status"]``, ``["error"]``,
 ``["fault"]``, ``["stopped_at"]``).
 
 Faults are injected with the pythonfmu twin of the rigid plant
-(``tests/plants/RigidContactPy.py``: ``fail_at``, ``nan_at``, ``inf_at``),
+(``tests/plants/RigidContactPy.py``: ``fail_at`` (a stop request: pythonfmu answers
+a failed do_step with Discard and fmi2Terminated), ``nan_at``, ``inf_at``),
 with parameters that the reference FMU itself refuses to integrate or that
 make the loop diverge, and by replacing the bound FMI functions of the
 reference FMU with ones that fail at step k.
@@ -46,17 +47,37 @@ def _kept_rows_are_clean(df, n_rows):
     assert np.isfinite(df[["x", "v", "F_e", "F_c"]].to_numpy()[:-1]).all()
 
 
-def test_discard_at_a_step(scenario, twin):
+def test_pythonfmu_stop_request_is_termination(scenario, twin):
+    """pythonfmu answers a do_step that returns False with Discard and fmi2Terminated = true:
+    FMI 2's way of asking the master to stop (section 4.2.3), not a failed step."""
     df = run(scenario, twin, start_values={"fail_at": T_FAULT})
     a = df.attrs
-    assert a["status"] == "fmu-error" and a["stopped_at"] == pytest.approx(T_FAULT)
+    assert a["status"] == "terminated" and a["stopped_at"] == pytest.approx(T_FAULT)
     f = a["fault"]
-    assert (f["function"], f["status"], f["status_name"]) == ("fmi2DoStep", 2, "Discard")
+    assert (f["cause"], f["function"], f["status"], f["status_name"]) == (
+        "terminated", "fmi2DoStep (fmi2Terminated)", 2, "Discard")
     assert f["time"] == pytest.approx(T_FAULT)
     assert any("injected fault at t = 0.05" in m for m in f["log"])
-    assert "fmi2DoStep returned Discard at t = 0.05 s" in a["error"]
-    _kept_rows_are_clean(df, K + 1)            # row k measured, F_c computed, then the step failed
+    assert "the FMU asked to stop (fmi2DoStep (fmi2Terminated)) in the step from t = 0.05 s" in a["error"]
+    _kept_rows_are_clean(df, K + 1)            # row k measured, F_c computed, then the stop
     assert math.isfinite(df["F_c"].iloc[-1])
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_discard_without_terminated_is_an_fmu_error(scenario, monkeypatch, native):
+    """A Discard whose fmi2Terminated is false (the reference FMU cannot even answer it) is a failed step."""
+    with PlantFMU(reference_fmu()) as plant:
+        if native:
+            monkeypatch.setattr(plant, "terminate_requested", lambda status: False)
+            df = run(scenario, plant, start_values={"M": 1e-12})   # the FMU's own Error, compiled path
+            assert df.attrs["fault"]["status_name"] == "Error"
+            return
+        _inject(plant, "step", K, 2, monkeypatch)
+        df = run(scenario, plant, native=False)
+    f = df.attrs["fault"]
+    assert df.attrs["status"] == "fmu-error"
+    assert (f["function"], f["status"], f["status_name"]) == ("fmi2DoStep", 2, "Discard")
+    _kept_rows_are_clean(df, K + 1)
 
 
 def test_error_at_a_step_from_the_reference_fmu():
@@ -140,8 +161,8 @@ def test_non_finite_control_force_is_divergence(scenario, monkeypatch):
         law, calls = original(self), [0]
 
         def law_with_fault(*args):
-            calls[0] += 1
-            return math.nan if calls[0] > K else law(*args)
+            calls[0] += 1          # call 1 is F_c during initialisation, call k + 2 is sample k
+            return math.nan if calls[0] > K + 1 else law(*args)
         return law_with_fault
     monkeypatch.setattr(SwitchedController, "force_function", failing)
     df = simulate(scenario)
@@ -163,11 +184,12 @@ def test_cli_failing_run_writes_partial_csv_and_exits_1(twin_fmu, tmp_path):
                 "--out", "run.csv"], tmp_path, FMU_SWITCH_TWIN_FAULTS="fail_at=0.05")
     assert res.returncode == 1, res.stderr
     assert "Traceback" not in res.stderr + res.stdout
-    assert "run stopped: fmi2DoStep returned Discard at t = 0.05 s" in res.stderr
+    assert "run stopped: the FMU asked to stop (fmi2DoStep (fmi2Terminated)) in the step from t = 0.05 s" \
+        in res.stderr
     df = pd.read_csv(tmp_path / "run.csv")
     assert len(df) == K + 1 and df["time"].iloc[-1] == pytest.approx(T_FAULT)
     side = json.loads((tmp_path / "run.json").read_text())
-    assert side["status"] == "fmu-error" and side["fault"]["status_name"] == "Discard"
+    assert side["status"] == "terminated" and side["fault"]["status_name"] == "Discard"
 
 
 def test_cli_diverging_run_exits_1(tmp_path):

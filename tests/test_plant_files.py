@@ -22,6 +22,13 @@ def _drop_cs(xml: bytes) -> bytes:
     return re.sub(rb"<CoSimulation\b[^>]*?/>|<CoSimulation\b.*?</CoSimulation>", b"", xml, flags=re.S)
 
 
+def _drop_me_and_cs(xml: bytes) -> bytes:
+    """Remove both interfaces: a Scheduled-Execution-only (or broken) FMU."""
+    import re
+    return re.sub(rb"<ModelExchange\b[^>]*?/>|<ModelExchange\b.*?</ModelExchange>", b"", _drop_cs(xml),
+                  flags=re.S)
+
+
 def _temp_dirs():
     return set(Path(tempfile.gettempdir()).glob("fmu_switch_*"))
 
@@ -57,17 +64,21 @@ CASES = {
                  "would be extracted outside the FMU folder"),
     "absolute entry": (lambda src, p: _rewrite(src, p / "a.fmu", add=(("/tmp/evil_abs.txt", b"x"),)),
                        "would be extracted outside the FMU folder"),
-    "ME only": (lambda src, p: _rewrite(src, p / "me.fmu", _drop_cs), "no Co-Simulation interface"),
+    "ME only, CS asked": (lambda src, p: _rewrite(src, p / "me.fmu", _drop_cs),
+                          "interface = 'cs' asked for, but the FMU has no Co-Simulation interface; it has "
+                          "Model Exchange", {"interface": "cs"}),
+    "neither interface": (lambda src, p: _rewrite(src, p / "none.fmu", _drop_me_and_cs),
+                          "the FMU has neither Co-Simulation nor Model Exchange"),
 }
 
 
 @pytest.mark.parametrize("case", list(CASES))
 def test_bad_fmu_files(case, fmu, tmp_path):
-    make, message = CASES[case]
+    make, message, *kw = CASES[case]
     path = make(fmu, tmp_path)
     before = _temp_dirs()
     with pytest.raises(FmuError) as err:
-        PlantFMU(path)
+        PlantFMU(path, **(kw[0] if kw else {}))
     assert message in str(err.value)
     assert str(path) in str(err.value)
     assert _temp_dirs() == before                           # extraction folder removed

@@ -39,11 +39,13 @@ import pandas as pd
 
 from .controller import SwitchedController
 from .errors import FmuCallError, FmuSwitchWarning, ParameterError
-from .interface import MEASURED, MODES, SIGNAL_UNITS, WRIST_OUTPUTS, plant_start_values, reference_fmu_for
+from .interface import (MEASURED, MODES, SIGNAL_UNITS, WRIST_OUTPUTS, initial_outputs, plant_start_values,
+                        reference_fmu_for)
 from .fastpath import load_advance, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario
 from .plant import PlantFMU
+from .status import Fault, RunStatus
 from .trajectory import trajectory_for
 
 __all__ = ["simulate", "run", "UNITS", "step_count"]
@@ -112,11 +114,11 @@ def _warn_slow_rate(scenario: Scenario) -> None:
                       f"(the paper's loop is continuous; 100 kHz here)", FmuSwitchWarning, stacklevel=3)
 
 
-def _non_finite(v: float, F_e: float, F_c: float, t: float) -> dict | None:
+def _non_finite(v: float, F_e: float, F_c: float, t: float) -> Fault | None:
     """The first of v, F_e, F_c that is nan or inf at ``t``, as a fault record."""
     for name, value in (("v", v), ("F_e", F_e), ("F_c", F_c)):
         if not math.isfinite(value):
-            return {"cause": "diverged", "variable": name, "value": value, "time": t}
+            return Fault(RunStatus.DIVERGED, t, variable=name, value=value)
     return None       # only the sum overflowed
 
 
@@ -136,8 +138,11 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
     start_values : mapping, optional
-        Further FMU variables to set before initialisation, by the FMU's name
-        (e.g. parameters of a user's FMU that the scenario does not know).
+        The user's own start values, by the FMU's (or a mapped) name, e.g.
+        parameters of a user's FMU that the scenario does not know; each must
+        be a variable the FMU lets a master set before initialisation
+        (``ParameterError`` otherwise). The scenario's values go only where
+        they may (a same-named output is skipped with a warning).
     native : bool
         Use the compiled exchange (:mod:`fmu_switch.fastpath`) when it is
         available; ``False`` makes the three FMI calls of a sample from Python
@@ -155,15 +160,20 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
     t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
     x_d, dx_d, ddx_d, F_d = traj(t)
-    skipped = plant.start(scenario.t0, {**plant_start_values(scenario), **dict(start_values or {})},
-                          scenario.t_end)
+    force = ctrl.force_function()
+    # F_c during initialisation: the law at the scenario's initial state (the
+    # first row's F_c whenever the plant starts there), as fmpy and fmusim hold
+    # an input's first value
+    f_init = force(*initial_outputs(scenario), x_d[0], dx_d[0], ddx_d[0], F_d[0])
+    skipped = plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end,
+                          user_values=start_values, initial_input=f_init)
     _warn_mismatch(scenario, plant, skipped)
     _warn_slow_rate(scenario)
 
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
     F_c = np.zeros(n + 1)
-    status, error, last = "ok", None, n
+    status, error, last = RunStatus.OK, None, n
     fns = plant.step_functions                         # locals: no attribute look-up per step
     get, put, step, comp = fns.get, fns.set, fns.step, fns.component
     vr_out, vr_in, inp = fns.vr_out, fns.vr_in, fns.inp
@@ -175,7 +185,6 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     row_ptr, t_k, hh = ctypes.c_void_p(), ctypes.c_double(), ctypes.c_double(h)
     xd, dxd, ddxd, Fd = x_d.tolist(), dx_d.tolist(), ddx_d.tolist(), F_d.tolist()
     tl = t.tolist()
-    force = ctrl.force_function()
     ideal = meas.ideal
     if not ideal:
         xm_arr, vm_arr, Fm_arr = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
@@ -184,10 +193,13 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         xm_prev = None
     fname = plant.function_names
     lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
-    fmi3 = plant.fmi_version == 3
+    terminate_requested = plant.terminate_requested
+    # the FMI status of the call that carries a stop request: FMI 2 CS doStep
+    # returns Discard with it; FMI 3 doStep and Model Exchange's updates return OK
+    stop_status = 2 if (plant.fmi_version == 2 and plant.interface == "cs") else 0
     # One exchange per sample: set F_c[k], step over [t_k, t_k + h), get the
     # outputs of t_(k+1) into row k + 1 of Y; compiled when possible (fastpath).
-    advance = load_advance() if native else None
+    advance = load_advance() if native and fns.addresses is not None else None
     if advance is not None:
         ctx = make_context(plant, F_c, Y, scenario.t0, h)
         ctx_ref = ctypes.byref(ctx)
@@ -203,8 +215,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             x, v, Fe = y[b], y[b + 1], y[b + 2]
             if not lo < x < hi:
                 fc[k] = math.nan                        # not computed: the run stops here
-                status, error, last = "diverged", f"x = {x!r} m at t = {tl[k]:.9g} s", k
-                fault = {"cause": "diverged", "variable": "x", "value": x, "time": tl[k]}
+                status, error, last = RunStatus.DIVERGED, f"x = {x!r} m at t = {tl[k]:.9g} s", k
+                fault = Fault(RunStatus.DIVERGED, tl[k], variable="x", value=x)
                 break
             if not ideal:
                 xm = q * round(x / q) if q > 0.0 else x
@@ -218,14 +230,16 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
                 fault = _non_finite(y[b + 1], y[b + 2], f, tl[k])
                 if fault is not None:
-                    status, last = "diverged", k
-                    error = f"{fault['variable']} = {fault['value']!r} at t = {tl[k]:.9g} s"
+                    status, last = RunStatus.DIVERGED, k
+                    error = f"{fault.variable} = {fault.value!r} at t = {tl[k]:.9g} s"
                     break
             if k == n:
                 break
             if advance is not None:
                 st = advance(ctx_ref, k)
                 if st > 1:
+                    if ctx.failed == 3 or (ctx.failed == 2 and terminate_requested(st)):
+                        raise FmuCallError(fname[3], stop_status, tl[k], plant.log)
                     raise FmuCallError(fname[ctx.failed], st, tl[k + 1] if ctx.failed == 0 else tl[k],
                                        plant.log)
                 continue
@@ -235,10 +249,10 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 raise FmuCallError(fname[1], st, tl[k], plant.log)
             t_k.value = tl[k]
             st = step(comp, t_k, hh, 1)
+            if terminate_requested(st):
+                raise FmuCallError(fname[3], stop_status, tl[k], plant.log)
             if st > 1:
                 raise FmuCallError(fname[2], st, tl[k], plant.log)
-            if fmi3 and plant.terminate_requested():
-                raise FmuCallError(fname[3], 0, tl[k], plant.log)
             row_ptr.value = y_addr + (k + 1) * row
             st = get(comp, vr_out, n_out, row_ptr)
             if st > 1:
@@ -246,13 +260,13 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     except FmuCallError as exc:
         # row k is whole: a failed set/step is at t_k, a failed get is of row k + 1
         # (or of row 0, before any row exists)
-        status, error = "fmu-error", str(exc)
+        status, error = RunStatus.FMU_ERROR, str(exc)
         last = k
-        if exc.function == fname[3]:    # FMI 3: the FMU asked to stop; not an error of the FMU
-            status = "terminated"
-            error = f"the FMU set terminateSimulation in the step from t = {tl[k]:.9g} s"
-        fault = {"cause": status, "function": exc.function, "status": exc.status,
-                 "status_name": exc.status_name, "time": exc.time, "log": list(exc.log)}
+        if exc.function == fname[3]:    # the FMU asked to stop: not an error of the FMU
+            status = RunStatus.TERMINATED
+            error = f"the FMU asked to stop ({exc.function}) in the step from t = {tl[k]:.9g} s"
+        fault = Fault(status, exc.time, function=exc.function, status=exc.status,
+                      status_name=exc.status_name, log=list(exc.log))
     # outputs beyond x, v, F_e (the wrist's) are checked here, once: the first
     # non-finite row ends the run if nothing ended it before
     if n_out > 3 and last >= 0:
@@ -261,11 +275,10 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             j = int(np.argmax(bad))
             col = int(np.argmax(~np.isfinite(Y[j, 3:])))
             name = plant.output_names[3 + col]
-            if j < last or status == "ok":
-                status, last = "diverged", j
+            if j < last or status == RunStatus.OK:
+                status, last = RunStatus.DIVERGED, j
                 error = f"{name} = {float(Y[j, 3 + col])!r} at t = {tl[j]:.9g} s"
-                fault = {"cause": "diverged", "variable": name, "value": float(Y[j, 3 + col]),
-                         "time": tl[j]}
+                fault = Fault(RunStatus.DIVERGED, tl[j], variable=name, value=float(Y[j, 3 + col]))
     # which branch of (3) each row used, from what the controller saw
     if ideal:
         seen_x, seen_F = Y[:, 0], Y[:, 2]
@@ -287,12 +300,13 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     df.attrs.update(
         units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
         fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
-        fmi_version=plant.fmi_version, rate=scenario.rate, h=h, switch_on=switch_on,
+        fmi_version=plant.fmi_version, interface=plant.interface, rate=scenario.rate, h=h,
+        switch_on=switch_on,
         measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
                      "delay": meas.delay, "seed": meas.seed},
         contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
-        stopped_at=float(t[last]) if status != "ok" and last >= 0 else None,
-        fault=fault, skipped_parameters=skipped,
+        stopped_at=float(t[last]) if status != RunStatus.OK and last >= 0 else None,
+        fault=None if fault is None else fault.to_dict(), skipped_parameters=skipped,
     )
     return df
 
@@ -301,7 +315,8 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
              t_end: float | None = None, overrides: Mapping[str, Any] | None = None,
              mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
              switch_on: str = "x", start_values: Mapping[str, float] | None = None,
-             native: bool = True) -> pd.DataFrame:
+             native: bool = True, interface: str | None = None, rtol: float | None = None,
+             atol: float | None = None) -> pd.DataFrame:
     """Co-simulate a scenario against a plant FMU at the controller's fixed rate.
 
     Parameters
@@ -324,11 +339,19 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
     start_values : mapping, optional
-        Further FMU variables to set before initialisation.
+        The user's own start values (see :func:`run`).
     native : bool
         Use the compiled exchange (set, step and get of a sample in one C
         call, :mod:`fmu_switch.fastpath`) when it can be built; ``False``
         forces the pure-Python exchange. Both give the same numbers bit for bit.
+    interface : {"cs", "me"}, optional
+        Drive the plant through Co-Simulation or Model Exchange (integrated
+        with CVode, events located; :mod:`fmu_switch.model_exchange`);
+        default Co-Simulation when the FMU has it.
+    rtol : float, optional
+        Relative tolerance of the Model Exchange integration (default 1e-8).
+    atol : float, optional
+        Its absolute tolerance per state (default ``rtol`` times the state's nominal).
 
     Returns
     -------
@@ -357,6 +380,6 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     sc = load_scenario(scenario, overrides=extra)
     step_count(sc.t0, sc.t_end, sc.rate)                # fail before opening the FMU
     path = fmu if fmu is not None else reference_fmu_for(sc)
-    with PlantFMU(path, mapping) as plant:
+    with PlantFMU(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:
         return run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
                    native=native)

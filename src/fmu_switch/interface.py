@@ -26,7 +26,7 @@ from .params import PARAMETER_NAMES, Scenario
 __all__ = [
     "INPUT", "REQUIRED_OUTPUTS", "WRIST_OUTPUTS", "REFERENCES", "MEASURED", "MODES",
     "SIGNAL_UNITS", "PARAMETER_UNITS", "UNITS", "BASE_UNITS", "REFERENCE_FMUS",
-    "plant_start_values", "reference_fmu", "reference_fmu_name", "reference_fmu_for",
+    "plant_start_values", "initial_outputs", "reference_fmu", "reference_fmu_name", "reference_fmu_for",
     "parse_mapping", "mappable_names",
 ]
 
@@ -99,6 +99,27 @@ def plant_start_values(scenario: Scenario) -> dict[str, float]:
         p.update(M_t=w.M_t, k_t=w.k_t, b_t=w.b_t,
                  x_t0=i.x0 if i.x_t0 is None else i.x_t0, v_t0=i.v0 if i.v_t0 is None else i.v_t0)
     return p
+
+
+def initial_outputs(scenario: Scenario) -> tuple[float, float, float]:
+    """``(x, v, F_e)`` that a plant started from the scenario's initial state shows at t0.
+
+    The arm at ``x0, v0``; the contact force of the wall (2) on the contact
+    point (the arm, or the tip of a wrist (15) at ``x_t0, v_t0``).
+
+    Parameters
+    ----------
+    scenario : Scenario
+
+    Returns
+    -------
+    (float, float, float)
+        [m], [m/s], [N].
+    """
+    p = plant_start_values(scenario)
+    xc, vc = (p["x_t0"], p["v_t0"]) if scenario.wrist is not None else (p["x0"], p["v0"])
+    F_e = p["k_e"] * xc + p["b_e"] * vc if xc > 0.0 else 0.0          # (2)
+    return p["x0"], p["v0"], F_e
 
 
 def reference_fmu(name: str = "RigidContact", fmi_version: int = 2) -> Path:

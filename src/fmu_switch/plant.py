@@ -1,11 +1,20 @@
 """Plant FMUs: load, map variables, run in co-simulation. The only fmpy user.
 
-:class:`PlantFMU` opens an FMI 2.0 or 3.0 Co-Simulation FMU, checks before
-anything runs that it has the variables the controller needs (input ``F_c``,
-outputs ``x``, ``v``, ``F_e``; ``x_t``, ``v_t``, ``F_t`` when present), maps
-them to the FMU's own names when those differ (``mapping={"x": "body.s"}``),
-and offers the calls the fixed-rate master needs, bound once to the FMU's
-C functions so the stepping loop pays no per-call wrapping.
+:class:`PlantFMU` opens an FMI 2.0 or 3.0 FMU through its Co-Simulation
+interface, or through Model Exchange (integrated by
+:mod:`fmu_switch.model_exchange`) when that is all it has or when asked,
+checks before anything runs that it has the variables the controller needs
+(input ``F_c``, outputs ``x``, ``v``, ``F_e``; ``x_t``, ``v_t``, ``F_t`` when
+present) as scalar reals without a direct feedthrough from ``F_c``, maps them
+to the FMU's own names when those differ (``mapping={"x": "body.s"}``), and
+offers the calls the fixed-rate master needs, bound once to the FMU's C
+functions so the stepping loop pays no per-call wrapping.
+
+Start values go only where the FMI standard lets a master set them before
+initialisation (:func:`settable_before_init`); during initialisation ``F_c``
+holds the value the master passes to :meth:`PlantFMU.start` (the law at the
+scenario's initial state, see :mod:`fmu_switch.cosim`), as fmpy and fmusim
+hold the first value of an input file.
 
 An FMU is native code and runs with the user's rights: open only FMUs you trust.
 """
@@ -20,10 +29,41 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import Mapping
 
-from .errors import FMI_STATUS, FmuCallError, FmuError
+from .errors import FMI_STATUS, FmuCallError, FmuError, FmuSwitchWarning, ParameterError
 from .interface import INPUT, REQUIRED_OUTPUTS, WRIST_OUTPUTS, parse_mapping, reference_fmu
 
-__all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu"]
+__all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu", "settable_before_init",
+           "INTERFACES"]
+
+#: the FMI interfaces a plant can be driven through
+INTERFACES = ("cs", "me")
+_TYPE_NAMES = ("Real", "Float64")
+
+
+def settable_before_init(var) -> bool:
+    """Whether the FMI standard lets a master set ``var`` before initialisation.
+
+    FMI 2.0 (section 2.2.7, table of ``initial``) and FMI 3.0 (section 2.4.7):
+    inputs, and variables with ``initial = "exact"`` or ``"approx"`` (the
+    default of a parameter is ``exact``); never constants, independents or
+    calculated parameters (FMI 3 structural parameters only in configuration
+    mode, not here).
+
+    Parameters
+    ----------
+    var : fmpy.model_description.ModelVariable
+
+    Returns
+    -------
+    bool
+    """
+    if var.variability == "constant" or var.causality in ("independent", "calculatedParameter",
+                                                          "structuralParameter"):
+        return False
+    if var.causality == "input":
+        return True
+    initial = var.initial or ("exact" if var.causality == "parameter" else "calculated")
+    return initial in ("exact", "approx")
 
 
 
@@ -91,17 +131,27 @@ class PlantFMU:
     Parameters
     ----------
     path : str or Path
-        The ``.fmu`` file (FMI 2.0 or 3.0 with Co-Simulation).
+        The ``.fmu`` file (FMI 2.0 or 3.0, Co-Simulation or Model Exchange).
     mapping : mapping, optional
         Our variable name -> the FMU's, for FMUs whose names differ:
         ``{"x": "body.s", "F_c": "force.f"}``. Parameters can be mapped too.
+    interface : {"cs", "me"}, optional
+        Drive the FMU through Co-Simulation (its own ``doStep``) or Model
+        Exchange (integrated here); default Co-Simulation when the FMU has it.
+    rtol : float, optional
+        Relative tolerance of the Model Exchange integration (CVode), default 1e-8.
+    atol : float, optional
+        Its absolute tolerance per state; default ``rtol`` times the state's nominal.
 
     Raises
     ------
     FmuError
-        When the file is missing or not an FMU, has no Co-Simulation
-        interface or no binary for this platform, or lacks a required
-        variable (named) or has it with the wrong type or causality.
+        When the file is missing or not an FMU, lacks the interface asked
+        for (or has neither), has no binary for this platform, lacks a
+        required variable (named) or has it with the wrong type, causality
+        or dimension, or declares a direct feedthrough from F_c to an output.
+    ParameterError
+        For an unknown ``interface`` or a bad ``rtol``.
 
     Notes
     -----
@@ -109,16 +159,25 @@ class PlantFMU:
     and removes the temporary folder the FMU was extracted into.
     """
 
-    def __init__(self, path, mapping: Mapping[str, str] | None = None):
+    def __init__(self, path, mapping: Mapping[str, str] | None = None, *, interface: str | None = None,
+                 rtol: float | None = None, atol: float | None = None):
         import fmpy
         from fmpy.model_description import read_model_description
+
+        from .model_exchange import DEFAULT_RTOL
+        from .params import check_number
 
         self.path = Path(path)
         self.mapping = parse_mapping(mapping)
         self.log: list[str] = []
         self._fmu = None
+        self._stepper = None
         self._initialized = False
         self._dir: Path | None = None
+        if interface is not None and interface not in INTERFACES:
+            raise ParameterError("interface", interface, "cs (Co-Simulation) or me (Model Exchange)")
+        self.rtol = DEFAULT_RTOL if rtol is None else check_number("rtol", rtol, lo=0.0, hi=1.0, hi_open=True)
+        self.atol = None if atol is None else check_number("atol", atol, lo=0.0)
         if not self.path.is_file():
             raise FmuError(f"FMU file {self.path} does not exist")
         try:
@@ -127,9 +186,7 @@ class PlantFMU:
             raise FmuError(f"{self.path}: cannot read modelDescription.xml: {exc}") from None
         self.model_description = md
         self.fmi_version = int(md.fmiVersion.split(".")[0])
-        if md.coSimulation is None:
-            raise FmuError(f"{self.path}: the FMU has no Co-Simulation interface "
-                           "(Model Exchange only); a co-simulation needs one")
+        self.interface = self._choose_interface(md, interface)
         self.model_name, self.guid = md.modelName, md.guid
         self._vars = {v.name: v for v in md.modelVariables}
         self.input = self._resolve(INPUT, causality=("input",))
@@ -137,6 +194,7 @@ class PlantFMU:
         self.wrist_outputs = [self._resolve(n, causality=("output", "local"))
                               for n in WRIST_OUTPUTS if self._fmu_name(n) in self._vars]
         self.output_names = [v.name for v in self.outputs + self.wrist_outputs]
+        self._check_feedthrough(md)
         self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_"))
         try:
             _safe_extract(self.path, self._dir)
@@ -145,6 +203,25 @@ class PlantFMU:
         except BaseException:
             self.close()
             raise
+
+    @property
+    def _interface_md(self):
+        md = self.model_description
+        return md.coSimulation if self.interface == "cs" else md.modelExchange
+
+    def _choose_interface(self, md, asked: str | None) -> str:
+        have = [name for name, part in (("cs", md.coSimulation), ("me", md.modelExchange)) if part is not None]
+        if not have:
+            other = " (it has Scheduled Execution only)" if getattr(md, "scheduledExecution", None) else ""
+            raise FmuError(f"{self.path}: the FMU has neither Co-Simulation nor Model Exchange{other}; "
+                           "a fixed-rate co-simulation needs one of them")
+        if asked is None:
+            return have[0]
+        if asked not in have:
+            names = {"cs": "Co-Simulation", "me": "Model Exchange"}
+            raise FmuError(f"{self.path}: interface = {asked!r} asked for, but the FMU has no "
+                           f"{names[asked]} interface; it has {', '.join(names[h] for h in have)}")
+        return asked
 
     # -- variables -------------------------------------------------------
     def _fmu_name(self, name: str) -> str:
@@ -157,13 +234,37 @@ class PlantFMU:
         if var is None:
             raise FmuError(f"{self.path}: the FMU has no variable `{fmu_name}`{mapped}; "
                            f"map our `{name}` to the FMU's own variable ({name}=<FMU variable>)")
-        if var.type not in ("Real", "Float64"):
+        if var.type not in _TYPE_NAMES:
             raise FmuError(f"{self.path}: variable `{fmu_name}`{mapped} has type {var.type}; "
-                           "expected Real (FMI 2) or Float64 (FMI 3)")
+                           "expected Real (FMI 2) or Float64 (FMI 3)"
+                           + ("; Float32 signals are not exchanged, map a Float64 variable"
+                              if var.type == "Float32" else ""))
+        if getattr(var, "dimensions", None):
+            shape = "x".join(str(d) for d in (var.shape or ())) or f"{len(var.dimensions)}-dimensional"
+            raise FmuError(f"{self.path}: variable `{fmu_name}`{mapped} is an array ({shape}); "
+                           f"our `{name}` must be a scalar: map it to one scalar variable")
         if var.causality not in causality:
             raise FmuError(f"{self.path}: variable `{fmu_name}`{mapped} has causality "
                            f"{var.causality}; expected {' or '.join(causality)}")
         return _Var(name, fmu_name, var.valueReference)
+
+    def _check_feedthrough(self, md) -> None:
+        """Refuse an output that the ModelStructure says F_c drives directly.
+
+        With a direct feedthrough the sampled law and the plant form an
+        algebraic loop at every sample (F_c(t_k) depends on outputs that
+        depend on F_c(t_k)). An FMU that declares no dependencies is taken as
+        having none (pythonfmu writes none; FMI 2 would read it as "all").
+        """
+        f_c = self._vars[self.input.fmu_name]
+        for unknown in md.outputs:
+            ours = next((v.name for v in self.outputs + self.wrist_outputs
+                         if v.fmu_name == unknown.variable.name), None)
+            if ours is not None and unknown.dependencies and f_c in unknown.dependencies:
+                raise FmuError(f"{self.path}: output `{unknown.variable.name}` (our `{ours}`) depends "
+                               f"directly on the input `{f_c.name}` (our `F_c`) in its ModelStructure: the "
+                               "sampled controller and the plant would form an algebraic loop at every "
+                               "sample; fmu_switch needs plants in which F_c acts through the states")
 
     def has(self, name: str) -> bool:
         """True when the FMU has a Real variable for our ``name`` (after mapping)."""
@@ -180,8 +281,7 @@ class PlantFMU:
         """The shared library for this platform must be in the FMU."""
         from fmpy import sharedLibraryExtension
         folder = fmpy.platform if self.fmi_version == 2 else fmpy.platform_tuple
-        lib = self._dir / "binaries" / folder / (self.model_description.coSimulation.modelIdentifier
-                                                  + sharedLibraryExtension)
+        lib = self._dir / "binaries" / folder / (self._interface_md.modelIdentifier + sharedLibraryExtension)
         if not lib.is_file():
             have = sorted(p.name for p in (self._dir / "binaries").glob("*")) if (self._dir / "binaries").is_dir() else []
             raise FmuError(f"{self.path}: no binary for this platform (expected binaries/{folder}/"
@@ -198,12 +298,13 @@ class PlantFMU:
 
     def _instantiate(self, fmpy) -> None:
         md = self.model_description
-        kw = dict(guid=md.guid, modelIdentifier=md.coSimulation.modelIdentifier,
+        kw = dict(guid=md.guid, modelIdentifier=self._interface_md.modelIdentifier,
                   unzipDirectory=str(self._dir), instanceName="plant")
+        me = self.interface == "me"
         try:
             if self.fmi_version == 2:
                 from fmpy import fmi2
-                self._fmu = fmi2.FMU2Slave(**kw)
+                self._fmu = (fmi2.FMU2Model if me else fmi2.FMU2Slave)(**kw)
                 cb = fmi2.fmi2CallbackFunctions()
                 cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
                 cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
@@ -217,7 +318,7 @@ class PlantFMU:
                 self._fmu.instantiate(callbacks=cb, loggingOn=True)
             elif self.fmi_version == 3:
                 from fmpy import fmi3
-                self._fmu = fmi3.FMU3Slave(**kw)
+                self._fmu = (fmi3.FMU3Model if me else fmi3.FMU3Slave)(**kw)
                 self._fmu.instantiate(loggingOn=True, logMessage=self._logger)
             else:
                 raise FmuError(f"{self.path}: FMI version {md.fmiVersion} is not supported; expected 2.0 or 3.0")
@@ -244,20 +345,25 @@ class PlantFMU:
         self._in = (ctypes.c_double * 1)()
         names = (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if self.fmi_version == 2
                  else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"))
-        # addresses of (set, step, get) for the compiled exchange (fastpath)
-        self._addresses = tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)
+        # addresses of (set, step, get) for the compiled exchange (fastpath); a
+        # Model Exchange plant has no doStep: its step is the Python integration
+        self._addresses = (None if self.interface == "me" else
+                           tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names))
         if self.fmi_version == 2:
-            get, put, step = lib.fmi2GetReal, lib.fmi2SetReal, lib.fmi2DoStep
+            get, put = lib.fmi2GetReal, lib.fmi2SetReal
+            step = None if self.interface == "me" else lib.fmi2DoStep
             for f in (get, put, step):
-                f.argtypes, f.restype = None, ctypes.c_int
+                if f is not None:
+                    f.argtypes, f.restype = None, ctypes.c_int
             self._get, self._set, self._step = get, put, step
-            # the 4th name is FMI 3's terminateSimulation request, which FMI 2 CS has not
-            self.function_names = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "(terminateSimulation)")
-            self.terminate_requested = lambda: False
+            # the 4th name: the FMU asked to stop (fmi2Terminated after a Discard)
+            self.function_names = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2DoStep (fmi2Terminated)")
         else:
-            get3, set3, step3 = lib.fmi3GetFloat64, lib.fmi3SetFloat64, lib.fmi3DoStep
+            get3, set3 = lib.fmi3GetFloat64, lib.fmi3SetFloat64
+            step3 = None if self.interface == "me" else lib.fmi3DoStep
             for f in (get3, set3, step3):
-                f.argtypes, f.restype = None, ctypes.c_int
+                if f is not None:
+                    f.argtypes, f.restype = None, ctypes.c_int
             size = ctypes.c_size_t
             self._get = lambda c, vr, n, val: get3(c, vr, size(n), val, size(n))
             self._set = lambda c, vr, n, val: set3(c, vr, size(n), val, size(n))
@@ -270,9 +376,51 @@ class PlantFMU:
             # the 4th name: fmi3DoStep returned OK but asked the master to stop
             self.function_names = ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep",
                                    "fmi3DoStep (terminateSimulation)")
-            self.terminate_requested = lambda: bool(flags[1])
+            self._fmi3_terminate = lambda: bool(flags[1])
+        if self.interface == "me":
+            name = "fmi2" if self.fmi_version == 2 else "fmi3"
+            self.function_names = (*self.function_names[:2], f"{name} Model Exchange integration",
+                                   f"{name} Model Exchange (terminateSimulation)")
 
-    def start(self, t0: float, start_values: Mapping[str, float], t_end: float | None = None) -> list[str]:
+    def _me_step(self, component, t, h, no_set_prior=1) -> int:
+        # the integration of the current initialisation (start() makes a new one)
+        if self._stepper is None:
+            self.log.append("[Error] Model Exchange plant stepped before start()")
+            return 3
+        return self._stepper.step(component, t, h, no_set_prior)
+
+    def terminate_requested(self, status: int) -> bool:
+        """Whether the FMU asked the master to stop in the step just made.
+
+        FMI 2 Co-Simulation: the step returned Discard and
+        ``fmi2GetBooleanStatus(fmi2Terminated)`` is true; FMI 3
+        Co-Simulation: ``terminateSimulation`` of ``fmi3DoStep``; Model
+        Exchange: ``terminateSimulation`` from the event update or
+        ``completedIntegratorStep``.
+
+        Parameters
+        ----------
+        status : int
+            The FMI status the step returned.
+
+        Returns
+        -------
+        bool
+        """
+        if self.interface == "me":
+            return self._stepper is not None and self._stepper.terminated
+        if self.fmi_version == 3:
+            return self._fmi3_terminate()
+        if status != 2:
+            return False
+        try:
+            from fmpy.fmi2 import fmi2Terminated
+            return self._fmu.getBooleanStatus(fmi2Terminated)
+        except Exception:                # an FMU that cannot say: an ordinary Discard
+            return False
+
+    def start(self, t0: float, start_values: Mapping[str, float], t_end: float | None = None, *,
+              user_values: Mapping[str, float] | None = None, initial_input: float | None = None) -> list[str]:
         """(Re)initialise the FMU at ``t0`` with parameter and start values.
 
         Parameters
@@ -280,9 +428,20 @@ class PlantFMU:
         t0 : float
             Start time [s].
         start_values : mapping
-            Our name -> value; names the FMU does not have are skipped and returned.
+            Our name -> value, the scenario's. A name the FMU does not have is
+            skipped and returned; one it has but that may not be set before
+            initialisation (an output, a calculated parameter, a constant:
+            :func:`settable_before_init`) is skipped with a
+            :class:`~fmu_switch.errors.FmuSwitchWarning` naming our name,
+            the FMU's and its causality.
         t_end : float, optional
             Stop time passed to the FMU.
+        user_values : mapping, optional
+            The user's own start values (FMU or mapped names), set after the
+            scenario's; each must exist and be settable before initialisation.
+        initial_input : float, optional
+            F_c during initialisation (set in initialisation mode, as fmpy
+            and fmusim set an input's first value); default the FMU's start.
 
         Returns
         -------
@@ -291,31 +450,61 @@ class PlantFMU:
 
         Raises
         ------
+        ParameterError
+            A user value that the FMU lacks or that may not be set.
         FmuCallError
             When the FMU refuses a value or its initialisation.
         """
+        import warnings
+
+        from .params import check_number
+        values, skipped = {}, []
+        for name, value in start_values.items():
+            var = self._vars.get(self._fmu_name(name)) if self.has(name) else None
+            if var is None:
+                skipped.append(name)
+            elif not settable_before_init(var):
+                warnings.warn(f"{self.path.name}: our `{name}` is the FMU's `{var.name}` with causality "
+                              f"{var.causality} (variability {var.variability}, initial {var.initial}), "
+                              "which may not be set before initialisation: the scenario's value "
+                              f"{value!r} is not applied", FmuSwitchWarning, stacklevel=3)
+            else:
+                values[var.valueReference] = float(value)
+        for name, value in (user_values or {}).items():
+            var = self._vars.get(self._fmu_name(name))
+            if var is None or var.type not in _TYPE_NAMES:
+                raise ParameterError(f"start_values[{name!r}]", value,
+                                     f"a Real/Float64 variable of {self.path.name}")
+            if not settable_before_init(var):
+                raise ParameterError(f"start_values[{name!r}]", value,
+                                     f"a variable settable before initialisation; `{var.name}` has causality "
+                                     f"{var.causality}, variability {var.variability}, initial {var.initial}")
+            values[var.valueReference] = check_number(f"start_values[{name!r}]", value)
         fmu = self._fmu
-        skipped = []
+        me = self.interface == "me"
+        set_real = fmu.setReal if self.fmi_version == 2 else fmu.setFloat64
         try:
             if self._initialized:
                 fmu.reset()
+            self._stepper = None
             self.log.clear()
             if self.fmi_version == 2:
                 fmu.setupExperiment(startTime=t0, stopTime=t_end)
-            for name, value in start_values.items():
-                if not self.has(name):
-                    skipped.append(name)
-                    continue
-                vr = self._vars[self._fmu_name(name)].valueReference
-                if self.fmi_version == 2:
-                    fmu.setReal([vr], [float(value)])
-                else:
-                    fmu.setFloat64([vr], [float(value)])
+            for vr, value in values.items():
+                set_real([vr], [value])
             if self.fmi_version == 2:
                 fmu.enterInitializationMode()
             else:
                 fmu.enterInitializationMode(startTime=t0, stopTime=t_end)
+            if initial_input is not None:
+                set_real([self.input.vr], [float(initial_input)])
             fmu.exitInitializationMode()
+            if me:
+                from .model_exchange import ModelExchangeStepper
+                md = self.model_description
+                self._stepper = ModelExchangeStepper(fmu, self.fmi_version, md.numberOfContinuousStates,
+                                                     md.numberOfEventIndicators, t0, self.rtol, self.log,
+                                                     self.atol)
         except Exception as exc:
             function = getattr(exc, "function", "initialisation")
             status = getattr(exc, "status", 3)
@@ -326,7 +515,8 @@ class PlantFMU:
     @property
     def step_functions(self) -> "StepFunctions":
         """The bound C calls and buffers of the stepping loop, as a :class:`StepFunctions`."""
-        return StepFunctions(get=self._get, set=self._set, step=self._step,
+        step = self._me_step if self.interface == "me" else self._step
+        return StepFunctions(get=self._get, set=self._set, step=step,
                              component=ctypes.c_void_p(self._fmu.component), vr_out=self._vr_out,
                              vr_in=self._vr_in, out=self._out, inp=self._in,
                              addresses=self._addresses)

@@ -208,8 +208,9 @@ def assert_run_ok(df) -> None:
         A co-simulation result (``cosim`` fixture or :func:`fmu_switch.simulate`).
     """
     __tracebackhide__ = True
+    from .status import RunStatus
     a = df.attrs
-    if a.get("status", "ok") != "ok":
+    if a.get("status", RunStatus.OK) != RunStatus.OK:
         raise AssertionError(f"run {run_name(df)!r}: stopped ({a['status']}) at t = "
                              f"{a.get('stopped_at')} s: {a.get('error')}")
 

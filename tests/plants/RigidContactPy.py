@@ -5,8 +5,9 @@ Built in the tests with ``pythonfmu build -f RigidContactPy.py``; the test
 suite swaps it in for the reference FMU and compares results.
 
 Fault injection for the tests (parameters, off by default; each acts from
-the given simulation time on): ``fail_at`` do_step reports failure
-(fmi2Discard), ``nan_at`` the output v is nan, ``inf_at`` the output F_e
+the given simulation time on): ``fail_at`` do_step returns False, which
+pythonfmu answers with fmi2Discard and fmi2GetBooleanStatus(fmi2Terminated)
+true (FMI 2's stop request), ``nan_at`` the output v is nan, ``inf_at`` the output F_e
 overflows to inf.  A test that cannot set start values (the command line)
 sets them by the environment: ``FMU_SWITCH_TWIN_FAULTS="fail_at=0.05"``.
 (No fault raises: a Python exception inside a pythonfmu slave makes it
@@ -39,8 +40,9 @@ class RigidContactPy(Fmi2Slave):
             setattr(self, name.strip(), float(value))
         self.time = 0.0
         self.x, self.v, self.F_e = self.x0, self.v0, 0.0
+        self.F_c_init = float("nan")   # F_c as the master set it during initialisation
         self.register_variable(Real("F_c", causality=Fmi2Causality.input))
-        for name in ("x", "v", "F_e"):
+        for name in ("x", "v", "F_e", "F_c_init"):
             self.register_variable(Real(name, causality=Fmi2Causality.output))
         for name in ("M", "b", "k_e", "b_e", "x0", "v0", "fail_at", "nan_at", "inf_at"):
             self.register_variable(Real(name, causality=Fmi2Causality.parameter,
@@ -50,6 +52,7 @@ class RigidContactPy(Fmi2Slave):
         self.time = start_time
 
     def exit_initialization_mode(self):
+        self.F_c_init = self.F_c
         self.x, self.v = self.x0, self.v0
         self._outputs()
 

@@ -8,7 +8,7 @@ from ..errors import ParameterError
 from ..interface import parse_mapping
 from ..params import parse_assignment
 
-__all__ = ["add_set_option", "overrides_from", "mapping_from"]
+__all__ = ["add_set_option", "overrides_from", "mapping_from", "starts_from"]
 
 
 def add_set_option(parser: argparse.ArgumentParser) -> None:
@@ -61,3 +61,31 @@ def mapping_from(args: argparse.Namespace) -> dict[str, str]:
         return parse_mapping(getattr(args, "map", None) or [])
     except ParameterError as exc:
         raise ParameterError("--map", exc.value, exc.allowed) from None
+
+
+def starts_from(args: argparse.Namespace) -> dict[str, float]:
+    """Parse the ``--start NAME=VALUE`` items of ``args`` (the FMU's own variables).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        Parsed arguments with a ``start`` list.
+
+    Returns
+    -------
+    dict
+        The FMU's variable name -> value.
+
+    Raises
+    ------
+    ParameterError
+        Naming ``--start``: an item without ``=`` or a value that is not a finite number.
+    """
+    from ..params import parse_number
+    out = {}
+    for item in getattr(args, "start", None) or []:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            raise ParameterError("--start", item, "the form NAME=VALUE, e.g. --start spring.c=1e4")
+        out[name.strip()] = parse_number(f"--start {name.strip()}", text.strip())
+    return out

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .options import add_set_option, mapping_from, overrides_from
+from .options import add_set_option, mapping_from, overrides_from, starts_from
 from ..errors import ParameterError
 
 __all__ = ["register"]
@@ -30,14 +30,16 @@ def _simulate(args: argparse.Namespace) -> int:
         warnings.simplefilter("always", FmuSwitchWarning)
         df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
                       overrides=overrides_from(args), mapping=mapping_from(args),
-                      measurement=meas, switch_on=args.switch_on)
+                      measurement=meas, switch_on=args.switch_on, start_values=starts_from(args),
+                      interface=args.interface, rtol=args.rtol, atol=args.atol)
     for w in caught:
         print(f"fmu-switch simulate: warning: {w.message}", file=sys.stderr)
     path = save_result(df, args.out)
     a = df.attrs
     contact = df["mode"] == "contact"
+    kind = {"cs": "Co-Simulation", "me": "Model Exchange"}[a["interface"]]
     print(f"{a['scenario']}: {len(df)} samples at {a['rate']:g} Hz on {a['model_name']} "
-          f"(FMI {a['fmi_version']}), status {a['status']}")
+          f"(FMI {a['fmi_version']} {kind}), status {a['status']}")
     print(f"  peak F_e {df['F_e'].max():.4g} N, contact in {contact.mean() * 100:.1f} % of samples")
     print(f"  wrote {path} and {path.with_suffix('.json')}")
     if args.plot:
@@ -65,6 +67,15 @@ def register(sub) -> None:
     p.add_argument("--fmu", help="plant FMU (default: the reference FMU)")
     p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
                    help="map a variable to the FMU's name, e.g. x=body.s (repeatable)")
+    p.add_argument("--interface", choices=["cs", "me"],
+                   help="drive the FMU through Co-Simulation or Model Exchange (default: CS when it has it)")
+    p.add_argument("--rtol", type=float, help="relative tolerance of the Model Exchange integration "
+                                              "(default 1e-8)")
+    p.add_argument("--atol", type=float, help="absolute tolerance per state of the Model Exchange "
+                                              "integration (default rtol x the state's nominal)")
+    p.add_argument("--start", action="append", default=[], metavar="NAME=VALUE",
+                   help="start value of one of the FMU's own variables, set before initialisation "
+                        "(repeatable; the variable must be settable then)")
     p.add_argument("--rate", type=float, help="controller rate [Hz]")
     p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
     add_set_option(p)

@@ -17,6 +17,7 @@ from ..modes import mode_gains
 from ..params import Scenario, load_scenario
 from ..stability import DESIGN_PARAMETERS, stability_map, theorem1
 from ..stability.return_map import first_crossing
+from ..status import FAILED, RunStatus
 from ._figure import finish, new_figure
 
 __all__ = ["plot_stability_map", "phase_portrait", "plot_sweep_map", "LAMBDA_RANGE"]
@@ -197,7 +198,7 @@ def phase_portrait(scenario: Scenario | str | tuple, path=None, *,
 
 
 def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), path=None,
-                   n_map: int = 121, failed_statuses=("fmu-error", "diverged", "nan", "error")):
+                   n_map: int = 121, failed_statuses=FAILED):
     """A sweep's runs on the (x, y) plane over the certified region and the ``Λ = 1`` contour.
 
     Parameters
@@ -260,11 +261,11 @@ def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), p
         note = f"no Λ contour: {xn} and {yn} must both be positive Theorem 1 parameters"
     st = table["status"]
     groups = [
-        ((st == "ok") & (table["bouncing"] == False), dict(marker="o", s=14, c="tab:blue",  # noqa: E712
+        ((st == RunStatus.OK) & (table["bouncing"] == False), dict(marker="o", s=14, c="tab:blue",  # noqa: E712
                                                             label="simulated: no bouncing")),
-        ((st == "ok") & (table["bouncing"] == True), dict(marker="x", s=24, c="tab:red",  # noqa: E712
+        ((st == RunStatus.OK) & (table["bouncing"] == True), dict(marker="x", s=24, c="tab:red",  # noqa: E712
                                                            label="simulated: persistent bouncing")),
-        (st.isin(list(failed_statuses)), dict(marker="^", s=22, c="0.4", label="failed run")),
+        (st.isin([str(s) for s in failed_statuses]), dict(marker="^", s=22, c="0.4", label="failed run")),
     ]
     for sel, kw in groups:
         if sel.any():

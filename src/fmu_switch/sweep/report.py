@@ -17,6 +17,7 @@ import numpy as np
 
 from ..errors import ParameterError, SweepFileError
 from ..results import write_csv, write_text
+from ..status import RunStatus
 from .store import ResultStore, load_table, scenario_from_doc
 from .worker import FAILED_STATUSES
 
@@ -37,7 +38,7 @@ def confusion_table(table):
     ``bouncing``, ``no bouncing``, with totals.
     """
     import pandas as pd
-    ok = table[(table["status"] == "ok") & table["certified"].notna() & table["bouncing"].notna()]
+    ok = table[(table["status"] == RunStatus.OK) & table["certified"].notna() & table["bouncing"].notna()]
     cert = ok["certified"].astype(bool).map({True: "certified", False: "not certified"})
     bnc = ok["bouncing"].astype(bool).map({True: "bouncing", False: "no bouncing"})
     ct = pd.crosstab(cert, bnc).reindex(index=["certified", "not certified"],
@@ -129,7 +130,7 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
     files["confusion"] = folder / "confusion.csv"
     write_csv(ct, files["confusion"], index=True)
     aggregates = {}
-    ok = table[table["status"] == "ok"].copy()
+    ok = table[table["status"] == RunStatus.OK].copy()
     metrics = [c for c in ("peak_force", "contact_losses", "bounces", "force_rms_settled", "Lambda") if c in ok]
     for name in swept:
         if name not in ok:
@@ -192,7 +193,7 @@ def _summary_text(spec, table, status, ct) -> str:
                      f"({100.0 * nn / (nb + nn):.1f} %)")
     if cb + cn:
         lines.append(f"  certified and no bouncing: {cn} of {cb + cn}")
-    ok = table[(table["status"] == "ok") & table["bouncing"].notna()]
+    ok = table[(table["status"] == RunStatus.OK) & table["bouncing"].notna()]
     if len(ok) and "condition" in ok:
         by = pd.crosstab(ok["condition"].fillna("n/a").rename("condition"),
                          ok["bouncing"].astype(bool).map({True: "bouncing", False: "no bouncing"})
@@ -200,7 +201,7 @@ def _summary_text(spec, table, status, ct) -> str:
         lines.append("By Theorem 1 condition (i.a, i.b.*: a visible eigenvector, bounceless; "
                      "ii: Lambda < 1, bouncing decays; none: not certified):")
         lines.append(by.to_string())
-    unlabeled = int(((table["status"] == "ok") & table["bouncing"].isna()).sum())
+    unlabeled = int(((table["status"] == RunStatus.OK) & table["bouncing"].isna()).sum())
     if unlabeled:
         lines.append(f"  {unlabeled} ok runs without a label (no contact, or too late for a settled window)")
     failed = table[table["status"].isin(FAILED_STATUSES)]

@@ -28,6 +28,7 @@ else:  # pragma: no cover
 
 from ..errors import ParameterError
 from ..params import Scenario
+from ..status import RunStatus
 from .spec import RunSpec, SweepSpec, load_sweep
 from .store import ResultStore
 from .worker import run_batch, run_id
@@ -285,7 +286,8 @@ def _execute(spec, pending, payloads, client, n, store, summary, bar) -> None:
                     queue.add(submit([r]))
                 continue
             records = [{"run_id": batch_runs[0].run_id, "params": batch_runs[0].params,
-                        "result": {"status": "error", "error": f"task failed: {type(exc).__name__}: {exc}"},
+                        "result": {"status": RunStatus.ERROR.value,
+                                   "error": f"task failed: {type(exc).__name__}: {exc}"},
                         "elapsed": None, "worker": None}]
         store.add(records)
         summary.done += len(records)

@@ -27,6 +27,7 @@ else:  # pragma: no cover
 
 from ..errors import SweepFileError
 from ..params import Scenario
+from ..status import RunStatus
 from .spec import RunSpec, SweepSpec
 
 __all__ = ["ResultStore", "load_table", "scenario_doc", "scenario_from_doc", "STORE_NAME"]
@@ -92,7 +93,7 @@ class ResultStore:
 
     def finished_ids(self, *, include_failed: bool = True) -> set[str]:
         """Ids of the stored runs (without ``status = 'error'`` ones unless ``include_failed``)."""
-        q = "SELECT run_id FROM runs" + ("" if include_failed else " WHERE status != 'error'")
+        q = "SELECT run_id FROM runs" + ("" if include_failed else f" WHERE status != '{RunStatus.ERROR.value}'")
         return {r[0] for r in self.db.execute(q)}
 
     def add(self, records: Sequence[dict]) -> None:

@@ -26,12 +26,13 @@ else:  # pragma: no cover
 import numpy as np
 
 from ..params import Scenario
+from ..status import FAILED, RunStatus
 
 __all__ = ["run_id", "verdict", "run_one", "run_batch", "worker_plant_loads", "FAILED_STATUSES",
            "RESULT_VERSION"]
 
-#: statuses of a run that did not give a usable result
-FAILED_STATUSES = ("fmu-error", "diverged", "nan", "error")
+#: statuses of a run that did not give a usable result (the run-status vocabulary's)
+FAILED_STATUSES = tuple(sorted(s.value for s in FAILED))
 #: version of what a run computes; part of every run id, so that a change of
 #: the label or the metrics reruns stored runs instead of mixing definitions
 RESULT_VERSION = 3
@@ -176,19 +177,19 @@ def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
     from ..cosim import run
     from ..metrics import bounce_label, run_metrics
     df = run(scenario, plant, switch_on=switch_on)
-    status, error = df.attrs["status"], df.attrs.get("error")
+    status, error = RunStatus(df.attrs["status"]), df.attrs.get("error")
     out: dict[str, Any] = {}
-    if status == "ok":
+    if status == RunStatus.OK:
         cols = [c for c in ("x", "v", "F_e", "x_t", "v_t", "F_t") if c in df]
         finite = np.isfinite(df[cols].to_numpy())
         if not finite.all():
             k = int(np.flatnonzero(~finite.all(axis=1))[0])
-            status, error = "nan", f"non-finite output at t = {df['time'].iloc[k]:.9g} s"
-    if status == "ok":
+            status, error = RunStatus.NAN, f"non-finite output at t = {df['time'].iloc[k]:.9g} s"
+    if status == RunStatus.OK:
         out.update(run_metrics(df).to_dict())
         out.update(bounce_label(df))
     out.update(verdict(scenario))
-    out.update(status=status, error=error, samples=len(df))
+    out.update(status=status.value, error=error, samples=len(df))
     return {k: _clean(v) for k, v in out.items()}
 
 
@@ -227,7 +228,7 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
         except Exception as exc:  # a failing run is data; the sweep goes on
             if key is not None:
                 _evict(key)  # the instance may be unusable; reopen for the next run
-            result = {"status": "error", "error": f"{type(exc).__name__}: {exc}"}
+            result = {"status": RunStatus.ERROR.value, "error": f"{type(exc).__name__}: {exc}"}
             try:
                 result.update({k: _clean(v) for k, v in verdict(base.with_overrides(params)).items()})
             except Exception:
