@@ -267,9 +267,19 @@ class PlantFMU:
                                "sample; fmu_switch needs plants in which F_c acts through the states")
 
     def has(self, name: str) -> bool:
-        """True when the FMU has a Real variable for our ``name`` (after mapping)."""
+        """True when the FMU has a scalar Real/Float64 variable for our ``name`` (after mapping).
+
+        Parameters
+        ----------
+        name : str
+            Our name (or the FMU's, when not mapped).
+
+        Returns
+        -------
+        bool
+        """
         var = self._vars.get(self._fmu_name(name))
-        return var is not None and var.type in ("Real", "Float64")
+        return var is not None and var.type in _TYPE_NAMES and not getattr(var, "dimensions", None)
 
     def parameter_names(self) -> list[str]:
         """Our names of the FMU's tunable parameters and start values it accepts."""
@@ -460,9 +470,13 @@ class PlantFMU:
         from .params import check_number
         values, skipped = {}, []
         for name, value in start_values.items():
-            var = self._vars.get(self._fmu_name(name)) if self.has(name) else None
-            if var is None:
+            var = self._vars.get(self._fmu_name(name))
+            if var is None or var.type not in _TYPE_NAMES:
                 skipped.append(name)
+            elif not self.has(name):
+                warnings.warn(f"{self.path.name}: our `{name}` is the FMU's `{var.name}`, an array "
+                              f"{var.shape}: the scenario's scalar value {value!r} is not applied",
+                              FmuSwitchWarning, stacklevel=3)
             elif not settable_before_init(var):
                 warnings.warn(f"{self.path.name}: our `{name}` is the FMU's `{var.name}` with causality "
                               f"{var.causality} (variability {var.variability}, initial {var.initial}), "
@@ -472,9 +486,9 @@ class PlantFMU:
                 values[var.valueReference] = float(value)
         for name, value in (user_values or {}).items():
             var = self._vars.get(self._fmu_name(name))
-            if var is None or var.type not in _TYPE_NAMES:
+            if var is None or not self.has(name):
                 raise ParameterError(f"start_values[{name!r}]", value,
-                                     f"a Real/Float64 variable of {self.path.name}")
+                                     f"a scalar Real/Float64 variable of {self.path.name}")
             if not settable_before_init(var):
                 raise ParameterError(f"start_values[{name!r}]", value,
                                      f"a variable settable before initialisation; `{var.name}` has causality "
