@@ -2,7 +2,8 @@
 
 Accuracy against the exact piecewise-linear solution (tests/fmu_exact.py),
 Model Exchange under fmpy's CVode, ``fmpy validate`` / ``fmpy simulate``,
-FMU state round trips and refusal of bad input.
+FMU state round trips, refusal of bad input, and the travel limit
+``x_limit`` with which the FMU asks the master to stop.
 """
 import functools
 import subprocess
@@ -16,7 +17,10 @@ from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackL
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.fmi1 import FMICallException
 from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import fmi2Terminated, fmi2LastSuccessfulTime, fmi2DoStepStatus
 from ctypes import byref
+from scipy.linalg import expm
+from scipy.optimize import brentq
 from fmpy import calloc, free
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -228,7 +232,12 @@ def test_default_experiment_and_units():
         assert {causality[s] for s in signals(name)} == {"output"}
         assert md.coSimulation.canHandleVariableCommunicationStepSize
         assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-        assert md.numberOfEventIndicators == 1
+        # the contact gap, then the travel-limit margins x_limit - x, x_limit + x
+        assert md.numberOfEventIndicators == 3
+        assert units["x_limit"] == "m" and causality["x_limit"] == "parameter"
+        x_limit = {v.name: v for v in md.modelVariables}["x_limit"]
+        assert float(x_limit.start) == 1000.0 and x_limit.variability == "fixed"
+        assert "terminateSimulation" in x_limit.description
 
 
 # ----------------------------------------------------------------- FMU state
@@ -274,7 +283,8 @@ def test_state_round_trip_reproduces_continuation(name):
 
 BAD_PARAMETERS = [("M", 0.0), ("M", -1.0), ("b", -0.5), ("k_e", -1e6), ("k_e", 0.0),
                   ("b_e", -10.0), ("x0", float("nan")), ("v0", float("inf")),
-                  ("M", float("-inf"))]
+                  ("M", float("-inf")), ("x_limit", 0.0), ("x_limit", -1.0),
+                  ("x_limit", float("nan")), ("x_limit", float("inf"))]
 
 
 WRIST_BAD_PARAMETERS = [("M_t", 0.0), ("k_t", -1.0), ("b_t", -1.0)]
@@ -388,3 +398,173 @@ def test_grazing_contact_inside_one_step_is_not_skipped():
     assert abs(x - exact["x"][-1]) <= 1e-9 * abs(exact["x"][-1])
     assert abs(v - exact["v"][-1]) <= 1e-9 * abs(exact["v"][-1])
     assert abs(x - free_x) > 1e3 * abs(x - exact["x"][-1])
+
+
+# -------------------------------------------------------------- travel limit
+# x_limit: where |x| (the arm) reaches it, the FMU asks the master to stop.
+
+#: (name, case) -> (start position m, held force N, x_limit m): "free" pulls
+#: the arm away from the wall until x = -x_limit; "contact" pushes it onto
+#: the wall from just in front of it, and x = +x_limit is reached while in
+#: contact (static deflection F/k_e = 1e-4 m rigid, F/k_e + F/k_t = 2.1e-3 m
+#: compliant; the impact overshoots it)
+LIMIT_CASES = {("RigidContact", "free"): (-0.01, -10.0, 0.02),
+               ("RigidContact", "contact"): (-5e-5, 100.0, 1.5e-4),
+               ("CompliantContact", "free"): (-0.01, -10.0, 0.02),
+               ("CompliantContact", "contact"): (-5e-5, 100.0, 1e-3)}
+
+
+def first_reach(name, x0, F, level, t_end=0.1):
+    """Exact first time where |x| = level under the held force F from rest at x0.
+
+    Independent of the FMU: the contact changes come from fmu_exact, and on
+    each mode interval the flow is scipy's expm of the mode's augmented
+    matrix, its root by brentq.  Returns (time, mode there).
+    """
+    plant = plant_of(name)
+    z0 = np.array(initial_state(name, x0), float)
+    crossings = fe.simulate_held(plant, z0, [F], t_end)["crossings"]
+    n = len(z0)
+    ix = plant.states.index("x")
+    bounds = [0.0] + [c[0] for c in crossings] + [t_end]
+    mode = fe.CONTACT if z0[plant.gap] > 0 else fe.FREE
+    w = np.append(z0, F)
+    for t_a, t_b in zip(bounds[:-1], bounds[1:]):
+        aug = np.zeros((n + 1, n + 1))
+        aug[:n, :n], aug[:n, n] = plant.A[mode], plant.B
+
+        def excess(t, w=w, aug=aug, t_a=t_a):
+            return abs((expm(aug * (t - t_a)) @ w)[ix]) - level
+        grid = np.linspace(t_a, t_b, 2001)
+        f = np.array([excess(t) for t in grid])
+        hit = np.nonzero(f >= 0)[0]
+        if len(hit):
+            j = hit[0]
+            assert j > 0, "already at the limit at the start of a mode interval"
+            return brentq(excess, grid[j - 1], grid[j], xtol=1e-300, rtol=8.9e-16), mode
+        w = expm(aug * (t_b - t_a)) @ w
+        mode = 1 - mode
+    raise AssertionError(f"|x| does not reach {level} m before {t_end} s")
+
+
+def test_first_reach_closed_form():
+    """The helper agrees with x(t) = x0 + F t^2 / (2 M) in free motion (b = 0)."""
+    x0, F, level = LIMIT_CASES[("RigidContact", "free")]
+    t, mode = first_reach("RigidContact", x0, F, level)
+    assert mode == fe.FREE
+    assert t == pytest.approx(np.sqrt(2.0 * 1.0 * (level + x0) / -F), rel=1e-14, abs=0)
+
+
+@pytest.mark.parametrize("name, case", list(LIMIT_CASES))
+def test_cs_stops_at_travel_limit_with_discard(name, case):
+    """FMI 2 CS: the step that contains |x| = x_limit returns fmi2Discard; the
+    FMU is at that instant, fmi2Terminated is true, later steps are refused."""
+    x0, F, level = LIMIT_CASES[(name, case)]
+    t_star, mode = first_reach(name, x0, F, level)
+    assert mode == (fe.FREE if case == "free" else fe.CONTACT)
+    ref = vrs(name)
+    h = 1e-3
+    log = Log()
+    fmu = slave(name, dict(start_values(name, x0), x_limit=level), log=log)
+    fmu.setDebugLogging(True, [])       # no categories: all on
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    fmu.setReal([ref["F_c"]], [F])
+    before = None
+    for k in range(200):
+        if k == int(t_star / h):
+            before = fmu.getFMUstate()   # at the start of the step with the crossing
+        try:
+            fmu.doStep(k * h, h)
+        except FMICallException as exc:
+            assert exc.status == 2                                    # fmi2Discard
+            break
+    else:
+        pytest.fail("no Discard")
+    assert k == int(t_star / h)                                       # that very step
+    assert fmu.getBooleanStatus(fmi2Terminated)
+    assert fmu.getStatus(fmi2DoStepStatus) == 2
+    last = fmu.getRealStatus(fmi2LastSuccessfulTime)
+    assert abs(last - t_star) <= 1e-12, (last, t_star)
+    x, time = fmu.getReal([ref["x"], ref["time"]])
+    assert time == last
+    assert abs(abs(x) - level) <= 1e-9 * level and abs(x) >= level     # just past it
+    discard = [(st, cat, m) for st, cat, m in log.messages if st == 2]
+    assert len(discard) == 1 and discard[0][1] == "logStatusDiscard", log.messages
+    assert "reached the travel limit x_limit = %.17g m: terminating" % level in discard[0][2]
+    assert discard[0][2].startswith("t = %.17g s: |x| = " % last)
+    # stepFailed: no more steps, the reason is named, nothing changes
+    n = len(log.messages)
+    with pytest.raises(FMICallException) as exc:
+        fmu.doStep(last, h)
+    assert exc.value.status == 3
+    assert any("asked to terminate" in m and "x_limit" in m for _, _, m in log.messages[n:])
+    assert fmu.getReal([ref["x"], ref["time"]]) == [x, time]
+    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == last
+    # an earlier FMU state is not terminated: the master may go back
+    fmu.setFMUstate(before)
+    assert not fmu.getBooleanStatus(fmi2Terminated)
+    fmu.doStep(k * h, 0.5 * (t_star - k * h))                       # short of the limit
+    fmu.freeFMUstate(before)
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_cs_travel_limit_reached_at_start_stops_at_once():
+    """|x0| >= x_limit: the first step returns Discard at its start time."""
+    log = Log()
+    fmu = slave("RigidContact", {"x0": -0.01, "x_limit": 0.005}, log=log)
+    fmu.setupExperiment(startTime=0.25)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    with pytest.raises(FMICallException) as exc:
+        fmu.doStep(0.25, 1e-3)
+    assert exc.value.status == 2
+    assert fmu.getBooleanStatus(fmi2Terminated)
+    assert fmu.getRealStatus(fmi2LastSuccessfulTime) == 0.25
+    assert fmu.getReal([1]) == [-0.01]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+def test_default_travel_limit_changes_nothing():
+    """x_limit = 1000 m (the default) set explicitly: the same bits as unset."""
+    F, x0 = forces("RigidContact", "random")
+    a = run_cs("RigidContact", F[:10], x0, 1e-4)
+    ref = vrs("RigidContact")
+    fmu = slave("RigidContact", dict(start_values("RigidContact", x0), x_limit=1000.0))
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    out = [ref[s] for s in signals("RigidContact")]
+    Y = [fmu.getReal(out)]
+    for k, uk in enumerate(np.repeat(F[:10], 10)):
+        fmu.setReal([ref["F_c"]], [uk])
+        fmu.doStep(k * 1e-4, 1e-4)
+        Y.append(fmu.getReal(out))
+    assert not fmu.getBooleanStatus(fmi2Terminated)
+    fmu.terminate()
+    fmu.freeInstance()
+    Y = np.array(Y)
+    for i, s in enumerate(signals("RigidContact")):
+        assert np.array_equal(Y[:, i], a[s]), s
+
+
+@pytest.mark.parametrize("name, case", list(LIMIT_CASES))
+def test_me_cvode_stops_at_travel_limit(name, case):
+    """FMI 2 ME under fmpy's CVode: the event indicator x_limit -/+ x ends the
+    run (fmi2NewDiscreteStates sets terminateSimulation) at the crossing."""
+    x0, F, level = LIMIT_CASES[(name, case)]
+    t_star, _ = first_reach(name, x0, F, level)
+    sv = dict(start_values(name, x0), F_c=F, x_limit=level)
+    res = simulate_fmu(str(FMUS[name]), fmi_type="ModelExchange", start_values=sv,
+                       stop_time=0.1, output_interval=1e-5, relative_tolerance=1e-8,
+                       output=["x", "x_margin_up", "x_margin_down"])
+    t_end, x_end = res["time"][-1], res["x"][-1]
+    assert t_end < 0.1 - 1e-3                                 # stopped early
+    assert abs(t_end - t_star) <= 1e-6, (t_end, t_star)       # at the crossing
+    assert abs(abs(x_end) - level) <= 1e-4 * level
+    assert np.all(np.abs(res["x"][:-1]) < level)
+    assert np.allclose(res["x_margin_up"], level - res["x"], rtol=0, atol=1e-15)
+    assert np.allclose(res["x_margin_down"], level + res["x"], rtol=0, atol=1e-15)

@@ -2,7 +2,8 @@
 
 ``fmpy validate``; Co-Simulation with early return stops at the contact
 instant of the exact solution; results equal the FMI 2.0 Co-Simulation;
-Model Exchange under CVode; FMU state round trip; bad input refused.
+Model Exchange under CVode; FMU state round trip; bad input refused; the
+travel limit x_limit (terminateSimulation in CS and ME).
 """
 import functools
 import subprocess
@@ -193,7 +194,8 @@ def test_fmi3_bad_input_refused(name):
     log = []
     fmu = slave(name, events=log)
     ref = vrs(name)
-    for var, value in [("M", -1.0), ("k_e", 0.0), ("b_e", float("nan")), ("b", -2.0)]:
+    for var, value in [("M", -1.0), ("k_e", 0.0), ("b_e", float("nan")), ("b", -2.0),
+                       ("x_limit", 0.0), ("x_limit", -1.0), ("x_limit", float("nan"))]:
         n = len(log)
         with pytest.raises(FMICallException) as exc:
             fmu.setFloat64([ref[var]], [value])
@@ -203,3 +205,76 @@ def test_fmi3_bad_input_refused(name):
         fmu.getFloat64([4711])
     assert "4711" in log[-1][2]
     fmu.freeInstance()
+
+
+# -------------------------------------------------------------- travel limit
+
+@pytest.mark.parametrize("name, case", list(t2.LIMIT_CASES))
+@pytest.mark.parametrize("early_allowed", [False, True])
+def test_cs_terminates_at_travel_limit(name, case, early_allowed):
+    """FMI 3 CS: fmi3OK with terminateSimulation = true, lastSuccessfulTime the
+    exact instant |x| = x_limit; earlyReturn only when allowed; then refused."""
+    x0, F, level = t2.LIMIT_CASES[(name, case)]
+    t_star, _ = t2.first_reach(name, x0, F, level)
+    ref = vrs(name)
+    log = []
+    fmu = slave(name, dict(t2.start_values(name, x0), x_limit=level), events=log,
+                earlyReturnAllowed=early_allowed)
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.exitInitializationMode()
+    fmu.setFloat64([ref["F_c"]], [F])
+    h = 1e-3
+    t, terminate = 0.0, False
+    for k in range(200):
+        t_end = (k + 1) * h
+        while True:                   # early returns at contact changes: go on
+            event, terminate, early, last = fmu.doStep(t, t_end - t)
+            if terminate or not early:
+                break
+            assert early_allowed and last < t_end
+            t = last
+        if terminate:
+            break
+        assert last == pytest.approx(t_end, rel=1e-15)
+        t = last
+    else:
+        pytest.fail("no terminateSimulation")
+    assert k == int(t_star / h)
+    assert abs(last - t_star) <= 1e-12, (last, t_star)
+    assert early == early_allowed and not event
+    x, time = fmu.getFloat64([ref["x"], ref["time"]])
+    assert time == last and abs(abs(x) - level) <= 1e-9 * level
+    with pytest.raises(FMICallException) as exc:
+        fmu.doStep(last, h)
+    assert exc.value.status == 3
+    assert "asked to terminate" in log[-1][2] and "x_limit" in log[-1][2]
+    fmu.terminate()
+    fmu.freeInstance()
+
+
+@pytest.mark.parametrize("name, case", list(t2.LIMIT_CASES))
+def test_me_cvode_terminates_at_travel_limit_fmi3(name, case):
+    """FMI 3 ME under fmpy's CVode: fmi3UpdateDiscreteStates sets
+    terminateSimulation at the event of indicator x_limit -/+ x."""
+    x0, F, level = t2.LIMIT_CASES[(name, case)]
+    t_star, _ = t2.first_reach(name, x0, F, level)
+    md = read_model_description(str(FMUS3[name]))
+    assert md.numberOfEventIndicators == 3
+    sv = dict(t2.start_values(name, x0), F_c=F, x_limit=level)
+    res = simulate_fmu(str(FMUS3[name]), fmi_type="ModelExchange", start_values=sv,
+                       stop_time=0.1, output_interval=1e-5, relative_tolerance=1e-8)
+    t_end, x_end = res["time"][-1], res["x"][-1]
+    assert t_end < 0.1 - 1e-3
+    assert abs(t_end - t_star) <= 1e-6, (t_end, t_star)
+    assert abs(abs(x_end) - level) <= 1e-4 * level
+
+
+def test_fmpy_simulate_fmi3_cs_stops_at_travel_limit():
+    """fmpy's own FMI 3 master stops at the requested instant (early return)."""
+    x0, F, level = t2.LIMIT_CASES[("RigidContact", "free")]
+    t_star, _ = t2.first_reach("RigidContact", x0, F, level)
+    res = simulate_fmu(str(FMUS3["RigidContact"]), fmi_type="CoSimulation",
+                       start_values=dict(x0=x0, F_c=F, x_limit=level), stop_time=0.1,
+                       output_interval=1e-3, early_return_allowed=True)
+    assert abs(res["time"][-1] - t_star) <= 1e-12
+    assert abs(res["x"][-1] + level) <= 1e-9 * level

@@ -97,6 +97,7 @@ RIGID_INTERFACE = {
     "b_e": ("parameter", "N.s/m", 10.0),
     "x0": ("parameter", "m", -0.01),
     "v0": ("parameter", "m/s", 0.0),
+    "x_limit": ("parameter", "m", 1000.0),
 }
 COMPLIANT_INTERFACE = {
     **RIGID_INTERFACE,
@@ -111,7 +112,7 @@ COMPLIANT_INTERFACE = {
 }
 INTERFACES = {"RigidContact": RIGID_INTERFACE, "CompliantContact": COMPLIANT_INTERFACE}
 #: parameters that must carry a lower bound min = 0 (physical range)
-NONNEGATIVE = {"M", "b", "k_e", "b_e", "M_t", "k_t", "b_t"}
+NONNEGATIVE = {"M", "b", "k_e", "b_e", "M_t", "k_t", "b_t", "x_limit"}
 
 
 def load(model: str):

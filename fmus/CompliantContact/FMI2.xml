@@ -8,7 +8,7 @@
   generationTool="fmu_switch reference FMUs (hand-written C)"
   version="1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="1">
+  numberOfEventIndicators="3">
 
   <ModelExchange
     modelIdentifier="CompliantContact"
@@ -60,8 +60,9 @@
   </TypeDefinitions>
 
   <LogCategories>
-    <Category name="logEvents" description="Contact make and break, with time and gap"/>
+    <Category name="logEvents" description="Contact make and break, with time and gap; the travel limit reached"/>
     <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Discarded steps: the travel limit x_limit reached, with time and position"/>
     <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
   </LogCategories>
 
@@ -159,6 +160,18 @@
     <!-- index 23 -->
     <ScalarVariable name="der(v_t)" valueReference="22" causality="local" variability="continuous" description="der(v_t) = (F_t - F_e)/M_t, (15b)">
       <Real declaredType="Acceleration" derivative="13"/>
+    </ScalarVariable>
+    <!-- index 24 -->
+    <ScalarVariable name="x_limit" valueReference="23" causality="parameter" variability="fixed" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)">
+      <Real declaredType="Position" start="1000" min="0"/>
+    </ScalarVariable>
+    <!-- index 25 -->
+    <ScalarVariable name="x_margin_up" valueReference="24" causality="local" variability="continuous" description="x_limit - x, distance to the travel limit above (event indicator 2 of 3)">
+      <Real declaredType="Position"/>
+    </ScalarVariable>
+    <!-- index 26 -->
+    <ScalarVariable name="x_margin_down" valueReference="25" causality="local" variability="continuous" description="x_limit + x, distance to the travel limit below (event indicator 3 of 3)">
+      <Real declaredType="Position"/>
     </ScalarVariable>
   </ModelVariables>
 

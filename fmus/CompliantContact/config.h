@@ -7,7 +7,8 @@
 #define INSTANTIATION_TOKEN "{304af42a-6b60-4ac8-b317-a3906e8fbab5}"
 
 #define NX 4  /* continuous states: x, v, x_t, v_t */
-#define NZ 1  /* event indicators: the contact gap x_t */
+#define NZ 3  /* event indicators: the contact gap x_t, then the travel limit
+                 margins x_limit - x and x_limit + x (arm position x) */
 #define NU 1  /* inputs: F_c */
 
 /* typical magnitudes (m, m/s): ME solvers scale absolute tolerances by them */
@@ -37,7 +38,10 @@ typedef enum {
     vr_der_x   = 19,
     vr_der_v   = 20,
     vr_der_x_t = 21,
-    vr_der_v_t = 22
+    vr_der_v_t = 22,
+    vr_x_limit = 23,        /* travel limit, m: |x| reaching it stops the run */
+    vr_x_margin_up   = 24,  /* x_limit - x, m (event indicator 1) */
+    vr_x_margin_down = 25   /* x_limit + x, m (event indicator 2) */
 } ValueReference;
 
 typedef struct {
@@ -46,6 +50,7 @@ typedef struct {
     double x_t, v_t, F_t;
     double M_t, k_t, b_t, x_t0, v_t0;
     double der_x, der_v, der_x_t, der_v_t;
+    double x_limit, x_margin_up, x_margin_down;
 } ModelData;
 
 #endif

@@ -7,6 +7,8 @@
  *   F_e = 0 for x_t <= 0,  k_e x_t + b_e v_t else      (2)
  *
  * States x, v, x_t, v_t; input F_c; contact gap (event indicator) x_t.
+ * Travel limit: when the arm's |x| reaches x_limit the FMU asks the master
+ * to stop (event indicators x_limit - x, x_limit + x).
  */
 #include <math.h>
 #include "fmu_model.h"
@@ -39,6 +41,9 @@ const VariableInfo modelVariables[] = {
     {vr_der_v,   "der(v)",   LOC(der_v),   NONE},
     {vr_der_x_t, "der(x_t)", LOC(der_x_t), NONE},
     {vr_der_v_t, "der(v_t)", LOC(der_v_t), NONE},
+    {vr_x_limit, "x_limit", PAR(x_limit), 0.0, INFINITY, true, false},  /* x_limit > 0 */
+    {vr_x_margin_up,   "x_margin_up",   VarLocal, offsetof(ModelData, x_margin_up),   -INFINITY, INFINITY, false, false},
+    {vr_x_margin_down, "x_margin_down", VarLocal, offsetof(ModelData, x_margin_down), -INFINITY, INFINITY, false, false},
 };
 const size_t nModelVariables = sizeof(modelVariables) / sizeof(modelVariables[0]);
 
@@ -47,6 +52,7 @@ void setStartValues(ModelData *d) {
     d->M_t = 0.05;  d->k_t = 5e4;  d->b_t = 171.0;                 /* Fig. 5 */
     d->x0 = -0.01;  d->v0 = 0.0;  d->x_t0 = -0.01;  d->v_t0 = 0.0;
     d->F_c = 0.0;
+    d->x_limit = 1000.0;   /* m: far beyond the master's divergence bound |x| > 1e3 m */
     d->x = d->x0;  d->v = d->v0;  d->x_t = d->x_t0;  d->v_t = d->v_t0;
 }
 
@@ -62,6 +68,8 @@ void setStates(ModelData *d, const double z[NX]) {
 void getInputs(const ModelData *d, double u[NU]) { u[0] = d->F_c; }
 
 double contactGap(const double z[NX]) { return z[2]; }   /* contact for x_t > 0 */
+double travel(const double z[NX])     { return z[0]; }   /* arm: |x| <= x_limit */
+double travelLimit(const ModelData *d) { return d->x_limit; }
 
 static double wallForce(const ModelData *d, int mode, double x_t, double v_t) {
     return mode == MODE_CONTACT ? d->k_e * x_t + d->b_e * v_t : 0.0;   /* (2) */
@@ -89,4 +97,6 @@ void calculateValues(ModelData *d, int mode) {
     d->F_t = wristForce(d, z);
     d->F_e = wallForce(d, mode, d->x_t, d->v_t);
     d->der_x = dz[0];  d->der_v = dz[1];  d->der_x_t = dz[2];  d->der_v_t = dz[3];
+    d->x_margin_up = d->x_limit - d->x;
+    d->x_margin_down = d->x_limit + d->x;
 }

@@ -8,7 +8,7 @@
   generationTool="fmu_switch reference FMUs (hand-written C)"
   version="1.0"
   variableNamingConvention="structured"
-  numberOfEventIndicators="1">
+  numberOfEventIndicators="3">
 
   <ModelExchange
     modelIdentifier="RigidContact"
@@ -60,8 +60,9 @@
   </TypeDefinitions>
 
   <LogCategories>
-    <Category name="logEvents" description="Contact make and break, with time and gap"/>
+    <Category name="logEvents" description="Contact make and break, with time and gap; the travel limit reached"/>
     <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Discarded steps: the travel limit x_limit reached, with time and position"/>
     <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
   </LogCategories>
 
@@ -119,6 +120,18 @@
     <!-- index 13 -->
     <ScalarVariable name="der(v)" valueReference="12" causality="local" variability="continuous" description="der(v) = (F_c - b*v - F_e)/M, (1)">
       <Real declaredType="Acceleration" derivative="3"/>
+    </ScalarVariable>
+    <!-- index 14 -->
+    <ScalarVariable name="x_limit" valueReference="13" causality="parameter" variability="fixed" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)">
+      <Real declaredType="Position" start="1000" min="0"/>
+    </ScalarVariable>
+    <!-- index 15 -->
+    <ScalarVariable name="x_margin_up" valueReference="14" causality="local" variability="continuous" description="x_limit - x, distance to the travel limit above (event indicator 2 of 3)">
+      <Real declaredType="Position"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="x_margin_down" valueReference="15" causality="local" variability="continuous" description="x_limit + x, distance to the travel limit below (event indicator 3 of 3)">
+      <Real declaredType="Position"/>
     </ScalarVariable>
   </ModelVariables>
 

@@ -6,7 +6,8 @@
 #define INSTANTIATION_TOKEN "{5120953b-7d44-4d14-bd7c-325b7507433c}"
 
 #define NX 2  /* continuous states: x, v */
-#define NZ 1  /* event indicators: the contact gap x */
+#define NZ 3  /* event indicators: the contact gap x, then the travel limit
+                 margins x_limit - x and x_limit + x */
 #define NU 1  /* inputs: F_c */
 
 /* typical magnitudes (m, m/s): ME solvers scale absolute tolerances by them */
@@ -25,13 +26,17 @@ typedef enum {
     vr_x0   = 9,
     vr_v0   = 10,
     vr_der_x = 11,
-    vr_der_v = 12
+    vr_der_v = 12,
+    vr_x_limit = 13,        /* travel limit, m: |x| reaching it stops the run */
+    vr_x_margin_up   = 14,  /* x_limit - x, m (event indicator 1) */
+    vr_x_margin_down = 15   /* x_limit + x, m (event indicator 2) */
 } ValueReference;
 
 typedef struct {
     double x, v, F_e, F_c;
     double M, b, k_e, b_e, x0, v0;
     double der_x, der_v;
+    double x_limit, x_margin_up, x_margin_down;
 } ModelData;
 
 #endif

@@ -3,7 +3,9 @@
  *   M dv/dt + b v = F_c - F_e                          (1)
  *   F_e = 0 for x <= 0,  k_e x + b_e v for x > 0       (2)
  *
- * States x, v; input F_c; contact gap (event indicator) x.
+ * States x, v; input F_c; contact gap (event indicator) x.  Travel limit:
+ * when |x| reaches x_limit the FMU asks the master to stop (event
+ * indicators x_limit - x, x_limit + x).
  */
 #include <math.h>
 #include "fmu_model.h"
@@ -24,6 +26,9 @@ const VariableInfo modelVariables[] = {
     {vr_v0,    "v0",    PAR(v0),  -INFINITY, INFINITY, false, false},
     {vr_der_x, "der(x)", VarLocal, offsetof(ModelData, der_x), -INFINITY, INFINITY, false, false},
     {vr_der_v, "der(v)", VarLocal, offsetof(ModelData, der_v), -INFINITY, INFINITY, false, false},
+    {vr_x_limit, "x_limit", PAR(x_limit), 0.0, INFINITY, true, false},  /* x_limit > 0 */
+    {vr_x_margin_up,   "x_margin_up",   VarLocal, offsetof(ModelData, x_margin_up),   -INFINITY, INFINITY, false, false},
+    {vr_x_margin_down, "x_margin_down", VarLocal, offsetof(ModelData, x_margin_down), -INFINITY, INFINITY, false, false},
 };
 const size_t nModelVariables = sizeof(modelVariables) / sizeof(modelVariables[0]);
 
@@ -31,6 +36,7 @@ void setStartValues(ModelData *d) {
     d->M = 1.0;  d->b = 0.0;  d->k_e = 1e6;  d->b_e = 10.0;   /* paper, Sec. IV */
     d->x0 = -0.01;  d->v0 = 0.0;
     d->F_c = 0.0;
+    d->x_limit = 1000.0;   /* m: far beyond the master's divergence bound |x| > 1e3 m */
     d->x = d->x0;  d->v = d->v0;
 }
 
@@ -40,6 +46,8 @@ void setStates(ModelData *d, const double z[NX])     { d->x = z[0];  d->v = z[1]
 void getInputs(const ModelData *d, double u[NU])     { u[0] = d->F_c; }
 
 double contactGap(const double z[NX]) { return z[0]; }   /* contact for x > 0 */
+double travel(const double z[NX])     { return z[0]; }   /* |x| <= x_limit */
+double travelLimit(const ModelData *d) { return d->x_limit; }
 
 static double wallForce(const ModelData *d, int mode, double x, double v) {
     return mode == MODE_CONTACT ? d->k_e * x + d->b_e * v : 0.0;       /* (2) */
@@ -59,4 +67,6 @@ void calculateValues(ModelData *d, int mode) {
     d->F_e = wallForce(d, mode, d->x, d->v);
     d->der_x = dz[0];
     d->der_v = dz[1];
+    d->x_margin_up = d->x_limit - d->x;
+    d->x_margin_down = d->x_limit + d->x;
 }

@@ -5,7 +5,8 @@
  * The shared code is compiled once per FMU together with that model's
  * config.h, which defines
  *   MODEL_IDENTIFIER_STRING, INSTANTIATION_TOKEN,
- *   NX (continuous states), NZ (event indicators, 1 = the contact gap),
+ *   NX (continuous states), NZ (event indicators: 3 = the contact gap, then
+ *   the travel limit margins x_limit - x and x_limit + x),
  *   NU (inputs), the ValueReference enum and the ModelData struct
  *   (every Real variable of the model as a double field).
  *
@@ -13,6 +14,13 @@
  * fixed contact mode, and the gap must be affine in the state.  The shared
  * Co-Simulation integrator (flow.c) relies on that to integrate each mode with
  * its exact flow.  The paper's plants, (1)+(2) and (15)+(2), are of this form.
+ *
+ * Travel limit: the position travel(z) (affine in the state, the arm's x)
+ * must stay below travelLimit(d) (parameter x_limit) in magnitude.  Where
+ * |x| reaches x_limit the FMU asks the master to stop: Co-Simulation stops
+ * the step at that instant (FMI 2: fmi2Discard and fmi2Terminated = true;
+ * FMI 3: terminateSimulation = true), Model Exchange reports
+ * terminateSimulation from the event update (event indicators 1 and 2).
  */
 #ifndef FMU_MODEL_H
 #define FMU_MODEL_H
@@ -89,11 +97,16 @@ typedef struct {
     double gRow[NA];              /* gap = gRow . w */
     double dgRow[2][NA];          /* d gap / dt in mode m */
     double ddgRow[2][NA];         /* d2 gap / dt2 in mode m */
+    /* travel limit, l = 0: x - x_limit, l = 1: -x - x_limit (>= 0: reached) */
+    double limRow[2][NA];
+    double dlimRow[2][2][NA];     /* [mode][l]: d/dt */
+    double ddlimRow[2][2][NA];    /* [mode][l]: d2/dt2 */
     double rate[2];               /* bound on the fastest rate, 1/s */
     FlowCacheEntry cache[2];      /* per mode: last step-start sub-step */
     ModelData built;              /* parameters the matrices were built for */
     unsigned long nExpm;          /* statistics: matrix exponentials */
     unsigned long nCrossings;     /* statistics: located mode changes */
+    unsigned long nLimits;        /* statistics: located travel-limit stops */
 } Flow;
 
 /* Everything that makes up the FMU state (get/set/serialize copies this). */
@@ -105,6 +118,8 @@ typedef struct {
     bool       stopTimeDefined;
     int        mode;            /* MODE_FREE or MODE_CONTACT */
     bool       modeValid;       /* false after the continuous state was set */
+    bool       limitReached;    /* CS: a step stopped at |x| = x_limit (the
+                                   FMU asked to terminate at time) */
     ModelData  d;
 } Snapshot;
 
@@ -156,6 +171,9 @@ void   derivatives(const ModelData *d, int mode, const double z[NX],
 void   getInputs(const ModelData *d, double u[NU]);
 /* the contact gap (event indicator): contact for gap > 0, as in (2) */
 double contactGap(const double z[NX]);
+/* the position under the travel limit (affine in z) and the limit, > 0 */
+double travel(const double z[NX]);
+double travelLimit(const ModelData *d);
 /* outputs and derivative variables from the state in the given mode */
 void   calculateValues(ModelData *d, int mode);
 
@@ -202,6 +220,12 @@ Status setFloat64(ModelInstance *comp, const unsigned int vr[], size_t nvr,
 Status unknownReferences(ModelInstance *comp, const char *function,
                          const unsigned int vr[], size_t nvr);
 
+/* travel limit: |x| >= x_limit (1 - slack) at the current state */
+bool   travelLimitReached(ModelInstance *comp, double slack);
+/* "t = ... s: |x| = ... m reached the travel limit x_limit = ... m:
+   terminating" with the given status and category */
+void   logTravelLimit(ModelInstance *comp, Status status, const char *category);
+
 /* the mode the plant is in (or enters) at its current state */
 int    modeFromState(ModelInstance *comp);
 void   ensureMode(ModelInstance *comp);
@@ -228,7 +252,9 @@ Status deserializeFMUState(ModelInstance *comp, const unsigned char bytes[],
 /* Advance the plant by h with the inputs held.  With stopAtEvent the
    integration stops right after the first contact make/break; *advanced is
    the time actually covered and *event tells whether a mode change stopped
-   it.  Returns OK or Error (logged). */
+   it.  It always stops where |x| first reaches x_limit (at once if it is
+   there at the start): then comp->s.limitReached is set and *advanced is
+   the time to that instant.  Returns OK or Error (logged). */
 Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                     double *advanced, bool *event);
 Status buildFlow(ModelInstance *comp);

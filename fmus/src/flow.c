@@ -24,6 +24,15 @@
  * in the new mode from the point just past the crossing (so the state is
  * always on the side of the boundary that matches its mode, as in (2):
  * contact for gap > 0, free for gap <= 0).
+ *
+ * Travel limit: x - x_limit and -x - x_limit are linear functionals of the
+ * flow as well, watched on the same sub-intervals and located the same way
+ * (sign change at the ends, or a maximum inside that reaches zero).  The
+ * step stops just past the first instant where |x| = x_limit, before any
+ * later contact change; comp->s.limitReached tells the FMI layer.  A cheap
+ * bound decides whether a maximum inside can reach the limit at all, so the
+ * far-off default limit (1000 m) costs two dot products per sub-interval
+ * and changes no result.
  */
 #include <float.h>
 #include <math.h>
@@ -238,6 +247,34 @@ Status buildFlow(ModelInstance *comp) {
             for (i = 0; i < NA; i++) s += F->dgRow[m][i] * F->Aug[m][i * NA + j];
             F->ddgRow[m][j] = s;
         }
+    /* travel limit rows: l = 0: x - x_limit, l = 1: -x - x_limit */
+    {
+        const double x0 = travel(z0), L = travelLimit(d);
+        int l;
+        for (j = 0; j < NA; j++) F->limRow[0][j] = F->limRow[1][j] = 0.0;
+        for (j = 0; j < NX; j++) {
+            memcpy(e, z0, sizeof(e));
+            e[j] = 1.0;
+            F->limRow[0][j] = travel(e) - x0;
+            F->limRow[1][j] = -(travel(e) - x0);
+        }
+        F->limRow[0][NA - 1] = x0 - L;
+        F->limRow[1][NA - 1] = -x0 - L;
+        for (m = 0; m < 2; m++)
+            for (l = 0; l < 2; l++)
+                for (j = 0; j < NA; j++) {
+                    double s1 = 0.0;
+                    for (i = 0; i < NA; i++) s1 += F->limRow[l][i] * F->Aug[m][i * NA + j];
+                    F->dlimRow[m][l][j] = s1;
+                }
+        for (m = 0; m < 2; m++)
+            for (l = 0; l < 2; l++)
+                for (j = 0; j < NA; j++) {
+                    double s2 = 0.0;
+                    for (i = 0; i < NA; i++) s2 += F->dlimRow[m][l][i] * F->Aug[m][i * NA + j];
+                    F->ddlimRow[m][l][j] = s2;
+                }
+    }
     F->built = *d;
     F->ready = true;
     return OK;
@@ -323,6 +360,44 @@ static bool leaves(Flow *F, int m, const double *wa, double ga, double dga,
     return false;
 }
 
+/* Does f = limRow[l] . w (< 0 at wa: inside the travel limit) reach 0
+   within (0, delta] of the sub-interval in mode m?  fa, dfa, fb, dfb: f and
+   its rate at both ends, wb: flow at the end.  On a crossing returns true,
+   the local time tau of the point just past it (f > 0, or f == 0 exactly)
+   and the flow there in wOut. */
+static bool reachesLimit(Flow *F, int m, int l, const double *wa, double fa, double dfa,
+                         const double *wb, double fb, double dfb, double delta,
+                         double tol, double *tau, double *wOut) {
+    const double *Aug = F->Aug[m], *row = F->limRow[l], *drow = F->dlimRow[m][l];
+    if (fb >= 0) {
+        memcpy(wOut, wb, sizeof(double) * NA);
+        *tau = fb > 0 ? refine(F, Aug, row, drow, wa, 0.0, fa, delta, fb, tol, wOut) : delta;
+        return true;
+    }
+    /* both ends inside: only a maximum of f inside the sub-interval can
+       reach the limit.  The sub-interval is short against the fastest rate,
+       so f is close to concave there and max f <= min(fa + dfa delta,
+       fb - dfb delta); the factor 2 is margin.  Only then is the maximum
+       located (the far-off default limit never gets here). */
+    if (dfa > 0 && dfb < 0 && fa + 2.0 * dfa * delta >= 0 && fb - 2.0 * dfb * delta >= 0) {
+        double we[NA], fe, te;
+        memcpy(we, wb, sizeof(we));
+        te = refine(F, Aug, drow, F->ddlimRow[m][l], wa, 0.0, dfa, delta, dfb,
+                    fmax(tol, 1e-9 * delta), we);
+        fe = dot(NA, row, we);
+        if (fe >= 0) {
+            memcpy(wOut, we, sizeof(we));
+            *tau = fe > 0 ? refine(F, Aug, row, drow, wa, 0.0, fa, te, fe, tol, wOut) : te;
+            return true;
+        }
+    }
+    return false;
+}
+
+static bool atLimit(const Flow *F, const double *w) {
+    return dot(NA, F->limRow[0], w) >= 0 || dot(NA, F->limRow[1], w) >= 0;
+}
+
 /* --------------------------------------------------------------- doStep */
 
 static bool finiteFlow(const double *P) {
@@ -335,10 +410,12 @@ static bool finiteFlow(const double *P) {
 Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                     double *advanced, bool *event) {
     Flow *F = &comp->flow;
-    double w[NA], wb[NA], wn[NA], Phi[NA * NA];
+    double w[NA], wb[NA], wn[NA], wl[NA], wt[NA], Phi[NA * NA];
     double tloc = 0.0, tol;
     int m, nCross = 0;
+    bool limitHit;
     unsigned long expm0 = F->nExpm;
+    const double L = travelLimit(&comp->s.d);
 
     *event = false;
     *advanced = 0.0;
@@ -349,10 +426,11 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
     m = modeFromState(comp);
     /* crossing times to 4 ulp of the absolute time */
     tol = 4.0 * DBL_EPSILON * (fabs(comp->s.time) + h);
+    limitHit = atLimit(F, w);            /* already there: stop at once */
 
-    while (h - tloc > tol) {
+    while (!limitHit && h - tloc > tol) {
         const double rem = h - tloc;
-        double nsub = ceil(F->rate[m] * rem / THETA), delta, ga, dga;
+        double nsub = ceil(F->rate[m] * rem / THETA), delta, ga, dga, fa[2], dfa;
         const double *P;
         long k, n;
         bool crossed = false;
@@ -388,11 +466,19 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         }
         ga = dot(NA, F->gRow, w);
         dga = dot(NA, F->dgRow[m], w);
+        fa[0] = dot(NA, F->limRow[0], w);     /* x - x_limit */
+        fa[1] = -fa[0] - 2.0 * L;              /* -x - x_limit */
+        dfa = dot(NA, F->dlimRow[m][0], w);   /* rate of limit 1 is -dfa */
         for (k = 0; k < n; k++) {
-            double gb, dgb, tau;
+            double gb, dgb, tau, fb[2], dfb, tauL = 0.0, tl;
+            bool hitL = false;
+            int l;
             matvec(NA, P, w, wb);
             gb = dot(NA, F->gRow, wb);
             dgb = dot(NA, F->dgRow[m], wb);
+            fb[0] = dot(NA, F->limRow[0], wb);
+            fb[1] = -fb[0] - 2.0 * L;
+            dfb = dot(NA, F->dlimRow[m][0], wb);
             if (F->nExpm - expm0 > MAX_EXPM) {
                 logError(comp, "DoStep: more than %d matrix exponentials for one step of "
                          "%g s at t = %.17g s (the contact gap oscillates at up to %g 1/s); "
@@ -400,7 +486,16 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                          F->rate[m]);
                 return Error;
             }
-            if (leaves(F, m, w, ga, dga, wb, gb, dgb, delta, tol, &tau, wn)) {
+            for (l = 0; l < 2; l++)
+                if (reachesLimit(F, m, l, w, fa[l], l ? -dfa : dfa, wb, fb[l],
+                                 l ? -dfb : dfb, delta, tol, &tl, wt) &&
+                    (!hitL || tl < tauL)) {
+                    hitL = true;
+                    tauL = tl;
+                    memcpy(wl, wt, sizeof(wl));
+                }
+            if (leaves(F, m, w, ga, dga, wb, gb, dgb, delta, tol, &tau, wn) &&
+                !(hitL && tauL <= tau)) {      /* a contact change comes first */
                 tloc += (double)k * delta + tau;
                 memcpy(w, wn, sizeof(w));
                 m = 1 - m;
@@ -410,12 +505,23 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                          "gap rate %.6g m/s).", comp->s.time + tloc,
                          m == MODE_CONTACT ? "made" : "broken",
                          dot(NA, F->gRow, w), dot(NA, F->dgRow[m], w));
+                limitHit = atLimit(F, w);      /* both at once, to the tolerance */
+                break;
+            }
+            if (hitL) {                        /* |x| = x_limit: stop here */
+                tloc += (double)k * delta + tauL;
+                memcpy(w, wl, sizeof(w));
+                limitHit = true;
                 break;
             }
             memcpy(w, wb, sizeof(w));
             ga = gb;
             dga = dgb;
+            fa[0] = fb[0];
+            fa[1] = fb[1];
+            dfa = dfb;
         }
+        if (limitHit) break;
         if (!crossed) { tloc = h; break; }
         if (++nCross > MAX_CROSSINGS) {
             logError(comp, "DoStep: more than %d contact changes within one step of "
@@ -429,6 +535,10 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
     comp->s.mode = m;
     comp->s.modeValid = true;
     *advanced = (h - tloc <= tol) ? h : tloc;
+    if (limitHit) {
+        F->nLimits++;
+        comp->s.limitReached = true;
+    }
     for (m = 0; m < NX; m++)
         if (!isfinite(w[m])) {
             logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", m,

@@ -2,6 +2,20 @@
  * fmi2Functions.c -- the FMI 2.0 API (Model Exchange and Co-Simulation in one
  * binary) on top of fmu_core.c and flow.c.  Each function checks the state
  * machine, its arguments, then forwards.
+ *
+ * Travel limit (parameter x_limit).  Co-Simulation: fmi2DoStep stops at the
+ * first instant in the step where |x| = x_limit, logs why (status Discard,
+ * category logStatusDiscard) and returns fmi2Discard; then
+ * fmi2GetBooleanStatus(fmi2Terminated) is fmi2True, fmi2GetRealStatus(
+ * fmi2LastSuccessfulTime) is that instant (the FMU's time and state are
+ * there) and fmi2GetStatus(fmi2DoStepStatus) is fmi2Discard.  The standard's
+ * state after a Discard is stepFailed, in which fmi2DoStep is not allowed:
+ * a later fmi2DoStep returns fmi2Error with a message naming the reason and
+ * changes nothing; the master calls fmi2Terminate (or fmi2SetFMUstate to an
+ * earlier state).  Model Exchange: event indicators 1 and 2 are x_limit - x
+ * and x_limit + x; fmi2NewDiscreteStates sets terminateSimulation when |x|
+ * reaches x_limit, and fmi2CompletedIntegratorStep asks for Event Mode
+ * if a step went past it.
  */
 #include <math.h>
 #include <string.h>
@@ -343,7 +357,8 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
         nullPointer(COMP, "fmi2CompletedIntegratorStep", "terminateSimulation",
                     terminateSimulation))
         return fmi2Error;
-    *enterEventMode = fmi2False;
+    /* a step past the travel limit (a master without root finding) */
+    *enterEventMode = travelLimitReached(COMP, 0.0) ? fmi2True : fmi2False;
     *terminateSimulation = fmi2False;
     return fmi2OK;
 }
@@ -432,6 +447,13 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
     (void)noSetFMUStatePriorToCurrentCommunicationPoint;
     ENTER(fmi2DoStep);
     CHECK_CS("fmi2DoStep");
+    if (COMP->s.limitReached) {
+        logError(COMP, "fmi2DoStep: the FMU asked to terminate at t = %.17g s (|x| reached the "
+                 "travel limit x_limit = %g m; fmi2DoStep returned fmi2Discard and "
+                 "fmi2Terminated is true): call fmi2Terminate, or fmi2SetFMUstate to an "
+                 "earlier state.", COMP->s.time, travelLimit(&COMP->s.d));
+        return fmi2Error;
+    }
     if (!isfinite(communicationStepSize) || communicationStepSize < 0) {
         logError(COMP, "fmi2DoStep: communicationStepSize = %g must be finite and >= 0.",
                  communicationStepSize);
@@ -450,6 +472,11 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real currentCommunicationPoint,
         COMP->s.state = ErrorState;
         return (fmi2Status)status;
     }
+    if (COMP->s.limitReached) {            /* stopped at |x| = x_limit */
+        COMP->s.time = currentCommunicationPoint + advanced;
+        logTravelLimit(COMP, Discard, "logStatusDiscard");
+        return fmi2Discard;
+    }
     COMP->s.time = currentCommunicationPoint + communicationStepSize;
     return fmi2OK;
 }
@@ -463,7 +490,10 @@ fmi2Status fmi2CancelStep(fmi2Component c) {
 fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *value) {
     ENTER(fmi2GetStatus);
     if (nullPointer(COMP, "fmi2GetStatus", "value", value)) return fmi2Error;
-    if (s == fmi2DoStepStatus) { *value = fmi2OK; return fmi2OK; }
+    if (s == fmi2DoStepStatus) {
+        *value = COMP->s.limitReached ? fmi2Discard : fmi2OK;
+        return fmi2OK;
+    }
     logError(COMP, "fmi2GetStatus: status kind %d is not available.", (int)s);
     return fmi2Discard;
 }
@@ -488,7 +518,10 @@ fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s,
                                 fmi2Boolean *value) {
     ENTER(fmi2GetBooleanStatus);
     if (nullPointer(COMP, "fmi2GetBooleanStatus", "value", value)) return fmi2Error;
-    if (s == fmi2Terminated) { *value = fmi2False; return fmi2OK; }
+    if (s == fmi2Terminated) {             /* the travel limit stopped a step */
+        *value = COMP->s.limitReached ? fmi2True : fmi2False;
+        return fmi2OK;
+    }
     logError(COMP, "fmi2GetBooleanStatus: status kind %d is not available.", (int)s);
     return fmi2Discard;
 }

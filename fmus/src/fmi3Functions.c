@@ -11,6 +11,18 @@
  * confirms the new mode.  An intermediateUpdate callback, if given, is
  * called at each crossing (outputs may be read in it).  Without early return
  * the step is integrated through all crossings, as in FMI 2.0.
+ *
+ * Travel limit (parameter x_limit): fmi3DoStep stops at the first instant
+ * in the step where |x| = x_limit and returns fmi3OK with
+ * terminateSimulation = true and lastSuccessfulTime = that instant (the
+ * FMU's time and state are there); earlyReturn is true when the importer
+ * allowed early return (the step ended before its end point), false
+ * otherwise (earlyReturn must stay false without earlyReturnAllowed).  The
+ * importer must then call fmi3Terminate; a later fmi3DoStep returns
+ * fmi3Error with a message naming the reason (and terminateSimulation =
+ * true) and changes nothing.  Model Exchange: event indicators 1 and 2 are
+ * x_limit - x and x_limit + x; fmi3UpdateDiscreteStates sets
+ * terminateSimulation when |x| reaches x_limit.
  */
 #include <math.h>
 #include <stdlib.h>
@@ -521,7 +533,8 @@ fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance,
         nullPointer(COMP, "fmi3CompletedIntegratorStep", "terminateSimulation",
                     terminateSimulation))
         return fmi3Error;
-    *enterEventMode = fmi3False;
+    /* a step past the travel limit (an importer without root finding) */
+    *enterEventMode = travelLimitReached(COMP, 0.0) ? fmi3True : fmi3False;
     *terminateSimulation = fmi3False;
     return fmi3OK;
 }
@@ -622,6 +635,14 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     *terminateSimulation = fmi3False;
     *earlyReturn = fmi3False;
     *lastSuccessfulTime = COMP->s.time;
+    if (COMP->s.limitReached) {
+        logError(COMP, "fmi3DoStep: the FMU asked to terminate at t = %.17g s (|x| reached the "
+                 "travel limit x_limit = %g m; fmi3DoStep returned terminateSimulation = "
+                 "true): call fmi3Terminate, or fmi3SetFMUState to an earlier state.",
+                 COMP->s.time, travelLimit(&COMP->s.d));
+        *terminateSimulation = fmi3True;
+        return fmi3Error;
+    }
     if (!isfinite(communicationStepSize) || communicationStepSize < 0) {
         logError(COMP, "fmi3DoStep: communicationStepSize = %g must be finite and >= 0.",
                  communicationStepSize);
@@ -645,6 +666,16 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
             COMP->s.state = ErrorState;
             *lastSuccessfulTime = COMP->s.time;
             return (fmi3Status)status;
+        }
+        if (COMP->s.limitReached) {        /* stopped at |x| = x_limit */
+            covered += advanced;
+            COMP->s.time = covered >= communicationStepSize
+                           ? currentCommunicationPoint + communicationStepSize
+                           : currentCommunicationPoint + covered;
+            *terminateSimulation = fmi3True;
+            *earlyReturn = COMP->earlyReturnAllowed && covered < communicationStepSize;
+            logTravelLimit(COMP, OK, "logEvents");
+            break;
         }
         if (!event || advanced >= communicationStepSize - covered) {
             COMP->s.time = currentCommunicationPoint + communicationStepSize;

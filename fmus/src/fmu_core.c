@@ -161,9 +161,10 @@ Status setDebugLogging(ModelInstance *comp, bool loggingOn, size_t nCategories,
             return Error;
         }
         if (strcmp(c, "logEvents") == 0) comp->logEvents = loggingOn;
-        else if (strcmp(c, "logStatusError") != 0 && strcmp(c, "logStatusWarning") != 0) {
+        else if (strcmp(c, "logStatusError") != 0 && strcmp(c, "logStatusWarning") != 0 &&
+                 strcmp(c, "logStatusDiscard") != 0) {
             logError(comp, "SetDebugLogging: unknown log category '%s' (known: "
-                     "logEvents, logStatusWarning, logStatusError).", c);
+                     "logEvents, logStatusWarning, logStatusDiscard, logStatusError).", c);
             return Error;
         }
     }
@@ -208,6 +209,30 @@ Status exitInitializationMode(ModelInstance *comp) {
     if (status > Warning) return status;
     comp->s.state = comp->type == ModelExchange ? EventMode : StepMode;
     return OK;
+}
+
+/* ------------------------------------------------------------ travel limit */
+
+/* Model Exchange: the event update terminates when |x| >= x_limit (1 - slack);
+   relative, far below any solver's root tolerance, far above rounding */
+#define LIMIT_SLACK 1e-10
+
+bool travelLimitReached(ModelInstance *comp, double slack) {
+    double z[NX];
+    getStates(&comp->s.d, z);
+    return fabs(travel(z)) >= travelLimit(&comp->s.d) * (1.0 - slack);
+}
+
+void logTravelLimit(ModelInstance *comp, Status status, const char *category) {
+    double z[NX];
+    const char *fmt = "t = %.17g s: |x| = %.17g m reached the travel limit x_limit = %.17g m: "
+                      "terminating";
+    getStates(&comp->s.d, z);
+    if (status == OK)
+        logEvent(comp, fmt, comp->s.time, fabs(travel(z)), travelLimit(&comp->s.d));
+    else
+        fmuLog(comp, status, category, fmt, comp->s.time, fabs(travel(z)),
+               travelLimit(&comp->s.d));
 }
 
 /* --------------------------------------------------------------- the mode */
@@ -416,6 +441,8 @@ Status getEventIndicators(ModelInstance *comp, double ind[], size_t nz) {
     ensureMode(comp);
     getStates(&comp->s.d, z);
     ind[0] = contactGap(z);
+    ind[1] = travelLimit(&comp->s.d) - travel(z);   /* x_limit - x */
+    ind[2] = travelLimit(&comp->s.d) + travel(z);   /* x_limit + x */
     return OK;
 }
 
@@ -441,7 +468,10 @@ Status updateDiscreteStates(ModelInstance *comp) {
     comp->s.modeValid = true;
     calculateValues(&comp->s.d, mode);
     comp->newDiscreteStatesNeeded = false;
-    comp->terminateSimulation = false;
+    /* the travel limit: an event of indicator 1 or 2, located by the
+       solver to its tolerance (it may stop a hair before the root) */
+    comp->terminateSimulation = travelLimitReached(comp, LIMIT_SLACK);
+    if (comp->terminateSimulation) logTravelLimit(comp, OK, "logEvents");
     comp->valuesOfContinuousStatesChanged = false;
     return OK;
 }
@@ -503,7 +533,7 @@ typedef struct {
     char     model[32];     /* model identifier */
 } StateHeader;
 
-#define STATE_VERSION 1u
+#define STATE_VERSION 2u   /* 2: x_limit and limitReached */
 
 Status getFMUState(ModelInstance *comp, void **state) {
     if (nullPointer(comp, "GetFMUstate", "FMUstate", state)) return Error;
@@ -585,7 +615,7 @@ Status serializeFMUState(ModelInstance *comp, const void *state,
 static bool corruptSnapshot(ModelInstance *comp, const unsigned char *b) {
     unsigned int state = 0;
     int mode = 0;
-    unsigned char stopDefined, modeValid;
+    unsigned char stopDefined, modeValid, limitReached;
     double t[3], z[NX], x;
     ModelData data;
     size_t i;
@@ -594,6 +624,7 @@ static bool corruptSnapshot(ModelInstance *comp, const unsigned char *b) {
     memcpy(&mode, b + offsetof(Snapshot, mode), sizeof(mode));
     stopDefined = b[offsetof(Snapshot, stopTimeDefined)];
     modeValid = b[offsetof(Snapshot, modeValid)];
+    limitReached = b[offsetof(Snapshot, limitReached)];
     memcpy(&t[0], b + offsetof(Snapshot, time), sizeof(double));
     memcpy(&t[1], b + offsetof(Snapshot, startTime), sizeof(double));
     memcpy(&t[2], b + offsetof(Snapshot, stopTime), sizeof(double));
@@ -604,9 +635,10 @@ static bool corruptSnapshot(ModelInstance *comp, const unsigned char *b) {
         logError(comp, "DeSerializeFMUstate: corrupt state: machine state %u.", state);
         return true;
     }
-    if ((mode != MODE_FREE && mode != MODE_CONTACT) || stopDefined > 1 || modeValid > 1) {
-        logError(comp, "DeSerializeFMUstate: corrupt state: mode %d, flags %u, %u.", mode,
-                 (unsigned)stopDefined, (unsigned)modeValid);
+    if ((mode != MODE_FREE && mode != MODE_CONTACT) || stopDefined > 1 || modeValid > 1 ||
+        limitReached > 1) {
+        logError(comp, "DeSerializeFMUstate: corrupt state: mode %d, flags %u, %u, %u.", mode,
+                 (unsigned)stopDefined, (unsigned)modeValid, (unsigned)limitReached);
         return true;
     }
     if (!isfinite(t[0]) || !isfinite(t[1]) || (stopDefined && !(t[2] >= t[1]))) {

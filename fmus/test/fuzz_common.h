@@ -20,6 +20,10 @@
  *   - SetReal accepts exactly the finite, in-range values of settable
  *     variables, GetReal(time) is the time the master has stepped to, and
  *     x, v are finite after a successful step;
+ *   - the travel limit (x_limit): a step that stops there reports it (FMI 2:
+ *     Discard with fmi2Terminated = true and lastSuccessfulTime inside the
+ *     step; FMI 3: terminateSimulation with lastSuccessfulTime inside the
+ *     step), and every later doStep is refused with Error;
  *   - FMI 2: every byte the FMU allocates through the callbacks is freed by
  *     the time the instance is freed (also with FMU states still held).
  * The sanitizers (-fsanitize=address,undefined,float-cast-overflow;
@@ -136,16 +140,23 @@ static double stepSize(void) {
     return rawDouble();
 }
 
-/* value references: mostly valid, some just out of range, some wild */
+/* value references: mostly valid, some just out of range, some wild.  The
+   travel-limit variables (x_limit and its two margins, the last three value
+   references) come from a wild selector of their own, so that the mostly
+   valid ones map the script bytes to the same variables as before they
+   were added (the same fuzz workload). */
+static int VR_XLIMIT;   /* first travel-limit value reference (findVariables) */
 static unsigned int valueReference(void) {
     const uint8_t sel = u8();
-    if (sel < 200) return (unsigned int)(sel % nModelVariables);
+    const unsigned int nBase = VR_XLIMIT > 0 ? (unsigned int)VR_XLIMIT
+                                             : (unsigned int)nModelVariables;
+    if (sel < 200) return (unsigned int)(sel % nBase);
     switch (sel % 6) {
     case 0: return (unsigned int)nModelVariables;
     case 1: return (unsigned int)nModelVariables + 1u;
     case 2: return 0xFFFFFFFFu;
     case 3: return 0x80000000u;
-    case 4: return 999u;
+    case 4: return sel < 230 ? nBase + (unsigned int)(sel / 6) % 3u : 999u;
     default: return u32();
     }
 }
@@ -262,6 +273,7 @@ typedef struct {
     double start;     /* FMI 2: fmi2SetupExperiment's startTime, to which
                          EnterInitializationMode resets the time */
     bool inStep;      /* FMI 3: inside fmi3DoStep (intermediate update) */
+    bool limit;       /* a step stopped at the travel limit: doStep refused */
     double stepFrom, stepTo;
     long updates;
 } Inst;
@@ -272,6 +284,7 @@ typedef struct {
     bool known;
     int state;
     double time, start;
+    bool limit;
 } State;
 
 static Inst inst[NINST];
@@ -283,6 +296,7 @@ static size_t serSize;
 static bool serKnown;
 static int serState;
 static double serTime, serStart;
+static bool serLimit;
 static int VR_TIME, VR_X, VR_V, VR_FC;
 #ifdef FUZZ_COUNTS_BLOCKS
 static long liveBlocks = 0;   /* blocks the FMU allocated and did not free */
@@ -291,6 +305,7 @@ static long liveBlocks = 0;   /* blocks the FMU allocated and did not free */
 static void findVariables(void) {
     VR_TIME = variableIndex("time"); VR_X = variableIndex("x");
     VR_V = variableIndex("v"); VR_FC = variableIndex("F_c");
+    VR_XLIMIT = variableIndex("x_limit");
 }
 
 static void makeStale(FMI_STATE p) {
@@ -385,7 +400,7 @@ static void opState(Inst *I) {
         CALL(I, NAME(FMI_GET_STATE), ANY, 2, FMI_GET_STATE(I->c, &p));
         if (status == OK) {
             S->p = p; S->owner = slot; S->known = I->known; S->state = I->state; S->time = I->time;
-            S->start = I->start;
+            S->start = I->start; S->limit = I->limit;
         }
         break;
     }
@@ -396,6 +411,7 @@ static void opState(Inst *I) {
         if (status == OK && permitted) {
             if (p == S->p && p && S->owner == slot && S->known) {
                 I->state = S->state; I->time = S->time; I->start = S->start; I->known = true;
+                I->limit = S->limit;
             } else {
                 I->known = false;
             }
@@ -439,6 +455,7 @@ static void opState(Inst *I) {
             serState = S->state;
             serTime = S->time;
             serStart = S->start;
+            serLimit = S->limit;
         }
         break;
     }
@@ -485,6 +502,7 @@ static void opState(Inst *I) {
                    owner's FreeInstance */
                 S->p = p; S->owner = slot;
                 S->known = intact; S->state = serState; S->time = serTime; S->start = serStart;
+                S->limit = serLimit;
             }
         }
         break;

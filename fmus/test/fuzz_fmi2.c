@@ -117,12 +117,27 @@ static void doStep(Inst *I, double cp, double h) {
                         !(fabs(cp - I->time) <= 1e-9 * fmax(1.0, fabs(I->time)));
     CALL(I, "fmi2DoStep", StepMode, 1, fmi2DoStep(I->c, cp, h, (fmi2Boolean)(u8() & 1)));
     if (!permitted || !I->known) return;
+    if (I->limit) {   /* stepFailed after the travel limit: no more steps */
+        if (status != fmi2Error) FAIL("fmi2DoStep after the travel limit returned %d", status);
+        return;
+    }
     if (argBad) {
         if (status != fmi2Error) FAIL("fmi2DoStep(cp %g, h %g) at t %g was not refused", cp, h, I->time);
         return;
     }
     if (status == fmi2OK) {
         I->time = cp + h;
+        checkFinite(I);
+    } else if (status == fmi2Discard) {   /* stopped at the travel limit */
+        fmi2Boolean term = fmi2False;
+        double last = NAN;
+        if (fmi2GetBooleanStatus(I->c, fmi2Terminated, &term) != fmi2OK || term != fmi2True)
+            FAIL("fmi2DoStep returned Discard, but fmi2Terminated is %d", (int)term);
+        if (fmi2GetRealStatus(I->c, fmi2LastSuccessfulTime, &last) != fmi2OK ||
+            !(last >= cp && last <= cp + h))
+            FAIL("Discard at lastSuccessfulTime %.17g outside [%.17g, %.17g]", last, cp, cp + h);
+        I->time = last;
+        I->limit = true;
         checkFinite(I);
     } else if (status == fmi2Error) {
         I->state = ErrorState;   /* the FMU has taken the master's time cp */
@@ -351,7 +366,8 @@ static void oneOp(void) {
         const int n = 1 + u8() % 64;
         const fmi2ValueReference fc = (fmi2ValueReference)VR_FC;
         int k;
-        for (k = 0; k < n && I->known && I->state == StepMode && I->cs && more(); k++) {
+        for (k = 0; k < n && I->known && I->state == StepMode && I->cs && !I->limit && more();
+             k++) {
             const double f = (double)(int8_t)u8() * (u8() % 2 ? 2.0 : 50.0);
             if (fmi2SetReal(I->c, &fc, 1, &f) != fmi2OK) FAIL("fmi2SetReal(F_c = %g)", f);
             doStep(I, I->time, h);
@@ -367,6 +383,7 @@ static void oneOp(void) {
         CALL(I, "fmi2Reset", ANY, 2, fmi2Reset(I->c));
         if (status == fmi2OK) {
             I->known = true; I->state = Instantiated; I->time = I->start = 0.0;
+            I->limit = false;
         }
         break;
     case 14: case 15: case 16: opState(I); break;
@@ -479,6 +496,30 @@ static void regressions(void) {
         t0 = clock();
         REFUSES(fmi2DoStep(c, 0.0, 0.02, fmi2True), "sub-intervals");
         if ((double)(clock() - t0) / CLOCKS_PER_SEC > 1.0) FAIL("refusing a long step took > 1 s");
+        fmi2FreeInstance(c);
+    }
+    CHECK(liveBlocks == 0);
+
+    /* 6. travel limit: the step that reaches |x| = x_limit returns Discard
+          with fmi2Terminated, the time there; later steps are refused */
+    {
+        const char *p[1] = {"x_limit"};
+        const double v[1] = {0.02};
+        const fmi2ValueReference fc = (fmi2ValueReference)VR_FC;
+        const double f = -10.0;
+        fmi2Boolean term = fmi2False;
+        double last = 0.0;
+        fmi2Status st = fmi2OK;
+        int k;
+        c = upCs(p, v, 1);
+        CHECK(fmi2SetReal(c, &fc, 1, &f) == fmi2OK);
+        for (k = 0; k < 100 && st == fmi2OK; k++) st = fmi2DoStep(c, k * 1e-3, 1e-3, fmi2True);
+        CHECK(st == fmi2Discard);
+        CHECK(fmi2GetBooleanStatus(c, fmi2Terminated, &term) == fmi2OK && term == fmi2True);
+        CHECK(fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &last) == fmi2OK);
+        CHECK(last > (k - 1) * 1e-3 && last < k * 1e-3);
+        REFUSES(fmi2DoStep(c, last, 1e-3, fmi2True), "asked to terminate");
+        CHECK(fmi2Terminate(c) == fmi2OK);
         fmi2FreeInstance(c);
     }
     CHECK(liveBlocks == 0);

@@ -192,14 +192,23 @@ static void doStep(Inst *I, double cp, double h) {
                     &last));
     I->inStep = false;
     if (!permitted || !I->known) return;
+    if (I->limit && nul != 0) {   /* after the travel limit: no more steps */
+        if (status != fmi3Error || !term)
+            FAIL("fmi3DoStep after the travel limit returned %d, terminateSimulation %d",
+                 status, (int)term);
+        return;
+    }
     if (argBad) {
         if (status != fmi3Error) FAIL("fmi3DoStep(cp %g, h %g) at t %g was not refused", cp, h, I->time);
         return;
     }
     if (status == fmi3OK) {
-        if (!early && last != cp + h) FAIL("lastSuccessfulTime %.17g, expected %.17g", last, cp + h);
-        if (early && !(last >= cp && last <= cp + h))
-            FAIL("early return at %.17g outside [%.17g, %.17g]", last, cp, cp + h);
+        if (!early && !term && last != cp + h)
+            FAIL("lastSuccessfulTime %.17g, expected %.17g", last, cp + h);
+        if ((early || term) && !(last >= cp && last <= cp + h))
+            FAIL("%s at %.17g outside [%.17g, %.17g]", early ? "early return" : "terminate",
+                 last, cp, cp + h);
+        if (term) I->limit = true;   /* stopped at the travel limit */
         if (early && !I->early) FAIL("early return without earlyReturnAllowed");
         if (ev && !I->eventMode) FAIL("eventHandlingNeeded without eventModeUsed");
         I->time = last;
@@ -459,7 +468,8 @@ static void oneOp(void) {
         const int n = 1 + u8() % 64;
         const fmi3ValueReference fc = (fmi3ValueReference)VR_FC;
         int k;
-        for (k = 0; k < n && I->known && I->state == StepMode && I->cs && more(); k++) {
+        for (k = 0; k < n && I->known && I->state == StepMode && I->cs && !I->limit && more();
+             k++) {
             const double f = (double)(int8_t)u8() * (u8() % 2 ? 2.0 : 50.0);
             if (fmi3SetFloat64(I->c, &fc, 1, &f, 1) != fmi3OK) FAIL("fmi3SetFloat64(F_c = %g)", f);
             doStep(I, I->time, h);
@@ -473,7 +483,9 @@ static void oneOp(void) {
         break;
     case 13:
         CALL(I, "fmi3Reset", ANY, 2, fmi3Reset(I->c));
-        if (status == fmi3OK) { I->known = true; I->state = Instantiated; I->time = 0.0; }
+        if (status == fmi3OK) {
+            I->known = true; I->state = Instantiated; I->time = 0.0; I->limit = false;
+        }
         break;
     case 14: case 15: case 16: opState(I); break;
     case 17: case 18: opEvents(I); break;
@@ -513,4 +525,35 @@ static void regressions(void) {
 #ifdef FUZZ_WRAP_ALLOC
     if (liveBlocks != 0) FAIL("%ld blocks leaked by fmi3FreeInstance with states held", liveBlocks);
 #endif
+    /* travel limit: terminateSimulation at |x| = x_limit, lastSuccessfulTime
+       there (earlyReturn only when allowed); later steps are refused */
+    {
+        const fmi3ValueReference lim = (fmi3ValueReference)variableIndex("x_limit");
+        const fmi3ValueReference fc = (fmi3ValueReference)VR_FC;
+        const double x_limit = 0.02, f = -10.0;
+        fmi3Boolean ev = fmi3False, term = fmi3False, early = fmi3False;
+        double last = 0.0;
+        int k, allow;
+        for (allow = 0; allow < 2; allow++) {
+            memset(&J, 0, sizeof(J));
+            ev = term = early = fmi3False;
+            J.c = fmi3InstantiateCoSimulation("reg", INSTANTIATION_TOKEN, NULL, fmi3False,
+                                              fmi3False, fmi3False, (fmi3Boolean)allow, NULL, 0,
+                                              &J, logMessage, NULL);
+            CHECK(J.c != NULL);
+            CHECK(fmi3SetFloat64(J.c, &lim, 1, &x_limit, 1) == fmi3OK);
+            CHECK(fmi3EnterInitializationMode(J.c, fmi3False, 0.0, 0.0, fmi3False, 0.0) == fmi3OK);
+            CHECK(fmi3ExitInitializationMode(J.c) == fmi3OK);
+            CHECK(fmi3SetFloat64(J.c, &fc, 1, &f, 1) == fmi3OK);
+            for (k = 0; k < 100 && !term; k++)
+                CHECK(fmi3DoStep(J.c, k * 1e-3, 1e-3, fmi3True, &ev, &term, &early, &last) ==
+                      fmi3OK);
+            CHECK(term && (bool)early == (bool)allow && !ev);
+            CHECK(last > (k - 1) * 1e-3 && last < k * 1e-3);
+            REFUSES(fmi3DoStep(J.c, last, 1e-3, fmi3True, &ev, &term, &early, &last),
+                    "asked to terminate");
+            CHECK(fmi3Terminate(J.c) == fmi3OK);
+            fmi3FreeInstance(J.c);
+        }
+    }
 }

@@ -14,6 +14,8 @@ package Plants "Plants with the causal FMU interface (export these as FMUs)"
       "Damping of the environment (b_e > 0)";
     parameter Interfaces.Position x0 = -0.01 "Initial position (wall at x = 0)";
     parameter Interfaces.Velocity v0 = 0 "Initial velocity";
+    parameter Interfaces.Position x_limit(min=0) = 1000
+      "travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)";
 
     Interfaces.ForceInput F_c "Control force";
     Interfaces.PositionOutput x "Manipulator position (contact for x > 0)";
@@ -28,6 +30,9 @@ package Plants "Plants with the causal FMU interface (export these as FMUs)"
     x = arm.x;                         // (1) output
     v = arm.v;                         // (1) output
     F_e = wall.F_e;                    // (2) output
+    when abs(x) >= x_limit then        // (1) travel limit on x: stop the run
+      terminate("|x| reached the travel limit x_limit");  // (1)
+    end when;
     annotation (
       experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
       Documentation(info="<html>
@@ -60,6 +65,8 @@ are the paper's example (M = 1 kg, b = 0, k_e = 1e6 N/m, b_e = 10 N.s/m).</p>
     parameter Interfaces.Velocity v0 = 0 "Initial manipulator velocity";
     parameter Interfaces.Position x_t0 = -0.01 "Initial tip position (wall at x_t = 0)";
     parameter Interfaces.Velocity v_t0 = 0 "Initial tip velocity";
+    parameter Interfaces.Position x_limit(min=0) = 1000
+      "travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)";
 
     Interfaces.ForceInput F_c "Control force";
     Interfaces.PositionOutput x "Manipulator position";
@@ -83,6 +90,9 @@ are the paper's example (M = 1 kg, b = 0, k_e = 1e6 N/m, b_e = 10 N.s/m).</p>
     v_t = wrist.v_t;                       // (15b) output
     F_t = wrist.F_t;                       // (15c) output
     F_e = wall.F_e;                        // (2) output
+    when abs(x) >= x_limit then            // (15a) travel limit on x: stop the run
+      terminate("|x| reached the travel limit x_limit");  // (15a)
+    end when;
     annotation (
       experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
       Documentation(info="<html>
