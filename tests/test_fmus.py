@@ -236,7 +236,7 @@ def test_default_experiment_and_units():
         assert md.numberOfEventIndicators == 3
         assert units["x_limit"] == "m" and causality["x_limit"] == "parameter"
         x_limit = {v.name: v for v in md.modelVariables}["x_limit"]
-        assert float(x_limit.start) == 1000.0 and x_limit.variability == "fixed"
+        assert float(x_limit.start) == 1e4 and x_limit.variability == "fixed"
         assert "terminateSimulation" in x_limit.description
 
 
@@ -529,11 +529,11 @@ def test_cs_travel_limit_reached_at_start_stops_at_once():
 
 
 def test_default_travel_limit_changes_nothing():
-    """x_limit = 1000 m (the default) set explicitly: the same bits as unset."""
+    """x_limit = 1e4 m (the default) set explicitly: the same bits as unset."""
     F, x0 = forces("RigidContact", "random")
     a = run_cs("RigidContact", F[:10], x0, 1e-4)
     ref = vrs("RigidContact")
-    fmu = slave("RigidContact", dict(start_values("RigidContact", x0), x_limit=1000.0))
+    fmu = slave("RigidContact", dict(start_values("RigidContact", x0), x_limit=1e4))
     fmu.setupExperiment(startTime=0.0)
     fmu.enterInitializationMode()
     fmu.exitInitializationMode()

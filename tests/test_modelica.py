@@ -97,7 +97,7 @@ RIGID_INTERFACE = {
     "b_e": ("parameter", "N.s/m", 10.0),
     "x0": ("parameter", "m", -0.01),
     "v0": ("parameter", "m/s", 0.0),
-    "x_limit": ("parameter", "m", 1000.0),
+    "x_limit": ("parameter", "m", 1e4),
 }
 COMPLIANT_INTERFACE = {
     **RIGID_INTERFACE,

@@ -163,7 +163,7 @@
     </ScalarVariable>
     <!-- index 24 -->
     <ScalarVariable name="x_limit" valueReference="23" causality="parameter" variability="fixed" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)">
-      <Real declaredType="Position" start="1000" min="0"/>
+      <Real declaredType="Position" start="10000" min="0"/>
     </ScalarVariable>
     <!-- index 25 -->
     <ScalarVariable name="x_margin_up" valueReference="24" causality="local" variability="continuous" description="x_limit - x, distance to the travel limit above (event indicator 2 of 3)">

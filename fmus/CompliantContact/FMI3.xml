@@ -79,7 +79,7 @@
     <Float64 name="der(v)" valueReference="20" causality="local" variability="continuous" declaredType="Acceleration" derivative="2" description="der(v) = (F_c - b*v - F_t)/M, (15a)"/>
     <Float64 name="der(x_t)" valueReference="21" causality="local" variability="continuous" declaredType="Velocity" derivative="11" description="der(x_t) = v_t"/>
     <Float64 name="der(v_t)" valueReference="22" causality="local" variability="continuous" declaredType="Acceleration" derivative="12" description="der(v_t) = (F_t - F_e)/M_t, (15b)"/>
-    <Float64 name="x_limit" valueReference="23" causality="parameter" variability="fixed" declaredType="Position" start="1000" min="0" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)"/>
+    <Float64 name="x_limit" valueReference="23" causality="parameter" variability="fixed" declaredType="Position" start="10000" min="0" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)"/>
     <Float64 name="x_margin_up" valueReference="24" causality="local" variability="continuous" declaredType="Position" description="x_limit - x, distance to the travel limit above (event indicator 2 of 3)"/>
     <Float64 name="x_margin_down" valueReference="25" causality="local" variability="continuous" declaredType="Position" description="x_limit + x, distance to the travel limit below (event indicator 3 of 3)"/>
   </ModelVariables>

@@ -52,7 +52,7 @@ void setStartValues(ModelData *d) {
     d->M_t = 0.05;  d->k_t = 5e4;  d->b_t = 171.0;                 /* Fig. 5 */
     d->x0 = -0.01;  d->v0 = 0.0;  d->x_t0 = -0.01;  d->v_t0 = 0.0;
     d->F_c = 0.0;
-    d->x_limit = 1000.0;   /* m: far beyond the master's divergence bound |x| > 1e3 m */
+    d->x_limit = 1e4;      /* m: beyond the master's divergence bound |x| > 1e3 m, which acts first */
     d->x = d->x0;  d->v = d->v0;  d->x_t = d->x_t0;  d->v_t = d->v_t0;
 }
 

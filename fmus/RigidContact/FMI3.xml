@@ -69,7 +69,7 @@
     <Float64 name="v0" valueReference="10" causality="parameter" variability="fixed" declaredType="Velocity" start="0" description="Initial velocity v(0), finite"/>
     <Float64 name="der(x)" valueReference="11" causality="local" variability="continuous" declaredType="Velocity" derivative="1" description="der(x) = v"/>
     <Float64 name="der(v)" valueReference="12" causality="local" variability="continuous" declaredType="Acceleration" derivative="2" description="der(v) = (F_c - b*v - F_e)/M, (1)"/>
-    <Float64 name="x_limit" valueReference="13" causality="parameter" variability="fixed" declaredType="Position" start="1000" min="0" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)"/>
+    <Float64 name="x_limit" valueReference="13" causality="parameter" variability="fixed" declaredType="Position" start="10000" min="0" description="travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)"/>
     <Float64 name="x_margin_up" valueReference="14" causality="local" variability="continuous" declaredType="Position" description="x_limit - x, distance to the travel limit above (event indicator 2 of 3)"/>
     <Float64 name="x_margin_down" valueReference="15" causality="local" variability="continuous" declaredType="Position" description="x_limit + x, distance to the travel limit below (event indicator 3 of 3)"/>
   </ModelVariables>

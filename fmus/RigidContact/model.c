@@ -36,7 +36,7 @@ void setStartValues(ModelData *d) {
     d->M = 1.0;  d->b = 0.0;  d->k_e = 1e6;  d->b_e = 10.0;   /* paper, Sec. IV */
     d->x0 = -0.01;  d->v0 = 0.0;
     d->F_c = 0.0;
-    d->x_limit = 1000.0;   /* m: far beyond the master's divergence bound |x| > 1e3 m */
+    d->x_limit = 1e4;      /* m: beyond the master's divergence bound |x| > 1e3 m, which acts first */
     d->x = d->x0;  d->v = d->v0;
 }
 

@@ -14,7 +14,7 @@ package Plants "Plants with the causal FMU interface (export these as FMUs)"
       "Damping of the environment (b_e > 0)";
     parameter Interfaces.Position x0 = -0.01 "Initial position (wall at x = 0)";
     parameter Interfaces.Velocity v0 = 0 "Initial velocity";
-    parameter Interfaces.Position x_limit(min=0) = 1000
+    parameter Interfaces.Position x_limit(min=0) = 1e4
       "travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)";
 
     Interfaces.ForceInput F_c "Control force";
@@ -65,7 +65,7 @@ are the paper's example (M = 1 kg, b = 0, k_e = 1e6 N/m, b_e = 10 N.s/m).</p>
     parameter Interfaces.Velocity v0 = 0 "Initial manipulator velocity";
     parameter Interfaces.Position x_t0 = -0.01 "Initial tip position (wall at x_t = 0)";
     parameter Interfaces.Velocity v_t0 = 0 "Initial tip velocity";
-    parameter Interfaces.Position x_limit(min=0) = 1000
+    parameter Interfaces.Position x_limit(min=0) = 1e4
       "travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)";
 
     Interfaces.ForceInput F_c "Control force";
