@@ -31,6 +31,7 @@ _LAZY = {
     "interface": ("reference_fmu", "parse_mapping", "plant_start_values"),
     "controller": ("SwitchedController",),
     "measurement": ("MeasurementModel",),
+    "status": ("RunStatus", "Fault"),
     "trajectory": ("Trajectory", "build_trajectory", "trajectory_for"),
     "metrics": ("run_metrics", "RunMetrics"),
     "results": ("save_result", "load_result"),

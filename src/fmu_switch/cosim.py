@@ -14,17 +14,28 @@ outputs: one call of the compiled :mod:`fmu_switch.fastpath` helper, or, as
 its fallback, three calls of the FMU's C functions bound once in
 :class:`~fmu_switch.plant.PlantFMU`.
 
-How a run ended is data: ``df.attrs["status"]`` is ``"ok"``, ``"fmu-error"``
+How a run ended is data: ``df.attrs["status"]`` is a
+:class:`~fmu_switch.status.RunStatus` (a ``str``): ``"ok"``, ``"fmu-error"``
 (an FMI call returned Discard/Error/Fatal; ``attrs["error"]`` names function,
-status, time and the FMU's log), ``"terminated"`` (an FMI 3 FMU set
-``terminateSimulation`` in a step) or ``"diverged"`` (``|x| > 1e3`` m, or nan/inf
-in x, v, F_e, the wrist outputs or the controller's F_c); the rows computed
-before the stop are kept, ``attrs["stopped_at"]`` is the time of the last
-row and ``attrs["fault"]`` the same facts as a dict (``cause``, and
-``function``, ``status``, ``status_name``, ``time``, ``log`` for an FMU
-error; ``variable``, ``value``, ``time`` for a divergence). A failed
-``GetReal`` at t_k drops row k (it is incomplete); a failed ``SetReal`` or
-``doStep`` at t_k keeps row k (measured, F_c computed) and ends there.
+status, time and the FMU's log), ``"terminated"`` (the FMU asked to stop:
+FMI 2 doStep returned Discard with ``fmi2Terminated`` true, FMI 3 set
+``terminateSimulation``, or a Model Exchange event update did) or
+``"diverged"`` (``|x| > 1e3`` m, or nan/inf in x, v, F_e, the wrist outputs or
+the controller's F_c); the rows computed before the stop are kept,
+``attrs["stopped_at"]`` is the time of the last row and ``attrs["fault"]``
+the same facts as a dict (:class:`~fmu_switch.status.Fault`: ``cause``, and
+``function``, ``status``, ``status_name``, ``time``, ``log`` for an FMU error
+or a stop request; ``variable``, ``value``, ``time`` for a divergence). A
+failed ``GetReal`` at t_k drops row k (it is incomplete); a failed
+``SetReal`` or ``doStep`` at t_k, or a stop request in the step from t_k,
+keeps row k (measured, F_c computed) and ends there.
+
+Initialisation: the scenario's plant parameters and initial state go into the
+FMU's variables that may be set before initialisation; F_c in initialisation
+mode is the law (3) at the scenario's initial state
+(:func:`fmu_switch.interface.initial_outputs`) and the reference at t0.
+A Model Exchange plant is integrated over each period by
+:mod:`fmu_switch.model_exchange` (``interface="me"``).
 """
 
 from __future__ import annotations
