@@ -92,24 +92,51 @@ class SwitchedController:
         return self._law
 
     def _make_law(self):
+        # (3a) and (3b) are written once, in _motion and _force below: the
+        # scalar law picks a branch, the array law (force_array) takes both
+        # and selects; the same IEEE operations in the same order, so a batch
+        # gives each run the single-run numbers bit for bit
+        M_a, k_p, k_d, k_f, b_f = self.M_a, self.k_p, self.k_d, self.k_f, self.b_f
         if self.switch_on == "x":
-            def law(x, v, F_e, x_d, dx_d, ddx_d, F_d, M_a=self.M_a, k_p=self.k_p, k_d=self.k_d,
-                    k_f=self.k_f, b_f=self.b_f):
+            def law(x, v, F_e, x_d, dx_d, ddx_d, F_d, M_a=M_a, k_p=k_p, k_d=k_d, k_f=k_f, b_f=b_f,
+                    motion=_motion, force=_force):
                 if x > 0.0:
-                    return F_d + k_f * (F_d - F_e) - b_f * v                 # (3b)
-                return M_a * ddx_d + k_d * (dx_d - v) + k_p * (x_d - x)      # (3a)
+                    return force(v, F_e, F_d, k_f, b_f)                        # (3b)
+                return motion(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d)          # (3a)
         else:
-            def law(x, v, F_e, x_d, dx_d, ddx_d, F_d, M_a=self.M_a, k_p=self.k_p, k_d=self.k_d,
-                    k_f=self.k_f, b_f=self.b_f):
+            def law(x, v, F_e, x_d, dx_d, ddx_d, F_d, M_a=M_a, k_p=k_p, k_d=k_d, k_f=k_f, b_f=b_f,
+                    motion=_motion, force=_force):
                 if F_e > 0.0:
-                    return F_d + k_f * (F_d - F_e) - b_f * v                 # (3b)
-                return M_a * ddx_d + k_d * (dx_d - v) + k_p * (x_d - x)      # (3a)
+                    return force(v, F_e, F_d, k_f, b_f)                        # (3b)
+                return motion(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d)          # (3a)
         return law
 
     def force_array(self, x, v, F_e, x_d, dx_d, ddx_d, F_d) -> np.ndarray:
-        """Vectorised :meth:`force` over arrays of samples."""
+        """Vectorised :meth:`force` over arrays of samples (or of runs).
+
+        Parameters
+        ----------
+        x, v, F_e : array_like
+            Measurements [m], [m/s], [N].
+        x_d, dx_d, ddx_d, F_d : array_like
+            References [m], [m/s], [m/s^2], [N].
+
+        Returns
+        -------
+        numpy.ndarray
+            F_c [N], elementwise the same numbers as :meth:`force`.
+        """
         x, v, F_e = (np.asarray(a, dtype=float) for a in (x, v, F_e))
         contact = self.contact_array(x, F_e)
-        force = F_d + self.k_f * (F_d - F_e) - self.b_f * v                         # (3b)
-        motion = self.M_a * ddx_d + self.k_d * (dx_d - v) + self.k_p * (x_d - x)    # (3a)
-        return np.where(contact, force, motion)
+        return np.where(contact, _force(v, F_e, F_d, self.k_f, self.b_f),                  # (3b)
+                        _motion(x, v, x_d, dx_d, ddx_d, self.M_a, self.k_p, self.k_d))    # (3a)
+
+
+def _motion(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d):
+    """(3a) resolved-acceleration motion control, for floats or arrays."""
+    return M_a * ddx_d + k_d * (dx_d - v) + k_p * (x_d - x)
+
+
+def _force(v, F_e, F_d, k_f, b_f):
+    """(3b) force control with damping in contact, for floats or arrays."""
+    return F_d + k_f * (F_d - F_e) - b_f * v

@@ -43,7 +43,7 @@ from __future__ import annotations
 import ctypes
 import math
 import warnings
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 import pandas as pd
@@ -113,6 +113,19 @@ def _warn_mismatch(scenario: Scenario, plant: PlantFMU, skipped: list[str]) -> N
                       FmuSwitchWarning, stacklevel=3)
 
 
+def _law_name(law) -> str:
+    if law is None:
+        return "paper (3a)/(3b)"
+    return f"{getattr(law, '__module__', '?')}.{getattr(law, '__qualname__', type(law).__name__)}"
+
+
+def _checked_law(law):
+    """A user's law, checked to be callable (its results are checked per sample)."""
+    if not callable(law):
+        raise ParameterError("controller", law, "a callable law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c")
+    return law
+
+
 def _warn_slow_rate(scenario: Scenario) -> None:
     """Say when the controller cannot even resolve the contact oscillation (the run goes on)."""
     from .modes import mode_gains
@@ -135,7 +148,7 @@ def _non_finite(v: float, F_e: float, F_c: float, t: float) -> Fault | None:
 
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
         switch_on: str = "x", start_values: Mapping[str, float] | None = None,
-        native: bool = True) -> pd.DataFrame:
+        native: bool = True, controller: Callable[..., float] | None = None) -> pd.DataFrame:
     """Co-simulate ``scenario`` on an open plant; the FMU is (re)initialised first.
 
     Parameters
@@ -158,6 +171,12 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         Use the compiled exchange (:mod:`fmu_switch.fastpath`) when it is
         available; ``False`` makes the three FMI calls of a sample from Python
         (the same numbers, bit for bit, about twice the time per step).
+    controller : callable, optional
+        Your own law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` in SI
+        units, called with floats once per sample (and once for F_c during
+        initialisation); default the paper's (3a)/(3b) with the scenario's
+        gains. A law that raises ends the run as ``"error"`` with a fault
+        naming the time; one that returns nan or inf, as ``"diverged"``.
 
     Returns
     -------
@@ -171,11 +190,15 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
     t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
     x_d, dx_d, ddx_d, F_d = traj(t)
-    force = ctrl.force_function()
+    force = ctrl.force_function() if controller is None else _checked_law(controller)
     # F_c during initialisation: the law at the scenario's initial state (the
     # first row's F_c whenever the plant starts there), as fmpy and fmusim hold
     # an input's first value
-    f_init = force(*initial_outputs(scenario), x_d[0], dx_d[0], ddx_d[0], F_d[0])
+    try:
+        f_init = float(force(*initial_outputs(scenario), x_d[0], dx_d[0], ddx_d[0], F_d[0]))
+    except Exception as exc:
+        raise ParameterError("controller", controller, "a law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c "
+                             f"[N]; at the initial state it raised {type(exc).__name__}: {exc}") from None
     skipped = plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end,
                           user_values=start_values, initial_input=f_init)
     _warn_mismatch(scenario, plant, skipped)
@@ -236,7 +259,15 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 xm_arr[k], vm_arr[k], Fm_arr[k] = xm, vm, Fe + noise[k]
                 j = k - delay if k >= delay else 0
                 x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
-            f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])       # (3a)/(3b)
+            try:
+                f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])   # (3a)/(3b), or the user's law
+            except Exception as exc:            # the user's law raised: the run ends at t_k
+                fc[k] = math.nan
+                status, last = RunStatus.ERROR, k
+                error = f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s"
+                fault = Fault(RunStatus.ERROR, tl[k], function="controller",
+                              log=[f"{type(exc).__name__}: {exc}"])
+                break
             fc[k] = f                                               # held over [t_k, t_k + h)
             if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
                 fault = _non_finite(y[b + 1], y[b + 2], f, tl[k])
@@ -312,7 +343,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
         fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
         fmi_version=plant.fmi_version, interface=plant.interface, rate=scenario.rate, h=h,
-        switch_on=switch_on,
+        switch_on=switch_on, controller=_law_name(controller),
         measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
                      "delay": meas.delay, "seed": meas.seed},
         contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
@@ -327,7 +358,7 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
              mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
              switch_on: str = "x", start_values: Mapping[str, float] | None = None,
              native: bool = True, interface: str | None = None, rtol: float | None = None,
-             atol: float | None = None) -> pd.DataFrame:
+             atol: float | None = None, controller: Callable[..., float] | None = None) -> pd.DataFrame:
     """Co-simulate a scenario against a plant FMU at the controller's fixed rate.
 
     Parameters
@@ -363,6 +394,9 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
         Relative tolerance of the Model Exchange integration (default 1e-8).
     atol : float, optional
         Its absolute tolerance per state (default ``rtol`` times the state's nominal).
+    controller : callable, optional
+        Your own law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` (see :func:`run`);
+        default the paper's (3a)/(3b).
 
     Returns
     -------
@@ -393,4 +427,4 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     path = fmu if fmu is not None else reference_fmu_for(sc)
     with PlantFMU(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:
         return run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
-                   native=native)
+                   native=native, controller=controller)
