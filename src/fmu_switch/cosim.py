@@ -43,6 +43,7 @@ from __future__ import annotations
 import ctypes
 import math
 import warnings
+from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
 import numpy as np
@@ -146,6 +147,106 @@ def _non_finite(v: float, F_e: float, F_c: float, t: float) -> Fault | None:
     return None       # only the sum overflowed
 
 
+@dataclass
+class _Prepared:
+    """A run set up: the law, the sampled references, the plant initialised."""
+
+    scenario: Scenario
+    meas: MeasurementModel
+    ctrl: SwitchedController
+    traj: object
+    h: float
+    n: int
+    t: np.ndarray
+    refs: tuple
+    force: Callable
+    controller: Callable | None
+    switch_on: str
+    skipped: list
+    noise: np.ndarray | None
+
+
+def _prepare(scenario, plant, measurement, switch_on, start_values, controller) -> _Prepared:
+    """Everything before the first sample: references, law, F_c at t0, the plant initialised."""
+    meas = measurement or MeasurementModel()
+    ctrl = SwitchedController.from_params(scenario.controller, switch_on)
+    traj = trajectory_for(scenario)
+    h = 1.0 / scenario.rate
+    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
+    x_d, dx_d, ddx_d, F_d = traj(t)
+    force = ctrl.force_function() if controller is None else _checked_law(controller)
+    # F_c during initialisation: the law at the scenario's initial state (the
+    # first row's F_c whenever the plant starts there), as fmpy and fmusim hold
+    # an input's first value
+    try:
+        f_init = float(force(*initial_outputs(scenario), x_d[0], dx_d[0], ddx_d[0], F_d[0]))
+    except Exception as exc:
+        raise ParameterError("controller", controller, "a law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c "
+                             f"[N]; at the initial state it raised {type(exc).__name__}: {exc}") from None
+    skipped = plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end,
+                          user_values=start_values, initial_input=f_init)
+    _warn_mismatch(scenario, plant, skipped)
+    _warn_slow_rate(scenario)
+    noise = (None if meas.ideal else
+             np.random.default_rng(meas.seed).standard_normal(n + 1) * meas.force_noise)
+    return _Prepared(scenario, meas, ctrl, traj, h, n, t, (x_d, dx_d, ddx_d, F_d), force, controller,
+                     switch_on, skipped, noise)
+
+
+def _result_frame(p: _Prepared, plant, Y, F_c, status, error, last, fault, measured) -> pd.DataFrame:
+    """The result of a run: rows 0..last, the mode column, ``attrs`` (shared by run and lockstep)."""
+    scenario, meas, ctrl, traj, h, n, t = p.scenario, p.meas, p.ctrl, p.traj, p.h, p.n, p.t
+    x_d, dx_d, ddx_d, F_d = p.refs
+    xm_arr, vm_arr, Fm_arr = measured
+    ideal = meas.ideal
+    n_out = Y.shape[1]
+    tl = t
+    switch_on, controller, skipped = p.switch_on, p.controller, p.skipped
+    # outputs beyond x, v, F_e (the wrist's) are checked here, once: the first
+    # non-finite row ends the run if nothing ended it before
+    if n_out > 3 and last >= 0:
+        bad = ~np.isfinite(Y[:last + 1, 3:]).all(axis=1)
+        if bad.any():
+            j = int(np.argmax(bad))
+            col = int(np.argmax(~np.isfinite(Y[j, 3:])))
+            name = plant.output_names[3 + col]
+            if j < last or status == RunStatus.OK:
+                status, last = RunStatus.DIVERGED, j
+                error = f"{name} = {float(Y[j, 3 + col])!r} at t = {float(tl[j]):.9g} s"
+                fault = Fault(RunStatus.DIVERGED, float(tl[j]), variable=name, value=float(Y[j, 3 + col]))
+    # which branch of (3) each row used, from what the controller saw
+    if ideal:
+        seen_x, seen_F = Y[:, 0], Y[:, 2]
+    else:
+        idx = np.maximum(np.arange(n + 1) - meas.delay, 0)
+        seen_x, seen_F = xm_arr[idx], Fm_arr[idx]
+    contact = ctrl.contact_array(seen_x, seen_F)
+    rows = slice(0, last + 1)
+    data = {"time": t[rows]}
+    for i, name in enumerate(plant.output_names):
+        data[name] = Y[rows, i]
+    data.update(F_c=F_c[rows], x_d=x_d[rows], dx_d=dx_d[rows], ddx_d=ddx_d[rows], F_d=F_d[rows],
+                mode=pd.Categorical.from_codes(contact[rows].astype(np.int8), categories=list(MODES)))
+    if not ideal:
+        data.update(x_meas=xm_arr[rows], v_meas=vm_arr[rows], F_e_meas=Fm_arr[rows])
+    order = ["time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
+             *[c for c in WRIST_OUTPUTS if c in data], *[c for c in MEASURED if c in data]]
+    df = pd.DataFrame({c: data[c] for c in order})
+    df.attrs.update(
+        units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
+        fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
+        fmi_version=plant.fmi_version, interface=plant.interface, rate=scenario.rate, h=h,
+        switch_on=switch_on, controller=_law_name(controller),
+        measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
+                     "delay": meas.delay, "seed": meas.seed},
+        contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
+        stopped_at=float(t[last]) if status != RunStatus.OK and last >= 0 else None,
+        fault=None if fault is None else fault.to_dict(), skipped_parameters=skipped,
+    )
+    return df
+
+
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
         switch_on: str = "x", start_values: Mapping[str, float] | None = None,
         native: bool = True, controller: Callable[..., float] | None = None) -> pd.DataFrame:
@@ -183,26 +284,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     pandas.DataFrame
         One row per sample; see the module docstring for ``attrs``.
     """
-    meas = measurement or MeasurementModel()
-    ctrl = SwitchedController.from_params(scenario.controller, switch_on)
-    traj = trajectory_for(scenario)
-    h = 1.0 / scenario.rate
-    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
-    t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
-    x_d, dx_d, ddx_d, F_d = traj(t)
-    force = ctrl.force_function() if controller is None else _checked_law(controller)
-    # F_c during initialisation: the law at the scenario's initial state (the
-    # first row's F_c whenever the plant starts there), as fmpy and fmusim hold
-    # an input's first value
-    try:
-        f_init = float(force(*initial_outputs(scenario), x_d[0], dx_d[0], ddx_d[0], F_d[0]))
-    except Exception as exc:
-        raise ParameterError("controller", controller, "a law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c "
-                             f"[N]; at the initial state it raised {type(exc).__name__}: {exc}") from None
-    skipped = plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end,
-                          user_values=start_values, initial_input=f_init)
-    _warn_mismatch(scenario, plant, skipped)
-    _warn_slow_rate(scenario)
+    p = _prepare(scenario, plant, measurement, switch_on, start_values, controller)
+    meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
+    x_d, dx_d, ddx_d, F_d = p.refs
 
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
@@ -222,7 +306,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     ideal = meas.ideal
     if not ideal:
         xm_arr, vm_arr, Fm_arr = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
-        noise = (np.random.default_rng(meas.seed).standard_normal(n + 1) * meas.force_noise).tolist()
+        noise = p.noise.tolist()
         q, delay = meas.encoder_resolution, meas.delay
         xm_prev = None
     fname = plant.function_names
@@ -309,48 +393,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             error = f"the FMU asked to stop ({exc.function}) in the step from t = {tl[k]:.9g} s"
         fault = Fault(status, exc.time, function=exc.function, status=exc.status,
                       status_name=exc.status_name, log=list(exc.log))
-    # outputs beyond x, v, F_e (the wrist's) are checked here, once: the first
-    # non-finite row ends the run if nothing ended it before
-    if n_out > 3 and last >= 0:
-        bad = ~np.isfinite(Y[:last + 1, 3:]).all(axis=1)
-        if bad.any():
-            j = int(np.argmax(bad))
-            col = int(np.argmax(~np.isfinite(Y[j, 3:])))
-            name = plant.output_names[3 + col]
-            if j < last or status == RunStatus.OK:
-                status, last = RunStatus.DIVERGED, j
-                error = f"{name} = {float(Y[j, 3 + col])!r} at t = {tl[j]:.9g} s"
-                fault = Fault(RunStatus.DIVERGED, tl[j], variable=name, value=float(Y[j, 3 + col]))
-    # which branch of (3) each row used, from what the controller saw
     if ideal:
-        seen_x, seen_F = Y[:, 0], Y[:, 2]
-    else:
-        idx = np.maximum(np.arange(n + 1) - meas.delay, 0)
-        seen_x, seen_F = xm_arr[idx], Fm_arr[idx]
-    contact = ctrl.contact_array(seen_x, seen_F)
-    rows = slice(0, last + 1)
-    data = {"time": t[rows]}
-    for i, name in enumerate(plant.output_names):
-        data[name] = Y[rows, i]
-    data.update(F_c=F_c[rows], x_d=x_d[rows], dx_d=dx_d[rows], ddx_d=ddx_d[rows], F_d=F_d[rows],
-                mode=pd.Categorical.from_codes(contact[rows].astype(np.int8), categories=list(MODES)))
-    if not ideal:
-        data.update(x_meas=xm_arr[rows], v_meas=vm_arr[rows], F_e_meas=Fm_arr[rows])
-    order = ["time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
-             *[c for c in WRIST_OUTPUTS if c in data], *[c for c in MEASURED if c in data]]
-    df = pd.DataFrame({c: data[c] for c in order})
-    df.attrs.update(
-        units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
-        fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
-        fmi_version=plant.fmi_version, interface=plant.interface, rate=scenario.rate, h=h,
-        switch_on=switch_on, controller=_law_name(controller),
-        measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
-                     "delay": meas.delay, "seed": meas.seed},
-        contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
-        stopped_at=float(t[last]) if status != RunStatus.OK and last >= 0 else None,
-        fault=None if fault is None else fault.to_dict(), skipped_parameters=skipped,
-    )
-    return df
+        xm_arr = vm_arr = Fm_arr = None
+    return _result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr))
 
 
 def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,

@@ -24,7 +24,7 @@ import tempfile
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["load_advance", "AdvanceContext", "fallback_reason", "make_context"]
+__all__ = ["load_advance", "load_advance_many", "AdvanceContext", "fallback_reason", "make_context"]
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
 fallback_reason = ""
@@ -46,7 +46,6 @@ def _cache_dir() -> Path:
     return Path(base)
 
 
-@functools.lru_cache(maxsize=None)
 def load_advance():
     """The compiled ``fmu_switch_advance``, or ``None`` for the Python fallback.
 
@@ -57,6 +56,26 @@ def load_advance():
         the first call that failed (``context.failed``: 0 get, 1 set, 2 step)
         or of the last one.
     """
+    lib = _library()
+    return None if lib is None else lib.fmu_switch_advance
+
+
+def load_advance_many():
+    """The compiled ``fmu_switch_advance_many`` (sample k of n runs), or ``None``.
+
+    Returns
+    -------
+    ctypes function or None
+        Called as ``advance_many(contexts, n, k, active, status)`` with an
+        array of :class:`AdvanceContext`, a ``uint8`` mask of the runs still
+        going and an ``int32`` array that receives each run's FMI status.
+    """
+    lib = _library()
+    return None if lib is None else lib.fmu_switch_advance_many
+
+
+@functools.lru_cache(maxsize=None)
+def _library():
     global fallback_reason
     if os.environ.get("FMU_SWITCH_PURE_PYTHON"):
         fallback_reason = "FMU_SWITCH_PURE_PYTHON is set"
@@ -75,13 +94,14 @@ def load_advance():
                 fallback_reason = str(exc)
                 return None
         try:
-            fn = ctypes.CDLL(str(lib)).fmu_switch_advance
+            dll = ctypes.CDLL(str(lib))
         except OSError as exc:
             fallback_reason = f"cannot load {lib}: {exc}"
             return None
-        fn.argtypes, fn.restype = None, ctypes.c_int
+        for fn in (dll.fmu_switch_advance, dll.fmu_switch_advance_many):
+            fn.argtypes, fn.restype = None, ctypes.c_int
         fallback_reason = ""
-        return fn
+        return dll
     fallback_reason = "no writable cache folder for the compiled exchange"
     return None
 

@@ -57,3 +57,17 @@ int fmu_switch_advance(fmu_switch_ctx *c, int k)
     if (s > 1) c->failed = 0;
     return s;
 }
+
+/* The lockstep batch master (fmu_switch.lockstep): sample k of n runs in one
+ * call, each run its own FMU instance and context; runs whose active[i] is 0
+ * (stopped earlier) are skipped. status[i] receives the run's FMI status. */
+int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char *active, int *status)
+{
+    int i, worst = 0;
+    for (i = 0; i < n; i++) {
+        if (!active[i]) continue;
+        status[i] = fmu_switch_advance(c + i, k);
+        if (status[i] > worst) worst = status[i];
+    }
+    return worst;
+}
