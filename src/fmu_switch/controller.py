@@ -26,7 +26,7 @@ import numpy as np
 from .errors import ParameterError
 from .params import Controller
 
-__all__ = ["SwitchedController", "SWITCH_SIGNALS"]
+__all__ = ["SwitchedController", "SWITCH_SIGNALS", "batch_law"]
 
 #: the measured signal the controller switches on
 SWITCH_SIGNALS = ("x", "F_e")
@@ -140,3 +140,36 @@ def _motion(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d):
 def _force(v, F_e, F_d, k_f, b_f):
     """(3b) force control with damping in contact, for floats or arrays."""
     return F_d + k_f * (F_d - F_e) - b_f * v
+
+
+def batch_law(controllers, switch_on: str = "x"):
+    """(3a)/(3b) over a batch of runs, each with its own gains, in one vectorised call.
+
+    The same :func:`_motion` and :func:`_force` as the single-run law, with
+    the gains as arrays: elementwise the same IEEE operations in the same
+    order, so each run gets the single-run numbers bit for bit.
+
+    Parameters
+    ----------
+    controllers : sequence of Controller
+        The gains of each run (:class:`fmu_switch.params.Controller`).
+    switch_on : {"x", "F_e"}
+        Contact criterion, as in :class:`SwitchedController`.
+
+    Returns
+    -------
+    callable
+        ``law(idx, x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c``: arrays over the
+        runs ``idx`` (indices into ``controllers``).
+    """
+    if switch_on not in SWITCH_SIGNALS:
+        raise ParameterError("switch_on", switch_on, "one of " + ", ".join(SWITCH_SIGNALS))
+    g = {name: np.array([getattr(c, name) for c in controllers], dtype=float)
+         for name in ("M_a", "k_p", "k_d", "k_f", "b_f")}
+    on_x = switch_on == "x"
+
+    def law(idx, x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        contact = (x > 0.0) if on_x else (F_e > 0.0)
+        return np.where(contact, _force(v, F_e, F_d, g["k_f"][idx], g["b_f"][idx]),                     # (3b)
+                        _motion(x, v, x_d, dx_d, ddx_d, g["M_a"][idx], g["k_p"][idx], g["k_d"][idx]))  # (3a)
+    return law

@@ -37,6 +37,8 @@ __all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu", "settab
 
 #: the FMI interfaces a plant can be driven through
 INTERFACES = ("cs", "me")
+#: extraction folders being shared by PlantFMU.instances (path -> folder)
+_SHARED: dict = {}
 _TYPE_NAMES = ("Real", "Float64")
 
 
@@ -195,9 +197,12 @@ class PlantFMU:
                               for n in WRIST_OUTPUTS if self._fmu_name(n) in self._vars]
         self.output_names = [v.name for v in self.outputs + self.wrist_outputs]
         self._check_feedthrough(md)
-        self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_"))
+        shared = _SHARED.get(self.path)
+        self._owns_dir = shared is None
+        self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_")) if shared is None else shared
         try:
-            _safe_extract(self.path, self._dir)
+            if shared is None:
+                _safe_extract(self.path, self._dir)
             self._check_binary(fmpy)
             self._instantiate(fmpy)
         except BaseException:
@@ -553,8 +558,47 @@ class PlantFMU:
             except Exception:
                 pass
         if self._dir is not None:
-            shutil.rmtree(self._dir, ignore_errors=True)
+            if self._owns_dir:
+                shutil.rmtree(self._dir, ignore_errors=True)
             self._dir = None
+
+    @classmethod
+    def instances(cls, path, n: int, mapping: Mapping[str, str] | None = None, **kwargs) -> list["PlantFMU"]:
+        """``n`` instances of one FMU, extracted once and sharing its loaded library.
+
+        For batches (:mod:`fmu_switch.lockstep`): one copy of the FMU's code
+        serves every instance (n extractions would load n copies of the same
+        library and spread its code over the caches). The first instance owns
+        the extraction folder; close them all, that one last.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.fmu`` file.
+        n : int
+            Number of instances.
+        mapping : mapping, optional
+            As for :class:`PlantFMU`.
+        **kwargs
+            ``interface``, ``rtol``, ``atol``, as for :class:`PlantFMU`.
+
+        Returns
+        -------
+        list of PlantFMU
+        """
+        first = cls(path, mapping, **kwargs)
+        plants = [first]
+        _SHARED[first.path] = first._dir
+        try:
+            for _ in range(n - 1):
+                plants.append(cls(path, mapping, **kwargs))
+        except BaseException:
+            for p in reversed(plants):
+                p.close()
+            raise
+        finally:
+            _SHARED.pop(first.path, None)
+        return plants
 
     def __enter__(self):
         return self

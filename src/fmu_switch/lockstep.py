@@ -1,0 +1,283 @@
+"""Lockstep batches: N runs of one family advance together, sample by sample.
+
+Runs that share rate, t0 and t_end (a sweep's family: other gains, walls,
+wrists) each keep their own FMU instance, references, measurement model and
+result; per sample the master evaluates the law once over all runs still
+going (:func:`fmu_switch.controller.batch_law`, the same (3a)/(3b) as a single
+run) and makes one compiled call that sets, steps and gets every instance
+(``fmu_switch_advance_many`` in ``_native/advance.c``). Each run's result is
+the single-run master's (:func:`fmu_switch.cosim.run`) bit for bit; a run
+that fails, asks to stop or diverges stops alone and the others go on.
+
+Where the compiled exchange is not available (no C compiler, or a Model
+Exchange plant) the N exchanges of a sample are made from Python, with the
+same results.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+
+from .controller import batch_law
+from .cosim import DIVERGED, _prepare, _result_frame
+from .errors import FmuCallError, ParameterError
+from .fastpath import AdvanceContext, load_advance_many, make_context
+from .measurement import MeasurementModel
+from .params import Scenario
+from .plant import PlantFMU
+from .status import Fault, RunStatus
+
+__all__ = ["run_lockstep", "simulate_batch"]
+
+
+def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
+                 measurements: Sequence[MeasurementModel | None] | None = None, switch_on: str = "x",
+                 start_values: Sequence[Mapping[str, float] | None] | None = None,
+                 controller: Callable | None = None, native: bool = True) -> list[pd.DataFrame]:
+    """Co-simulate N scenarios of one family on N open plants, in lockstep.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        The runs; all with the same ``rate``, ``t0`` and ``t_end``.
+    plants : sequence of PlantFMU
+        One open plant per run (instances of the same FMU, or not).
+    measurements : sequence of MeasurementModel or None, optional
+        What each run's controller sees; default ideal for all.
+    switch_on : {"x", "F_e"}
+        Contact criterion of the paper's law.
+    start_values : sequence of mapping or None, optional
+        Each run's own start values (as ``start_values`` of :func:`fmu_switch.cosim.run`).
+    controller : callable, optional
+        Your own law, called with arrays over the runs still going
+        (``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c``, numpy operations
+        only); default the paper's (3a)/(3b) with each run's gains.
+    native : bool
+        Use the compiled exchange when available.
+
+    Returns
+    -------
+    list of pandas.DataFrame
+        One result per run, as :func:`fmu_switch.cosim.run` returns it.
+
+    Raises
+    ------
+    ParameterError
+        Runs of different rate or time span, or sequences of different lengths.
+    """
+    N = len(scenarios)
+    if N == 0:
+        return []
+    if len(plants) != N or (measurements is not None and len(measurements) != N):
+        raise ParameterError("plants", len(plants), f"one plant (and measurement model) per run: {N}")
+    key = {(s.rate, s.t0, s.t_end) for s in scenarios}
+    if len(key) > 1:
+        raise ParameterError("scenarios", sorted(key)[:3], "runs of one family: the same rate, t0 and t_end")
+    meas = list(measurements) if measurements is not None else [None] * N
+    starts = list(start_values) if start_values is not None else [None] * N
+    if len(starts) != N:
+        raise ParameterError("start_values", len(starts), f"one mapping (or None) per run: {N}")
+    # per run: references, law (for F_c at t0 and the scalar fallback), the plant initialised
+    prep = [_prepare(s, p, m, switch_on, sv, controller)
+            for s, p, m, sv in zip(scenarios, plants, meas, starts)]
+    n, h = prep[0].n, prep[0].h
+    t = prep[0].t
+    tl = t.tolist()
+    n_out = [len(p.output_names) for p in plants]
+    width = max(n_out)
+    same_width = len(set(n_out)) == 1
+    # each run's own rows, as a single run has them; one block when all runs
+    # have the same outputs, so that row k of every run is one strided view
+    Y_all = np.zeros((N, n + 1, width)) if same_width else None
+    Y = [Y_all[i] for i in range(N)] if same_width else [np.zeros((n + 1, w)) for w in n_out]
+    F_c = np.zeros((N, n + 1))
+    refs = [np.stack([r.refs[i] for r in prep]) for i in range(4)]     # (N, n + 1) each
+    law = (batch_law([s.controller for s in scenarios], switch_on) if controller is None
+           else (lambda idx, *a: np.asarray(controller(*a), dtype=float)))
+    measured = np.array([not r.meas.ideal for r in prep])
+    M = np.zeros((N, 3, n + 1))                          # measured x, v, F_e of non-ideal runs
+    q = np.array([r.meas.encoder_resolution for r in prep])
+    delay = np.array([r.meas.delay for r in prep], dtype=int)
+    noise = np.stack([r.noise if r.noise is not None else np.zeros(n + 1) for r in prep])
+    status = [RunStatus.OK] * N
+    error: list = [None] * N
+    last = [n] * N
+    fault: list = [None] * N
+    active = np.ones(N, dtype=np.uint8)
+
+    fns = [p.step_functions for p in plants]
+    many = load_advance_many() if native and all(f.addresses is not None for f in fns) else None
+    if many is not None:
+        ctxs = (AdvanceContext * N)(*[make_context(p, F_c[i], Y[i], prep[i].scenario.t0, h)
+                                      for i, p in enumerate(plants)])
+        st_all = np.zeros(N, dtype=np.int32)
+        st_ptr = st_all.ctypes.data_as(ctypes.c_void_p)
+        act_ptr = active.ctypes.data_as(ctypes.c_void_p)
+
+    def stop(i, k, st, exc=None, **kw):
+        active[i] = 0
+        last[i], status[i] = k, st
+        if exc is not None:                          # an FMU call failed, or the FMU asked to stop
+            error[i] = str(exc)
+            if exc.function == plants[i].function_names[3]:
+                error[i] = f"the FMU asked to stop ({exc.function}) in the step from t = {tl[k]:.9g} s"
+            fault[i] = Fault(st, exc.time, function=exc.function, status=exc.status,
+                             status_name=exc.status_name, log=list(exc.log))
+        else:
+            error[i], fault[i] = kw["error"], kw["fault"]
+
+    # outputs of t_0
+    for i, f in enumerate(fns):
+        st = f.get(f.component, f.vr_out, n_out[i], Y[i].ctypes.data_as(ctypes.c_void_p))
+        if st > 1:
+            stop(i, -1, RunStatus.FMU_ERROR, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
+    Yk = np.zeros((N, 3))
+    for k in range(n + 1):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        if same_width:
+            x, v, Fe = Y_all[idx, k, 0], Y_all[idx, k, 1], Y_all[idx, k, 2]
+        else:
+            for i in idx:                            # gather row k from each run's own rows
+                Yk[i] = Y[i][k, :3]
+            x, v, Fe = Yk[idx, 0], Yk[idx, 1], Yk[idx, 2]
+        bad = ~((-DIVERGED < x) & (x < DIVERGED))
+        for j in np.flatnonzero(bad):
+            i = idx[j]
+            F_c[i, k] = math.nan
+            xi = float(x[j])
+            stop(i, k, RunStatus.DIVERGED, error=f"x = {xi!r} m at t = {tl[k]:.9g} s",
+                 fault=Fault(RunStatus.DIVERGED, tl[k], variable="x", value=xi))
+        keep = ~bad
+        idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
+        if idx.size == 0:
+            break
+        xs, vs, Fs = x, v, Fe
+        mm = measured[idx]
+        if mm.any():                                  # quantisation, differences, noise, delay per run
+            with np.errstate(invalid="ignore", divide="ignore"):
+                qi = q[idx]
+                xm = np.where(qi > 0.0, qi * np.round(x / qi), x)
+                prev = M[idx, 0, k - 1] if k > 0 else x
+                vm = np.where((qi == 0.0) | (k == 0), v, (xm - prev) / h)
+            Fm = Fe + noise[idx, k]
+            M[idx[mm], 0, k], M[idx[mm], 1, k], M[idx[mm], 2, k] = xm[mm], vm[mm], Fm[mm]
+            jd = np.where(k >= delay[idx], k - delay[idx], 0)
+            xs = np.where(mm, M[idx, 0, jd], x)
+            vs = np.where(mm, M[idx, 1, jd], v)
+            Fs = np.where(mm, M[idx, 2, jd], Fe)
+        refs_k = [r[idx, k] for r in refs]
+        try:
+            f = law(idx, xs, vs, Fs, *refs_k)
+        except Exception:                             # find the run(s) whose law raises, one by one
+            f = np.empty(idx.size)
+            for j, i in enumerate(idx):
+                try:
+                    f[j] = float(prep[i].force(xs[j], vs[j], Fs[j], *(r[j] for r in refs_k)))
+                except Exception as exc:
+                    f[j] = math.nan
+                    stop(i, k, RunStatus.ERROR,
+                         error=f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s",
+                         fault=Fault(RunStatus.ERROR, tl[k], function="controller",
+                                     log=[f"{type(exc).__name__}: {exc}"]))
+        F_c[idx, k] = f
+        # as the single-run master: the test on what the law saw, the fault from the plant's values
+        nonfinite = ~np.isfinite(vs + Fs + f)
+        for j in np.flatnonzero(nonfinite):
+            i = idx[j]
+            if not active[i]:
+                continue
+            for name, value in (("v", float(v[j])), ("F_e", float(Fe[j])), ("F_c", float(f[j]))):
+                if not math.isfinite(value):
+                    stop(i, k, RunStatus.DIVERGED, error=f"{name} = {value!r} at t = {tl[k]:.9g} s",
+                         fault=Fault(RunStatus.DIVERGED, tl[k], variable=name, value=value))
+                    break
+        if k == n:
+            break
+        if many is not None:
+            many(ctxs, N, k, act_ptr, st_ptr)
+            for i in np.flatnonzero(active & (st_all > 1)):
+                _failed(i, k, int(st_all[i]), ctxs[i].failed, plants[i], tl, stop)
+            continue
+        for i in np.flatnonzero(active):             # the Python exchange, run by run
+            _python_exchange(i, k, F_c, Y, n_out, fns[i], plants[i], tl, h, stop)
+    results = []
+    for i in range(N):
+        ms = (M[i, 0], M[i, 1], M[i, 2]) if measured[i] else (None, None, None)
+        results.append(_result_frame(prep[i], plants[i], Y[i], F_c[i], status[i], error[i], last[i],
+                                     fault[i], ms))
+    return results
+
+
+def _stop_status(plant) -> int:
+    return 2 if (plant.fmi_version == 2 and plant.interface == "cs") else 0
+
+
+def _failed(i, k, st, failed, plant, tl, stop) -> None:
+    """A compiled exchange that failed: the single-run master's classification."""
+    fname = plant.function_names
+    if failed == 3 or (failed == 2 and plant.terminate_requested(st)):
+        stop(i, k, RunStatus.TERMINATED, FmuCallError(fname[3], _stop_status(plant), tl[k], plant.log))
+    else:
+        stop(i, k, RunStatus.FMU_ERROR,
+             FmuCallError(fname[failed], st, tl[k + 1] if failed == 0 else tl[k], plant.log))
+
+
+def _python_exchange(i, k, F_c, Y, n_out, fn, plant, tl, h, stop) -> None:
+    fname = plant.function_names
+    fn.inp[0] = F_c[i, k]
+    st = fn.set(fn.component, fn.vr_in, 1, fn.inp)
+    if st > 1:
+        return stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[1], st, tl[k], plant.log))
+    st = fn.step(fn.component, ctypes.c_double(tl[k]), ctypes.c_double(h), 1)
+    if plant.terminate_requested(st):
+        return stop(i, k, RunStatus.TERMINATED, FmuCallError(fname[3], _stop_status(plant), tl[k], plant.log))
+    if st > 1:
+        return stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[2], st, tl[k], plant.log))
+    row = ctypes.c_void_p(Y[i].ctypes.data + (k + 1) * 8 * n_out[i])
+    st = fn.get(fn.component, fn.vr_out, n_out[i], row)
+    if st > 1:
+        stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[0], st, tl[k + 1], plant.log))
+
+
+def simulate_batch(scenarios: Sequence[Scenario], fmu=None, *, mapping: Mapping[str, str] | None = None,
+                   measurements=None, switch_on: str = "x", controller: Callable | None = None,
+                   native: bool = True) -> list[pd.DataFrame]:
+    """Open one plant per run and co-simulate the batch in lockstep (:func:`run_lockstep`).
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        The runs, of one family (same rate, t0, t_end).
+    fmu : str or Path, optional
+        The plant FMU; default the reference FMU of the first scenario.
+    mapping : mapping, optional
+        Our names -> the FMU's.
+    measurements : sequence of MeasurementModel or None, optional
+        Per run.
+    switch_on : {"x", "F_e"}
+        Contact criterion.
+    controller : callable, optional
+        Your own law, called with arrays.
+    native : bool
+        Use the compiled exchange when available.
+
+    Returns
+    -------
+    list of pandas.DataFrame
+    """
+    from .interface import reference_fmu_for
+    path = fmu if fmu is not None else reference_fmu_for(scenarios[0])
+    plants = PlantFMU.instances(path, len(scenarios), mapping)
+    try:
+        return run_lockstep(scenarios, plants, measurements=measurements, switch_on=switch_on,
+                            controller=controller, native=native)
+    finally:
+        for p in reversed(plants):            # the first owns the extraction folder
+            p.close()

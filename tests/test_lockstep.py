@@ -1,0 +1,92 @@
+"""Lockstep batches: each run of a batch is the single-run master's run, bit for bit.
+
+A batch mixes what a sweep mixes: other gains and wrists, measurement models
+(quantisation, noise, delay) on some runs, a run that diverges, a run whose
+FMU asks to stop, a run whose law raises; each must stop alone, with the
+single run's rows, status, error and fault, while the others go on.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fmu_switch import ParameterError, load_scenario
+from fmu_switch.cosim import run
+from fmu_switch.lockstep import run_lockstep, simulate_batch
+from fmu_switch.measurement import MeasurementModel
+from fmu_switch.plant import PlantFMU, reference_fmu
+
+
+def _same(a, b):
+    assert list(a.columns) == list(b.columns)
+    for c in a.columns:
+        if c == "mode":
+            assert (a[c] == b[c]).all()
+        else:
+            np.testing.assert_array_equal(a[c].to_numpy(), b[c].to_numpy())
+    for key in ("status", "error", "stopped_at", "fault", "skipped_parameters"):
+        assert json.dumps(a.attrs[key], sort_keys=True) == json.dumps(b.attrs[key], sort_keys=True), key
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_rigid_batch_equals_single_runs(native, twin_fmu):
+    base = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.25})
+    scs = [base, base.with_overrides({"b_f": 9000.0}), base.with_overrides({"k_p": 9000.0, "k_d": 150.0}),
+           base.with_overrides({"M": 1e-9}),                       # flies past the travel limit at once
+           base.with_overrides({"x0": -0.0001}),                   # asks to stop at its travel limit
+           base.with_overrides({"k_e": 2e6, "b_e": 30.0})]
+    meas = [None, MeasurementModel(encoder_resolution=1e-6, force_noise=0.05, delay=1, seed=3), None, None,
+            None, MeasurementModel(encoder_resolution=1e-7)]
+    starts = [{}, {}, {}, {}, {"x_limit": 0.0005}, {}]
+    plants = PlantFMU.instances(reference_fmu("RigidContact"), len(scs))
+    # another tool's FMU in the same batch (other outputs), whose v turns nan: diverges
+    scs.append(base)
+    meas.append(None)
+    starts.append({"nan_at": 0.05})
+    plants.append(PlantFMU(twin_fmu))
+    try:
+        # a travel limit for one run only: its own start value, set on its own instance
+        batch = run_lockstep(scs, plants, measurements=meas, start_values=starts, native=native)
+        singles = [run(s, p, measurement=m, start_values=st, native=native)
+                   for s, p, m, st in zip(scs, plants, meas, starts)]
+    finally:
+        for p in reversed(plants):
+            p.close()
+    statuses = [b.attrs["status"] for b in batch]
+    assert statuses[3] == statuses[4] == "terminated" and statuses[6] == "diverged"
+    assert statuses.count("ok") == 4 and len(batch[0]) == 2501 and len(batch[6]) == 501
+    for b, s in zip(batch, singles):
+        _same(b, s)
+
+
+def test_wrist_batch_and_users_laws():
+    base = load_scenario("paper-fig5", overrides={"rate": 5_000, "t_end": 0.2})
+    scs = [base.with_overrides({"b_t": bt, "k_t": kt}) for bt in (20.0, 171.0, 600.0) for kt in (2e4, 5e4)]
+    batch = simulate_batch(scs)
+    for b, s in zip(batch, scs):
+        _same(b, run(s, PlantFMU(reference_fmu("CompliantContact"))))
+        assert "x_t" in b.columns
+
+    def impedance(x, v, F_e, x_d, dx_d, ddx_d, F_d):           # numpy only: floats and arrays alike
+        return 0.8 * ddx_d + 80.0 * (dx_d - v) + 4000.0 * (x_d - x)
+
+    def no_contact(x, v, F_e, x_d, dx_d, ddx_d, F_d):           # raises for the runs that touch the wall
+        if np.any(np.asarray(x) > 0.0):
+            raise RuntimeError("no contact allowed")
+        return impedance(x, v, F_e, x_d, dx_d, ddx_d, F_d)
+    for law in (impedance, no_contact):
+        for b, s in zip(simulate_batch(scs, controller=law), scs):
+            _same(b, run(s, PlantFMU(reference_fmu("CompliantContact")), controller=law))
+    stopped = [b.attrs["status"] for b in simulate_batch(scs, controller=no_contact)]
+    assert set(stopped) == {"error"}                            # every wrist reaches the wall...
+    assert len({b.attrs["stopped_at"] for b in simulate_batch(scs, controller=no_contact)}) == 1
+
+
+def test_runs_of_different_families_are_refused():
+    a = load_scenario("paper-fig2", overrides={"rate": 10_000})
+    b = load_scenario("paper-fig2", overrides={"rate": 20_000})
+    with pytest.raises(ParameterError, match="one family"):
+        simulate_batch([a, b])
