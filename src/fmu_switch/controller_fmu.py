@@ -11,20 +11,20 @@ errors}.py``). Nothing of the law is rewritten here.
 
 Interface of ``SwitchedController.fmu``:
 
-===========  ==========  ======  =============================================
-name         causality   unit    meaning
-===========  ==========  ======  =============================================
-x, v, F_e    input       m, m/s, N  measurements
-F_c          output      N       control force (3a)/(3b), held over a period
-x_d, dx_d,   output      ...     the reference at the current sample, (4)
+=============  ==========  =========  ==========================================
+name           causality   unit       meaning
+=============  ==========  =========  ==========================================
+x, v, F_e      input       m, m/s, N  measurements
+F_c            output      N          control force (3a)/(3b), held over a period
+x_d, dx_d,     output      ...        the reference at the current sample, (4)
 ddx_d, F_d
-M_a, k_p,    parameter   ...     the scenario's gains (tunable before init)
+M_a, k_p,      parameter   ...        the scenario's gains (tunable before init)
 k_d, k_f, b_f
-ke_hat,      parameter   ...     wall estimates of (4)/(19)
+ke_hat,        parameter   ...        wall estimates of (4)/(19)
 be_hat
-h            parameter   s       sample period 1 / rate
-t0           parameter   s       time of sample 0
-===========  ==========  ======  =============================================
+h              parameter   s          sample period 1 / rate
+t0             parameter   s          time of sample 0
+=============  ==========  =========  ==========================================
 
 Sampling. Sample k is at ``t_k = t0 + k h`` (integer counter; the
 communication point is rounded to the nearest sample, so an accumulated

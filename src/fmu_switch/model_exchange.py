@@ -166,7 +166,7 @@ class ModelExchangeStepper:
         -------
         int
             0 (OK); 2 (Discard) when the FMU asked to stop inside the period,
-            its time then at the request (:attr:`terminated` is True); 3
+            its time then at the request (``terminated`` is True); 3
             (Error) when an FMI call or the integration failed.
         """
         t = float(getattr(t, "value", t))

@@ -102,7 +102,20 @@ def reduced_scenario(name: str = "paper-fig5"):
 
 @dataclass
 class Reproduction:
-    """What :func:`reproduce` produced (also written to ``out``)."""
+    """What :func:`reproduce` produced (also written to ``out``).
+
+    Attributes
+    ----------
+    out : Path
+        The folder written.
+    runs : dict
+        Run name -> result DataFrame of each main run.
+    summary, claims, rates, lowest_rates : pandas.DataFrame
+        The contents of ``summary.csv``, ``claims.csv``, ``rates.csv`` and
+        ``lowest_rates.csv``.
+    seconds : float
+        Wall-clock time of the reproduction [s].
+    """
 
     out: Path
     runs: dict

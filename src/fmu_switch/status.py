@@ -23,7 +23,7 @@ class RunStatus(str, enum.Enum):
     FMU_ERROR = "fmu-error"
     #: the FMU asked the master to stop (FMI 2 fmi2Terminated, FMI 3 terminateSimulation)
     TERMINATED = "terminated"
-    #: |x| beyond the bound, or nan/inf in an output or in F_c
+    #: ``|x|`` beyond the bound, or nan/inf in an output or in F_c
     DIVERGED = "diverged"
     #: (sweeps) the run ended but an output is not finite
     NAN = "nan"

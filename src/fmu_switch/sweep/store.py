@@ -49,6 +49,9 @@ class ResultStore:
     ----------
     folder : str or Path
         Output folder; created if missing.
+    create : bool
+        ``False``: open existing results only; a folder without
+        ``results.sqlite`` raises :class:`~fmu_switch.errors.SweepFileError`.
     """
 
     def __init__(self, folder: str | Path, *, create: bool = True):
