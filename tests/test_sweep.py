@@ -250,13 +250,14 @@ def test_small_sweep_end_to_end_on_a_local_cluster(tmp_path, client, capsys):
             for k in ("peak_force", "contact_losses", "force_rms_settled", "bounces", "Lambda"):
                 assert row[k] == pytest.approx(direct[k], rel=1e-12), k
             assert row["certified"] == direct["certified"] and row["bouncing"] == direct["bouncing"]
-    # the FMU was opened once per worker, not once per run
+    # the FMU was opened once per worker (a pool of instances, grown at most once
+    # when a larger batch follows a smaller one), not once per run
     loads = client.run(worker_plant_loads)
     used = set(table["worker"].str.split(":").str[1].astype(int))
     assert used <= set(client.run(os.getpid).values())
     for w, d in loads.items():
-        assert set(d.values()) <= {1}
-    assert sum(sum(d.values()) for d in loads.values()) <= 2
+        assert set(d.values()) <= {1, 2}
+    assert sum(sum(d.values()) for d in loads.values()) <= 4 < 9
     # a rerun finds everything stored and runs nothing
     s2 = run_sweep(spec, out, client=client, progress=False)
     assert (s2.skipped, s2.done) == (9, 0)
@@ -293,14 +294,17 @@ def test_a_run_that_raises_is_recorded_as_failed(tmp_path, monkeypatch):
     """Threads in this process (so the patch reaches the runs): one run raises, the rest go on."""
     from distributed import Client
     import fmu_switch.cosim as cosim
-    real = cosim.run
+    import fmu_switch.lockstep as lockstep
+    real = cosim._prepare
 
-    def flaky(scenario, plant, **kw):
+    def flaky(scenario, plant, *args):
+        # the set-up of every run, single or in a lockstep batch
         if scenario.wrist.b_t == 60.0 and scenario.wrist.k_t == 5e4:
             raise RuntimeError("injected failure in the plant model")
-        return real(scenario, plant, **kw)
+        return real(scenario, plant, *args)
 
-    monkeypatch.setattr(cosim, "run", flaky)
+    monkeypatch.setattr(cosim, "_prepare", flaky)
+    monkeypatch.setattr(lockstep, "_prepare", flaky)
     spec = load_sweep(write(tmp_path, SMALL))
     with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=":0") as c:
         s = run_sweep(spec, tmp_path / "out", client=c, progress=False)
@@ -315,7 +319,8 @@ def test_a_run_that_raises_is_recorded_as_failed(tmp_path, monkeypatch):
         # failed runs count as finished ...
         assert run_sweep(spec, tmp_path / "out", client=c, progress=False).done == 0
         # ... unless asked to retry them; the patch is gone, so now it succeeds
-        monkeypatch.setattr(cosim, "run", real)
+        monkeypatch.setattr(cosim, "_prepare", real)
+        monkeypatch.setattr(lockstep, "_prepare", real)
         s = run_sweep(spec, tmp_path / "out", client=c, progress=False, retry_failed=True)
         assert (s.skipped, s.done, s.failed) == (8, 1, 0)
     rep = sweep_report(tmp_path / "out")

@@ -100,7 +100,8 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     law = (batch_law([s.controller for s in scenarios], switch_on) if controller is None
            else (lambda idx, *a: np.asarray(controller(*a), dtype=float)))
     measured = np.array([not r.meas.ideal for r in prep])
-    M = np.zeros((N, 3, n + 1))                          # measured x, v, F_e of non-ideal runs
+    # measured x, v, F_e of non-ideal runs (only when some run has a measurement model)
+    M = np.zeros((N, 3, n + 1)) if measured.any() else None
     q = np.array([r.meas.encoder_resolution for r in prep])
     delay = np.array([r.meas.delay for r in prep], dtype=int)
     noise = np.stack([r.noise if r.noise is not None else np.zeros(n + 1) for r in prep])

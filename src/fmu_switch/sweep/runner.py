@@ -152,9 +152,10 @@ def plan_runs(spec: SweepSpec) -> tuple[list[RunSpec], dict]:
 
 
 def _auto_batch(pending: int, threads: int) -> int:
-    # ~4 tasks per worker thread keeps every worker busy to the end while the
-    # per-task scheduling cost (~ms) stays small against runs of 20-200 ms.
-    return max(1, min(20, math.ceil(pending / (4 * max(threads, 1)))))
+    # ~4 tasks per worker thread keeps every worker busy to the end; up to 128
+    # runs a task, because a task's runs of one family advance in lockstep
+    # (fmu_switch.lockstep): the larger the batch, the less Python per run-step
+    return max(1, min(128, math.ceil(pending / (4 * max(threads, 1)))))
 
 
 def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | None = None,

@@ -28,7 +28,7 @@ import numpy as np
 from ..params import Scenario
 from ..status import FAILED, RunStatus
 
-__all__ = ["run_id", "verdict", "run_one", "run_batch", "worker_plant_loads", "FAILED_STATUSES",
+__all__ = ["run_id", "verdict", "run_one", "evaluate", "run_batch", "worker_plant_loads", "FAILED_STATUSES",
            "RESULT_VERSION"]
 
 #: statuses of a run that did not give a usable result (the run-status vocabulary's)
@@ -97,10 +97,11 @@ _FMU_DIR: Path | None = None
 
 
 def worker_plant_loads() -> dict[str, int]:
-    """How often this process opened each FMU (by digest) for sweeps.
+    """How often this process extracted each FMU (by digest) for sweeps.
 
     Run it on the workers (``client.run(worker_plant_loads)``) to see that
-    each opened its FMU once per thread, not once per run.
+    each opened its FMU once per thread (a pool of instances, grown when a
+    larger batch arrives), not once per run.
     """
     with _loads_lock:
         return dict(_LOADS)
@@ -124,24 +125,32 @@ def _fmu_file(digest: str, name: str, data: bytes) -> Path:
 
 
 def _plant(fmu: Mapping[str, Any]):
-    """This thread's open plant for ``fmu`` (opened on first use)."""
+    """This thread's first open instance of ``fmu`` (opened on first use)."""
+    key, plants = _plants(fmu, 1)
+    return key, plants[0]
+
+
+def _plants(fmu: Mapping[str, Any], n: int):
+    """``n`` open instances of ``fmu`` for this thread (one shared extraction; grown on demand)."""
     from ..plant import PlantFMU
-    cache = _local.__dict__.setdefault("plants", {})
+    cache = _local.__dict__.setdefault("pools", {})
     key = (fmu["digest"], tuple(sorted((fmu.get("mapping") or {}).items())))
-    plant = cache.get(key)
-    if plant is None:
+    pool = cache.setdefault(key, [])
+    if len(pool) < n:
         path = _fmu_file(fmu["digest"], fmu["name"], fmu["data"])
-        plant = PlantFMU(path, fmu.get("mapping"))
-        cache[key] = plant
+        pool.extend(PlantFMU.instances(path, n - len(pool), fmu.get("mapping")))
         with _loads_lock:
             _LOADS[fmu["digest"]] = _LOADS.get(fmu["digest"], 0) + 1
-    return key, plant
+    return key, pool[:n]
+
+
+def _evict_pool(key) -> None:
+    for plant in reversed(_local.__dict__.get("pools", {}).pop(key, [])):
+        plant.close()
 
 
 def _evict(key) -> None:
-    plant = _local.__dict__.get("plants", {}).pop(key, None)
-    if plant is not None:
-        plant.close()
+    _evict_pool(key)
 
 
 def _clean(v):
@@ -175,8 +184,25 @@ def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
         Exceptions propagate; :func:`run_batch` records them.
     """
     from ..cosim import run
+    return evaluate(scenario, run(scenario, plant, switch_on=switch_on))
+
+
+def evaluate(scenario: Scenario, df) -> dict:
+    """The record of one finished run: status, metrics, bouncing label, Theorem 1 verdict.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run's scenario.
+    df : pandas.DataFrame
+        Its co-simulation result.
+
+    Returns
+    -------
+    dict
+        As :func:`run_one` returns it.
+    """
     from ..metrics import bounce_label, run_metrics
-    df = run(scenario, plant, switch_on=switch_on)
     status, error = RunStatus(df.attrs["status"]), df.attrs.get("error")
     out: dict[str, Any] = {}
     if status == RunStatus.OK:
@@ -218,21 +244,55 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
     """
     import socket
     worker = f"{socket.gethostname()}:{os.getpid()}"
-    out = []
+    out = {}
+    # runs of one family (same rate, t0, t_end) advance in lockstep; each run's
+    # result is its single run's (fmu_switch.lockstep), so the store's records
+    # do not depend on how the runs were batched
+    scenarios = {}
     for rid, params in items:
-        t0 = time.perf_counter()
-        key = None
         try:
-            key, plant = _plant(fmu)
-            result = run_one(base.with_overrides(params), plant, switch_on)
-        except Exception as exc:  # a failing run is data; the sweep goes on
-            if key is not None:
-                _evict(key)  # the instance may be unusable; reopen for the next run
-            result = {"status": RunStatus.ERROR.value, "error": f"{type(exc).__name__}: {exc}"}
+            scenarios[rid] = base.with_overrides(params)
+        except Exception as exc:
+            out[rid] = _failed_record(base, params, exc, 0.0)
+    families: dict = {}
+    for rid, params in items:
+        if rid in scenarios:
+            s = scenarios[rid]
+            families.setdefault((s.rate, s.t0, s.t_end), []).append((rid, params))
+    for group in families.values():
+        if len(group) > 1:
+            t0 = time.perf_counter()
+            key = None
             try:
-                result.update({k: _clean(v) for k, v in verdict(base.with_overrides(params)).items()})
-            except Exception:
-                pass
-        out.append({"run_id": rid, "params": params, "result": result,
-                    "elapsed": time.perf_counter() - t0, "worker": worker})
-    return out
+                from ..lockstep import run_lockstep
+                key, plants = _plants(fmu, len(group))
+                dfs = run_lockstep([scenarios[rid] for rid, _ in group], plants, switch_on=switch_on)
+                each = (time.perf_counter() - t0) / len(group)
+                for (rid, params), df in zip(group, dfs):
+                    out[rid] = {"result": evaluate(scenarios[rid], df), "elapsed": each}
+                continue
+            except Exception:                       # find the run that breaks the batch: one by one
+                if key is not None:
+                    _evict_pool(key)
+        for rid, params in group:
+            t0 = time.perf_counter()
+            key = None
+            try:
+                key, plant = _plant(fmu)
+                out[rid] = {"result": run_one(scenarios[rid], plant, switch_on),
+                            "elapsed": time.perf_counter() - t0}
+            except Exception as exc:  # a failing run is data; the sweep goes on
+                if key is not None:
+                    _evict(key)  # the instance may be unusable; reopen for the next run
+                out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
+    return [{"run_id": rid, "params": params, "result": out[rid]["result"], "elapsed": out[rid]["elapsed"],
+             "worker": worker} for rid, params in items]
+
+
+def _failed_record(base, params, exc, elapsed) -> dict:
+    result = {"status": RunStatus.ERROR.value, "error": f"{type(exc).__name__}: {exc}"}
+    try:
+        result.update({k: _clean(v) for k, v in verdict(base.with_overrides(params)).items()})
+    except Exception:
+        pass
+    return {"result": result, "elapsed": elapsed}
