@@ -453,3 +453,77 @@ def test_user_fmu_on_an_existing_scheduler(tmp_path, client, capsys):
                                "grid": {"b_t": [5.0, 60.0, 400.0], "k_t": [5e4]}}), ref,
               client=client, progress=False)
     pd.testing.assert_frame_equal(table.drop(columns=TIMING), load_table(ref).drop(columns=TIMING))
+
+
+KILL = """
+name = "kill"
+scenario = "paper-fig5"
+rate = 20000.0
+t_end = 0.4
+batch = 3
+
+[grid]
+b_t = [20.0, 60.0, 171.0, 400.0]
+k_t = [1e4, 2e4, 5e4, 1e5, 3e5]
+"""
+
+
+@pytest.mark.slow
+def test_sweep_on_separate_dask_processes_survives_a_killed_worker(tmp_path):
+    """`dask scheduler` and two `dask worker` processes on loopback; one worker is killed
+    (SIGKILL) mid-sweep: the sweep finishes, every run is stored exactly once, and the table
+    equals that of an uninterrupted sweep."""
+    import threading
+    from distributed import Client
+
+    dask = Path(sys.executable).with_name("dask")
+    sched_file = tmp_path / "scheduler.json"
+    procs = [subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", "0",
+                               "--no-dashboard", "--scheduler-file", str(sched_file)],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.time() + 120
+        while not sched_file.exists() and time.time() < deadline:
+            time.sleep(0.1)
+        address = json.loads(sched_file.read_text())["address"]
+        workers = [subprocess.Popen([str(dask), "worker", address, "--nthreads", "1", "--no-nanny",
+                                     "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60"],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                   for _ in range(2)]
+        procs += workers
+        with Client(address, timeout=60) as c:
+            c.wait_for_workers(2, timeout=120)
+        spec = load_sweep(write(tmp_path, KILL))
+        out = tmp_path / "killed"
+        result = {}
+        thread = threading.Thread(target=lambda: result.update(
+            s=run_sweep(spec, out, scheduler=address, progress=False)))
+        thread.start()
+        deadline = time.time() + 300
+        stored = 0
+        while time.time() < deadline:               # kill one worker once results are coming in
+            if (out / "results.sqlite").exists():
+                with ResultStore(out) as st_:
+                    stored = st_.count()
+                if stored >= 3:
+                    break
+            time.sleep(0.05)
+        workers[0].send_signal(signal.SIGKILL)
+        assert 3 <= stored < 20                     # killed mid-sweep
+        workers[0].wait(timeout=30)
+        thread.join(timeout=600)
+        assert not thread.is_alive() and result["s"].done == 20 and result["s"].failed == 0
+        with ResultStore(out) as st_:
+            assert st_.count() == 20
+        killed = load_table(out)
+        assert killed["run_id"].is_unique and len(killed) == 20
+    finally:
+        for p in procs:
+            p.kill()
+            p.wait(timeout=30)
+    # the same sweep without interruption, in this process
+    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=":0") as c:
+        run_sweep(spec, tmp_path / "whole", client=c, progress=False)
+    whole = load_table(tmp_path / "whole")
+    cols = [c for c in whole.columns if c not in ("elapsed", "worker")]
+    pd.testing.assert_frame_equal(killed[cols].reset_index(drop=True), whole[cols].reset_index(drop=True))
