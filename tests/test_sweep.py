@@ -527,3 +527,29 @@ def test_sweep_on_separate_dask_processes_survives_a_killed_worker(tmp_path):
     whole = load_table(tmp_path / "whole")
     cols = [c for c in whole.columns if c not in ("elapsed", "worker")]
     pd.testing.assert_frame_equal(killed[cols].reset_index(drop=True), whole[cols].reset_index(drop=True))
+
+
+def test_sweep_with_a_users_law(tmp_path):
+    """`controller = "file.py:factory(...)"`: loaded on the workers, used in lockstep batches and
+    single runs alike; each stored run is what simulate(controller=law) gives; other run ids."""
+    from distributed import Client
+    from fmu_switch import run_metrics, simulate
+    from fmu_switch.controller import load_law
+    example = Path(__file__).resolve().parents[1] / "examples" / "custom_law" / "impedance.py"
+    ref = f"{example}:impedance_law(K=6000.0, B=120.0)"
+    text = SMALL.replace('batch = 2', f'batch = 4\ncontroller = "{ref}"')
+    spec = load_sweep(write(tmp_path, text))
+    assert spec.controller == ref
+    with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=":0") as c:
+        run_sweep(spec, tmp_path / "law", client=c, progress=False)
+        run_sweep(load_sweep(write(tmp_path, SMALL, "paper.toml")), tmp_path / "paper", client=c, progress=False)
+    table, paper = load_table(tmp_path / "law"), load_table(tmp_path / "paper")
+    assert not set(table["run_id"]) & set(paper["run_id"])
+    law = load_law(ref)
+    for i in (0, 4, 8):
+        m = run_metrics(simulate(spec.scenario_for(spec.points()[i]), controller=law))
+        assert table.iloc[i]["force_rms_settled"] == m.force_rms_settled
+        assert table.iloc[i]["peak_force"] == m.peak_force
+    bad = SMALL.replace('batch = 2', 'controller = "no_such_module:law"')
+    with pytest.raises(SweepFileError, match=r"`controller` = 'no_such_module:law'.*ModuleNotFoundError"):
+        load_sweep(write(tmp_path, bad, "bad.toml"))

@@ -26,7 +26,7 @@ import numpy as np
 from .errors import ParameterError
 from .params import Controller
 
-__all__ = ["SwitchedController", "SWITCH_SIGNALS", "batch_law"]
+__all__ = ["SwitchedController", "SWITCH_SIGNALS", "batch_law", "load_law"]
 
 #: the measured signal the controller switches on
 SWITCH_SIGNALS = ("x", "F_e")
@@ -172,4 +172,65 @@ def batch_law(controllers, switch_on: str = "x"):
         contact = (x > 0.0) if on_x else (F_e > 0.0)
         return np.where(contact, _force(v, F_e, F_d, g["k_f"][idx], g["b_f"][idx]),                     # (3b)
                         _motion(x, v, x_d, dx_d, ddx_d, g["M_a"][idx], g["k_p"][idx], g["k_d"][idx]))  # (3a)
+    return law
+
+
+def load_law(reference: str):
+    """A user's law named as ``"module:function"`` or ``"path/to/file.py:function"``.
+
+    How a sweep file (``controller = "..."``) and the command line name a law
+    that worker processes load for themselves. A factory may be named with
+    call syntax and literal keyword arguments: ``"mylaws:impedance(K=6000.0)"``.
+
+    Parameters
+    ----------
+    reference : str
+        Where the law is.
+
+    Returns
+    -------
+    callable
+        ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c``.
+
+    Raises
+    ------
+    ParameterError
+        Naming the reference, when it cannot be imported or is not callable.
+    """
+    import ast
+    import importlib
+    import importlib.util
+
+    allowed = 'a law as "module:function", "file.py:function" or "module:factory(key=value, ...)"'
+    text = str(reference)
+    where, sep, name = text.rpartition(":")
+    if not sep or not where or not name:
+        raise ParameterError("controller", reference, allowed)
+    call = None
+    if name.endswith(")") and "(" in name:
+        name, _, args = name.partition("(")
+        try:
+            node = ast.parse(f"f({args}", mode="eval").body
+            call = {kw.arg: ast.literal_eval(kw.value) for kw in node.keywords}
+            if node.args or None in call:
+                raise ValueError("keyword arguments only")
+        except (SyntaxError, ValueError) as exc:
+            raise ParameterError("controller", reference, f"{allowed}; {exc}") from None
+    try:
+        if where.endswith(".py"):
+            spec = importlib.util.spec_from_file_location(f"fmu_switch_user_law_{abs(hash(where))}", where)
+            if spec is None or spec.loader is None:
+                raise ImportError(f"cannot load {where}")
+            module = importlib.util.module_from_spec(spec)
+            spec.loader.exec_module(module)
+        else:
+            module = importlib.import_module(where)
+        law = getattr(module, name)
+    except (ImportError, AttributeError, OSError, SyntaxError) as exc:
+        raise ParameterError("controller", reference, f"{allowed} that imports here: "
+                             f"{type(exc).__name__}: {exc}") from None
+    if call is not None:
+        law = law(**call)
+    if not callable(law):
+        raise ParameterError("controller", reference, f"{allowed} naming a callable")
     return law

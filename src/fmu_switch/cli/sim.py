@@ -18,6 +18,7 @@ PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 def _simulate(args: argparse.Namespace) -> int:
     import warnings
+    from ..controller import load_law
     from ..cosim import simulate
     from ..errors import FmuSwitchWarning
     from ..measurement import MeasurementModel
@@ -31,7 +32,8 @@ def _simulate(args: argparse.Namespace) -> int:
         df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
                       overrides=overrides_from(args), mapping=mapping_from(args),
                       measurement=meas, switch_on=args.switch_on, start_values=starts_from(args),
-                      interface=args.interface, rtol=args.rtol, atol=args.atol)
+                      interface=args.interface, rtol=args.rtol, atol=args.atol,
+                      controller=None if args.controller is None else load_law(args.controller))
     for w in caught:
         print(f"fmu-switch simulate: warning: {w.message}", file=sys.stderr)
     path = save_result(df, args.out)
@@ -85,6 +87,9 @@ def register(sub) -> None:
     p.add_argument("--delay", type=int, default=0, choices=[0, 1], help="measurement delay [samples]")
     p.add_argument("--seed", type=int, default=0, help="seed of the force noise")
     p.add_argument("--switch-on", choices=["x", "F_e"], default="x", help="contact criterion")
+    p.add_argument("--controller", metavar="MODULE:FUNCTION",
+                   help="your own law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c instead of (3a)/(3b), "
+                        "as module:function, file.py:function or module:factory(key=value)")
     p.add_argument("--out", required=True, help="result CSV file")
     p.add_argument("--plot", help="also write a figure (PNG)")
     p.set_defaults(func=_simulate)

@@ -143,7 +143,7 @@ def plan_runs(spec: SweepSpec) -> tuple[list[RunSpec], dict]:
     payloads, digests = _fmu_payloads(spec, scens)
     runs, seen = [], set()
     for p, sc, d in zip(points, scens, digests):
-        rid = run_id(sc, d, spec.switch_on)
+        rid = run_id(sc, d, spec.switch_on, controller=spec.controller)
         if rid in seen:
             continue
         seen.add(rid)
@@ -269,7 +269,7 @@ def _execute(spec, pending, payloads, client, n, store, summary, bar) -> None:
     def submit(batch_runs):
         d = batch_runs[0].fmu
         fut = client.submit(run_batch, base, [(r.run_id, r.params) for r in batch_runs],
-                            fmu_futures[d], spec.switch_on, pure=False)
+                            fmu_futures[d], spec.switch_on, spec.controller, pure=False)
         what[fut.key] = batch_runs
         summary.batches += 1
         return fut

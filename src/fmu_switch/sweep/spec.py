@@ -59,7 +59,7 @@ __all__ = ["SweepSpec", "RunSpec", "SweepFileError", "load_sweep", "sweep_from_d
 
 #: names a sweep may vary or set: every scenario parameter and the run settings
 SWEEPABLE = tuple(sorted([*PARAMETER_NAMES, "rate", "t_end", "t0"]))
-_TOP_KEYS = ("name", "description", "scenario", "rate", "t_end", "fmu", "switch_on", "batch",
+_TOP_KEYS = ("name", "description", "scenario", "rate", "t_end", "fmu", "switch_on", "controller", "batch",
              "set", "grid", "random", "map")
 
 # --------------------------------------------------------------------------
@@ -108,6 +108,10 @@ class SweepSpec:
         User FMU; ``None``: the reference FMU matching each run.
     switch_on : str
         Contact criterion, ``"x"`` or ``"F_e"``.
+    controller : str or None
+        A user's law as ``"module:function"`` or ``"file.py:function"``
+        (a ``.py`` path relative to the sweep file), loaded on each worker;
+        ``None``: the paper's (3a)/(3b).
     batch : int or None
         Runs per task; ``None``: automatic.
     map_axes : tuple of str or None
@@ -127,6 +131,7 @@ class SweepSpec:
     seed: int = 0
     fmu: Path | None = None
     switch_on: str = "x"
+    controller: str | None = None
     batch: int | None = None
     map_axes: tuple | None = None
     source: str = "<sweep>"
@@ -171,6 +176,7 @@ class SweepSpec:
                 "grid": self.grid, "random": {k: list(v) for k, v in self.random.items()},
                 "samples": self.samples, "seed": self.seed,
                 "fmu": None if self.fmu is None else str(self.fmu), "switch_on": self.switch_on,
+                "controller": self.controller,
                 "batch": self.batch, "map": list(self.map_axes) if self.map_axes else None,
                 "source": self.source, "runs": len(self)}
 
@@ -332,6 +338,18 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     switch_on = doc.get("switch_on", "x")
     if switch_on not in ("x", "F_e"):
         raise SweepFileError(f"{source}: `switch_on` = {switch_on!r} is not allowed; expected \"x\" or \"F_e\"")
+    controller = doc.get("controller")
+    if controller is not None:
+        from ..controller import load_law
+        if not isinstance(controller, str):
+            raise SweepFileError(f"{source}: `controller` must be a string \"module:function\"; found {controller!r}")
+        where, sep, rest = controller.rpartition(":")
+        if sep and where.endswith(".py") and not Path(where).is_absolute():
+            controller = f"{base_dir / where}:{rest}"
+        try:
+            load_law(controller)                 # importable here; the workers load it again
+        except ParameterError as exc:
+            raise SweepFileError(f"{source}: {exc}") from None
     batch = doc.get("batch")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise SweepFileError(f"{source}: `batch` must be an integer >= 1; found {batch!r}")
@@ -356,7 +374,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         raise SweepFileError(f"{source}: {exc}") from None
     spec = SweepSpec(name=str(name), scenario=base, fixed=fixed, grid=grid, random=random,
                      samples=int(samples or 0), seed=int(seed), fmu=fmu, switch_on=switch_on,
-                     batch=batch, map_axes=axes, source=source, text=text,
+                     controller=controller, batch=batch, map_axes=axes, source=source, text=text,
                      description=str(doc.get("description", "")))
     _check_runs(spec)
     return spec

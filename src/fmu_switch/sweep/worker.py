@@ -40,7 +40,7 @@ RESULT_VERSION = 3
 # --------------------------------------------------------------------------
 
 def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
-           mapping: Mapping[str, str] | None = None) -> str:
+           mapping: Mapping[str, str] | None = None, controller: str | None = None) -> str:
     """Identity of a run: SHA-256 (16 hex digits) of all that determines its result.
 
     All scenario parameters (floats by their exact ``repr``), the profile,
@@ -57,9 +57,14 @@ def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
         Contact criterion of the controller.
     mapping : mapping, optional
         Variable mapping of the FMU.
+    controller : str, optional
+        A user's law (``"module:function"``); ``None``, the paper's (the
+        ids of earlier sweeps are unchanged).
     """
     doc = {"version": RESULT_VERSION, "parameters": scenario.parameters(), "profile": scenario.profile,
            "fmu": fmu_digest, "switch_on": switch_on, "mapping": dict(mapping or {})}
+    if controller is not None:
+        doc["controller"] = controller
     blob = json.dumps(doc, sort_keys=True, default=str, allow_nan=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
@@ -162,7 +167,7 @@ def _clean(v):
     return v
 
 
-def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
+def run_one(scenario: Scenario, plant, switch_on: str = "x", controller=None) -> dict:
     """Co-simulate one scenario on an open plant and evaluate it.
 
     Parameters
@@ -173,6 +178,8 @@ def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
         An open plant, reused across runs.
     switch_on : str
         Contact criterion of the controller.
+    controller : callable, optional
+        A user's law; default the paper's.
 
     Returns
     -------
@@ -184,7 +191,7 @@ def run_one(scenario: Scenario, plant, switch_on: str = "x") -> dict:
         Exceptions propagate; :func:`run_batch` records them.
     """
     from ..cosim import run
-    return evaluate(scenario, run(scenario, plant, switch_on=switch_on))
+    return evaluate(scenario, run(scenario, plant, switch_on=switch_on, controller=controller))
 
 
 def evaluate(scenario: Scenario, df) -> dict:
@@ -220,7 +227,7 @@ def evaluate(scenario: Scenario, df) -> dict:
 
 
 def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[str, Any],
-              switch_on: str = "x") -> list[dict]:
+              switch_on: str = "x", controller: str | None = None) -> list[dict]:
     """Run a batch of a sweep on this worker (the Dask task).
 
     Parameters
@@ -234,6 +241,9 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
         once to each worker) and variable mapping.
     switch_on : str
         Contact criterion.
+    controller : str, optional
+        A user's law as ``"module:function"`` (:func:`fmu_switch.controller.load_law`),
+        loaded here; called with arrays in lockstep batches, with floats for single runs.
 
     Returns
     -------
@@ -243,7 +253,9 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
         recorded with ``status = "error"`` and the exception; the batch goes on.
     """
     import socket
+    from ..controller import load_law
     worker = f"{socket.gethostname()}:{os.getpid()}"
+    law = None if controller is None else load_law(controller)
     out = {}
     # runs of one family (same rate, t0, t_end) advance in lockstep; each run's
     # result is its single run's (fmu_switch.lockstep), so the store's records
@@ -266,7 +278,8 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
             try:
                 from ..lockstep import run_lockstep
                 key, plants = _plants(fmu, len(group))
-                dfs = run_lockstep([scenarios[rid] for rid, _ in group], plants, switch_on=switch_on)
+                dfs = run_lockstep([scenarios[rid] for rid, _ in group], plants, switch_on=switch_on,
+                                   controller=law)
                 each = (time.perf_counter() - t0) / len(group)
                 for (rid, params), df in zip(group, dfs):
                     out[rid] = {"result": evaluate(scenarios[rid], df), "elapsed": each}
@@ -279,7 +292,7 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
             key = None
             try:
                 key, plant = _plant(fmu)
-                out[rid] = {"result": run_one(scenarios[rid], plant, switch_on),
+                out[rid] = {"result": run_one(scenarios[rid], plant, switch_on, law),
                             "elapsed": time.perf_counter() - t0}
             except Exception as exc:  # a failing run is data; the sweep goes on
                 if key is not None:
