@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test fmus bench clean
+.PHONY: demo test docs fmus bench clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -18,6 +18,18 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest
+
+# The documentation site in build/docs/html (open index.html). Executes the
+# notebooks and the paper's reproduction afresh (-E); warnings are errors, every link
+# inside the site is checked (docs/_ext/fmu_switch_docs.py).
+DOCS_STAMP := $(VENV)/.docs-stamp
+$(DOCS_STAMP): pyproject.toml $(STAMP)
+	$(PY) -m pip install --quiet -e '.[docs]'
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(PY) -m sphinx -E -W --keep-going -b html -d build/docs/doctrees docs build/docs/html
+	@echo "site: build/docs/html/index.html"
 
 # Rebuild the reference FMUs from their C sources (needs cmake and a C compiler):
 # pack them in build/fmus/, then copy them to the committed package data.

@@ -25,6 +25,9 @@ author = "fmu_switch authors"
 copyright = "the fmu_switch authors"
 release = version = fmu_switch.__version__
 
+html_theme = "furo"
+html_title = f"fmu_switch {release}"
+
 extensions = [
     "myst_nb",                    # Markdown (myst-parser) + executed notebooks
     "sphinx.ext.autodoc",
