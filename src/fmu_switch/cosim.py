@@ -55,7 +55,7 @@ from .interface import (MEASURED, MODES, SIGNAL_UNITS, WRIST_OUTPUTS, initial_ou
                         reference_fmu_for)
 from .fastpath import load_advance, make_context
 from .measurement import MeasurementModel
-from .params import Scenario, load_scenario
+from .params import Scenario, load_scenario, wall_estimates
 from .plant import PlantFMU
 from .status import Fault, RunStatus
 from .trajectory import trajectory_for
@@ -166,15 +166,26 @@ class _Prepared:
     noise: np.ndarray | None
 
 
-def _prepare(scenario, plant, measurement, switch_on, start_values, controller) -> _Prepared:
-    """Everything before the first sample: references, law, F_c at t0, the plant initialised."""
+def _prepare(scenario, plant, measurement, switch_on, start_values, controller,
+             references: dict | None = None) -> _Prepared:
+    """Everything before the first sample: references, law, F_c at t0, the plant initialised.
+
+    ``references`` caches the sampled trajectory across the runs of a batch
+    that share profile, wall estimates and time grid (a b_f or gain family).
+    """
     meas = measurement or MeasurementModel()
     ctrl = SwitchedController.from_params(scenario.controller, switch_on)
-    traj = trajectory_for(scenario)
     h = 1.0 / scenario.rate
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
     t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
-    x_d, dx_d, ddx_d, F_d = traj(t)
+    key = (repr(scenario.profile), wall_estimates(scenario), scenario.t0, scenario.rate, n)
+    if references is not None and key in references:
+        traj, (x_d, dx_d, ddx_d, F_d) = references[key]
+    else:
+        traj = trajectory_for(scenario)
+        x_d, dx_d, ddx_d, F_d = traj(t)
+        if references is not None:
+            references[key] = (traj, (x_d, dx_d, ddx_d, F_d))
     force = ctrl.force_function() if controller is None else _checked_law(controller)
     # F_c during initialisation: the law at the scenario's initial state (the
     # first row's F_c whenever the plant starts there), as fmpy and fmusim hold

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ctypes
 import math
+import time
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
@@ -32,7 +33,11 @@ from .params import Scenario
 from .plant import PlantFMU
 from .status import Fault, RunStatus
 
-__all__ = ["run_lockstep", "simulate_batch"]
+__all__ = ["run_lockstep", "simulate_batch", "timing"]
+
+#: seconds of the last :func:`run_lockstep` in its phases: ``prepare`` (references,
+#: initialisation), ``loop`` (the samples), ``frames`` (the result tables)
+timing: dict = {}
 
 
 def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
@@ -83,8 +88,11 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     if len(starts) != N:
         raise ParameterError("start_values", len(starts), f"one mapping (or None) per run: {N}")
     # per run: references, law (for F_c at t0 and the scalar fallback), the plant initialised
-    prep = [_prepare(s, p, m, switch_on, sv, controller)
+    t_start = time.perf_counter()
+    references: dict = {}                     # one sampled trajectory per profile and wall estimate
+    prep = [_prepare(s, p, m, switch_on, sv, controller, references)
             for s, p, m, sv in zip(scenarios, plants, meas, starts)]
+    t_loop = time.perf_counter()
     n, h = prep[0].n, prep[0].h
     t = prep[0].t
     tl = t.tolist()
@@ -142,8 +150,9 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
+        sel = slice(None) if idx.size == N else idx        # views while every run is going
         if same_width:
-            x, v, Fe = Y_all[idx, k, 0], Y_all[idx, k, 1], Y_all[idx, k, 2]
+            x, v, Fe = Y_all[sel, k, 0], Y_all[sel, k, 1], Y_all[sel, k, 2]
         else:
             for i in idx:                            # gather row k from each run's own rows
                 Yk[i] = Y[i][k, :3]
@@ -155,12 +164,14 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             xi = float(x[j])
             stop(i, k, RunStatus.DIVERGED, error=f"x = {xi!r} m at t = {tl[k]:.9g} s",
                  fault=Fault(RunStatus.DIVERGED, tl[k], variable="x", value=xi))
-        keep = ~bad
-        idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
-        if idx.size == 0:
-            break
+        if bad.any():
+            keep = ~bad
+            idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
+            sel = idx
+            if idx.size == 0:
+                break
         xs, vs, Fs = x, v, Fe
-        mm = measured[idx]
+        mm = measured[sel]
         if mm.any():                                  # quantisation, differences, noise, delay per run
             with np.errstate(invalid="ignore", divide="ignore"):
                 qi = q[idx]
@@ -173,9 +184,9 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             xs = np.where(mm, M[idx, 0, jd], x)
             vs = np.where(mm, M[idx, 1, jd], v)
             Fs = np.where(mm, M[idx, 2, jd], Fe)
-        refs_k = [r[idx, k] for r in refs]
+        refs_k = [r[sel, k] for r in refs]
         try:
-            f = law(idx, xs, vs, Fs, *refs_k)
+            f = law(sel, xs, vs, Fs, *refs_k)
         except Exception:                             # find the run(s) whose law raises, one by one
             f = np.empty(idx.size)
             for j, i in enumerate(idx):
@@ -187,7 +198,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                          error=f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s",
                          fault=Fault(RunStatus.ERROR, tl[k], function="controller",
                                      log=[f"{type(exc).__name__}: {exc}"]))
-        F_c[idx, k] = f
+        F_c[sel, k] = f
         # as the single-run master: the test on what the law saw, the fault from the plant's values
         nonfinite = ~np.isfinite(vs + Fs + f)
         for j in np.flatnonzero(nonfinite):
@@ -208,11 +219,14 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             continue
         for i in np.flatnonzero(active):             # the Python exchange, run by run
             _python_exchange(i, k, F_c, Y, n_out, fns[i], plants[i], tl, h, stop)
+    t_frames = time.perf_counter()
     results = []
     for i in range(N):
         ms = (M[i, 0], M[i, 1], M[i, 2]) if measured[i] else (None, None, None)
         results.append(_result_frame(prep[i], plants[i], Y[i], F_c[i], status[i], error[i], last[i],
                                      fault[i], ms))
+    timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
+                  runs=N, steps=n)
     return results
 
 

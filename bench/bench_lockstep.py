@@ -1,0 +1,162 @@
+"""Cost per run-step of the masters, side by side, against the native limit.
+
+paper-fig2 at 100 kHz over 0.2 s (20,000 steps a run), the reference
+RigidContact FMU, in one process, each row the median of several repeats:
+
+* ``native loop (C)``: the law (3a)/(3b) in C calling the FMU's fmi2SetReal,
+  fmi2DoStep, fmi2GetReal (bench/native_loop.c, compiled here): the limit;
+* ``single-run master``: :func:`fmu_switch.cosim.run` (compiled exchange);
+* ``lockstep, N = ...``: :func:`fmu_switch.lockstep.run_lockstep` over N runs
+  of the family (b_f varied), per run-step, set-up (references, initialisation)
+  included and excluded;
+* ``plain fmpy loop``: getReal / setReal / doStep through fmpy's API with the
+  same law.
+
+Prints the ratios to the native loop and the resident memory of the process
+after each lockstep size (its peak grows with N: results, references and the N
+FMU instances). Run: ``.venv/bin/python bench/bench_lockstep.py [--repeats 3]``.
+Targets: lockstep at N >= 256 within 3x of the native loop per run-step.
+"""
+
+import argparse
+import ctypes
+import os
+import resource
+import shutil
+import statistics
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fmu_switch import load_scenario
+from fmu_switch.controller import SwitchedController
+from fmu_switch.cosim import run
+from fmu_switch.interface import plant_start_values
+from fmu_switch.lockstep import run_lockstep, timing
+from fmu_switch.plant import PlantFMU, reference_fmu
+from fmu_switch.trajectory import trajectory_for
+
+HERE = Path(__file__).parent
+
+
+def native_library(tmp: Path):
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    out = tmp / "native_loop.so"
+    subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(out), str(HERE / "native_loop.c")], check=True)
+    lib = ctypes.CDLL(str(out))
+    vp = ctypes.c_void_p
+    lib.native_run.restype = ctypes.c_int
+    lib.native_run.argtypes = [vp, vp, vp, vp, vp, vp, ctypes.c_size_t, ctypes.c_long, ctypes.c_double,
+                               ctypes.c_double, vp, vp, vp, vp, vp, vp, vp]
+    return lib
+
+
+def native(lib, sc, plant):
+    n = int(round((sc.t_end - sc.t0) * sc.rate))
+    h = 1.0 / sc.rate
+    t = sc.t0 + np.arange(n + 1) * h
+    refs = [np.ascontiguousarray(a) for a in trajectory_for(sc)(t)]
+    c = sc.controller
+    gains = np.array([c.M_a, c.k_p, c.k_d, c.k_f, c.b_f])
+    Y = np.zeros((n + 1, len(plant.output_names)))
+    F = np.zeros(n + 1)
+    plant.start(sc.t0, plant_start_values(sc), sc.t_end)
+    fns = plant.step_functions
+    set_a, step_a, get_a = fns.addresses
+    p = lambda a: a.ctypes.data_as(ctypes.c_void_p)  # noqa: E731
+    t0 = time.perf_counter()
+    st = lib.native_run(fns.component, set_a, step_a, get_a, ctypes.addressof(fns.vr_in),
+                        ctypes.addressof(fns.vr_out), Y.shape[1], n, sc.t0, h,
+                        *(p(r) for r in refs), p(gains), p(Y), p(F))
+    dt = time.perf_counter() - t0
+    assert st == 0
+    return dt / n, Y, F
+
+
+def plain_fmpy(sc, plant):
+    fmu = plant._fmu
+    force = SwitchedController.from_params(sc.controller).force_function()
+    n = int(round((sc.t_end - sc.t0) * sc.rate))
+    h = 1.0 / sc.rate
+    t = sc.t0 + np.arange(n + 1) * h
+    x_d, dx_d, ddx_d, F_d = (a.tolist() for a in trajectory_for(sc)(t))
+    plant.start(sc.t0, plant_start_values(sc), sc.t_end)
+    vr_out = [v.vr for v in plant.outputs]
+    vr_in = [plant.input.vr]
+    t0 = time.perf_counter()
+    for k in range(n + 1):
+        x, v, Fe = fmu.getReal(vr_out)
+        f = force(x, v, Fe, x_d[k], dx_d[k], ddx_d[k], F_d[k])
+        if k == n:
+            break
+        fmu.setReal(vr_in, [f])
+        fmu.doStep(currentCommunicationPoint=t[k], communicationStepSize=h)
+    return (time.perf_counter() - t0) / n
+
+
+def rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--sizes", default="1,16,256,1024")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",")]
+    base = load_scenario("paper-fig2", overrides={"rate": 100_000, "t_end": 0.2})
+    n = 20_000
+    load0 = os.getloadavg()[0]
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        lib = native_library(Path(tmp))
+        with PlantFMU(reference_fmu("RigidContact")) as plant:
+            run(base, plant)                          # warm-up: imports, the compiled exchange
+            nat, single, plain = [], [], []
+            for _ in range(args.repeats):
+                dt, Yn, Fn = native(lib, base, plant)
+                nat.append(dt)
+                t0 = time.perf_counter()
+                df = run(base, plant)
+                single.append((time.perf_counter() - t0) / n)
+                plain.append(plain_fmpy(base, plant))
+            # the native loop computes the same run (its law is the same arithmetic)
+            assert np.array_equal(Fn, df["F_c"].to_numpy())
+            rows["native loop (C)"] = statistics.median(nat)
+            rows["single-run master"] = statistics.median(single)
+            rows["plain fmpy loop"] = statistics.median(plain)
+        mem = {}
+        for N in sizes:
+            scs = [base.with_overrides({"b_f": 5.0 + i}) for i in range(N)]
+            plants = PlantFMU.instances(reference_fmu("RigidContact"), N)
+            times, loops = [], []
+            for _ in range(max(1, args.repeats if N <= 256 else 1)):
+                t0 = time.perf_counter()
+                run_lockstep(scs, plants)
+                times.append((time.perf_counter() - t0) / (N * n))
+                loops.append(timing["loop"] / (N * n))
+            for p in reversed(plants):
+                p.close()
+            rows[f"lockstep, N = {N}"] = statistics.median(times)
+            rows[f"  N = {N}: sample loop alone"] = statistics.median(loops)
+            mem[N] = rss_mb()
+    load1 = os.getloadavg()[0]
+    limit = rows["native loop (C)"]
+    print(f"paper-fig2 at 100 kHz, {n} steps a run; {os.cpu_count()} cores, load average {load0:.2f} before, "
+          f"{load1:.2f} after; median of {args.repeats}")
+    print(f"  {'loop':24s} {'us per run-step':>16s} {'/ native':>9s}")
+    for name, v in rows.items():
+        print(f"  {name:24s} {1e6 * v:16.3f} {v / limit:9.1f}")
+    print("  peak resident memory of this process after each lockstep size: "
+          + ", ".join(f"N = {N}: {m:.0f} MB" for N, m in mem.items()))
+    big = [v for k, v in rows.items() if k.startswith("lockstep") and int(k.split("= ")[1]) >= 256]
+    # (the whole batch: references, initialisation, the loop and the result tables)
+    if big:
+        print(f"  lockstep at N >= 256 / native = {min(big) / limit:.2f}x (target <= 3)")
+
+
+if __name__ == "__main__":
+    main()
