@@ -24,7 +24,8 @@ import tempfile
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["load_advance", "load_advance_many", "AdvanceContext", "fallback_reason", "make_context"]
+__all__ = ["load_advance", "load_advance_many", "AdvanceContext", "fallback_reason", "make_context",
+           "address"]
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
 fallback_reason = ""
@@ -37,7 +38,7 @@ class AdvanceContext(ctypes.Structure):
                 ("get", ctypes.c_void_p), ("vr_in", ctypes.c_void_p), ("vr_out", ctypes.c_void_p),
                 ("n_out", ctypes.c_size_t), ("F_c", ctypes.c_void_p), ("Y", ctypes.c_void_p),
                 ("t0", ctypes.c_double), ("h", ctypes.c_double), ("fmi_version", ctypes.c_int),
-                ("failed", ctypes.c_int)]
+                ("failed", ctypes.c_int), ("row_stride", ctypes.c_size_t), ("fc_stride", ctypes.c_size_t)]
 
 
 def _cache_dir() -> Path:
@@ -122,7 +123,8 @@ def _compile(source: bytes, lib: Path) -> None:
         os.replace(out, lib)        # atomic: concurrent workers see a whole library or none
 
 
-def make_context(plant, F_c, Y, t0: float, h: float) -> AdvanceContext:
+def make_context(plant, F_c, Y, t0: float, h: float, row_stride: int | None = None,
+                 fc_stride: int = 1) -> AdvanceContext:
     """The context of one run: the plant's C functions, its value references, the result arrays.
 
     Parameters
@@ -135,9 +137,33 @@ def make_context(plant, F_c, Y, t0: float, h: float) -> AdvanceContext:
         The plant outputs, ``(n + 1, n_out)`` C-contiguous (written by the exchange).
     t0, h : float
         Start time and sample period [s]: the exchange steps from ``t0 + k h``.
+    row_stride : int, optional
+        Doubles from one row of ``Y`` to the next; default ``n_out`` (a run's
+        own array). A lockstep batch keeps the rows of all runs time-major.
+    fc_stride : int
+        Doubles from one sample's F_c to the next.
+
+    Returns
+    -------
+    AdvanceContext
     """
     fns = plant.step_functions
+    n_out = len(plant.output_names)
     set_fn, step_fn, get_fn = fns.addresses
     return AdvanceContext(fns.component.value, set_fn, step_fn, get_fn, ctypes.addressof(fns.vr_in),
-                          ctypes.addressof(fns.vr_out), len(plant.output_names), F_c.ctypes.data,
-                          Y.ctypes.data, t0, h, plant.fmi_version, -1)
+                          ctypes.addressof(fns.vr_out), n_out, address(F_c), address(Y), t0, h,
+                          plant.fmi_version, -1, n_out if row_stride is None else row_stride, fc_stride)
+
+
+def address(a) -> int:
+    """Address of the first element of a numpy array or view.
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+
+    Returns
+    -------
+    int
+    """
+    return a.__array_interface__["data"][0]

@@ -27,7 +27,7 @@ import pandas as pd
 from .controller import batch_law
 from .cosim import DIVERGED, _prepare, _result_frame
 from .errors import FmuCallError, ParameterError
-from .fastpath import AdvanceContext, load_advance_many, make_context
+from .fastpath import AdvanceContext, address, load_advance_many, make_context
 from .measurement import MeasurementModel
 from .params import Scenario
 from .plant import PlantFMU
@@ -101,15 +101,18 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     same_width = len(set(n_out)) == 1
     # each run's own rows, as a single run has them; one block when all runs
     # have the same outputs, so that row k of every run is one strided view
-    Y_all = np.zeros((N, n + 1, width)) if same_width else None
-    Y = [Y_all[i] for i in range(N)] if same_width else [np.zeros((n + 1, w)) for w in n_out]
-    F_c = np.zeros((N, n + 1))
-    refs = [np.stack([r.refs[i] for r in prep]) for i in range(4)]     # (N, n + 1) each
+    # time-major: sample k of every run side by side, so that one sample touches one
+    # stretch of memory (run-major made 1,024 runs 2x slower per run-step)
+    Y_all = np.zeros((n + 1, N, width)) if same_width else None
+    Y = [Y_all[:, i, :] for i in range(N)] if same_width else [np.zeros((n + 1, w)) for w in n_out]
+    strides = [N * width] * N if same_width else list(n_out)
+    F_c = np.zeros((n + 1, N))
+    refs = [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]     # (n + 1, N) each
     law = (batch_law([s.controller for s in scenarios], switch_on) if controller is None
            else (lambda idx, *a: np.asarray(controller(*a), dtype=float)))
     measured = np.array([not r.meas.ideal for r in prep])
     # measured x, v, F_e of non-ideal runs (only when some run has a measurement model)
-    M = np.zeros((N, 3, n + 1)) if measured.any() else None
+    M = np.zeros((n + 1, 3, N)) if measured.any() else None
     q = np.array([r.meas.encoder_resolution for r in prep])
     delay = np.array([r.meas.delay for r in prep], dtype=int)
     noise = np.stack([r.noise if r.noise is not None else np.zeros(n + 1) for r in prep])
@@ -122,7 +125,8 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     fns = [p.step_functions for p in plants]
     many = load_advance_many() if native and all(f.addresses is not None for f in fns) else None
     if many is not None:
-        ctxs = (AdvanceContext * N)(*[make_context(p, F_c[i], Y[i], prep[i].scenario.t0, h)
+        ctxs = (AdvanceContext * N)(*[make_context(p, F_c[:, i], Y[i], prep[i].scenario.t0, h,
+                                                   row_stride=strides[i], fc_stride=N)
                                       for i, p in enumerate(plants)])
         st_all = np.zeros(N, dtype=np.int32)
         st_ptr = st_all.ctypes.data_as(ctypes.c_void_p)
@@ -142,25 +146,28 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
 
     # outputs of t_0
     for i, f in enumerate(fns):
-        st = f.get(f.component, f.vr_out, n_out[i], Y[i].ctypes.data_as(ctypes.c_void_p))
+        st = f.get(f.component, f.vr_out, n_out[i], ctypes.c_void_p(address(Y[i])))
         if st > 1:
             stop(i, -1, RunStatus.FMU_ERROR, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
     Yk = np.zeros((N, 3))
+    going = int(active.sum())
+    idx = np.flatnonzero(active)
     for k in range(n + 1):
-        idx = np.flatnonzero(active)
+        if going != idx.size:                              # a run stopped: the others go on
+            idx = np.flatnonzero(active)
         if idx.size == 0:
             break
         sel = slice(None) if idx.size == N else idx        # views while every run is going
         if same_width:
-            x, v, Fe = Y_all[sel, k, 0], Y_all[sel, k, 1], Y_all[sel, k, 2]
+            x, v, Fe = Y_all[k, sel, 0], Y_all[k, sel, 1], Y_all[k, sel, 2]
         else:
             for i in idx:                            # gather row k from each run's own rows
                 Yk[i] = Y[i][k, :3]
             x, v, Fe = Yk[idx, 0], Yk[idx, 1], Yk[idx, 2]
         bad = ~((-DIVERGED < x) & (x < DIVERGED))
-        for j in np.flatnonzero(bad):
+        for j in (np.flatnonzero(bad) if bad.any() else ()):
             i = idx[j]
-            F_c[i, k] = math.nan
+            F_c[k, i] = math.nan
             xi = float(x[j])
             stop(i, k, RunStatus.DIVERGED, error=f"x = {xi!r} m at t = {tl[k]:.9g} s",
                  fault=Fault(RunStatus.DIVERGED, tl[k], variable="x", value=xi))
@@ -176,15 +183,15 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             with np.errstate(invalid="ignore", divide="ignore"):
                 qi = q[idx]
                 xm = np.where(qi > 0.0, qi * np.round(x / qi), x)
-                prev = M[idx, 0, k - 1] if k > 0 else x
+                prev = M[k - 1, 0, idx] if k > 0 else x
                 vm = np.where((qi == 0.0) | (k == 0), v, (xm - prev) / h)
             Fm = Fe + noise[idx, k]
-            M[idx[mm], 0, k], M[idx[mm], 1, k], M[idx[mm], 2, k] = xm[mm], vm[mm], Fm[mm]
+            M[k, 0, idx[mm]], M[k, 1, idx[mm]], M[k, 2, idx[mm]] = xm[mm], vm[mm], Fm[mm]
             jd = np.where(k >= delay[idx], k - delay[idx], 0)
-            xs = np.where(mm, M[idx, 0, jd], x)
-            vs = np.where(mm, M[idx, 1, jd], v)
-            Fs = np.where(mm, M[idx, 2, jd], Fe)
-        refs_k = [r[sel, k] for r in refs]
+            xs = np.where(mm, M[jd, 0, idx], x)
+            vs = np.where(mm, M[jd, 1, idx], v)
+            Fs = np.where(mm, M[jd, 2, idx], Fe)
+        refs_k = [r[k, sel] for r in refs]
         try:
             f = law(sel, xs, vs, Fs, *refs_k)
         except Exception:                             # find the run(s) whose law raises, one by one
@@ -198,10 +205,10 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                          error=f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s",
                          fault=Fault(RunStatus.ERROR, tl[k], function="controller",
                                      log=[f"{type(exc).__name__}: {exc}"]))
-        F_c[sel, k] = f
+        F_c[k, sel] = f
         # as the single-run master: the test on what the law saw, the fault from the plant's values
         nonfinite = ~np.isfinite(vs + Fs + f)
-        for j in np.flatnonzero(nonfinite):
+        for j in (np.flatnonzero(nonfinite) if nonfinite.any() else ()):
             i = idx[j]
             if not active[i]:
                 continue
@@ -213,17 +220,20 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         if k == n:
             break
         if many is not None:
-            many(ctxs, N, k, act_ptr, st_ptr)
-            for i in np.flatnonzero(active & (st_all > 1)):
-                _failed(i, k, int(st_all[i]), ctxs[i].failed, plants[i], tl, stop)
+            if many(ctxs, N, k, act_ptr, st_ptr) > 1:       # the worst status of the sample
+                for i in np.flatnonzero(active & (st_all > 1)):
+                    _failed(i, k, int(st_all[i]), ctxs[i].failed, plants[i], tl, stop)
+                st_all[:] = 0
+            going = int(active.sum())
             continue
         for i in np.flatnonzero(active):             # the Python exchange, run by run
-            _python_exchange(i, k, F_c, Y, n_out, fns[i], plants[i], tl, h, stop)
+            _python_exchange(i, k, F_c, Y, n_out, strides, fns[i], plants[i], tl, h, stop)
+        going = int(active.sum())
     t_frames = time.perf_counter()
     results = []
     for i in range(N):
-        ms = (M[i, 0], M[i, 1], M[i, 2]) if measured[i] else (None, None, None)
-        results.append(_result_frame(prep[i], plants[i], Y[i], F_c[i], status[i], error[i], last[i],
+        ms = (M[:, 0, i], M[:, 1, i], M[:, 2, i]) if measured[i] else (None, None, None)
+        results.append(_result_frame(prep[i], plants[i], Y[i], F_c[:, i], status[i], error[i], last[i],
                                      fault[i], ms))
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
                   runs=N, steps=n)
@@ -244,9 +254,9 @@ def _failed(i, k, st, failed, plant, tl, stop) -> None:
              FmuCallError(fname[failed], st, tl[k + 1] if failed == 0 else tl[k], plant.log))
 
 
-def _python_exchange(i, k, F_c, Y, n_out, fn, plant, tl, h, stop) -> None:
+def _python_exchange(i, k, F_c, Y, n_out, strides, fn, plant, tl, h, stop) -> None:
     fname = plant.function_names
-    fn.inp[0] = F_c[i, k]
+    fn.inp[0] = F_c[k, i]
     st = fn.set(fn.component, fn.vr_in, 1, fn.inp)
     if st > 1:
         return stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[1], st, tl[k], plant.log))
@@ -255,7 +265,7 @@ def _python_exchange(i, k, F_c, Y, n_out, fn, plant, tl, h, stop) -> None:
         return stop(i, k, RunStatus.TERMINATED, FmuCallError(fname[3], _stop_status(plant), tl[k], plant.log))
     if st > 1:
         return stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[2], st, tl[k], plant.log))
-    row = ctypes.c_void_p(Y[i].ctypes.data + (k + 1) * 8 * n_out[i])
+    row = ctypes.c_void_p(address(Y[i]) + (k + 1) * 8 * strides[i])
     st = fn.get(fn.component, fn.vr_out, n_out[i], row)
     if st > 1:
         stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[0], st, tl[k + 1], plant.log))

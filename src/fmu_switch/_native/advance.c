@@ -31,15 +31,18 @@ typedef struct {
     double t0, h;
     int fmi_version;      /* 2 or 3 */
     int failed;           /* which call failed: 0 get, 1 set, 2 step, 3 step asked to terminate */
+    size_t row_stride;    /* doubles from row k to row k + 1 of Y (n_out for one run's own array) */
+    size_t fc_stride;     /* doubles from F_c of sample k to k + 1 (1 for one run's own array) */
 } fmu_switch_ctx;
 
 int fmu_switch_advance(fmu_switch_ctx *c, int k)
 {
     int s;
     double t = c->t0 + (double)k * c->h;   /* t_k = t0 + k h, as the master's time column */
-    double *row = c->Y + (size_t)(k + 1) * c->n_out;
+    double *row = c->Y + (size_t)(k + 1) * c->row_stride;
+    double *fc = c->F_c + (size_t)k * c->fc_stride;
     if (c->fmi_version == 2) {
-        s = ((rw2_t)c->set)(c->component, c->vr_in, 1, c->F_c + k);
+        s = ((rw2_t)c->set)(c->component, c->vr_in, 1, fc);
         if (s > 1) { c->failed = 1; return s; }
         s = ((step2_t)c->step)(c->component, t, c->h, 1);
         if (s > 1) { c->failed = 2; return s; }
@@ -47,7 +50,7 @@ int fmu_switch_advance(fmu_switch_ctx *c, int k)
     } else {
         bool event = false, terminate = false, early = false;
         double last = t;
-        s = ((rw3_t)c->set)(c->component, c->vr_in, 1, c->F_c + k, 1);
+        s = ((rw3_t)c->set)(c->component, c->vr_in, 1, fc, 1);
         if (s > 1) { c->failed = 1; return s; }
         s = ((step3_t)c->step)(c->component, t, c->h, true, &event, &terminate, &early, &last);
         if (s > 1) { c->failed = 2; return s; }
