@@ -16,7 +16,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from fmu_switch import FmuError, FmuSwitchWarning, ParameterError, load_scenario, simulate
+from fmu_switch import FmuCallError, FmuError, FmuSwitchWarning, ParameterError, load_scenario, simulate
 from fmu_switch.cosim import run
 from fmu_switch.interface import initial_outputs
 from fmu_switch.metrics import contact_losses, plant_contact
@@ -135,3 +135,79 @@ def test_declared_feedthrough_is_refused(tmp_path):
     ft = _rewrite_xml(src, tmp_path / "ft.fmu", declare)
     with pytest.raises(FmuError, match=r"output `F_e` \(our `F_e`\) depends directly on the input `F_c`"):
         PlantFMU(ft)
+
+
+class _TimeEventModel:
+    """An FMI 2 ME model in Python with one time event at ``te``: x' = 0 before, 1 after.
+
+    x(t) = max(0, t - te) exactly; it records every setTime past the pending event.
+    """
+
+    def __init__(self, te):
+        self.te, self.t, self.x, self.c, self.handled_at = te, 0.0, 0.0, 0.0, None
+        self.late = []
+
+    def newDiscreteStates(self):
+        if self.handled_at is None and self.t >= self.te:
+            self.c, self.handled_at = 1.0, self.t
+        pending = self.handled_at is None
+        return (False, False, False, False, pending, self.te if pending else 0.0)
+
+    def enterEventMode(self):
+        pass
+
+    def enterContinuousTimeMode(self):
+        pass
+
+    def setTime(self, t):
+        if self.handled_at is None and t > self.te:
+            self.late.append(t)
+        self.t = t
+
+    def completedIntegratorStep(self):
+        return (False, False)
+
+    def getContinuousStates(self, p, n):
+        p[0] = self.x
+
+    def setContinuousStates(self, p, n):
+        self.x = p[0]
+
+    def getDerivatives(self, p, n):
+        p[0] = self.c
+
+    def getEventIndicators(self, p, n):
+        pass
+
+    def getNominalsOfContinuousStates(self, p, n):
+        p[0] = 1.0
+
+
+@pytest.mark.parametrize("where", ["on a sample where t_k + h < t_(k+1)", "inside a period"])
+def test_time_events_are_handled_at_their_time_and_never_passed(where):
+    """A time event exactly on the master's sample t_(k+1) (one ulp beyond t_k + h) and one
+    inside a period: handled at its time, no setTime beyond it before, x exact to the tolerance."""
+    from fmu_switch.model_exchange import ModelExchangeStepper
+    h = 1e-4
+    t = np.arange(2001) * h
+    k = next(k for k in range(2000) if t[k] + h < t[k + 1])
+    te = t[k + 1] if where.startswith("on") else t[k] + 0.37 * h
+    m = _TimeEventModel(te)
+    stepper = ModelExchangeStepper(m, 2, 1, 0, 0.0, rtol=1e-10, atol=1e-14)
+    for j in range(k + 3):
+        assert stepper.step(None, t[j], h) == 0
+    assert m.handled_at == pytest.approx(te, abs=1e-15) and m.late == []
+    assert m.x == pytest.approx(t[k + 3] - te, abs=1e-12)
+
+
+def test_a_failed_start_does_not_poison_the_plant():
+    """A law that is inf at the initial state is not set during initialisation; the run ends as
+    diverged at t0, and the same plant runs the next scenario normally."""
+    sc = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.01})
+    with PlantFMU(reference_fmu()) as plant:
+        bad = run(sc, plant, controller=lambda *a: float("inf"))
+        assert bad.attrs["status"] == "diverged" and bad.attrs["fault"]["variable"] == "F_c" and len(bad) == 1
+        with pytest.raises(FmuCallError):
+            run(sc, plant, start_values={"M": -1.0})          # the FMU refuses it during set-up
+        good = run(sc, plant)
+    assert good.attrs["status"] == "ok" and len(good) == 101

@@ -226,11 +226,11 @@ def load_law(reference: str):
         else:
             module = importlib.import_module(where)
         law = getattr(module, name)
-    except (ImportError, AttributeError, OSError, SyntaxError) as exc:
+        if call is not None:
+            law = law(**call)
+    except Exception as exc:              # whatever the user's module or factory raises
         raise ParameterError("controller", reference, f"{allowed} that imports here: "
                              f"{type(exc).__name__}: {exc}") from None
-    if call is not None:
-        law = law(**call)
     if not callable(law):
         raise ParameterError("controller", reference, f"{allowed} naming a callable")
     return law

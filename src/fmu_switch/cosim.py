@@ -195,6 +195,8 @@ def _prepare(scenario, plant, measurement, switch_on, start_values, controller,
     except Exception as exc:
         raise ParameterError("controller", controller, "a law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c "
                              f"[N]; at the initial state it raised {type(exc).__name__}: {exc}") from None
+    if not math.isfinite(f_init):
+        f_init = None          # not set: the first sample finds the same value and ends the run as diverged
     skipped = plant.start(scenario.t0, plant_start_values(scenario), scenario.t_end,
                           user_values=start_values, initial_input=f_init)
     _warn_mismatch(scenario, plant, skipped)
@@ -356,7 +358,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                 x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
             try:
                 f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])   # (3a)/(3b), or the user's law
-            except Exception as exc:            # the user's law raised: the run ends at t_k
+                if f.__class__ is not float:    # a user's law may return an int, a numpy scalar, ...
+                    f = float(f)
+            except Exception as exc:            # the user's law raised (or returned no number): ends at t_k
                 fc[k] = math.nan
                 status, last = RunStatus.ERROR, k
                 error = f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s"

@@ -29,6 +29,8 @@ __all__ = ["load_advance", "load_advance_many", "AdvanceContext", "fallback_reas
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
 fallback_reason = ""
+#: no fused multiply-add: t0 + k h must round as the Python master's time column does
+_CFLAGS = ("-O2", "-ffp-contract=off", "-shared", "-fPIC")
 
 
 class AdvanceContext(ctypes.Structure):
@@ -82,7 +84,8 @@ def _library():
         fallback_reason = "FMU_SWITCH_PURE_PYTHON is set"
         return None
     source = (resources.files("fmu_switch") / "_native" / "advance.c").read_bytes()
-    key = hashlib.sha256(source + sysconfig.get_platform().encode() + sys.version.encode()).hexdigest()[:16]
+    key = hashlib.sha256(source + " ".join(_CFLAGS).encode() + sysconfig.get_platform().encode()
+                         + sys.version.encode()).hexdigest()[:16]
     suffix = ".dll" if sys.platform == "win32" else ".so"
     for folder in (_cache_dir(), Path(tempfile.gettempdir()) / f"fmu_switch-{os.getuid() if hasattr(os, 'getuid') else 'u'}"):
         lib = folder / f"advance-{key}{suffix}"
@@ -116,7 +119,7 @@ def _compile(source: bytes, lib: Path) -> None:
         src = Path(tmp) / "advance.c"
         src.write_bytes(source)
         out = Path(tmp) / lib.name
-        proc = subprocess.run([cc, "-O2", "-shared", "-fPIC", "-o", str(out), str(src)],
+        proc = subprocess.run([cc, *_CFLAGS, "-o", str(out), str(src)],
                               capture_output=True, text=True)
         if proc.returncode != 0:
             raise RuntimeError(f"compiling the exchange failed: {proc.stderr.strip()[:500]}")

@@ -108,8 +108,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     strides = [N * width] * N if same_width else list(n_out)
     F_c = np.zeros((n + 1, N))
     refs = [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]     # (n + 1, N) each
-    law = (batch_law([s.controller for s in scenarios], switch_on) if controller is None
-           else (lambda idx, *a: np.asarray(controller(*a), dtype=float)))
+    law = batch_law([s.controller for s in scenarios], switch_on) if controller is None else _array_law(controller)
     measured = np.array([not r.meas.ideal for r in prep])
     # measured x, v, F_e of non-ideal runs (only when some run has a measurement model)
     M = np.zeros((n + 1, 3, N)) if measured.any() else None
@@ -238,6 +237,16 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
                   runs=N, steps=n)
     return results
+
+
+def _array_law(controller):
+    """A user's law over the running runs: one float per run, or it raises (and each run is re-evaluated alone)."""
+    def law(idx, *args):
+        f = np.asarray(controller(*args))
+        if f.dtype.kind not in "fiu":
+            raise TypeError(f"the law returned {f.dtype} values, not numbers")
+        return np.array(np.broadcast_to(f.astype(float), args[0].shape))
+    return law
 
 
 def _stop_status(plant) -> int:

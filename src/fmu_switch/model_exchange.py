@@ -38,6 +38,8 @@ __all__ = ["ModelExchangeStepper", "DEFAULT_RTOL"]
 
 #: relative tolerance of the integration of a Model Exchange plant
 DEFAULT_RTOL = 1e-8
+#: most event iterations at one instant before the run is stopped
+MAX_EVENT_ITERATIONS = 1000
 #: FMI status codes used here
 _OK, _DISCARD, _ERROR = 0, 2, 3
 
@@ -94,20 +96,25 @@ class ModelExchangeStepper:
         self.log = log if log is not None else []
         self.time = t0
         self._next_event = None
+        self._callback_error = None
+        self.solver = None
+        self._z = np.zeros(max(nz, 1))
+        self._z_ptr = self._z.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
         self._event_iteration()              # the event iteration that ends initialisation
+        if self.terminated:                  # the FMU asked to stop before the first period
+            return
         self.fmu.enterContinuousTimeMode()
         if fmi_version == 2:
             get_dx, get_x, set_x = fmu.getDerivatives, fmu.getContinuousStates, fmu.setContinuousStates
         else:
             get_dx = fmu.getContinuousStateDerivatives
             get_x, set_x = fmu.getContinuousStates, fmu.setContinuousStates
-        self._z = np.zeros(max(nz, 1))
-        self._z_ptr = self._z.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        g = self._guard
         self.solver = CVodeSolver(
-            nx=nx, nz=nz, get_x=get_x, set_x=set_x, get_dx=get_dx, get_z=fmu.getEventIndicators,
-            get_nominals=self._scale(fmu.getNominalsOfContinuousStates, rtol, atol), set_time=fmu.setTime,
-            input=_NoInput(),
-            startTime=t0, relativeTolerance=rtol)
+            nx=nx, nz=nz, get_x=g(get_x), set_x=g(set_x), get_dx=g(get_dx), get_z=g(fmu.getEventIndicators),
+            get_nominals=g(self._scale(fmu.getNominalsOfContinuousStates, rtol, atol)), set_time=g(fmu.setTime),
+            input=_NoInput(), startTime=t0, relativeTolerance=rtol)
+        self._set_stop = _stop_time_function()
         self._z_prev = self._indicators()
 
     @staticmethod
@@ -121,6 +128,28 @@ class ModelExchangeStepper:
                 ptr[i] = atol / rtol
         return nominals
 
+    def _guard(self, fn):
+        """An FMI call made by CVode's callbacks: an exception is kept, not printed by ctypes.
+
+        CVode cannot be told from fmpy's callbacks that a call failed; the
+        first exception is kept and raised after the CVode call returns, so
+        the run ends naming the FMI function and its status.
+        """
+        def call(*args):
+            if self._callback_error is not None:
+                return None
+            try:
+                return fn(*args)
+            except Exception as exc:
+                self._callback_error = exc
+                return None
+        return call
+
+    def _raise_callback_error(self) -> None:
+        exc, self._callback_error = self._callback_error, None
+        if exc is not None:
+            raise exc
+
     # -- FMI event protocol ----------------------------------------------
     def _indicators(self) -> np.ndarray:
         if self.nz == 0:
@@ -131,13 +160,16 @@ class ModelExchangeStepper:
     def _event_iteration(self) -> None:
         """newDiscreteStates / updateDiscreteStates until done; terminateSimulation noted."""
         update = self.fmu.newDiscreteStates if self.fmi_version == 2 else self.fmu.updateDiscreteStates
-        while True:
+        for _ in range(MAX_EVENT_ITERATIONS):
             needed, terminate, _, _, next_defined, next_time = update()
             if terminate:
                 self.terminated = True
                 break
             if not needed:
                 break
+        else:
+            raise RuntimeError(f"more than {MAX_EVENT_ITERATIONS} event iterations at t = {self.time:.9g} s: "
+                               "the FMU keeps asking for new discrete states")
         self._next_event = next_time if next_defined else None
 
     def _handle_event(self, t: float) -> None:
@@ -148,6 +180,7 @@ class ModelExchangeStepper:
             return
         self.fmu.enterContinuousTimeMode()
         self.solver.reset(t)                 # states (possibly re-initialised) re-read
+        self._raise_callback_error()
 
     # -- one period ------------------------------------------------------
     def step(self, component, t, h, no_set_prior=1) -> int:
@@ -172,23 +205,33 @@ class ModelExchangeStepper:
         t = float(getattr(t, "value", t))
         h = float(getattr(h, "value", h))
         t_end = t + h
+        eps = 1e-12 * max(1.0, abs(t_end))        # rounding of t0 + k h against t + h
         if self.terminated:
             return _DISCARD
         try:
             self.fmu.setTime(t)
+            self.time = t
             self.solver.reset(t)                  # the held input jumped at t: restart the BDF history
+            self._raise_callback_error()
+            if self._next_event is not None and self._next_event <= t + eps:
+                self._handle_event(t)             # a time event due now (at the period's start)
+                if self.terminated:
+                    return _DISCARD
             z = self._indicators()
             if np.any(np.signbit(z) != np.signbit(self._z_prev)):
                 self._handle_event(t)             # input event: the jump flipped an indicator
                 if self.terminated:
                     return _DISCARD
-            while t < t_end:
+            while t < t_end - eps:
                 target = t_end
-                if self._next_event is not None and t < self._next_event < t_end:
-                    target = self._next_event
-                state_event, _, t_ret = self.solver.step(t, target)
+                if self._next_event is not None and self._next_event < t_end - eps:
+                    target = self._next_event     # never integrate past a time event
+                self._set_stop(self.solver.cvode_mem, target)      # nor evaluate the FMU past it
+                _, roots, t_ret = self.solver.step(t, target)
+                self._raise_callback_error()
+                state_event = bool(np.any(roots))
                 self.fmu.setTime(t_ret)
-                time_event = self._next_event is not None and t_ret >= self._next_event
+                time_event = self._next_event is not None and t_ret >= self._next_event - eps
                 step_event, terminate = self.fmu.completedIntegratorStep()
                 t = t_ret
                 self.time = t
@@ -199,8 +242,10 @@ class ModelExchangeStepper:
                     self._handle_event(t)
                     if self.terminated:
                         return _DISCARD
-                if t_end - t <= 1e-14 * max(1.0, abs(t_end)):
-                    break
+            if self._next_event is not None and self._next_event <= t_end + eps:
+                self._handle_event(t)             # an event at the end of the period: outputs after it
+                if self.terminated:
+                    return _DISCARD
             self.time = t_end
             self._z_prev = self._indicators()
             return _OK
@@ -209,3 +254,11 @@ class ModelExchangeStepper:
             self.log.append(f"[Error] {self.error}")
             status = getattr(exc, "status", _ERROR)
             return int(status) if isinstance(status, int) and status > 1 else _ERROR
+
+
+def _stop_time_function():
+    """CVodeSetStopTime of the SUNDIALS library that fmpy ships (fmpy itself does not bind it)."""
+    from fmpy.sundials.libraries import sundials_cvode
+    fn = sundials_cvode.CVodeSetStopTime
+    fn.argtypes, fn.restype = [ctypes.c_void_p, ctypes.c_double], ctypes.c_int
+    return fn

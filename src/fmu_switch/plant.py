@@ -24,6 +24,7 @@ from __future__ import annotations
 import ctypes
 import shutil
 import tempfile
+import threading
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
@@ -37,8 +38,9 @@ __all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu", "settab
 
 #: the FMI interfaces a plant can be driven through
 INTERFACES = ("cs", "me")
-#: extraction folders being shared by PlantFMU.instances (path -> folder)
-_SHARED: dict = {}
+#: extraction folders shared by PlantFMU.instances: folder -> number of open instances
+_SHARED_COUNT: dict = {}
+_SHARED_LOCK = threading.Lock()
 _TYPE_NAMES = ("Real", "Float64")
 
 
@@ -144,6 +146,9 @@ class PlantFMU:
         Relative tolerance of the Model Exchange integration (CVode), default 1e-8.
     atol : float, optional
         Its absolute tolerance per state; default ``rtol`` times the state's nominal.
+    _shared_dir : Path, optional
+        Internal (:meth:`instances`): an extraction folder shared with other
+        instances, removed when the last of them closes.
 
     Raises
     ------
@@ -162,7 +167,7 @@ class PlantFMU:
     """
 
     def __init__(self, path, mapping: Mapping[str, str] | None = None, *, interface: str | None = None,
-                 rtol: float | None = None, atol: float | None = None):
+                 rtol: float | None = None, atol: float | None = None, _shared_dir: Path | None = None):
         import fmpy
         from fmpy.model_description import read_model_description
 
@@ -197,11 +202,13 @@ class PlantFMU:
                               for n in WRIST_OUTPUTS if self._fmu_name(n) in self._vars]
         self.output_names = [v.name for v in self.outputs + self.wrist_outputs]
         self._check_feedthrough(md)
-        shared = _SHARED.get(self.path)
-        self._owns_dir = shared is None
-        self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_")) if shared is None else shared
+        self._shared = _shared_dir is not None
+        if self._shared:
+            with _SHARED_LOCK:
+                _SHARED_COUNT[_shared_dir] = _SHARED_COUNT.get(_shared_dir, 0) + 1
+        self._dir = Path(tempfile.mkdtemp(prefix="fmu_switch_")) if _shared_dir is None else _shared_dir
         try:
-            if shared is None:
+            if _shared_dir is None:
                 _safe_extract(self.path, self._dir)
             self._check_binary(fmpy)
             self._instantiate(fmpy)
@@ -424,8 +431,8 @@ class PlantFMU:
         """
         if self.interface == "me":
             return self._stepper is not None and self._stepper.terminated
-        if self.fmi_version == 3:
-            return self._fmi3_terminate()
+        if self.fmi_version == 3:              # the flags are defined only when doStep succeeded
+            return status <= 1 and self._fmi3_terminate()
         if status != 2:
             return False
         try:
@@ -503,8 +510,9 @@ class PlantFMU:
         me = self.interface == "me"
         set_real = fmu.setReal if self.fmi_version == 2 else fmu.setFloat64
         try:
-            if self._initialized:
+            if self._initialized:          # any earlier start(), finished or failed half-way
                 fmu.reset()
+            self._initialized = True
             self._stepper = None
             self.log.clear()
             if self.fmi_version == 2:
@@ -528,7 +536,6 @@ class PlantFMU:
             function = getattr(exc, "function", "initialisation")
             status = getattr(exc, "status", 3)
             raise FmuCallError(function, status, t0, self.log) from None
-        self._initialized = True
         return skipped
 
     @property
@@ -558,7 +565,16 @@ class PlantFMU:
             except Exception:
                 pass
         if self._dir is not None:
-            if self._owns_dir:
+            remove = True
+            if self._shared:                   # the last instance of a shared extraction removes it
+                with _SHARED_LOCK:
+                    left = _SHARED_COUNT.get(self._dir, 1) - 1
+                    if left > 0:
+                        _SHARED_COUNT[self._dir] = left
+                        remove = False
+                    else:
+                        _SHARED_COUNT.pop(self._dir, None)
+            if remove:
                 shutil.rmtree(self._dir, ignore_errors=True)
             self._dir = None
 
@@ -568,8 +584,8 @@ class PlantFMU:
 
         For batches (:mod:`fmu_switch.lockstep`): one copy of the FMU's code
         serves every instance (n extractions would load n copies of the same
-        library and spread its code over the caches). The first instance owns
-        the extraction folder; close them all, that one last.
+        library and spread its code over the caches). The folder is removed
+        when the last of them is closed, in any order.
 
         Parameters
         ----------
@@ -586,18 +602,22 @@ class PlantFMU:
         -------
         list of PlantFMU
         """
-        first = cls(path, mapping, **kwargs)
-        plants = [first]
-        _SHARED[first.path] = first._dir
+        folder = Path(tempfile.mkdtemp(prefix="fmu_switch_"))
         try:
-            for _ in range(n - 1):
-                plants.append(cls(path, mapping, **kwargs))
+            _safe_extract(Path(path), folder)
         except BaseException:
-            for p in reversed(plants):
-                p.close()
+            shutil.rmtree(folder, ignore_errors=True)
             raise
-        finally:
-            _SHARED.pop(first.path, None)
+        plants = []
+        try:
+            for _ in range(n):
+                plants.append(cls(path, mapping, _shared_dir=folder, **kwargs))
+        except BaseException:
+            for p in plants:
+                p.close()
+            if not plants:
+                shutil.rmtree(folder, ignore_errors=True)
+            raise
         return plants
 
     def __enter__(self):

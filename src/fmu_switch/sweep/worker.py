@@ -283,6 +283,8 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
                 each = (time.perf_counter() - t0) / len(group)
                 for (rid, params), df in zip(group, dfs):
                     out[rid] = {"result": evaluate(scenarios[rid], df), "elapsed": each}
+                if any(df.attrs["status"] == RunStatus.FMU_ERROR for df in dfs):
+                    _evict_pool(key)           # an instance that failed (Fatal) may not reset
                 continue
             except Exception:                       # find the run that breaks the batch: one by one
                 if key is not None:
@@ -294,6 +296,8 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
                 key, plant = _plant(fmu)
                 out[rid] = {"result": run_one(scenarios[rid], plant, switch_on, law),
                             "elapsed": time.perf_counter() - t0}
+                if out[rid]["result"]["status"] == RunStatus.FMU_ERROR:
+                    _evict(key)                # an instance that failed (Fatal) may not reset
             except Exception as exc:  # a failing run is data; the sweep goes on
                 if key is not None:
                     _evict(key)  # the instance may be unusable; reopen for the next run
