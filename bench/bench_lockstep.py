@@ -1,7 +1,9 @@
 """Cost per run-step of the masters, side by side, against the native limit.
 
 paper-fig2 at 100 kHz over 0.2 s (20,000 steps a run), the reference
-RigidContact FMU, in one process, each row the median of several repeats:
+RigidContact FMU (or ``--scenario paper-fig5 --rate 20000 --t-end 0.4``, the
+wrist sweep's family on CompliantContact), in one process, each row the median
+of several repeats:
 
 * ``native loop (C)``: the law (3a)/(3b) in C calling the FMU's fmi2SetReal,
   fmi2DoStep, fmi2GetReal (bench/native_loop.c, compiled here): the limit;
@@ -105,15 +107,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--sizes", default="1,16,256,1024")
+    ap.add_argument("--scenario", default="paper-fig2", help="paper-fig2 (rigid) or paper-fig5 (wrist)")
+    ap.add_argument("--rate", type=float, default=100_000.0)
+    ap.add_argument("--t-end", type=float, default=0.2, dest="t_end")
     args = ap.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
-    base = load_scenario("paper-fig2", overrides={"rate": 100_000, "t_end": 0.2})
-    n = 20_000
+    base = load_scenario(args.scenario, overrides={"rate": args.rate, "t_end": args.t_end})
+    n = int(round(args.t_end * args.rate))
+    model = "CompliantContact" if base.compliant else "RigidContact"
+    vary = "b_t" if base.compliant else "b_f"
     load0 = os.getloadavg()[0]
     rows = {}
     with tempfile.TemporaryDirectory() as tmp:
         lib = native_library(Path(tmp))
-        with PlantFMU(reference_fmu("RigidContact")) as plant:
+        with PlantFMU(reference_fmu(model)) as plant:
             run(base, plant)                          # warm-up: imports, the compiled exchange
             nat, single, plain = [], [], []
             for _ in range(args.repeats):
@@ -130,8 +137,9 @@ def main() -> None:
             rows["plain fmpy loop"] = statistics.median(plain)
         mem = {}
         for N in sizes:
-            scs = [base.with_overrides({"b_f": 5.0 + i}) for i in range(N)]
-            plants = PlantFMU.instances(reference_fmu("RigidContact"), N)
+            scs = [base.with_overrides({vary: getattr(base.wrist if base.compliant else base.controller, vary) + i})
+                   for i in range(N)]
+            plants = PlantFMU.instances(reference_fmu(model), N)
             times, loops = [], []
             for _ in range(max(1, args.repeats if N <= 256 else 1)):
                 t0 = time.perf_counter()
@@ -145,7 +153,8 @@ def main() -> None:
             mem[N] = rss_mb()
     load1 = os.getloadavg()[0]
     limit = rows["native loop (C)"]
-    print(f"paper-fig2 at 100 kHz, {n} steps a run; {os.cpu_count()} cores, load average {load0:.2f} before, "
+    print(f"{args.scenario} at {args.rate:g} Hz, {n} steps a run ({vary} varied); {os.cpu_count()} cores, "
+          f"load average {load0:.2f} before, "
           f"{load1:.2f} after; median of {args.repeats}")
     print(f"  {'loop':24s} {'us per run-step':>16s} {'/ native':>9s}")
     for name, v in rows.items():
