@@ -27,6 +27,7 @@ import resource
 import shutil
 import statistics
 import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -34,7 +35,6 @@ from pathlib import Path
 import numpy as np
 
 from fmu_switch import load_scenario
-from fmu_switch.controller import SwitchedController
 from fmu_switch.cosim import run
 from fmu_switch.interface import plant_start_values
 from fmu_switch.lockstep import run_lockstep, timing
@@ -42,6 +42,8 @@ from fmu_switch.plant import PlantFMU, reference_fmu
 from fmu_switch.trajectory import trajectory_for
 
 HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE))
+from bench_cosim import plain_fmpy_loop  # noqa: E402  (the same plain loop as the co-simulation bench)
 
 
 def native_library(tmp: Path):
@@ -79,24 +81,10 @@ def native(lib, sc, plant):
 
 
 def plain_fmpy(sc, plant):
-    fmu = plant._fmu
-    force = SwitchedController.from_params(sc.controller).force_function()
-    n = int(round((sc.t_end - sc.t0) * sc.rate))
-    h = 1.0 / sc.rate
-    t = sc.t0 + np.arange(n + 1) * h
-    x_d, dx_d, ddx_d, F_d = (a.tolist() for a in trajectory_for(sc)(t))
-    plant.start(sc.t0, plant_start_values(sc), sc.t_end)
-    vr_out = [v.vr for v in plant.outputs]
-    vr_in = [plant.input.vr]
+    """The plain fmpy loop of bench_cosim.py, timed per step."""
     t0 = time.perf_counter()
-    for k in range(n + 1):
-        x, v, Fe = fmu.getReal(vr_out)
-        f = force(x, v, Fe, x_d[k], dx_d[k], ddx_d[k], F_d[k])
-        if k == n:
-            break
-        fmu.setReal(vr_in, [f])
-        fmu.doStep(currentCommunicationPoint=t[k], communicationStepSize=h)
-    return (time.perf_counter() - t0) / n
+    rows = plain_fmpy_loop(sc, plant)
+    return (time.perf_counter() - t0) / (len(rows) - 1)
 
 
 def rss_mb() -> float:
