@@ -7,7 +7,6 @@ and at every switch of the controller.
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from fmu_switch.params import wall_estimates
 from fmu_switch.trajectory import trajectory_for
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 import re
 import zipfile
 
-import numpy as np
 import pytest
 
 from fmu_switch import run_metrics, simulate

@@ -295,7 +295,7 @@ def test_a_run_that_raises_is_recorded_as_failed(tmp_path, monkeypatch):
     from distributed import Client
     import fmu_switch.cosim as cosim
     import fmu_switch.lockstep as lockstep
-    real = cosim._prepare
+    real = cosim.prepare_run
 
     def flaky(scenario, plant, *args):
         # the set-up of every run, single or in a lockstep batch
@@ -303,8 +303,8 @@ def test_a_run_that_raises_is_recorded_as_failed(tmp_path, monkeypatch):
             raise RuntimeError("injected failure in the plant model")
         return real(scenario, plant, *args)
 
-    monkeypatch.setattr(cosim, "_prepare", flaky)
-    monkeypatch.setattr(lockstep, "_prepare", flaky)
+    monkeypatch.setattr(cosim, "prepare_run", flaky)
+    monkeypatch.setattr(lockstep, "prepare_run", flaky)
     spec = load_sweep(write(tmp_path, SMALL))
     with Client(processes=False, n_workers=1, threads_per_worker=2, dashboard_address=":0") as c:
         s = run_sweep(spec, tmp_path / "out", client=c, progress=False)
@@ -319,8 +319,8 @@ def test_a_run_that_raises_is_recorded_as_failed(tmp_path, monkeypatch):
         # failed runs count as finished ...
         assert run_sweep(spec, tmp_path / "out", client=c, progress=False).done == 0
         # ... unless asked to retry them; the patch is gone, so now it succeeds
-        monkeypatch.setattr(cosim, "_prepare", real)
-        monkeypatch.setattr(lockstep, "_prepare", real)
+        monkeypatch.setattr(cosim, "prepare_run", real)
+        monkeypatch.setattr(lockstep, "prepare_run", real)
         s = run_sweep(spec, tmp_path / "out", client=c, progress=False, retry_failed=True)
         assert (s.skipped, s.done, s.failed) == (8, 1, 0)
     rep = sweep_report(tmp_path / "out")

@@ -148,7 +148,7 @@ def _non_finite(v: float, F_e: float, F_c: float, t: float) -> Fault | None:
 
 
 @dataclass
-class _Prepared:
+class PreparedRun:
     """A run set up: the law, the sampled references, the plant initialised."""
 
     scenario: Scenario
@@ -166,12 +166,33 @@ class _Prepared:
     noise: np.ndarray | None
 
 
-def _prepare(scenario, plant, measurement, switch_on, start_values, controller,
-             references: dict | None = None) -> _Prepared:
+def prepare_run(scenario, plant, measurement, switch_on, start_values, controller,
+                references: dict | None = None) -> PreparedRun:
     """Everything before the first sample: references, law, F_c at t0, the plant initialised.
 
-    ``references`` caches the sampled trajectory across the runs of a batch
-    that share profile, wall estimates and time grid (a b_f or gain family).
+    Shared by :func:`run` and :mod:`fmu_switch.lockstep` (not public API).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    plant : PlantFMU
+        An open plant; it is (re)initialised here.
+    measurement : MeasurementModel or None
+        What the controller sees.
+    switch_on : {"x", "F_e"}
+        Contact criterion.
+    start_values : mapping or None
+        The user's own start values.
+    controller : callable or None
+        A user's law, or None for (3a)/(3b).
+    references : dict, optional
+        Cache of sampled trajectories across the runs of a batch that share
+        profile, wall estimates and time grid (a b_f or gain family).
+
+    Returns
+    -------
+    PreparedRun
     """
     meas = measurement or MeasurementModel()
     ctrl = SwitchedController.from_params(scenario.controller, switch_on)
@@ -203,12 +224,41 @@ def _prepare(scenario, plant, measurement, switch_on, start_values, controller,
     _warn_slow_rate(scenario)
     noise = (None if meas.ideal else
              np.random.default_rng(meas.seed).standard_normal(n + 1) * meas.force_noise)
-    return _Prepared(scenario, meas, ctrl, traj, h, n, t, (x_d, dx_d, ddx_d, F_d), force, controller,
+    return PreparedRun(scenario, meas, ctrl, traj, h, n, t, (x_d, dx_d, ddx_d, F_d), force, controller,
                      switch_on, skipped, noise)
 
 
-def _result_frame(p: _Prepared, plant, Y, F_c, status, error, last, fault, measured) -> pd.DataFrame:
-    """The result of a run: rows 0..last, the mode column, ``attrs`` (shared by run and lockstep)."""
+def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, measured) -> pd.DataFrame:
+    """The result of a run: rows 0..last, the mode column, ``attrs``.
+
+    Shared by :func:`run` and :mod:`fmu_switch.lockstep` (not public API):
+    the wrist outputs' non-finite check, the mode of each row, the columns.
+
+    Parameters
+    ----------
+    p : PreparedRun
+        The run's set-up.
+    plant : PlantFMU
+        Its plant.
+    Y : numpy.ndarray
+        Plant outputs, ``(n + 1, n_out)`` (a view is fine).
+    F_c : numpy.ndarray
+        Control forces per sample.
+    status : RunStatus
+        How the loop ended.
+    error : str or None
+        Its message.
+    last : int
+        Index of the last row kept (-1: none).
+    fault : Fault or None
+        What stopped it.
+    measured : tuple
+        ``(x_meas, v_meas, F_e_meas)`` arrays, or Nones for an ideal measurement.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
     scenario, meas, ctrl, traj, h, n, t = p.scenario, p.meas, p.ctrl, p.traj, p.h, p.n, p.t
     x_d, dx_d, ddx_d, F_d = p.refs
     xm_arr, vm_arr, Fm_arr = measured
@@ -297,7 +347,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     pandas.DataFrame
         One row per sample; see the module docstring for ``attrs``.
     """
-    p = _prepare(scenario, plant, measurement, switch_on, start_values, controller)
+    p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller)
     meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
     x_d, dx_d, ddx_d, F_d = p.refs
 
@@ -410,7 +460,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
                       status_name=exc.status_name, log=list(exc.log))
     if ideal:
         xm_arr = vm_arr = Fm_arr = None
-    return _result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr))
+    return result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr))
 
 
 def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from .controller import batch_law
-from .cosim import DIVERGED, _prepare, _result_frame
+from .cosim import DIVERGED, prepare_run, result_frame
 from .errors import FmuCallError, ParameterError
 from .fastpath import AdvanceContext, address, load_advance_many, make_context
 from .measurement import MeasurementModel
@@ -90,7 +90,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     # per run: references, law (for F_c at t0 and the scalar fallback), the plant initialised
     t_start = time.perf_counter()
     references: dict = {}                     # one sampled trajectory per profile and wall estimate
-    prep = [_prepare(s, p, m, switch_on, sv, controller, references)
+    prep = [prepare_run(s, p, m, switch_on, sv, controller, references)
             for s, p, m, sv in zip(scenarios, plants, meas, starts)]
     t_loop = time.perf_counter()
     n, h = prep[0].n, prep[0].h
@@ -232,7 +232,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     results = []
     for i in range(N):
         ms = (M[:, 0, i], M[:, 1, i], M[:, 2, i]) if measured[i] else (None, None, None)
-        results.append(_result_frame(prep[i], plants[i], Y[i], F_c[:, i], status[i], error[i], last[i],
+        results.append(result_frame(prep[i], plants[i], Y[i], F_c[:, i], status[i], error[i], last[i],
                                      fault[i], ms))
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
                   runs=N, steps=n)
