@@ -57,7 +57,7 @@ from .fastpath import load_advance, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario, wall_estimates
 from .plant import PlantFMU
-from .status import Fault, RunStatus
+from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 from .trajectory import trajectory_for
 
 __all__ = ["simulate", "run", "UNITS", "step_count"]
@@ -137,14 +137,6 @@ def _warn_slow_rate(scenario: Scenario) -> None:
                       f"{'(20)' if scenario.compliant else '(8b)'}); the sampled loop is far from the "
                       f"continuous one that Theorem 1 certifies: use a rate above {2 * f_n:.3g} Hz "
                       f"(the paper's loop is continuous; 100 kHz here)", FmuSwitchWarning, stacklevel=3)
-
-
-def _non_finite(v: float, F_e: float, F_c: float, t: float) -> Fault | None:
-    """The first of v, F_e, F_c that is nan or inf at ``t``, as a fault record."""
-    for name, value in (("v", v), ("F_e", F_e), ("F_c", F_c)):
-        if not math.isfinite(value):
-            return Fault(RunStatus.DIVERGED, t, variable=name, value=value)
-    return None       # only the sum overflowed
 
 
 @dataclass
@@ -276,8 +268,7 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
             name = plant.output_names[3 + col]
             if j < last or status == RunStatus.OK:
                 status, last = RunStatus.DIVERGED, j
-                error = f"{name} = {float(Y[j, 3 + col])!r} at t = {float(tl[j]):.9g} s"
-                fault = Fault(RunStatus.DIVERGED, float(tl[j]), variable=name, value=float(Y[j, 3 + col]))
+                error, fault = diverged(name, float(Y[j, 3 + col]), float(tl[j]))
     # which branch of (3) each row used, from what the controller saw
     if ideal:
         seen_x, seen_F = Y[:, 0], Y[:, 2]
@@ -375,9 +366,6 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     fname = plant.function_names
     lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
     terminate_requested = plant.terminate_requested
-    # the FMI status of the call that carries a stop request: FMI 2 CS doStep
-    # returns Discard with it; FMI 3 doStep and Model Exchange's updates return OK
-    stop_status = 2 if (plant.fmi_version == 2 and plant.interface == "cs") else 0
     # One exchange per sample: set F_c[k], step over [t_k, t_k + h), get the
     # outputs of t_(k+1) into row k + 1 of Y; compiled when possible (fastpath).
     advance = load_advance() if native and fns.addresses is not None else None
@@ -396,8 +384,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             x, v, Fe = y[b], y[b + 1], y[b + 2]
             if not lo < x < hi:
                 fc[k] = math.nan                        # not computed: the run stops here
-                status, error, last = RunStatus.DIVERGED, f"x = {x!r} m at t = {tl[k]:.9g} s", k
-                fault = Fault(RunStatus.DIVERGED, tl[k], variable="x", value=x)
+                status, last = RunStatus.DIVERGED, k
+                error, fault = diverged("x", x, tl[k], " m")
                 break
             if not ideal:
                 xm = q * round(x / q) if q > 0.0 else x
@@ -413,26 +401,21 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             except Exception as exc:            # the user's law raised (or returned no number): ends at t_k
                 fc[k] = math.nan
                 status, last = RunStatus.ERROR, k
-                error = f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s"
-                fault = Fault(RunStatus.ERROR, tl[k], function="controller",
-                              log=[f"{type(exc).__name__}: {exc}"])
+                error, fault = law_failed(exc, tl[k])
                 break
             fc[k] = f                                               # held over [t_k, t_k + h)
             if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
-                fault = _non_finite(y[b + 1], y[b + 2], f, tl[k])
-                if fault is not None:
+                stopped = first_non_finite(y[b + 1], y[b + 2], f, tl[k])
+                if stopped is not None:
                     status, last = RunStatus.DIVERGED, k
-                    error = f"{fault.variable} = {fault.value!r} at t = {tl[k]:.9g} s"
+                    error, fault = stopped
                     break
             if k == n:
                 break
             if advance is not None:
                 st = advance(ctx_ref, k)
                 if st > 1:
-                    if ctx.failed == 3 or (ctx.failed == 2 and terminate_requested(st)):
-                        raise FmuCallError(fname[3], stop_status, tl[k], plant.log)
-                    raise FmuCallError(fname[ctx.failed], st, tl[k + 1] if ctx.failed == 0 else tl[k],
-                                       plant.log)
+                    raise plant.exchange_error(ctx.failed, st, tl[k], tl[k + 1])
                 continue
             inp[0] = f
             st = put(comp, vr_in, 1, inp)
@@ -441,7 +424,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
             t_k.value = tl[k]
             st = step(comp, t_k, hh, 1)
             if terminate_requested(st):
-                raise FmuCallError(fname[3], stop_status, tl[k], plant.log)
+                raise plant.stop_request(tl[k])
             if st > 1:
                 raise FmuCallError(fname[2], st, tl[k], plant.log)
             row_ptr.value = y_addr + (k + 1) * row
@@ -451,13 +434,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     except FmuCallError as exc:
         # row k is whole: a failed set/step is at t_k, a failed get is of row k + 1
         # (or of row 0, before any row exists)
-        status, error = RunStatus.FMU_ERROR, str(exc)
         last = k
-        if exc.function == fname[3]:    # the FMU asked to stop: not an error of the FMU
-            status = RunStatus.TERMINATED
-            error = f"the FMU asked to stop ({exc.function}) in the step from t = {tl[k]:.9g} s"
-        fault = Fault(status, exc.time, function=exc.function, status=exc.status,
-                      status_name=exc.status_name, log=list(exc.log))
+        status, error, fault = fmu_stopped(exc, fname[3], tl[max(k, 0)])
     if ideal:
         xm_arr = vm_arr = Fm_arr = None
     return result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr))

@@ -31,7 +31,7 @@ from .fastpath import AdvanceContext, address, load_advance_many, make_context
 from .measurement import MeasurementModel
 from .params import Scenario
 from .plant import PlantFMU
-from .status import Fault, RunStatus
+from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 
 __all__ = ["run_lockstep", "simulate_batch", "timing"]
 
@@ -131,23 +131,21 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         st_ptr = st_all.ctypes.data_as(ctypes.c_void_p)
         act_ptr = active.ctypes.data_as(ctypes.c_void_p)
 
-    def stop(i, k, st, exc=None, **kw):
+    def stop(i, k, record):
+        """Run i ends at row k: ``record`` is (message, fault) or the FmuCallError that ended it."""
         active[i] = 0
-        last[i], status[i] = k, st
-        if exc is not None:                          # an FMU call failed, or the FMU asked to stop
-            error[i] = str(exc)
-            if exc.function == plants[i].function_names[3]:
-                error[i] = f"the FMU asked to stop ({exc.function}) in the step from t = {tl[k]:.9g} s"
-            fault[i] = Fault(st, exc.time, function=exc.function, status=exc.status,
-                             status_name=exc.status_name, log=list(exc.log))
+        last[i] = k
+        if isinstance(record, FmuCallError):         # an FMU call failed, or the FMU asked to stop
+            status[i], error[i], fault[i] = fmu_stopped(record, plants[i].function_names[3], tl[max(k, 0)])
         else:
-            error[i], fault[i] = kw["error"], kw["fault"]
+            error[i], fault[i] = record
+            status[i] = fault[i].cause
 
     # outputs of t_0
     for i, f in enumerate(fns):
         st = f.get(f.component, f.vr_out, n_out[i], ctypes.c_void_p(address(Y[i])))
         if st > 1:
-            stop(i, -1, RunStatus.FMU_ERROR, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
+            stop(i, -1, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
     Yk = np.zeros((N, 3))
     going = int(active.sum())
     idx = np.flatnonzero(active)
@@ -167,9 +165,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         for j in (np.flatnonzero(bad) if bad.any() else ()):
             i = idx[j]
             F_c[k, i] = math.nan
-            xi = float(x[j])
-            stop(i, k, RunStatus.DIVERGED, error=f"x = {xi!r} m at t = {tl[k]:.9g} s",
-                 fault=Fault(RunStatus.DIVERGED, tl[k], variable="x", value=xi))
+            stop(i, k, diverged("x", float(x[j]), tl[k], " m"))
         if bad.any():
             keep = ~bad
             idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
@@ -200,10 +196,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                     f[j] = float(prep[i].force(xs[j], vs[j], Fs[j], *(r[j] for r in refs_k)))
                 except Exception as exc:
                     f[j] = math.nan
-                    stop(i, k, RunStatus.ERROR,
-                         error=f"the controller raised {type(exc).__name__}: {exc} at t = {tl[k]:.9g} s",
-                         fault=Fault(RunStatus.ERROR, tl[k], function="controller",
-                                     log=[f"{type(exc).__name__}: {exc}"]))
+                    stop(i, k, law_failed(exc, tl[k]))
         F_c[k, sel] = f
         # as the single-run master: the test on what the law saw, the fault from the plant's values
         nonfinite = ~np.isfinite(vs + Fs + f)
@@ -211,17 +204,15 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             i = idx[j]
             if not active[i]:
                 continue
-            for name, value in (("v", float(v[j])), ("F_e", float(Fe[j])), ("F_c", float(f[j]))):
-                if not math.isfinite(value):
-                    stop(i, k, RunStatus.DIVERGED, error=f"{name} = {value!r} at t = {tl[k]:.9g} s",
-                         fault=Fault(RunStatus.DIVERGED, tl[k], variable=name, value=value))
-                    break
+            stopped = first_non_finite(float(v[j]), float(Fe[j]), float(f[j]), tl[k])
+            if stopped is not None:
+                stop(i, k, stopped)
         if k == n:
             break
         if many is not None:
             if many(ctxs, N, k, act_ptr, st_ptr) > 1:       # the worst status of the sample
                 for i in np.flatnonzero(active & (st_all > 1)):
-                    _failed(i, k, int(st_all[i]), ctxs[i].failed, plants[i], tl, stop)
+                    stop(i, k, plants[i].exchange_error(ctxs[i].failed, int(st_all[i]), tl[k], tl[k + 1]))
                 st_all[:] = 0
             going = int(active.sum())
             continue
@@ -249,35 +240,21 @@ def _array_law(controller):
     return law
 
 
-def _stop_status(plant) -> int:
-    return 2 if (plant.fmi_version == 2 and plant.interface == "cs") else 0
-
-
-def _failed(i, k, st, failed, plant, tl, stop) -> None:
-    """A compiled exchange that failed: the single-run master's classification."""
-    fname = plant.function_names
-    if failed == 3 or (failed == 2 and plant.terminate_requested(st)):
-        stop(i, k, RunStatus.TERMINATED, FmuCallError(fname[3], _stop_status(plant), tl[k], plant.log))
-    else:
-        stop(i, k, RunStatus.FMU_ERROR,
-             FmuCallError(fname[failed], st, tl[k + 1] if failed == 0 else tl[k], plant.log))
-
-
 def _python_exchange(i, k, F_c, Y, n_out, strides, fn, plant, tl, h, stop) -> None:
     fname = plant.function_names
     fn.inp[0] = F_c[k, i]
     st = fn.set(fn.component, fn.vr_in, 1, fn.inp)
     if st > 1:
-        return stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[1], st, tl[k], plant.log))
+        return stop(i, k, FmuCallError(fname[1], st, tl[k], plant.log))
     st = fn.step(fn.component, ctypes.c_double(tl[k]), ctypes.c_double(h), 1)
     if plant.terminate_requested(st):
-        return stop(i, k, RunStatus.TERMINATED, FmuCallError(fname[3], _stop_status(plant), tl[k], plant.log))
+        return stop(i, k, plant.stop_request(tl[k]))
     if st > 1:
-        return stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[2], st, tl[k], plant.log))
+        return stop(i, k, FmuCallError(fname[2], st, tl[k], plant.log))
     row = ctypes.c_void_p(address(Y[i]) + (k + 1) * 8 * strides[i])
     st = fn.get(fn.component, fn.vr_out, n_out[i], row)
     if st > 1:
-        stop(i, k, RunStatus.FMU_ERROR, FmuCallError(fname[0], st, tl[k + 1], plant.log))
+        stop(i, k, FmuCallError(fname[0], st, tl[k + 1], plant.log))
 
 
 def simulate_batch(scenarios: Sequence[Scenario], fmu=None, *, mapping: Mapping[str, str] | None = None,

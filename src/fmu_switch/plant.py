@@ -297,7 +297,7 @@ class PlantFMU:
         """Our names of the FMU's tunable parameters and start values it accepts."""
         inverse = {v: k for k, v in self.mapping.items()}
         return [inverse.get(v.name, v.name) for v in self._vars.values()
-                if v.causality == "parameter" and v.type in ("Real", "Float64")]
+                if v.causality == "parameter" and v.type in _TYPE_NAMES]
 
     def _check_binary(self, fmpy) -> None:
         """The shared library for this platform must be in the FMU."""
@@ -403,6 +403,52 @@ class PlantFMU:
             name = "fmi2" if self.fmi_version == 2 else "fmi3"
             self.function_names = (*self.function_names[:2], f"{name} Model Exchange integration",
                                    f"{name} Model Exchange (terminateSimulation)")
+
+    @property
+    def stop_request_status(self) -> int:
+        """The FMI status of the call that carries a stop request.
+
+        FMI 2 Co-Simulation doStep returns Discard with it; FMI 3 doStep and
+        Model Exchange's event updates return OK.
+        """
+        return 2 if (self.fmi_version == 2 and self.interface == "cs") else 0
+
+    def stop_request(self, t_k: float) -> FmuCallError:
+        """The stop request of the step from ``t_k``, as the masters record it.
+
+        Parameters
+        ----------
+        t_k : float
+            Start of the step [s].
+
+        Returns
+        -------
+        FmuCallError
+            Named ``function_names[3]``.
+        """
+        return FmuCallError(self.function_names[3], self.stop_request_status, t_k, self.log)
+
+    def exchange_error(self, failed: int, status: int, t_k: float, t_next: float) -> FmuCallError:
+        """What a compiled exchange that returned ``status > 1`` means.
+
+        Parameters
+        ----------
+        failed : int
+            The context's ``failed``: 0 get, 1 set, 2 step, 3 a stop request (FMI 3).
+        status : int
+            The status it returned.
+        t_k, t_next : float
+            Start and end of the step [s] (a failed get is of the row at ``t_next``).
+
+        Returns
+        -------
+        FmuCallError
+            A stop request (FMI 3 terminateSimulation, or FMI 2 Discard with
+            fmi2Terminated) or the failed call.
+        """
+        if failed == 3 or (failed == 2 and self.terminate_requested(status)):
+            return self.stop_request(t_k)
+        return FmuCallError(self.function_names[failed], status, t_next if failed == 0 else t_k, self.log)
 
     def _me_step(self, component, t, h, no_set_prior=1) -> int:
         # the integration of the current initialisation (start() makes a new one)
