@@ -99,10 +99,9 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     n_out = [len(p.output_names) for p in plants]
     width = max(n_out)
     same_width = len(set(n_out)) == 1
-    # each run's own rows, as a single run has them; one block when all runs
-    # have the same outputs, so that row k of every run is one strided view
-    # time-major: sample k of every run side by side, so that one sample touches one
-    # stretch of memory (run-major made 1,024 runs 2x slower per run-step)
+    # each run's own rows, as a single run has them; when all runs have the same
+    # outputs, one time-major block: sample k of every run side by side, so that
+    # one sample touches one stretch of memory (run-major made 1,024 runs 2x slower)
     Y_all = np.zeros((n + 1, N, width)) if same_width else None
     Y = [Y_all[:, i, :] for i in range(N)] if same_width else [np.zeros((n + 1, w)) for w in n_out]
     strides = [N * width] * N if same_width else list(n_out)
@@ -110,11 +109,13 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     refs = [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]     # (n + 1, N) each
     law = batch_law([s.controller for s in scenarios], switch_on) if controller is None else _array_law(controller)
     measured = np.array([not r.meas.ideal for r in prep])
-    # measured x, v, F_e of non-ideal runs (only when some run has a measurement model)
-    M = np.zeros((n + 1, 3, N)) if measured.any() else None
-    q = np.array([r.meas.encoder_resolution for r in prep])
-    delay = np.array([r.meas.delay for r in prep], dtype=int)
-    noise = np.stack([r.noise if r.noise is not None else np.zeros(n + 1) for r in prep])
+    # measured x, v, F_e, quanta, delays and noise of non-ideal runs (only when some
+    # run has a measurement model: an ideal batch of 1,024 runs would hold 160 MB of zeros)
+    if measured.any():
+        M = np.zeros((n + 1, 3, N))
+        q = np.array([r.meas.encoder_resolution for r in prep])
+        delay = np.array([r.meas.delay for r in prep], dtype=int)
+        noise = np.stack([r.noise if r.noise is not None else np.zeros(n + 1) for r in prep])
     status = [RunStatus.OK] * N
     error: list = [None] * N
     last = [n] * N

@@ -154,10 +154,6 @@ def _evict_pool(key) -> None:
         plant.close()
 
 
-def _evict(key) -> None:
-    _evict_pool(key)
-
-
 def _clean(v):
     """JSON-safe scalar: numpy -> Python, non-finite floats -> None."""
     if isinstance(v, (np.generic,)):
@@ -297,10 +293,10 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
                 out[rid] = {"result": run_one(scenarios[rid], plant, switch_on, law),
                             "elapsed": time.perf_counter() - t0}
                 if out[rid]["result"]["status"] == RunStatus.FMU_ERROR:
-                    _evict(key)                # an instance that failed (Fatal) may not reset
+                    _evict_pool(key)           # an instance that failed (Fatal) may not reset
             except Exception as exc:  # a failing run is data; the sweep goes on
                 if key is not None:
-                    _evict(key)  # the instance may be unusable; reopen for the next run
+                    _evict_pool(key)  # the instance may be unusable; reopen for the next run
                 out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
     return [{"run_id": rid, "params": params, "result": out[rid]["result"], "elapsed": out[rid]["elapsed"],
              "worker": worker} for rid, params in items]
