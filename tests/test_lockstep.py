@@ -90,3 +90,20 @@ def test_runs_of_different_families_are_refused():
     b = load_scenario("paper-fig2", overrides={"rate": 20_000})
     with pytest.raises(ParameterError, match="one family"):
         simulate_batch([a, b])
+
+
+def test_bad_batch_input_is_named():
+    from fmu_switch import FmuError
+    assert simulate_batch([]) == []
+    with pytest.raises(ParameterError, match=r"`n` = 0 .* integer >= 1"):
+        PlantFMU.instances(reference_fmu("RigidContact"), 0)
+    with pytest.raises(FmuError, match="nope.fmu does not exist"):
+        PlantFMU.instances("nope.fmu", 2)
+    base = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.01})
+    plants = PlantFMU.instances(reference_fmu("RigidContact"), 2)
+    try:
+        with pytest.raises(ParameterError, match="start_values"):
+            run_lockstep([base, base], plants, start_values=[{}])
+    finally:
+        for p in plants:
+            p.close()

@@ -285,6 +285,8 @@ def simulate_batch(scenarios: Sequence[Scenario], fmu=None, *, mapping: Mapping[
     list of pandas.DataFrame
     """
     from .interface import reference_fmu_for
+    if len(scenarios) == 0:
+        return []
     path = fmu if fmu is not None else reference_fmu_for(scenarios[0])
     plants = PlantFMU.instances(path, len(scenarios), mapping)
     try:

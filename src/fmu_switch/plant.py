@@ -648,6 +648,10 @@ class PlantFMU:
         -------
         list of PlantFMU
         """
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ParameterError("n", n, "an integer >= 1 (instances to open)")
+        if not Path(path).is_file():
+            raise FmuError(f"FMU file {path} does not exist")
         folder = Path(tempfile.mkdtemp(prefix="fmu_switch_"))
         try:
             _safe_extract(Path(path), folder)
