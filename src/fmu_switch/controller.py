@@ -26,7 +26,8 @@ import numpy as np
 from .errors import ParameterError
 from .params import Controller
 
-__all__ = ["SwitchedController", "SWITCH_SIGNALS", "batch_law", "load_law"]
+__all__ = ["SwitchedController", "SWITCH_SIGNALS", "batch_law", "load_law", "motion_control",
+           "force_control"]
 
 #: the measured signal the controller switches on
 SWITCH_SIGNALS = ("x", "F_e")
@@ -132,14 +133,50 @@ class SwitchedController:
                         _motion(x, v, x_d, dx_d, ddx_d, self.M_a, self.k_p, self.k_d))    # (3a)
 
 
-def _motion(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d):
-    """(3a) resolved-acceleration motion control, for floats or arrays."""
+def motion_control(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d):
+    """(3a) resolved-acceleration motion control, for floats or arrays.
+
+    Parameters
+    ----------
+    x, v : float or array_like
+        Measured position [m] and velocity [m/s].
+    x_d, dx_d, ddx_d : float or array_like
+        Desired position, velocity, acceleration.
+    M_a, k_p, k_d : float or array_like
+        Estimated mass [kg] (for an arm: its operational-space inertia along
+        the normal, which depends on the configuration), gains [N/m], [N s/m].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        F_c [N].
+    """
     return M_a * ddx_d + k_d * (dx_d - v) + k_p * (x_d - x)
 
 
-def _force(v, F_e, F_d, k_f, b_f):
-    """(3b) force control with damping in contact, for floats or arrays."""
+def force_control(v, F_e, F_d, k_f, b_f):
+    """(3b) force control with damping in contact, for floats or arrays.
+
+    Parameters
+    ----------
+    v, F_e : float or array_like
+        Measured velocity [m/s] and contact force [N].
+    F_d : float or array_like
+        Desired force [N].
+    k_f, b_f : float or array_like
+        Force gain [-] and damping in contact [N s/m].
+
+    Returns
+    -------
+    float or numpy.ndarray
+        F_c [N].
+    """
     return F_d + k_f * (F_d - F_e) - b_f * v
+
+
+# the names the single-run, array and batch laws bind (kept for callers of the old private names)
+_motion = motion_control
+_force = force_control
 
 
 def batch_law(controllers, switch_on: str = "x"):
