@@ -21,6 +21,7 @@ An FMU is native code and runs with the user's rights: open only FMUs you trust.
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import shutil
 import tempfile
@@ -167,7 +168,8 @@ class PlantFMU:
     """
 
     def __init__(self, path, mapping: Mapping[str, str] | None = None, *, interface: str | None = None,
-                 rtol: float | None = None, atol: float | None = None, _shared_dir: Path | None = None):
+                 rtol: float | None = None, atol: float | None = None, _shared_dir: Path | None = None,
+                 _like: "PlantFMU | None" = None):
         import fmpy
         from fmpy.model_description import read_model_description
 
@@ -187,21 +189,31 @@ class PlantFMU:
         self.atol = None if atol is None else check_number("atol", atol, lo=0.0)
         if not self.path.is_file():
             raise FmuError(f"FMU file {self.path} does not exist")
-        try:
-            md = read_model_description(str(self.path), validate=True)
-        except Exception as exc:  # fmpy raises bare Exceptions with a message
-            raise FmuError(f"{self.path}: cannot read modelDescription.xml: {exc}") from None
-        self.model_description = md
-        self.fmi_version = int(md.fmiVersion.split(".")[0])
-        self.interface = self._choose_interface(md, interface)
-        self.model_name, self.guid = md.modelName, md.guid
-        self._vars = {v.name: v for v in md.modelVariables}
-        self.input = self._resolve(INPUT, causality=("input",))
-        self.outputs = [self._resolve(n, causality=("output", "local")) for n in REQUIRED_OUTPUTS]
-        self.wrist_outputs = [self._resolve(n, causality=("output", "local"))
-                              for n in WRIST_OUTPUTS if self._fmu_name(n) in self._vars]
-        self.output_names = [v.name for v in self.outputs + self.wrist_outputs]
-        self._check_feedthrough(md)
+        if _like is not None:
+            # another instance of the same extraction (PlantFMU.instances): its
+            # description was read and checked once; reading it again per
+            # instance cost 3 ms of a 128-run batch's 5 ms per run
+            md = _like.model_description
+            self.model_description, self.fmi_version, self.interface = md, _like.fmi_version, _like.interface
+            self.model_name, self.guid, self._vars = _like.model_name, _like.guid, _like._vars
+            self.input, self.outputs, self.wrist_outputs = _like.input, _like.outputs, _like.wrist_outputs
+            self.output_names = list(_like.output_names)
+        else:
+            try:
+                md = read_model_description(str(self.path), validate=True)
+            except Exception as exc:  # fmpy raises bare Exceptions with a message
+                raise FmuError(f"{self.path}: cannot read modelDescription.xml: {exc}") from None
+            self.model_description = md
+            self.fmi_version = int(md.fmiVersion.split(".")[0])
+            self.interface = self._choose_interface(md, interface)
+            self.model_name, self.guid = md.modelName, md.guid
+            self._vars = {v.name: v for v in md.modelVariables}
+            self.input = self._resolve(INPUT, causality=("input",))
+            self.outputs = [self._resolve(n, causality=("output", "local")) for n in REQUIRED_OUTPUTS]
+            self.wrist_outputs = [self._resolve(n, causality=("output", "local"))
+                                  for n in WRIST_OUTPUTS if self._fmu_name(n) in self._vars]
+            self.output_names = [v.name for v in self.outputs + self.wrist_outputs]
+            self._check_feedthrough(md)
         self._shared = _shared_dir is not None
         if self._shared:
             with _SHARED_LOCK:
@@ -210,8 +222,9 @@ class PlantFMU:
         try:
             if _shared_dir is None:
                 _safe_extract(self.path, self._dir)
-            self._check_binary(fmpy)
-            self._instantiate(fmpy)
+            if _like is None:
+                self._check_binary(fmpy)
+            self._instantiate(fmpy, _like)
         except BaseException:
             self.close()
             raise
@@ -318,7 +331,22 @@ class PlantFMU:
         label = FMI_STATUS[status] if 0 <= status < len(FMI_STATUS) else str(status)
         self.log.append(f"[{label}] {text}")
 
-    def _instantiate(self, fmpy) -> None:
+    def _new_fmpy_object(self, cls, kw, like):
+        """fmpy's object for this instance; a copy of ``like``'s when it has one.
+
+        fmpy binds the ~50 FMI functions by inspecting its own signatures on
+        every construction (3 ms); a copy shares that table. The copy opens
+        the library once more, so that its own ``freeLibrary`` on close
+        balances the count and the code stays loaded for the others.
+        """
+        if like is None or like._fmu is None:
+            return cls(**kw)
+        fmu = copy.copy(like._fmu)
+        fmu.dll = ctypes.cdll.LoadLibrary(like._fmu.dll._name)
+        fmu.component = None
+        return fmu
+
+    def _instantiate(self, fmpy, like: "PlantFMU | None" = None) -> None:
         md = self.model_description
         kw = dict(guid=md.guid, modelIdentifier=self._interface_md.modelIdentifier,
                   unzipDirectory=str(self._dir), instanceName="plant")
@@ -326,7 +354,7 @@ class PlantFMU:
         try:
             if self.fmi_version == 2:
                 from fmpy import fmi2
-                self._fmu = (fmi2.FMU2Model if me else fmi2.FMU2Slave)(**kw)
+                self._fmu = self._new_fmpy_object(fmi2.FMU2Model if me else fmi2.FMU2Slave, kw, like)
                 cb = fmi2.fmi2CallbackFunctions()
                 cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
                 cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
@@ -340,7 +368,7 @@ class PlantFMU:
                 self._fmu.instantiate(callbacks=cb, loggingOn=True)
             elif self.fmi_version == 3:
                 from fmpy import fmi3
-                self._fmu = (fmi3.FMU3Model if me else fmi3.FMU3Slave)(**kw)
+                self._fmu = self._new_fmpy_object(fmi3.FMU3Model if me else fmi3.FMU3Slave, kw, like)
                 self._fmu.instantiate(loggingOn=True, logMessage=self._logger)
             else:
                 raise FmuError(f"{self.path}: FMI version {md.fmiVersion} is not supported; expected 2.0 or 3.0")
@@ -661,7 +689,8 @@ class PlantFMU:
         plants = []
         try:
             for _ in range(n):
-                plants.append(cls(path, mapping, _shared_dir=folder, **kwargs))
+                plants.append(cls(path, mapping, _shared_dir=folder, _like=plants[0] if plants else None,
+                                  **kwargs))
         except BaseException:
             for p in plants:
                 p.close()
