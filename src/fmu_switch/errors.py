@@ -15,6 +15,8 @@ __all__ = [
     "SweepFileError",
     "FMI_STATUS",
     "FmuSwitchWarning",
+    "ModelicaExportError",
+    "ExporterUnavailableError",
 ]
 
 
@@ -84,6 +86,31 @@ class FmuCallError(FmuError):
         at = "" if time is None else f" at t = {time:.9g} s"
         tail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
         super().__init__(f"{function} returned {label}{at}{tail}")
+
+
+class ModelicaExportError(FmuSwitchError, ValueError):
+    """A Modelica model cannot be exported as an FMU (fmu_switch.modelica.exporter).
+
+    Attributes
+    ----------
+    construct : str
+        What is refused (``"syntax"``, ``"unknown class"``, ``"unbalanced model"``,
+        ``"sample()"``, ``"external function"``, ``"array"``, ...).
+    file : str
+        The Modelica file, ``""`` if unknown.
+    line : int
+        Its line (1-based), 0 if unknown.
+    """
+
+    def __init__(self, message: str, construct: str = "", file: str = "", line: int = 0):
+        self.construct, self.file, self.line = construct, file, line
+        where = f"{file}:{line}: " if file and line else (f"{file}: " if file else "")
+        super().__init__(f"{where}{message}")
+
+
+class ExporterUnavailableError(FmuSwitchError, RuntimeError):
+    """The Modelica exporter's own environment (Python >= 3.12 with the pinned
+    ``modelica``) or a C compiler is missing; the message says what and how to get it."""
 
 
 class FmuSwitchWarning(UserWarning):
