@@ -5,7 +5,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 
-.PHONY: demo test docs fmus bench clean
+.PHONY: demo test docs fmus bench clean modelica-venv modelica-fmus
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -13,10 +13,34 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# The Modelica -> FMU exporter's own environment: the PyPI front end `modelica` needs
+# Python >= 3.12 (the package itself stays on >= 3.10). pyenv's 3.12.1 if there, else any
+# python3.12 / python3.13 on the PATH; without one the export tests skip, saying so.
+MODELICA_VENV  := .venv-modelica
+MODELICA_STAMP := $(MODELICA_VENV)/.installed-stamp
+$(MODELICA_STAMP): modelica/exporter/requirements.txt
+	@py=""; \
+	for c in "env PYENV_VERSION=3.12.1 python3.12" python3.12 "env PYENV_VERSION=3.13.0 python3.13" python3.13; do \
+	  if $$c -c 'import sys; assert sys.version_info >= (3, 12)' 2>/dev/null; then \
+	    py=$$($$c -c 'import sys; print(sys.executable)'); break; fi; done; \
+	if [ -z "$$py" ]; then echo "modelica-venv: no python3.12 or python3.13 found; the Modelica export tests will skip"; exit 0; fi; \
+	set -e; test -x $(MODELICA_VENV)/bin/python || $$py -m venv $(MODELICA_VENV); \
+	$(MODELICA_VENV)/bin/python -m pip install --quiet -r modelica/exporter/requirements.txt; \
+	touch $(MODELICA_STAMP)
+
+modelica-venv: $(MODELICA_STAMP)
+
+# The plants exported from their Modelica sources (fmu-switch export-fmu), each validated.
+MODELICA_FMUS := RigidContact CompliantContact
+modelica-fmus: $(STAMP) $(MODELICA_STAMP)
+	for m in $(MODELICA_FMUS); do \
+	  $(VENV)/bin/fmu-switch export-fmu Plants.$$m --out build/modelica-fmus/$$m.fmu || exit 1; \
+	  $(VENV)/bin/fmpy validate build/modelica-fmus/$$m.fmu || exit 1; done
+
 demo: $(STAMP)
 	$(VENV)/bin/fmu-switch reproduce --out demo-out
 
-test: $(STAMP)
+test: $(STAMP) $(MODELICA_STAMP)
 	$(PY) -m pytest
 
 # The documentation site in build/docs/html (open index.html). Executes the

@@ -4,6 +4,7 @@
 Co-Simulation FMU (:mod:`fmu_switch.controller_fmu`); ``export-loop`` joins it
 with a plant FMU into one container FMU (:mod:`fmu_switch.container`) that
 ``fmpy simulate ClosedLoop.fmu --output-interval 1e-5`` runs as it is.
+``export-fmu`` exports a Modelica model as an FMU (:mod:`fmu_switch.modelica.exporter`).
 """
 
 from __future__ import annotations
@@ -73,8 +74,16 @@ def _export_modelica(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_fmu(args: argparse.Namespace) -> int:
+    from ..modelica.exporter import export_fmu
+    path = export_fmu(args.model, args.out, package=args.package)
+    print(f"wrote {path} (FMI 2.0 Model Exchange + Co-Simulation, from {args.model})")
+    return 0
+
+
 def register(sub) -> None:
-    """Add the ``export-controller``, ``export-loop`` and ``export-modelica`` sub-commands.
+    """Add the ``export-controller``, ``export-loop``, ``export-modelica`` and ``export-fmu``
+    sub-commands.
 
     Parameters
     ----------
@@ -109,3 +118,13 @@ def register(sub) -> None:
     add_set_option(p)
     p.add_argument("--out", help="file to write (default: standard output)")
     p.set_defaults(func=_export_modelica)
+
+    p = sub.add_parser("export-fmu", help="export a Modelica model as an FMU (ME + CS)",
+                       description="Export a class of modelica/FmuSwitch (or of --package DIR) as an "
+                                   "FMI 2.0 FMU (Model Exchange + Co-Simulation) through the PyPI "
+                                   "`modelica` front end (its own Python >= 3.12 venv, `make "
+                                   "modelica-venv`) and the shared FMI C layer of fmus/src.")
+    p.add_argument("model", help="class, e.g. Plants.RigidContact (relative to the package) or qualified")
+    p.add_argument("--out", required=True, help="FMU file to write (replaced only on success)")
+    p.add_argument("--package", help="Modelica package directory (default: modelica/FmuSwitch)")
+    p.set_defaults(func=_export_fmu)

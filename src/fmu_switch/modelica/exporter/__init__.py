@@ -1,0 +1,127 @@
+"""Modelica -> FMU: export a class of ``modelica/FmuSwitch`` (or of a user's package) as an FMU.
+
+Three stages, each replaceable:
+
+1. :mod:`.frontend` -- the PyPI ``modelica`` front end, in its own Python >= 3.12
+   environment, as a subprocess: parse, flatten, order the equations, generate C for the
+   derivatives, outputs and event indicators; a JSON description of the variables.
+2. :mod:`.generate` -- ``config.h``, ``model.c`` and ``modelDescription.xml`` for the shared
+   FMI layer of ``fmus/src`` (the same C the reference FMUs run on), nothing per model.
+3. :func:`export_fmu` -- compile with the system C compiler and pack an FMI 2.0 archive
+   (Model Exchange + Co-Simulation), written atomically.
+
+Example
+-------
+>>> from fmu_switch.modelica.exporter import export_fmu     # doctest: +SKIP
+>>> export_fmu("Plants.RigidContact", "build/RigidContact.fmu")  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path
+
+from ...errors import ExporterUnavailableError
+from ...results import atomic_write
+from .frontend import PACKAGE, REPO, find_python, missing, translate
+from .generate import SHARED_SOURCES, generate
+
+__all__ = ["export_fmu", "translate", "generate", "missing", "find_python", "compiler",
+           "PACKAGE", "platform_folder"]
+
+FMUS = REPO / "fmus"
+HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h")
+
+
+def platform_folder() -> tuple[str, str]:
+    """FMI 2.0 platform folder and shared-library suffix of this machine."""
+    if sys.platform.startswith("win"):
+        return "win64", ".dll"
+    if sys.platform == "darwin":
+        return "darwin64", ".dylib"
+    return "linux64", ".so"
+
+
+def compiler() -> str:
+    """The C compiler: ``$CC``, else gcc, cc or clang on the PATH.
+
+    Raises
+    ------
+    ExporterUnavailableError
+        None found.
+    """
+    for name in (os.environ.get("CC"), "gcc", "cc", "clang"):
+        if name and shutil.which(name):
+            return shutil.which(name)
+    raise ExporterUnavailableError("no C compiler found (set $CC, or install gcc or clang)")
+
+
+def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = True) -> Path:
+    """Export ``model`` as an FMI 2.0 FMU (Model Exchange + Co-Simulation).
+
+    Parameters
+    ----------
+    model : str
+        Class of the package, e.g. ``"Plants.RigidContact"`` (or fully qualified).
+    out : str or Path
+        The ``.fmu`` to write; replaced only when the export succeeds (no partial file).
+    package : path, optional
+        Modelica package directory (with package.mo); default ``modelica/FmuSwitch``.
+    python : Path, optional
+        Interpreter of the exporter environment (default: ``.venv-modelica``).
+    keep_sources : bool
+        Pack ``sources/`` too (``fmpy compile`` rebuilds the FMU from them).
+
+    Returns
+    -------
+    Path
+        The FMU.
+
+    Raises
+    ------
+    ModelicaExportError
+        The model cannot be exported (the message names construct, file and line).
+    ExporterUnavailableError
+        The exporter environment or a C compiler is missing.
+    """
+    out = Path(out)
+    doc = translate(model, package=package, python=python)
+    files = generate(doc)
+    ident = files["identifier"]
+    cc = compiler()
+    plat, suffix = platform_folder()
+    with tempfile.TemporaryDirectory(prefix="fmu_switch_export_") as tmp:
+        tmp = Path(tmp)
+        src = tmp / "sources"
+        src.mkdir()
+        (src / "config.h").write_text(files["config.h"], encoding="utf-8")
+        (src / "model.c").write_text(files["model.c"], encoding="utf-8")
+        for name in SHARED_SOURCES:
+            shutil.copy(FMUS / "src" / name, src / name)
+        for name in HEADERS:
+            shutil.copy(FMUS / "include" / name, src / name)
+        lib = tmp / "binaries" / plat / f"{ident}{suffix}"
+        lib.parent.mkdir(parents=True)
+        cmd = [cc, "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off",
+               "-I", str(src), *(str(src / n) for n in (*SHARED_SOURCES, "model.c")),
+               "-o", str(lib), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            from ...errors import ModelicaExportError
+            first = next((ln for ln in proc.stderr.splitlines() if "error" in ln), proc.stderr[-400:])
+            raise ModelicaExportError(f"the generated C of {doc['qualified']} does not compile: {first}",
+                                      construct="C compilation")
+        (tmp / "modelDescription.xml").write_text(files["modelDescription.xml"], encoding="utf-8")
+        with atomic_write(out) as part:
+            with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
+                z.write(tmp / "modelDescription.xml", "modelDescription.xml")
+                z.write(lib, f"binaries/{plat}/{lib.name}")
+                if keep_sources:
+                    for f in sorted(src.iterdir()):
+                        z.write(f, f"sources/{f.name}")
+    return out

@@ -1,0 +1,405 @@
+"""config.h, model.c and FMI2.xml for the shared FMI layer of fmus/src, from the front end's JSON.
+
+Nothing here is written per model.  The model is plugged into the interface of
+``fmus/include/fmu_model.h`` (the one the reference FMUs use): ``ModelData`` holds the
+front end's arrays -- parameters ``p`` (inputs among them), states ``y``, derivatives
+``dy``, observed variables ``obs`` and the workspace ``w`` -- and every FMU variable is an
+offset into one of them.  The generated ``rhs``/``observe`` of ``modelica.sim.cgen`` do the
+work; the mode of the shared layer (free / contact) is the latch of the model's one
+switching relation, the contact gap its event indicator, the travel limit its
+``when abs(s) >= L then terminate()``.
+
+The shared Co-Simulation integrator (``fmus/src/flow.c``) extracts the affine system of each
+mode by evaluating ``derivatives`` at unit vectors and integrates it exactly; the front end
+checks that the right-hand side is affine in (state, input) per mode (``affine`` in the
+JSON) and :func:`generate` refuses the model otherwise.
+"""
+
+from __future__ import annotations
+
+import re
+import uuid
+from xml.sax.saxutils import escape
+
+from ...errors import ModelicaExportError
+
+__all__ = ["generate", "base_units"]
+
+SHARED_SOURCES = ("fmu_core.c", "flow.c", "fmi2Functions.c")
+
+# SI units as base-unit exponents (kg, m, s, A, K, mol, cd, rad)
+_SI = {
+    "kg": {"kg": 1}, "m": {"m": 1}, "s": {"s": 1}, "A": {"A": 1}, "K": {"K": 1},
+    "mol": {"mol": 1}, "cd": {"cd": 1}, "rad": {"rad": 1},
+    "g": {"kg": 1},  # factor 1e-3 handled below
+    "N": {"kg": 1, "m": 1, "s": -2}, "J": {"kg": 1, "m": 2, "s": -2},
+    "W": {"kg": 1, "m": 2, "s": -3}, "Pa": {"kg": 1, "m": -1, "s": -2},
+    "Hz": {"s": -1}, "V": {"kg": 1, "m": 2, "s": -3, "A": -1},
+}
+_ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
+
+
+def base_units(unit: str) -> dict | None:
+    """Base-unit exponents and factor of a Modelica unit string (``"N.s/m"``), None if unknown."""
+    if not unit:
+        return None
+    num, _, den = unit.partition("/")
+    den = den.strip("()")
+    exps: dict[str, int] = {}
+    factor = 1.0
+    for part, sign in ((num, 1), (den, -1)):
+        if not part or part == "1":
+            continue
+        for factor_text in part.split("."):
+            m = re.fullmatch(r"([A-Za-z]+)(-?\d+)?", factor_text)
+            if not m or m.group(1) not in _SI:
+                return None
+            power = sign * int(m.group(2) or 1)
+            if m.group(1) == "g":
+                factor *= 1e-3 ** power
+            for b, e in _SI[m.group(1)].items():
+                exps[b] = exps.get(b, 0) + e * power
+    return {"exps": {b: e for b, e in exps.items() if e}, "factor": factor}
+
+
+def _c_double(x: float) -> str:
+    if x == float("inf"):
+        return "INFINITY"
+    if x == float("-inf"):
+        return "-INFINITY"
+    return repr(float(x))
+
+
+def _xml_number(x: float) -> str:
+    return repr(float(x)).replace("inf", "INF")
+
+
+def generate(doc: dict) -> dict:
+    """The sources of one FMU from the front end's description.
+
+    Parameters
+    ----------
+    doc : dict
+        JSON of ``_driver.py``.
+
+    Returns
+    -------
+    dict
+        ``{"config.h": str, "model.c": str, "modelDescription.xml": str,
+        "identifier": str, "variables": list}``.
+
+    Raises
+    ------
+    ModelicaExportError
+        The model is not piecewise affine in (state, input), or has no state.
+    """
+    name = doc["name"]
+    if not re.fullmatch(r"[A-Za-z_]\w*", name):
+        raise ModelicaExportError(f"model name {name!r} is not a C identifier", construct="name")
+    if not doc["states"]:
+        raise ModelicaExportError(f"{doc['qualified']} has no continuous state; the exact-flow "
+                                  "back end needs at least one", construct="states",
+                                  file=doc.get("file", ""), line=doc.get("line", 0))
+    aff = doc["affine"]
+    if not aff["affine"]:
+        raise ModelicaExportError(
+            f"{doc['qualified']} is not piecewise affine in (state, input) (relative defect "
+            f"{aff['defect']:.3g} of f(a z1 + (1-a) z2) against a f(z1) + (1-a) f(z2)); the "
+            "exact-flow Co-Simulation back end needs an affine right-hand side per mode",
+            construct="nonlinear right-hand side", file=doc.get("file", ""), line=doc.get("line", 0))
+    if not aff.get("time_invariant", True):
+        raise ModelicaExportError(
+            f"{doc['qualified']} depends on time explicitly (its right-hand side changes by "
+            f"{aff['drift']:.3g} relative between t = 0 and a later t at the same state); the "
+            "exact-flow back end needs a time-invariant plant: make the time-varying signal an input",
+            construct="time-varying right-hand side", file=doc.get("file", ""), line=doc.get("line", 0))
+    params = doc["params"]
+    states = doc["states"]
+    inputs = [p for p in params if p["kind"] == "input"]
+    np_, nx, nu = len(params), len(states), len(inputs)
+    nobs, nw = doc["nobs"], doc["nw"]
+    gap, travel = doc["gap"], doc["travel"]
+
+    # the FMU variables: (name, causality, variability, kind, offset expr, info)
+    rows: list[dict] = [{"name": "time", "causality": "independent", "variability": "continuous",
+                         "kind": "VarIndependent", "offset": "0", "unit": "s",
+                         "description": "Simulation time"}]
+    for v in doc["variables"]:
+        rows.append({**v, "variability": "continuous", "kind": "VarOutput" if v["causality"] == "output" else "VarLocal",
+                     "offset": f"offsetof(ModelData, obs[{v['obs']}])", "initial": "calculated"})
+    for p in params:
+        if p["kind"] == "input":
+            rows.append({**p, "causality": "input", "variability": "continuous", "kind": "VarInput",
+                         "offset": f"offsetof(ModelData, p[{p['slot']}])", "start": p["value"]})
+        elif p["kind"] == "parameter":
+            rows.append({**p, "causality": "parameter", "variability": "fixed", "kind": "VarParameter",
+                         "offset": f"offsetof(ModelData, p[{p['slot']}])", "start": p["value"]})
+        elif p["top"]:
+            rows.append({**p, "causality": "calculatedParameter", "variability": "fixed",
+                         "kind": "VarLocal", "offset": f"offsetof(ModelData, p[{p['slot']}])",
+                         "initial": "calculated"})
+    state_rows = {}
+    for k, s in enumerate(states):
+        state_rows[s["name"]] = len(rows)
+        rows.append({**s, "causality": "local", "variability": "continuous", "kind": "VarLocal",
+                     "offset": f"offsetof(ModelData, y[{k}])", "initial": "calculated"})
+    for k, s in enumerate(states):
+        rows.append({"name": f"der({s['name']})", "causality": "local", "variability": "continuous",
+                     "kind": "VarLocal", "offset": f"offsetof(ModelData, dy[{k}])",
+                     "unit": "", "description": f"time derivative of {s['name']}",
+                     "derivative": state_rows[s["name"]] + 1, "initial": "calculated"})
+    names = [r["name"] for r in rows]
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise ModelicaExportError(f"{doc['qualified']}: variable names {dup} occur twice",
+                                  construct="names")
+
+    body = _model_c(doc, rows, params, states, inputs, gap, travel)
+    token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "fmu_switch:" + name + body)) + "}"
+    nominals = ", ".join(_c_double(s["nominal"] or 1.0) for s in states)
+    config = f"""/* {name}: generated by fmu_switch.modelica.exporter from {doc['qualified']}
+ * ({doc['frontend']}).  Do not edit: re-export the Modelica model. */
+#ifndef CONFIG_H
+#define CONFIG_H
+
+#define MODEL_IDENTIFIER_STRING "{name}"
+#define INSTANTIATION_TOKEN "{token}"
+
+#define NX {nx}  /* continuous states */
+#define NZ 3  /* event indicators: the contact gap, then the travel limit margins */
+#define NU {max(nu, 1)}  /* inputs{' (none: one dummy)' if nu == 0 else ''} */
+#define NP {np_}  /* parameters of the generated code (inputs among them) */
+#define NOBS {nobs}  /* observed variables */
+#define NW {nw}  /* workspace: observed slots, latches */
+
+#define STATE_NOMINALS {{{nominals}}}
+
+typedef enum {{ vr_time = 0 }} ValueReference;
+
+typedef struct {{
+    double p[NP];
+    double y[NX];
+    double dy[NX];
+    double obs[NOBS];
+    double w[NW];
+    double u_dummy;
+}} ModelData;
+
+#endif
+"""
+    xml = _xml(doc, rows, token, name)
+    return {"config.h": config, "model.c": body, "modelDescription.xml": xml,
+            "identifier": name, "variables": rows}
+
+
+def _model_c(doc, rows, params, states, inputs, gap, travel) -> str:
+    code = doc["code"]
+    # the generated unit's functions become private to model.c
+    code = re.sub(r"^void (\w+)\(", r"static void \1(", code, flags=re.MULTILINE)
+    table = []
+    for vr, r in enumerate(rows):
+        lo = r.get("min")
+        hi = r.get("max")
+        table.append(
+            f'    {{{vr}, "{r["name"]}", {r["kind"]}, {r["offset"]}, '
+            f'{_c_double(lo if lo is not None else float("-inf"))}, '
+            f'{_c_double(hi if hi is not None else float("inf"))}, '
+            f'{"true" if r.get("min_exclusive") else "false"}, '
+            f'{"true" if r.get("max_exclusive") else "false"}}},')
+    deps = [f"    p[{p['slot']}] = {p['expr']};" for p in params if p["kind"] == "dependent"]
+    starts = "\n".join(f"    p[{p['slot']}] = {_c_double(p['value'])};" for p in params if p["kind"] != "dependent")
+    init = "\n".join(f"    z[{k}] = {s['start']};" for k, s in enumerate(states))
+    set_u = "\n".join(f"    p[{p['slot']}] = u[{k}];" for k, p in enumerate(inputs))
+    get_u = "\n".join(f"    u[{k}] = d->p[{p['slot']}];" for k, p in enumerate(inputs)) or "    u[0] = d->u_dummy;"
+    latch = f"    w[{gap['latch']}] = mode == MODE_CONTACT ? 1.0 : 0.0;" if gap else "    (void)mode;"
+    dlatch = f"    d->w[{gap['latch']}] = mode == MODE_CONTACT ? 1.0 : 0.0;" if gap else "    (void)mode;"
+    gap_expr = gap["expr"] if gap else "-1.0"
+    travel_expr = travel["expr"] if travel else "0.0"
+    limit_expr = travel["limit"] if travel else "1e300"
+    uses_z = "" if (gap and "z[" in gap_expr) else "    (void)z;\n"
+    uses_zt = "" if (travel and "z[" in travel_expr) else "    (void)z;\n"
+    n = len(rows)
+    return f"""/* {doc['name']}: generated by fmu_switch.modelica.exporter from {doc['qualified']}
+ * ({doc['frontend']}).  Do not edit: re-export the Modelica model.
+ *
+ * The model behind the interface of fmu_model.h: the generated rhs/observe below (from
+ * modelica.sim.cgen) evaluate it on the arrays of ModelData; the mode of the shared layer
+ * is the latch of the switching relation {escape(gap['condition']) if gap else '(none)'}.
+ */
+#include <math.h>
+#include <string.h>
+#include "fmu_model.h"
+
+/* ---- generated by modelica.sim.cgen ---- */
+{code}
+/* ---- the interface of fmu_model.h ---- */
+
+const VariableInfo modelVariables[] = {{
+{chr(10).join(table)}
+}};
+const size_t nModelVariables = {n};
+
+/* dependent parameters from the independent ones, in dependency order */
+static void dependents(double *p) {{
+{chr(10).join(deps) if deps else "    (void)p;"}
+}}
+
+void setStartValues(ModelData *d) {{
+    double *p = d->p, z[NX];
+    memset(d, 0, sizeof(*d));
+{starts}
+    dependents(p);
+    initialStates(d, z);
+    setStates(d, z);
+}}
+
+void initialStates(const ModelData *d, double z[NX]) {{
+    double p[NP];
+    memcpy(p, d->p, sizeof(p));
+    dependents(p);
+{init}
+}}
+
+void getStates(const ModelData *d, double z[NX]) {{ memcpy(z, d->y, sizeof(d->y)); }}
+void setStates(ModelData *d, const double z[NX]) {{ memcpy(d->y, z, sizeof(d->y)); }}
+
+void getInputs(const ModelData *d, double u[NU]) {{
+{get_u}
+}}
+
+double contactGap(const double z[NX]) {{
+{uses_z}    return {gap_expr};
+}}
+
+double travel(const double z[NX]) {{
+{uses_zt}    return {travel_expr};
+}}
+
+double travelLimit(const ModelData *d) {{
+    double p[NP];
+    memcpy(p, d->p, sizeof(p));
+    dependents(p);
+    return {limit_expr};
+}}
+
+void derivatives(const ModelData *d, int mode, const double z[NX], const double u[NU],
+                 double dz[NX]) {{
+    double p[NP], w[NW];
+    memcpy(p, d->p, sizeof(p));
+    memcpy(w, d->w, sizeof(w));
+{set_u if set_u else "    (void)u;"}
+    dependents(p);
+{latch}
+    rhs(0.0, z, p, w, dz);
+}}
+
+void calculateValues(ModelData *d, int mode) {{
+    dependents(d->p);
+{dlatch}
+    rhs(0.0, d->y, d->p, d->w, d->dy);
+    observe(0.0, d->y, d->p, d->w, d->obs);
+}}
+"""
+
+
+def _xml(doc, rows, token, name) -> str:
+    units = sorted({r["unit"] for r in rows if r.get("unit")})
+    unit_xml = []
+    for u in units:
+        b = base_units(u)
+        if b is None:
+            unit_xml.append(f'    <Unit name="{escape(u)}"/>')
+        else:
+            attrs = " ".join(f'{k}="{b["exps"][k]}"' for k in _ORDER if k in b["exps"])
+            if b["factor"] != 1.0:
+                attrs += f' factor="{b["factor"]!r}"'
+            unit_xml.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
+    sources = "\n".join(f'      <File name="{f}"/>' for f in (*SHARED_SOURCES, "model.c"))
+    var_xml = []
+    for vr, r in enumerate(rows):
+        attrs = [f'name="{escape(r["name"], {chr(34): "&quot;"})}"', f'valueReference="{vr}"',
+                 f'causality="{r["causality"]}"', f'variability="{r["variability"]}"']
+        if r.get("initial"):
+            attrs.append(f'initial="{r["initial"]}"')
+        if r.get("description"):
+            attrs.append(f'description="{escape(r["description"], {chr(34): "&quot;"})}"')
+        real = []
+        if r.get("unit"):
+            real.append(f'unit="{escape(r["unit"])}"')
+        if r.get("start") is not None and r["causality"] in ("parameter", "input"):
+            real.append(f'start="{_xml_number(r["start"])}"')
+        if r.get("min") is not None and r["causality"] != "independent":
+            real.append(f'min="{_xml_number(r["min"])}"')
+        if r.get("max") is not None and r["causality"] != "independent":
+            real.append(f'max="{_xml_number(r["max"])}"')
+        if r.get("nominal"):
+            real.append(f'nominal="{_xml_number(r["nominal"])}"')
+        if r.get("derivative"):
+            real.append(f'derivative="{r["derivative"]}"')
+        var_xml.append(f'    <!-- index {vr + 1} -->\n    <ScalarVariable {" ".join(attrs)}>\n'
+                       f'      <Real {" ".join(real)}/>\n    </ScalarVariable>')
+    outputs = [vr + 1 for vr, r in enumerate(rows) if r["causality"] == "output"]
+    ders = [vr + 1 for vr, r in enumerate(rows) if r.get("derivative")]
+    initial = sorted(vr + 1 for vr, r in enumerate(rows)
+                     if r.get("initial") in ("calculated", "approx")
+                     and (r["causality"] in ("output", "calculatedParameter") or r.get("derivative")
+                          or r["offset"].startswith("offsetof(ModelData, y[")))
+
+    def unknowns(idx):
+        return "\n".join(f'      <Unknown index="{i}"/>' for i in idx)
+
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<!-- generated by fmu_switch.modelica.exporter from {escape(doc['qualified'])} ({escape(doc['frontend'])}) -->
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="{escape(doc['qualified'])}"
+  guid="{token}"
+  description="{escape(doc['description'], {chr(34): '&quot;'})}"
+  generationTool="fmu_switch.modelica.exporter ({escape(doc['frontend'])})"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="3">
+
+  <ModelExchange modelIdentifier="{name}" canGetAndSetFMUstate="true" canSerializeFMUstate="true">
+    <SourceFiles>
+{sources}
+    </SourceFiles>
+  </ModelExchange>
+
+  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false" maxOutputDerivativeOrder="0"
+    canGetAndSetFMUstate="true" canSerializeFMUstate="true">
+    <SourceFiles>
+{sources}
+    </SourceFiles>
+  </CoSimulation>
+
+  <UnitDefinitions>
+{chr(10).join(unit_xml)}
+  </UnitDefinitions>
+
+  <LogCategories>
+    <Category name="logEvents" description="Mode changes of the switching relation, with time; the travel limit reached"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Discarded steps: the travel limit reached"/>
+    <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
+  </LogCategories>
+
+  <DefaultExperiment startTime="0" stopTime="0.1" stepSize="1e-5"/>
+
+  <ModelVariables>
+{chr(10).join(var_xml)}
+  </ModelVariables>
+
+  <ModelStructure>
+    <Outputs>
+{unknowns(outputs)}
+    </Outputs>
+    <Derivatives>
+{unknowns(ders)}
+    </Derivatives>
+    <InitialUnknowns>
+{unknowns(initial)}
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"""

@@ -1,0 +1,268 @@
+"""Modelica is the source: the plants exported from modelica/FmuSwitch behave as the reference FMUs.
+
+The exported FMUs (fmu_switch.modelica.exporter: PyPI ``modelica`` front end, the shared FMI
+layer of fmus/src) are checked against the hand-written reference FMUs, which
+tests/test_fmus.py ties to an independent exact solution:
+
+* Co-Simulation within 1e-9 of each signal's peak at communication steps 1 us .. 1 ms, through
+  repeated make and break and a grazing contact inside one step;
+* Model Exchange under fmpy's CVode within 1e4 rtol of the exact CS run, falling with rtol;
+* paper-fig2/3/5: the same contact losses, bouncing verdict and peak force (to 1e-6);
+* ``fmpy validate`` clean; modelDescription from the Modelica declarations;
+* bad inputs refused with one message naming the construct, file and line, exit 2, no FMU.
+
+Skipped (naming what is missing) only where no Python >= 3.12 exists for the front end.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from fmu_switch import load_scenario, simulate
+from fmu_switch.errors import ModelicaExportError
+from fmu_switch.metrics import bounce_label, run_metrics
+from fmu_switch.modelica.exporter import export_fmu, missing
+from fmu_switch.plant import reference_fmu
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD = Path(__file__).parent / "modelica_bad"
+FMPY = str(Path(sys.executable).with_name("fmpy"))
+CLI = str(Path(sys.executable).with_name("fmu-switch"))
+MODELS = ["RigidContact", "CompliantContact"]
+STEPS = [1e-6, 1e-5, 1e-4, 1e-3]
+
+_missing = missing()
+pytestmark = pytest.mark.skipif(_missing is not None, reason=f"Modelica exporter: {_missing}")
+
+
+@pytest.fixture(scope="module")
+def exported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("modelica_fmus")
+    return {m: export_fmu(f"Plants.{m}", out / f"{m}.fmu") for m in MODELS}
+
+
+def signals(name):
+    return ["x", "v", "F_e"] + (["x_t", "v_t", "F_t"] if name == "CompliantContact" else [])
+
+
+@functools.lru_cache(maxsize=None)
+def _unzipped(path):
+    return extract(path)
+
+
+def run_cs(path, name, forces, h, tick, start):
+    """Drive a CS FMU at step h, the force held per tick; the outputs at every step."""
+    path = str(path)
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=_unzipped(path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="t")
+    fmu.instantiate()
+    fmu.setReal([vr[k] for k in start], list(start.values()))
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    out = [vr[s] for s in signals(name)]
+    u = np.repeat(forces, round(tick / h))
+    Y = np.empty((len(u) + 1, len(out)))
+    Y[0] = fmu.getReal(out)
+    for k, uk in enumerate(u):
+        fmu.setReal([vr["F_c"]], [float(uk)])
+        fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+        Y[k + 1] = fmu.getReal(out)
+    fmu.terminate()
+    fmu.freeInstance()
+    return Y
+
+
+def _case(name, n_ticks):
+    """Random pushes (rigid: repeated bounces) / alternating push-pull (compliant: chatter),
+    as tests/test_fmus.py drives the reference FMUs."""
+    if name == "RigidContact":
+        F, x0 = np.random.default_rng(2).uniform(50.0, 250.0, n_ticks), -5e-4
+        start = {"x0": x0, "v0": 0.0}
+    else:
+        rng = np.random.default_rng(1)
+        k = np.arange(n_ticks)
+        F = (-1.0) ** k * rng.uniform(200.0, 600.0, n_ticks) + rng.uniform(0.0, 80.0, n_ticks)
+        x0 = -2e-4
+        start = {"x0": x0, "v0": 0.0, "x_t0": x0, "v_t0": 0.0}
+    return F, start
+
+
+def _contacts(Y, name):
+    gap = Y[:, 0] if name == "RigidContact" else Y[:, 3]
+    return int(np.abs(np.diff((gap > 0).astype(int))).sum())
+
+
+@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("h", STEPS)
+def test_cs_matches_reference_fmu(exported, name, h):
+    """Every output at every communication point within 1e-9 of its peak, through make/break."""
+    n_ticks = 50                                   # 50 ms: 50,000 steps at 1 us
+    F, start = _case(name, n_ticks)
+    ref = run_cs(reference_fmu(name, 2), name, F, h, 1e-3, start)
+    got = run_cs(exported[name], name, F, h, 1e-3, start)
+    assert _contacts(ref, name) >= 10                       # repeated make and break
+    err = np.abs(got - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert err.max() <= 1e-9, dict(zip(signals(name), err))
+
+
+def test_grazing_contact_inside_one_step(exported):
+    """A contact that starts and ends inside one 1 ms step (peak x = +1e-6 m) is located."""
+    x0, v0, F, h = -4.9e-5, 0.2, -400.0, 1e-3
+    start = {"x0": x0, "v0": v0}
+    ref = run_cs(reference_fmu("RigidContact", 2), "RigidContact", [F], h, h, start)
+    got = run_cs(exported["RigidContact"], "RigidContact", [F], h, h, start)
+    free_x = x0 + v0 * h + 0.5 * F * h ** 2                 # what skipping the contact gives
+    assert abs(ref[-1, 0] - free_x) > 1e-9                  # the contact changes the result
+    assert np.abs(got - ref).max() <= 1e-9 * np.abs(ref).max()
+
+
+@pytest.mark.parametrize("name", ["paper-fig2", "paper-fig3", "paper-fig5"])
+def test_paper_scenarios_on_exported_fmus(exported, name):
+    """Same contact losses, bouncing verdict and peak force (to 1e-6) as the reference FMUs."""
+    sc = load_scenario(name)
+    model = "CompliantContact" if sc.compliant else "RigidContact"
+    ref = simulate(sc, fmu=reference_fmu(model, 2))
+    got = simulate(sc, fmu=exported[model])
+    assert got.attrs["status"] == ref.attrs["status"] == "ok"
+    assert run_metrics(got).contact_losses == run_metrics(ref).contact_losses
+    assert bounce_label(got)["bouncing"] == bounce_label(ref)["bouncing"]
+    peak_ref, peak = ref["F_e"].abs().max(), got["F_e"].abs().max()
+    assert abs(peak - peak_ref) <= 1e-6 * peak_ref
+    for c in ("x", "v", "F_e"):
+        assert np.abs(got[c] - ref[c]).max() <= 1e-9 * np.abs(ref[c]).max()
+
+
+@pytest.mark.parametrize("name", ["paper-fig2", "paper-fig5"])
+def test_model_exchange_under_cvode(exported, name):
+    """ME (fmpy's CVode with the FMU's event indicators) within 1e4 rtol of the exact CS run."""
+    sc = load_scenario(name, overrides={"rate": 10_000, "t_end": 0.3})
+    model = "CompliantContact" if sc.compliant else "RigidContact"
+    cs = simulate(sc, fmu=reference_fmu(model, 2))
+    errors = []
+    for rtol in (1e-8, 1e-10):
+        me = simulate(sc, fmu=exported[model], interface="me", rtol=rtol, atol=rtol * 1e-6)
+        assert me.attrs["interface"] == "me" and me.attrs["status"] == "ok" and len(me) == len(cs)
+        err = max(float(np.abs(me[c] - cs[c]).max() / np.abs(cs[c]).max()) for c in ("x", "v", "F_e"))
+        assert err <= 1e4 * rtol, (rtol, err)
+        errors.append(err)
+    assert errors[1] < errors[0] / 30
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_fmpy_validate(exported, name):
+    res = subprocess.run([FMPY, "validate", str(exported[name])], capture_output=True, text=True)
+    assert res.returncode == 0 and "No problems found" in res.stdout, res.stdout + res.stderr
+
+
+def _declarations(name):
+    """(unit, min, default, description) of each parameter, read from Plants.mo directly."""
+    text = (ROOT / "modelica" / "FmuSwitch" / "Plants.mo").read_text()
+    body = text[text.index(f"model {name}"): text.index(f"end {name};")]
+    units = {"Mass": "kg", "TranslationalDampingConstant": "N.s/m",
+             "TranslationalSpringConstant": "N/m", "Position": "m", "Velocity": "m/s"}
+    out = {}
+    for m in re.finditer(r'parameter Interfaces\.(\w+) (\w+)(\(min=0\))? = ([-\d.e]+)\s*"([^"]*)"', body):
+        out[m.group(2)] = (units[m.group(1)], 0.0 if m.group(3) else None, float(m.group(4)), m.group(5))
+    return out
+
+
+@pytest.mark.parametrize("name", MODELS)
+def test_model_description_from_the_declarations(exported, name):
+    md = read_model_description(str(exported[name]))
+    assert md.modelExchange and md.coSimulation and md.numberOfEventIndicators == 3
+    by = {v.name: v for v in md.modelVariables}
+    decl = _declarations(name)
+    assert len(decl) >= 7
+    for p, (unit, lo, start, text) in decl.items():
+        v = by[p]
+        assert (v.causality, v.variability, v.unit, float(v.start), v.description) == \
+            ("parameter", "fixed", unit, start, text)
+        assert (None if v.min is None else float(v.min)) == lo
+    assert by["F_c"].causality == "input" and by["F_c"].unit == "N"
+    for s in signals(name):
+        assert by[s].causality == "output"
+    assert [u.variable.name for u in md.outputs] == signals(name) or \
+        sorted(u.variable.name for u in md.outputs) == sorted(signals(name))
+    ders = [u.variable for u in md.derivatives]
+    assert len(ders) == (2 if name == "RigidContact" else 4)
+    assert all(d.derivative is not None for d in ders)
+
+
+def test_range_from_assert_is_enforced(exported):
+    """assert(M > 0) in Components.Manipulator makes M = 0 a refused SetReal."""
+    path = str(exported["RigidContact"])
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=_unzipped(path), modelIdentifier="RigidContact",
+                    instanceName="t")
+    fmu.instantiate()
+    with pytest.raises(Exception, match="fmi2SetReal|status"):
+        fmu.setReal([vr["M"]], [0.0])
+    fmu.setReal([vr["M"]], [2.0])
+    fmu.freeInstance()
+
+
+# ------------------------------------------------------------------ bad input
+
+#: fixture package -> (construct named in the message, file, line)
+BAD_CASES = {
+    "syntax": ("syntax", "Plants.mo", 4),
+    "unbalanced": ("unbalanced", "Plants.mo", 3),
+    "unknown_class": ("unknown class", "Plants.mo", 4),
+    "sample": ("sample()", "Plants.mo", 8),
+    "external": ("external function", "Plants.mo", 6),
+    "array": ("array", "Plants.mo", 11),
+    "nonlinear": ("piecewise affine", "Plants.mo", 3),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_CASES))
+def test_bad_input_is_refused_naming_construct_file_line(tmp_path, case):
+    construct, file, line = BAD_CASES[case]
+    out = tmp_path / "Bad.fmu"
+    pkg = BAD / case / "BadPkg"
+    with pytest.raises(ModelicaExportError) as info:
+        export_fmu("Plants.Bad", out, package=pkg)
+    msg = str(info.value)
+    assert construct in msg or construct in info.value.construct, msg
+    if file:
+        assert info.value.file.endswith(file) and f"{file}:" in msg, msg
+    if line is not None:
+        assert info.value.line == line, msg
+    assert not out.exists() and not list(tmp_path.iterdir())
+    # the command line: one message, exit status 2, no FMU, no traceback
+    res = subprocess.run([CLI, "export-fmu", "Plants.Bad", "--out", str(out), "--package", str(pkg)],
+                         capture_output=True, text=True)
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "error:" in res.stderr
+    assert not out.exists()
+
+
+def test_failed_export_keeps_the_previous_fmu(tmp_path, exported):
+    out = tmp_path / "Keep.fmu"
+    out.write_bytes(Path(exported["RigidContact"]).read_bytes())
+    before = out.read_bytes()
+    with pytest.raises(ModelicaExportError):
+        export_fmu("Plants.Bad", out, package=BAD / "syntax" / "BadPkg")
+    assert out.read_bytes() == before
+    assert zipfile.is_zipfile(out)
+
+
+def test_unknown_model_and_package_named(tmp_path):
+    with pytest.raises(ModelicaExportError, match="Nope"):
+        export_fmu("Plants.Nope", tmp_path / "x.fmu")
+    with pytest.raises(ModelicaExportError, match="no package.mo"):
+        export_fmu("Plants.RigidContact", tmp_path / "x.fmu", package=tmp_path)
