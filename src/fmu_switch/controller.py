@@ -205,10 +205,14 @@ def batch_law(controllers, switch_on: str = "x"):
          for name in ("M_a", "k_p", "k_d", "k_f", "b_f")}
     on_x = switch_on == "x"
 
+    every = (g["M_a"], g["k_p"], g["k_d"], g["k_f"], g["b_f"])
+
     def law(idx, x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        # all runs going (a slice): the gains as they are, no indexing per sample
+        M_a, k_p, k_d, k_f, b_f = every if isinstance(idx, slice) else (a[idx] for a in every)
         contact = (x > 0.0) if on_x else (F_e > 0.0)
-        return np.where(contact, _force(v, F_e, F_d, g["k_f"][idx], g["b_f"][idx]),                     # (3b)
-                        _motion(x, v, x_d, dx_d, ddx_d, g["M_a"][idx], g["k_p"][idx], g["k_d"][idx]))  # (3a)
+        return np.where(contact, force_control(v, F_e, F_d, k_f, b_f),                # (3b)
+                        motion_control(x, v, x_d, dx_d, ddx_d, M_a, k_p, k_d))        # (3a)
     return law
 
 

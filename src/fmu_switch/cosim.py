@@ -158,6 +158,22 @@ class PreparedRun:
     noise: np.ndarray | None
 
 
+def sample_times(scenario: Scenario) -> tuple[float, int, np.ndarray]:
+    """``(h, n, t)``: the period, the number of steps and the sample times ``t_k = t0 + k h``.
+
+    An integer counter, never an accumulated sum (the sampling convention).
+    """
+    h = 1.0 / scenario.rate
+    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    return h, n, scenario.t0 + np.arange(n + 1) * h
+
+
+def reference_key(scenario: Scenario) -> tuple:
+    """What a run's sampled references depend on: profile, wall estimates (4), time grid."""
+    return (repr(scenario.profile), wall_estimates(scenario), scenario.t0, scenario.rate,
+            step_count(scenario.t0, scenario.t_end, scenario.rate))
+
+
 def prepare_run(scenario, plant, measurement, switch_on, start_values, controller,
                 references: dict | None = None) -> PreparedRun:
     """Everything before the first sample: references, law, F_c at t0, the plant initialised.
@@ -188,10 +204,8 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
     """
     meas = measurement or MeasurementModel()
     ctrl = SwitchedController.from_params(scenario.controller, switch_on)
-    h = 1.0 / scenario.rate
-    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
-    t = scenario.t0 + np.arange(n + 1) * h            # t_k = t0 + k h, integer counter
-    key = (repr(scenario.profile), wall_estimates(scenario), scenario.t0, scenario.rate, n)
+    h, n, t = sample_times(scenario)
+    key = reference_key(scenario)
     if references is not None and key in references:
         traj, (x_d, dx_d, ddx_d, F_d) = references[key]
     else:
@@ -220,7 +234,48 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
                      switch_on, skipped, noise)
 
 
-def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, measured) -> pd.DataFrame:
+class _ReadOnlyDict(dict):
+    """A dict of a result's ``attrs`` that pandas need not copy.
+
+    pandas deep-copies ``attrs`` into every column and slice taken from a
+    frame; a run's metadata (parameters, units, windows) made that 10x the
+    cost of reading the column. Read-only, so sharing it is safe; still a
+    dict, so ``json.dumps`` and ``==`` work as before.
+    """
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("a result's attrs entries are read-only; copy them with dict(...) to change them")
+
+    __setitem__ = __delitem__ = update = pop = popitem = clear = setdefault = _refuse
+
+
+class _ReadOnlyList(list):
+    """A list of a result's ``attrs`` (see :class:`_ReadOnlyDict`)."""
+
+    def __deepcopy__(self, memo):
+        return self
+
+    def _refuse(self, *args, **kwargs):
+        raise TypeError("a result's attrs entries are read-only; copy them with list(...) to change them")
+
+    __setitem__ = __delitem__ = append = extend = insert = pop = remove = clear = sort = reverse = _refuse
+    __iadd__ = __imul__ = _refuse
+
+
+def _read_only(value):
+    """``value`` with its dicts and lists made read-only, recursively."""
+    if isinstance(value, dict):
+        return _ReadOnlyDict({k: _read_only(v) for k, v in value.items()})
+    if isinstance(value, list):
+        return _ReadOnlyList(_read_only(v) for v in value)
+    return value
+
+
+def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, measured,
+                 frame: bool = True) -> "pd.DataFrame | RunArrays":
     """The result of a run: rows 0..last, the mode column, ``attrs``.
 
     Shared by :func:`run` and :mod:`fmu_switch.lockstep` (not public API):
@@ -246,10 +301,12 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
         What stopped it.
     measured : tuple
         ``(x_meas, v_meas, F_e_meas)`` arrays, or Nones for an ideal measurement.
+    frame : bool
+        A DataFrame; ``False``, the same columns and attrs as :class:`RunArrays`.
 
     Returns
     -------
-    pandas.DataFrame
+    pandas.DataFrame or RunArrays
     """
     scenario, meas, ctrl, traj, h, n, t = p.scenario, p.meas, p.ctrl, p.traj, p.h, p.n, p.t
     x_d, dx_d, ddx_d, F_d = p.refs
@@ -281,13 +338,12 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
     for i, name in enumerate(plant.output_names):
         data[name] = Y[rows, i]
     data.update(F_c=F_c[rows], x_d=x_d[rows], dx_d=dx_d[rows], ddx_d=ddx_d[rows], F_d=F_d[rows],
-                mode=pd.Categorical.from_codes(contact[rows].astype(np.int8), categories=list(MODES)))
+                mode=contact[rows].astype(np.int8))
     if not ideal:
         data.update(x_meas=xm_arr[rows], v_meas=vm_arr[rows], F_e_meas=Fm_arr[rows])
     order = ["time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
              *[c for c in WRIST_OUTPUTS if c in data], *[c for c in MEASURED if c in data]]
-    df = pd.DataFrame({c: data[c] for c in order})
-    df.attrs.update(
+    attrs = {k: _read_only(v) for k, v in dict(
         units={c: UNITS[c] for c in order}, scenario=scenario.name, parameters=scenario.parameters(),
         fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
         fmi_version=plant.fmi_version, interface=plant.interface, rate=scenario.rate, h=h,
@@ -297,8 +353,54 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
         contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
         stopped_at=float(t[last]) if status != RunStatus.OK and last >= 0 else None,
         fault=None if fault is None else fault.to_dict(), skipped_parameters=skipped,
-    )
-    return df
+    ).items()}
+    arrays = RunArrays({c: data[c] for c in order}, attrs)
+    return arrays.to_frame() if frame else arrays
+
+
+class RunArrays:
+    """A run's result as plain numpy columns: what a DataFrame holds, without pandas.
+
+    For code that reads a few columns of many runs (a sweep's metrics:
+    :func:`fmu_switch.metrics.run_metrics` takes either); ``run["x"]`` is a
+    numpy array, ``run.attrs`` the frame's attrs, :meth:`to_frame` the
+    DataFrame :func:`run` returns. ``mode`` holds the codes of :data:`MODES`.
+
+    Parameters
+    ----------
+    columns : dict of str to numpy.ndarray
+        Equal-length columns, in order.
+    attrs : dict
+        Metadata as in a result frame's ``attrs``.
+    """
+
+    __slots__ = ("_columns", "attrs")
+
+    def __init__(self, columns: dict, attrs: dict):
+        self._columns = columns
+        self.attrs = attrs
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._columns[name]
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._columns
+
+    def __len__(self) -> int:
+        return len(self._columns["time"])
+
+    @property
+    def columns(self) -> list[str]:
+        """Column names, in order."""
+        return list(self._columns)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The DataFrame :func:`run` returns: ``mode`` categorical, ``attrs`` attached."""
+        data = dict(self._columns)
+        data["mode"] = pd.Categorical.from_codes(data["mode"], categories=list(MODES))
+        df = pd.DataFrame(data)
+        df.attrs.update(self.attrs)
+        return df
 
 
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,

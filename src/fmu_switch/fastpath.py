@@ -69,9 +69,13 @@ def load_advance_many():
     Returns
     -------
     ctypes function or None
-        Called as ``advance_many(contexts, n, k, active, status)`` with an
-        array of :class:`AdvanceContext`, a ``uint8`` mask of the runs still
-        going and an ``int32`` array that receives each run's FMI status.
+        Called as ``advance_many(contexts, n, k, active, status, flag, bound,
+        flagged)`` with an array of :class:`AdvanceContext`, a ``uint8`` mask
+        of the runs still going, an ``int32`` array that receives each run's
+        FMI status, a ``uint8`` array of screening flags (2: F_c[k] not
+        finite, not stepped; 1: the new row has ``|x| >= bound`` or a
+        non-finite ``v``/``F_e``), ``bound`` as a ``c_double`` and an
+        ``int32`` counter of the flags set.
     """
     lib = _library()
     return None if lib is None else lib.fmu_switch_advance_many

@@ -25,13 +25,14 @@ import numpy as np
 import pandas as pd
 
 from .controller import batch_law
-from .cosim import DIVERGED, prepare_run, result_frame
+from .cosim import DIVERGED, prepare_run, reference_key, result_frame, sample_times
 from .errors import FmuCallError, ParameterError
 from .fastpath import AdvanceContext, address, load_advance_many, make_context
 from .measurement import MeasurementModel
 from .params import Scenario
 from .plant import PlantFMU
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
+from .trajectory import sample_trajectories, trajectory_for
 
 __all__ = ["run_lockstep", "simulate_batch", "timing"]
 
@@ -43,7 +44,8 @@ timing: dict = {}
 def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                  measurements: Sequence[MeasurementModel | None] | None = None, switch_on: str = "x",
                  start_values: Sequence[Mapping[str, float] | None] | None = None,
-                 controller: Callable | None = None, native: bool = True) -> list[pd.DataFrame]:
+                 controller: Callable | None = None, native: bool = True,
+                 frames: bool = True) -> list[pd.DataFrame]:
     """Co-simulate N scenarios of one family on N open plants, in lockstep.
 
     Parameters
@@ -64,10 +66,13 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         only); default the paper's (3a)/(3b) with each run's gains.
     native : bool
         Use the compiled exchange when available.
+    frames : bool
+        DataFrames; ``False``, the same columns and attrs as
+        :class:`~fmu_switch.cosim.RunArrays` (a sweep's metrics need no pandas).
 
     Returns
     -------
-    list of pandas.DataFrame
+    list of pandas.DataFrame (or RunArrays)
         One result per run, as :func:`fmu_switch.cosim.run` returns it.
 
     Raises
@@ -89,7 +94,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         raise ParameterError("start_values", len(starts), f"one mapping (or None) per run: {N}")
     # per run: references, law (for F_c at t0 and the scalar fallback), the plant initialised
     t_start = time.perf_counter()
-    references: dict = {}                     # one sampled trajectory per profile and wall estimate
+    references = _family_references(scenarios)   # one sampled trajectory per profile and wall estimate
     prep = [prepare_run(s, p, m, switch_on, sv, controller, references)
             for s, p, m, sv in zip(scenarios, plants, meas, starts)]
     t_loop = time.perf_counter()
@@ -121,6 +126,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     last = [n] * N
     fault: list = [None] * N
     active = np.ones(N, dtype=np.uint8)
+    stopped = [0]                             # runs stopped so far (the index of those going is rebuilt then)
 
     fns = [p.step_functions for p in plants]
     many = load_advance_many() if native and all(f.addresses is not None for f in fns) else None
@@ -131,11 +137,16 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         st_all = np.zeros(N, dtype=np.int32)
         st_ptr = st_all.ctypes.data_as(ctypes.c_void_p)
         act_ptr = active.ctypes.data_as(ctypes.c_void_p)
+        flag = np.zeros(N, dtype=np.uint8)       # the compiled screen of each sample (fastpath)
+        flag_ptr = flag.ctypes.data_as(ctypes.c_void_p)
+        flagged = ctypes.c_int(0)
+        flagged_ref, bound = ctypes.byref(flagged), ctypes.c_double(DIVERGED)
 
     def stop(i, k, record):
         """Run i ends at row k: ``record`` is (message, fault) or the FmuCallError that ended it."""
         active[i] = 0
         last[i] = k
+        stopped[0] += 1
         if isinstance(record, FmuCallError):         # an FMU call failed, or the FMU asked to stop
             status[i], error[i], fault[i] = fmu_stopped(record, plants[i].function_names[3], tl[max(k, 0)])
         else:
@@ -148,87 +159,125 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         if st > 1:
             stop(i, -1, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
     Yk = np.zeros((N, 3))
-    going = int(active.sum())
-    idx = np.flatnonzero(active)
+    seen = -1
+    # every check of the single-run master at row 0 and wherever the compiled
+    # screen flagged a row; elsewhere the screen has done them (fastpath)
+    full_checks = True
     for k in range(n + 1):
-        if going != idx.size:                              # a run stopped: the others go on
+        if seen != stopped[0]:                             # a run stopped: the others go on
+            seen = stopped[0]
             idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        sel = slice(None) if idx.size == N else idx        # views while every run is going
+            if idx.size == 0:
+                break
+            sel = slice(None) if idx.size == N else idx    # views while every run is going
+            mm = measured[sel]
+            some_measured = bool(mm.any())
         if same_width:
             x, v, Fe = Y_all[k, sel, 0], Y_all[k, sel, 1], Y_all[k, sel, 2]
         else:
             for i in idx:                            # gather row k from each run's own rows
                 Yk[i] = Y[i][k, :3]
             x, v, Fe = Yk[idx, 0], Yk[idx, 1], Yk[idx, 2]
-        bad = ~((-DIVERGED < x) & (x < DIVERGED))
-        for j in (np.flatnonzero(bad) if bad.any() else ()):
-            i = idx[j]
-            F_c[k, i] = math.nan
-            stop(i, k, diverged("x", float(x[j]), tl[k], " m"))
-        if bad.any():
-            keep = ~bad
-            idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
-            sel = idx
-            if idx.size == 0:
-                break
+        run_idx, run_sel, run_mm = idx, sel, mm
+        if full_checks:
+            bad = ~((-DIVERGED < x) & (x < DIVERGED))
+            if bad.any():
+                for j in np.flatnonzero(bad):
+                    i = idx[j]
+                    F_c[k, i] = math.nan
+                    stop(i, k, diverged("x", float(x[j]), tl[k], " m"))
+                keep = ~bad
+                run_idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
+                run_sel, run_mm = run_idx, mm[keep]
+                if run_idx.size == 0:
+                    break
         xs, vs, Fs = x, v, Fe
-        mm = measured[sel]
-        if mm.any():                                  # quantisation, differences, noise, delay per run
+        if some_measured:                             # quantisation, differences, noise, delay per run
+            ri = run_idx
             with np.errstate(invalid="ignore", divide="ignore"):
-                qi = q[idx]
+                qi = q[ri]
                 xm = np.where(qi > 0.0, qi * np.round(x / qi), x)
-                prev = M[k - 1, 0, idx] if k > 0 else x
+                prev = M[k - 1, 0, ri] if k > 0 else x
                 vm = np.where((qi == 0.0) | (k == 0), v, (xm - prev) / h)
-            Fm = Fe + noise[idx, k]
-            M[k, 0, idx[mm]], M[k, 1, idx[mm]], M[k, 2, idx[mm]] = xm[mm], vm[mm], Fm[mm]
-            jd = np.where(k >= delay[idx], k - delay[idx], 0)
-            xs = np.where(mm, M[jd, 0, idx], x)
-            vs = np.where(mm, M[jd, 1, idx], v)
-            Fs = np.where(mm, M[jd, 2, idx], Fe)
-        refs_k = [r[k, sel] for r in refs]
+            Fm = Fe + noise[ri, k]
+            M[k, 0, ri[run_mm]], M[k, 1, ri[run_mm]], M[k, 2, ri[run_mm]] = xm[run_mm], vm[run_mm], Fm[run_mm]
+            jd = np.where(k >= delay[ri], k - delay[ri], 0)
+            xs = np.where(run_mm, M[jd, 0, ri], x)
+            vs = np.where(run_mm, M[jd, 1, ri], v)
+            Fs = np.where(run_mm, M[jd, 2, ri], Fe)
+        refs_k = [r[k, run_sel] for r in refs]
         try:
-            f = law(sel, xs, vs, Fs, *refs_k)
+            f = law(run_sel, xs, vs, Fs, *refs_k)
         except Exception:                             # find the run(s) whose law raises, one by one
-            f = np.empty(idx.size)
-            for j, i in enumerate(idx):
+            f = np.empty(run_idx.size)
+            for j, i in enumerate(run_idx):
                 try:
                     f[j] = float(prep[i].force(xs[j], vs[j], Fs[j], *(r[j] for r in refs_k)))
                 except Exception as exc:
                     f[j] = math.nan
                     stop(i, k, law_failed(exc, tl[k]))
-        F_c[k, sel] = f
-        # as the single-run master: the test on what the law saw, the fault from the plant's values
-        nonfinite = ~np.isfinite(vs + Fs + f)
-        for j in (np.flatnonzero(nonfinite) if nonfinite.any() else ()):
-            i = idx[j]
-            if not active[i]:
-                continue
-            stopped = first_non_finite(float(v[j]), float(Fe[j]), float(f[j]), tl[k])
-            if stopped is not None:
-                stop(i, k, stopped)
+        F_c[k, run_sel] = f
+        if full_checks or many is None:
+            # as the single-run master: the test on what the law saw, the fault from the plant's values
+            nonfinite = ~np.isfinite(vs + Fs + f)
+            for j in (np.flatnonzero(nonfinite) if nonfinite.any() else ()):
+                i = run_idx[j]
+                if not active[i]:
+                    continue
+                found = first_non_finite(float(v[j]), float(Fe[j]), float(f[j]), tl[k])
+                if found is not None:
+                    stop(i, k, found)
         if k == n:
             break
         if many is not None:
-            if many(ctxs, N, k, act_ptr, st_ptr) > 1:       # the worst status of the sample
+            flagged.value = 0
+            if many(ctxs, N, k, act_ptr, st_ptr, flag_ptr, bound, flagged_ref) > 1:   # the worst status
                 for i in np.flatnonzero(active & (st_all > 1)):
                     stop(i, k, plants[i].exchange_error(ctxs[i].failed, int(st_all[i]), tl[k], tl[k + 1]))
                 st_all[:] = 0
-            going = int(active.sum())
+            full_checks = False
+            if flagged.value:
+                for i in np.flatnonzero(flag == 2):     # F_c[k] not finite: not stepped, ends here
+                    row = Y[i][k]
+                    stop(i, k, first_non_finite(float(row[1]), float(row[2]), float(F_c[k, i]), tl[k]))
+                full_checks = bool((flag == 1).any())   # a row to check in full at k + 1
+                flag[:] = 0
             continue
         for i in np.flatnonzero(active):             # the Python exchange, run by run
             _python_exchange(i, k, F_c, Y, n_out, strides, fns[i], plants[i], tl, h, stop)
-        going = int(active.sum())
     t_frames = time.perf_counter()
     results = []
     for i in range(N):
         ms = (M[:, 0, i], M[:, 1, i], M[:, 2, i]) if measured[i] else (None, None, None)
         results.append(result_frame(prep[i], plants[i], Y[i], F_c[:, i], status[i], error[i], last[i],
-                                     fault[i], ms))
+                                     fault[i], ms, frame=frames))
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
                   runs=N, steps=n)
     return results
+
+
+def _family_references(scenarios) -> dict:
+    """The batch's references, sampled at once (:func:`fmu_switch.trajectory.sample_trajectories`).
+
+    Keyed as :func:`fmu_switch.cosim.prepare_run` looks them up; a run whose
+    profile is invalid is left out, so that its own preparation reports it.
+    """
+    keys, trajs = [], []
+    for s in scenarios:
+        key = reference_key(s)
+        if key in keys:
+            continue
+        try:
+            traj = trajectory_for(s)
+        except Exception:
+            continue
+        keys.append(key)
+        trajs.append(traj)
+    if not trajs:
+        return {}
+    x_d, dx_d, ddx_d, F_d = sample_trajectories(trajs, sample_times(scenarios[0])[2])
+    return {key: (traj, (x_d[:, j], dx_d[:, j], ddx_d[:, j], F_d[:, j]))
+            for j, (key, traj) in enumerate(zip(keys, trajs))}
 
 
 def _array_law(controller):

@@ -28,11 +28,11 @@ def plant_contact(df: pd.DataFrame) -> np.ndarray:
 
     Parameters
     ----------
-    df : pandas.DataFrame
+    df : pandas.DataFrame or fmu_switch.cosim.RunArrays
         A co-simulation result (``x``, and ``x_t`` for a wrist).
     """
     gap = df["x_t"] if "x_t" in df else df["x"]
-    return gap.to_numpy() > 0.0
+    return np.asarray(gap) > 0.0
 
 
 def contact_losses(time: np.ndarray, contact: np.ndarray, t_from: float, t_to: float) -> np.ndarray:
@@ -124,7 +124,7 @@ def force_tracking_error(df: pd.DataFrame, window, after: float = 0.0) -> tuple[
 
     Parameters
     ----------
-    df : pandas.DataFrame
+    df : pandas.DataFrame or fmu_switch.cosim.RunArrays
         A co-simulation result.
     window : (float, float)
         The intended contact window ``(a, b)`` [s].
@@ -136,10 +136,10 @@ def force_tracking_error(df: pd.DataFrame, window, after: float = 0.0) -> tuple[
     (numpy.ndarray, numpy.ndarray)
         The times [s] and the errors [N] there.
     """
-    t = df["time"].to_numpy()
+    t = np.asarray(df["time"])
     a, b = window
     sel = (t >= a + after) & (t < b)
-    return t[sel], (df["F_e"].to_numpy() - df["F_d"].to_numpy())[sel]
+    return t[sel], (np.asarray(df["F_e"]) - np.asarray(df["F_d"]))[sel]
 
 
 def free_position_error(df: pd.DataFrame, window) -> tuple[np.ndarray, np.ndarray]:
@@ -147,7 +147,7 @@ def free_position_error(df: pd.DataFrame, window) -> tuple[np.ndarray, np.ndarra
 
     Parameters
     ----------
-    df : pandas.DataFrame
+    df : pandas.DataFrame or fmu_switch.cosim.RunArrays
         A co-simulation result.
     window : (float, float)
         The intended contact window ``(a, b)`` [s].
@@ -157,10 +157,10 @@ def free_position_error(df: pd.DataFrame, window) -> tuple[np.ndarray, np.ndarra
     (numpy.ndarray, numpy.ndarray)
         The times [s] and the errors [m] there.
     """
-    t = df["time"].to_numpy()
+    t = np.asarray(df["time"])
     a, b = window
     sel = ~((t >= a) & (t < b))
-    return t[sel], (df["x"].to_numpy() - df["x_d"].to_numpy())[sel]
+    return t[sel], (np.asarray(df["x"]) - np.asarray(df["x_d"]))[sel]
 
 
 def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
@@ -168,7 +168,7 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
 
     Parameters
     ----------
-    df : pandas.DataFrame
+    df : pandas.DataFrame or fmu_switch.cosim.RunArrays
         A co-simulation result.
     windows : list of (float, float), optional
         Intended contact windows; default ``df.attrs["contact_windows"]``.
@@ -178,9 +178,9 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
     if len(df) < 2:       # a run that stopped before its second sample: nothing to measure
         nan = float("nan")
         return RunMetrics(nan, nan, 0, 0.0, nan, nan, nan, nan, nan)
-    t = df["time"].to_numpy()
+    t = np.asarray(df["time"])
     c = plant_contact(df)
-    F_e, F_d = df["F_e"].to_numpy(), df["F_d"].to_numpy()
+    F_e, F_d = np.asarray(df["F_e"]), np.asarray(df["F_d"])
     first = float(t[np.argmax(c)]) if c.any() else float("nan")
     if windows:
         a, b = windows[0]
@@ -224,7 +224,7 @@ def bounce_label(df) -> dict:
 
     Parameters
     ----------
-    df : pandas.DataFrame
+    df : pandas.DataFrame or fmu_switch.cosim.RunArrays
         A co-simulation result (:func:`fmu_switch.cosim.run`).
 
     Returns
@@ -236,7 +236,7 @@ def bounce_label(df) -> dict:
         (contact losses in the settled window), ``settled_contact_fraction``.
     """
     windows = df.attrs.get("contact_windows") or []
-    t = df["time"].to_numpy()
+    t = np.asarray(df["time"])
     none = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
             "settled_contact_fraction": None}
     if not windows or t.size < 2:

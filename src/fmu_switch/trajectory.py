@@ -52,6 +52,7 @@ In a scenario file::
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
@@ -62,7 +63,7 @@ from scipy.interpolate import BPoly
 from .errors import ScenarioError
 from .params import Scenario, is_finite_number, wall_estimates
 
-__all__ = ["Trajectory", "build_trajectory", "trajectory_for"]
+__all__ = ["Trajectory", "build_trajectory", "trajectory_for", "sample_trajectories"]
 
 _SEGMENT_KEYS = {"free": {"mode", "t", "x", "v", "a"}, "contact": {"mode", "t", "F", "dF"}}
 #: samples per knot interval when checking signs of x_d and F_d
@@ -77,6 +78,86 @@ def _derivative_polys(poly: BPoly, n: int) -> tuple:
     return tuple(out)
 
 
+@functools.lru_cache(maxsize=16)
+def _bernstein_to_power(k: int) -> np.ndarray:
+    """``T`` with ``T[m, a]`` the coefficient of ``s^m`` in ``C(k, a) s^a (1 - s)^(k - a)``."""
+    T = np.zeros((k + 1, k + 1))
+    for a in range(k + 1):
+        for m in range(a, k + 1):
+            T[m, a] = math.comb(k, a) * math.comb(k - a, m - a) * (-1.0) ** (m - a)
+    return T
+
+
+def _power_coefficients(poly: BPoly, n: int) -> list[np.ndarray]:
+    """Local power-basis coefficients of ``poly`` and its first ``n`` derivatives, ``(k + 1, m)`` each.
+
+    Highest power first, in ``t - x_j`` (scipy's PPoly layout). The basis
+    change is one small matrix product per degree: scipy's
+    ``PPoly.from_bernstein_basis`` loops in Python over binomials and cost
+    a third of building a sweep run's trajectory.
+    """
+    c = np.asarray(poly.c, dtype=float)             # (k + 1, m) Bernstein coefficients
+    k = c.shape[0] - 1
+    dx = np.diff(np.asarray(poly.x, dtype=float))
+    powers = _bernstein_to_power(k) @ c / dx[None, :] ** np.arange(k + 1)[:, None]   # s^m -> (t - x_j)^m
+    out = [powers[::-1]]
+    for _ in range(n):
+        prev = out[-1]
+        deg = prev.shape[0] - 1
+        if deg == 0:
+            out.append(np.zeros_like(prev))
+            continue
+        out.append(prev[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None])
+    return out
+
+
+def _horner(c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """A polynomial at local times ``s``: Horner over the power coefficients ``c`` (highest first).
+
+    ``c`` is ``(k + 1,)`` for one run or ``(k + 1, N)`` for N runs (``s``
+    then a column). Written here because scipy's PPoly evaluates one
+    coefficient set at a time; the same elementwise operations serve one run
+    and a batch, so a batch's references are each run's own, bit for bit.
+    """
+    y = c[0]
+    for i in range(1, c.shape[0]):
+        y = y * s + c[i]
+    return y
+
+
+def _intervals(breaks: np.ndarray, t: np.ndarray):
+    """``(j, rows)`` for each interval ``j`` of ``breaks`` holding samples (the last holds the end point).
+
+    For sorted times (every sample grid) the rows of an interval are one
+    slice, and its coefficients broadcast instead of being gathered per sample.
+    """
+    m = len(breaks) - 1
+    j = np.clip(np.searchsorted(breaks, t, side="right") - 1, 0, m - 1)
+    if t.size < 2 or bool((t[1:] >= t[:-1]).all()):
+        edges = np.searchsorted(j, np.arange(m + 1))
+        return [(k, slice(int(edges[k]), int(edges[k + 1]))) for k in range(m) if edges[k + 1] > edges[k]]
+    return [(int(k), np.flatnonzero(j == k)) for k in np.unique(j)]
+
+
+def _piecewise(breaks, t, batch, evaluate):
+    """Outputs of ``evaluate(j, s)`` on each interval, assembled over ``t`` (``batch``: N runs or None)."""
+    shape = t.shape if batch is None else (t.size, batch)
+    out = None
+    for j, rows in _intervals(breaks, t):
+        s = t[rows] - breaks[j]
+        values = evaluate(j, s if batch is None else s[:, None])
+        if out is None:
+            out = [np.empty(shape) for _ in values]
+        for o, v in zip(out, values):
+            o[rows] = v
+    return out
+
+
+def _pad(c: np.ndarray, rows: int) -> np.ndarray:
+    """Power coefficients padded with leading zero rows (higher powers) to ``rows``."""
+    return np.concatenate([np.zeros((rows - c.shape[0], *c.shape[1:])), c]) if c.shape[0] < rows else c
+
+
 @dataclass(frozen=True)
 class _FreePiece:
     """x_d as a piecewise quintic over [t_a, t_b]."""
@@ -86,12 +167,38 @@ class _FreePiece:
     x: BPoly
 
     def __post_init__(self):
-        object.__setattr__(self, "_d", _derivative_polys(self.x, 2))
+        # x_d, dx_d, ddx_d in the local power basis: what evaluation uses
+        object.__setattr__(self, "breaks", np.asarray(self.x.x, dtype=float))
+        object.__setattr__(self, "coefficients", tuple(_power_coefficients(self.x, 2)))
 
     def derivatives(self, t, ke, be):
-        d = self._d
-        x, dx = d[0](t), d[1](t)
-        return x, dx, d[2](t), ke * x + be * dx          # (4) on the virtual trajectory
+        return _evaluate_free(self.breaks, self.coefficients, np.asarray(t, dtype=float), ke, be)
+
+    def position(self, t):
+        """x_d alone (the side checks need no more)."""
+        c = self.coefficients[0]
+        return _piecewise(self.breaks, np.asarray(t, dtype=float), None, lambda j, s: [_horner(c[:, j], s)])[0]
+
+
+def _batch(c: np.ndarray):
+    """N runs stacked on the last axis, or None for one run's ``(k + 1, m)`` coefficients."""
+    return c.shape[2] if c.ndim == 3 else None
+
+
+def _evaluate_free(breaks, coefficients, t, ke, be):
+    def on(j, s):
+        return [_horner(c[:, j], s) for c in coefficients]
+    x, dx, ddx = _piecewise(breaks, t, _batch(coefficients[0]), on)
+    return x, dx, ddx, ke * x + be * dx          # (4) on the virtual trajectory
+
+
+def _evaluate_contact(breaks, coefficients, amplitude, tau, t):
+    def on(j, s):
+        # x_d = x_p + c_j exp(-(t - t_j)/tau): the exact solution of (4) on interval j
+        xp, dxp, ddxp, F = (_horner(c[:, j], s) for c in coefficients)
+        h = amplitude[j] * np.exp(-s / tau)
+        return xp + h, dxp - h / tau, ddxp + h / tau**2, F
+    return _piecewise(breaks, t, _batch(coefficients[0]), on)
 
 
 @dataclass(frozen=True)
@@ -107,32 +214,43 @@ class _ContactPiece:
     c: np.ndarray = field(default=None)  # homogeneous amplitude per knot interval
 
     def __post_init__(self):
-        object.__setattr__(self, "_dF", _derivative_polys(self.F, 5))
-
-    def _particular(self, t, order):
-        # ke x_p + be x_p' = F for polynomial F: x_p = sum_n (-tau)^n F^(n) / ke  (4)
+        # ke x_p + be x_p' = F for a cubic F: x_p = sum_n (-tau)^n F^(n) / ke  (4);
+        # x_p, x_p', x_p'' and F as power coefficients on F's knots
         tau = self.be / self.ke
-        return sum((-tau) ** n * self._dF[n + order](t) for n in range(4)) / self.ke
+        dF = _power_coefficients(self.F, 5)
+        rows = dF[0].shape[0]
+        xp = [sum((-tau) ** n * _pad(dF[n + m], rows) for n in range(4)) / self.ke for m in range(3)]
+        object.__setattr__(self, "breaks", np.asarray(self.F.x, dtype=float))
+        object.__setattr__(self, "coefficients", (*xp, dF[0]))
+
+    def _particular(self, t):
+        return _piecewise(self.breaks, np.asarray(t, dtype=float), None,
+                          lambda j, s: [_horner(self.coefficients[0][:, j], s)])[0]
+
+    def position(self, t):
+        """x_d alone (the side checks need no more)."""
+        tau = self.be / self.ke
+        c = self.coefficients[0]
+        return _piecewise(self.breaks, np.asarray(t, dtype=float), None,
+                          lambda j, s: [_horner(c[:, j], s) + self.c[j] * np.exp(-s / tau)])[0]
 
     def derivatives(self, t, ke=None, be=None):
-        tau = self.be / self.ke
-        k = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 2)
-        h = self.c[k] * np.exp(-(t - self.knots[k]) / tau)
-        D = [d(t) for d in self._dF]                     # F_d and its derivatives, once
-        xp = [sum((-tau) ** n * D[n + m] for n in range(4)) / self.ke for m in range(3)]  # (4)
-        return xp[0] + h, xp[1] - h / tau, xp[2] + h / tau**2, D[0]
+        return _evaluate_contact(self.breaks, self.coefficients, self.c, self.be / self.ke,
+                                 np.asarray(t, dtype=float))
 
     def with_start(self, x0: float) -> "_ContactPiece":
         """Fix the homogeneous terms so that x_d is continuous from x_d(t_a) = x0."""
         tau = self.be / self.ke
+        starts = self.knots[:-1]
+        # ends of the intervals, evaluated from the left (F^(n) jump at knots)
+        ends = np.nextafter(self.knots[1:], -np.inf)
+        p_start, p_end = self._particular(starts), self._particular(ends)
+        decay = np.exp(-np.diff(self.knots) / tau)
         c = np.empty(len(self.knots) - 1)
         x_start = x0
         for i in range(len(c)):
-            c[i] = x_start - self._particular(self.knots[i], 0)
-            dt = self.knots[i + 1] - self.knots[i]
-            # end of this interval, evaluated from the left (F^(n) jump at knots)
-            t_end = np.nextafter(self.knots[i + 1], -np.inf)
-            x_start = float(self._particular(t_end, 0) + c[i] * math.exp(-dt / tau))
+            c[i] = x_start - p_start[i]
+            x_start = float(p_end[i] + c[i] * decay[i])
         return _ContactPiece(self.t_a, self.t_b, self.F, self.ke, self.be, self.knots, c)
 
 
@@ -171,16 +289,12 @@ class Trajectory:
         Outside the knots the trajectory holds its end values (the last knot
         has zero velocity and acceleration).
         """
-        t = np.clip(np.asarray(t, dtype=float), self.t_start, self.t_stop)
-        out = [np.empty(t.shape) for _ in range(4)]
-        starts = np.array([p.t_a for p in self.pieces])
-        which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.pieces) - 1)
-        for i, piece in enumerate(self.pieces):
-            mask = which == i
-            if mask.any():
-                for o, val in zip(out, piece.derivatives(t[mask], self.ke_hat, self.be_hat)):
-                    o[mask] = val
-        return tuple(out)
+        return sample_trajectories([self], t, stacked=False)[0]
+
+    def _layout(self) -> tuple:
+        """Piece kinds and breakpoints: trajectories with equal layouts are sampled as one batch."""
+        return tuple((type(p).__name__, p.breaks.tobytes(), tuple(c.shape for c in p.coefficients))
+                     for p in self.pieces)
 
     def in_contact_window(self, t) -> np.ndarray:
         """Boolean array: is ``t`` inside an intended contact window ``[t_make, t_break)``."""
@@ -189,6 +303,72 @@ class Trajectory:
         for a, b in self.contact_windows:
             out |= (t >= a) & (t < b)
         return out
+
+
+def sample_trajectories(trajectories: Sequence[Trajectory], t, stacked: bool = True):
+    """Sample several trajectories at the same times: ``(x_d, dx_d, ddx_d, F_d)``.
+
+    Trajectories of one profile with other wall estimates (a sweep's family)
+    have the same pieces and breakpoints; their polynomial coefficients are
+    stacked and evaluated at once, with the same elementwise operations as a
+    single trajectory, so every column equals that trajectory's own call bit
+    for bit. Others are sampled one by one.
+
+    Parameters
+    ----------
+    trajectories : sequence of Trajectory
+        The trajectories.
+    t : array_like
+        Sample times [s], shared.
+    stacked : bool
+        Return four ``(len(t), N)`` arrays; ``False``, a list of N tuples.
+
+    Returns
+    -------
+    tuple of numpy.ndarray, or list of tuples
+    """
+    t = np.asarray(t, dtype=float)
+    N = len(trajectories)
+    flat = t.ravel()
+    out = [np.empty((flat.size, N)) for _ in range(4)]
+    groups: dict = {}
+    for i, tr in enumerate(trajectories):
+        groups.setdefault(tr._layout(), []).append(i)
+    for members in groups.values():
+        values = _sample_group([trajectories[i] for i in members], flat)
+        cols = slice(None) if len(members) == N else members
+        for o, v in zip(out, values):
+            o[:, cols] = v
+    out = [o.reshape(t.shape + (N,)) for o in out]
+    if stacked:
+        return tuple(out)
+    return [tuple(o[..., i] for o in out) for i in range(N)]
+
+
+def _sample_group(trajs, t):
+    """``(x_d, dx_d, ddx_d, F_d)``, each ``(len(t), N)``, of trajectories of one layout."""
+    first = trajs[0]
+    t = np.clip(t, first.t_start, first.t_stop)
+    out = [np.empty((t.size, len(trajs))) for _ in range(4)]
+    starts = np.array([p.t_a for p in first.pieces])
+    which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(first.pieces) - 1)
+    ke = np.array([tr.ke_hat for tr in trajs])
+    be = np.array([tr.be_hat for tr in trajs])
+    for k, piece in enumerate(first.pieces):
+        rows = np.flatnonzero(which == k)
+        if rows.size == 0:
+            continue
+        coefficients = [np.stack([tr.pieces[k].coefficients[i] for tr in trajs], axis=-1)
+                        for i in range(len(piece.coefficients))]
+        if isinstance(piece, _ContactPiece):
+            amplitude = np.stack([tr.pieces[k].c for tr in trajs], axis=-1)
+            tau = np.array([tr.pieces[k].be / tr.pieces[k].ke for tr in trajs])
+            values = _evaluate_contact(piece.breaks, coefficients, amplitude, tau, t[rows])
+        else:
+            values = _evaluate_free(piece.breaks, coefficients, t[rows], ke, be)
+        for o, v in zip(out, values):
+            o[rows] = v
+    return out
 
 
 def _floats(seg_no: int, mode: str, key: str, values: Any, n: int | None) -> list[float]:
@@ -332,7 +512,7 @@ def _check_sides(traj: Trajectory) -> None:
     """x_d > 0 in contact; in free motion x_d <= 0 once it has left the wall."""
     for piece in traj.pieces:
         s = np.linspace(piece.t_a, piece.t_b, _CHECK_SAMPLES * 8)[1:-1]
-        x = traj(s)[0]
+        x = piece.position(s)
         if isinstance(piece, _ContactPiece):
             bad = x <= 0.0
             why = "inside contact the virtual trajectory leaves the wall"

@@ -10,6 +10,7 @@
  * The FMI functions are called through pointers taken from the FMU's own
  * library (no FMI header needed: the signatures are spelled out below).
  */
+#include <math.h>
 #include <stddef.h>
 #include <stdbool.h>
 
@@ -63,14 +64,27 @@ int fmu_switch_advance(fmu_switch_ctx *c, int k)
 
 /* The lockstep batch master (fmu_switch.lockstep): sample k of n runs in one
  * call, each run its own FMU instance and context; runs whose active[i] is 0
- * (stopped earlier) are skipped. status[i] receives the run's FMI status. */
-int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char *active, int *status)
+ * (stopped earlier) are skipped. status[i] receives the run's FMI status.
+ *
+ * The master's checks of a sample cost more in numpy than the exchange
+ * itself, and almost never find anything; so they are screened here.
+ * flag[i] = 2: F_c[k] is not finite, the run is not stepped (the master
+ * then ends it with the single-run master's record); flag[i] = 1: the new
+ * row has |x| >= bound or a non-finite v or F_e (outputs 0, 1, 2), and the
+ * master runs its full checks at sample k + 1. *flagged counts both. */
+int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char *active, int *status,
+                            unsigned char *flag, double bound, int *flagged)
 {
     int i, worst = 0;
     for (i = 0; i < n; i++) {
+        const double *row;
         if (!active[i]) continue;
+        if (!isfinite(c[i].F_c[(size_t)k * c[i].fc_stride])) { flag[i] = 2; (*flagged)++; continue; }
         status[i] = fmu_switch_advance(c + i, k);
         if (status[i] > worst) worst = status[i];
+        if (status[i] > 1) continue;
+        row = c[i].Y + (size_t)(k + 1) * c[i].row_stride;
+        if (!(fabs(row[0]) < bound) || !isfinite(row[1]) || !isfinite(row[2])) { flag[i] = 1; (*flagged)++; }
     }
     return worst;
 }

@@ -11,17 +11,11 @@ import hashlib
 import json
 import math
 import os
-import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 from typing import Any, Mapping, Sequence
-
-if sys.version_info >= (3, 11):
-    pass
-else:  # pragma: no cover
-    pass
 
 import numpy as np
 
@@ -197,7 +191,7 @@ def evaluate(scenario: Scenario, df) -> dict:
     ----------
     scenario : Scenario
         The run's scenario.
-    df : pandas.DataFrame
+    df : pandas.DataFrame or fmu_switch.cosim.RunArrays
         Its co-simulation result.
 
     Returns
@@ -210,10 +204,10 @@ def evaluate(scenario: Scenario, df) -> dict:
     out: dict[str, Any] = {}
     if status == RunStatus.OK:
         cols = [c for c in ("x", "v", "F_e", "x_t", "v_t", "F_t") if c in df]
-        finite = np.isfinite(df[cols].to_numpy())
+        finite = np.logical_and.reduce([np.isfinite(np.asarray(df[c])) for c in cols])
         if not finite.all():
-            k = int(np.flatnonzero(~finite.all(axis=1))[0])
-            status, error = RunStatus.NAN, f"non-finite output at t = {df['time'].iloc[k]:.9g} s"
+            k = int(np.flatnonzero(~finite)[0])
+            status, error = RunStatus.NAN, f"non-finite output at t = {np.asarray(df['time'])[k]:.9g} s"
     if status == RunStatus.OK:
         out.update(run_metrics(df).to_dict())
         out.update(bounce_label(df))
@@ -275,7 +269,7 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
                 from ..lockstep import run_lockstep
                 key, plants = _plants(fmu, len(group))
                 dfs = run_lockstep([scenarios[rid] for rid, _ in group], plants, switch_on=switch_on,
-                                   controller=law)
+                                   controller=law, frames=False)
                 each = (time.perf_counter() - t0) / len(group)
                 for (rid, params), df in zip(group, dfs):
                     out[rid] = {"result": evaluate(scenarios[rid], df), "elapsed": each}
