@@ -61,7 +61,7 @@ fmus: $(STAMP)
 	cmake -S fmus -B build/fmus -DCMAKE_BUILD_TYPE=Release
 	cmake --build build/fmus --parallel 2
 	cmake --build build/fmus --target copy_fmus
-	for f in fmus/RigidContact.fmu fmus/CompliantContact.fmu fmus/fmi3/RigidContact.fmu fmus/fmi3/CompliantContact.fmu; do \
+	for f in fmus/RigidContact.fmu fmus/CompliantContact.fmu fmus/PlanarArm.fmu fmus/fmi3/RigidContact.fmu fmus/fmi3/CompliantContact.fmu fmus/fmi3/PlanarArm.fmu; do \
 	  $(VENV)/bin/fmpy validate $$f || exit 1; done
 
 bench: $(STAMP)

@@ -1,0 +1,304 @@
+/*
+ * integrator.c -- Co-Simulation integrator of PlanarArm, in place of the
+ * shared flow.c (whose exact flows need dynamics affine in the state).
+ *
+ * The arm's dynamics are nonlinear, so doStep integrates them with the
+ * embedded Dormand-Prince 5(4) pair (Dormand & Prince 1980; the coefficients
+ * of Hairer, Norsett & Wanner, Solving ODEs I, Table 5.2), local
+ * extrapolation, FSAL, and the standard step-size control: a step is
+ * accepted when max_i |err_i| / (tol (nominal_i + max(|z_i|, |z_i'|))) <= 1.
+ * Written by hand because the FMU is self-contained C (no external library).
+ *
+ * Contact make and break: the gap is the state x_n.  An accepted step that
+ * ends on the other side of the wall, or whose cubic Hermite interpolant of
+ * (x_n, v_n) has an extremum beyond it (a graze inside the step), is cut
+ * back: the crossing time is bracketed and found by Illinois regula falsi on
+ * tau -> x_n(one Dormand-Prince step of length tau), to 4 ulp of the
+ * absolute time; the integration restarts in the new mode from the end of
+ * the bracket just past the crossing (the state always lies on the side of
+ * its mode, as in (2)).  The travel limit |x_n| = x_limit is located the
+ * same way and stops the step, as in flow.c.
+ */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+#include "fmu_model.h"
+
+#define MAX_STEPS      2000000L  /* per doStep */
+#define MAX_CROSSINGS  100000
+#define MAX_ITER       200
+
+static const double nominal[NX] = STATE_NOMINALS;
+
+/* Dormand-Prince 5(4) */
+static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
+static const double A21 = 1.0 / 5;
+static const double A31 = 3.0 / 40, A32 = 9.0 / 40;
+static const double A41 = 44.0 / 45, A42 = -56.0 / 15, A43 = 32.0 / 9;
+static const double A51 = 19372.0 / 6561, A52 = -25360.0 / 2187, A53 = 64448.0 / 6561,
+                    A54 = -212.0 / 729;
+static const double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247,
+                    A64 = 49.0 / 176, A65 = -5103.0 / 18656;
+static const double B1 = 35.0 / 384, B3 = 500.0 / 1113, B4 = 125.0 / 192,
+                    B5 = -2187.0 / 6784, B6 = 11.0 / 84;
+/* 5th minus 4th order weights */
+static const double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920,
+                    E5 = -17253.0 / 339200, E6 = 22.0 / 525, E7 = -1.0 / 40;
+
+/* one step of length h from z (k1 = f(z)); zn, k7 = f(zn), err */
+static void dpStep(const ModelData *d, int m, const double z[NX], const double u[NU],
+                   const double k1[NX], double h, double zn[NX], double k7[NX],
+                   double err[NX]) {
+    double k2[NX], k3[NX], k4[NX], k5[NX], k6[NX], y[NX];
+    int i;
+    (void)C2; (void)C3; (void)C4; (void)C5;   /* autonomous within a step */
+    for (i = 0; i < NX; i++) y[i] = z[i] + h * A21 * k1[i];
+    derivatives(d, m, y, u, k2);
+    for (i = 0; i < NX; i++) y[i] = z[i] + h * (A31 * k1[i] + A32 * k2[i]);
+    derivatives(d, m, y, u, k3);
+    for (i = 0; i < NX; i++) y[i] = z[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+    derivatives(d, m, y, u, k4);
+    for (i = 0; i < NX; i++)
+        y[i] = z[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+    derivatives(d, m, y, u, k5);
+    for (i = 0; i < NX; i++)
+        y[i] = z[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+    derivatives(d, m, y, u, k6);
+    for (i = 0; i < NX; i++)
+        zn[i] = z[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+    derivatives(d, m, zn, u, k7);
+    for (i = 0; i < NX; i++)
+        err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+}
+
+static double errorNorm(const ModelData *d, const double z[NX], const double zn[NX],
+                        const double err[NX]) {
+    double e = 0.0;
+    int i;
+    for (i = 0; i < NX; i++) {
+        const double s = d->tol * (nominal[i] + fmax(fabs(z[i]), fabs(zn[i])));
+        const double r = fabs(err[i]) / s;
+        if (!(r <= e)) e = r;     /* NaN propagates */
+    }
+    return e;
+}
+
+/* which side of a boundary: the contact gap (kind 0, crossed when the mode
+   changes) or the travel limit (kind 1, |x_n| >= x_limit) */
+static bool crossedAt(const ModelData *d, int kind, int m, const double z[NX]) {
+    if (kind == 1) return fabs(travel(z)) >= travelLimit(d);
+    return m == MODE_FREE ? contactGap(z) > 0.0 : !(contactGap(z) > 0.0);
+}
+
+/* signed distance, > 0 on the crossed side */
+static double beyond(const ModelData *d, int kind, int m, const double z[NX]) {
+    if (kind == 1) return fabs(travel(z)) - travelLimit(d);
+    return m == MODE_FREE ? contactGap(z) : -contactGap(z);
+}
+
+/* Smallest tau in (a, b] (to tol) where the step from z crosses, given it
+   has not crossed at a and has at b (values fa <= 0 < fb... in the sense
+   of crossedAt).  zb: the state at the returned tau. */
+static double locate(const ModelData *d, int kind, int m, const double z[NX],
+                     const double u[NU], const double k1[NX], double a, double b,
+                     double tol, double zb[NX]) {
+    double fa = beyond(d, kind, m, z), fb, zt[NX], k7[NX], err[NX];
+    int side = 0, it;
+    if (a > 0.0) {
+        dpStep(d, m, z, u, k1, a, zt, k7, err);
+        fa = beyond(d, kind, m, zt);
+    }
+    dpStep(d, m, z, u, k1, b, zb, k7, err);
+    fb = beyond(d, kind, m, zb);
+    for (it = 0; it < MAX_ITER && b - a > tol; it++) {
+        double tau = (fb - fa) > 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
+        double ft;
+        if (!(tau > a && tau < b)) tau = 0.5 * (a + b);
+        dpStep(d, m, z, u, k1, tau, zt, k7, err);
+        ft = beyond(d, kind, m, zt);
+        if (crossedAt(d, kind, m, zt)) {
+            b = tau;
+            fb = ft;
+            memcpy(zb, zt, sizeof(zt));
+            if (side == 1) fa *= 0.5;     /* Illinois */
+            side = 1;
+        } else {
+            a = tau;
+            fa = ft;
+            if (side == -1) fb *= 0.5;
+            side = -1;
+        }
+    }
+    return b;
+}
+
+/* An extremum of the gap inside the step (cubic Hermite through x_n, v_n at
+   both ends) that lies beyond the boundary: its time, or -1. */
+static double graze(const ModelData *d, int m, const double z[NX], const double zn[NX],
+                    double h) {
+    const double g0 = z[0], g1 = zn[0], s0 = z[2] * h, s1 = zn[2] * h;
+    double c1, c2, c3, disc, r, best = -1.0, ext = 0.0;
+    int k;
+    /* p(s) = g0 + c1 s + c2 s^2 + c3 s^3 on s in [0, 1] */
+    c1 = s0;
+    c2 = 3.0 * (g1 - g0) - 2.0 * s0 - s1;
+    c3 = 2.0 * (g0 - g1) + s0 + s1;
+    if ((m == MODE_FREE) ? !(s0 > 0.0 && s1 < 0.0) : !(s0 < 0.0 && s1 > 0.0)) return -1.0;
+    disc = c2 * c2 - 3.0 * c1 * c3;
+    if (disc < 0.0) return -1.0;
+    for (k = -1; k <= 1; k += 2) {
+        double s = fabs(c3) > 1e-300 ? (-c2 + k * sqrt(disc)) / (3.0 * c3) : -c1 / (2.0 * c2);
+        if (s > 0.0 && s < 1.0) {
+            const double p = g0 + s * (c1 + s * (c2 + s * c3));
+            if (m == MODE_FREE ? (best < 0.0 || p > ext) : (best < 0.0 || p < ext)) {
+                best = s;
+                ext = p;
+            }
+        }
+    }
+    if (best < 0.0) return -1.0;
+    r = (m == MODE_FREE) ? ext : -ext;
+    return r > 0.0 ? best * h : -1.0;
+}
+
+Status buildFlow(ModelInstance *comp) {
+    const ModelData *d = &comp->s.d;
+    const double s2 = sin(d->q2_0);
+    if (!(fabs(s2) > 1e-6)) {
+        logError(comp, "q2_0 = %g rad puts the arm on its stretched/folded singularity "
+                 "(|sin q2_0| must be > 1e-6).", d->q2_0);
+        return Error;
+    }
+    if (!(d->m2 * d->lc2 * d->lc2 + d->I2 > 0.0)) {
+        logError(comp, "m2 lc2^2 + I2 = %g must be > 0 (link 2 needs inertia about its joint).",
+                 d->m2 * d->lc2 * d->lc2 + d->I2);
+        return Error;
+    }
+    comp->flow.built = comp->s.d;
+    comp->flow.ready = true;
+    return OK;
+}
+
+/* not used by this model (declared by the shared header for flow.c) */
+void expmTimes(int dim, const double *A, double tau, double *E) {
+    (void)dim; (void)A; (void)tau; (void)E;
+}
+
+Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
+                    double *advanced, bool *event) {
+    ModelData *d = &comp->s.d;
+    double z[NX], u[NU], k1[NX], zn[NX], k7[NX], err[NX], zb[NX];
+    double tloc = 0.0, hs, tol;
+    long steps = 0;
+    int m, i, nCross = 0;
+    bool limitHit;
+
+    *event = false;
+    *advanced = 0.0;
+    if (!comp->flow.ready && buildFlow(comp) != OK) return Error;
+    getStates(d, z);
+    getInputs(d, u);
+    m = modeFromState(comp);
+    tol = 4.0 * DBL_EPSILON * (fabs(comp->s.time) + h);
+    limitHit = crossedAt(d, 1, m, z);
+    derivatives(d, m, z, u, k1);
+    hs = d->h_int > 0.0 ? d->h_int : h;
+
+    while (!limitHit && h - tloc > tol) {
+        double en, fac, rem = h - tloc, tg;
+        int kind = -1;
+        if (hs >= rem || rem - hs <= tol) hs = rem;
+        if (++steps > MAX_STEPS) {
+            logError(comp, "DoStep: more than %ld integration steps for one step of %g s at "
+                     "t = %.17g s; use a shorter communication step or a larger tol.",
+                     MAX_STEPS, h, comp->s.time);
+            return Error;
+        }
+        dpStep(d, m, z, u, k1, hs, zn, k7, err);
+        en = errorNorm(d, z, zn, err);
+        if (!(en <= 1.0)) {                       /* rejected (or not finite) */
+            if (!isfinite(en)) {
+                for (i = 0; i < NX && isfinite(k1[i]); i++) {}
+                if (i < NX) {
+                    logError(comp, "DoStep: the end effector (x_n = %g m, x_tan = %g m) is out "
+                             "of the arm's reach or on a singularity at t = %.17g s.",
+                             z[0], z[1], comp->s.time + tloc);
+                    return Error;
+                }
+                fac = 0.2;
+            } else {
+                fac = fmax(0.2, 0.9 * pow(en, -0.2));
+            }
+            hs *= fac;
+            if (hs <= 16.0 * DBL_EPSILON * (fabs(comp->s.time) + h)) {
+                logError(comp, "DoStep: step size %g s underflows at t = %.17g s, x_n = %g m, "
+                         "x_tan = %g m (the arm is at a singularity, stretched or folded, or "
+                         "its state does not stay finite).", hs, comp->s.time + tloc, z[0], z[1]);
+                return Error;
+            }
+            continue;
+        }
+        /* accepted: a contact change or the travel limit inside? */
+        tg = -1.0;
+        if (crossedAt(d, 0, m, zn)) { kind = 0; tg = hs; }
+        else if ((tg = graze(d, m, z, zn, hs)) > 0.0) {
+            double zt[NX], kt[NX], et[NX];
+            dpStep(d, m, z, u, k1, tg, zt, kt, et);
+            kind = crossedAt(d, 0, m, zt) ? 0 : -1;
+        }
+        if (crossedAt(d, 1, m, zn)) {
+            double zl[NX];
+            double tl = locate(d, 1, m, z, u, k1, 0.0, hs, tol, zl);
+            double tc = kind == 0 ? locate(d, 0, m, z, u, k1, 0.0, tg, tol, zb) : 2.0 * hs;
+            if (tl <= tc) {
+                tloc += tl;
+                memcpy(z, zl, sizeof(z));
+                limitHit = true;
+                break;
+            }
+            tg = tc;
+        } else if (kind == 0) {
+            tg = locate(d, 0, m, z, u, k1, 0.0, tg, tol, zb);
+        }
+        if (kind == 0) {
+            tloc += tg;
+            memcpy(z, zb, sizeof(z));
+            m = 1 - m;
+            comp->flow.nCrossings++;
+            logEvent(comp, "t = %.17g s: contact %s inside DoStep (x_n = %.3g m, "
+                     "v_n = %.6g m/s).", comp->s.time + tloc,
+                     m == MODE_CONTACT ? "made" : "broken", z[0], z[2]);
+            derivatives(d, m, z, u, k1);
+            limitHit = crossedAt(d, 1, m, z);
+            if (++nCross > MAX_CROSSINGS) {
+                logError(comp, "DoStep: more than %d contact changes within one step of "
+                         "%g s at t = %.17g s (chattering).", MAX_CROSSINGS, h, comp->s.time);
+                return Error;
+            }
+            if (stopAtEvent) { *event = true; break; }
+            continue;                  /* keep hs: the step size suits the dynamics */
+        }
+        tloc += hs;
+        memcpy(z, zn, sizeof(z));
+        memcpy(k1, k7, sizeof(k1));
+        fac = en > 0.0 ? fmin(5.0, 0.9 * pow(en, -0.2)) : 5.0;
+        if (rem - hs > tol || fac < 1.0) d->h_int = hs * fac;   /* not a truncated last step */
+        hs *= fac;
+    }
+    if (tloc > h) tloc = h;
+    setStates(d, z);
+    comp->s.mode = m;
+    comp->s.modeValid = true;
+    *advanced = (h - tloc <= tol) ? h : tloc;
+    if (limitHit) {
+        comp->flow.nLimits++;
+        comp->s.limitReached = true;
+    }
+    for (i = 0; i < NX; i++)
+        if (!isfinite(z[i])) {
+            logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", i, z[i],
+                     comp->s.time + *advanced);
+            return Error;
+        }
+    return OK;
+}

@@ -1,0 +1,145 @@
+"""The paper's switched law along the wall normal of a planar arm, in operational space.
+
+Decomposition in the wall frame ``(n, t)``:
+
+* along the normal, (3a)/(3b) -- the same :func:`fmu_switch.controller.motion_control`
+  and :func:`fmu_switch.controller.force_control` as the 1-DOF loop, switching on
+  ``x_n > 0`` as :class:`fmu_switch.controller.SwitchedController` does -- with
+  ``M_a`` the controller's estimate of the operational-space inertia along the
+  normal, ``Lambda_hat_n(q) = 1 / (J_n M_hat(q)^-1 J_n^T)``;
+* along the tangent, motion tracking: ``F_t = Lambda_hat_t ddx_tan_d
+  + k_d_t (dx_tan_d - v_tan) + k_p_t (x_tan_d - x_tan)``;
+* no null space (2 joints, 2 task directions);
+* ``tau = J^T (n F_n + t F_t + mu_hat) + G_hat(q)`` with the Coriolis and
+  centrifugal compensation in operational space
+  ``mu_hat = Lambda_hat (J M_hat^-1 C_hat dq - dJ/dt dq)`` and gravity
+  compensation; joint friction is *not* compensated: it is the arm's ``b``.
+
+With an exact model (``mass_scale = 1``) the closed loop is
+``Lambda(q) ddp = n F_n + t F_t - n F_e - Lambda J M^-1 B dq``: along the
+normal, ``ddx_n = (F_n - F_e) / Lambda_n + c F_t / Lambda_n - ...`` with the
+coupling ``c = Lambda_n J_n M^-1 J_t^T`` (zero where the directions
+decouple). The paper's (1) with ``M = Lambda_n(q)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..controller import SwitchedController, force_control, motion_control
+from ..params import Controller, check_number
+from .model import PlanarArm, Wall
+
+__all__ = ["ArmController", "ArmCommand"]
+
+
+@dataclass(frozen=True)
+class ArmCommand:
+    """One sample's output of :meth:`ArmController.command`.
+
+    Attributes
+    ----------
+    tau : numpy.ndarray
+        Joint torques [N m].
+    F_n, F_t : float
+        Operational-space forces along the normal ((3a)/(3b)) and tangent [N].
+    M_a : float
+        The normal inertia estimate used in (3a) [kg].
+    contact : bool
+        Force control (3b) active.
+    """
+
+    tau: np.ndarray
+    F_n: float
+    F_t: float
+    M_a: float
+    contact: bool
+
+
+class ArmController:
+    """Operational-space controller of a planar arm with (3a)/(3b) along the normal.
+
+    Parameters
+    ----------
+    model : PlanarArm
+        The controller's model of the arm (its estimate; geometry taken as exact).
+    wall : Wall
+        Wall direction and plane (``k_e, b_e`` are not used: the controller
+        only needs the estimates of (4), which shape the reference).
+    gains : fmu_switch.params.Controller
+        ``k_p, k_d, k_f, b_f`` of (3a)/(3b) along the normal; its ``M_a`` is
+        not used (the estimate depends on the configuration).
+    k_p_t, k_d_t : float
+        Tangential motion gains [N/m], [N s/m], > 0.
+    mass_scale : float
+        Every mass and inertia of ``model`` times this (> 0): ``M_a`` is
+        ``mass_scale * Lambda_n``; 0.8 is the paper's ``M_a = 0.8 M``.
+    compensate : bool
+        Coriolis/centrifugal and gravity compensation (default True).
+    """
+
+    def __init__(self, model: PlanarArm, wall: Wall, gains: Controller, k_p_t: float = 4000.0,
+                 k_d_t: float = 120.0, mass_scale: float = 1.0, compensate: bool = True):
+        self.model = model.scaled(mass_scale)
+        self.wall = wall
+        self.gains = gains
+        self.k_p_t = check_number("k_p_t", k_p_t, lo=0.0)
+        self.k_d_t = check_number("k_d_t", k_d_t, lo=0.0)
+        self.mass_scale = float(mass_scale)
+        self.compensate = bool(compensate)
+        self._switch = SwitchedController.from_params(gains, switch_on="x")
+        self._n, self._t = wall.normal, wall.tangent
+
+    def normal_inertia(self, q) -> float:
+        """The estimate ``Lambda_hat_n(q)`` used as ``M_a`` in (3a) [kg]."""
+        J = self.model.jacobian(q)
+        Jn = self._n @ J
+        return 1.0 / float(Jn @ np.linalg.solve(self.model.mass_matrix(q), Jn))
+
+    def command(self, q, dq, x_n: float, v_n: float, F_e: float, x_tan: float, v_tan: float,
+                x_d: float, dx_d: float, ddx_d: float, F_d: float,
+                x_tan_d: float, dx_tan_d: float, ddx_tan_d: float = 0.0) -> ArmCommand:
+        """Joint torques for one sample from the measurements and references.
+
+        Parameters
+        ----------
+        q, dq : array_like
+            Measured joint angles [rad] and rates [rad/s].
+        x_n, v_n, F_e : float
+            Measured normal position [m], velocity [m/s], contact force [N].
+        x_tan, v_tan : float
+            Measured tangential position and velocity.
+        x_d, dx_d, ddx_d, F_d : float
+            Normal references, as in the 1-DOF loop ((4)/(5)).
+        x_tan_d, dx_tan_d, ddx_tan_d : float
+            Tangential references.
+
+        Returns
+        -------
+        ArmCommand
+        """
+        arm, n, t = self.model, self._n, self._t
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        J = arm.jacobian(q)
+        Minv = np.linalg.inv(arm.mass_matrix(q))
+        Jw = np.vstack([n @ J, t @ J])
+        Li = Jw @ Minv @ Jw.T
+        M_a = 1.0 / Li[0, 0]
+        g = self.gains
+        contact = self._switch.in_contact(x_n, F_e)
+        if contact:
+            F_n = force_control(v_n, F_e, F_d, g.k_f, g.b_f)                          # (3b)
+        else:
+            F_n = motion_control(x_n, v_n, x_d, dx_d, ddx_d, M_a, g.k_p, g.k_d)       # (3a)
+        F_t = (ddx_tan_d / Li[1, 1] + self.k_d_t * (dx_tan_d - v_tan)
+               + self.k_p_t * (x_tan_d - x_tan))
+        F = n * F_n + t * F_t
+        tau = J.T @ F
+        if self.compensate:
+            Lam = np.linalg.inv(J @ Minv @ J.T)
+            mu = Lam @ (J @ Minv @ arm.coriolis(q, dq) - arm.jacobian_rate(q, dq))
+            tau = tau + J.T @ mu + arm.gravity(q)
+        return ArmCommand(tau, float(F_n), float(F_t), float(M_a), bool(contact))

@@ -1,0 +1,216 @@
+"""Plants of the planar arm behind one small interface: the reference FMU and an independent integration.
+
+``PlanarArmFMU`` drives ``fmus/PlanarArm.fmu`` (FMI 2 or 3 Co-Simulation)
+with fmpy directly: the 1-DOF :class:`fmu_switch.plant.PlantFMU` is built
+around the contract ``F_c -> x, v, F_e`` and is left alone. ``ReferenceArm``
+integrates the same arm in joint coordinates with scipy's ``solve_ivp``
+(DOP853, event location on the gap), independently of the FMU's
+wall-frame states and hand-written integrator: the tests' cross-check.
+
+Both have ``start(t0)``, ``outputs() -> dict``, ``step(tau, h)``, ``close()``.
+"""
+
+from __future__ import annotations
+
+import shutil
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ..errors import FmuError
+from .model import PlanarArm, Wall
+
+__all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
+
+#: what a plant reports each sample
+OUTPUTS = ("q1", "q2", "dq1", "dq2", "x_n", "v_n", "x_tan", "v_tan", "F_e", "Lambda_n")
+
+
+def arm_fmu(fmi_version: int = 2) -> Path:
+    """Path of the shipped PlanarArm FMU (``make fmus`` builds it).
+
+    Raises
+    ------
+    FmuError
+        For a version other than 2 or 3, or when the file is not there.
+    """
+    if fmi_version not in (2, 3):
+        raise FmuError(f"fmi_version = {fmi_version!r} is not allowed; expected 2 or 3")
+    sub = Path("PlanarArm.fmu") if fmi_version == 2 else Path("fmi3") / "PlanarArm.fmu"
+    candidates = [Path(str(resources.files("fmu_switch"))) / "fmus" / sub,   # installed wheel
+                  Path(__file__).resolve().parents[3] / "fmus" / sub]       # source checkout
+    for c in candidates:
+        if c.is_file():
+            return c
+    raise FmuError(f"PlanarArm FMU {sub} not found (looked in {', '.join(map(str, candidates))}); "
+                   "build it with `make fmus`")
+
+
+def _start_values(arm: PlanarArm, wall: Wall, q0, dq0) -> dict[str, float]:
+    out = {**arm.to_dict(), **wall.to_dict()}
+    out.update(q1_0=float(q0[0]), q2_0=float(q0[1]), dq1_0=float(dq0[0]), dq2_0=float(dq0[1]))
+    return out
+
+
+class PlanarArmFMU:
+    """The PlanarArm reference FMU in Co-Simulation, stepped by fmpy.
+
+    Parameters
+    ----------
+    arm, wall : PlanarArm, Wall
+        Parameters set on the FMU.
+    q0, dq0 : array_like
+        Initial joint angles and rates.
+    path : path-like, optional
+        The FMU (default: :func:`arm_fmu`).
+    tol : float
+        Relative tolerance of the FMU's integrator (its parameter ``tol``).
+    """
+
+    def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,
+                 tol: float = 1e-10, fmi_version: int = 2):
+        from fmpy import extract, read_model_description
+        self.path = Path(path) if path is not None else arm_fmu(fmi_version)
+        if not self.path.is_file():
+            raise FmuError(f"FMU {self.path} not found")
+        self._md = read_model_description(str(self.path))
+        self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
+        self._dir = extract(str(self.path))
+        self._values = _start_values(arm, wall, q0, dq0)
+        self._values["tol"] = float(tol)
+        self._out = [self._vr[n] for n in OUTPUTS]
+        self._in = [self._vr["tau1"], self._vr["tau2"]]
+        self._fmu = None
+        self.time = 0.0
+
+    def start(self, t0: float = 0.0) -> None:
+        """Instantiate, set the parameters, initialise at ``t0``."""
+        from fmpy.fmi2 import FMU2Slave
+        from fmpy.fmi3 import FMU3Slave
+        md = self._md
+        cls = FMU2Slave if md.fmiVersion.startswith("2") else FMU3Slave
+        kw = dict(guid=md.guid) if cls is FMU2Slave else dict(instantiationToken=md.instantiationToken)
+        self._fmu = cls(unzipDirectory=self._dir, modelIdentifier=md.coSimulation.modelIdentifier,
+                        instanceName="arm", **kw)
+        f = self._fmu
+        f.instantiate()
+        names = list(self._values)
+        if cls is FMU2Slave:
+            f.setupExperiment(startTime=t0)
+            f.enterInitializationMode()
+            f.setReal([self._vr[n] for n in names], [self._values[n] for n in names])
+            f.exitInitializationMode()
+            self._get, self._set = f.getReal, f.setReal
+        else:
+            f.enterInitializationMode(startTime=t0)
+            f.setFloat64([self._vr[n] for n in names], [self._values[n] for n in names])
+            f.exitInitializationMode()
+            self._get, self._set = f.getFloat64, f.setFloat64
+        self.time = t0
+
+    def outputs(self) -> dict[str, float]:
+        """The plant's outputs (:data:`OUTPUTS`) now."""
+        return dict(zip(OUTPUTS, self._get(self._out)))
+
+    def step(self, tau, h: float) -> None:
+        """Hold ``tau`` over ``[time, time + h)``."""
+        self._set(self._in, [float(tau[0]), float(tau[1])])
+        self._fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        self.time += h
+
+    def close(self) -> None:
+        """Terminate and free the instance; remove the extraction."""
+        if self._fmu is not None:
+            try:
+                self._fmu.terminate()
+            finally:
+                self._fmu.freeInstance()
+                self._fmu = None
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+
+class ReferenceArm:
+    """The same arm integrated in joint coordinates by scipy (the tests' reference).
+
+    ``solve_ivp`` with DOP853 over each held-torque interval, the gap
+    ``x_n(q)`` as terminal event: at a make or break the integration
+    restarts in the other mode of (2) from the located state.
+
+    Parameters
+    ----------
+    arm, wall, q0, dq0
+        As for :class:`PlanarArmFMU`.
+    rtol, atol : float
+        Tolerances of ``solve_ivp`` (1e-10 and 1e-13 by default).
+    """
+
+    def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, rtol: float = 1e-10,
+                 atol: float = 1e-13):
+        self.arm, self.wall = arm, wall
+        self.y = np.r_[np.asarray(q0, float), np.asarray(dq0, float)]
+        self.rtol, self.atol = rtol, atol
+        self.contact = self._gap(self.y) > 0.0
+        self.time = 0.0
+        self.events = 0
+
+    def _gap(self, y) -> float:
+        return float(self.wall.normal @ self.arm.position(y[:2]) - self.wall.d_w)
+
+    def _rhs(self, tau, contact):
+        arm, n = self.arm, self.wall.normal
+
+        def f(t, y):
+            q, dq = y[:2], y[2:]
+            J = arm.jacobian(q)
+            Jn = n @ J
+            F_e = 0.0
+            if contact:
+                F_e = self.wall.k_e * self._gap(y) + self.wall.b_e * float(Jn @ dq)   # (2)
+            r = tau - arm.coriolis(q, dq) - arm.friction(dq) - arm.gravity(q) - Jn * F_e
+            return np.r_[dq, np.linalg.solve(arm.mass_matrix(q), r)]
+        return f
+
+    def start(self, t0: float = 0.0) -> None:
+        """Set the clock to ``t0``."""
+        self.time = t0
+
+    def outputs(self) -> dict[str, float]:
+        """The plant's outputs (:data:`OUTPUTS`) now."""
+        q, dq = self.y[:2], self.y[2:]
+        J = self.arm.jacobian(q)
+        n, t = self.wall.normal, self.wall.tangent
+        p, v = self.arm.position(q), J @ dq
+        x_n, v_n = float(n @ p - self.wall.d_w), float(n @ v)
+        Jn = n @ J
+        lam = 1.0 / float(Jn @ np.linalg.solve(self.arm.mass_matrix(q), Jn))
+        F_e = (self.wall.k_e * x_n + self.wall.b_e * v_n) if self.contact else 0.0
+        return dict(q1=q[0], q2=q[1], dq1=dq[0], dq2=dq[1], x_n=x_n, v_n=v_n, x_tan=float(t @ p),
+                    v_tan=float(t @ v), F_e=F_e, Lambda_n=lam)
+
+    def step(self, tau, h: float) -> None:
+        """Hold ``tau`` over ``[time, time + h)``, locating contact changes."""
+        tau = np.asarray(tau, dtype=float)
+        t, t_end = 0.0, h
+        while t_end - t > 1e-15 * max(1.0, h):
+            def gap(_t, y):
+                return self._gap(y)
+            gap.terminal = True
+            gap.direction = -1.0 if self.contact else 1.0
+            sol = solve_ivp(self._rhs(tau, self.contact), (t, t_end), self.y, method="DOP853",
+                            rtol=self.rtol, atol=self.atol, events=gap)
+            if sol.status == -1:
+                raise FmuError(f"reference integration failed at t = {self.time + t}: {sol.message}")
+            if sol.status == 1 and sol.t_events[0].size:
+                t = float(sol.t_events[0][0])
+                self.y = sol.y_events[0][0]
+                self.contact = not self.contact
+                self.events += 1
+            else:
+                self.y = sol.y[:, -1]
+                t = t_end
+        self.time += h
+
+    def close(self) -> None:
+        """Nothing to release."""
