@@ -266,3 +266,33 @@ def test_unknown_model_and_package_named(tmp_path):
         export_fmu("Plants.Nope", tmp_path / "x.fmu")
     with pytest.raises(ModelicaExportError, match="no package.mo"):
         export_fmu("Plants.RigidContact", tmp_path / "x.fmu", package=tmp_path)
+
+
+# ------------------------------------------------------------- the adaptive integrator
+
+@pytest.fixture(scope="module")
+def exported_rk(tmp_path_factory):
+    out = tmp_path_factory.mktemp("modelica_fmus_rk")
+    return {m: export_fmu(f"Plants.{m}", out / f"{m}.fmu", integrator="rk") for m in MODELS}
+
+
+@pytest.mark.parametrize("name", MODELS)
+@pytest.mark.parametrize("h", [1e-5, 1e-4, 1e-3])
+def test_adaptive_integrator_matches_exact_flow(exported_rk, name, h):
+    """The Dormand-Prince back end (for nonlinear models), forced on the affine plants: within
+    1e-6 of each signal's peak of the exact flow through repeated make and break."""
+    F, start = _case(name, 50)
+    ref = run_cs(reference_fmu(name, 2), name, F, h, 1e-3, start)
+    got = run_cs(exported_rk[name], name, F, h, 1e-3, start)
+    err = np.abs(got - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert err.max() <= 1e-6, dict(zip(signals(name), err))
+    with zipfile.ZipFile(exported_rk[name]) as z:
+        assert "sources/rk_flow.c" in z.namelist() and "sources/flow.c" not in z.namelist()
+
+
+def test_adaptive_integrator_locates_a_grazing_contact(exported_rk):
+    x0, v0, F, h = -4.9e-5, 0.2, -400.0, 1e-3
+    start = {"x0": x0, "v0": v0}
+    ref = run_cs(reference_fmu("RigidContact", 2), "RigidContact", [F], h, h, start)
+    got = run_cs(exported_rk["RigidContact"], "RigidContact", [F], h, h, start)
+    assert np.abs(got - ref).max() <= 1e-6 * np.abs(ref).max()

@@ -29,12 +29,13 @@ from pathlib import Path
 from ...errors import ExporterUnavailableError
 from ...results import atomic_write
 from .frontend import PACKAGE, REPO, find_python, missing, translate
-from .generate import SHARED_SOURCES, generate
+from .generate import generate
 
 __all__ = ["export_fmu", "translate", "generate", "missing", "find_python", "compiler",
            "PACKAGE", "platform_folder"]
 
 FMUS = REPO / "fmus"
+OWN_C = Path(__file__).with_name("c")
 HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h")
 
 
@@ -61,7 +62,8 @@ def compiler() -> str:
     raise ExporterUnavailableError("no C compiler found (set $CC, or install gcc or clang)")
 
 
-def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = True) -> Path:
+def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = True,
+               integrator: str = "auto") -> Path:
     """Export ``model`` as an FMI 2.0 FMU (Model Exchange + Co-Simulation).
 
     Parameters
@@ -76,6 +78,9 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         Interpreter of the exporter environment (default: ``.venv-modelica``).
     keep_sources : bool
         Pack ``sources/`` too (``fmpy compile`` rebuilds the FMU from them).
+    integrator : {"auto", "exact", "rk"}
+        Co-Simulation integrator (see :func:`.generate.generate`): exact flow for
+        piecewise-affine models, adaptive Runge-Kutta with located events otherwise.
 
     Returns
     -------
@@ -91,7 +96,7 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
     """
     out = Path(out)
     doc = translate(model, package=package, python=python)
-    files = generate(doc)
+    files = generate(doc, integrator=integrator)
     ident = files["identifier"]
     cc = compiler()
     plat, suffix = platform_folder()
@@ -101,14 +106,15 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         src.mkdir()
         (src / "config.h").write_text(files["config.h"], encoding="utf-8")
         (src / "model.c").write_text(files["model.c"], encoding="utf-8")
-        for name in SHARED_SOURCES:
-            shutil.copy(FMUS / "src" / name, src / name)
+        for name in files["sources"]:
+            shutil.copy((FMUS / "src" / name) if (FMUS / "src" / name).is_file() else OWN_C / name,
+                        src / name)
         for name in HEADERS:
             shutil.copy(FMUS / "include" / name, src / name)
         lib = tmp / "binaries" / plat / f"{ident}{suffix}"
         lib.parent.mkdir(parents=True)
         cmd = [cc, "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off",
-               "-I", str(src), *(str(src / n) for n in (*SHARED_SOURCES, "model.c")),
+               "-I", str(src), *(str(src / n) for n in (*files["sources"], "model.c")),
                "-o", str(lib), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:

@@ -9,10 +9,11 @@ work; the mode of the shared layer (free / contact) is the latch of the model's 
 switching relation, the contact gap its event indicator, the travel limit its
 ``when abs(s) >= L then terminate()``.
 
-The shared Co-Simulation integrator (``fmus/src/flow.c``) extracts the affine system of each
-mode by evaluating ``derivatives`` at unit vectors and integrates it exactly; the front end
-checks that the right-hand side is affine in (state, input) per mode (``affine`` in the
-JSON) and :func:`generate` refuses the model otherwise.
+Co-Simulation: where the right-hand side is affine in (state, input) per mode (the front
+end checks it numerically: ``affine`` in the JSON) the shared integrator ``fmus/src/flow.c``
+extracts the affine system of each mode by evaluating ``derivatives`` at unit vectors and
+integrates it exactly, as in the reference FMUs; otherwise ``c/rk_flow.c`` (adaptive
+Dormand-Prince 5(4) with located events) takes its place behind the same two functions.
 """
 
 from __future__ import annotations
@@ -24,8 +25,6 @@ from xml.sax.saxutils import escape
 from ...errors import ModelicaExportError
 
 __all__ = ["generate", "base_units"]
-
-SHARED_SOURCES = ("fmu_core.c", "flow.c", "fmi2Functions.c")
 
 # SI units as base-unit exponents (kg, m, s, A, K, mol, cd, rad)
 _SI = {
@@ -74,24 +73,31 @@ def _xml_number(x: float) -> str:
     return repr(float(x)).replace("inf", "INF")
 
 
-def generate(doc: dict) -> dict:
+def generate(doc: dict, integrator: str = "auto") -> dict:
     """The sources of one FMU from the front end's description.
 
     Parameters
     ----------
     doc : dict
         JSON of ``_driver.py``.
+    integrator : {"auto", "exact", "rk"}
+        Co-Simulation integrator: ``"exact"`` the exact flow per mode of fmus/src/flow.c
+        (piecewise-affine models only), ``"rk"`` the adaptive Dormand-Prince integrator with
+        located events of ``c/rk_flow.c``; ``"auto"`` exact where the model is piecewise
+        affine, else rk.
 
     Returns
     -------
     dict
         ``{"config.h": str, "model.c": str, "modelDescription.xml": str,
-        "identifier": str, "variables": list}``.
+        "identifier": str, "variables": list, "sources": tuple of the shared C files,
+        "integrator": "exact" or "rk"}``.
 
     Raises
     ------
     ModelicaExportError
-        The model is not piecewise affine in (state, input), or has no state.
+        ``integrator="exact"`` on a model that is not piecewise affine in (state, input);
+        a model that depends on time explicitly, or has no state.
     """
     name = doc["name"]
     if not re.fullmatch(r"[A-Za-z_]\w*", name):
@@ -101,12 +107,16 @@ def generate(doc: dict) -> dict:
                                   "back end needs at least one", construct="states",
                                   file=doc.get("file", ""), line=doc.get("line", 0))
     aff = doc["affine"]
-    if not aff["affine"]:
+    if not aff["affine"] and integrator == "exact":
         raise ModelicaExportError(
             f"{doc['qualified']} is not piecewise affine in (state, input) (relative defect "
             f"{aff['defect']:.3g} of f(a z1 + (1-a) z2) against a f(z1) + (1-a) f(z2)); the "
             "exact-flow Co-Simulation back end needs an affine right-hand side per mode",
             construct="nonlinear right-hand side", file=doc.get("file", ""), line=doc.get("line", 0))
+    if integrator not in ("auto", "exact", "rk"):
+        raise ValueError(f"integrator = {integrator!r}; expected 'auto', 'exact' or 'rk'")
+    use = "exact" if (integrator == "exact" or (integrator == "auto" and aff["affine"])) else "rk"
+    flow_source = "flow.c" if use == "exact" else "rk_flow.c"
     if not aff.get("time_invariant", True):
         raise ModelicaExportError(
             f"{doc['qualified']} depends on time explicitly (its right-hand side changes by "
@@ -187,9 +197,10 @@ typedef struct {{
 
 #endif
 """
-    xml = _xml(doc, rows, token, name)
+    sources = ("fmu_core.c", flow_source, "fmi2Functions.c")
+    xml = _xml(doc, rows, token, name, sources)
     return {"config.h": config, "model.c": body, "modelDescription.xml": xml,
-            "identifier": name, "variables": rows}
+            "identifier": name, "variables": rows, "sources": sources, "integrator": use}
 
 
 def _model_c(doc, rows, params, states, inputs, gap, travel) -> str:
@@ -302,7 +313,7 @@ void calculateValues(ModelData *d, int mode) {{
 """
 
 
-def _xml(doc, rows, token, name) -> str:
+def _xml(doc, rows, token, name, shared) -> str:
     units = sorted({r["unit"] for r in rows if r.get("unit")})
     unit_xml = []
     for u in units:
@@ -314,7 +325,7 @@ def _xml(doc, rows, token, name) -> str:
             if b["factor"] != 1.0:
                 attrs += f' factor="{b["factor"]!r}"'
             unit_xml.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
-    sources = "\n".join(f'      <File name="{f}"/>' for f in (*SHARED_SOURCES, "model.c"))
+    sources = "\n".join(f'      <File name="{f}"/>' for f in (*shared, "model.c"))
     var_xml = []
     for vr, r in enumerate(rows):
         attrs = [f'name="{escape(r["name"], {chr(34): "&quot;"})}"', f'valueReference="{vr}"',

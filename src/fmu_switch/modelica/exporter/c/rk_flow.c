@@ -1,0 +1,247 @@
+/*
+ * rk_flow.c -- adaptive Co-Simulation integrator with located events, for exported
+ * models that are not piecewise affine (fmu_switch.modelica.exporter).
+ *
+ * Drop-in for fmus/src/flow.c behind the same two functions of fmu_model.h
+ * (buildFlow, advanceExact): the FMI layer (fmu_core.c, fmi2Functions.c) is unchanged.
+ * Where flow.c integrates each contact mode with its exact matrix exponential, this file
+ * integrates dz/dt = f(z, u) (u held over the step, the mode fixed between events) with
+ * the embedded Runge-Kutta pair of Dormand and Prince, 5(4), FSAL, with its 4th-order
+ * continuous extension (Hairer, Norsett, Wanner, Solving ODEs I, II.6), written here
+ * because the FMU must carry its own solver (no SUNDIALS on every machine).
+ *
+ * Error control per component: |err_i| <= ATOL * nominal_i + RTOL * |z_i|.
+ * Events: the contact gap g(z) (contact for g > 0) and the travel limit
+ * |travel(z)| = travelLimit are watched on every accepted step, at its end and at
+ * interior points of the continuous extension (so that a contact shorter than a step is
+ * seen), and located by bisection on the continuous extension to a few ulp of the time;
+ * the integration restarts in the new mode from just past the crossing, as flow.c does.
+ */
+#include <float.h>
+#include <math.h>
+#include <string.h>
+#include "fmu_model.h"
+
+#define RTOL          1e-10
+#define ATOL          1e-12     /* times the state's nominal */
+#define MAX_STEPS     20000000L /* per doStep: bounds the CPU of one call */
+#define MAX_CROSSINGS 100000    /* per doStep: guards against chattering */
+#define N_PROBE       4         /* interior points of a step watched for a graze */
+
+static const double nominal[NX] = STATE_NOMINALS;
+
+/* Dormand-Prince 5(4) */
+static const double
+    c2 = 1.0 / 5, c3 = 3.0 / 10, c4 = 4.0 / 5, c5 = 8.0 / 9,
+    a21 = 1.0 / 5,
+    a31 = 3.0 / 40, a32 = 9.0 / 40,
+    a41 = 44.0 / 45, a42 = -56.0 / 15, a43 = 32.0 / 9,
+    a51 = 19372.0 / 6561, a52 = -25360.0 / 2187, a53 = 64448.0 / 6561, a54 = -212.0 / 729,
+    a61 = 9017.0 / 3168, a62 = -355.0 / 33, a63 = 46732.0 / 5247, a64 = 49.0 / 176,
+    a65 = -5103.0 / 18656,
+    a71 = 35.0 / 384, a73 = 500.0 / 1113, a74 = 125.0 / 192, a75 = -2187.0 / 6784,
+    a76 = 11.0 / 84,
+    e1 = 71.0 / 57600, e3 = -71.0 / 16695, e4 = 71.0 / 1920, e5 = -17253.0 / 339200,
+    e6 = 22.0 / 525, e7 = -1.0 / 40,
+    d1 = -12715105075.0 / 11282082432.0, d3 = 87487479700.0 / 32700410799.0,
+    d4 = -10690763975.0 / 1880347072.0, d5 = 701980252875.0 / 199316789632.0,
+    d6 = -1453857185.0 / 822651844.0, d7 = 69997945.0 / 29380423.0;
+
+typedef struct {
+    const ModelData *d;
+    int mode;
+    double u[NU];
+} Rhs;
+
+static void f(const Rhs *r, const double z[NX], double dz[NX]) {
+    derivatives(r->d, r->mode, z, r->u, dz);
+}
+
+/* the continuous extension of one step: z(t0 + theta dt) */
+typedef struct { double r1[NX], r2[NX], r3[NX], r4[NX], r5[NX]; } Dense;
+
+static void dense(const Dense *D, double theta, double z[NX]) {
+    const double t1 = 1.0 - theta;
+    int i;
+    for (i = 0; i < NX; i++)
+        z[i] = D->r1[i] + theta * (D->r2[i] + t1 * (D->r3[i] + theta * (D->r4[i] + t1 * D->r5[i])));
+}
+
+/* is the event of this mode on at z?  contact made (free: g > 0), contact broken
+   (contact: g <= 0), travel limit reached */
+static bool contactChange(int mode, const double z[NX]) {
+    const double g = contactGap(z);
+    return mode == MODE_CONTACT ? !(g > 0) : g > 0;
+}
+
+static bool limitOn(const double z[NX], double L) { return fabs(travel(z)) >= L; }
+
+/* first theta in (0, 1] where the predicate turns on; bisection on the extension */
+static double locate(const Dense *D, double lo, double hi, int mode, int which, double L,
+                     double dt, double tol) {
+    double z[NX];
+    int it;
+    for (it = 0; it < 200 && (hi - lo) * dt > tol; it++) {
+        const double mid = 0.5 * (lo + hi);
+        bool on;
+        dense(D, mid, z);
+        on = which == 0 ? contactChange(mode, z) : limitOn(z, L);
+        if (on) hi = mid; else lo = mid;
+    }
+    return hi;
+}
+
+Status buildFlow(ModelInstance *comp) {
+    comp->flow.ready = true;
+    comp->flow.built = comp->s.d;
+    return OK;
+}
+
+Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
+                    double *advanced, bool *event) {
+    Flow *F = &comp->flow;
+    Rhs r;
+    double z[NX], zn[NX], zt[NX], k1[NX], k2[NX], k3[NX], k4[NX], k5[NX], k6[NX], k7[NX];
+    double t = 0.0, dt, tol;
+    const double L = travelLimit(&comp->s.d);
+    long steps = 0;
+    int i, nCross = 0;
+    bool limitHit = false;
+
+    *event = false;
+    *advanced = 0.0;
+    if (!F->ready) buildFlow(comp);
+    r.d = &comp->s.d;
+    getInputs(&comp->s.d, r.u);
+    getStates(&comp->s.d, z);
+    r.mode = modeFromState(comp);
+    tol = 4.0 * DBL_EPSILON * (fabs(comp->s.time) + h);
+    /* the last accepted step length is kept between calls (cache[0].h is free here) */
+    dt = F->cache[0].h > 0 ? F->cache[0].h : h;
+    if (limitOn(z, L)) limitHit = true;
+    f(&r, z, k1);
+
+    while (!limitHit && h - t > tol) {
+        double err = 0.0, scale;
+        Dense D;
+        int hit = -1;
+        double theta = 1.0;
+        if (dt > h - t) dt = h - t;
+        if (++steps > MAX_STEPS) {
+            logError(comp, "DoStep: more than %ld integrator steps for one step of %g s at "
+                     "t = %.17g s; use a shorter communication step.", MAX_STEPS, h,
+                     comp->s.time);
+            return Error;
+        }
+        for (i = 0; i < NX; i++) zt[i] = z[i] + dt * a21 * k1[i];
+        f(&r, zt, k2);
+        for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a31 * k1[i] + a32 * k2[i]);
+        f(&r, zt, k3);
+        for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
+        f(&r, zt, k4);
+        for (i = 0; i < NX; i++)
+            zt[i] = z[i] + dt * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
+        f(&r, zt, k5);
+        for (i = 0; i < NX; i++)
+            zt[i] = z[i] + dt * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] +
+                                 a65 * k5[i]);
+        f(&r, zt, k6);
+        for (i = 0; i < NX; i++)
+            zn[i] = z[i] + dt * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] +
+                                 a76 * k6[i]);
+        f(&r, zn, k7);
+        for (i = 0; i < NX; i++) {
+            const double e = dt * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] +
+                                   e6 * k6[i] + e7 * k7[i]);
+            const double sc = ATOL * nominal[i] + RTOL * fmax(fabs(z[i]), fabs(zn[i]));
+            const double q = fabs(e) / sc;
+            if (!(q <= err)) err = q;            /* NaN propagates as a rejection */
+        }
+        if (!(err <= 1.0)) {                     /* rejected (or not finite) */
+            scale = isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.1;
+            dt *= scale;
+            if (dt < tol) {
+                logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
+                         "(the state is not finite or the model too stiff).", tol,
+                         comp->s.time + t);
+                return Error;
+            }
+            continue;
+        }
+        for (i = 0; i < NX; i++) {
+            const double diff = zn[i] - z[i], bspl = dt * k1[i] - diff;
+            D.r1[i] = z[i];
+            D.r2[i] = diff;
+            D.r3[i] = bspl;
+            D.r4[i] = diff - dt * k7[i] - bspl;
+            D.r5[i] = dt * (d1 * k1[i] + d3 * k3[i] + d4 * k4[i] + d5 * k5[i] + d6 * k6[i] +
+                            d7 * k7[i]);
+        }
+        /* events: the first probe point (interior ones, then the end) where one is on */
+        {
+            int p;
+            double lo = 0.0;
+            for (p = 1; p <= N_PROBE && hit < 0; p++) {
+                const double th = (double)p / N_PROBE;
+                double zp[NX];
+                dense(&D, th, zp);
+                if (p == N_PROBE) memcpy(zp, zn, sizeof(zp));
+                if (limitOn(zp, L)) hit = 1;
+                if (contactChange(r.mode, zp)) {
+                    /* whichever comes first */
+                    const double tc = locate(&D, lo, th, r.mode, 0, L, dt, tol);
+                    if (hit == 1) {
+                        const double tl = locate(&D, lo, th, r.mode, 1, L, dt, tol);
+                        if (tc < tl) { hit = 0; theta = tc; } else theta = tl;
+                    } else {
+                        hit = 0;
+                        theta = tc;
+                    }
+                } else if (hit == 1) {
+                    theta = locate(&D, lo, th, r.mode, 1, L, dt, tol);
+                }
+                lo = th;
+            }
+        }
+        if (hit < 0) {                           /* accepted, no event */
+            memcpy(z, zn, sizeof(z));
+            memcpy(k1, k7, sizeof(k1));
+            t += dt;
+            F->cache[0].h = dt;
+            scale = err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0;
+            dt *= scale;
+            continue;
+        }
+        dense(&D, theta, z);                     /* just past the event */
+        t += theta * dt;
+        if (hit == 1) { limitHit = true; break; }
+        r.mode = 1 - r.mode;
+        F->nCrossings++;
+        logEvent(comp, "t = %.17g s: contact %s inside DoStep (gap %.3g m).",
+                 comp->s.time + t, r.mode == MODE_CONTACT ? "made" : "broken", contactGap(z));
+        if (++nCross > MAX_CROSSINGS) {
+            logError(comp, "DoStep: more than %d contact changes within one step of %g s at "
+                     "t = %.17g s (chattering).", MAX_CROSSINGS, h, comp->s.time);
+            return Error;
+        }
+        f(&r, z, k1);
+        if (limitOn(z, L)) { limitHit = true; break; }
+        if (stopAtEvent) { *event = true; break; }
+    }
+    if (t > h) t = h;
+    setStates(&comp->s.d, z);
+    comp->s.mode = r.mode;
+    comp->s.modeValid = true;
+    *advanced = (h - t <= tol) ? h : t;
+    if (limitHit) {
+        F->nLimits++;
+        comp->s.limitReached = true;
+    }
+    for (i = 0; i < NX; i++)
+        if (!isfinite(z[i])) {
+            logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", i, z[i],
+                     comp->s.time + *advanced);
+            return Error;
+        }
+    return OK;
+}
