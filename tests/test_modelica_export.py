@@ -225,7 +225,7 @@ BAD_CASES = {
     "sample": ("sample()", "Plants.mo", 8),
     "external": ("external function", "Plants.mo", 6),
     "array": ("array", "Plants.mo", 11),
-    "nonlinear": ("piecewise affine", "Plants.mo", 3),
+    "time_varying": ("time-varying", "Plants.mo", 3),
 }
 
 

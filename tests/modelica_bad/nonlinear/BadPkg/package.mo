@@ -1,3 +1,0 @@
-within ;
-package BadPkg "bad input for the exporter tests: nonlinear"
-end BadPkg;
