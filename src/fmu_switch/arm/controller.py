@@ -10,16 +10,27 @@ Decomposition in the wall frame ``(n, t)``:
 * along the tangent, motion tracking: ``F_t = Lambda_hat_t ddx_tan_d
   + k_d_t (dx_tan_d - v_tan) + k_p_t (x_tan_d - x_tan)``;
 * no null space (2 joints, 2 task directions);
-* ``tau = J^T (n F_n + t F_t + mu_hat) + G_hat(q)`` with the Coriolis and
-  centrifugal compensation in operational space
+* dynamic decoupling: the Cartesian force is
+  ``F = Lambda_hat (n F_n / Lambda_hat_n + t F_t / Lambda_hat_t)``, so that
+  each direction sees its own force through its own inertia only;
+* ``tau = J^T (F + mu_hat) + G_hat(q)`` with the Coriolis and centrifugal
+  compensation in operational space
   ``mu_hat = Lambda_hat (J M_hat^-1 C_hat dq - dJ/dt dq)`` and gravity
   compensation; joint friction is *not* compensated: it is the arm's ``b``.
 
-With an exact model (``mass_scale = 1``) the closed loop is
-``Lambda(q) ddp = n F_n + t F_t - n F_e - Lambda J M^-1 B dq``: along the
-normal, ``ddx_n = (F_n - F_e) / Lambda_n + c F_t / Lambda_n - ...`` with the
-coupling ``c = Lambda_n J_n M^-1 J_t^T`` (zero where the directions
-decouple). The paper's (1) with ``M = Lambda_n(q)``.
+With a model right up to a common mass scale the closed loop is
+``Lambda(q) ddp = Lambda D^-1 (n F_n + t F_t) - n F_e + (1 - s) mu - ...``,
+``D = diag(Lambda_n, Lambda_t)`` (the scale cancels in ``Lambda_hat
+D_hat^-1``), so along the normal
+
+    Lambda_n(q) ddx_n = F_n - F_e     (joint friction aside)
+
+is the paper's (1) with ``M = Lambda_n(q)`` and ``M_a = s Lambda_n(q)``,
+whatever the tangential loop does. What stays outside the 1-DOF model:
+``Lambda_n`` changes along the path, the torques (not the forces) are held
+over a sample, joint friction couples the directions. ``decouple=False``
+applies ``F = n F_n + t F_t`` instead: the tangential force then reaches
+the normal through ``J_n M^-1 J_t^T`` (:attr:`ArmState.coupling`).
 """
 
 from __future__ import annotations
@@ -78,10 +89,13 @@ class ArmController:
         ``mass_scale * Lambda_n``; 0.8 is the paper's ``M_a = 0.8 M``.
     compensate : bool
         Coriolis/centrifugal and gravity compensation (default True).
+    decouple : bool
+        Dynamic decoupling of normal and tangent (default True).
     """
 
     def __init__(self, model: PlanarArm, wall: Wall, gains: Controller, k_p_t: float = 4000.0,
-                 k_d_t: float = 120.0, mass_scale: float = 1.0, compensate: bool = True):
+                 k_d_t: float = 120.0, mass_scale: float = 1.0, compensate: bool = True,
+                 decouple: bool = True):
         self.model = model.scaled(mass_scale)
         self.wall = wall
         self.gains = gains
@@ -89,6 +103,7 @@ class ArmController:
         self.k_d_t = check_number("k_d_t", k_d_t, lo=0.0)
         self.mass_scale = float(mass_scale)
         self.compensate = bool(compensate)
+        self.decouple = bool(decouple)
         self._switch = SwitchedController.from_params(gains, switch_on="x")
         self._n, self._t = wall.normal, wall.tangent
 
@@ -136,10 +151,13 @@ class ArmController:
             F_n = motion_control(x_n, v_n, x_d, dx_d, ddx_d, M_a, g.k_p, g.k_d)       # (3a)
         F_t = (ddx_tan_d / Li[1, 1] + self.k_d_t * (dx_tan_d - v_tan)
                + self.k_p_t * (x_tan_d - x_tan))
-        F = n * F_n + t * F_t
+        Lam = np.linalg.inv(J @ Minv @ J.T) if (self.decouple or self.compensate) else None
+        if self.decouple:
+            F = Lam @ (n * (F_n * Li[0, 0]) + t * (F_t * Li[1, 1]))
+        else:
+            F = n * F_n + t * F_t
         tau = J.T @ F
         if self.compensate:
-            Lam = np.linalg.inv(J @ Minv @ J.T)
             mu = Lam @ (J @ Minv @ arm.coriolis(q, dq) - arm.jacobian_rate(q, dq))
             tau = tau + J.T @ mu + arm.gravity(q)
         return ArmCommand(tau, float(F_n), float(F_t), float(M_a), bool(contact))

@@ -37,10 +37,13 @@ PLANTS = ("fmu", "fmu3", "reference")
 DIVERGED = 1e3
 
 
-def controller_for(scenario: ArmScenario) -> ArmController:
-    """The scenario's :class:`ArmController` (its model: the arm with ``mass_scale``)."""
+def controller_for(scenario: ArmScenario, **kw) -> ArmController:
+    """The scenario's :class:`ArmController` (its model: the arm with ``mass_scale``).
+
+    Keyword arguments (``decouple``, ``compensate``) go to :class:`ArmController`.
+    """
     return ArmController(scenario.arm, scenario.wall, scenario.controller, scenario.k_p_t,
-                         scenario.k_d_t, scenario.mass_scale)
+                         scenario.k_d_t, scenario.mass_scale, **kw)
 
 
 def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = None) -> pd.DataFrame:
