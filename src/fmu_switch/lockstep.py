@@ -106,10 +106,12 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     same_width = len(set(n_out)) == 1
     # each run's own rows, as a single run has them; when all runs have the same
     # outputs, one time-major block: sample k of every run side by side, so that
-    # one sample touches one stretch of memory (run-major made 1,024 runs 2x slower)
+    # one sample touches one stretch of memory (run-major rows, N write streams,
+    # made the exchange of 256 runs 1.3x slower and of 1,024 runs 2x)
     Y_all = np.zeros((n + 1, N, width)) if same_width else None
     Y = [Y_all[:, i, :] for i in range(N)] if same_width else [np.zeros((n + 1, w)) for w in n_out]
     strides = [N * width] * N if same_width else list(n_out)
+    Yk = np.zeros((N, 3))
     F_c = np.zeros((n + 1, N))
     refs = [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]     # (n + 1, N) each
     law = batch_law([s.controller for s in scenarios], switch_on) if controller is None else _array_law(controller)
@@ -158,7 +160,6 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         st = f.get(f.component, f.vr_out, n_out[i], ctypes.c_void_p(address(Y[i])))
         if st > 1:
             stop(i, -1, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
-    Yk = np.zeros((N, 3))
     seen = -1
     # every check of the single-run master at row 0 and wherever the compiled
     # screen flagged a row; elsewhere the screen has done them (fastpath)
@@ -246,10 +247,17 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         for i in np.flatnonzero(active):             # the Python exchange, run by run
             _python_exchange(i, k, F_c, Y, n_out, strides, fns[i], plants[i], tl, h, stop)
     t_frames = time.perf_counter()
+    # run-major copies, once: a run's columns in the time-major block are
+    # strided by the whole batch, and every column read after this (the
+    # frame, the metrics) would touch one cache line per sample
+    if same_width:
+        Y = list(np.ascontiguousarray(Y_all.transpose(1, 0, 2)))   # whole rows move: cache-friendly
+    F_runs = np.ascontiguousarray(F_c.T)
+    M_runs = np.ascontiguousarray(M.transpose(2, 1, 0)) if measured.any() else None
     results = []
     for i in range(N):
-        ms = (M[:, 0, i], M[:, 1, i], M[:, 2, i]) if measured[i] else (None, None, None)
-        results.append(result_frame(prep[i], plants[i], Y[i], F_c[:, i], status[i], error[i], last[i],
+        ms = tuple(M_runs[i]) if measured[i] else (None, None, None)
+        results.append(result_frame(prep[i], plants[i], Y[i], F_runs[i], status[i], error[i], last[i],
                                      fault[i], ms, frame=frames))
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
                   runs=N, steps=n)
@@ -262,22 +270,21 @@ def _family_references(scenarios) -> dict:
     Keyed as :func:`fmu_switch.cosim.prepare_run` looks them up; a run whose
     profile is invalid is left out, so that its own preparation reports it.
     """
-    keys, trajs = [], []
+    found: dict = {}
     for s in scenarios:
         key = reference_key(s)
-        if key in keys:
-            continue
-        try:
-            traj = trajectory_for(s)
-        except Exception:
-            continue
-        keys.append(key)
-        trajs.append(traj)
-    if not trajs:
+        if key not in found:
+            try:
+                found[key] = trajectory_for(s)
+            except Exception:
+                found[key] = None
+    found = {k: tr for k, tr in found.items() if tr is not None}
+    if not found:
         return {}
-    x_d, dx_d, ddx_d, F_d = sample_trajectories(trajs, sample_times(scenarios[0])[2])
-    return {key: (traj, (x_d[:, j], dx_d[:, j], ddx_d[:, j], F_d[:, j]))
-            for j, (key, traj) in enumerate(zip(keys, trajs))}
+    sampled = sample_trajectories(list(found.values()), sample_times(scenarios[0])[2])
+    # one contiguous row per run (its result's columns are read whole later)
+    x_d, dx_d, ddx_d, F_d = (np.ascontiguousarray(a.T) for a in sampled)
+    return {key: (traj, (x_d[j], dx_d[j], ddx_d[j], F_d[j])) for j, (key, traj) in enumerate(found.items())}
 
 
 def _array_law(controller):

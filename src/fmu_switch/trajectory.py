@@ -346,29 +346,55 @@ def sample_trajectories(trajectories: Sequence[Trajectory], t, stacked: bool = T
 
 
 def _sample_group(trajs, t):
-    """``(x_d, dx_d, ddx_d, F_d)``, each ``(len(t), N)``, of trajectories of one layout."""
+    """``(x_d, dx_d, ddx_d, F_d)``, each ``(len(t), N)``, of trajectories of one layout.
+
+    A piece all of them share (the free motion before the first contact, see
+    :func:`_free_piece`) is evaluated once and only (4) is per run; the
+    samples after the last knot hold its values, evaluated once per run.
+    The operations on each element are those of a single trajectory's.
+    """
     first = trajs[0]
+    N = len(trajs)
     t = np.clip(t, first.t_start, first.t_stop)
-    out = [np.empty((t.size, len(trajs))) for _ in range(4)]
+    out = [np.empty((t.size, N)) for _ in range(4)]
     starts = np.array([p.t_a for p in first.pieces])
     which = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(first.pieces) - 1)
+    hold = t >= first.t_stop
+    which[hold] = -1
     ke = np.array([tr.ke_hat for tr in trajs])
     be = np.array([tr.be_hat for tr in trajs])
     for k, piece in enumerate(first.pieces):
         rows = np.flatnonzero(which == k)
-        if rows.size == 0:
-            continue
-        coefficients = [np.stack([tr.pieces[k].coefficients[i] for tr in trajs], axis=-1)
-                        for i in range(len(piece.coefficients))]
-        if isinstance(piece, _ContactPiece):
-            amplitude = np.stack([tr.pieces[k].c for tr in trajs], axis=-1)
-            tau = np.array([tr.pieces[k].be / tr.pieces[k].ke for tr in trajs])
-            values = _evaluate_contact(piece.breaks, coefficients, amplitude, tau, t[rows])
-        else:
-            values = _evaluate_free(piece.breaks, coefficients, t[rows], ke, be)
-        for o, v in zip(out, values):
+        if rows.size:
+            _sample_piece([tr.pieces[k] for tr in trajs], t[rows], ke, be, out, rows)
+    if hold.any():
+        rows = np.flatnonzero(hold)
+        end = np.full(1, first.t_stop)
+        held = [np.empty((1, N)) for _ in range(4)]
+        _sample_piece([tr.pieces[-1] for tr in trajs], end, ke, be, held, slice(None))
+        for o, v in zip(out, held):
             o[rows] = v
     return out
+
+
+def _sample_piece(pieces, t, ke, be, out, rows):
+    """Piece k of each trajectory at times ``t`` into ``out[:][rows]`` (``(len(t), N)`` each)."""
+    piece = pieces[0]
+    if all(p is piece for p in pieces) and isinstance(piece, _FreePiece):
+        x, dx, ddx = _evaluate_free(piece.breaks, piece.coefficients, t, 0.0, 0.0)[:3]
+        x, dx, ddx = x[:, None], dx[:, None], ddx[:, None]
+        values = (x, dx, ddx, ke * x + be * dx)               # (4) on the virtual trajectory
+    else:
+        coefficients = [np.stack([p.coefficients[i] for p in pieces], axis=-1)
+                        for i in range(len(piece.coefficients))]
+        if isinstance(piece, _ContactPiece):
+            amplitude = np.stack([p.c for p in pieces], axis=-1)
+            tau = np.array([p.be / p.ke for p in pieces])
+            values = _evaluate_contact(piece.breaks, coefficients, amplitude, tau, t)
+        else:
+            values = _evaluate_free(piece.breaks, coefficients, t, ke, be)
+    for o, v in zip(out, values):
+        o[rows] = v
 
 
 def _floats(seg_no: int, mode: str, key: str, values: Any, n: int | None) -> list[float]:
@@ -468,7 +494,7 @@ def build_trajectory(profile: Mapping[str, Any], ke_hat: float, be_hat: float) -
                 ys = [list(state[1:])] + ys
             if len(t) < 2:
                 raise ScenarioError(f"profile segment {i} (free): needs at least two knots")
-            pieces.append(_FreePiece(float(t[0]), float(t[-1]), BPoly.from_derivatives(t, ys)))
+            pieces.append(_free_piece(tuple(map(float, t)), tuple(tuple(map(float, y)) for y in ys)))
             state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
         else:
             t_m, x_m, v_m, a_m = state
@@ -508,9 +534,21 @@ def _check_force(seg_no: int, piece: _ContactPiece) -> None:
                 f"between knots at {a:.6g} and {b:.6g} s; add a knot or smooth the force profile")
 
 
+@functools.lru_cache(maxsize=64)
+def _free_piece(t: tuple, ys: tuple) -> _FreePiece:
+    """The quintic through knots ``t`` with ``(x, v, a)`` values ``ys``.
+
+    Immutable and shared: a sweep's runs of one profile start with the same
+    free motion whatever their wall, and build, check and sample it once.
+    """
+    return _FreePiece(t[0], t[-1], BPoly.from_derivatives(np.array(t), [list(y) for y in ys]))
+
+
 def _check_sides(traj: Trajectory) -> None:
     """x_d > 0 in contact; in free motion x_d <= 0 once it has left the wall."""
     for piece in traj.pieces:
+        if getattr(piece, "_sides_ok", False):   # a shared piece, checked before
+            continue
         s = np.linspace(piece.t_a, piece.t_b, _CHECK_SAMPLES * 8)[1:-1]
         x = piece.position(s)
         if isinstance(piece, _ContactPiece):
@@ -525,6 +563,7 @@ def _check_sides(traj: Trajectory) -> None:
             k = int(np.argmax(bad))
             raise ScenarioError(f"profile: x_d = {x[k]:.3g} m at t = {s[k]:.6g} s: {why} "
                                 f"(piece {piece.t_a:.6g}..{piece.t_b:.6g} s); move the knots")
+        object.__setattr__(piece, "_sides_ok", True)
 
 
 def trajectory_for(scenario: Scenario) -> Trajectory:
