@@ -91,9 +91,9 @@ class PlanarArmFMU:
         from fmpy.fmi3 import FMU3Slave
         md = self._md
         cls = FMU2Slave if md.fmiVersion.startswith("2") else FMU3Slave
-        kw = dict(guid=md.guid) if cls is FMU2Slave else dict(instantiationToken=md.instantiationToken)
-        self._fmu = cls(unzipDirectory=self._dir, modelIdentifier=md.coSimulation.modelIdentifier,
-                        instanceName="arm", **kw)
+        # fmpy names the instantiation token of FMI 3 `guid` as well
+        self._fmu = cls(guid=md.guid, unzipDirectory=self._dir,
+                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
         f = self._fmu
         f.instantiate()
         names = list(self._values)
