@@ -111,6 +111,83 @@ b_t = 171 N.s/m).</p>
 </html>"));
   end CompliantContact;
 
+  model HuntCrossleyContact "Manipulator (1) against a nonlinear Hunt-Crossley wall"
+    parameter Interfaces.Mass M(min=0) = 1 "Equivalent mass of the manipulator (M > 0)";
+    parameter Interfaces.TranslationalDampingConstant b(min=0) = 0
+      "Viscous friction in the joint (b >= 0)";
+    parameter Real k_h(min=0) = 2.0576e8 "Hunt-Crossley stiffness [N/m^n_h] (k_h > 0)";
+    parameter Real n_h(min=1) = 1.5 "Hunt-Crossley exponent (n_h >= 1)";
+    parameter Real lambda_h(unit="s/m", min=0) = 1.4286
+      "Hunt-Crossley damping per unit elastic force [s/m] (lambda_h >= 0)";
+    parameter Interfaces.Position x0 = -0.01 "Initial position (wall at x = 0)";
+    parameter Interfaces.Velocity v0 = 0 "Initial velocity";
+    parameter Interfaces.Position x_limit(min=0) = 1e4
+      "travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)";
+
+    Interfaces.ForceInput F_c "Control force";
+    Interfaces.PositionOutput x "Manipulator position (contact for x > 0)";
+    Interfaces.VelocityOutput v "Manipulator velocity";
+    Interfaces.ForceOutput F_e "Contact force on the wall";
+
+    Components.Manipulator arm(M=M, b=b, x0=x0, v0=v0) "Manipulator, eq. (1)";
+    Components.HuntCrossleyWall wall(k_h=k_h, n_h=n_h, lambda_h=lambda_h) "Hunt-Crossley wall at x = 0";
+  equation
+    arm.F_c = F_c;                     // (1) the control force drives the manipulator
+    connect(arm.flange, wall.flange);  // (1), (2) the manipulator presses on the wall
+    x = arm.x;                         // (1) output
+    v = arm.v;                         // (1) output
+    F_e = wall.F_e;                    // (2) output (the Hunt-Crossley force)
+    when abs(x) >= x_limit then        // (1) travel limit on x: stop the run
+      terminate("|x| reached the travel limit x_limit");  // (1)
+    end when;
+    annotation (
+      experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
+      Documentation(info="<html>
+<p>The rigid plant of the paper with the linear wall (2) replaced by Hunt and
+Crossley's: <code>F_e = k_h*x^n_h*(1 + lambda_h*der(x))</code> for x &gt; 0.
+Same interface as RigidContact (input F_c; outputs x, v, F_e).</p></html>"));
+  end HuntCrossleyContact;
+
+  model FrictionContact "Manipulator with Coulomb and viscous friction against a Kelvin-Voigt wall"
+    parameter Interfaces.Mass M(min=0) = 1 "Equivalent mass of the manipulator (M > 0)";
+    parameter Interfaces.TranslationalDampingConstant b(min=0) = 0
+      "Viscous friction in the joint (b >= 0)";
+    parameter Interfaces.Force F_C(min=0) = 0.05 "Coulomb friction force (F_C >= 0)";
+    parameter Interfaces.Velocity v_s(min=0) = 1e-4
+      "Velocity scale of the regularised Coulomb law F_C*tanh(v/v_s) (v_s > 0)";
+    parameter Interfaces.TranslationalSpringConstant k_e(min=0) = 1e6
+      "Stiffness of the environment (k_e > 0)";
+    parameter Interfaces.TranslationalDampingConstant b_e(min=0) = 10
+      "Damping of the environment (b_e > 0)";
+    parameter Interfaces.Position x0 = -0.01 "Initial position (wall at x = 0)";
+    parameter Interfaces.Velocity v0 = 0 "Initial velocity";
+    parameter Interfaces.Position x_limit(min=0) = 1e4
+      "travel limit [m]: when |x| reaches it the FMU asks the master to stop (terminateSimulation)";
+
+    Interfaces.ForceInput F_c "Control force";
+    Interfaces.PositionOutput x "Manipulator position (contact for x > 0)";
+    Interfaces.VelocityOutput v "Manipulator velocity";
+    Interfaces.ForceOutput F_e "Contact force on the wall";
+
+    Components.FrictionManipulator arm(M=M, b=b, F_C=F_C, v_s=v_s, x0=x0, v0=v0)
+      "Manipulator with viscous and Coulomb friction";
+    Components.KelvinVoigtWall wall(k_e=k_e, b_e=b_e) "Wall at x = 0, eq. (2)";
+  equation
+    arm.F_c = F_c;                     // (1) the control force drives the manipulator
+    connect(arm.flange, wall.flange);  // (1), (2) the manipulator presses on the wall
+    x = arm.x;                         // (1) output
+    v = arm.v;                         // (1) output
+    F_e = wall.F_e;                    // (2) output
+    when abs(x) >= x_limit then        // (1) travel limit on x: stop the run
+      terminate("|x| reached the travel limit x_limit");  // (1)
+    end when;
+    annotation (
+      experiment(StartTime=0, StopTime=0.3, Interval=1e-5, Tolerance=1e-8),
+      Documentation(info="<html>
+<p>RigidContact with Coulomb friction F_C (regularised, F_C*tanh(v/v_s)) in the
+joint besides the viscous b. Same interface as RigidContact.</p></html>"));
+  end FrictionContact;
+
   annotation (Documentation(info="<html>
 <p>Plants with a causal interface, ready for FMU export with
 <code>modelica/export_fmus.mos</code>. Variable names match the reference FMUs in
