@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..errors import FmuError
+from ..errors import FMI_STATUS, FmuError
 from .model import PlanarArm, Wall
 
 __all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -83,21 +83,62 @@ class PlanarArmFMU:
         self._out = [self._vr[n] for n in OUTPUTS]
         self._in = [self._vr["tau1"], self._vr["tau2"]]
         self._fmu = None
+        self._v2 = self._md.fmiVersion.startswith("2")
+        self.log: list[str] = []
         self.time = 0.0
 
+    def _logger(self, *args):
+        # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
+        status, message = (args[2], args[4]) if self._v2 else (args[1], args[3])
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        self.log.append(f"[{FMI_STATUS[status] if 0 <= status < len(FMI_STATUS) else status}] {text}")
+
     def start(self, t0: float = 0.0) -> None:
-        """Instantiate, set the parameters, initialise at ``t0``."""
-        from fmpy.fmi2 import FMU2Slave
+        """Instantiate, set the parameters, initialise at ``t0``.
+
+        Raises
+        ------
+        FmuError
+            With the FMU's own message when it refuses a parameter or the start.
+        """
+        try:
+            self._start(t0)
+        except FmuError:
+            raise
+        except Exception as exc:          # fmpy's FMICallException
+            raise FmuError(self._failure(exc)) from None
+
+    def _failure(self, exc) -> str:
+        last = next((m for m in reversed(self.log) if m.startswith(("[Error]", "[Fatal]"))), None)
+        return f"{self.path.name}: {exc}" + (f": {last}" if last else "")
+
+    def _start(self, t0: float) -> None:
+        import ctypes
+
+        from fmpy import fmi2
         from fmpy.fmi3 import FMU3Slave
         md = self._md
-        cls = FMU2Slave if md.fmiVersion.startswith("2") else FMU3Slave
+        cls = fmi2.FMU2Slave if self._v2 else FMU3Slave
         # fmpy names the instantiation token of FMI 3 `guid` as well
         self._fmu = cls(guid=md.guid, unzipDirectory=self._dir,
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
         f = self._fmu
-        f.instantiate()
+        if self._v2:
+            cb = fmi2.fmi2CallbackFunctions()
+            cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+            cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+            cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+            try:
+                from fmpy.logging import addLoggerProxy
+                addLoggerProxy(ctypes.byref(cb))      # formats the variadic message in C
+            except Exception:  # pragma: no cover - proxy missing on exotic platforms
+                pass
+            self._callbacks = cb
+            f.instantiate(callbacks=cb, loggingOn=True)
+        else:
+            f.instantiate(loggingOn=True, logMessage=self._logger)
         names = list(self._values)
-        if cls is FMU2Slave:
+        if self._v2:
             f.setupExperiment(startTime=t0)
             f.enterInitializationMode()
             f.setReal([self._vr[n] for n in names], [self._values[n] for n in names])
@@ -115,9 +156,18 @@ class PlanarArmFMU:
         return dict(zip(OUTPUTS, self._get(self._out)))
 
     def step(self, tau, h: float) -> None:
-        """Hold ``tau`` over ``[time, time + h)``."""
-        self._set(self._in, [float(tau[0]), float(tau[1])])
-        self._fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        """Hold ``tau`` over ``[time, time + h)``.
+
+        Raises
+        ------
+        FmuError
+            With the FMU's message (e.g. the arm reached a singularity).
+        """
+        try:
+            self._set(self._in, [float(tau[0]), float(tau[1])])
+            self._fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
         self.time += h
 
     def close(self) -> None:
@@ -125,9 +175,13 @@ class PlanarArmFMU:
         if self._fmu is not None:
             try:
                 self._fmu.terminate()
-            finally:
+            except Exception:      # an instance in the error state refuses terminate: free it anyway
+                pass
+            try:
                 self._fmu.freeInstance()
-                self._fmu = None
+            except Exception:      # not instantiated
+                pass
+            self._fmu = None
         shutil.rmtree(self._dir, ignore_errors=True)
 
 

@@ -1,0 +1,103 @@
+"""The PlanarArm FMU against an independent integration of the same arm.
+
+The FMU integrates the end effector in the wall frame with its own
+Dormand-Prince 5(4) and located contact events (C); the reference
+integrates the joints with scipy's DOP853 and event location (Python).
+Both at relative tolerance 1e-10, so they agree to ~1e-10 of the state's
+scale: ``|x_n| <= 1e-11 m`` at 0.1 m reach-scale nominal, and ``F_e`` to
+``k_e`` times that.
+"""
+
+import numpy as np
+import pytest
+
+from fmu_switch.arm import (PlanarArm, PlanarArmFMU, ReferenceArm, Wall, arm_fmu, load_arm_scenario,
+                            simulate_arm)
+from fmu_switch.errors import FmuError
+
+#: gravity, joint friction, a tilted wall, the exact model (so the arm reaches the wall)
+OVERRIDES = dict(g=9.81, b1=0.2, b2=0.1, theta_n=0.3, rate=20000.0, t_end=0.14, mass_scale=1.0)
+X_TOL = 1e-11          # m
+F_TOL = 1e6 * X_TOL + 10.0 * 1e-9   # N: k_e x_tol + b_e v_tol
+
+
+@pytest.fixture(scope="module")
+def runs():
+    return {p: simulate_arm("planar-press", overrides=OVERRIDES, plant=p)
+            for p in ("fmu", "fmu3", "reference")}
+
+
+def test_closed_loop_fmu_matches_scipy(runs):
+    a, b = runs["fmu"], runs["reference"]
+    assert a.attrs["status"] == b.attrs["status"] == "completed"
+    contact = a["mode"].to_numpy() == "contact"
+    assert contact.sum() > 100                       # the run does press on the wall
+    assert (a["mode"] == b["mode"]).all()
+    np.testing.assert_allclose(a["x"], b["x"], rtol=0, atol=X_TOL)
+    np.testing.assert_allclose(a["x_tan"], b["x_tan"], rtol=0, atol=X_TOL)
+    np.testing.assert_allclose(a["F_e"], b["F_e"], rtol=0, atol=F_TOL)
+    np.testing.assert_allclose(a[["q1", "q2"]], b[["q1", "q2"]], rtol=0, atol=X_TOL / 0.1)
+    # the FMU's Lambda_n output (C) is the model's (Python)
+    np.testing.assert_allclose(a["Lambda_n"], b["Lambda_n"], rtol=1e-9)
+
+
+def test_fmi3_is_fmi2(runs):
+    a, c = runs["fmu"], runs["fmu3"]
+    cols = ["x", "v", "F_e", "q1", "q2", "dq1", "dq2", "x_tan", "v_tan"]
+    np.testing.assert_array_equal(a[cols].to_numpy(), c[cols].to_numpy())
+
+
+def test_model_exchange_matches_scipy():
+    # open loop: a constant torque pushing the end effector into the wall; CVode
+    # on the FMU's derivatives and event indicators against the reference
+    from fmpy import simulate_fmu
+    arm, wall = PlanarArm(), Wall(d_w=0.8)
+    q0 = arm.inverse_kinematics((0.798, -0.2))
+    tau = arm.jacobian(q0).T @ np.array([3.0, 0.0])          # 3 N towards the wall
+    start = {**arm.to_dict(), **wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
+             "tau1": tau[0], "tau2": tau[1]}
+    r = simulate_fmu(str(arm_fmu()), fmi_type="ModelExchange", stop_time=0.05, output_interval=1e-3,
+                     start_values=start, relative_tolerance=1e-10,
+                     output=["x_n", "v_n", "F_e", "q1", "q2"])
+    ref = ReferenceArm(arm, wall, q0)
+    x, F = [ref.outputs()["x_n"]], [ref.outputs()["F_e"]]
+    t = r["time"]
+    for k in range(1, len(r)):            # fmpy adds a row on each side of an event
+        if t[k] > t[k - 1]:
+            ref.step(tau, t[k] - t[k - 1])
+        x.append(ref.outputs()["x_n"])
+        F.append(ref.outputs()["F_e"])
+    assert ref.events >= 1 and max(F) > 1.0                  # it hit the wall
+    # CVode's global error at rtol 1e-10 (its nominal 1e-2 m): well below 1e-8 m
+    np.testing.assert_allclose(r["x_n"], x, rtol=0, atol=1e-8)
+    single = np.r_[t[1:] > t[:-1], True] & np.r_[True, t[1:] > t[:-1]]   # not at an event
+    np.testing.assert_allclose(r["F_e"][single], np.array(F)[single], rtol=0, atol=1e-2)
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_fmu_refuses_bad_parameters_and_singular_start(fmi_version):
+    arm, wall = PlanarArm(), Wall()
+    # m2 = 0 passes no Python check here: PlanarArm would refuse it, so bypass it
+    p = PlanarArmFMU(arm, wall, (-0.9, 1.8), fmi_version=fmi_version)
+    p._values["m2"] = 0.0
+    with pytest.raises(FmuError, match="m2"):
+        p.start()
+    p.close()
+    p = PlanarArmFMU(arm, wall, (-0.9, 0.0), fmi_version=fmi_version)
+    with pytest.raises(FmuError, match="singularity"):
+        p.start()
+    p.close()
+
+
+def test_arm_leaving_its_reach_is_an_error_not_nan():
+    # open loop into the stretched singularity: the run ends as 'error' with the FMU's message
+    s = load_arm_scenario("planar-press", overrides={"t_end": 0.3})
+    from fmu_switch.arm.controller import ArmCommand
+
+    class Push:
+        def command(self, *a, **k):
+            return ArmCommand(np.array([0.0, -20.0]), 0.0, 0.0, 1.0, False)
+    df = simulate_arm(s, controller=Push())
+    assert df.attrs["status"] == "error"
+    assert "singularity" in df.attrs["error"]
+    assert np.isfinite(df[["x", "v", "q1", "q2"]].to_numpy()).all()
