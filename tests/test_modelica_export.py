@@ -296,3 +296,109 @@ def test_adaptive_integrator_locates_a_grazing_contact(exported_rk):
     ref = run_cs(reference_fmu("RigidContact", 2), "RigidContact", [F], h, h, start)
     got = run_cs(exported_rk["RigidContact"], "RigidContact", [F], h, h, start)
     assert np.abs(got - ref).max() <= 1e-6 * np.abs(ref).max()
+
+
+# ------------------------------------------------- beyond the paper: nonlinear plants
+
+NONLINEAR = ["HuntCrossleyContact", "FrictionContact"]
+
+
+@pytest.fixture(scope="module")
+def exported_nl(tmp_path_factory):
+    out = tmp_path_factory.mktemp("modelica_fmus_nl")
+    return {m: export_fmu(f"Plants.{m}", out / f"{m}.fmu") for m in NONLINEAR}
+
+
+def _params(path):
+    md = read_model_description(str(path))
+    return {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
+
+
+def _rhs(name, p):
+    """dz/dt and F_e of the plant, written from the Modelica equations (not the FMU)."""
+    def wall(z, contact):
+        x, v = z
+        if not contact:
+            return 0.0
+        if name == "HuntCrossleyContact":
+            return p["k_h"] * max(x, 0.0) ** p["n_h"] * (1.0 + p["lambda_h"] * v)
+        return p["k_e"] * x + p["b_e"] * v
+
+    def f(z, u, contact):
+        x, v = z
+        fric = p["b"] * v + (p["F_C"] * np.tanh(v / p["v_s"]) if name == "FrictionContact" else 0.0)
+        return np.array([v, (u - fric - wall(z, contact)) / p["M"]])
+    return f, wall
+
+
+def scipy_held(name, p, forces, tick, h, z0):
+    """Independent solution: solve_ivp (DOP853, rtol 1e-12) per tick with the contact
+    make/break located as a terminal event, the mode switched there."""
+    from scipy.integrate import solve_ivp
+    f, wall = _rhs(name, p)
+    z, contact, t = np.array(z0, float), z0[0] > 0, 0.0
+    out = [[*z, wall(z, contact)]]
+    per = round(tick / h)
+    for u in forces:
+        for _ in range(per):
+            t_end = t + h
+            while True:
+                ev = lambda s, y, c=contact: y[0]              # noqa: E731
+                ev.terminal, ev.direction = True, (-1 if contact else 1)
+                sol = solve_ivp(lambda s, y, c=contact: f(y, u, c), (t, t_end), z, method="DOP853",
+                                rtol=1e-12, atol=1e-15, events=ev)
+                z, t = sol.y[:, -1], sol.t[-1]
+                if sol.status == 1 and t < t_end - 1e-15:
+                    contact = not contact
+                    continue
+                break
+            t = t_end
+            out.append([*z, wall(z, contact)])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", NONLINEAR)
+@pytest.mark.parametrize("h", [1e-5, 1e-4, 1e-3])
+def test_nonlinear_plants_cs_match_independent_solution(exported_nl, name, h):
+    """Repeated make and break (bounces under a held push, then random pushes): each signal
+    within 1e-6 of its peak of the solve_ivp solution, at every tick (1 ms)."""
+    F = np.concatenate([np.full(40, 10.0), np.random.default_rng(2).uniform(50.0, 250.0, 20)])
+    p = _params(exported_nl[name])
+    start = {"x0": -2e-5, "v0": 0.0}
+    p.update(start)
+    got = run_cs(exported_nl[name], "RigidContact", F, h, 1e-3, start)[::round(1e-3 / h)]
+    ref = scipy_held(name, p, F, 1e-3, 1e-3, [start["x0"], 0.0])
+    fine = run_cs(exported_nl[name], "RigidContact", F, 1e-4, 1e-3, start)
+    assert _contacts(fine, "RigidContact") >= 10
+    err = np.abs(got - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert err.max() <= 1e-6, dict(zip(["x", "v", "F_e"], err))
+
+
+def test_friction_plant_without_coulomb_is_the_rigid_plant(exported_nl):
+    """FrictionContact with F_C = 0 on paper-fig2: the reference RigidContact's contact losses,
+    bouncing verdict and peak force (to 1e-6)."""
+    sc = load_scenario("paper-fig2")
+    ref = simulate(sc, fmu=reference_fmu("RigidContact", 2))
+    got = simulate(sc, fmu=exported_nl["FrictionContact"], start_values={"F_C": 0.0})
+    assert run_metrics(got).contact_losses == run_metrics(ref).contact_losses
+    assert bounce_label(got)["bouncing"] == bounce_label(ref)["bouncing"] is True
+    assert abs(got["F_e"].max() - ref["F_e"].max()) <= 1e-6 * ref["F_e"].max()
+
+
+@pytest.mark.parametrize("name", NONLINEAR)
+def test_nonlinear_plants_model_exchange(exported_nl, name):
+    """ME under CVode agrees with the FMU's own adaptive CS run within 1e4 rtol."""
+    sc = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.3})
+    cs = simulate(sc, fmu=exported_nl[name])
+    me = simulate(sc, fmu=exported_nl[name], interface="me", rtol=1e-9, atol=1e-15)
+    assert me.attrs["status"] == cs.attrs["status"] == "ok"
+    err = max(float(np.abs(me[c] - cs[c]).max() / np.abs(cs[c]).max()) for c in ("x", "v", "F_e"))
+    assert err <= 1e4 * 1e-9, err
+
+
+@pytest.mark.parametrize("name", NONLINEAR)
+def test_nonlinear_fmus_validate(exported_nl, name):
+    res = subprocess.run([FMPY, "validate", str(exported_nl[name])], capture_output=True, text=True)
+    assert res.returncode == 0 and "No problems found" in res.stdout, res.stdout + res.stderr
+    with zipfile.ZipFile(exported_nl[name]) as z:
+        assert "sources/rk_flow.c" in z.namelist()
