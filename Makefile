@@ -31,7 +31,8 @@ $(MODELICA_STAMP): modelica/exporter/requirements.txt
 modelica-venv: $(MODELICA_STAMP)
 
 # The plants exported from their Modelica sources (fmu-switch export-fmu), each validated.
-MODELICA_FMUS := RigidContact CompliantContact HuntCrossleyContact FrictionContact
+MODELICA_FMUS := RigidContact CompliantContact HuntCrossleyContact FrictionContact \
+                 CompliantHuntCrossleyContact CompliantFrictionContact
 modelica-fmus: $(STAMP) $(MODELICA_STAMP)
 	for m in $(MODELICA_FMUS); do \
 	  $(VENV)/bin/fmu-switch export-fmu Plants.$$m --out build/modelica-fmus/$$m.fmu || exit 1; \

@@ -79,6 +79,8 @@ STRUCTURE = {
     "FmuSwitch.Components.FrictionManipulator": (5, 5, 2),
     "FmuSwitch.Plants.HuntCrossleyContact": (12, 12, 3),
     "FmuSwitch.Plants.FrictionContact": (12, 12, 3),
+    "FmuSwitch.Plants.CompliantHuntCrossleyContact": (22, 22, 6),
+    "FmuSwitch.Plants.CompliantFrictionContact": (22, 22, 6),
     "FmuSwitch.Plants.RigidContact": (11, 11, 3),
     "FmuSwitch.Plants.CompliantContact": (21, 21, 6),
     "FmuSwitch.Tests.RigidDrop": (12, 12, 3),
