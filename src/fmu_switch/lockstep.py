@@ -94,7 +94,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         raise ParameterError("start_values", len(starts), f"one mapping (or None) per run: {N}")
     # per run: references, law (for F_c at t0 and the scalar fallback), the plant initialised
     t_start = time.perf_counter()
-    references = _family_references(scenarios)   # one sampled trajectory per profile and wall estimate
+    references, time_major = _family_references(scenarios)   # one trajectory per profile and wall estimate
     prep = [prepare_run(s, p, m, switch_on, sv, controller, references)
             for s, p, m, sv in zip(scenarios, plants, meas, starts)]
     t_loop = time.perf_counter()
@@ -113,7 +113,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     strides = [N * width] * N if same_width else list(n_out)
     Yk = np.zeros((N, 3))
     F_c = np.zeros((n + 1, N))
-    refs = [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]     # (n + 1, N) each
+    refs = time_major or [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]   # (n + 1, N) each
     law = batch_law([s.controller for s in scenarios], switch_on) if controller is None else _array_law(controller)
     measured = np.array([not r.meas.ideal for r in prep])
     # measured x, v, F_e, quanta, delays and noise of non-ideal runs (only when some
@@ -251,12 +251,12 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     # strided by the whole batch, and every column read after this (the
     # frame, the metrics) would touch one cache line per sample
     if same_width:
-        Y = list(np.ascontiguousarray(Y_all.transpose(1, 0, 2)))   # whole rows move: cache-friendly
-    F_runs = np.ascontiguousarray(F_c.T)
-    M_runs = np.ascontiguousarray(M.transpose(2, 1, 0)) if measured.any() else None
+        Y = list(by_run(Y_all))
+    F_runs = by_run(F_c)
+    M_runs = by_run(M.transpose(0, 2, 1)) if measured.any() else None
     results = []
     for i in range(N):
-        ms = tuple(M_runs[i]) if measured[i] else (None, None, None)
+        ms = tuple(M_runs[i].T) if measured[i] else (None, None, None)
         results.append(result_frame(prep[i], plants[i], Y[i], F_runs[i], status[i], error[i], last[i],
                                      fault[i], ms, frame=frames))
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
@@ -264,15 +264,32 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     return results
 
 
+def by_run(a: np.ndarray, block: int = 512) -> np.ndarray:
+    """A time-major array ``(n, N, ...)`` as a run-major copy ``(N, n, ...)``.
+
+    In blocks of samples that stay in cache: numpy's plain transposing
+    copy of a batch's results walked the whole array once per run (1.5-3x
+    slower on 250 runs of 8,001 samples).
+    """
+    out = np.empty((a.shape[1], a.shape[0], *a.shape[2:]))
+    for j in range(0, a.shape[0], block):
+        out[:, j:j + block] = a[j:j + block].swapaxes(0, 1)
+    return out
+
+
 def _family_references(scenarios) -> dict:
     """The batch's references, sampled at once (:func:`fmu_switch.trajectory.sample_trajectories`).
 
-    Keyed as :func:`fmu_switch.cosim.prepare_run` looks them up; a run whose
-    profile is invalid is left out, so that its own preparation reports it.
+    Returns ``(references, time_major)``: the references keyed as
+    :func:`fmu_switch.cosim.prepare_run` looks them up (one contiguous row
+    per run: its result's columns are read whole later), and the sampled
+    ``(n + 1, N)`` arrays when every run has its own trajectory, in order (the
+    loop's layout), else None. A run whose profile is invalid is left out, so
+    that its own preparation reports it.
     """
+    keys = [reference_key(s) for s in scenarios]
     found: dict = {}
-    for s in scenarios:
-        key = reference_key(s)
+    for key, s in zip(keys, scenarios):
         if key not in found:
             try:
                 found[key] = trajectory_for(s)
@@ -280,11 +297,11 @@ def _family_references(scenarios) -> dict:
                 found[key] = None
     found = {k: tr for k, tr in found.items() if tr is not None}
     if not found:
-        return {}
+        return {}, None
     sampled = sample_trajectories(list(found.values()), sample_times(scenarios[0])[2])
-    # one contiguous row per run (its result's columns are read whole later)
-    x_d, dx_d, ddx_d, F_d = (np.ascontiguousarray(a.T) for a in sampled)
-    return {key: (traj, (x_d[j], dx_d[j], ddx_d[j], F_d[j])) for j, (key, traj) in enumerate(found.items())}
+    x_d, dx_d, ddx_d, F_d = (by_run(a) for a in sampled)
+    references = {key: (traj, (x_d[j], dx_d[j], ddx_d[j], F_d[j])) for j, (key, traj) in enumerate(found.items())}
+    return references, (list(sampled) if list(found) == keys else None)
 
 
 def _array_law(controller):

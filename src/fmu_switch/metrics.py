@@ -12,7 +12,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.signal import correlate
 
 __all__ = ["RunMetrics", "run_metrics", "plant_contact", "contact_losses", "force_lag",
            "bounce_label", "force_tracking_error", "free_position_error", "TRANSIENT"]
@@ -82,9 +81,21 @@ def force_lag(time: np.ndarray, F_e: np.ndarray, F_d: np.ndarray, t_from: float,
     c = np.concatenate([[0.0], np.cumsum(F_d.astype(float) ** 2)])
     s = np.arange(S + 1)
     d2 = c[b - s] - c[a - s]
-    cross = correlate(F_d[a - S:b], e, mode="valid", method="fft")[::-1]   # index s
+    cross = _valid_correlation(F_d[a - S:b], e)[::-1]   # index s
     cost = np.sum(e**2) - 2.0 * cross + d2
     return float(s[int(np.argmin(cost))] * h)
+
+
+def _valid_correlation(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``r[m] = sum_i x[m + i] y[i]`` for ``m = 0 .. len(x) - len(y)``, by numpy's FFT.
+
+    What ``scipy.signal.correlate(x, y, "valid", method="fft")`` gives;
+    numpy's FFT spares a sweep worker the 0.7 s import of scipy.signal.
+    """
+    W = y.size
+    n = 1 << (x.size + W - 2).bit_length()          # a power of two >= the full length
+    full = np.fft.irfft(np.fft.rfft(x, n) * np.fft.rfft(y[::-1], n), n)
+    return full[W - 1:x.size]
 
 
 def _rms(a: np.ndarray) -> float:

@@ -29,15 +29,17 @@ Only :mod:`fmu_switch.params` is imported from the package.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import control
 import numpy as np
 
 from .errors import ParameterError
 from .params import Scenario, check_number
 from .params import reduced_wall as _reduced_wall
 from .threads import small_matrix_work
+
+if TYPE_CHECKING:   # python-control (and the matplotlib it imports) loads when a mode is analysed:
+    import control  # a sweep worker that only needs mode_gains starts 1.4 s sooner
 
 __all__ = [
     "REPEATED_RTOL",
@@ -192,6 +194,7 @@ def error_statespace(K: float, B: float, name: str = "mode") -> control.StateSpa
     ParameterError
         If ``K`` or ``B`` is not a positive finite number.
     """
+    import control
     K, B = (check_number(f"{label} of mode {name}", v, lo=0.0) for label, v in (("K", K), ("B", B)))
     A = [[0.0, 1.0], [-K, -B]]  # (7)
     N = [[0.0], [1.0]]  # (7)
@@ -280,6 +283,7 @@ def _make_mode(index: int, K: float, B: float) -> Mode:
     for lam in distinct:
         v = np.array([1.0, lam])  # A (1, λ)^T = λ (1, λ)^T for the companion form (7)
         vecs.append(v / np.linalg.norm(v))
+    import control
     wn, zeta, _ = control.damp(sys, doprint=False)
     info = control.step_info(sys[0, 0])
     return Mode(name, index, float(K), float(B), sys, case, poles, vecs,
