@@ -35,6 +35,8 @@ import re
 import sys
 from pathlib import Path
 
+__all__ = ["main"]
+
 WITHIN = re.compile(r"^\s*within\b[^;]*;", re.MULTILINE)
 MERGED = "<merged>"
 
@@ -551,6 +553,18 @@ def _clean(text: str) -> str:
 
 
 def main(argv=None) -> int:
+    """Print the JSON description of one model (or ``{"error": ...}``).
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        ``--package DIR --model NAME``; default ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0, or 2 when the model is refused.
+    """
     ap = argparse.ArgumentParser()
     ap.add_argument("--package", required=True, type=Path)
     ap.add_argument("--model", required=True)

@@ -39,7 +39,18 @@ _ORDER = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
 
 
 def base_units(unit: str) -> dict | None:
-    """Base-unit exponents and factor of a Modelica unit string (``"N.s/m"``), None if unknown."""
+    """Base-unit exponents and factor of a Modelica unit string, None if unknown.
+
+    Parameters
+    ----------
+    unit : str
+        E.g. ``"N.s/m"``, ``"m/s2"``.
+
+    Returns
+    -------
+    dict or None
+        ``{"exps": {"kg": 1, "s": -1}, "factor": 1.0}``.
+    """
     if not unit:
         return None
     num, _, den = unit.partition("/")
