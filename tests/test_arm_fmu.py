@@ -91,7 +91,7 @@ def test_fmu_refuses_bad_parameters_and_singular_start(fmi_version):
 
 def test_arm_leaving_its_reach_is_an_error_not_nan():
     # open loop into the stretched singularity: the run ends as 'error' with the FMU's message
-    s = load_arm_scenario("planar-press", overrides={"t_end": 0.3})
+    s = load_arm_scenario("planar-press", overrides={"t_end": 0.3, "x_tan0": -0.2})
     from fmu_switch.arm.controller import ArmCommand
 
     class Push:
