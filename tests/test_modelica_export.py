@@ -402,3 +402,68 @@ def test_nonlinear_fmus_validate(exported_nl, name):
     assert res.returncode == 0 and "No problems found" in res.stdout, res.stdout + res.stderr
     with zipfile.ZipFile(exported_nl[name]) as z:
         assert "sources/rk_flow.c" in z.namelist()
+
+
+# ------------------------------------------------------------------ a user's package
+
+USER = Path(__file__).parent / "modelica_user" / "UserPkg"
+
+
+def _cs_outputs(path, names, start, forces, h, tick=1e-3, input_name="F_c"):
+    path = str(path)
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=_unzipped(path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="t")
+    fmu.instantiate()
+    fmu.setReal([vr[k] for k in start], list(start.values()))
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    out = [vr[n] for n in names]
+    rows = [fmu.getReal(out)]
+    for k, u in enumerate(np.repeat(forces, round(tick / h))):
+        fmu.setReal([vr[input_name]], [float(u)])
+        fmu.doStep(k * h, h)
+        rows.append(fmu.getReal(out))
+    fmu.terminate()
+    fmu.freeInstance()
+    return np.array(rows), md
+
+
+def test_users_package_with_other_names_and_a_dependent_parameter(tmp_path):
+    """--package: a plant with its own names, a top-level state, no package.order and a
+    dependent parameter k_wall = ratio*k (calculatedParameter, follows k and ratio) runs
+    as the reference RigidContact with k_e = k_wall, to 1e-9 of each peak."""
+    path = export_fmu("Walls.StiffPush", tmp_path / "StiffPush.fmu", package=USER)
+    F = np.random.default_rng(2).uniform(50.0, 250.0, 50)
+    got, md = _cs_outputs(path, ["pos", "vel", "f_wall", "k_wall"], {"k": 3e5, "ratio": 2.5, "s0": -5e-4},
+                          F, 1e-4, input_name="force")
+    by = {v.name: v for v in md.modelVariables}
+    assert by["k_wall"].causality == "calculatedParameter" and by["force"].causality == "input"
+    assert np.all(got[:, 3] == 7.5e5)
+    ref, _ = _cs_outputs(reference_fmu("RigidContact", 2), ["x", "v", "F_e"],
+                         {"k_e": 7.5e5, "b_e": 10.0, "x0": -5e-4}, F, 1e-4)
+    assert _contacts(ref, "RigidContact") >= 8
+    err = np.abs(got[:, :3] - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert err.max() <= 1e-9, err
+    assert subprocess.run([FMPY, "validate", str(path)], capture_output=True, text=True).returncode == 0
+
+
+# ------------------------------------------------------------------ OpenModelica
+
+@pytest.mark.skipif(__import__("shutil").which("omc") is None,
+                    reason="OpenModelica's omc is not installed: modelica/export_fmus.mos not run")
+def test_openmodelica_fmus_pass_the_scenario_checks(tmp_path):
+    """Where omc exists, export_fmus.mos's FMUs give the reference FMUs' verdicts."""
+    res = subprocess.run(["omc", str(ROOT / "modelica" / "export_fmus.mos")], cwd=ROOT,
+                         capture_output=True, text=True, timeout=1800)
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    for name in ("paper-fig2", "paper-fig3", "paper-fig5"):
+        sc = load_scenario(name)
+        model = "CompliantContact" if sc.compliant else "RigidContact"
+        ref = simulate(sc, fmu=reference_fmu(model, 2))
+        got = simulate(sc, fmu=ROOT / "build" / "omc" / f"{model}.fmu")
+        assert run_metrics(got).contact_losses == run_metrics(ref).contact_losses
+        assert bounce_label(got)["bouncing"] == bounce_label(ref)["bouncing"]
+        assert abs(got["F_e"].abs().max() - ref["F_e"].abs().max()) <= 1e-4 * ref["F_e"].abs().max()

@@ -160,7 +160,11 @@ def generate(doc: dict, integrator: str = "auto") -> dict:
                          "kind": "VarLocal", "offset": f"offsetof(ModelData, p[{p['slot']}])",
                          "initial": "calculated"})
     state_rows = {}
+    top_rows = {r["name"]: i for i, r in enumerate(rows)}
     for k, s in enumerate(states):
+        if s["name"] in top_rows:       # a top-level state: its own row (read via observe)
+            state_rows[s["name"]] = top_rows[s["name"]]
+            continue
         state_rows[s["name"]] = len(rows)
         rows.append({**s, "causality": "local", "variability": "continuous", "kind": "VarLocal",
                      "offset": f"offsetof(ModelData, y[{k}])", "initial": "calculated"})
@@ -361,11 +365,13 @@ def _xml(doc, rows, token, name, shared) -> str:
         var_xml.append(f'    <!-- index {vr + 1} -->\n    <ScalarVariable {" ".join(attrs)}>\n'
                        f'      <Real {" ".join(real)}/>\n    </ScalarVariable>')
     outputs = [vr + 1 for vr, r in enumerate(rows) if r["causality"] == "output"]
+    state_index = {r["derivative"] - 1 for r in rows if r.get("derivative")}
     ders = [vr + 1 for vr, r in enumerate(rows) if r.get("derivative")]
     initial = sorted(vr + 1 for vr, r in enumerate(rows)
                      if r.get("initial") in ("calculated", "approx")
                      and (r["causality"] in ("output", "calculatedParameter") or r.get("derivative")
-                          or r["offset"].startswith("offsetof(ModelData, y[")))
+                          or r["offset"].startswith("offsetof(ModelData, y[")
+                          or vr in state_index))
 
     def unknowns(idx):
         return "\n".join(f'      <Unknown index="{i}"/>' for i in idx)
