@@ -88,6 +88,9 @@ STRUCTURE = {
     "FmuSwitch.Examples.PaperFig2": (16, 16, 3),
     "FmuSwitch.Examples.PaperFig3": (16, 16, 3),
     "FmuSwitch.Examples.PaperFig5": (26, 26, 6),
+    # the planar arm (its own checks against scipy: tests/test_arm_modelica.py)
+    "FmuSwitch.Arms.PlanarArm": (21, 21, 4),
+    "FmuSwitch.Arms.PlanarArmPush": (23, 23, 4),
 }
 
 # The causal interface: name -> (causality, unit, default). Defaults are the
