@@ -19,7 +19,8 @@ from pathlib import Path
 
 from ...errors import ExporterUnavailableError, ModelicaExportError
 
-__all__ = ["REPO", "PACKAGE", "REQUIREMENTS", "VENV", "find_python", "translate", "missing"]
+__all__ = ["REPO", "PACKAGE", "REQUIREMENTS", "VENV", "find_python", "translate", "missing",
+           "base_interpreter", "ensure_venv"]
 
 #: the repository root (the exporter runs from a clone: it compiles fmus/src)
 REPO = Path(__file__).resolve().parents[4]
@@ -88,6 +89,39 @@ def base_interpreter() -> str | None:
     if sys.version_info >= (3, 12):
         return sys.executable
     return None
+
+
+def ensure_venv() -> Path:
+    """Make ``.venv-modelica`` from :data:`REQUIREMENTS` if it is not there (what
+    ``make modelica-venv`` does), and return its interpreter.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    ExporterUnavailableError
+        No Python >= 3.12 on this machine, or pip failed (its last line is quoted).
+    """
+    python = _venv_python(VENV)
+    stamp = VENV / ".installed-stamp"
+    if python.exists() and stamp.exists() and stamp.stat().st_mtime >= REQUIREMENTS.stat().st_mtime:
+        return python
+    base = base_interpreter()
+    if base is None:
+        raise ExporterUnavailableError(missing() or "no python3.12 found")
+    env = {**os.environ, "PYENV_VERSION": os.environ.get("PYENV_VERSION", "3.12.1:3.13.0")}
+    for cmd in ([base, "-m", "venv", str(VENV)] if not python.exists() else [],
+                [str(python), "-m", "pip", "install", "--quiet", "-r", str(REQUIREMENTS)]):
+        if not cmd:
+            continue
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=1800)
+        if proc.returncode != 0:
+            tail = (proc.stderr.strip().splitlines() or ["no output"])[-1]
+            raise ExporterUnavailableError(f"making {VENV} failed: {' '.join(cmd[:3])}: {tail}")
+    stamp.touch()
+    return python
 
 
 def missing() -> str | None:
