@@ -107,3 +107,26 @@ def test_bad_batch_input_is_named():
     finally:
         for p in plants:
             p.close()
+
+
+def test_arrays_without_pandas_are_the_frames():
+    """frames=False (what a sweep evaluates) holds each frame's columns and attrs; the records agree."""
+    from fmu_switch.sweep.worker import evaluate
+    base = load_scenario("paper-fig5", overrides={"rate": 5_000, "t_end": 0.2})
+    scs = [base.with_overrides({"b_t": bt}) for bt in (20.0, 171.0, 600.0)]
+    plants = PlantFMU.instances(reference_fmu("CompliantContact"), len(scs))
+    try:
+        frames = run_lockstep(scs, plants)
+        arrays = run_lockstep(scs, plants, frames=False)
+    finally:
+        for p in reversed(plants):
+            p.close()
+    for s, df, arr in zip(scs, frames, arrays):
+        assert arr.columns == list(df.columns) and len(arr) == len(df)
+        _same(arr.to_frame(), df)
+        assert evaluate(s, arr) == evaluate(s, df)
+        # attrs entries are shared with every column pandas hands out, so they refuse changes
+        with pytest.raises(TypeError, match="read-only"):
+            df.attrs["parameters"]["M"] = 2.0
+        assert df["x"].attrs["parameters"] is df.attrs["parameters"]
+        assert json.loads(json.dumps(df.attrs["contact_windows"])) == [list(w) for w in df.attrs["contact_windows"]]

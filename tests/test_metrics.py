@@ -51,3 +51,16 @@ def test_run_metrics_of_a_run_without_samples():
     df.attrs["contact_windows"] = [[0.1, 0.25]]
     m = run_metrics(df)
     assert m.contact_losses == 0 and np.isnan(m.peak_force) and np.isnan(m.force_rms)
+
+
+@pytest.mark.parametrize("nx, ny", [(4000, 3000), (1001, 1000), (10, 3), (7, 7)])
+def test_valid_correlation_is_scipys(nx, ny):
+    """force_lag's FFT correlation against scipy.signal.correlate computed directly."""
+    from scipy.signal import correlate
+    from fmu_switch.metrics import _valid_correlation
+    rng = np.random.default_rng(nx)
+    x, y = rng.standard_normal(nx), rng.standard_normal(ny)
+    ref = correlate(x, y, mode="valid", method="direct")
+    got = _valid_correlation(x, y)
+    assert got.shape == ref.shape
+    assert np.abs(got - ref).max() <= 1e-13 * np.abs(ref).max()

@@ -108,3 +108,48 @@ def test_bad_profiles_name_segment_and_reason(change, message):
     with pytest.raises(ScenarioError) as err:
         build_trajectory({"segments": prof}, 1e6, 10.0)
     assert message in str(err.value)
+
+
+def test_a_family_sampled_at_once_is_each_trajectory_bit_for_bit():
+    """sample_trajectories (a sweep batch's references) = each trajectory's own call, exactly."""
+    from fmu_switch.cosim import sample_times
+    from fmu_switch.trajectory import sample_trajectories
+    base = load_scenario("paper-fig5", overrides={"rate": 20000.0})
+    family = [base.with_overrides({"b_t": b_t, "k_t": k_t}) for b_t in (20.0, 171.0, 900.0)
+              for k_t in (1e4, 5e4, 3e5)]
+    trajs = [trajectory_for(s) for s in family]
+    # the free motion before contact does not depend on the wall: one shared piece
+    assert all(tr.pieces[0] is trajs[0].pieces[0] for tr in trajs)
+    assert len({(tr.ke_hat, tr.be_hat) for tr in trajs}) == len(trajs)
+    t = sample_times(base)[2]
+    stacked = sample_trajectories(trajs, t)
+    for j, tr in enumerate(trajs):
+        for got, own in zip(stacked, tr(t)):
+            np.testing.assert_array_equal(got[:, j], own)
+    # and (4) holds on each column: F_d = ke x_d + be dx_d inside the window; the soft,
+    # damped corner (be/ke = 0.09 s, as long as the force ramps) loses 5e-10 of the peak
+    # to cancellation in the particular solution, the stiff ones 1e-14
+    w = trajs[0].in_contact_window(t)
+    for j, tr in enumerate(trajs):
+        x, dx, _, F = (a[:, j] for a in stacked)
+        tol = 1e-9 if tr.be_hat / tr.ke_hat > 0.01 else 1e-12
+        assert np.abs(tr.ke_hat * x[w] + tr.be_hat * dx[w] - F[w]).max() <= tol * np.abs(F[w]).max()
+    # profiles of other shapes in one call: sampled one layout at a time, still exact
+    rigid = trajectory_for(load_scenario("paper-fig2"))
+    mixed = sample_trajectories([rigid, trajs[4]], t)
+    for j, tr in enumerate((rigid, trajs[4])):
+        for got, own in zip(mixed, tr(t)):
+            np.testing.assert_array_equal(got[:, j], own)
+
+
+def test_power_basis_matches_scipy():
+    """The Bernstein -> power conversion (a binomial matrix) against scipy's PPoly."""
+    from scipy.interpolate import BPoly, PPoly
+    from fmu_switch.trajectory import _power_coefficients
+    b = BPoly.from_derivatives([0.0, 0.1, 0.25, 0.4], [[-0.01, 0, 0], [0, 0.02, 0.3], [0.004, -0.1, 1.0],
+                                                       [-0.01, 0.0, 0.0]])
+    pp = PPoly.from_bernstein_basis(b)
+    for order, c in enumerate(_power_coefficients(b, 2)):
+        ref = pp.derivative(order).c if order else pp.c
+        assert c.shape == ref.shape
+        assert np.abs(c - ref).max() <= 1e-13 * np.abs(ref).max()
