@@ -12,7 +12,9 @@ of several repeats:
   of the family (b_f varied), per run-step, set-up (references, initialisation)
   included and excluded;
 * ``plain fmpy loop``: getReal / setReal / doStep through fmpy's API with the
-  same law.
+  same law;
+* ``N = 256: exchange, no law``: the compiled exchange of the 256 instances
+  alone (F_c held, no law, no checks): the floor under the lockstep loop.
 
 Prints the ratios to the native loop and the resident memory of the process
 after each lockstep size (its peak grows with N: results, references and the N
@@ -80,6 +82,33 @@ def native(lib, sc, plant):
     return dt / n, Y, F
 
 
+def exchange_alone(sc, plants) -> float:
+    """The compiled exchange of a batch with no law and no checks (F_c held at 5 N), per run-step.
+
+    What the N instances cost by themselves: the floor under the lockstep
+    loop, against the native loop's one hot instance.
+    """
+    from fmu_switch.cosim import DIVERGED
+    from fmu_switch.fastpath import AdvanceContext, load_advance_many, make_context
+    N, h = len(plants), 1.0 / sc.rate
+    n = int(round((sc.t_end - sc.t0) * sc.rate))
+    for p in plants:
+        p.start(sc.t0, plant_start_values(sc), sc.t_end)
+    w = len(plants[0].output_names)
+    Y, F = np.zeros((n + 1, N, w)), np.full((n + 1, N), 5.0)
+    ctxs = (AdvanceContext * N)(*[make_context(p, F[:, i], Y[:, i, :], sc.t0, h, row_stride=N * w, fc_stride=N)
+                                  for i, p in enumerate(plants)])
+    many = load_advance_many()
+    active, status, flag = np.ones(N, np.uint8), np.zeros(N, np.int32), np.zeros(N, np.uint8)
+    ptr = [a.ctypes.data_as(ctypes.c_void_p) for a in (active, status, flag)]
+    count = ctypes.c_int(0)
+    bound, count_ref = ctypes.c_double(DIVERGED), ctypes.byref(count)
+    t0 = time.perf_counter()
+    for k in range(n):
+        many(ctxs, N, k, ptr[0], ptr[1], ptr[2], bound, count_ref)
+    return (time.perf_counter() - t0) / (N * n)
+
+
 def plain_fmpy(sc, plant):
     """The plain fmpy loop of bench_cosim.py, timed per step."""
     t0 = time.perf_counter()
@@ -128,16 +157,20 @@ def main() -> None:
             scs = [base.with_overrides({vary: getattr(base.wrist if base.compliant else base.controller, vary) + i})
                    for i in range(N)]
             plants = PlantFMU.instances(reference_fmu(model), N)
-            times, loops = [], []
+            times, loops, alone = [], [], []
             for _ in range(max(1, args.repeats if N <= 256 else 1)):
                 t0 = time.perf_counter()
                 run_lockstep(scs, plants)
                 times.append((time.perf_counter() - t0) / (N * n))
                 loops.append(timing["loop"] / (N * n))
+                if N == 256:
+                    alone.append(exchange_alone(base, plants))
             for p in reversed(plants):
                 p.close()
             rows[f"lockstep, N = {N}"] = statistics.median(times)
             rows[f"  N = {N}: sample loop alone"] = statistics.median(loops)
+            if alone:
+                rows[f"  N = {N}: exchange, no law"] = statistics.median(alone)
             mem[N] = rss_mb()
     load1 = os.getloadavg()[0]
     limit = rows["native loop (C)"]
@@ -150,9 +183,11 @@ def main() -> None:
     print("  peak resident memory of this process after each lockstep size: "
           + ", ".join(f"N = {N}: {m:.0f} MB" for N, m in mem.items()))
     big = [v for k, v in rows.items() if k.startswith("lockstep") and int(k.split("= ")[1]) >= 256]
+    loop = [v for k, v in rows.items() if k.endswith("sample loop alone") and int(k.split("= ")[1].split(":")[0]) >= 256]
     # (the whole batch: references, initialisation, the loop and the result tables)
     if big:
-        print(f"  lockstep at N >= 256 / native = {min(big) / limit:.2f}x (target <= 3)")
+        print(f"  lockstep at N >= 256 / native = {min(big) / limit:.2f}x whole batch, "
+              f"{min(loop) / limit:.2f}x sample loop (target <= 3)")
 
 
 if __name__ == "__main__":
