@@ -22,7 +22,7 @@ import pandas as pd
 from ..errors import AnalysisError, ParameterError
 from ..metrics import bounce_label
 from ..stability import analyze
-from .cosim import simulate_arm
+from .cosim import controller_for, simulate_arm
 from .model import ArmState
 from .scenario import ArmScenario, load_arm_scenario
 
@@ -83,7 +83,7 @@ def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
                        d_w: Sequence[float] | None = None,
                        gains: Iterable[dict] = ({},), simulate: bool = True,
                        t_end: float | None = None, plant: str = "fmu",
-                       one_dof: bool = False) -> pd.DataFrame:
+                       one_dof: bool = False, controller_options: dict | None = None) -> pd.DataFrame:
     """Theorem 1 with ``M = Lambda_n`` against simulated bouncing over contact points and gains.
 
     Each row is one contact point ``(d_w, x_tan)`` (wall plane and the
@@ -105,6 +105,9 @@ def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
         Shorter runs (must still cover the first contact window).
     plant : str
         As for :func:`~fmu_switch.arm.cosim.simulate_arm`.
+    controller_options : dict, optional
+        Keyword arguments of :class:`~fmu_switch.arm.controller.ArmController`
+        (``{"decouple": False}``) for the simulated runs.
     one_dof : bool
         Also run the 1-DOF model of each case (:func:`fmu_switch.cosim.simulate`
         on :meth:`~fmu_switch.arm.scenario.ArmScenario.one_dof`): ``bouncing_1dof``.
@@ -131,7 +134,8 @@ def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
                            coupling=st.coupling, **ov, K1=res.K1, B1=res.B1, K2=res.K2,
                            B2=res.B2, guas=res.guas, Lambda=res.Lambda, condition=res.condition)
                 if simulate:
-                    run = simulate_arm(s, t_end=t_end, plant=plant)
+                    ctrl = controller_for(s, **controller_options) if controller_options else None
+                    run = simulate_arm(s, t_end=t_end, plant=plant, controller=ctrl)
                     lab = bounce_label(run)
                     row.update(bouncing=lab["bouncing"], bounces=lab["bounces"],
                                status=run.attrs["status"])

@@ -1,0 +1,80 @@
+"""Cost per controller sample of the planar arm against the 1-DOF loop, side by side.
+
+On planar-press and paper-fig2 at 100 kHz over the first 0.15 s (15,000
+samples, through the first impact), in one process, interleaved:
+
+* ``arm master``: :func:`fmu_switch.arm.simulate_arm` (fmpy calls from
+  Python, the operational-space law with its 2 x 2 algebra in numpy);
+* ``1-DOF master``: :func:`fmu_switch.cosim.simulate` (the compiled exchange);
+* ``arm doStep``: the PlanarArm FMU's fmi2DoStep alone, torques fixed
+  (Dormand-Prince 5(4) with event location);
+* ``1-DOF doStep``: RigidContact's fmi2DoStep alone (exact flow).
+
+Prints the median time per sample of each and the ratios.
+Run: ``.venv/bin/python bench/bench_arm.py [--repeats 3]``.
+"""
+
+import argparse
+import statistics
+import time
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from fmu_switch.arm import arm_fmu, load_arm_scenario, simulate_arm
+from fmu_switch.cosim import simulate
+from fmu_switch.plant import reference_fmu
+
+T_END = 0.15
+N = int(round(T_END * 1e5))
+
+
+def dostep_only(path, start, n=N, h=1e-5):
+    md = read_model_description(str(path))
+    d = extract(str(path))
+    f = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="bench")
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    f.instantiate()
+    f.setupExperiment(startTime=0.0)
+    f.enterInitializationMode()
+    f.setReal([vr[k] for k in start], list(start.values()))
+    f.exitInitializationMode()
+    step = f.fmi2DoStep
+    comp = f.component
+    t0 = time.perf_counter()
+    for k in range(n):
+        step(comp, k * h, h, 1)
+    el = time.perf_counter() - t0
+    f.terminate()
+    f.freeInstance()
+    return el / n
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    s = load_arm_scenario("planar-press")
+    q0, _ = s.initial_joints()
+    tau_push = {"q1_0": q0[0], "q2_0": q0[1], "tau1": 0.0, "tau2": -0.3}
+    times = {k: [] for k in ("arm master", "1-DOF master", "arm doStep", "1-DOF doStep")}
+    for _ in range(args.repeats):
+        t0 = time.perf_counter()
+        simulate_arm(s, t_end=T_END)
+        times["arm master"].append((time.perf_counter() - t0) / N)
+        t0 = time.perf_counter()
+        simulate("paper-fig2", t_end=T_END)
+        times["1-DOF master"].append((time.perf_counter() - t0) / N)
+        times["arm doStep"].append(dostep_only(arm_fmu(), tau_push))
+        times["1-DOF doStep"].append(dostep_only(reference_fmu("RigidContact"), {"F_c": 5.0}))
+    med = {k: statistics.median(v) for k, v in times.items()}
+    for k, v in med.items():
+        print(f"{k:14s} {v * 1e6:8.2f} us/sample")
+    print(f"arm / 1-DOF master: {med['arm master'] / med['1-DOF master']:.1f}x;  "
+          f"arm / 1-DOF doStep: {med['arm doStep'] / med['1-DOF doStep']:.1f}x;  "
+          f"arm doStep share of the arm master: {med['arm doStep'] / med['arm master']:.0%}")
+
+
+if __name__ == "__main__":
+    main()
