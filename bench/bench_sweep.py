@@ -9,7 +9,7 @@ the median runs/s of each, the ratio, the in-process serial rate (the same
 runs on one PlantFMU, no Dask) and the resident memory (RSS) of each worker
 process after the runs, next to a fresh worker's.
 
-Run: ``.venv/bin/python bench/bench_sweep.py [--runs 120] [--rate 20000] [--repeats 3]``.
+Run: ``.venv/bin/python bench/bench_sweep.py [--runs 120] [--rate 20000] [--repeats 3] [--batch 0]``.
 On a machine shared with other jobs the ratio is lower than the cores allow;
 the load average is printed for that reason.
 """
@@ -39,10 +39,12 @@ def cpu_s() -> float:
     return t.user + t.system
 
 
-def spec_for(runs: int, rate: float, t_end: float):
-    return sweep_from_dict({"name": "bench", "scenario": "paper-fig5", "rate": rate, "t_end": t_end,
-                            "batch": 10,
-                            "grid": {"b_t": {"start": 5.0, "stop": 1000.0, "num": runs, "log": True}}})
+def spec_for(runs: int, rate: float, t_end: float, batch: int = 0):
+    doc = {"name": "bench", "scenario": "paper-fig5", "rate": rate, "t_end": t_end,
+           "grid": {"b_t": {"start": 5.0, "stop": 1000.0, "num": runs, "log": True}}}
+    if batch:
+        doc["batch"] = batch        # else automatic: about four lockstep batches per worker
+    return sweep_from_dict(doc)
 
 
 def serial_rate(spec) -> float:
@@ -61,9 +63,10 @@ def main() -> None:
     ap.add_argument("--rate", type=float, default=20000.0)
     ap.add_argument("--t-end", type=float, default=0.4, dest="t_end")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--batch", type=int, default=0, help="runs per task (0: automatic, as a sweep chooses)")
     args = ap.parse_args()
     logging.getLogger("distributed").setLevel(logging.ERROR)
-    spec = spec_for(args.runs, args.rate, args.t_end)
+    spec = spec_for(args.runs, args.rate, args.t_end, args.batch)
     counts = (1, 2)
     clusters, clients, fresh = {}, {}, {}
     for n in counts:
@@ -97,7 +100,7 @@ def main() -> None:
 
     med = {n: statistics.median(rates[n]) for n in counts}
     print(f"sweep of {args.runs} runs of paper-fig5 at {args.rate:g} Hz, t_end {args.t_end:g} s, "
-          f"batch 10, {args.repeats} repeats, {os.cpu_count()} cores, "
+          f"batch {args.batch or 'automatic'}, {args.repeats} repeats, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}")
     print(f"  {'workers':>8} {'runs/s (median)':>16} {'all repeats':>24} {'CPU share':>10} "
           f"{'CPU ms/run':>11}")
