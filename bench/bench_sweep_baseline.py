@@ -7,8 +7,10 @@ package of an earlier checkout (``--baseline DIR``, e.g. made with ``git
 worktree add /tmp/base <rev>``), several times. Printed per side: the median
 of the sweep's own "ran 1000 runs in X s" (first submission to last result
 stored) and of the whole command's wall time (cluster start included), and
-the ratios. Both sides run on the same machine state, so the ratio is what
-to compare; the load average is printed.
+the ratios; and, without Dask, one worker's task (the sweep's first 125 runs
+as one ``run_batch``, in a fresh process of each side: per run, its first and
+its steady cost). Both sides run on the same machine state, so the ratio is
+what to compare; the load average is printed.
 
 Run: ``.venv/bin/python bench/bench_sweep_baseline.py --baseline /tmp/base [--repeats 3]``.
 """
@@ -45,6 +47,42 @@ def one_sweep(src: Path, workers: int) -> tuple[float, float]:
     return float(m.group(3)), wall
 
 
+# one worker's task, in a fresh process of either side: the sweep's first 125 runs as one
+# batch (run_batch, what a Dask worker runs), warm-up first, then the median of 3
+WORKER_TASK = r"""
+import hashlib, statistics, sys, time
+from pathlib import Path
+from fmu_switch.sweep import load_sweep
+from fmu_switch.sweep.worker import run_batch
+from fmu_switch.interface import reference_fmu
+spec = load_sweep(sys.argv[1])
+items = [(str(i), p) for i, p in enumerate(spec.points())][:125]
+path = Path(reference_fmu("CompliantContact"))
+data = path.read_bytes()
+fmu = {"digest": hashlib.sha256(data).hexdigest(), "name": path.name, "data": data, "mapping": None}
+t0 = time.perf_counter()
+run_batch(spec.scenario, items, fmu)
+first = time.perf_counter() - t0
+ts = []
+for _ in range(3):
+    t0 = time.perf_counter()
+    run_batch(spec.scenario, items, fmu)
+    ts.append(time.perf_counter() - t0)
+print(first / len(items), statistics.median(ts) / len(items))
+"""
+
+
+def worker_task(src: Path) -> tuple[float, float]:
+    """(first, steady) seconds per run of one 125-run batch in a fresh process with ``src``'s package."""
+    env = dict(os.environ, PYTHONPATH=str(src))
+    proc = subprocess.run([sys.executable, "-c", WORKER_TASK, str(SWEEP)], env=env, capture_output=True,
+                          text=True)
+    if proc.returncode != 0:
+        raise SystemExit(f"worker task with {src} failed:\n{proc.stderr[-2000:]}")
+    first, steady = map(float, proc.stdout.split()[-2:])
+    return first, steady
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--baseline", required=True, type=Path, help="checkout of the earlier revision")
@@ -57,20 +95,27 @@ def main() -> None:
     load0 = os.getloadavg()[0]
     runs = {k: [] for k in sides}
     walls = {k: [] for k in sides}
+    task = {k: [] for k in sides}
     for _ in range(args.repeats):
         for name, src in sides.items():
             r, w = one_sweep(src, args.workers)
             runs[name].append(r)
             walls[name].append(w)
+            task[name].append(worker_task(src))
     load1 = os.getloadavg()[0]
     rev = subprocess.run(["git", "-C", str(args.baseline), "rev-parse", "--short", "HEAD"],
                          capture_output=True, text=True).stdout.strip() or "?"
     print(f"1,000-run wrist sweep (fig5-wrist.toml), {args.workers} workers, {os.cpu_count()} cores, "
           f"load average {load0:.2f} before, {load1:.2f} after; median of {args.repeats}, interleaved")
-    print(f"  {'side':22s} {'runs [s]':>9s} {'wall [s]':>9s}")
+    print(f"  {'side':22s} {'runs [s]':>9s} {'wall [s]':>9s} {'task ms/run':>12s} {'first task':>11s}")
     for name in sides:
         label = f"{name} ({rev})" if name == "baseline" else name
-        print(f"  {label:22s} {statistics.median(runs[name]):9.2f} {statistics.median(walls[name]):9.2f}")
+        first = statistics.median(f for f, _ in task[name])
+        steady = statistics.median(s for _, s in task[name])
+        print(f"  {label:22s} {statistics.median(runs[name]):9.2f} {statistics.median(walls[name]):9.2f} "
+              f"{1e3 * steady:12.2f} {1e3 * first:11.2f}")
+    ratio = (statistics.median(s for _, s in task["baseline"]) / statistics.median(s for _, s in task["this tree"]))
+    print(f"  one worker's 125-run task (run_batch in one process, no Dask): {ratio:.2f}x faster")
     print(f"  speed-up of the runs: {statistics.median(runs['baseline']) / statistics.median(runs['this tree']):.2f}x, "
           f"of the whole command: {statistics.median(walls['baseline']) / statistics.median(walls['this tree']):.2f}x "
           "(target: runs >= 5x)")
