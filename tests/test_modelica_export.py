@@ -218,11 +218,24 @@ def test_range_from_assert_is_enforced(exported):
     path = str(exported["RigidContact"])
     md = read_model_description(path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
+    from ctypes import byref
+    from fmpy import calloc, free
+    from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+    from fmpy.logging import addLoggerProxy
+    messages = []
+    logger = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: messages.append(msg.decode()))
+    cb = fmi2CallbackFunctions()
+    cb.logger = logger
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    addLoggerProxy(byref(cb))     # formats the C varargs before Python sees them
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=_unzipped(path), modelIdentifier="RigidContact",
                     instanceName="t")
-    fmu.instantiate()
+    fmu.instantiate(callbacks=cb)
     with pytest.raises(Exception, match="fmi2SetReal|status"):
         fmu.setReal([vr["M"]], [0.0])
+    assert any("M" in m and "> 0" in m for m in messages), messages
     fmu.setReal([vr["M"]], [2.0])
     fmu.freeInstance()
 
@@ -479,3 +492,30 @@ def test_openmodelica_fmus_pass_the_scenario_checks(tmp_path):
         assert run_metrics(got).contact_losses == run_metrics(ref).contact_losses
         assert bounce_label(got)["bouncing"] == bounce_label(ref)["bouncing"]
         assert abs(got["F_e"].abs().max() - ref["F_e"].abs().max()) <= 1e-4 * ref["F_e"].abs().max()
+
+
+# ------------------------------------------------------------------ FMI 3.0
+
+@pytest.fixture(scope="module")
+def exported3(tmp_path_factory):
+    out = tmp_path_factory.mktemp("modelica_fmus_fmi3")
+    return {m: export_fmu(f"Plants.{m}", out / f"{m}.fmu", fmi_version=3) for m in MODELS}
+
+
+@pytest.mark.parametrize("name", ["paper-fig2", "paper-fig5"])
+def test_fmi3_export_matches_reference_fmi3(exported3, name):
+    """FMI 3.0 archives (CS with event mode and early return; ME) of the same model: the
+    reference FMI 3.0 FMUs' runs to 1e-9 of each peak, Co-Simulation and Model Exchange."""
+    sc = load_scenario(name)
+    model = "CompliantContact" if sc.compliant else "RigidContact"
+    for kw in ({}, {"interface": "me", "rtol": 1e-8, "atol": 1e-14}):
+        ref = simulate(sc, fmu=reference_fmu(model, 3), **kw)
+        got = simulate(sc, fmu=exported3[model], **kw)
+        assert got.attrs["status"] == ref.attrs["status"] == "ok"
+        for c in ("x", "v", "F_e"):
+            assert np.abs(got[c] - ref[c]).max() <= 1e-9 * np.abs(ref[c]).max(), (kw, c)
+    md = read_model_description(str(exported3[model]))
+    assert md.fmiVersion == "3.0" and md.modelExchange and md.coSimulation
+    assert len(md.eventIndicators) == 3
+    res = subprocess.run([FMPY, "validate", str(exported3[model])], capture_output=True, text=True)
+    assert res.returncode == 0 and "No problems found" in res.stdout, res.stdout

@@ -76,8 +76,8 @@ def _export_modelica(args: argparse.Namespace) -> int:
 
 def _export_fmu(args: argparse.Namespace) -> int:
     from ..modelica.exporter import export_fmu
-    path = export_fmu(args.model, args.out, package=args.package)
-    print(f"wrote {path} (FMI 2.0 Model Exchange + Co-Simulation, from {args.model})")
+    path = export_fmu(args.model, args.out, package=args.package, fmi_version=args.fmi_version)
+    print(f"wrote {path} (FMI {args.fmi_version}.0 Model Exchange + Co-Simulation, from {args.model})")
     return 0
 
 
@@ -127,4 +127,6 @@ def register(sub) -> None:
     p.add_argument("model", help="class, e.g. Plants.RigidContact (relative to the package) or qualified")
     p.add_argument("--out", required=True, help="FMU file to write (replaced only on success)")
     p.add_argument("--package", help="Modelica package directory (default: modelica/FmuSwitch)")
+    p.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, dest="fmi_version",
+                   help="FMI version of the archive (default 2)")
     p.set_defaults(func=_export_fmu)

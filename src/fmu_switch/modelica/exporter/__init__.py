@@ -36,16 +36,29 @@ __all__ = ["export_fmu", "translate", "generate", "missing", "find_python", "com
 
 FMUS = REPO / "fmus"
 OWN_C = Path(__file__).with_name("c")
-HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h")
+HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h"),
+           3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h", "fmu_model.h")}
 
 
-def platform_folder() -> tuple[str, str]:
-    """FMI 2.0 platform folder and shared-library suffix of this machine."""
+def platform_folder(fmi_version: int = 2) -> tuple[str, str]:
+    """Platform folder and shared-library suffix of this machine.
+
+    Parameters
+    ----------
+    fmi_version : {2, 3}
+        FMI 2.0 (``linux64``) or FMI 3.0 (``x86_64-linux``) naming.
+
+    Returns
+    -------
+    tuple of str
+    """
     if sys.platform.startswith("win"):
-        return "win64", ".dll"
+        return ("win64" if fmi_version == 2 else "x86_64-windows"), ".dll"
     if sys.platform == "darwin":
-        return "darwin64", ".dylib"
-    return "linux64", ".so"
+        arch = "aarch64" if os.uname().machine == "arm64" else "x86_64"
+        return ("darwin64" if fmi_version == 2 else f"{arch}-darwin"), ".dylib"
+    arch = os.uname().machine
+    return ("linux64" if fmi_version == 2 else f"{arch}-linux"), ".so"
 
 
 def compiler() -> str:
@@ -63,8 +76,8 @@ def compiler() -> str:
 
 
 def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = True,
-               integrator: str = "auto") -> Path:
-    """Export ``model`` as an FMI 2.0 FMU (Model Exchange + Co-Simulation).
+               integrator: str = "auto", fmi_version: int = 2) -> Path:
+    """Export ``model`` as an FMU (Model Exchange + Co-Simulation), FMI 2.0 or 3.0.
 
     Parameters
     ----------
@@ -81,6 +94,8 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
     integrator : {"auto", "exact", "rk"}
         Co-Simulation integrator (see :func:`.generate.generate`): exact flow for
         piecewise-affine models, adaptive Runge-Kutta with located events otherwise.
+    fmi_version : {2, 3}
+        FMI 2.0 (default) or FMI 3.0 (Co-Simulation with event mode and early return).
 
     Returns
     -------
@@ -96,10 +111,10 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
     """
     out = Path(out)
     doc = translate(model, package=package, python=python)
-    files = generate(doc, integrator=integrator)
+    files = generate(doc, integrator=integrator, fmi_version=fmi_version)
     ident = files["identifier"]
     cc = compiler()
-    plat, suffix = platform_folder()
+    plat, suffix = platform_folder(fmi_version)
     with tempfile.TemporaryDirectory(prefix="fmu_switch_export_") as tmp:
         tmp = Path(tmp)
         src = tmp / "sources"
@@ -109,7 +124,7 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         for name in files["sources"]:
             shutil.copy((FMUS / "src" / name) if (FMUS / "src" / name).is_file() else OWN_C / name,
                         src / name)
-        for name in HEADERS:
+        for name in HEADERS[fmi_version]:
             shutil.copy(FMUS / "include" / name, src / name)
         lib = tmp / "binaries" / plat / f"{ident}{suffix}"
         lib.parent.mkdir(parents=True)
@@ -123,6 +138,8 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
             raise ModelicaExportError(f"the generated C of {doc['qualified']} does not compile: {first}",
                                       construct="C compilation")
         (tmp / "modelDescription.xml").write_text(files["modelDescription.xml"], encoding="utf-8")
+        if "buildDescription.xml" in files:
+            (src / "buildDescription.xml").write_text(files["buildDescription.xml"], encoding="utf-8")
         with atomic_write(out) as part:
             with zipfile.ZipFile(part, "w", zipfile.ZIP_DEFLATED) as z:
                 z.write(tmp / "modelDescription.xml", "modelDescription.xml")

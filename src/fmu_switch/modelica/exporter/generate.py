@@ -84,7 +84,7 @@ def _xml_number(x: float) -> str:
     return repr(float(x)).replace("inf", "INF")
 
 
-def generate(doc: dict, integrator: str = "auto") -> dict:
+def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
     """The sources of one FMU from the front end's description.
 
     Parameters
@@ -96,6 +96,8 @@ def generate(doc: dict, integrator: str = "auto") -> dict:
         (piecewise-affine models only), ``"rk"`` the adaptive Dormand-Prince integrator with
         located events of ``c/rk_flow.c``; ``"auto"`` exact where the model is piecewise
         affine, else rk.
+    fmi_version : {2, 3}
+        FMI 2.0 or FMI 3.0 (then also ``buildDescription.xml``); both ME + CS.
 
     Returns
     -------
@@ -173,6 +175,14 @@ def generate(doc: dict, integrator: str = "auto") -> dict:
                      "kind": "VarLocal", "offset": f"offsetof(ModelData, dy[{k}])",
                      "unit": "", "description": f"time derivative of {s['name']}",
                      "derivative": state_rows[s["name"]] + 1, "initial": "calculated"})
+    cond = gap["condition"] if gap else "none"
+    for k, (iname, text) in enumerate((
+            ("_event_gap", f"event indicator 1 of 3: the switching relation {cond}, > 0 while true"),
+            ("_limit_margin_up", "event indicator 2 of 3: travel limit minus travel"),
+            ("_limit_margin_down", "event indicator 3 of 3: travel limit plus travel"))):
+        rows.append({"name": iname, "causality": "local", "variability": "continuous",
+                     "kind": "VarLocal", "offset": f"offsetof(ModelData, ind[{k}])", "unit": "",
+                     "description": text, "indicator": True})
     names = [r["name"] for r in rows]
     if len(set(names)) != len(names):
         dup = sorted({n for n in names if names.count(n) > 1})
@@ -207,15 +217,23 @@ typedef struct {{
     double dy[NX];
     double obs[NOBS];
     double w[NW];
+    double ind[NZ];   /* the event indicators as variables (FMI 3 declares them) */
     double u_dummy;
 }} ModelData;
 
 #endif
 """
-    sources = ("fmu_core.c", flow_source, "fmi2Functions.c")
-    xml = _xml(doc, rows, token, name, sources)
-    return {"config.h": config, "model.c": body, "modelDescription.xml": xml,
-            "identifier": name, "variables": rows, "sources": sources, "integrator": use}
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}; expected 2 or 3")
+    sources = ("fmu_core.c", flow_source, f"fmi{fmi_version}Functions.c")
+    out = {"config.h": config, "model.c": body, "identifier": name, "variables": rows,
+           "sources": sources, "integrator": use, "fmi_version": fmi_version}
+    if fmi_version == 2:
+        out["modelDescription.xml"] = _xml(doc, rows, token, name, sources)
+    else:
+        out["modelDescription.xml"] = _xml3(doc, rows, token, name)
+        out["buildDescription.xml"] = _build3(name, sources)
+    return out
 
 
 def _model_c(doc, rows, params, states, inputs, gap, travel) -> str:
@@ -324,6 +342,9 @@ void calculateValues(ModelData *d, int mode) {{
 {dlatch}
     rhs(0.0, d->y, d->p, d->w, d->dy);
     observe(0.0, d->y, d->p, d->w, d->obs);
+    d->ind[0] = contactGap(d->y);
+    d->ind[1] = travelLimit(d) - travel(d->y);
+    d->ind[2] = travelLimit(d) + travel(d->y);
 }}
 """
 
@@ -428,6 +449,101 @@ def _xml(doc, rows, token, name, shared) -> str:
     <InitialUnknowns>
 {unknowns(initial)}
     </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def _build3(name, sources) -> str:
+    files = "\n".join(f'      <SourceFile name="{f}"/>' for f in (*sources, "model.c"))
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<!-- FMI 3.0 build description: all sources and headers are in sources/ -->
+<fmiBuildDescription fmiVersion="3.0">
+  <BuildConfiguration modelIdentifier="{name}" description="{name}, exported by fmu_switch, C99">
+    <SourceFileSet language="C99">
+{files}
+    </SourceFileSet>
+  </BuildConfiguration>
+</fmiBuildDescription>
+"""
+
+
+def _xml3(doc, rows, token, name) -> str:
+    units = sorted({r["unit"] for r in rows if r.get("unit")})
+    unit_xml = []
+    for u in units:
+        b = base_units(u)
+        if b is None:
+            unit_xml.append(f'    <Unit name="{escape(u)}"/>')
+        else:
+            attrs = " ".join(f'{k}="{b["exps"][k]}"' for k in _ORDER if k in b["exps"])
+            if b["factor"] != 1.0:
+                attrs += f' factor="{b["factor"]!r}"'
+            unit_xml.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
+    q = {chr(34): "&quot;"}
+    var_xml = []
+    for vr, r in enumerate(rows):
+        attrs = [f'name="{escape(r["name"], q)}"', f'valueReference="{vr}"',
+                 f'causality="{r["causality"]}"', f'variability="{r["variability"]}"']
+        if r.get("initial"):
+            attrs.append(f'initial="{r["initial"]}"')
+        if r.get("unit"):
+            attrs.append(f'unit="{escape(r["unit"])}"')
+        if r.get("start") is not None and r["causality"] in ("parameter", "input"):
+            attrs.append(f'start="{_xml_number(r["start"])}"')
+        if r.get("min") is not None and r["causality"] != "independent":
+            attrs.append(f'min="{_xml_number(r["min"])}"')
+        if r.get("max") is not None and r["causality"] != "independent":
+            attrs.append(f'max="{_xml_number(r["max"])}"')
+        if r.get("nominal"):
+            attrs.append(f'nominal="{_xml_number(r["nominal"])}"')
+        if r.get("derivative"):
+            attrs.append(f'derivative="{r["derivative"] - 1}"')     # FMI 3: a value reference
+        if r.get("description"):
+            attrs.append(f'description="{escape(r["description"], q)}"')
+        var_xml.append(f'    <Float64 {" ".join(attrs)}/>')
+    outputs = [vr for vr, r in enumerate(rows) if r["causality"] == "output"]
+    ders = [vr for vr, r in enumerate(rows) if r.get("derivative")]
+    states = {r["derivative"] - 1 for r in rows if r.get("derivative")}
+    initial = sorted(vr for vr, r in enumerate(rows)
+                     if r.get("initial") in ("calculated", "approx") and not r.get("indicator")
+                     and (r["causality"] in ("output", "calculatedParameter") or r.get("derivative")
+                          or vr in states))
+    indicators = [vr for vr, r in enumerate(rows) if r.get("indicator")]
+    structure = "\n".join(
+        [f'    <Output valueReference="{v}"/>' for v in outputs]
+        + [f'    <ContinuousStateDerivative valueReference="{v}"/>' for v in ders]
+        + [f'    <InitialUnknown valueReference="{v}"/>' for v in initial]
+        + [f'    <EventIndicator valueReference="{v}"/>' for v in indicators])
+    return f"""<?xml version="1.0" encoding="UTF-8"?>
+<!-- generated by fmu_switch.modelica.exporter from {escape(doc['qualified'])} ({escape(doc['frontend'])}) -->
+<fmiModelDescription
+  fmiVersion="3.0"
+  modelName="{escape(doc['qualified'])}"
+  instantiationToken="{token}"
+  description="{escape(doc['description'], q)}"
+  generationTool="fmu_switch.modelica.exporter ({escape(doc['frontend'])})"
+  variableNamingConvention="structured">
+  <ModelExchange modelIdentifier="{name}" canGetAndSetFMUState="true" canSerializeFMUState="true"/>
+  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true"
+    canReturnEarlyAfterIntermediateUpdate="true" hasEventMode="true"
+    providesIntermediateUpdate="true" maxOutputDerivativeOrder="0"
+    canGetAndSetFMUState="true" canSerializeFMUState="true"/>
+  <UnitDefinitions>
+{chr(10).join(unit_xml)}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="Mode changes of the switching relation, with time; the travel limit reached"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Discarded steps: the travel limit reached"/>
+    <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0" stopTime="0.1" stepSize="1e-5"/>
+  <ModelVariables>
+{chr(10).join(var_xml)}
+  </ModelVariables>
+  <ModelStructure>
+{structure}
   </ModelStructure>
 </fmiModelDescription>
 """
