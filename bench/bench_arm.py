@@ -57,7 +57,8 @@ def main():
     args = ap.parse_args()
     s = load_arm_scenario("planar-press")
     q0, _ = s.initial_joints()
-    tau_push = {"q1_0": q0[0], "q2_0": q0[1], "tau1": 0.0, "tau2": -0.3}
+    tau_push = {**s.arm.to_dict(), **s.wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
+                "tau1": 0.0, "tau2": -0.3}
     times = {k: [] for k in ("arm master", "1-DOF master", "arm doStep", "1-DOF doStep")}
     for _ in range(args.repeats):
         t0 = time.perf_counter()

@@ -101,3 +101,32 @@ def test_arm_leaving_its_reach_is_an_error_not_nan():
     assert df.attrs["status"] == "error"
     assert "singularity" in df.attrs["error"]
     assert np.isfinite(df[["x", "v", "q1", "q2"]].to_numpy()).all()
+
+
+def test_a_freed_arm_fmu_leaves_no_dangling_logger(tmp_path):
+    # fmpy's logger proxy calls the Python logger registered last, for every FMU;
+    # after a PlanarArmFMU is freed, an FMU with fmpy's default callbacks that logs
+    # must not call into freed memory (it crashed the process before)
+    import subprocess
+    import sys
+    code = """
+import gc
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmu_switch.arm import arm_fmu, simulate_arm
+simulate_arm("planar-press", t_end=0.001)
+gc.collect()
+path = str(arm_fmu())
+md = read_model_description(path)
+f = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="PlanarArm", instanceName="x")
+f.instantiate()
+f.setupExperiment(startTime=0.0)
+f.enterInitializationMode()
+try:
+    f.setReal([12], [-1.0])          # m1 < 0: refused, logged
+except Exception:
+    pass
+print("alive")
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0 and "alive" in r.stdout, (r.returncode, r.stderr[-2000:])

@@ -48,6 +48,29 @@ def arm_fmu(fmi_version: int = 2) -> Path:
                    "build it with `make fmus`")
 
 
+#: logger callbacks kept for the life of the process: fmpy's logger proxy
+#: (``addLoggerProxy``) keeps one global pointer to the Python logger last
+#: registered, and calls it for every FMU that logs through the proxy; a
+#: callback freed with its FMU object would leave that pointer dangling and a
+#: later log message would crash the process
+_LOGGERS: list = []
+
+
+def _lasting_logger(obj):
+    import weakref
+
+    from fmpy import fmi2
+    ref = weakref.ref(obj)
+
+    def log(*args):
+        o = ref()
+        if o is not None:
+            o._logger(*args)
+    cb = fmi2.fmi2CallbackLoggerTYPE(log)
+    _LOGGERS.append(cb)
+    return cb
+
+
 def _start_values(arm: PlanarArm, wall: Wall, q0, dq0) -> dict[str, float]:
     out = {**arm.to_dict(), **wall.to_dict()}
     out.update(q1_0=float(q0[0]), q2_0=float(q0[1]), dq1_0=float(dq0[0]), dq2_0=float(dq0[1]))
@@ -125,7 +148,7 @@ class PlanarArmFMU:
         f = self._fmu
         if self._v2:
             cb = fmi2.fmi2CallbackFunctions()
-            cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+            cb.logger = _lasting_logger(self)
             cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
             cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
             try:
