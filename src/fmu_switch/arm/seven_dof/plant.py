@@ -1,0 +1,286 @@
+"""Plants of the 7-joint arm behind one small interface: the PandaPlant FMU and a scipy reference.
+
+* :func:`build_panda_fmu` builds ``PandaPlant.fmu`` (FMI 2.0 Co-Simulation)
+  with pythonfmu from :mod:`~fmu_switch.arm.seven_dof.panda_slave` and the
+  installed URDF; :class:`PandaFMU` drives it with fmpy.
+* :class:`ReferencePanda` integrates the same arm independently of the FMU's
+  code path: ``M(q)`` by CRBA and ``h(q, dq)`` by RNEA through
+  :class:`~fmu_switch.arm.seven_dof.model.Panda`, the surface force through
+  ``J_n^T`` (the FMU uses ABA with an external force), DOP853 with the gap as
+  a located terminal event.
+
+Both have ``start(t0)``, ``outputs() -> dict`` (:data:`OUTPUTS`),
+``step(tau, h)``, ``close()``.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ...errors import FMI_STATUS, FmuError
+from .model import Panda, Surface, panda_urdf
+
+__all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
+
+#: what a 7-DOF plant reports each sample
+OUTPUTS = tuple(f"q{i}" for i in range(1, 8)) + tuple(f"dq{i}" for i in range(1, 8)) + (
+    "x_n", "v_n", "F_e", "Lambda_n", "p_x", "p_y", "p_z", "contact", "t_event", "events")
+_SLAVE = Path(__file__).with_name("panda_slave.py")
+
+
+def build_panda_fmu(out=None) -> Path:
+    """Build ``PandaPlant.fmu`` with pythonfmu (the URDF embedded as a resource).
+
+    Parameters
+    ----------
+    out : str or Path, optional
+        The ``.fmu`` file or a folder (then ``PandaPlant.fmu`` in it); default
+        the current folder.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    FmuError
+        When pythonfmu is missing or the build fails.
+    """
+    try:
+        from pythonfmu.builder import FmuBuilder
+    except ImportError:  # pragma: no cover - pythonfmu is a test dependency
+        raise FmuError("building the Panda FMU needs pythonfmu: pip install pythonfmu") from None
+    from ...controller_fmu import _complete_model_description   # units, InitialUnknowns
+    out = Path(out) if out is not None else Path.cwd()
+    dest = out if out.suffix == ".fmu" else out / "PandaPlant.fmu"
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="fmu_switch_panda_") as tmp:
+        tmp = Path(tmp)
+        script = tmp / "panda_slave.py"
+        shutil.copy2(_SLAVE, script)
+        urdf = tmp / "panda.urdf"
+        urdf.write_text(panda_urdf(), encoding="utf-8")
+        built = tmp / "build" / dest.name
+        built.parent.mkdir()
+        try:
+            FmuBuilder.build_FMU(script, dest=built, project_files=[urdf])
+        except Exception as exc:
+            raise FmuError(f"pythonfmu could not build the Panda FMU: {exc}") from None
+        _complete_model_description(built, dest)
+    return dest
+
+
+def panda_start_values(surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+                       tol: float = 1e-10) -> dict[str, float]:
+    """The FMU's parameter values for a surface, an initial state and the arm's ``g``, ``b``."""
+    q0 = np.asarray(q0, dtype=float)
+    dq0 = np.zeros(7) if dq0 is None else np.asarray(dq0, dtype=float)
+    n = surface.n
+    out = dict(k_e=surface.k_e, b_e=surface.b_e, n_x=n[0], n_y=n[1], n_z=n[2], d_w=surface.d_w,
+               g=float(g), b=float(b), tol=float(tol))
+    for i in range(7):
+        out[f"q{i + 1}_0"] = float(q0[i])
+        out[f"dq{i + 1}_0"] = float(dq0[i])
+    return out
+
+
+class PandaFMU:
+    """``PandaPlant.fmu`` in Co-Simulation, stepped by fmpy.
+
+    Parameters
+    ----------
+    path : path-like
+        The FMU (:func:`build_panda_fmu`).
+    surface : Surface
+    q0, dq0 : array_like
+        Initial joint angles and rates.
+    g, b : float
+        Gravity [m/s^2] and viscous joint friction [N m s/rad].
+    tol : float
+        Relative tolerance of the FMU's DOP853.
+    """
+
+    def __init__(self, path, surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+                 tol: float = 1e-10):
+        from fmpy import read_model_description
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FmuError(f"FMU {self.path} not found (build it with build_panda_fmu)")
+        self._md = read_model_description(str(self.path))
+        self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
+        missing = [n for n in OUTPUTS + tuple(f"tau{i}" for i in range(1, 8)) if n not in self._vr]
+        if missing:
+            raise FmuError(f"{self.path.name} lacks the variables {', '.join(missing)}")
+        self._values = panda_start_values(surface, q0, dq0, g=g, b=b, tol=tol)
+        self._out = [self._vr[n] for n in OUTPUTS]
+        self._in = [self._vr[f"tau{i}"] for i in range(1, 8)]
+        self._dir = None
+        self._fmu = None
+        self.log: list[str] = []
+        self.time = 0.0
+
+    def _logger(self, env, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        self.log.append(f"[{FMI_STATUS[status] if 0 <= status < len(FMI_STATUS) else status}] {text}")
+
+    def _failure(self, exc) -> str:
+        last = next((m for m in reversed(self.log) if m.startswith(("[Error]", "[Fatal]"))), None)
+        return f"{self.path.name}: {exc}" + (f": {last}" if last else "")
+
+    def start(self, t0: float = 0.0) -> None:
+        """Instantiate, set the parameters, initialise at ``t0``.
+
+        Raises
+        ------
+        FmuError
+            With the FMU's message when it refuses a parameter.
+        """
+        from fmpy import extract, fmi2
+        self._dir = extract(str(self.path))
+        md = self._md
+        try:
+            self._fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
+                                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
+            cb = fmi2.fmi2CallbackFunctions()
+            cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+            cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+            cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+            try:
+                from fmpy.logging import addLoggerProxy
+                addLoggerProxy(ctypes.byref(cb))
+            except Exception:  # pragma: no cover
+                pass
+            self._callbacks = cb
+            f = self._fmu
+            f.instantiate(callbacks=cb, loggingOn=True)
+            f.setupExperiment(startTime=t0)
+            f.enterInitializationMode()
+            names = list(self._values)
+            f.setReal([self._vr[n] for n in names], [self._values[n] for n in names])
+            f.exitInitializationMode()
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
+        if any(m.startswith("[Error]") for m in self.log):
+            raise FmuError(self._failure("initialisation refused"))
+        self.time = t0
+
+    def outputs(self) -> dict[str, float]:
+        """The plant's outputs (:data:`OUTPUTS`) now."""
+        return dict(zip(OUTPUTS, self._fmu.getReal(self._out)))
+
+    def step(self, tau, h: float) -> None:
+        """Hold ``tau`` (7) over ``[time, time + h)``.
+
+        Raises
+        ------
+        FmuError
+            With the FMU's message.
+        """
+        try:
+            self._fmu.setReal(self._in, [float(a) for a in tau])
+            self._fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
+        self.time += h
+
+    def close(self) -> None:
+        """Terminate and free the instance; remove the extraction."""
+        if self._fmu is not None:
+            for call in (self._fmu.terminate, self._fmu.freeInstance):
+                try:
+                    call()
+                except Exception:      # an instance in the error state refuses terminate
+                    pass
+            self._fmu = None
+        if self._dir is not None:
+            shutil.rmtree(self._dir, ignore_errors=True)
+            self._dir = None
+
+
+class ReferencePanda:
+    """The same arm integrated by scipy from CRBA/RNEA (the tests' independent reference).
+
+    Parameters
+    ----------
+    arm : Panda
+        Its ``g`` and ``b`` are the plant's.
+    surface : Surface
+    q0, dq0 : array_like
+    rtol, atol : float
+        Tolerances of ``solve_ivp`` (DOP853).
+    """
+
+    def __init__(self, arm: Panda, surface: Surface, q0, dq0=None, *, rtol: float = 1e-10,
+                 atol: float = 1e-13):
+        self.arm, self.surface = arm, surface
+        self.y = np.r_[np.asarray(q0, float), np.zeros(7) if dq0 is None else np.asarray(dq0, float)]
+        self.rtol, self.atol = rtol, atol
+        self.contact = self._gap(self.y) > 0.0
+        self.time = 0.0
+        self.events = 0
+        self.t_event = -1.0
+
+    def _gap(self, y) -> float:
+        return self.surface.gap(self.arm.position(y[:7]))
+
+    def _rhs(self, tau, contact):
+        arm, s = self.arm, self.surface
+
+        def f(t, y):
+            q, dq = y[:7], y[7:]
+            r = tau - arm.bias(q, dq) - arm.friction(dq)
+            if contact:
+                Jn = arm.normal_jacobian(q, s.n)
+                r = r - Jn * (s.k_e * s.gap(arm.position(q)) + s.b_e * float(Jn @ dq))   # (2)
+            return np.r_[dq, np.linalg.solve(arm.mass_matrix(q), r)]
+        return f
+
+    def start(self, t0: float = 0.0) -> None:
+        """Set the clock to ``t0``."""
+        self.time = t0
+
+    def outputs(self) -> dict[str, float]:
+        """The plant's outputs (:data:`OUTPUTS`) now."""
+        q, dq = self.y[:7], self.y[7:]
+        p = self.arm.position(q)
+        Jn = self.arm.normal_jacobian(q, self.surface.n)
+        x_n, v_n = self.surface.gap(p), float(Jn @ dq)
+        out = {f"q{i + 1}": q[i] for i in range(7)}
+        out.update({f"dq{i + 1}": dq[i] for i in range(7)})
+        out.update(x_n=x_n, v_n=v_n, F_e=(self.surface.k_e * x_n + self.surface.b_e * v_n) if self.contact else 0.0,
+                   Lambda_n=self.arm.normal_inertia(q, self.surface.n), p_x=p[0], p_y=p[1], p_z=p[2],
+                   contact=1.0 if self.contact else 0.0, t_event=self.t_event, events=float(self.events))
+        return out
+
+    def step(self, tau, h: float) -> None:
+        """Hold ``tau`` over ``[time, time + h)``, locating contact changes."""
+        tau = np.asarray(tau, dtype=float)
+        t, t_end = self.time, self.time + h
+        while t_end - t > 1e-15 * max(1.0, abs(t_end)):
+            def gap(_t, y):
+                return self._gap(y)
+            gap.terminal = True
+            gap.direction = -1.0 if self.contact else 1.0
+            sol = solve_ivp(self._rhs(tau, self.contact), (t, t_end), self.y, method="DOP853",
+                            rtol=self.rtol, atol=self.atol, events=gap)
+            if sol.status == -1:
+                raise FmuError(f"reference integration failed at t = {t}: {sol.message}")
+            if sol.status == 1 and sol.t_events[0].size:
+                t = float(sol.t_events[0][0])
+                self.y = sol.y_events[0][0]
+                self.contact = not self.contact
+                self.events += 1
+                self.t_event = t
+            else:
+                self.y = sol.y[:, -1]
+                t = t_end
+        self.time = t_end
+
+    def close(self) -> None:
+        """Nothing to release."""
