@@ -24,6 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ...errors import FMI_STATUS, FmuError
+from ..plant import _lasting_logger
 from .model import Panda, Surface, panda_urdf
 
 __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
@@ -148,7 +149,7 @@ class PandaFMU:
             self._fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
                                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
             cb = fmi2.fmi2CallbackFunctions()
-            cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+            cb.logger = _lasting_logger(self)      # fmpy's proxy keeps a global pointer to it
             cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
             cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
             try:
