@@ -182,7 +182,7 @@ _force = force_control
 def batch_law(controllers, switch_on: str = "x"):
     """(3a)/(3b) over a batch of runs, each with its own gains, in one vectorised call.
 
-    The same :func:`_motion` and :func:`_force` as the single-run law, with
+    The same :func:`motion_control` and :func:`force_control` as the single-run law, with
     the gains as arrays: elementwise the same IEEE operations in the same
     order, so each run gets the single-run numbers bit for bit.
 

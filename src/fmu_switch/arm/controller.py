@@ -30,7 +30,8 @@ whatever the tangential loop does. What stays outside the 1-DOF model:
 ``Lambda_n`` changes along the path, the torques (not the forces) are held
 over a sample, joint friction couples the directions. ``decouple=False``
 applies ``F = n F_n + t F_t`` instead: the tangential force then reaches
-the normal through ``J_n M^-1 J_t^T`` (:attr:`ArmState.coupling`).
+the normal through ``J_n M^-1 J_t^T`` (``coupling`` of
+:class:`~fmu_switch.arm.model.ArmState`).
 """
 
 from __future__ import annotations

@@ -40,7 +40,15 @@ DIVERGED = 1e3
 def controller_for(scenario: ArmScenario, **kw) -> ArmController:
     """The scenario's :class:`ArmController` (its model: the arm with ``mass_scale``).
 
-    Keyword arguments (``decouple``, ``compensate``) go to :class:`ArmController`.
+    Parameters
+    ----------
+    scenario : ArmScenario
+    **kw
+        ``decouple``, ``compensate``: passed to :class:`ArmController`.
+
+    Returns
+    -------
+    ArmController
     """
     return ArmController(scenario.arm, scenario.wall, scenario.controller, scenario.k_p_t,
                          scenario.k_d_t, scenario.mass_scale, **kw)

@@ -119,6 +119,24 @@ def certified_b_f(M: float, controller: Controller, environment: Environment, b:
 
     Assumes the verdict is monotone in ``b_f`` on ``[lo, hi]`` (more damping
     in contact only helps on this family); ``nan`` if ``hi`` is not certified.
+
+    Parameters
+    ----------
+    M : float
+        Mass [kg] (and ``M_a``).
+    controller : fmu_switch.params.Controller
+        The other gains.
+    environment : fmu_switch.params.Environment
+    b : float
+        Friction [N s/m].
+    lo, hi : float
+        Bracket of ``b_f`` [N s/m].
+    rel : float
+        Relative width at which the bisection stops.
+
+    Returns
+    -------
+    float
     """
     def ok(b_f):
         s = Scenario(manipulator=Manipulator(M=M, b=b), environment=environment,

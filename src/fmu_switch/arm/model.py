@@ -33,7 +33,7 @@ import numpy as np
 from ..errors import ParameterError
 from ..params import check_number
 
-__all__ = ["PlanarArm", "Wall", "ArmState", "wall_force"]
+__all__ = ["PlanarArm", "Wall", "ArmState", "wall_force", "effective_damping"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,6 +43,22 @@ class PlanarArm:
     Defaults: a light desktop arm (two 0.5 m links of 2 kg and 1 kg) moving
     in a horizontal plane (``g = 0``) without joint friction, like the
     paper's ``b = 0``.
+
+    Parameters
+    ----------
+    m1, m2 : float
+        Link masses [kg], ``m1 >= 0``, ``m2 > 0``.
+    l1, l2 : float
+        Link lengths [m], > 0.
+    lc1, lc2 : float
+        Centre of mass of each link from its joint [m], >= 0.
+    I1, I2 : float
+        Inertia of each link about its centre of mass [kg m^2], >= 0
+        (``m2 lc2^2 + I2 > 0``).
+    b1, b2 : float
+        Viscous joint friction [N m s/rad], >= 0.
+    g : float
+        Gravity along the base's -y axis [m/s^2].
     """
 
     #: link masses [kg], m1 >= 0, m2 > 0
@@ -204,6 +220,16 @@ def wall_force(wall: Wall, x_n: float, v_n: float) -> float:
 
     As in the paper, the force is not clipped at zero: a fast pull-off can
     make it negative (adhesion) while ``x_n > 0``.
+
+    Parameters
+    ----------
+    wall : Wall
+    x_n, v_n : float
+        End effector along the normal [m] and its velocity [m/s].
+
+    Returns
+    -------
+    float
     """
     return wall.k_e * x_n + wall.b_e * v_n if x_n > 0.0 else 0.0       # (2)
 
@@ -271,6 +297,17 @@ def effective_damping(arm: PlanarArm, wall: Wall, q) -> float:
     The normal acceleration a normal velocity ``v_n`` causes through the joint
     friction, times ``Lambda_n``: the arm's ``b`` in (1) (zero without joint
     friction).
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    wall : Wall
+    q : array_like
+        Configuration [rad].
+
+    Returns
+    -------
+    float
     """
     s = ArmState.at(arm, wall, q)
     B = np.diag([arm.b1, arm.b2])

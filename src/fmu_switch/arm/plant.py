@@ -31,6 +31,14 @@ OUTPUTS = ("q1", "q2", "dq1", "dq2", "x_n", "v_n", "x_tan", "v_tan", "F_e", "Lam
 def arm_fmu(fmi_version: int = 2) -> Path:
     """Path of the shipped PlanarArm FMU (``make fmus`` builds it).
 
+    Parameters
+    ----------
+    fmi_version : {2, 3}
+
+    Returns
+    -------
+    pathlib.Path
+
     Raises
     ------
     FmuError
@@ -90,6 +98,8 @@ class PlanarArmFMU:
         The FMU (default: :func:`arm_fmu`).
     tol : float
         Relative tolerance of the FMU's integrator (its parameter ``tol``).
+    fmi_version : {2, 3}
+        Which of the shipped archives (when ``path`` is not given).
     """
 
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,

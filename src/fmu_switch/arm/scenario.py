@@ -37,7 +37,8 @@ try:
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["ArmScenario", "load_arm_scenario", "arm_scenario_names", "ARM_PARAMETERS"]
+__all__ = ["ArmScenario", "load_arm_scenario", "arm_scenario_names", "arm_scenario_from_dict",
+           "decoupled_wall", "ARM_PARAMETERS"]
 
 
 @dataclass(frozen=True)
@@ -193,6 +194,17 @@ def _table(doc, key, allowed, source) -> dict:
 def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>") -> ArmScenario:
     """Build an :class:`ArmScenario` from a parsed TOML document.
 
+    Parameters
+    ----------
+    doc : mapping
+        The parsed file.
+    source : str
+        Its name, for messages.
+
+    Returns
+    -------
+    ArmScenario
+
     Raises
     ------
     ScenarioError
@@ -235,6 +247,17 @@ def load_arm_scenario(scenario: str | Path | ArmScenario, *,
                       overrides: Mapping[str, Any] | None = None) -> ArmScenario:
     """Load a shipped arm scenario by name (``"planar-press"``) or a TOML file by path.
 
+    Parameters
+    ----------
+    scenario : str, Path or ArmScenario
+        A name, a path, or a scenario (passed through).
+    overrides : mapping, optional
+        Flat parameter overrides (:data:`ARM_PARAMETERS`).
+
+    Returns
+    -------
+    ArmScenario
+
     Raises
     ------
     ScenarioError
@@ -270,6 +293,18 @@ def decoupled_wall(arm: PlanarArm, q, d_offset: float = 0.0) -> Wall:
     The direction ``n`` with ``n^T Lambda^-1 t = 0``: an eigenvector of
     ``J M^-1 J^T``; the one with the smaller ``Lambda_n`` (the lighter
     direction) is returned. ``d_offset`` shifts the wall plane along n.
+
+    Parameters
+    ----------
+    arm : PlanarArm
+    q : array_like
+        Configuration [rad].
+    d_offset : float
+        Shift of the wall plane along n [m].
+
+    Returns
+    -------
+    Wall
     """
     J = arm.jacobian(q)
     Li = J @ np.linalg.solve(arm.mass_matrix(q), J.T)
