@@ -130,3 +130,32 @@ print("alive")
 """
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and "alive" in r.stdout, (r.returncode, r.stderr[-2000:])
+
+
+@pytest.mark.parametrize("h", [1e-3, 1e-2])
+def test_contact_events_inside_long_steps(h):
+    # open loop: approaching at 0.05 m/s under a constant 20 N push, the end effector
+    # bounces on the wall, several makes and breaks inside one communication step of
+    # 10 ms; each is located inside doStep
+    arm, wall = PlanarArm(b1=0.05), Wall(d_w=0.8)
+    q0 = arm.inverse_kinematics((0.7995, 0.0))
+    dq0 = np.linalg.solve(arm.jacobian(q0), [0.05, 0.0])
+    tau = arm.jacobian(q0).T @ np.array([20.0, 0.0])
+    fmu, ref = PlanarArmFMU(arm, wall, q0, dq0), ReferenceArm(arm, wall, q0, dq0)
+    fmu.start()
+    most = 0
+    try:
+        for _ in range(int(round(0.05 / h))):
+            before = ref.events
+            fmu.step(tau, h)
+            ref.step(tau, h)
+            most = max(most, ref.events - before)
+            a, b = fmu.outputs(), ref.outputs()
+            assert a["x_n"] == pytest.approx(b["x_n"], abs=X_TOL)
+            assert a["v_n"] == pytest.approx(b["v_n"], abs=1e3 * X_TOL)
+            assert a["F_e"] == pytest.approx(b["F_e"], abs=F_TOL)
+    finally:
+        fmu.close()
+    assert ref.events >= 4
+    if h == 1e-2:
+        assert most >= 2                    # several contact changes inside one step
