@@ -186,3 +186,15 @@ def test_controller_normal_branch_is_the_1dof_law():
         a = ARM.jacobian(q) @ np.linalg.solve(ARM.mass_matrix(q), r) + ARM.jacobian_rate(q, dq)
         fric = wall.normal @ ARM.jacobian(q) @ np.linalg.solve(ARM.mass_matrix(q), -ARM.friction(dq))
         assert wall.normal @ a == pytest.approx(F_ref / s.Lambda_n + fric, rel=1e-10)
+
+
+@pytest.mark.parametrize("q", CONFIGS)
+def test_scalar_terms_are_the_array_methods(q):
+    dq = (0.7, -1.3)
+    t = ARM.terms(q[0], q[1], *dq)
+    np.testing.assert_allclose(np.reshape(t[0:4], (2, 2)), ARM.jacobian(q), rtol=1e-15, atol=1e-15)
+    M = ARM.mass_matrix(q)
+    np.testing.assert_allclose(t[4:7], (M[0, 0], M[0, 1], M[1, 1]), rtol=1e-15)
+    np.testing.assert_allclose(t[7:9], ARM.coriolis(q, dq), rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(t[9:11], ARM.gravity(q), rtol=1e-15, atol=1e-15)
+    np.testing.assert_allclose(t[11:13], ARM.jacobian_rate(q, dq), rtol=1e-15, atol=1e-15)

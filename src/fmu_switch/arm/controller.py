@@ -136,29 +136,47 @@ class ArmController:
         -------
         ArmCommand
         """
-        arm, n, t = self.model, self._n, self._t
-        q = np.asarray(q, dtype=float)
-        dq = np.asarray(dq, dtype=float)
-        J = arm.jacobian(q)
-        Minv = np.linalg.inv(arm.mass_matrix(q))
-        Jw = np.vstack([n @ J, t @ J])
-        Li = Jw @ Minv @ Jw.T
-        M_a = 1.0 / Li[0, 0]
+        # scalar 2 x 2 algebra: numpy's per-call overhead on arrays this small
+        # cost 3x the rest of a sample (the same closed forms as PlanarArm's methods)
+        (J11, J12, J21, J22, M11, M12, M22, c1, c2, g1, g2, a1, a2) = self.model.terms(
+            float(q[0]), float(q[1]), float(dq[0]), float(dq[1]))
+        nx, ny = self._n
+        tx, ty = self._t
+        dM = M11 * M22 - M12 * M12
+        i11, i12, i22 = M22 / dM, -M12 / dM, M11 / dM            # M^-1
+        # wall-frame Jacobian rows J_n = n^T J, J_t = t^T J
+        n1, n2 = nx * J11 + ny * J21, nx * J12 + ny * J22
+        t1, t2 = tx * J11 + ty * J21, tx * J12 + ty * J22
+        # Lambda^-1 in the wall frame: [[Lnn, Lnt], [Lnt, Ltt]] = J_w M^-1 J_w^T
+        Lnn = n1 * (i11 * n1 + i12 * n2) + n2 * (i12 * n1 + i22 * n2)
+        Ltt = t1 * (i11 * t1 + i12 * t2) + t2 * (i12 * t1 + i22 * t2)
+        Lnt = n1 * (i11 * t1 + i12 * t2) + n2 * (i12 * t1 + i22 * t2)
+        M_a = 1.0 / Lnn
         g = self.gains
         contact = self._switch.in_contact(x_n, F_e)
         if contact:
             F_n = force_control(v_n, F_e, F_d, g.k_f, g.b_f)                          # (3b)
         else:
             F_n = motion_control(x_n, v_n, x_d, dx_d, ddx_d, M_a, g.k_p, g.k_d)       # (3a)
-        F_t = (ddx_tan_d / Li[1, 1] + self.k_d_t * (dx_tan_d - v_tan)
+        F_t = (ddx_tan_d / Ltt + self.k_d_t * (dx_tan_d - v_tan)
                + self.k_p_t * (x_tan_d - x_tan))
-        Lam = np.linalg.inv(J @ Minv @ J.T) if (self.decouple or self.compensate) else None
+        # forces in the wall frame (n, t); Lambda in the wall frame is the inverse of Lambda^-1
+        dL = Lnn * Ltt - Lnt * Lnt
+        Ann, Ant, Att = Ltt / dL, -Lnt / dL, Lnn / dL               # Lambda (wall frame)
         if self.decouple:
-            F = Lam @ (n * (F_n * Li[0, 0]) + t * (F_t * Li[1, 1]))
+            fn, ft = F_n * Lnn, F_t * Ltt                            # D^-1 F_cmd
+            Fn, Ft = Ann * fn + Ant * ft, Ant * fn + Att * ft
         else:
-            F = n * F_n + t * F_t
-        tau = J.T @ F
+            Fn, Ft = F_n, F_t
         if self.compensate:
-            mu = Lam @ (J @ Minv @ arm.coriolis(q, dq) - arm.jacobian_rate(q, dq))
-            tau = tau + J.T @ mu + arm.gravity(q)
+            # mu = Lambda (J M^-1 C dq - dJ/dt dq), in the wall frame
+            u1, u2 = i11 * c1 + i12 * c2, i12 * c1 + i22 * c2        # M^-1 C dq
+            en = n1 * u1 + n2 * u2 - (nx * a1 + ny * a2)
+            et = t1 * u1 + t2 * u2 - (tx * a1 + ty * a2)
+            Fn, Ft = Fn + Ann * en + Ant * et, Ft + Ant * en + Att * et
+        # tau = J_w^T [Fn, Ft] (+ G)
+        tau = np.array([n1 * Fn + t1 * Ft, n2 * Fn + t2 * Ft])
+        if self.compensate:
+            tau[0] += g1
+            tau[1] += g2
         return ArmCommand(tau, float(F_n), float(F_t), float(M_a), bool(contact))

@@ -172,6 +172,40 @@ class PlanarArm:
         g2 = self.m2 * self.lc2 * self.g * math.cos(q1 + q2)
         return np.array([(self.m1 * self.lc1 + self.m2 * self.l1) * self.g * math.cos(q1) + g2, g2])
 
+    def terms(self, q1: float, q2: float, dq1: float, dq2: float) -> tuple:
+        """Everything a controller sample needs, as plain floats (no numpy).
+
+        The same closed forms as :meth:`jacobian`, :meth:`mass_matrix`,
+        :meth:`coriolis`, :meth:`gravity` and :meth:`jacobian_rate`, for the
+        per-sample loop where numpy's overhead on 2 x 2 arrays dominates.
+
+        Parameters
+        ----------
+        q1, q2, dq1, dq2 : float
+            Joint angles [rad] and rates [rad/s].
+
+        Returns
+        -------
+        tuple
+            ``(J11, J12, J21, J22, M11, M12, M22, c1, c2, g1, g2, a1, a2)``:
+            the Jacobian, the inertia, ``C dq``, ``G`` and ``dJ/dt dq``.
+        """
+        s1, c1_, s12, c12 = math.sin(q1), math.cos(q1), math.sin(q1 + q2), math.cos(q1 + q2)
+        l1, l2, m2, lc2 = self.l1, self.l2, self.m2, self.lc2
+        cq2 = math.cos(q2)
+        M22 = m2 * lc2 * lc2 + self.I2
+        M12 = M22 + m2 * l1 * lc2 * cq2
+        M11 = self.m1 * self.lc1 ** 2 + self.I1 + M22 + m2 * l1 * l1 + 2.0 * m2 * l1 * lc2 * cq2
+        h = -m2 * l1 * lc2 * math.sin(q2)
+        gg = m2 * lc2 * self.g * c12
+        w12 = dq1 + dq2
+        return (-l1 * s1 - l2 * s12, -l2 * s12, l1 * c1_ + l2 * c12, l2 * c12,
+                M11, M12, M22,
+                h * (2.0 * dq1 * dq2 + dq2 * dq2), -h * dq1 * dq1,
+                (self.m1 * self.lc1 + m2 * l1) * self.g * c1_ + gg, gg,
+                -l1 * c1_ * dq1 * dq1 - l2 * c12 * w12 * w12,
+                -l1 * s1 * dq1 * dq1 - l2 * s12 * w12 * w12)
+
     def friction(self, dq) -> np.ndarray:
         """Viscous joint friction torques ``B dq`` [N m]."""
         return np.array([self.b1 * float(dq[0]), self.b2 * float(dq[1])])
