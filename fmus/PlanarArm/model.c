@@ -175,9 +175,10 @@ static double normalInertia(const ModelData *d, const double q[2], const double 
 void derivatives(const ModelData *d, int mode, const double z[NX],
                  const double u[NU], double dz[NX]) {
     double q[2], dq[2], J[4], M[4], n[2], t[2], r[2], ddq[2], a[2], det, h, w12, F_e;
-    int i;
+    dz[0] = z[2];     /* kinematic, also out of reach: the shared mode logic reads */
+    dz[1] = z[3];     /* d(gap)/dt from dz[0] alone */
     if (!joints(d, z, q, dq, J)) {
-        for (i = 0; i < NX; i++) dz[i] = NAN;   /* out of reach: the caller reports it */
+        dz[2] = dz[3] = NAN;   /* out of reach: the caller reports it */
         return;
     }
     wallFrame(d, n, t);
@@ -200,8 +201,6 @@ void derivatives(const ModelData *d, int mode, const double z[NX],
            - d->l2 * cos(q[0] + q[1]) * w12 * w12;
     a[1] = J[2] * ddq[0] + J[3] * ddq[1] - d->l1 * sin(q[0]) * dq[0] * dq[0]
            - d->l2 * sin(q[0] + q[1]) * w12 * w12;
-    dz[0] = z[2];
-    dz[1] = z[3];
     dz[2] = n[0] * a[0] + n[1] * a[1];
     dz[3] = t[0] * a[0] + t[1] * a[1];
 }
