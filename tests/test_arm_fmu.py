@@ -47,7 +47,8 @@ def test_fmi3_is_fmi2(runs):
     np.testing.assert_array_equal(a[cols].to_numpy(), c[cols].to_numpy())
 
 
-def test_model_exchange_matches_scipy():
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_model_exchange_matches_scipy(fmi_version):
     # open loop: a constant torque pushing the end effector into the wall; CVode
     # on the FMU's derivatives and event indicators against the reference
     from fmpy import simulate_fmu
@@ -56,7 +57,7 @@ def test_model_exchange_matches_scipy():
     tau = arm.jacobian(q0).T @ np.array([3.0, 0.0])          # 3 N towards the wall
     start = {**arm.to_dict(), **wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
              "tau1": tau[0], "tau2": tau[1]}
-    r = simulate_fmu(str(arm_fmu()), fmi_type="ModelExchange", stop_time=0.05, output_interval=1e-3,
+    r = simulate_fmu(str(arm_fmu(fmi_version)), fmi_type="ModelExchange", stop_time=0.05, output_interval=1e-3,
                      start_values=start, relative_tolerance=1e-10,
                      output=["x_n", "v_n", "F_e", "q1", "q2"])
     ref = ReferenceArm(arm, wall, q0)
@@ -159,3 +160,14 @@ def test_contact_events_inside_long_steps(h):
     assert ref.events >= 4
     if h == 1e-2:
         assert most >= 2                    # several contact changes inside one step
+
+
+def test_non_finite_torque_is_refused():
+    arm, wall = PlanarArm(), Wall()
+    p = PlanarArmFMU(arm, wall, (-0.9, 1.8))
+    p.start()
+    try:
+        with pytest.raises(FmuError, match="tau1.*not finite"):
+            p.step((float("nan"), 0.0), 1e-5)
+    finally:
+        p.close()
