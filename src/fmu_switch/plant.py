@@ -150,6 +150,9 @@ class PlantFMU:
     _shared_dir : Path, optional
         Internal (:meth:`instances`): an extraction folder shared with other
         instances, removed when the last of them closes.
+    _like : PlantFMU, optional
+        Internal (:meth:`instances`): an open instance of the same FMU whose
+        model description and fmpy function table this one reuses.
 
     Raises
     ------
