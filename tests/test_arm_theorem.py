@@ -68,3 +68,27 @@ def test_theorem1_along_a_path_sees_lambda_change():
     assert not path["guas"].any()
     with pytest.raises(ParameterError, match="every"):
         theorem1_along_path(s, run=simulate_arm(s), every=0)
+
+
+def test_wrong_mass_estimate_moves_the_impact_not_the_certificate():
+    from dataclasses import replace
+
+    import numpy as np
+
+    from fmu_switch.arm import PlanarArm
+    from fmu_switch.arm.analysis import mass_estimate_effect
+    from fmu_switch.cosim import simulate
+
+    s = replace(load_arm_scenario("planar-press"), arm=PlanarArm.point_mass(1.0))
+    t = mass_estimate_effect(s, scales=(0.6, 1.0), t_end=0.12)
+    assert t["guas"].nunique() == 1 and t["Lambda"].nunique() == 1     # M_a is not in (8a)/(8b)
+    for _, r in t.iterrows():
+        # the point-mass arm is the 1-DOF plant: its impact is paper-fig2's with M_a = scale kg
+        one = simulate("paper-fig2", t_end=0.12, overrides={"M_a": r["mass_scale"]})
+        c = one["x"].to_numpy() > 0
+        k = int(np.argmax(c))
+        assert r["t_impact"] == one["time"].iloc[k]
+        assert r["v_impact"] == pytest.approx(one["v"].iloc[k - 1], rel=1e-6)
+    # the exact estimate tracks the approach: impact at the profile's 0.02 m/s
+    assert t.set_index("mass_scale").loc[1.0, "v_impact"] == pytest.approx(0.02, rel=1e-3)
+    assert t.set_index("mass_scale").loc[0.6, "v_impact"] != pytest.approx(0.02, rel=1e-2)

@@ -26,7 +26,8 @@ from .cosim import controller_for, simulate_arm
 from .model import ArmState
 from .scenario import ArmScenario, load_arm_scenario
 
-__all__ = ["certify_arm", "theorem1_along_path", "configuration_grid", "confusion_table"]
+__all__ = ["certify_arm", "theorem1_along_path", "configuration_grid", "confusion_table",
+           "mass_estimate_effect"]
 
 
 def certify_arm(scenario: ArmScenario | str, q=None):
@@ -174,3 +175,43 @@ def confusion_table(grid: pd.DataFrame) -> pd.DataFrame:
     return out
 
 
+
+
+def mass_estimate_effect(scenario: ArmScenario | str, scales: Sequence[float] = (0.6, 0.8, 1.0, 1.2),
+                         t_end: float | None = None, plant: str = "fmu") -> pd.DataFrame:
+    """A wrong ``M_a``: the same arm with the controller's model scaled, side by side.
+
+    Theorem 1 does not see ``M_a`` (it enters only the perturbation ``w_1``,
+    (8c)); the runs show what it does: the free-motion tracking error, so the
+    impact velocity, the peak force and whether the arm bounces.
+
+    Parameters
+    ----------
+    scenario : ArmScenario or str
+    scales : sequence of float
+        ``mass_scale`` values (``M_a = scale * Lambda_n``), > 0.
+    t_end : float, optional
+        Shorter runs.
+    plant : str
+        As for :func:`~fmu_switch.arm.cosim.simulate_arm`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``mass_scale, guas, Lambda, t_impact, v_impact, F_peak, bouncing``
+        (``t_impact``, ``v_impact``: the first sample in contact and the
+        normal velocity at the sample before it; nan without contact).
+    """
+    s0 = load_arm_scenario(scenario)
+    rows = []
+    for sc in scales:
+        s = s0.with_overrides(mass_scale=sc)
+        res = analyze(s.one_dof(), check=False)
+        run = simulate_arm(s, t_end=t_end, plant=plant)
+        c = run["x"].to_numpy() > 0.0
+        k = int(np.argmax(c)) if c.any() else -1
+        rows.append(dict(mass_scale=sc, guas=res.guas, Lambda=res.Lambda,
+                         t_impact=float(run["time"].iloc[k]) if k > 0 else float("nan"),
+                         v_impact=float(run["v"].iloc[k - 1]) if k > 0 else float("nan"),
+                         F_peak=float(run["F_e"].max()), bouncing=bounce_label(run)["bouncing"]))
+    return pd.DataFrame(rows)
