@@ -6,8 +6,9 @@ In one process, for RigidContact and CompliantContact of ``modelica/FmuSwitch``:
   subprocess in the Python 3.12 venv: parse, flatten, causalize, emit C, affinity check;
   then C generation, gcc, zip), median of ``--exports`` runs;
 * ``doStep``: fmi2DoStep in a tight loop through the bound C function, F_c held, at the
-  scenario's rate (paper-fig2 / paper-fig5 at 100 kHz), the exported FMU and the reference
-  FMU interleaved, median of ``--repeats``; and the whole closed loop
+  scenario's rate (paper-fig2 / paper-fig5 at 100 kHz), the exported FMU, the reference
+  FMU and the exported FMU forced onto the adaptive integrator (``integrator="rk"``, what
+  a nonlinear model gets) interleaved, median of ``--repeats``; and the whole closed loop
   (:func:`fmu_switch.cosim.run`) on each.
 
 Prints the times and the ratios exported / reference.
@@ -62,12 +63,16 @@ def main():
     print(f"export (median of {args.exports})")
     for model, times in export_times.items():
         print(f"  {model:18s} {statistics.median(times):6.2f} s   (min {min(times):.2f})")
+    # the adaptive integrator (what a nonlinear model gets) on the same affine plants
+    for model in CASES:
+        export_fmu(f"Plants.{model}", out / f"{model}_rk.fmu", integrator="rk")
     print(f"step cost at {args.rate:g} Hz, median of {args.repeats} repeats, interleaved")
     for model, scenario in CASES.items():
         s = load_scenario(scenario, overrides={"rate": args.rate})
         n = step_count(s.t0, s.t_end, s.rate)
-        with PlantFMU(out / f"{model}.fmu") as exported, PlantFMU(reference_fmu(model, 2)) as ref:
-            plants = {"exported": exported, "reference": ref}
+        with PlantFMU(out / f"{model}.fmu") as exported, PlantFMU(reference_fmu(model, 2)) as ref, \
+                PlantFMU(out / f"{model}_rk.fmu") as rk:
+            plants = {"exported": exported, "reference": ref, "exported, rk": rk}
             cases = {"doStep": do_step_only, "closed loop": run}
             times = {(c, p): [] for c in cases for p in plants}
             for c, f in cases.items():           # warm-up
@@ -82,9 +87,11 @@ def main():
         med = {k: statistics.median(v) for k, v in times.items()}
         print(f"  {model} on {scenario} ({n} steps)")
         for c in cases:
-            e, r = med[(c, "exported")], med[(c, "reference")]
+            e, r, k = med[(c, "exported")], med[(c, "reference")], med[(c, "exported, rk")]
             print(f"    {c:12s} exported {e * 1e6:7.3f} us/step   reference {r * 1e6:7.3f} us/step"
                   f"   exported / reference = {e / r:.2f}x")
+            print(f"    {'':12s} exported with the adaptive integrator {k * 1e6:7.3f} us/step"
+                  f"   rk / reference = {k / r:.2f}x")
 
 
 if __name__ == "__main__":

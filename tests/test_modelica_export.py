@@ -475,6 +475,16 @@ def test_users_package_with_other_names_and_a_dependent_parameter(tmp_path):
     assert subprocess.run([FMPY, "validate", str(path)], capture_output=True, text=True).returncode == 0
 
 
+def test_model_without_a_relation_follows_its_closed_form(tmp_path):
+    """No switching relation, no travel limit: one mode; CS at 1 ms steps is the exact
+    flow: pos(t) = F/c + (s0 - F/c) cos(sqrt(c/m) t) to 1e-12 of the amplitude."""
+    path = export_fmu("Walls.Spring", tmp_path / "Spring.fmu", package=USER)
+    got, _ = _cs_outputs(path, ["pos"], {"c": 300.0}, [2.0] * 50, 1e-3, input_name="force")
+    t = np.arange(len(got)) * 1e-3
+    exact = 2.0 / 300 + (0.01 - 2.0 / 300) * np.cos(np.sqrt(300 / 0.5) * t)
+    assert np.abs(got[:, 0] - exact).max() <= 1e-12 * 0.01
+
+
 # ------------------------------------------------------------------ OpenModelica
 
 @pytest.mark.skipif(__import__("shutil").which("omc") is None,

@@ -20,4 +20,17 @@ package Walls "A user's variant of the rigid plant"
     pos = s;
     vel = w;
   end StiffPush;
+
+  model Spring "A mass on a spring, no relation at all: one mode, exact flow"
+    parameter Real m(unit="kg", min=0) = 0.5 "Mass";
+    parameter Real c(unit="N/m", min=0) = 200 "Spring";
+    input Real force(unit="N", start=0) "Push";
+    output Real pos(unit="m") "Position";
+    Real s(start=0.01, fixed=true, unit="m");
+    Real w(start=0, fixed=true, unit="m/s");
+  equation
+    der(s) = w;
+    m*der(w) = force - c*s;
+    pos = s;
+  end Spring;
 end Walls;
