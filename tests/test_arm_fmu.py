@@ -171,3 +171,40 @@ def test_non_finite_torque_is_refused():
             p.step((float("nan"), 0.0), 1e-5)
     finally:
         p.close()
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_fmu_state_restores_the_integrator(fmi_version):
+    # the integrator's step size is part of the FMU state: a restored (or
+    # deserialized) state repeats the same steps bit for bit
+    arm, wall = PlanarArm(), Wall(d_w=0.8)
+    q0 = arm.inverse_kinematics((0.7995, 0.0))
+    dq0 = np.linalg.solve(arm.jacobian(q0), [0.05, 0.0])
+    tau = arm.jacobian(q0).T @ np.array([20.0, 0.0])
+    p = PlanarArmFMU(arm, wall, q0, dq0, fmi_version=fmi_version)
+    p.start()
+    f = p._fmu
+    try:
+        for _ in range(5):
+            p.step(tau, 1e-3)
+        state = f.getFMUState() if fmi_version == 3 else f.getFMUstate()
+        blob = (f.serializeFMUState(state) if fmi_version == 3 else f.serializeFMUstate(state))
+        t_mark = p.time
+        first = []
+        for _ in range(10):
+            p.step(tau, 1e-3)
+            first.append(list(p.outputs().values()))
+        for restore in ("state", "bytes"):
+            if restore == "state":
+                (f.setFMUState if fmi_version == 3 else f.setFMUstate)(state)
+            else:
+                s2 = (f.deserializeFMUState(blob) if fmi_version == 3 else f.deSerializeFMUstate(blob))
+                (f.setFMUState if fmi_version == 3 else f.setFMUstate)(s2)
+            p.time = t_mark
+            again = []
+            for _ in range(10):
+                p.step(tau, 1e-3)
+                again.append(list(p.outputs().values()))
+            np.testing.assert_array_equal(np.array(again), np.array(first))
+    finally:
+        p.close()
