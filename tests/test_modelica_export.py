@@ -30,7 +30,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from fmu_switch import load_scenario, simulate
-from fmu_switch.errors import ModelicaExportError
+from fmu_switch.errors import ExporterUnavailableError, ModelicaExportError
 from fmu_switch.metrics import bounce_label, run_metrics
 from fmu_switch.modelica.exporter import export_fmu, missing
 from fmu_switch.modelica.exporter.frontend import base_interpreter, ensure_venv
@@ -54,7 +54,10 @@ pytestmark = pytest.mark.skipif(_missing is not None, reason=f"Modelica exporter
 @pytest.fixture(scope="module", autouse=True)
 def exporter_venv():
     if "FMU_SWITCH_MODELICA_PYTHON" not in os.environ:
-        ensure_venv()
+        try:
+            ensure_venv()
+        except ExporterUnavailableError as exc:      # e.g. no registry to install from
+            pytest.skip(f"Modelica exporter: {exc}")
 
 
 @pytest.fixture(scope="module")
