@@ -7,10 +7,12 @@ with ``Lambda_n`` and ``M_a`` along the run below.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..figures import plot_press
 from .cosim import simulate_panda
 
-__all__ = ["plot_panda_press"]
+__all__ = ["plot_panda_press", "plot_mujoco_comparison"]
 
 
 def plot_panda_press(b_f=(20.0, 36000.0), path=None, scenario: str = "panda-press", runs=None):
@@ -33,3 +35,52 @@ def plot_panda_press(b_f=(20.0, 36000.0), path=None, scenario: str = "panda-pres
     if runs is None:
         runs = {f"b_f = {v:g} N s/m": simulate_panda(scenario, overrides={"b_f": v}) for v in b_f}
     return plot_press(runs, path, title=f"{scenario}: the Panda's normal (Lambda_n = 4.41 kg at contact)")
+
+
+def plot_mujoco_comparison(runs: dict, path=None):
+    """Ours against MuJoCo: ``F_e`` and ``x_n`` per ``b_f`` (columns), plants overlaid.
+
+    Parameters
+    ----------
+    runs : dict
+        ``(plant, b_f) -> result`` as filled by
+        :func:`~fmu_switch.arm.seven_dof.mujoco_check.comparison_table`.
+    path : str or Path, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from ...plots._figure import finish, new_figure
+    from ...plots.runs import shade_contact
+    gains = sorted({bf for _, bf in runs})
+    plants = list(dict.fromkeys(p for p, _ in runs))
+    fig = new_figure((4.2 * len(gains), 5.2))
+    axes = fig.subplots(2, len(gains), sharex=True, squeeze=False)
+    labels = {"ours": "ours: FMU, Kelvin-Voigt (2)", "default": "MuJoCo, default impedance",
+              "minimal": "MuJoCo, impedance 1e-4"}
+    for j, bf in enumerate(gains):
+        ax_x, ax_f = axes[0, j], axes[1, j]
+        for i, p in enumerate(plants):
+            df = runs[(p, bf)]
+            ax_x.plot(df["time"], df["x"] * 1e3, color=f"C{i}", lw=0.9, ls="-" if i == 0 else "--",
+                      label=labels.get(p, p))
+            ax_f.plot(df["time"], df["F_e"], color=f"C{i}", lw=0.9, ls="-" if i == 0 else "--")
+        first = runs[(plants[0], bf)]
+        for ax in (ax_x, ax_f):
+            shade_contact(ax, first.attrs.get("contact_windows"))
+            ax.grid(True, lw=0.3)
+        t = first["time"]
+        inside = np.zeros(len(t), dtype=bool)
+        for a, b in first.attrs.get("contact_windows") or []:
+            inside |= (t >= a).to_numpy() & (t < b).to_numpy()
+        ax_f.plot(t, first["F_d"].where(inside), "k:", lw=0.8, label="F_d")
+        ax_x.set_xlim(0.08, 0.27)
+        ax_x.set_ylim(-0.6, 0.1)
+        ax_x.set_title(f"b_f = {bf:g} N s/m")
+        ax_f.set_xlabel("t [s]")
+        if j == 0:
+            ax_x.set_ylabel("x_n [mm]")
+            ax_f.set_ylabel("F_e [N]")
+            ax_x.legend(loc="lower right", fontsize=7)
+    return finish(fig, path)
