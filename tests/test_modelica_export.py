@@ -216,6 +216,9 @@ def test_model_description_from_the_declarations(exported, name):
     assert all(d.derivative is not None for d in ders)
 
 
+_KEEP_ALIVE = []
+
+
 def test_range_from_assert_is_enforced(exported):
     """assert(M > 0) in Components.Manipulator makes M = 0 a refused SetReal."""
     path = str(exported["RigidContact"])
@@ -233,6 +236,9 @@ def test_range_from_assert_is_enforced(exported):
     cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
     cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
     addLoggerProxy(byref(cb))     # formats the C varargs before Python sees them
+    # fmpy's proxy keeps one global pointer to the last Python logger: keep this one alive
+    # for the process, or the next FMU's log message (any FMU) calls freed memory
+    _KEEP_ALIVE.append((logger, cb))
     fmu = FMU2Slave(guid=md.guid, unzipDirectory=_unzipped(path), modelIdentifier="RigidContact",
                     instanceName="t")
     fmu.instantiate(callbacks=cb)
