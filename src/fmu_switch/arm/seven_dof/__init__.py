@@ -2,5 +2,15 @@
 
 Needs PyPI ``pin`` (pinocchio 4) and ``example-robot-data`` (the test extra);
 the MuJoCo cross-check also ``mujoco``. Modules:
-:mod:`~fmu_switch.arm.seven_dof.model` (kinematics, dynamics, ``Lambda_n``).
+:mod:`~fmu_switch.arm.seven_dof.model` (kinematics, dynamics, ``Lambda_n``),
+:mod:`~fmu_switch.arm.seven_dof.plant` (the PandaPlant FMU and an independent
+scipy plant), :mod:`~fmu_switch.arm.seven_dof.controller` (operational space
+with (3a)/(3b) along the normal), :mod:`~fmu_switch.arm.seven_dof.scenario`
+(``panda-press``), :mod:`~fmu_switch.arm.seven_dof.cosim` (the fixed-rate
+master), :mod:`~fmu_switch.arm.seven_dof.analysis` (Theorem 1 with
+``M = Lambda_n``), :mod:`~fmu_switch.arm.seven_dof.mujoco_check`,
+:mod:`~fmu_switch.arm.seven_dof.figures`. Nothing is imported here, so that
+``fmu_switch.arm`` loads without pinocchio.
 """
+
+__all__: list[str] = []

@@ -32,6 +32,12 @@ __all__ = ["certify_panda", "theorem1_along_path", "gain_table", "press_metrics"
 def certify_panda(scenario: PandaScenario | str, q=None):
     """Theorem 1 with ``M = Lambda_n(q)`` (default: at the contact configuration).
 
+    Parameters
+    ----------
+    scenario : PandaScenario or str
+    q : array_like, optional
+        Joint angles [rad] (7).
+
     Returns
     -------
     fmu_switch.stability.analysis.StabilityResult
@@ -74,6 +80,16 @@ def press_metrics(run: pd.DataFrame) -> dict:
     stays within 10 % of the largest ``F_d`` up to ``2 TRANSIENT`` (40 ms)
     before the window's end, where the paper's profile starts its release;
     ``nan`` when it does not settle by then.
+
+    Parameters
+    ----------
+    run : pandas.DataFrame
+        A 7-DOF (or 1-DOF) result with ``attrs["contact_windows"]``.
+
+    Returns
+    -------
+    dict
+        ``peak_F, losses, t_impact, settle, bouncing, bounces``.
     """
     from ...metrics import TRANSIENT
     t = run["time"].to_numpy()
@@ -96,6 +112,21 @@ def gain_table(scenario: PandaScenario | str = "panda-press", *, b_f: Iterable[f
                mass_scale: Iterable[float] = (0.8,), simulate: bool = True, one_dof: bool = True,
                plant: str = "fmu", t_end: float | None = None) -> pd.DataFrame:
     """Theorem 1 with ``M = Lambda_n`` against simulated bouncing, over ``b_f`` and ``mass_scale``.
+
+    Parameters
+    ----------
+    scenario : PandaScenario or str
+    b_f : iterable of float
+        Damping in contact [N s/m].
+    mass_scale : iterable of float
+        The controller's inertia model relative to the arm's.
+    simulate : bool
+        Run the arm (:func:`~fmu_switch.arm.seven_dof.cosim.simulate_panda`).
+    one_dof : bool
+        Run the 1-DOF model with ``M = Lambda_n`` (:func:`fmu_switch.cosim.simulate`).
+    plant : {"fmu", "reference"}
+    t_end : float, optional
+        Shorter runs (must cover the contact window).
 
     Returns
     -------

@@ -66,7 +66,18 @@ class PandaCommand:
 
 
 def orientation_error(R_d, R) -> np.ndarray:
-    """Rotation vector (base axes) taking ``R`` to ``R_d``: ``log(R_d R^T)``."""
+    """Rotation vector (base axes) taking ``R`` to ``R_d``: ``log(R_d R^T)`` (pinocchio's ``log3``).
+
+    Parameters
+    ----------
+    R_d, R : array_like
+        Desired and current rotation matrices (3 x 3).
+
+    Returns
+    -------
+    numpy.ndarray
+        (3,) [rad].
+    """
     import pinocchio as pin
     return np.array(pin.log3(np.asarray(R_d) @ np.asarray(R).T))
 

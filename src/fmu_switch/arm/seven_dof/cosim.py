@@ -50,7 +50,16 @@ def panda_fmu() -> Path:
 
 
 def panda_controller(scenario: PandaScenario) -> PandaController:
-    """The scenario's :class:`PandaController` (inertia model ``mass_scale * M``)."""
+    """The scenario's :class:`PandaController` (inertia model ``mass_scale * M``).
+
+    Parameters
+    ----------
+    scenario : PandaScenario
+
+    Returns
+    -------
+    PandaController
+    """
     s = scenario
     return PandaController(s.arm(), s.surface(), s.controller, mass_scale=s.mass_scale,
                            omega_t=s.omega_t, zeta_t=s.zeta_t, k_null=s.k_null, d_null=s.d_null,
@@ -59,6 +68,14 @@ def panda_controller(scenario: PandaScenario) -> PandaController:
 
 def run_panda(scenario: PandaScenario, plant, controller: PandaController | None = None) -> pd.DataFrame:
     """Run a 7-DOF scenario on a plant with ``start/outputs/step/close``.
+
+    Parameters
+    ----------
+    scenario : PandaScenario
+    plant : PandaFMU, ReferencePanda or MujocoPanda
+        Started here at ``scenario.t0`` and closed at the end.
+    controller : PandaController, optional
+        Default :func:`panda_controller`.
 
     Returns
     -------

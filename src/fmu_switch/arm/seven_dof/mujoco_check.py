@@ -59,6 +59,17 @@ def mujoco_panda(scenario: PandaScenario, *, impedance: str = "default", timeste
                  radius: float = 0.005):
     """The scenario's Panda, tool sphere and table compiled by MuJoCo.
 
+    Parameters
+    ----------
+    scenario : PandaScenario
+        Its surface (normal ``-z`` only), ``k_e, b_e``, ``g``, ``b``.
+    impedance : {"default", "minimal"}
+        :data:`IMPEDANCES`.
+    timestep : float
+        MuJoCo's step [s] (Euler).
+    radius : float
+        Tool sphere [m]; the table sits ``radius`` below the contact point.
+
     Returns
     -------
     mujoco.MjModel
@@ -198,6 +209,15 @@ def simulate_mujoco(scenario: str | PandaScenario = "panda-press", *, overrides=
                     impedance: str = "default", timestep: float = 1e-5):
     """Run a 7-DOF scenario on :class:`MujocoPanda` with the package's master and controller.
 
+    Parameters
+    ----------
+    scenario : str or PandaScenario
+    overrides : mapping, optional
+        Flat parameter overrides.
+    impedance : {"default", "minimal"}
+    timestep : float
+        MuJoCo's step [s]; the control period must be a whole number of them.
+
     Returns
     -------
     pandas.DataFrame
@@ -215,6 +235,13 @@ def comparison_table(scenario: str | PandaScenario = "panda-press", b_f=(20.0, 3
 
     Parameters
     ----------
+    scenario : str or PandaScenario
+    b_f : sequence of float
+        One comparison per value [N s/m].
+    impedances : sequence of str
+        MuJoCo's variants (:data:`IMPEDANCES`).
+    t_end : float, optional
+        Shorter runs.
     runs : dict, optional
         Filled with ``(plant, b_f) -> result`` (``plant`` is ``"ours"`` or the impedance).
 

@@ -29,6 +29,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Real
 from pythonfmu.enums import Fmi2Status
 from scipy.integrate import solve_ivp
 
+__all__ = ["PandaPlant"]
+
 _JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 _TOOL = "panda_hand_tcp"
 

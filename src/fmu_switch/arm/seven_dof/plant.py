@@ -79,7 +79,20 @@ def build_panda_fmu(out=None) -> Path:
 
 def panda_start_values(surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                        tol: float = 1e-10) -> dict[str, float]:
-    """The FMU's parameter values for a surface, an initial state and the arm's ``g``, ``b``."""
+    """The FMU's parameter values for a surface, an initial state and the arm's ``g``, ``b``.
+
+    Parameters
+    ----------
+    surface : Surface
+    q0, dq0 : array_like
+        Initial joint angles [rad] and rates [rad/s] (default at rest).
+    g, b, tol : float
+        Gravity [m/s^2], viscous joint friction [N m s/rad], integrator tolerance.
+
+    Returns
+    -------
+    dict
+    """
     q0 = np.asarray(q0, dtype=float)
     dq0 = np.zeros(7) if dq0 is None else np.asarray(dq0, dtype=float)
     n = surface.n

@@ -266,6 +266,16 @@ def load_panda_scenario(scenario: str | Path | PandaScenario, *,
                         overrides: Mapping[str, Any] | None = None) -> PandaScenario:
     """Load a shipped 7-DOF scenario by name (``"panda-press"``) or a TOML file by path.
 
+    Parameters
+    ----------
+    scenario : str, Path or PandaScenario
+    overrides : mapping, optional
+        Flat parameter overrides (:data:`PANDA_PARAMETERS`).
+
+    Returns
+    -------
+    PandaScenario
+
     Raises
     ------
     ScenarioError
