@@ -460,6 +460,25 @@ def _read_segments(profile: Mapping[str, Any]) -> list[tuple[str, dict]]:
     return out
 
 
+_SEGMENTS: dict = {}
+
+
+def _segments_of(profile) -> tuple:
+    """The checked segments of a profile, read once per distinct profile (a sweep's runs share one).
+
+    Keyed by the profile's ``repr`` (profiles are tables of numbers and
+    strings); an invalid profile raises each time, as it is never stored.
+    """
+    key = repr(profile)
+    found = _SEGMENTS.get(key)
+    if found is None:
+        found = tuple(_read_segments(profile))
+        if len(_SEGMENTS) >= 64:
+            _SEGMENTS.clear()
+        _SEGMENTS[key] = found
+    return found
+
+
 def build_trajectory(profile: Mapping[str, Any], ke_hat: float, be_hat: float) -> Trajectory:
     """Build the C2 trajectory of a profile.
 
@@ -481,7 +500,7 @@ def build_trajectory(profile: Mapping[str, Any], ke_hat: float, be_hat: float) -
         times, a non-positive force, contact not entered at the wall, F_d <= 0
         inside contact, or x_d on the wrong side of the wall.
     """
-    segments = _read_segments(profile)
+    segments = _segments_of(profile)
     pieces: list = []
     windows = []
     state = None   # (t, x, v, a) where the previous segment ended
