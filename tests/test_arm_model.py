@@ -198,3 +198,24 @@ def test_scalar_terms_are_the_array_methods(q):
     np.testing.assert_allclose(t[7:9], ARM.coriolis(q, dq), rtol=1e-15, atol=1e-15)
     np.testing.assert_allclose(t[9:11], ARM.gravity(q), rtol=1e-15, atol=1e-15)
     np.testing.assert_allclose(t[11:13], ARM.jacobian_rate(q, dq), rtol=1e-15, atol=1e-15)
+
+
+def test_is_arm_scenario(tmp_path):
+    from fmu_switch.arm import is_arm_scenario
+    assert is_arm_scenario("planar-press") and is_arm_scenario(load_arm_scenario("planar-press"))
+    assert not is_arm_scenario("paper-fig2") and not is_arm_scenario(load_scenario("paper-fig2"))
+    f = tmp_path / "a.toml"
+    f.write_text("[arm]\nm1 = 1.0\n")
+    assert is_arm_scenario(f) and is_arm_scenario(str(f))
+    f.write_text("[arm\n")
+    assert not is_arm_scenario(f)
+    assert not is_arm_scenario(tmp_path / "missing.toml")
+
+
+def test_arm_results_read_by_the_1dof_metrics():
+    from fmu_switch.arm import simulate_arm
+    from fmu_switch.metrics import bounce_label, run_metrics
+    df = simulate_arm("planar-press", overrides={"b_f": 9000.0}, t_end=0.27)
+    m = run_metrics(df)
+    assert bounce_label(df)["bouncing"] is False
+    assert m.peak_force == pytest.approx(df["F_e"].max())

@@ -12,8 +12,10 @@ from .controller import ArmCommand, ArmController
 from .cosim import ARM_COLUMNS, run_arm, simulate_arm
 from .model import ArmState, PlanarArm, Wall, effective_damping, wall_force
 from .plant import PlanarArmFMU, ReferenceArm, arm_fmu
-from .scenario import ArmScenario, arm_scenario_names, decoupled_wall, load_arm_scenario
+from .scenario import (ArmScenario, arm_scenario_names, decoupled_wall, is_arm_scenario,
+                       load_arm_scenario)
 
 __all__ = ["ArmCommand", "ArmController", "ARM_COLUMNS", "run_arm", "simulate_arm", "ArmState",
            "PlanarArm", "Wall", "effective_damping", "wall_force", "PlanarArmFMU", "ReferenceArm",
-           "arm_fmu", "ArmScenario", "arm_scenario_names", "decoupled_wall", "load_arm_scenario"]
+           "arm_fmu", "ArmScenario", "arm_scenario_names", "decoupled_wall", "is_arm_scenario",
+           "load_arm_scenario"]

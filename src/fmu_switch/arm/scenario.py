@@ -38,7 +38,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = ["ArmScenario", "load_arm_scenario", "arm_scenario_names", "arm_scenario_from_dict",
-           "decoupled_wall", "ARM_PARAMETERS"]
+           "decoupled_wall", "is_arm_scenario", "ARM_PARAMETERS"]
 
 
 @dataclass(frozen=True)
@@ -241,6 +241,36 @@ def arm_scenario_names() -> list[str]:
         if p.name.endswith(".toml") and "\n[arm]" in p.read_text(encoding="utf-8"):
             out.append(p.name[:-5])
     return sorted(out)
+
+
+def is_arm_scenario(scenario) -> bool:
+    """Whether ``scenario`` names an arm scenario (for a master that dispatches).
+
+    Parameters
+    ----------
+    scenario : str, Path, ArmScenario or other
+        An :class:`ArmScenario`, a shipped name, or a path to a TOML file.
+
+    Returns
+    -------
+    bool
+        True for an :class:`ArmScenario`, a shipped arm scenario's name, or a
+        readable TOML file with an ``[arm]`` table; False otherwise (also for
+        a file that does not parse: the 1-DOF loader then says why).
+    """
+    if isinstance(scenario, ArmScenario):
+        return True
+    if not isinstance(scenario, (str, Path)):
+        return False
+    if str(scenario) in arm_scenario_names():
+        return True
+    path = Path(scenario)
+    if not path.is_file():
+        return False
+    try:
+        return "arm" in tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
 
 
 def load_arm_scenario(scenario: str | Path | ArmScenario, *,
