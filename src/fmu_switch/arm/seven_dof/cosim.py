@@ -44,7 +44,10 @@ _FMU: dict = {}
 def panda_fmu() -> Path:
     """``PandaPlant.fmu`` built once per process into a temporary folder."""
     if "path" not in _FMU or not _FMU["path"].is_file():
+        import atexit
+        import shutil
         tmp = tempfile.mkdtemp(prefix="fmu_switch_panda_fmu_")
+        atexit.register(shutil.rmtree, tmp, True)        # removed when the process ends
         _FMU["path"] = build_panda_fmu(Path(tmp))
     return _FMU["path"]
 
