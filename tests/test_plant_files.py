@@ -97,3 +97,42 @@ def test_close_removes_extraction(fmu):
         assert len(_temp_dirs() - before) == 1
         assert plant.output_names == ["x", "v", "F_e"]
     assert _temp_dirs() == before
+
+
+def test_each_instance_gets_its_own_log_messages():
+    """fmpy's logger proxy calls one logger for every FMU: messages still reach their instance."""
+    plants = PlantFMU.instances(reference_fmu("RigidContact"), 3)
+    try:
+        with pytest.raises(Exception):
+            plants[1]._fmu.setReal([9999], [1.0])
+        assert plants[0].log == [] and plants[2].log == []
+        assert len(plants[1].log) == 1 and "unknown value reference 9999" in plants[1].log[0]
+    finally:
+        for p in reversed(plants):
+            p.close()
+
+
+def test_a_freed_plant_leaves_no_dangling_logger():
+    """After a PlantFMU is gone, an FMU that logs through fmpy's proxy must not call freed memory."""
+    import subprocess
+    import sys
+    code = """
+import gc
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from fmu_switch import simulate
+from fmu_switch.plant import reference_fmu
+simulate("paper-fig2", t_end=0.001)
+gc.collect()
+path = str(reference_fmu("RigidContact"))
+md = read_model_description(path)
+f = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="RigidContact", instanceName="x")
+f.instantiate(loggingOn=True)
+try:
+    f.setReal([9999], [1.0])
+except Exception:
+    pass
+print("alive")
+"""
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "alive" in proc.stdout, (proc.returncode, proc.stderr[-500:])

@@ -23,9 +23,11 @@ from __future__ import annotations
 
 import copy
 import ctypes
+import itertools
 import shutil
 import tempfile
 import threading
+import weakref
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
@@ -128,6 +130,38 @@ class StepFunctions:
     out: object
     inp: object
     addresses: tuple
+
+
+# FMI 2 log messages: fmpy's logger proxy (which formats the variadic message
+# in C) keeps ONE global pointer, to the Python logger registered last, and
+# calls it for every FMU. So one logger for the process, never freed (a freed
+# one crashed the process at the next message), which hands each message to
+# the instance whose componentEnvironment it carries (else all of a batch's
+# messages went to the instance opened last).
+_LOG_TARGETS: "weakref.WeakValueDictionary[int, PlantFMU]" = weakref.WeakValueDictionary()
+_LOG_IDS = itertools.count(1)
+_FMI2_LOGGER = None
+
+
+def _register_logging(plant) -> int:
+    """A new componentEnvironment value that routes log messages to ``plant``."""
+    key = next(_LOG_IDS)
+    _LOG_TARGETS[key] = plant
+    return key
+
+
+def _fmi2_logger():
+    """The process's one FMI 2 logger callback (see above)."""
+    global _FMI2_LOGGER
+    if _FMI2_LOGGER is None:
+        from fmpy import fmi2
+
+        def log(env, *rest):
+            plant = _LOG_TARGETS.get(env) if env is not None else None
+            if plant is not None:
+                plant._logger(env, *rest)
+        _FMI2_LOGGER = fmi2.fmi2CallbackLoggerTYPE(log)
+    return _FMI2_LOGGER
 
 
 class PlantFMU:
@@ -359,7 +393,8 @@ class PlantFMU:
                 from fmpy import fmi2
                 self._fmu = self._new_fmpy_object(fmi2.FMU2Model if me else fmi2.FMU2Slave, kw, like)
                 cb = fmi2.fmi2CallbackFunctions()
-                cb.logger = fmi2.fmi2CallbackLoggerTYPE(self._logger)
+                cb.logger = _fmi2_logger()
+                cb.componentEnvironment = _register_logging(self)
                 cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
                 cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
                 try:
