@@ -60,7 +60,7 @@ from .plant import PlantFMU
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 from .trajectory import trajectory_for
 
-__all__ = ["simulate", "run", "UNITS", "step_count"]
+__all__ = ["simulate", "run", "RunArrays", "UNITS", "step_count", "sample_times", "reference_key"]
 
 #: units of the result columns (the plant contract's table)
 UNITS = SIGNAL_UNITS
@@ -162,6 +162,11 @@ def sample_times(scenario: Scenario) -> tuple[float, int, np.ndarray]:
     """``(h, n, t)``: the period, the number of steps and the sample times ``t_k = t0 + k h``.
 
     An integer counter, never an accumulated sum (the sampling convention).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        Its ``rate``, ``t0`` and ``t_end``.
     """
     h = 1.0 / scenario.rate
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
@@ -169,7 +174,13 @@ def sample_times(scenario: Scenario) -> tuple[float, int, np.ndarray]:
 
 
 def reference_key(scenario: Scenario) -> tuple:
-    """What a run's sampled references depend on: profile, wall estimates (4), time grid."""
+    """What a run's sampled references depend on: profile, wall estimates (4), time grid.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The run.
+    """
     return (repr(scenario.profile), wall_estimates(scenario), scenario.t0, scenario.rate,
             step_count(scenario.t0, scenario.t_end, scenario.rate))
 

@@ -270,6 +270,13 @@ def by_run(a: np.ndarray, block: int = 512) -> np.ndarray:
     In blocks of samples that stay in cache: numpy's plain transposing
     copy of a batch's results walked the whole array once per run (1.5-3x
     slower on 250 runs of 8,001 samples).
+
+    Parameters
+    ----------
+    a : numpy.ndarray
+        Samples on axis 0, runs on axis 1.
+    block : int
+        Samples copied at a time.
     """
     out = np.empty((a.shape[1], a.shape[0], *a.shape[2:]))
     for j in range(0, a.shape[0], block):
