@@ -119,3 +119,22 @@ def test_bad_scenario_input_is_named(tmp_path):
         load_panda_scenario(p)
     with pytest.raises(ParameterError, match="tool pose"):
         load_panda_scenario("panda-press", overrides={"point": (1.5, 0.0, 0.3)}).initial_joints()
+
+
+def test_a_heavier_contact_pose_needs_more_b_f_and_rests_uncertified():
+    """At (0.4, 0, 0.2) m Lambda_n = 5.0 kg: the smallest certified b_f (bisection on Theorem 1)
+    is larger than at the scenario's pose (4.41 kg); b_f = 20 is not certified there and the arm
+    rests, as its 1-DOF model does (the certificate is sufficient, not necessary)."""
+    from fmu_switch.arm.seven_dof.analysis import configuration_grid
+    from fmu_switch.stability import analyze
+    g = configuration_grid(points=[(0.4, 0.0, 0.2)], b_f=(20.0,))
+    r = g.iloc[0]
+    assert 4.95 < r["Lambda_n"] < 5.05
+    assert r["bouncing"] is not None and r["bouncing_1dof"] is not None
+    assert not r["guas"] and not r["bouncing"] and not r["bouncing_1dof"]
+    s = load_panda_scenario("panda-press", overrides={"point": (0.4, 0.0, 0.2)})
+    bound = r["b_f_certified"]
+    assert analyze(s.with_overrides(b_f=bound * 1.001).one_dof(), check=False).guas
+    assert not analyze(s.with_overrides(b_f=bound * 0.999).one_dof(), check=False).guas
+    here = certify_panda("panda-press")
+    assert bound > 9.7e3 and here.guas is False

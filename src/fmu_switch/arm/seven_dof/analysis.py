@@ -26,7 +26,7 @@ from ...stability import analyze
 from .cosim import simulate_panda
 from .scenario import PandaScenario, load_panda_scenario
 
-__all__ = ["certify_panda", "theorem1_along_path", "gain_table", "press_metrics"]
+__all__ = ["certify_panda", "theorem1_along_path", "gain_table", "press_metrics", "configuration_grid"]
 
 
 def certify_panda(scenario: PandaScenario | str, q=None):
@@ -160,3 +160,48 @@ def gain_table(scenario: PandaScenario | str = "panda-press", *, b_f: Iterable[f
 def _with_M(one, M):
     from dataclasses import replace
     return replace(one, manipulator=replace(one.manipulator, M=M))
+
+
+def configuration_grid(scenario: PandaScenario | str = "panda-press", *, points, b_f=(20.0, 1000.0, 36000.0),
+                       t_end: float | None = 0.26, one_dof: bool = True) -> pd.DataFrame:
+    """Theorem 1 with ``M = Lambda_n`` against simulated bouncing over contact points and ``b_f``.
+
+    Parameters
+    ----------
+    scenario : PandaScenario or str
+    points : iterable of 3-sequences
+        Contact points on the table [m] (the tool meets the surface there).
+    b_f : iterable of float
+        Damping in contact [N s/m].
+    t_end : float, optional
+        Run length (must cover the contact window).
+    one_dof : bool
+        Also run the 1-DOF model with ``M = Lambda_n`` at each point.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``p_x, p_y, p_z, Lambda_n, b_f, b_f_certified`` (the smallest
+        certified ``b_f`` at that ``Lambda_n``), ``guas, Lambda``,
+        :func:`press_metrics` of the arm's run, ``bouncing_1dof``.
+    """
+    from ...cosim import simulate as simulate_1dof
+    from ..figures import certified_b_f
+    s0 = load_panda_scenario(scenario)
+    rows = []
+    for p in points:
+        sp = s0.with_overrides(point=tuple(float(a) for a in p), **({"t_end": t_end} if t_end else {}))
+        lam = sp.lambda_n()
+        one0 = sp.one_dof()
+        bound = certified_b_f(lam, one0.controller, one0.environment, b=one0.manipulator.b)
+        for bf in b_f:
+            s = sp.with_overrides(b_f=bf)
+            one = s.one_dof()
+            res = analyze(one, check=False)
+            run = simulate_panda(s)
+            row = dict(p_x=p[0], p_y=p[1], p_z=p[2], Lambda_n=lam, b_f=bf, b_f_certified=bound,
+                       guas=res.guas, Lambda=res.Lambda, **press_metrics(run), status=run.attrs["status"])
+            if one_dof:
+                row["bouncing_1dof"] = bounce_label(simulate_1dof(one))["bouncing"]
+            rows.append(row)
+    return pd.DataFrame(rows)

@@ -12,7 +12,7 @@ import numpy as np
 from ..figures import plot_press
 from .cosim import simulate_panda
 
-__all__ = ["plot_panda_press", "plot_mujoco_comparison"]
+__all__ = ["plot_panda_press", "plot_mujoco_comparison", "plot_panda_certificate"]
 
 
 def plot_panda_press(b_f=(20.0, 36000.0), path=None, scenario: str = "panda-press", runs=None):
@@ -83,4 +83,34 @@ def plot_mujoco_comparison(runs: dict, path=None):
             ax_x.set_ylabel("x_n [mm]")
             ax_f.set_ylabel("F_e [N]")
             ax_x.legend(loc="lower right", fontsize=7)
+    return finish(fig, path)
+
+
+def plot_panda_certificate(grid, path=None, scenario: str = "panda-press"):
+    """Theorem 1 with ``M = Lambda_n`` against the arm's bouncing over contact points and ``b_f``.
+
+    The planar arm's :func:`fmu_switch.arm.figures.plot_certificate_grid` with
+    the scenario's gains and surface for the boundary line, its legend moved
+    clear of the Panda's points.
+
+    Parameters
+    ----------
+    grid : pandas.DataFrame
+        :func:`~fmu_switch.arm.seven_dof.analysis.configuration_grid`.
+    path : str or Path, optional
+    scenario : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from ...plots._figure import finish
+    from ..figures import plot_certificate_grid
+    from .scenario import load_panda_scenario
+    one = load_panda_scenario(scenario).one_dof()
+    fig = plot_certificate_grid(grid, one.controller, one.environment)
+    ax = fig.axes[0]
+    fig.set_size_inches(7.6, 4.2)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7)     # outside the points
+    ax.set_title(f"{scenario}: Theorem 1 with M = Lambda_n", fontsize=10)
     return finish(fig, path)
