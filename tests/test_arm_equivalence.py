@@ -31,7 +31,7 @@ def point_mass():
 def test_point_mass_arm_is_paper_fig2(point_mass):
     one = simulate("paper-fig2")
     arm = simulate_arm(point_mass)
-    assert arm.attrs["status"] == "completed" and len(arm) == len(one)
+    assert arm.attrs["status"] == "ok" and len(arm) == len(one)
     np.testing.assert_array_equal(arm["time"], one["time"])
     np.testing.assert_array_equal(arm["mode"], one["mode"])          # same switching samples
     assert bounce_label(arm) == bounce_label(one)

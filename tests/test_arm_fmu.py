@@ -29,7 +29,7 @@ def runs():
 
 def test_closed_loop_fmu_matches_scipy(runs):
     a, b = runs["fmu"], runs["reference"]
-    assert a.attrs["status"] == b.attrs["status"] == "completed"
+    assert a.attrs["status"] == b.attrs["status"] == "ok"
     contact = a["mode"].to_numpy() == "contact"
     assert contact.sum() > 100                       # the run does press on the wall
     assert (a["mode"] == b["mode"]).all()
@@ -91,7 +91,8 @@ def test_fmu_refuses_bad_parameters_and_singular_start(fmi_version):
 
 
 def test_arm_leaving_its_reach_is_an_error_not_nan():
-    # open loop into the stretched singularity: the run ends as 'error' with the FMU's message
+    # open loop into the stretched singularity: the run ends as 'fmu-error' (the shared run-status
+    # vocabulary: an FMI call failed) with the FMU's message
     s = load_arm_scenario("planar-press", overrides={"t_end": 0.3, "x_tan0": -0.2})
     from fmu_switch.arm.controller import ArmCommand
 
@@ -99,7 +100,7 @@ def test_arm_leaving_its_reach_is_an_error_not_nan():
         def command(self, *a, **k):
             return ArmCommand(np.array([0.0, -20.0]), 0.0, 0.0, 1.0, False)
     df = simulate_arm(s, controller=Push())
-    assert df.attrs["status"] == "error"
+    assert df.attrs["status"] == "fmu-error"
     assert "singularity" in df.attrs["error"]
     assert np.isfinite(df[["x", "v", "q1", "q2"]].to_numpy()).all()
 

@@ -39,7 +39,7 @@ def grid():
 
 
 def test_certified_never_bounces(grid):
-    assert len(grid) == 4 and (grid["status"] == "completed").all()
+    assert len(grid) == 4 and (grid["status"] == "ok").all()
     assert grid["guas"].any() and not grid["guas"].all()          # both verdicts occur
     for _, r in grid.iterrows():
         if r["guas"]:

@@ -20,17 +20,23 @@ import pandas as pd
 
 from ..cosim import step_count
 from ..errors import FmuError
+from ..interface import MODES, SIGNAL_UNITS
+from ..status import RunStatus
 from ..trajectory import trajectory_for
 from .controller import ArmController
 from .plant import PlanarArmFMU, ReferenceArm
 from .scenario import ArmScenario, load_arm_scenario
 
-__all__ = ["simulate_arm", "run_arm", "controller_for", "ARM_COLUMNS", "PLANTS"]
+__all__ = ["simulate_arm", "run_arm", "controller_for", "ARM_COLUMNS", "ARM_UNITS", "PLANTS"]
 
 #: result columns, in order
 ARM_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
                "x_tan", "v_tan", "x_tan_d", "F_t", "q1", "q2", "dq1", "dq2", "tau1", "tau2",
                "M_a", "Lambda_n")
+#: units of :data:`ARM_COLUMNS` (the normal's columns are the 1-DOF ones)
+ARM_UNITS = {**{c: SIGNAL_UNITS.get(c, "") for c in ARM_COLUMNS[:10]}, "mode": "",
+             "x_tan": "m", "v_tan": "m/s", "x_tan_d": "m", "F_t": "N", "q1": "rad", "q2": "rad",
+             "dq1": "rad/s", "dq2": "rad/s", "tau1": "N m", "tau2": "N m", "M_a": "kg", "Lambda_n": "kg"}
 #: plant choices of :func:`simulate_arm`
 PLANTS = ("fmu", "fmu3", "reference")
 #: |x_n| beyond this [m] ends a run as diverged (as the 1-DOF master's bound)
@@ -68,8 +74,12 @@ def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = Non
     Returns
     -------
     pandas.DataFrame
-        :data:`ARM_COLUMNS`; ``attrs``: ``scenario``, ``contact_windows``,
-        ``status`` (``"completed"``, ``"diverged"``, ``"error"``), ``error``, ``rate``.
+        :data:`ARM_COLUMNS` (``mode`` categorical, as a 1-DOF result);
+        ``attrs``: ``scenario``, ``parameters``, ``units``, ``contact_windows``,
+        ``status`` (a :class:`~fmu_switch.status.RunStatus`: ``"ok"``,
+        ``"diverged"``, ``"fmu-error"`` for an FMU's error, ``"error"`` for a
+        failed reference integration), ``error``, ``rate``, ``h``, the plant's
+        ``model_name``, ``fmi_version``, ``interface``.
     """
     ctrl = controller if controller is not None else controller_for(scenario)
     traj = trajectory_for(scenario.one_dof())
@@ -79,7 +89,7 @@ def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = Non
     x_d, dx_d, ddx_d, F_d = traj(t)
     xt_d = scenario.x_tan0 + scenario.v_tan_d * (t - scenario.t0)
     rows = np.full((n + 1, len(ARM_COLUMNS)), np.nan)
-    status, error = "completed", None
+    status, error = RunStatus.OK, None
     plant.start(scenario.t0)
     last = -1
     try:
@@ -88,7 +98,7 @@ def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = Non
             q, dq = (y["q1"], y["q2"]), (y["dq1"], y["dq2"])
             x_n, v_n = y["x_n"], y["v_n"]
             if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > DIVERGED:
-                status = "diverged"
+                status, error = RunStatus.DIVERGED, f"|x_n| = {abs(x_n):.6g} m at t = {t[k]:.9g} s"
                 break
             c = ctrl.command(q, dq, x_n, v_n, y["F_e"], y["x_tan"], y["v_tan"], x_d[k], dx_d[k],
                              ddx_d[k], F_d[k], xt_d[k], scenario.v_tan_d)
@@ -99,13 +109,19 @@ def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = Non
             if k < n:
                 plant.step(c.tau, h)
     except Exception as exc:       # an FMU error or a failed reference integration ends the run
-        status, error = "error", f"{type(exc).__name__}: {exc}"
+        status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
+        error = f"{type(exc).__name__}: {exc}"
     finally:
         plant.close()
     df = pd.DataFrame(rows[: last + 1], columns=list(ARM_COLUMNS))
-    df["mode"] = np.where(df["mode"].to_numpy() > 0.5, "contact", "free")
-    df.attrs.update(scenario=scenario.name, contact_windows=[list(w) for w in traj.contact_windows],
-                    status=status, error=error, rate=scenario.rate)
+    df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8), categories=list(MODES))
+    is_fmu = isinstance(plant, PlanarArmFMU)
+    df.attrs.update(scenario=scenario.name, parameters=scenario.parameters(),
+                    units={c: ARM_UNITS[c] for c in ARM_COLUMNS},
+                    contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
+                    rate=scenario.rate, h=h, model_name="PlanarArm" if is_fmu else "ReferenceArm (scipy)",
+                    fmi_version=(2 if plant._v2 else 3) if is_fmu else None, interface="cs",
+                    fmu=str(plant.path) if is_fmu else None)
     return df
 
 
