@@ -55,7 +55,7 @@ def test_arm_bounces_where_its_one_dof_model_does(runs, case):
     var = (lam.max() - lam.min()) / s.lambda_n()
     print(f"b_f {case[0]:g}, mass_scale {case[1]:g}: arm {a}, 1-DOF bouncing {o['bouncing']} "
           f"peak {one['F_e'].max():.4f} N, Lambda_n along the run {lam.min():.4f}..{lam.max():.4f} kg")
-    assert arm.attrs["status"] == "completed"
+    assert arm.attrs["status"] == "ok"
     assert var < 0.015                      # the premise of the 1 % below
     assert a["bouncing"] == o["bouncing"]
     assert abs(a["peak_F"] - one["F_e"].max()) < 0.01 * one["F_e"].max()

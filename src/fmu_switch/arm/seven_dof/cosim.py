@@ -25,17 +25,23 @@ import pandas as pd
 
 from ...cosim import step_count
 from ...errors import FmuError
+from ...interface import MODES, SIGNAL_UNITS
+from ...status import RunStatus
 from ...trajectory import trajectory_for
 from .controller import PandaController
 from .plant import PandaFMU, ReferencePanda, build_panda_fmu
 from .scenario import PandaScenario, load_panda_scenario
 
-__all__ = ["simulate_panda", "run_panda", "panda_controller", "PANDA_COLUMNS", "panda_fmu"]
+__all__ = ["simulate_panda", "run_panda", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
 
 #: result columns, in order
 PANDA_COLUMNS = (("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
                   "M_a", "Lambda_n", "p_x", "p_y", "p_z")
                  + tuple(f"q{i}" for i in range(1, 8)) + tuple(f"tau{i}" for i in range(1, 8)))
+#: units of :data:`PANDA_COLUMNS` (the normal's columns are the 1-DOF ones)
+PANDA_UNITS = {**{c: SIGNAL_UNITS.get(c, "") for c in PANDA_COLUMNS[:10]}, "mode": "", "M_a": "kg",
+               "Lambda_n": "kg", "p_x": "m", "p_y": "m", "p_z": "m",
+               **{f"q{i}": "rad" for i in range(1, 8)}, **{f"tau{i}": "N m" for i in range(1, 8)}}
 #: |x_n| beyond this [m] ends a run as diverged
 DIVERGED = 1.0
 _FMU: dict = {}
@@ -83,8 +89,11 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
     Returns
     -------
     pandas.DataFrame
-        :data:`PANDA_COLUMNS`; ``attrs``: ``scenario``, ``contact_windows``,
-        ``status`` (``"completed"``, ``"diverged"``, ``"error"``), ``error``, ``rate``.
+        :data:`PANDA_COLUMNS` (``mode`` categorical, as a 1-DOF result);
+        ``attrs``: ``scenario``, ``parameters``, ``units``, ``contact_windows``,
+        ``status`` (a :class:`~fmu_switch.status.RunStatus`: ``"ok"``,
+        ``"diverged"``, ``"fmu-error"`` for an FMU's error, ``"error"`` for
+        another plant's failure), ``error``, ``rate``.
     """
     s = scenario
     ctrl = controller if controller is not None else panda_controller(s)
@@ -95,7 +104,7 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
     x_d, dx_d, ddx_d, F_d = traj(t)
     p_d, R_d = np.asarray(s.point), s.orientation()
     rows = np.full((n + 1, len(PANDA_COLUMNS)), np.nan)
-    status, error, last = "completed", None, -1
+    status, error, last = RunStatus.OK, None, -1
     plant.start(s.t0)
     try:
         for k in range(n + 1):
@@ -104,7 +113,7 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
             dq = np.array([y[f"dq{i}"] for i in range(1, 8)])
             x_n, v_n = y["x_n"], y["v_n"]
             if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > DIVERGED:
-                status = "diverged"
+                status, error = RunStatus.DIVERGED, f"|x_n| = {abs(x_n):.6g} m at t = {t[k]:.9g} s"
                 break
             c = ctrl.command(q, dq, x_n, v_n, y["F_e"], x_d[k], dx_d[k], ddx_d[k], F_d[k], p_d, R_d)
             rows[k, :15] = (t[k], x_n, v_n, y["F_e"], c.F_n, x_d[k], dx_d[k], ddx_d[k], F_d[k],
@@ -115,13 +124,16 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
             if k < n:
                 plant.step(c.tau, h)
     except Exception as exc:      # an FMU error or a failed reference integration ends the run
-        status, error = "error", f"{type(exc).__name__}: {exc}"
+        status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
+        error = f"{type(exc).__name__}: {exc}"
     finally:
         plant.close()
     df = pd.DataFrame(rows[: last + 1], columns=list(PANDA_COLUMNS))
-    df["mode"] = np.where(df["mode"].to_numpy() > 0.5, "contact", "free")
-    df.attrs.update(scenario=s.name, contact_windows=[list(w) for w in traj.contact_windows],
-                    status=status, error=error, rate=s.rate)
+    df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8),
+                                           categories=list(MODES))
+    df.attrs.update(scenario=s.name, parameters=s.parameters(), units=dict(PANDA_UNITS),
+                    contact_windows=[list(w) for w in traj.contact_windows], status=status,
+                    error=error, rate=s.rate)
     return df
 
 
