@@ -46,3 +46,34 @@ def test_the_command_line_simulates_an_arm(tmp_path):
     meta = json.loads(out.with_suffix(".json").read_text())
     assert meta["status"] == "ok" and meta["model_name"] == "PlanarArm"
     assert (tmp_path / "press.png").stat().st_size > 10_000
+
+
+def test_an_arm_sweep_stores_what_its_runs_give(tmp_path):
+    """A sweep of planar-press over b_f: each record is the arm run's label and Theorem 1 at the contact point."""
+    from distributed import Client, LocalCluster
+
+    from fmu_switch.arm import load_arm_scenario
+    from fmu_switch.arm.analysis import certify_arm
+    from fmu_switch.sweep import SweepFileError, load_table, run_sweep, sweep_from_dict
+    doc = {"name": "press", "scenario": "planar-press", "rate": 20000.0, "t_end": 0.3,
+           "grid": {"b_f": [5.0, 20000.0]}}
+    spec = sweep_from_dict(doc)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0") as cluster, \
+            Client(cluster) as client:
+        summary = run_sweep(spec, tmp_path / "out", client=client, progress=False)
+    assert summary.done == 2 and summary.failed == 0
+    table = load_table(tmp_path / "out").set_index("b_f")
+    for b_f in (5.0, 20000.0):
+        s = load_arm_scenario("planar-press", overrides={"rate": 20000.0, "t_end": 0.3, "b_f": b_f})
+        run = simulate("planar-press", overrides={"rate": 20000.0, "t_end": 0.3, "b_f": b_f})
+        assert table.loc[b_f, "bouncing"] == bounce_label(run)["bouncing"]
+        assert table.loc[b_f, "peak_force"] == run["F_e"].max()
+        cert = certify_arm(s)
+        assert table.loc[b_f, "certified"] == bool(cert.guas) and table.loc[b_f, "Lambda"] == cert.Lambda
+    assert table.loc[5.0, "bouncing"] and not table.loc[5.0, "certified"]        # as paper-fig2
+    assert table.loc[20000.0, "certified"] and not table.loc[20000.0, "bouncing"]
+    # what an arm sweep may not vary or set is refused by name
+    with pytest.raises(SweepFileError, match="unknown parameter `M`"):
+        sweep_from_dict({**doc, "grid": {"M": [1.0, 2.0]}})
+    with pytest.raises(SweepFileError, match="controller"):
+        sweep_from_dict({**doc, "controller": "mylaws:law"})

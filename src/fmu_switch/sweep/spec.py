@@ -187,11 +187,17 @@ def _number(source, where, value) -> float:
     return float(value)
 
 
-def _name(source, table, name) -> str:
-    if name not in SWEEPABLE:
+def _name(source, table, name, allowed=SWEEPABLE) -> str:
+    if name not in allowed:
         raise SweepFileError(f"{source}: unknown parameter `{name}` in [{table}]; allowed: "
-                             + ", ".join(SWEEPABLE))
+                             + ", ".join(allowed))
     return name
+
+
+def _arm_sweepable() -> tuple[str, ...]:
+    """What an arm sweep may vary: the arm scenario's flat parameters and the run's times."""
+    from ..arm.scenario import ARM_PARAMETERS
+    return tuple(sorted({*ARM_PARAMETERS, "rate", "t_end", "t0"}))
 
 
 def _grid_values(source, name, value) -> list[float]:
@@ -292,9 +298,12 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     scen = doc["scenario"]
     if not isinstance(scen, str):
         raise SweepFileError(f"{source}: `scenario` must be a string; found {scen!r}")
+    from ..arm.scenario import arm_scenario_names, is_arm_scenario
     from ..params import scenario_names
-    if scen not in scenario_names() and not Path(scen).is_absolute():
+    if scen not in scenario_names() and scen not in arm_scenario_names() and not Path(scen).is_absolute():
         scen = str(base_dir / scen)
+    arm = is_arm_scenario(scen)          # planar-press: its own parameters and master
+    allowed = _arm_sweepable() if arm else SWEEPABLE
     tables = {}
     for t in ("set", "grid", "random", "map"):
         v = doc.get(t, {})
@@ -306,12 +315,12 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         if k in doc:
             fixed[k] = _number(source, f"`{k}`", doc[k])
     for name, value in tables["set"].items():
-        fixed[_name(source, "set", name)] = _number(source, f"[set] `{name}`", value)
-    grid = {_name(source, "grid", n): _grid_values(source, n, v) for n, v in tables["grid"].items()}
+        fixed[_name(source, "set", name, allowed)] = _number(source, f"[set] `{name}`", value)
+    grid = {_name(source, "grid", n, allowed): _grid_values(source, n, v) for n, v in tables["grid"].items()}
     rand_tab = dict(tables["random"])
     samples = rand_tab.pop("samples", None)
     seed = rand_tab.pop("seed", 0)
-    random = {_name(source, "random", n): _random_range(source, n, v) for n, v in rand_tab.items()}
+    random = {_name(source, "random", n, allowed): _random_range(source, n, v) for n, v in rand_tab.items()}
     if random:
         if samples is None:
             raise SweepFileError(f"{source}: [random] needs `samples` (an integer >= 1)")
@@ -368,8 +377,16 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         if axes[0] == axes[1]:
             raise SweepFileError(f"{source}: [map] `y` must differ from `x` ({axes[0]})")
     name = doc.get("name", Path(source).stem)
+    if arm and (controller is not None or switch_on != "x"):
+        key = "controller" if controller is not None else "switch_on"
+        raise SweepFileError(f"{source}: `{key}` is not allowed in a sweep of an arm scenario (its master "
+                             "runs the paper's law along the normal, switching on x_n)")
     try:
-        base = load_scenario(scen, overrides=fixed)
+        if arm:
+            from ..arm.scenario import load_arm_scenario
+            base = load_arm_scenario(scen, overrides=fixed)
+        else:
+            base = load_scenario(scen, overrides=fixed)
     except ParameterError as exc:
         raise SweepFileError(f"{source}: {exc}") from None
     spec = SweepSpec(name=str(name), scenario=base, fixed=fixed, grid=grid, random=random,

@@ -135,12 +135,16 @@ def scenario_doc(sc: Scenario) -> dict:
     Parameters
     ----------
     sc : Scenario
+        (or an arm scenario: stored as its 1-DOF model at the contact configuration,
+        the scenario Theorem 1 is evaluated on)
 
     Returns
     -------
     dict
     """
     import dataclasses
+    if hasattr(sc, "one_dof"):       # an arm: its 1-DOF model where the profile meets the wall (M = Lambda_n)
+        sc = sc.one_dof()
     doc = {"name": sc.name, "description": sc.description, "profile": sc.profile,
            "simulation": {"rate": sc.rate, "t0": sc.t0, "t_end": sc.t_end}}
     for g in ("manipulator", "environment", "controller", "initial", "wrist"):

@@ -79,6 +79,8 @@ def verdict(scenario: Scenario) -> dict:
     from ..errors import AnalysisError
     from ..modes import mode_gains
     from ..stability import theorem1
+    if hasattr(scenario, "one_dof"):      # an arm: Theorem 1 with M = Lambda_n where the profile meets the wall
+        scenario = scenario.one_dof()
     g = mode_gains(scenario)
     out = {"K1": g.K1, "B1": g.B1, "K2": g.K2, "B2": g.B2}
     try:
@@ -256,6 +258,8 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
             scenarios[rid] = base.with_overrides(params)
         except Exception as exc:
             out[rid] = _failed_record(base, params, exc, 0.0)
+    if hasattr(base, "one_dof"):                     # an arm scenario: its own master, run by run
+        return _arm_batch(base, items, scenarios, out, fmu, worker)
     families: dict = {}
     for rid, params in items:
         if rid in scenarios:
@@ -292,6 +296,23 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
                 if key is not None:
                     _evict_pool(key)  # the instance may be unusable; reopen for the next run
                 out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
+    return [{"run_id": rid, "params": params, "result": out[rid]["result"], "elapsed": out[rid]["elapsed"],
+             "worker": worker} for rid, params in items]
+
+
+def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
+    """The runs of an arm sweep, one by one on the arm's master (:func:`fmu_switch.arm.simulate_arm`)."""
+    from ..arm import simulate_arm
+    path = _fmu_file(fmu["digest"], fmu["name"], fmu["data"])
+    for rid, params in items:
+        if rid not in scenarios:
+            continue
+        t0 = time.perf_counter()
+        try:
+            out[rid] = {"result": evaluate(scenarios[rid], simulate_arm(scenarios[rid], fmu=path)),
+                        "elapsed": time.perf_counter() - t0}
+        except Exception as exc:  # a failing run is data; the sweep goes on
+            out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
     return [{"run_id": rid, "params": params, "result": out[rid]["result"], "elapsed": out[rid]["elapsed"],
              "worker": worker} for rid, params in items]
 
