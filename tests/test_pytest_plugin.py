@@ -148,3 +148,20 @@ def test_bad_options_are_usage_errors(pytester, user_fmu):
     result = pytester.runpytest("--plant-fmu", "missing.fmu")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     result.stderr.fnmatch_lines(["*--plant-fmu: missing.fmu does not exist*"])
+
+
+def test_an_arm_scenario_through_the_fixtures(cosim):
+    """cosim("planar-press") runs the arm on its own FMU; the assertions read it as a 1-DOF run."""
+    from fmu_switch.arm.analysis import certify_arm
+    stiff = cosim("planar-press", t_end=0.3, overrides={"b_f": 20000.0})
+    assert stiff.attrs["run"] == "planar-press [b_f=20000] @ 100000 Hz on PlanarArm.fmu"
+    r = assert_certified(stiff)
+    from fmu_switch.arm import load_arm_scenario
+    own = certify_arm(load_arm_scenario("planar-press", overrides={"b_f": 20000.0}))
+    assert r.guas and r.Lambda == own.Lambda and r.condition == own.condition
+    assert_no_contact_loss(stiff)
+    soft = cosim("planar-press", t_end=0.3)
+    with pytest.raises(AssertionError, match="planar-press"):
+        assert_no_contact_loss(soft)
+    with pytest.raises(AssertionError, match="not certified by Theorem 1"):
+        assert_certified("planar-press")
