@@ -260,6 +260,10 @@ BAD_CASES = {
     "external": ("external function", "Plants.mo", 6),
     "array": ("array", "Plants.mo", 11),
     "time_varying": ("time-varying", "Plants.mo", 3),
+    # when-clauses are exported (tests/test_modelica_events.py); these forms are not
+    "when_and": ("when-condition has to be a relation", "Plants.mo", 9),
+    "time_event": ("time event", "Plants.mo", 7),
+    "when_continuous": ("reinit(x, ...) rather than assign it", "Plants.mo", 7),
 }
 
 

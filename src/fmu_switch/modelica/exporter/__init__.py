@@ -121,7 +121,8 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         src.mkdir()
         (src / "config.h").write_text(files["config.h"], encoding="utf-8")
         (src / "model.c").write_text(files["model.c"], encoding="utf-8")
-        for name in files["sources"]:
+        # compiled sources, and files they include (fmu_core_events.c includes fmu_core.c)
+        for name in (*files["sources"], *files.get("headers", ())):
             shutil.copy((FMUS / "src" / name) if (FMUS / "src" / name).is_file() else OWN_C / name,
                         src / name)
         for name in HEADERS[fmi_version]:

@@ -199,6 +199,24 @@ def _prescan(merged: Merged, program, qualified: str) -> None:
                 raise Refused(f"{why}: `{construct}` in {name}", construct, k)
 
 
+def _when_line(merged: Merged, qualified: str, condition: str | None = None,
+               pattern: str | None = None) -> int | None:
+    """The line of the ``when`` of ``condition`` (spaces ignored) in the class, else of its
+    first ``when`` matching ``pattern``, else of its first ``when``; else the class line."""
+    start = _class_line(merged, qualified) or 1
+    lines = _code_only(merged.text).split("\n")
+    first = None
+    for k in range(start - 1, len(lines)):
+        code = lines[k]
+        if not re.search(r"\bwhen\b", code) or re.search(r"\bend\s+when\b", code):
+            continue
+        if condition and condition.replace(" ", "") in code.replace(" ", ""):
+            return k + 1
+        if first is None and (pattern is None or re.search(pattern, code)):
+            first = k + 1
+    return first or start
+
+
 def _code_only(text: str) -> str:
     """``text`` with comments and string literals blanked (same line count)."""
     def blank(m):
@@ -277,11 +295,9 @@ def translate(root: Path, model: str) -> dict:
                 branches.append(branch)
         if branches:
             whens.append(dataclasses.replace(when, branches=tuple(branches)))
-    if whens:
-        raise Refused("when-clauses other than `when abs(s) >= L then terminate(...)` (reinit, "
-                      "discrete assignments) are not supported by the exact-flow back end",
-                      "when", merged.line_of(r"\bwhen\b", (_class_line(merged, qualified) or 1) - 1))
-    flat = dataclasses.replace(flat, variables=variables, whens=())
+    # when-clauses with reinit()/pre()/discrete assignments stay in the model: the front
+    # end emits their indicators and transitions (the event path of the FMU runs them)
+    flat = dataclasses.replace(flat, variables=variables, whens=tuple(whens))
     try:
         system = causalize(flat)
     except CausalizationError as exc:
@@ -293,8 +309,13 @@ def translate(root: Path, model: str) -> dict:
         emitter = Emitter(system, dialect=C)
         events = emitter.events()
     except EmitError as exc:
-        raise Refused(f"{qualified}: no C translation: {_clean(str(exc))}", "code generation",
-                      _span_line(str(exc)) or _class_line(merged, qualified)) from None
+        text = str(exc)
+        quoted = re.findall(r"'([^']+)'", text)
+        line = _span_line(text) or (
+            _when_line(merged, qualified, quoted[0] if quoted else None)
+            if re.search(r"when|reinit", text) else None) or _class_line(merged, qualified)
+        raise Refused(f"{qualified}: no C translation: {_clean(text)}", "code generation",
+                      line) from None
 
     params = list(system.parameters)
     pslot = {v.name: k for k, v in enumerate(params)}
@@ -389,12 +410,19 @@ def translate(root: Path, model: str) -> dict:
 
     # the switching relations (latched) and the terminate-whens
     relations = [e for e in events if e.trigger.latch is not None]
-    if len(relations) > 1:
-        raise Refused(f"{qualified}: {len(relations)} switching relations "
-                      f"({', '.join(e.trigger.condition for e in relations)}); the exact-flow back "
-                      "end handles one (one contact)", "relations", _class_line(merged, qualified))
+    if any(e.trigger.switch is not None for e in events):
+        raise Refused(f"{qualified}: the front end switches between state sets (dynamic state "
+                      "selection); the FMU has one fixed set of states", "state selection",
+                      _class_line(merged, qualified))
+    # one relation of the states and no when-clause: the shared layer's contact mode (and
+    # its exact flow); anything else: the generic event path (every relation and
+    # when-condition an event indicator, event iteration on the front end's transitions)
+    single = (not whens and len(relations) <= 1
+              and not any(set(names(e.indicator)) - set(states) for e in relations))
+    event_list = None if single else _event_list(qualified, merged, system, events, emitter, psym,
+                                                 c_of, value, env)
     gap = None
-    if relations:
+    if relations and single:
         rel = relations[0]
         if set(names(rel.indicator)) - set(states):
             raise Refused(f"{qualified}: the switching relation {rel.trigger.condition} must be a "
@@ -419,12 +447,14 @@ def translate(root: Path, model: str) -> dict:
 
     top = []
     observed = list(emitter.observed)
+    remembered = set(emitter.remembered)
     for v in flat.variables:
         if "." in v.name or v.variability in ("parameter", "constant") or v.name in inputs:
             continue
-        if v.base_type != "Real":
+        if v.base_type not in ("Real", "Integer") or (v.base_type == "Integer" and v.name not in remembered):
             continue
         top.append({"name": v.name, "causality": "output" if v.causality == "output" else "local",
+                    "variability": "discrete" if v.name in remembered else "continuous",
                     "obs": observed.index(v.name), "unit": v.unit or "",
                     "description": v.comment or "",
                     "min": value(v.minimum, env) if v.minimum is not None else None,
@@ -443,10 +473,41 @@ def translate(root: Path, model: str) -> dict:
         "file": file, "line": fline,
         "params": plist, "states": svars, "variables": top,
         "nobs": len(observed), "nw": len(observed) + len(emitter.watched) + (1 if emitter.switching is not None else 0),
-        "gap": gap, "travel": travel, "code": code,
+        "gap": gap, "travel": travel, "code": code, "events": event_list,
         "affine": _affinity(system, params, env, gap, inputs),
         "frontend": "modelica " + _version(),
     }
+
+
+def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, env) -> dict:
+    """The events of the generic event path: one indicator per when-branch and relation, in
+    the front end's order (that of its ``indicators``/``transition`` C functions), and the
+    discrete variables the when-clauses assign (their workspace slots and start values)."""
+    from modelica.ir.rewrite import names  # noqa: PLC0415
+    out = []
+    for k, e in enumerate(events):
+        if "time" in set(names(e.indicator)):
+            raise Refused(f"{qualified}: the condition {e.trigger.condition} depends on time "
+                          "explicitly (a time event); the FMU has no time events: make the "
+                          "time-varying signal an input", "time event",
+                          _when_line(merged, qualified, e.trigger.condition, r"\btime\b"))
+        out.append({"index": k, "kind": "relation" if e.trigger.latch is not None else "when",
+                    "latch": e.trigger.latch, "condition": e.trigger.condition,
+                    "reinit": bool(e.trigger.reinitialises)})
+    discrete = []
+    for name in emitter.remembered:
+        v = system[name]
+        start = v.start if v.start is not None else None
+        if start is not None and set(names(start)) - set(psym):
+            raise Refused(f"{qualified}: start value of discrete variable {name} is not a "
+                          "parameter expression", "start value", _class_line(merged, qualified))
+        discrete.append({
+            "name": name, "slot": emitter.slots[name], "type": v.base_type,
+            "start": c_of(start, psym, f"start of {name}") if start is not None else "0.0",
+            "start_value": (value(start, env) if start is not None else 0.0),
+            "start_literal": start is None or not set(names(start)),
+        })
+    return {"list": out, "discrete": discrete}
 
 
 def _version() -> str:

@@ -128,8 +128,17 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
             construct="nonlinear right-hand side", file=doc.get("file", ""), line=doc.get("line", 0))
     if integrator not in ("auto", "exact", "rk"):
         raise ValueError(f"integrator = {integrator!r}; expected 'auto', 'exact' or 'rk'")
+    events = doc.get("events")
+    if events and integrator == "exact":
+        raise ModelicaExportError(
+            f"{doc['qualified']} has {_event_summary(events)}; the exact-flow back end handles "
+            "one relation of the states and no when-clause: use integrator='auto' or 'rk' (the "
+            "adaptive integrator with located events)", construct="events",
+            file=doc.get("file", ""), line=doc.get("line", 0))
     use = "exact" if (integrator == "exact" or (integrator == "auto" and aff["affine"])) else "rk"
-    flow_source = "flow.c" if use == "exact" else "rk_flow.c"
+    if events:
+        use = "events"
+    flow_source = {"exact": "flow.c", "rk": "rk_flow.c", "events": "event_flow.c"}[use]
     if not aff.get("time_invariant", True):
         raise ModelicaExportError(
             f"{doc['qualified']} depends on time explicitly (its right-hand side changes by "
@@ -147,9 +156,19 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
     rows: list[dict] = [{"name": "time", "causality": "independent", "variability": "continuous",
                          "kind": "VarIndependent", "offset": "0", "unit": "s",
                          "description": "Simulation time"}]
+    discrete = {dv["name"]: dv for dv in (events or {}).get("discrete", ())}
     for v in doc["variables"]:
-        rows.append({**v, "variability": "continuous", "kind": "VarOutput" if v["causality"] == "output" else "VarLocal",
-                     "offset": f"offsetof(ModelData, obs[{v['obs']}])", "initial": "calculated"})
+        row = {**v, "variability": v.get("variability", "continuous"),
+               "kind": "VarOutput" if v["causality"] == "output" else "VarLocal",
+               "offset": f"offsetof(ModelData, obs[{v['obs']}])", "initial": "calculated"}
+        dv = discrete.get(v["name"])
+        if dv is not None:
+            # a discrete variable (an Integer one as a Real: the FMI layer has Reals only)
+            if dv["type"] != "Real":
+                row["description"] = (row.get("description") or v["name"]) + f" ({dv['type']} in the model)"
+            if dv["start_literal"]:
+                row["initial"], row["start"] = "exact", dv["start_value"]
+        rows.append(row)
     for p in params:
         if p["kind"] == "input":
             rows.append({**p, "causality": "input", "variability": "continuous", "kind": "VarInput",
@@ -176,10 +195,21 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
                      "unit": "", "description": f"time derivative of {s['name']}",
                      "derivative": state_rows[s["name"]] + 1, "initial": "calculated"})
     cond = gap["condition"] if gap else "none"
-    for k, (iname, text) in enumerate((
+    if events:
+        ev = events["list"]
+        nz = len(ev) + 2
+        indicators = [(f"_event_{k}", f"event indicator {k + 1} of {nz}: the "
+                       f"{'relation' if e['kind'] == 'relation' else 'when-condition'} "
+                       f"{e['condition']}, > 0 while true") for k, e in enumerate(ev)]
+        indicators += [("_limit_margin_up", f"event indicator {nz - 1} of {nz}: travel limit minus travel"),
+                       ("_limit_margin_down", f"event indicator {nz} of {nz}: travel limit plus travel")]
+    else:
+        nz = 3
+        indicators = (
             ("_event_gap", f"event indicator 1 of 3: the switching relation {cond}, > 0 while true"),
             ("_limit_margin_up", "event indicator 2 of 3: travel limit minus travel"),
-            ("_limit_margin_down", "event indicator 3 of 3: travel limit plus travel"))):
+            ("_limit_margin_down", "event indicator 3 of 3: travel limit plus travel"))
+    for k, (iname, text) in enumerate(indicators):
         rows.append({"name": iname, "causality": "local", "variability": "continuous",
                      "kind": "VarLocal", "offset": f"offsetof(ModelData, ind[{k}])", "unit": "",
                      "description": text, "indicator": True})
@@ -189,7 +219,7 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
         raise ModelicaExportError(f"{doc['qualified']}: variable names {dup} occur twice",
                                   construct="names")
 
-    body = _model_c(doc, rows, params, states, inputs, gap, travel)
+    body = _model_c(doc, rows, params, states, inputs, gap, travel, events)
     token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "fmu_switch:" + name + body)) + "}"
     nominals = ", ".join(_c_double(s["nominal"] or 1.0) for s in states)
     config = f"""/* {name}: generated by fmu_switch.modelica.exporter from {doc['qualified']}
@@ -201,7 +231,7 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
 #define INSTANTIATION_TOKEN "{token}"
 
 #define NX {nx}  /* continuous states */
-#define NZ 3  /* event indicators: the contact gap, then the travel limit margins */
+{_nz_define(events, nz)}
 #define NU {max(nu, 1)}  /* inputs{' (none: one dummy)' if nu == 0 else ''} */
 #define NP {np_}  /* parameters of the generated code (inputs among them) */
 #define NOBS {nobs}  /* observed variables */
@@ -218,25 +248,100 @@ typedef struct {{
     double obs[NOBS];
     double w[NW];
     double ind[NZ];   /* the event indicators as variables (FMI 3 declares them) */
-    double u_dummy;
+{_event_fields(events)}    double u_dummy;
 }} ModelData;
 
 #endif
 """
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version = {fmi_version!r}; expected 2 or 3")
-    sources = ("fmu_core.c", flow_source, f"fmi{fmi_version}Functions.c")
+    if events:
+        # fmu_core.c unchanged, its contact-specific functions replaced (c/fmu_core_events.c)
+        sources = ("fmu_core_events.c", "event_core.c", flow_source, f"fmi{fmi_version}Functions.c")
+        headers = ("fmu_core.c", "fmu_events.h")
+    else:
+        sources = ("fmu_core.c", flow_source, f"fmi{fmi_version}Functions.c")
+        headers = ()
     out = {"config.h": config, "model.c": body, "identifier": name, "variables": rows,
-           "sources": sources, "integrator": use, "fmi_version": fmi_version}
+           "sources": sources, "headers": headers, "integrator": use, "fmi_version": fmi_version}
     if fmi_version == 2:
-        out["modelDescription.xml"] = _xml(doc, rows, token, name, sources)
+        out["modelDescription.xml"] = _xml(doc, rows, token, name, sources, nz)
     else:
         out["modelDescription.xml"] = _xml3(doc, rows, token, name)
         out["buildDescription.xml"] = _build3(name, sources)
     return out
 
 
-def _model_c(doc, rows, params, states, inputs, gap, travel) -> str:
+def _event_summary(events) -> str:
+    kinds = [e["kind"] for e in events["list"]]
+    return (f"{kinds.count('relation')} switching relation(s) and {kinds.count('when')} "
+            "when-branch(es)")
+
+
+def _nz_define(events, nz) -> str:
+    if not events:
+        return "#define NZ 3  /* event indicators: the contact gap, then the travel limit margins */"
+    ne = len(events["list"])
+    return (f"#define NE {ne}  /* model events: {_event_summary(events)} */\n"
+            f"#define NZ {nz}  /* event indicators: the model's events, then the travel limit margins */")
+
+
+def _event_fields(events) -> str:
+    if not events:
+        return ""
+    return ("    double cpre[NE];  /* each when-condition at the last event (1 true, 0 false) */\n"
+            "    double initialized, passes, moved;  /* event iteration bookkeeping */\n"
+            "    double dtLast;    /* the integrator's last step (CS), restored with the FMU state */\n")
+
+
+def _event_c(doc, events) -> str:
+    """The event hooks of fmu_events.h: indicators, transitions, discrete initialization."""
+    ev = events["list"]
+    latch = ", ".join(str(e["latch"]) if e["latch"] is not None else "-1" for e in ev)
+    conds = ", ".join('"' + e["condition"].replace("\\", "\\\\").replace('"', '\\"') + '"' for e in ev)
+    starts = "\n".join(f"    d->w[{dv['slot']}] = {dv['start']};  /* {dv['name']} */"
+                       for dv in events["discrete"])
+    return f"""
+/* ---- the generic event path (fmu_events.h) ---- */
+#include "fmu_events.h"
+
+const int eventLatch[NE] = {{{latch}}};
+const char *const eventCondition[NE] = {{{conds}}};
+
+void modelIndicators(const ModelData *d, double t, const double z[NX], double g[NE]) {{
+    double p[NP], w[NW];
+    memcpy(p, d->p, sizeof(p));
+    memcpy(w, d->w, sizeof(w));
+    dependents(p);
+    indicators(t, z, p, w, g);
+}}
+
+void modelTransition(const ModelData *d, int k, double t, const double z[NX], double w[NW],
+                     double out[NX]) {{
+    double p[NP];
+    memcpy(p, d->p, sizeof(p));
+    dependents(p);
+    transition(k, t, z, p, w, out);
+}}
+
+void initialDiscrete(ModelData *d) {{
+    double *p = d->p, g[NE];
+    int k, round;
+    dependents(p);
+{starts if starts else "    (void)p;"}
+    /* twice: an indicator may read a latched quantity */
+    for (round = 0; round < 2; round++) {{
+        modelIndicators(d, 0.0, d->y, g);
+        for (k = 0; k < NE; k++) {{
+            if (eventLatch[k] >= 0) d->w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
+            else d->cpre[k] = g[k] > 0 ? 1.0 : 0.0;
+        }}
+    }}
+}}
+"""
+
+
+def _model_c(doc, rows, params, states, inputs, gap, travel, events=None) -> str:
     code = doc["code"]
     # the generated unit's functions become private to model.c
     code = re.sub(r"^void (\w+)\(", r"static void \1(", code, flags=re.MULTILINE)
@@ -261,6 +366,25 @@ def _model_c(doc, rows, params, states, inputs, gap, travel) -> str:
     travel_expr = travel["expr"] if travel else "0.0"
     limit_expr = travel["limit"] if travel else "1e300"
     uses_z = "" if (gap and "z[" in gap_expr) else "    (void)z;\n"
+    if events:
+        # the shared layer's contact mode is not used: every event is in fmu_events.h
+        latch = dlatch = "    (void)mode;"
+        calc = """    (void)mode;
+    dependents(d->p);
+    if (!(d->initialized > 0.5)) initialDiscrete(d);   /* until initialization ends */
+    rhs(0.0, d->y, d->p, d->w, d->dy);
+    observe(0.0, d->y, d->p, d->w, d->obs);
+    modelIndicators(d, 0.0, d->y, d->ind);
+    d->ind[NE] = travelLimit(d) - travel(d->y);
+    d->ind[NE + 1] = travelLimit(d) + travel(d->y);"""
+    else:
+        calc = f"""    dependents(d->p);
+{dlatch}
+    rhs(0.0, d->y, d->p, d->w, d->dy);
+    observe(0.0, d->y, d->p, d->w, d->obs);
+    d->ind[0] = contactGap(d->y);
+    d->ind[1] = travelLimit(d) - travel(d->y);
+    d->ind[2] = travelLimit(d) + travel(d->y);"""
     uses_zt = "" if (travel and "z[" in travel_expr) else "    (void)z;\n"
     n = len(rows)
     return f"""/* {doc['name']}: generated by fmu_switch.modelica.exporter from {doc['qualified']}
@@ -338,18 +462,12 @@ void derivatives(const ModelData *d, int mode, const double z[NX], const double 
 }}
 
 void calculateValues(ModelData *d, int mode) {{
-    dependents(d->p);
-{dlatch}
-    rhs(0.0, d->y, d->p, d->w, d->dy);
-    observe(0.0, d->y, d->p, d->w, d->obs);
-    d->ind[0] = contactGap(d->y);
-    d->ind[1] = travelLimit(d) - travel(d->y);
-    d->ind[2] = travelLimit(d) + travel(d->y);
+{calc}
 }}
-"""
+{_event_c(doc, events) if events else ""}"""
 
 
-def _xml(doc, rows, token, name, shared) -> str:
+def _xml(doc, rows, token, name, shared, nz=3) -> str:
     units = sorted({r["unit"] for r in rows if r.get("unit")})
     unit_xml = []
     for u in units:
@@ -373,7 +491,8 @@ def _xml(doc, rows, token, name, shared) -> str:
         real = []
         if r.get("unit"):
             real.append(f'unit="{escape(r["unit"])}"')
-        if r.get("start") is not None and r["causality"] in ("parameter", "input"):
+        if r.get("start") is not None and (r["causality"] in ("parameter", "input")
+                                           or r.get("initial") == "exact"):
             real.append(f'start="{_xml_number(r["start"])}"')
         if r.get("min") is not None and r["causality"] != "independent":
             real.append(f'min="{_xml_number(r["min"])}"')
@@ -406,7 +525,7 @@ def _xml(doc, rows, token, name, shared) -> str:
   description="{escape(doc['description'], {chr(34): '&quot;'})}"
   generationTool="fmu_switch.modelica.exporter ({escape(doc['frontend'])})"
   variableNamingConvention="structured"
-  numberOfEventIndicators="3">
+  numberOfEventIndicators="{nz}">
 
   <ModelExchange modelIdentifier="{name}" canGetAndSetFMUstate="true" canSerializeFMUstate="true">
     <SourceFiles>
@@ -489,7 +608,8 @@ def _xml3(doc, rows, token, name) -> str:
             attrs.append(f'initial="{r["initial"]}"')
         if r.get("unit"):
             attrs.append(f'unit="{escape(r["unit"])}"')
-        if r.get("start") is not None and r["causality"] in ("parameter", "input"):
+        if r.get("start") is not None and (r["causality"] in ("parameter", "input")
+                                           or r.get("initial") == "exact"):
             attrs.append(f'start="{_xml_number(r["start"])}"')
         if r.get("min") is not None and r["causality"] != "independent":
             attrs.append(f'min="{_xml_number(r["min"])}"')

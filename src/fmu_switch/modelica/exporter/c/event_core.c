@@ -1,0 +1,156 @@
+/*
+ * event_core.c -- event iteration of exported models on the generic event path
+ * (fmu_events.h), and the three functions of fmu_model.h it replaces in fmu_core.c.
+ *
+ * Semantics (Modelica 3, 8.5): a relation in an equation is latched between events and
+ * re-evaluated at each event (its latch flips when its indicator changes sign); a
+ * when-branch acts when its condition becomes true (false at the last event, true now),
+ * not at initialization; inside a pass every event that acts sees the values before the
+ * pass (pre()), their changes are merged, and passes repeat until no event acts (the
+ * event iteration).  Model Exchange: one pass per fmi2NewDiscreteStates, with
+ * newDiscreteStatesNeeded while a pass acted (the master loops).  Co-Simulation: the
+ * integrator (event_flow.c) locates the first indicator that disagrees with its latch or
+ * memory and calls eventIteration there.
+ */
+#include <math.h>
+#include <string.h>
+#include "fmu_model.h"
+#include "fmu_events.h"
+
+#define LIMIT_SLACK 1e-10   /* as fmu_core.c: the travel limit at the event update */
+/* Model Exchange: the look-ahead of the event update, relative to max(1, |t|) s.  CVODE
+   locates a root to 100 ulp of (|t| + |step|); the master may stop just before it, where
+   the indicator has not changed sign yet.  An indicator that changes sign within this time
+   along the current motion is taken as crossed (the event acts up to 1e-10 s early). */
+#define ME_LOOKAHEAD 1e-10
+
+static bool disagrees(const ModelData *d, int k, double g) {
+    const bool on = g > 0;
+    if (eventLatch[k] >= 0) return on != (d->w[eventLatch[k]] > 0.5);
+    return on != (d->cpre[k] > 0.5);
+}
+
+bool eventsPending(const ModelData *d, double t, const double z[NX]) {
+    double g[NE];
+    int k;
+    modelIndicators(d, t, z, g);
+    for (k = 0; k < NE; k++)
+        if (disagrees(d, k, g[k])) return true;
+    return false;
+}
+
+int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
+    ModelData *d = &comp->s.d;
+    double g[NE], y0[NX], y1[NX], yk[NX], w0[NW], wk[NW];
+    int k, i, acted = 0;
+    getStates(d, y0);
+    memcpy(y1, y0, sizeof(y1));
+    memcpy(w0, d->w, sizeof(w0));
+    modelIndicators(d, t, y0, g);
+    if (tau > 0) {
+        /* an indicator that reaches zero within tau along the motion counts as crossed:
+           the master's root finder may stop a hair before the root */
+        double u[NU], dz[NX], ya[NX], ga[NE];
+        getInputs(d, u);
+        derivatives(d, MODE_FREE, y0, u, dz);
+        for (i = 0; i < NX; i++) ya[i] = y0[i] + tau * dz[i];
+        modelIndicators(d, t + tau, ya, ga);
+        for (k = 0; k < NE; k++)
+            if (fabs(g[k]) <= fabs(ga[k] - g[k])) g[k] = ga[k];
+    }
+    for (k = 0; k < NE; k++) {
+        const bool on = g[k] > 0;
+        if (!disagrees(d, k, g[k])) continue;
+        if (eventLatch[k] < 0) {
+            d->cpre[k] = on ? 1.0 : 0.0;   /* the when-condition's memory follows it */
+            if (!on) continue;              /* it became false: nothing to do */
+        }
+        /* every event of this pass from the values before the pass (pre) */
+        memcpy(wk, w0, sizeof(wk));
+        modelTransition(d, k, t, y0, wk, yk);
+        for (i = 0; i < NW; i++)
+            if (wk[i] != w0[i]) d->w[i] = wk[i];
+        for (i = 0; i < NX; i++)
+            if (yk[i] != y0[i]) {
+                y1[i] = yk[i];
+                *moved = true;
+            }
+        logEvent(comp, "t = %.17g s: %s %s (indicator %.3g).", t,
+                 eventLatch[k] >= 0 ? "relation" : "when", eventCondition[k], g[k]);
+        acted++;
+    }
+    setStates(d, y1);
+    return acted;
+}
+
+Status eventIteration(ModelInstance *comp, double t, bool *moved) {
+    int pass;
+    for (pass = 0; pass < MAX_EVENT_PASSES; pass++)
+        if (eventPass(comp, t, moved, 0.0) == 0) return OK;
+    logError(comp, "t = %.17g s: the event iteration did not converge in %d passes (events "
+             "that keep re-triggering each other at one instant).", t, MAX_EVENT_PASSES);
+    return Error;
+}
+
+/* ------------------------------------------- replacing fmu_core.c's versions */
+
+Status exitInitializationMode(ModelInstance *comp) {
+    double z[NX];
+    Status status;
+    initialStates(&comp->s.d, z);
+    setStates(&comp->s.d, z);
+    comp->s.d.initialized = 0.0;
+    calculateValues(&comp->s.d, MODE_FREE);   /* discrete starts, latches, memories */
+    comp->s.d.initialized = 1.0;
+    comp->s.d.passes = comp->s.d.moved = 0.0;
+    comp->s.mode = MODE_FREE;
+    comp->s.modeValid = true;
+    status = buildFlow(comp);
+    if (status > Warning) return status;
+    comp->s.state = comp->type == ModelExchange ? EventMode : StepMode;
+    return OK;
+}
+
+Status getEventIndicators(ModelInstance *comp, double ind[], size_t nz) {
+    double z[NX];
+    if (nz != NZ) {
+        logError(comp, "GetEventIndicators: ni = %zu, but the model has %d.", nz, NZ);
+        return Error;
+    }
+    if (nullPointer(comp, "GetEventIndicators", "eventIndicators[]", ind)) return Error;
+    ensureMode(comp);
+    getStates(&comp->s.d, z);
+    modelIndicators(&comp->s.d, comp->s.time, z, ind);
+    ind[NE] = travelLimit(&comp->s.d) - travel(z);
+    ind[NE + 1] = travelLimit(&comp->s.d) + travel(z);
+    return OK;
+}
+
+Status updateDiscreteStates(ModelInstance *comp) {
+    ModelData *d = &comp->s.d;
+    bool moved = false;
+    const int acted = eventPass(comp, comp->s.time, &moved, ME_LOOKAHEAD * fmax(1.0, fabs(comp->s.time)));
+    if (moved) d->moved = 1.0;
+    /* valuesOfContinuousStatesChanged holds for the whole iteration, so that a master
+       reading only the last call's flag re-reads the states too */
+    comp->valuesOfContinuousStatesChanged = d->moved > 0.5;
+    comp->newDiscreteStatesNeeded = acted > 0;
+    if (acted > 0) {
+        d->passes += 1.0;
+        if (d->passes > MAX_EVENT_PASSES) {
+            logError(comp, "t = %.17g s: the event iteration did not converge in %d passes "
+                     "(events that keep re-triggering each other at one instant).",
+                     comp->s.time, MAX_EVENT_PASSES);
+            return Error;
+        }
+    } else {
+        d->passes = 0.0;
+        d->moved = 0.0;
+    }
+    comp->s.mode = MODE_FREE;
+    comp->s.modeValid = true;
+    calculateValues(d, MODE_FREE);
+    comp->terminateSimulation = travelLimitReached(comp, LIMIT_SLACK);
+    if (comp->terminateSimulation) logTravelLimit(comp, OK, "logEvents");
+    return OK;
+}

@@ -1,0 +1,3 @@
+within ;
+package BadPkg "bad input for the exporter tests: time_event"
+end BadPkg;

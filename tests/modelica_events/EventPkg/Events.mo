@@ -1,0 +1,60 @@
+within EventPkg;
+package Events "Event handling of the exporter: reinit, discrete variables, two relations"
+  model BouncingBall "A ball dropped on the ground, its velocity reversed and scaled by e at each bounce"
+    parameter Real g(unit="m/s2", min=0) = 9.81 "Gravity";
+    parameter Real e(min=0, max=1) = 0.8 "Coefficient of restitution";
+    parameter Real h0(unit="m") = 1 "Initial height";
+    output Real h(unit="m", start=h0, fixed=true) "Height";
+    output Real v(unit="m/s", start=0, fixed=true) "Velocity";
+  equation
+    der(h) = v;
+    der(v) = -g;
+    when h < 0 then
+      reinit(v, -e*pre(v));
+    end when;
+  end BouncingBall;
+
+  model Counter "An oscillator; n counts the downward crossings of x = x_c, y integrates n"
+    parameter Real w0(unit="rad/s", min=0) = 6.283185307179586 "Angular frequency";
+    parameter Real A(unit="m") = 2 "Amplitude";
+    parameter Real x_c(unit="m") = 1 "Threshold";
+    output Real x(unit="m", start=A, fixed=true) "Position";
+    Real u(unit="m/s", start=0, fixed=true) "Velocity";
+    output Real y(start=0, fixed=true) "Integral of n";
+    discrete Integer n(start=0) "Number of crossings";
+    discrete Real t_last(unit="s", start=-1) "Time of the last crossing";
+    discrete Integer m(start=0) "Times n passed 2: set in the event iteration of n's event";
+  equation
+    der(x) = u;
+    der(u) = -w0^2*x;
+    der(y) = n;
+    when x < x_c then
+      n = pre(n) + 1;
+      t_last = time;
+    end when;
+    when n > 2 then
+      m = pre(m) + 1;
+    end when;
+  end Counter;
+
+  model TwoWalls "A mass between two Kelvin-Voigt walls at -d and +d, pushed by F"
+    parameter Real M(unit="kg", min=0) = 1 "Mass";
+    parameter Real k(unit="N/m", min=0) = 1e4 "Wall stiffness";
+    parameter Real c(unit="N.s/m", min=0) = 5 "Wall damping";
+    parameter Real d(unit="m", min=0) = 0.01 "Half gap between the walls";
+    parameter Real s0(unit="m") = 0 "Initial position";
+    parameter Real w0(unit="m/s") = 0.5 "Initial velocity";
+    input Real F(unit="N", start=0) "Push";
+    output Real x(unit="m") "Position";
+    output Real v(unit="m/s") "Velocity";
+    output Real F_w(unit="N") "Wall force";
+    Real s(start=s0, fixed=true, unit="m");
+    Real w(start=w0, fixed=true, unit="m/s");
+  equation
+    der(s) = w;
+    M*der(w) = F - F_w;
+    F_w = if s > d then k*(s - d) + c*w else if s < -d then k*(s + d) + c*w else 0;
+    x = s;
+    v = w;
+  end TwoWalls;
+end Events;

@@ -1,0 +1,3 @@
+within ;
+package EventPkg "Models with when-clauses (pre, reinit) and several switching relations"
+end EventPkg;
