@@ -3,7 +3,7 @@
 The tables ``[environment]``, ``[controller]`` (without ``M_a``: the
 estimate is ``mass_scale * Lambda_n(q)``), ``[simulation]`` and ``[profile]``
 mean what they mean for the 1-DOF scenarios and are read by the same code
-(:func:`fmu_switch.params.scenario_from_dict`); the 7-DOF arm adds::
+(``fmu_switch.params.scenario_from_dict``); the 7-DOF arm adds::
 
     [robot]        model = "panda", g, b (viscous joint friction), finger
     [surface]      normal (3-vector into the surface), point (where the tool meets it)
@@ -104,7 +104,7 @@ class PandaScenario:
 
     # ----------------------------------------------------------- pieces
     def surface(self) -> Surface:
-        """The Kelvin-Voigt surface through :attr:`point`."""
+        """The Kelvin-Voigt surface through ``point``."""
         n = np.asarray(self.normal, dtype=float)
         n = n / np.linalg.norm(n) if np.linalg.norm(n) > 0 else n
         return Surface(k_e=self.k_e, b_e=self.b_e, normal=self.normal,
