@@ -24,7 +24,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ...errors import FMI_STATUS, FmuError
-from ..plant import _lasting_logger
+from ...plant import _fmi2_logger, _register_logging
 from .model import Panda, Surface, panda_urdf
 
 __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
@@ -162,7 +162,10 @@ class PandaFMU:
             self._fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
                                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
             cb = fmi2.fmi2CallbackFunctions()
-            cb.logger = _lasting_logger(self)      # fmpy's proxy keeps a global pointer to it
+            # fmpy's proxy keeps ONE global logger pointer: the process's one logger,
+            # routing by componentEnvironment (as PlantFMU does)
+            cb.logger = _fmi2_logger()
+            cb.componentEnvironment = _register_logging(self)
             cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
             cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
             try:
