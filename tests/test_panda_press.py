@@ -138,3 +138,16 @@ def test_a_heavier_contact_pose_needs_more_b_f_and_rests_uncertified():
     assert not analyze(s.with_overrides(b_f=bound * 0.999).one_dof(), check=False).guas
     here = certify_panda("panda-press")
     assert bound > 9.7e3 and here.guas is False
+
+
+def test_fmu_switch_simulate_runs_panda_press(tmp_path, capsys):
+    """The command line dispatches panda-press to the 7-joint master; the result keeps the
+    1-DOF result contract (status, rate, h, plant name, FMI version, interface)."""
+    from fmu_switch.cli import main
+    out = tmp_path / "pp.csv"
+    assert main(["simulate", "panda-press", "--t-end", "0.01", "--out", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "on PandaPlant (FMI 2 Co-Simulation), status ok" in text
+    df = simulate_panda("panda-press", t_end=0.01)
+    assert df.attrs["h"] == 1e-4 and df.attrs["interface"] == "cs" and df.attrs["fmi_version"] == 2
+    assert str(df["mode"].dtype) == "category" and df.attrs["units"]["tau1"] == "N m"

@@ -93,7 +93,8 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
         ``attrs``: ``scenario``, ``parameters``, ``units``, ``contact_windows``,
         ``status`` (a :class:`~fmu_switch.status.RunStatus`: ``"ok"``,
         ``"diverged"``, ``"fmu-error"`` for an FMU's error, ``"error"`` for
-        another plant's failure), ``error``, ``rate``.
+        another plant's failure), ``error``, ``rate``, ``h``, the plant's
+        ``model_name``, ``fmi_version`` (2 for the FMU, None else), ``interface``.
     """
     s = scenario
     ctrl = controller if controller is not None else panda_controller(s)
@@ -133,8 +134,17 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
                                            categories=list(MODES))
     df.attrs.update(scenario=s.name, parameters=s.parameters(), units=dict(PANDA_UNITS),
                     contact_windows=[list(w) for w in traj.contact_windows], status=status,
-                    error=error, rate=s.rate)
+                    error=error, rate=s.rate, h=h, model_name=_plant_name(plant),
+                    fmi_version=2 if isinstance(plant, PandaFMU) else None, interface="cs")
     return df
+
+
+def _plant_name(plant) -> str:
+    if isinstance(plant, PandaFMU):
+        return "PandaPlant"
+    if isinstance(plant, ReferencePanda):
+        return "ReferencePanda (scipy)"
+    return type(plant).__name__
 
 
 def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "fmu",
