@@ -57,7 +57,8 @@ from typing import Any, Mapping
 from .errors import FmuError
 from .params import Scenario, load_scenario, wall_estimates
 
-__all__ = ["build_controller_fmu", "SLAVE_CLASS", "CONTROLLER_PARAMETERS", "REFERENCE_OUTPUTS"]
+__all__ = ["build_controller_fmu", "complete_model_description", "SLAVE_CLASS", "CONTROLLER_PARAMETERS",
+           "REFERENCE_OUTPUTS"]
 
 #: class name of the slave, hence the FMU's model identifier
 SLAVE_CLASS = "SwitchedController"
@@ -275,11 +276,11 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
             FmuBuilder.build_FMU(script, dest=built, project_files=[spec_file, pkg])
         except Exception as exc:
             raise FmuError(f"pythonfmu could not build the controller FMU: {exc}") from None
-        _complete_model_description(built, dest)
+        complete_model_description(built, dest)
     return dest
 
 
-def _complete_model_description(fmu: Path, dest: Path) -> None:
+def complete_model_description(fmu: Path, dest: Path) -> None:
     """Write ``fmu`` to ``dest`` with what pythonfmu 0.7 leaves out of its modelDescription.xml.
 
     * units: ``<UnitDefinitions>`` (with SI base-unit exponents) after the
@@ -289,7 +290,15 @@ def _complete_model_description(fmu: Path, dest: Path) -> None:
     * ``<InitialUnknowns>``: the outputs, calculated during initialisation
       (FMI 2.0 section 2.2.8; ``fmpy validate`` asks for them).
 
-    ``dest`` is written atomically.
+    ``dest`` is written atomically. Shared by every pythonfmu FMU of the
+    package (this controller, the 7-joint arm's plant).
+
+    Parameters
+    ----------
+    fmu : Path
+        The FMU pythonfmu built.
+    dest : Path
+        Where the completed FMU goes.
     """
     import xml.etree.ElementTree as ET
     import zipfile

@@ -164,6 +164,38 @@ def _fmi2_logger():
     return _FMI2_LOGGER
 
 
+def fmi2_callbacks(owner):
+    """FMI 2 callbacks whose log messages reach ``owner._logger`` (and nobody else's).
+
+    For every driver of an FMI 2 FMU in the package (:class:`PlantFMU`, the
+    arms' FMUs): the process's one logger behind fmpy's proxy (which formats
+    the variadic message in C), routed by the componentEnvironment that
+    identifies ``owner``; fmpy's calloc/free. Keep the returned structure
+    alive as long as the instance.
+
+    Parameters
+    ----------
+    owner : object
+        Has ``_logger(env, instanceName, status, category, message)``; held weakly.
+
+    Returns
+    -------
+    fmpy.fmi2.fmi2CallbackFunctions
+    """
+    from fmpy import fmi2
+    cb = fmi2.fmi2CallbackFunctions()
+    cb.logger = _fmi2_logger()
+    cb.componentEnvironment = _register_logging(owner)
+    cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+    cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+    try:
+        from fmpy.logging import addLoggerProxy
+        addLoggerProxy(ctypes.byref(cb))  # formats the variadic message in C
+    except Exception:  # pragma: no cover - proxy missing on exotic platforms
+        pass
+    return cb
+
+
 class PlantFMU:
     """A plant FMU opened for fixed-rate co-simulation.
 
@@ -392,16 +424,7 @@ class PlantFMU:
             if self.fmi_version == 2:
                 from fmpy import fmi2
                 self._fmu = self._new_fmpy_object(fmi2.FMU2Model if me else fmi2.FMU2Slave, kw, like)
-                cb = fmi2.fmi2CallbackFunctions()
-                cb.logger = _fmi2_logger()
-                cb.componentEnvironment = _register_logging(self)
-                cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-                cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-                try:
-                    from fmpy.logging import addLoggerProxy
-                    addLoggerProxy(ctypes.byref(cb))  # formats the variadic message in C
-                except Exception:  # pragma: no cover - proxy missing on exotic platforms
-                    pass
+                cb = fmi2_callbacks(self)
                 self._callbacks = cb
                 self._fmu.instantiate(callbacks=cb, loggingOn=True)
             elif self.fmi_version == 3:

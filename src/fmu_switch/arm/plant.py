@@ -20,6 +20,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..errors import FMI_STATUS, FmuError
+from ..plant import fmi2_callbacks
 from .model import PlanarArm, Wall
 
 __all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -54,29 +55,6 @@ def arm_fmu(fmi_version: int = 2) -> Path:
             return c
     raise FmuError(f"PlanarArm FMU {sub} not found (looked in {', '.join(map(str, candidates))}); "
                    "build it with `make fmus`")
-
-
-#: logger callbacks kept for the life of the process: fmpy's logger proxy
-#: (``addLoggerProxy``) keeps one global pointer to the Python logger last
-#: registered, and calls it for every FMU that logs through the proxy; a
-#: callback freed with its FMU object would leave that pointer dangling and a
-#: later log message would crash the process
-_LOGGERS: list = []
-
-
-def _lasting_logger(obj):
-    import weakref
-
-    from fmpy import fmi2
-    ref = weakref.ref(obj)
-
-    def log(*args):
-        o = ref()
-        if o is not None:
-            o._logger(*args)
-    cb = fmi2.fmi2CallbackLoggerTYPE(log)
-    _LOGGERS.append(cb)
-    return cb
 
 
 def _start_values(arm: PlanarArm, wall: Wall, q0, dq0) -> dict[str, float]:
@@ -146,7 +124,6 @@ class PlanarArmFMU:
         return f"{self.path.name}: {exc}" + (f": {last}" if last else "")
 
     def _start(self, t0: float) -> None:
-        import ctypes
 
         from fmpy import fmi2
         from fmpy.fmi3 import FMU3Slave
@@ -157,15 +134,8 @@ class PlanarArmFMU:
                         modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
         f = self._fmu
         if self._v2:
-            cb = fmi2.fmi2CallbackFunctions()
-            cb.logger = _lasting_logger(self)
-            cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-            cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-            try:
-                from fmpy.logging import addLoggerProxy
-                addLoggerProxy(ctypes.byref(cb))      # formats the variadic message in C
-            except Exception:  # pragma: no cover - proxy missing on exotic platforms
-                pass
+            # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
+            cb = fmi2_callbacks(self)
             self._callbacks = cb
             f.instantiate(callbacks=cb, loggingOn=True)
         else:

@@ -15,7 +15,6 @@ Both have ``start(t0)``, ``outputs() -> dict`` (:data:`OUTPUTS`),
 
 from __future__ import annotations
 
-import ctypes
 import shutil
 import tempfile
 from pathlib import Path
@@ -24,7 +23,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import _fmi2_logger, _register_logging
+from ...plant import fmi2_callbacks
 from .model import Panda, Surface, panda_urdf
 
 __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
@@ -57,7 +56,7 @@ def build_panda_fmu(out=None) -> Path:
         from pythonfmu.builder import FmuBuilder
     except ImportError:  # pragma: no cover - pythonfmu is a test dependency
         raise FmuError("building the Panda FMU needs pythonfmu: pip install pythonfmu") from None
-    from ...controller_fmu import _complete_model_description   # units, InitialUnknowns
+    from ...controller_fmu import complete_model_description   # units, InitialUnknowns
     out = Path(out) if out is not None else Path.cwd()
     dest = out if out.suffix == ".fmu" else out / "PandaPlant.fmu"
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -73,7 +72,7 @@ def build_panda_fmu(out=None) -> Path:
             FmuBuilder.build_FMU(script, dest=built, project_files=[urdf])
         except Exception as exc:
             raise FmuError(f"pythonfmu could not build the Panda FMU: {exc}") from None
-        _complete_model_description(built, dest)
+        complete_model_description(built, dest)
     return dest
 
 
@@ -161,18 +160,8 @@ class PandaFMU:
         try:
             self._fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
                                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
-            cb = fmi2.fmi2CallbackFunctions()
-            # fmpy's proxy keeps ONE global logger pointer: the process's one logger,
-            # routing by componentEnvironment (as PlantFMU does)
-            cb.logger = _fmi2_logger()
-            cb.componentEnvironment = _register_logging(self)
-            cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
-            cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-            try:
-                from fmpy.logging import addLoggerProxy
-                addLoggerProxy(ctypes.byref(cb))
-            except Exception:  # pragma: no cover
-                pass
+            # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
+            cb = fmi2_callbacks(self)
             self._callbacks = cb
             f = self._fmu
             f.instantiate(callbacks=cb, loggingOn=True)
