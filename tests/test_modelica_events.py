@@ -45,12 +45,30 @@ def exporter_venv():
 
 @pytest.fixture(scope="module")
 def fmus(tmp_path_factory):
+    """The affine models on the exact flow (auto) and forced onto the adaptive integrator
+    (``<name>_rk``); DragBall (nonlinear) on the adaptive one; one FMI 3 archive."""
     out = tmp_path_factory.mktemp("event_fmus")
-    names = ["BouncingBall", "Counter", "TwoWalls"]
-    got = {m: str(export_fmu(f"Events.{m}", out / f"{m}.fmu", package=PKG)) for m in names}
+    got = {}
+    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall"]:
+        got[m] = str(export_fmu(f"Events.{m}", out / f"{m}.fmu", package=PKG))
+    for m in ["BouncingBall", "Counter", "TwoWalls"]:
+        got[f"{m}_rk"] = str(export_fmu(f"Events.{m}", out / f"{m}_rk.fmu", package=PKG,
+                                        integrator="rk"))
     got["BouncingBall3"] = str(export_fmu("Events.BouncingBall", out / "BouncingBall3.fmu",
                                           package=PKG, fmi_version=3))
     return got
+
+
+FLOWS = ["", "_rk"]      # exact flow per discrete configuration, adaptive integrator
+
+
+def test_integrator_chosen(fmus):
+    """Affine per discrete configuration -> the exact flow; nonlinear -> adaptive."""
+    import zipfile
+    listed = {k: zipfile.ZipFile(v).namelist() for k, v in fmus.items()}
+    assert "sources/event_exact.c" in listed["TwoWalls"]
+    assert "sources/event_flow.c" in listed["TwoWalls_rk"]
+    assert "sources/event_flow.c" in listed["DragBall"]
 
 
 # ------------------------------------------------------------------ bouncing ball
@@ -76,11 +94,13 @@ def ball(t, bounces=20):
     return h, v, np.array(tk), np.array(vk)
 
 
+@pytest.mark.parametrize("flow", FLOWS)
 @pytest.mark.parametrize("step", [1e-4, 1e-3, 1e-2, 1e-1])
-def test_bouncing_ball_cs_follows_the_closed_form(fmus, step):
+def test_bouncing_ball_cs_follows_the_closed_form(fmus, step, flow):
     """Every bounce inside a communication step located and reinitialised: h and v at every
-    communication point within 1e-9 of the peak (measured <= 6e-13, 9 bounces in 3.5 s)."""
-    r = simulate_fmu(fmus["BouncingBall"], stop_time=3.5, output_interval=step,
+    communication point within 1e-9 of the peak (measured: exact flow <= 2.1e-11, adaptive
+    <= 6e-13; 9 bounces in 3.5 s)."""
+    r = simulate_fmu(fmus["BouncingBall" + flow], stop_time=3.5, output_interval=step,
                      fmi_type="CoSimulation", output=["h", "v"])
     h, v, tk, _ = ball(r["time"])
     assert (tk < 3.5).sum() == 9
@@ -178,12 +198,14 @@ def counter(t):
     return n, y, last, (n >= 3).astype(float), tk
 
 
+@pytest.mark.parametrize("flow", FLOWS)
 @pytest.mark.parametrize("step", [1e-3, 1e-2, 0.1, 0.25])
-def test_counter_cs_discrete_updates_with_pre(fmus, step):
+def test_counter_cs_discrete_updates_with_pre(fmus, step, flow):
     """n = pre(n) + 1 and t_last = time at each crossing, m = pre(m) + 1 at the crossing that
     makes n > 2 (the same instant: a second pass of the event iteration); y = integral of n
-    within 1e-8 (measured <= 7e-11), x within 1e-8 of A (measured <= 4.5e-10)."""
-    r = simulate_fmu(fmus["Counter"], stop_time=4.0, output_interval=step,
+    within 1e-8 (measured <= 7e-11), x within 1e-8 of A (measured <= 4.5e-10 adaptive,
+    3.4e-13 exact)."""
+    r = simulate_fmu(fmus["Counter" + flow], stop_time=4.0, output_interval=step,
                      fmi_type="CoSimulation", output=["x", "y", "n", "m", "t_last"])
     t = r["time"]
     # the sample at a crossing instant itself is ambiguous (n before or after): off-grid
@@ -264,11 +286,13 @@ def two_walls(times):
     return out, [p[3] for p in pieces]
 
 
+@pytest.mark.parametrize("flow", FLOWS)
 @pytest.mark.parametrize("step", [1e-5, 1e-4, 1e-3, 1e-2])
-def test_two_walls_cs_matches_solve_ivp(fmus, step):
+def test_two_walls_cs_matches_solve_ivp(fmus, step, flow):
     """Two relations (s > d, s < -d), each its own latch and indicator: within 1e-7 of the
-    peaks of an independent solution through six contacts (measured <= 5e-9)."""
-    r = simulate_fmu(fmus["TwoWalls"], stop_time=TEND, output_interval=step,
+    peaks of an independent solution through six contacts (measured <= 1.9e-10 exact flow,
+    <= 4.9e-9 adaptive)."""
+    r = simulate_fmu(fmus["TwoWalls" + flow], stop_time=TEND, output_interval=step,
                      fmi_type="CoSimulation", start_values={"F": F}, output=["x", "v", "F_w"])
     ref, modes = two_walls(r["time"])
     assert modes.count(1) >= 3 and modes.count(-1) >= 3
@@ -278,6 +302,7 @@ def test_two_walls_cs_matches_solve_ivp(fmus, step):
 
 @pytest.mark.parametrize("rtol", [1e-8, 1e-10])
 def test_two_walls_model_exchange_under_cvode(fmus, rtol):
+    """Measured 3.0e-5 at rtol 1e-8, 1.0e-6 at 1e-10 (x, of its peak)."""
     r = simulate_fmu(fmus["TwoWalls"], stop_time=TEND, output_interval=1e-4,
                      fmi_type="ModelExchange", solver="CVode", relative_tolerance=rtol,
                      start_values={"F": F}, output=["x", "v"])
@@ -288,6 +313,53 @@ def test_two_walls_model_exchange_under_cvode(fmus, rtol):
     assert err <= 1e5 * rtol, err
 
 
-def test_exact_flow_refuses_an_event_model():
-    with pytest.raises(ModelicaExportError, match="exact-flow back end handles one relation"):
-        export_fmu("Events.TwoWalls", "/nonexistent/x.fmu", package=PKG, integrator="exact")
+# ------------------------------------------------------------------ nonlinear, with reinit
+
+CD = 0.05      # DragBall's drag
+
+
+def drag_ball(times, bounces=12):
+    """Independent solution: solve_ivp (DOP853, rtol 1e-12) from bounce to bounce, h = 0
+    located as a terminal event, v -> -E v there."""
+    def rhs(t, z):
+        return [z[1], -G - CD * z[1] ** 3]
+
+    def ground(t, z):
+        return z[0]
+    ground.terminal, ground.direction = True, -1
+    pieces, t, z = [], 0.0, np.array([H0, 0.0])
+    for _ in range(bounces):
+        sol = solve_ivp(rhs, (t, 10.0), z, method="DOP853", rtol=1e-12, atol=1e-14,
+                        events=ground, dense_output=True)
+        end = sol.t_events[0][0]
+        pieces.append((t, end, sol.sol))
+        z = sol.sol(end) * [1.0, -E]
+        z[0] = 0.0
+        t = end
+    out = np.array([next(f(x) for a, b, f in pieces if a <= x <= b) for x in times])
+    return out, [p[1] for p in pieces]
+
+
+@pytest.mark.parametrize("step", [1e-4, 1e-3, 1e-2, 1e-1])
+def test_drag_ball_cs_matches_solve_ivp(fmus, step):
+    """Nonlinear dynamics with reinit: within 1e-8 of the peaks (measured <= 1.3e-10)."""
+    r = simulate_fmu(fmus["DragBall"], stop_time=3.0, output_interval=step,
+                     fmi_type="CoSimulation", output=["h", "v"])
+    ref, tk = drag_ball(r["time"])
+    assert sum(t < 3.0 for t in tk) >= 6
+    assert np.max(np.abs(r["h"] - ref[:, 0])) <= 1e-8 * H0
+    assert np.max(np.abs(r["v"] - ref[:, 1])) <= 1e-8 * np.max(np.abs(ref[:, 1]))
+
+
+def test_exact_flow_refuses_a_nonlinear_event_model():
+    with pytest.raises(ModelicaExportError, match="not piecewise affine"):
+        export_fmu("Events.DragBall", "/nonexistent/x.fmu", package=PKG, integrator="exact")
+
+
+def test_drag_ball_model_exchange_under_cvode(fmus):
+    """Measured 8.6e-9 (h) at rtol 1e-10."""
+    r = simulate_fmu(fmus["DragBall"], stop_time=3.0, output_interval=1e-3,
+                     fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
+                     output=["h", "v"])
+    ref, _ = drag_ball(r["time"])
+    assert np.max(np.abs(r["h"] - ref[:, 0])) <= 1e-7 * H0

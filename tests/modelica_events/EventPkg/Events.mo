@@ -14,6 +14,21 @@ package Events "Event handling of the exporter: reinit, discrete variables, two 
     end when;
   end BouncingBall;
 
+  model DragBall "The bouncing ball with a cubic air drag: nonlinear, the adaptive integrator"
+    parameter Real g(unit="m/s2", min=0) = 9.81 "Gravity";
+    parameter Real e(min=0, max=1) = 0.8 "Coefficient of restitution";
+    parameter Real c_d(unit="s/m2", min=0) = 0.05 "Drag coefficient (per unit mass)";
+    parameter Real h0(unit="m") = 1 "Initial height";
+    output Real h(unit="m", start=h0, fixed=true) "Height";
+    output Real v(unit="m/s", start=0, fixed=true) "Velocity";
+  equation
+    der(h) = v;
+    der(v) = -g - c_d*v^3;
+    when h < 0 then
+      reinit(v, -e*pre(v));
+    end when;
+  end DragBall;
+
   model Counter "An oscillator; n counts the downward crossings of x = x_c, y integrates n"
     parameter Real w0(unit="rad/s", min=0) = 6.283185307179586 "Angular frequency";
     parameter Real A(unit="m") = 2 "Amplitude";

@@ -474,7 +474,7 @@ def translate(root: Path, model: str) -> dict:
         "params": plist, "states": svars, "variables": top,
         "nobs": len(observed), "nw": len(observed) + len(emitter.watched) + (1 if emitter.switching is not None else 0),
         "gap": gap, "travel": travel, "code": code, "events": event_list,
-        "affine": _affinity(system, params, env, gap, inputs),
+        "affine": _affinity(system, params, env, gap, inputs, _configurations(event_list, emitter)),
         "frontend": "modelica " + _version(),
     }
 
@@ -551,7 +551,23 @@ def _assert_ranges(system, env, params) -> dict:
     return out
 
 
-def _affinity(system, params, env, gap, inputs) -> dict:
+def _configurations(event_list, emitter) -> list | None:
+    """Discrete configurations of an event model to check affinity in: every latch 0 and 1,
+    and random ones with the discrete variables at random values."""
+    if not event_list:
+        return None
+    latches = [e["latch"] for e in event_list["list"] if e["latch"] is not None]
+    slots = [dv["slot"] for dv in event_list["discrete"]]
+    rng = random.Random(7)
+    configs = [dict.fromkeys(latches, 0.0), dict.fromkeys(latches, 1.0)]
+    for _ in range(6):
+        c = {k: float(rng.random() < 0.5) for k in latches}
+        c.update({k: rng.uniform(-3.0, 3.0) for k in slots})
+        configs.append(c)
+    return configs
+
+
+def _affinity(system, params, env, gap, inputs, configs=None) -> dict:
     """Is the right-hand side affine in (state, input) in each mode?  Checked numerically.
 
     ``f(a z1 + (1 - a) z2) = a f(z1) + (1 - a) f(z2)`` at random points (with the inputs
@@ -569,6 +585,8 @@ def _affinity(system, params, env, gap, inputs) -> dict:
     base = np.array([env[v.name] for v in params], dtype=float)
     nw = kernel.observed + 64
     latches = [None] if gap is None else [0.0, 1.0]
+    if configs is not None:
+        latches = configs
     for trial in range(6):
         p = base.copy()
         if trial >= 3:
@@ -587,7 +605,10 @@ def _affinity(system, params, env, gap, inputs) -> dict:
                 for s, val in zip(slots, u):
                     q[s] = val
                 w = np.zeros(nw)
-                if latch is not None:
+                if isinstance(latch, dict):
+                    for slot, val in latch.items():
+                        w[slot] = val
+                elif latch is not None:
                     w[gap["latch"]] = latch
                 dy = np.zeros(nx)
                 out = kernel.rhs(t, np.asarray(z, dtype=float), q, w, dy)

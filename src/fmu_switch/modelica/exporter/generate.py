@@ -104,7 +104,7 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
     dict
         ``{"config.h": str, "model.c": str, "modelDescription.xml": str,
         "identifier": str, "variables": list, "sources": tuple of the shared C files,
-        "integrator": "exact" or "rk"}``.
+        "integrator": "exact", "rk", "events-exact" or "events-rk"}``.
 
     Raises
     ------
@@ -129,16 +129,12 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
     if integrator not in ("auto", "exact", "rk"):
         raise ValueError(f"integrator = {integrator!r}; expected 'auto', 'exact' or 'rk'")
     events = doc.get("events")
-    if events and integrator == "exact":
-        raise ModelicaExportError(
-            f"{doc['qualified']} has {_event_summary(events)}; the exact-flow back end handles "
-            "one relation of the states and no when-clause: use integrator='auto' or 'rk' (the "
-            "adaptive integrator with located events)", construct="events",
-            file=doc.get("file", ""), line=doc.get("line", 0))
     use = "exact" if (integrator == "exact" or (integrator == "auto" and aff["affine"])) else "rk"
     if events:
-        use = "events"
-    flow_source = {"exact": "flow.c", "rk": "rk_flow.c", "events": "event_flow.c"}[use]
+        # the generic event path: exact flow per discrete configuration, or adaptive
+        use = "events-exact" if use == "exact" else "events-rk"
+    flow_source = {"exact": "flow.c", "rk": "rk_flow.c", "events-exact": "event_exact.c",
+                   "events-rk": "event_flow.c"}[use]
     if not aff.get("time_invariant", True):
         raise ModelicaExportError(
             f"{doc['qualified']} depends on time explicitly (its right-hand side changes by "
@@ -258,7 +254,7 @@ typedef struct {{
     if events:
         # fmu_core.c unchanged, its contact-specific functions replaced (c/fmu_core_events.c)
         sources = ("fmu_core_events.c", "event_core.c", flow_source, f"fmi{fmi_version}Functions.c")
-        headers = ("fmu_core.c", "fmu_events.h")
+        headers = ("fmu_core.c", "fmu_events.h") + (("flow.c",) if use == "events-exact" else ())
     else:
         sources = ("fmu_core.c", flow_source, f"fmi{fmi_version}Functions.c")
         headers = ()
