@@ -77,3 +77,24 @@ def test_an_arm_sweep_stores_what_its_runs_give(tmp_path):
         sweep_from_dict({**doc, "grid": {"M": [1.0, 2.0]}})
     with pytest.raises(SweepFileError, match="controller"):
         sweep_from_dict({**doc, "controller": "mylaws:law"})
+
+
+def test_which_arm_a_scenario_is_for(tmp_path):
+    from fmu_switch.arm.kinds import arm_kind
+    assert arm_kind("planar-press").name == "planar" and arm_kind("panda-press").name == "seven_dof"
+    assert arm_kind("paper-fig2") is None and arm_kind(tmp_path / "missing.toml") is None
+    from importlib import resources
+    own = tmp_path / "my-panda.toml"                  # a user's file with a [robot] table
+    own.write_text(resources.files("fmu_switch").joinpath("scenarios/panda-press.toml").read_text())
+    assert arm_kind(own).name == "seven_dof"
+
+
+def test_a_panda_sweep_file_is_read_with_the_panda_parameters():
+    pytest.importorskip("pinocchio", reason="the 7-joint arm needs pin (pinocchio)")
+    from fmu_switch.sweep import SweepFileError, sweep_from_dict
+    doc = {"name": "p", "scenario": "panda-press", "grid": {"b_f": [20.0, 36000.0]}}
+    spec = sweep_from_dict(doc)
+    assert type(spec.scenario).__name__ == "PandaScenario" and len(spec.points()) == 2
+    assert spec.scenario_for({"b_f": 36000.0}).controller.b_f == 36000.0
+    with pytest.raises(SweepFileError, match="unknown parameter `m1`"):    # a planar arm's link mass
+        sweep_from_dict({**doc, "grid": {"m1": [1.0, 2.0]}})

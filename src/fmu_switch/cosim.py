@@ -554,43 +554,6 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     return result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr))
 
 
-def _arm_master(scenario):
-    """The master of an arm scenario (planar 2-link or 7-joint), or None for a 1-DOF one.
-
-    Recognised without loading the 7-joint code (it needs pinocchio): a
-    shipped name or a TOML file with a ``[robot]`` table is the 7-joint arm's.
-    """
-    from .arm.scenario import is_arm_scenario
-    if is_arm_scenario(scenario):
-        from .arm.cosim import simulate_arm
-        return simulate_arm
-    if isinstance(scenario, Scenario):
-        return None
-    if type(scenario).__name__ == "PandaScenario" or _has_table(scenario, "robot"):
-        try:
-            from .arm.seven_dof.cosim import simulate_panda
-        except ImportError as exc:
-            raise ParameterError("scenario", str(scenario), "a 7-joint arm scenario needs pinocchio and "
-                                 f"example-robot-data (pip install pin example-robot-data): {exc}") from None
-        return simulate_panda
-    return None
-
-
-def _has_table(scenario, table: str) -> bool:
-    """A shipped scenario name, or a TOML path, whose file has ``[table]``."""
-    from importlib import resources
-    from pathlib import Path
-    if not isinstance(scenario, (str, Path)):
-        return False
-    shipped = resources.files("fmu_switch") / "scenarios" / f"{scenario}.toml"
-    path = shipped if shipped.is_file() else Path(scenario)
-    try:
-        text = path.read_text(encoding="utf-8") if path.is_file() else ""
-    except (OSError, UnicodeDecodeError):
-        return False
-    return f"\n[{table}]" in "\n" + text
-
-
 def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,
              t_end: float | None = None, overrides: Mapping[str, Any] | None = None,
              mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
@@ -660,7 +623,8 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     >>> df = simulate("paper-fig3", rate=20_000)          # doctest: +SKIP
     >>> df.loc[df["mode"] == "contact", "F_e"].max()      # doctest: +SKIP
     """
-    arm = _arm_master(scenario)
+    from .arm.kinds import arm_kind
+    arm = arm_kind(scenario)
     if arm is not None:      # planar-press, panda-press: the arm's own master, the same law along the normal
         given = {"mapping": mapping, "measurement": measurement, "start_values": start_values,
                  "interface": interface, "rtol": rtol, "atol": atol, "controller": controller}
@@ -673,7 +637,7 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
         if switch_on != "x" or not native:
             raise ParameterError("switch_on" if switch_on != "x" else "native", switch_on if switch_on != "x"
                                  else native, "the defaults for an arm scenario (contact on x_n, compiled plant)")
-        return arm(scenario, overrides=overrides, rate=rate, t_end=t_end, fmu=fmu)
+        return arm.simulate(scenario, overrides=overrides, rate=rate, t_end=t_end, fmu=fmu)
     extra = dict(overrides or {})
     if rate is not None:
         extra["rate"] = rate

@@ -173,9 +173,9 @@ def cosim(plant_fmu):
     cache: dict = {}
 
     def run(scenario: str = "paper-fig3", **kw):
-        from .arm.scenario import is_arm_scenario
+        from .arm.kinds import arm_kind
         from .cosim import simulate
-        if not is_arm_scenario(scenario):     # an arm scenario runs on its own arm FMU
+        if arm_kind(scenario) is None:        # an arm scenario runs on its own arm FMU
             kw.setdefault("fmu", plant_fmu.path)
             kw.setdefault("mapping", plant_fmu.mapping)
         key = (str(scenario), repr(sorted((k, repr(v)) for k, v in kw.items())))
@@ -235,24 +235,25 @@ def assert_certified(scenario="paper-fig5", overrides: Mapping[str, Any] | None 
         On success, for further checks.
     """
     __tracebackhide__ = True
-    from .arm.scenario import is_arm_scenario, load_arm_scenario
+    from .arm.kinds import arm_kind
     from .params import load_scenario
     from .stability import analyze
     name = None
     if hasattr(scenario, "attrs"):
         name = run_name(scenario)
         params = {k: v for k, v in scenario.attrs["parameters"].items() if v is not None}
-        if is_arm_scenario(scenario.attrs["scenario"]):
-            from .arm.scenario import ARM_PARAMETERS
-            scenario = load_arm_scenario(scenario.attrs["scenario"],
-                                         overrides={k: v for k, v in params.items() if k in ARM_PARAMETERS})
+        arm = arm_kind(scenario.attrs["scenario"])
+        if arm is not None:
+            scenario = arm.load(scenario.attrs["scenario"],
+                                overrides={k: v for k, v in params.items() if k in arm.parameters()})
         else:
             base = load_scenario(scenario.attrs["scenario"])
             wrist = base.wrist is not None
             keep = {k: v for k, v in params.items() if wrist or k not in ("M_t", "k_t", "b_t", "x_t0", "v_t0")}
             scenario = base.with_overrides(keep)
-    if is_arm_scenario(scenario):     # an arm: its 1-DOF model with M = Lambda_n where the profile meets the wall
-        sc = load_arm_scenario(scenario, overrides=overrides).one_dof()
+    arm = arm_kind(scenario)
+    if arm is not None:     # an arm: its 1-DOF model with M = Lambda_n where the profile meets the wall
+        sc = arm.load(scenario, overrides=overrides).one_dof()
     else:
         sc = load_scenario(scenario, overrides=overrides)
     r = analyze(sc, check=False)

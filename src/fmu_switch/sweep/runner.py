@@ -103,12 +103,8 @@ class _Progress:
 
 def _fmu_payloads(spec: SweepSpec, runs_scen: Sequence[Scenario]) -> tuple[dict, list[str]]:
     """The FMU of each run as ``digest -> payload``, and each run's digest."""
-    from ..arm import arm_fmu
-    from ..arm.scenario import ArmScenario
+    from ..arm.kinds import arm_kind
     from ..interface import reference_fmu, reference_fmu_name
-
-    def is_arm(sc):
-        return isinstance(sc, ArmScenario)
     paths: dict[str, Path] = {}
     if spec.fmu is not None:
         paths["user"] = spec.fmu
@@ -117,9 +113,10 @@ def _fmu_payloads(spec: SweepSpec, runs_scen: Sequence[Scenario]) -> tuple[dict,
         if spec.fmu is not None:
             keys.append("user")
         else:
-            name = "PlanarArm" if is_arm(sc) else reference_fmu_name(sc)
+            arm = arm_kind(sc)
+            name = f"arm:{arm.name}" if arm else reference_fmu_name(sc)
             if name not in paths:
-                paths[name] = arm_fmu() if is_arm(sc) else reference_fmu(name)
+                paths[name] = arm.fmu() if arm else reference_fmu(name)
             keys.append(name)
     payloads, digest_of = {}, {}
     for k, p in paths.items():

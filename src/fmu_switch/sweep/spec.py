@@ -194,10 +194,9 @@ def _name(source, table, name, allowed=SWEEPABLE) -> str:
     return name
 
 
-def _arm_sweepable() -> tuple[str, ...]:
+def _arm_sweepable(kind) -> tuple[str, ...]:
     """What an arm sweep may vary: the arm scenario's flat parameters and the run's times."""
-    from ..arm.scenario import ARM_PARAMETERS
-    return tuple(sorted({*ARM_PARAMETERS, "rate", "t_end", "t0"}))
+    return tuple(sorted({*kind.parameters(), "rate", "t_end", "t0"}))
 
 
 def _grid_values(source, name, value) -> list[float]:
@@ -298,12 +297,12 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     scen = doc["scenario"]
     if not isinstance(scen, str):
         raise SweepFileError(f"{source}: `scenario` must be a string; found {scen!r}")
-    from ..arm.scenario import arm_scenario_names, is_arm_scenario
+    from ..arm.kinds import arm_kind
     from ..params import scenario_names
-    if scen not in scenario_names() and scen not in arm_scenario_names() and not Path(scen).is_absolute():
+    if (scen not in scenario_names() and arm_kind(scen) is None and not Path(scen).is_absolute()):
         scen = str(base_dir / scen)
-    arm = is_arm_scenario(scen)          # planar-press: its own parameters and master
-    allowed = _arm_sweepable() if arm else SWEEPABLE
+    arm = arm_kind(scen)                 # planar-press, panda-press: their own parameters and master
+    allowed = _arm_sweepable(arm) if arm else SWEEPABLE
     tables = {}
     for t in ("set", "grid", "random", "map"):
         v = doc.get(t, {})
@@ -383,8 +382,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
                              "runs the paper's law along the normal, switching on x_n)")
     try:
         if arm:
-            from ..arm.scenario import load_arm_scenario
-            base = load_arm_scenario(scen, overrides=fixed)
+            base = arm.load(scen, overrides=fixed)
         else:
             base = load_scenario(scen, overrides=fixed)
     except ParameterError as exc:

@@ -301,15 +301,16 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
 
 
 def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
-    """The runs of an arm sweep, one by one on the arm's master (:func:`fmu_switch.arm.simulate_arm`)."""
-    from ..arm import simulate_arm
+    """The runs of an arm sweep, one by one on the arm's master (:mod:`fmu_switch.arm.kinds`)."""
+    from ..arm.kinds import arm_kind
+    kind = arm_kind(base)
     path = _fmu_file(fmu["digest"], fmu["name"], fmu["data"])
     for rid, params in items:
         if rid not in scenarios:
             continue
         t0 = time.perf_counter()
         try:
-            out[rid] = {"result": evaluate(scenarios[rid], simulate_arm(scenarios[rid], fmu=path)),
+            out[rid] = {"result": evaluate(scenarios[rid], kind.simulate(scenarios[rid], fmu=path)),
                         "elapsed": time.perf_counter() - t0}
         except Exception as exc:  # a failing run is data; the sweep goes on
             out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
