@@ -31,6 +31,7 @@ else:  # pragma: no cover
 from .errors import ParameterError, ScenarioError
 
 __all__ = [
+    "read_scenario_document",
     "Manipulator",
     "Environment",
     "Wrist",
@@ -392,28 +393,54 @@ def load_scenario(scenario: str | Path | Scenario, *, overrides: Mapping[str, An
         Unknown parameter or value out of range.
     """
     if not isinstance(scenario, Scenario):
-        text, source = _read_scenario_text(scenario)
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+        doc, source = read_scenario_document(scenario)
         scenario = scenario_from_dict(doc, source)
     return scenario.with_overrides(overrides) if overrides else scenario
 
 
-def _read_scenario_text(name_or_path: str | Path) -> tuple[str, str]:
+def read_scenario_document(name_or_path: str | Path, names: list[str] | None = None,
+                           kind: str = "scenario") -> tuple[dict, str]:
+    """The parsed TOML of a shipped scenario (by name) or of a scenario file (by path).
+
+    Shared by every scenario loader (the 1-DOF one, the arms').
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        A shipped name or a ``.toml`` path.
+    names : list of str, optional
+        The shipped names this loader knows; default all (:func:`scenario_names`).
+    kind : str
+        What the messages call it (``"scenario"``, ``"arm scenario"``).
+
+    Returns
+    -------
+    (dict, str)
+        The document and its source (for messages).
+
+    Raises
+    ------
+    ScenarioError
+        Unknown name, unreadable file, TOML syntax error (with its line).
+    """
+    names = scenario_names() if names is None else names
     s = str(name_or_path)
-    if s in scenario_names():
-        res = resources.files("fmu_switch") / "scenarios" / f"{s}.toml"
-        return res.read_text(encoding="utf-8"), f"{s}.toml"
-    path = Path(s)
-    if path.suffix == ".toml" or path.exists():
+    if s in names:
+        text = (resources.files("fmu_switch") / "scenarios" / f"{s}.toml").read_text(encoding="utf-8")
+        source = f"{s}.toml"
+    else:
+        path = Path(s)
+        if not (path.suffix == ".toml" or path.exists()):
+            raise ScenarioError(f"unknown {kind} {s!r}; expected one of {', '.join(names)} "
+                                "or a path to a .toml file")
         try:
-            return path.read_text(encoding="utf-8"), str(path)
+            text, source = path.read_text(encoding="utf-8"), str(path)
         except OSError as exc:
             raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
-    raise ScenarioError(
-        f"unknown scenario {s!r}; expected one of {', '.join(scenario_names())} or a path to a .toml file")
+    try:
+        return tomllib.loads(text), source
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
 
 
 def parse_assignment(text: str) -> tuple[str, float]:

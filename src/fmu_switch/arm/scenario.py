@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import ParameterError, ScenarioError
 from ..params import Controller, Environment, InitialState, Manipulator, Scenario, check_number, \
-    scenario_from_dict
+    read_scenario_document, scenario_from_dict
 from .model import ArmState, PlanarArm, Wall, effective_damping
 
 try:
@@ -296,23 +296,7 @@ def load_arm_scenario(scenario: str | Path | ArmScenario, *,
         Unknown parameter or value out of range.
     """
     if not isinstance(scenario, ArmScenario):
-        s = str(scenario)
-        if s in arm_scenario_names():
-            text = (resources.files("fmu_switch") / "scenarios" / f"{s}.toml").read_text(encoding="utf-8")
-            source = f"{s}.toml"
-        else:
-            path = Path(s)
-            if not (path.suffix == ".toml" or path.exists()):
-                raise ScenarioError(f"unknown arm scenario {s!r}; expected one of "
-                                    f"{', '.join(arm_scenario_names())} or a path to a .toml file")
-            try:
-                text, source = path.read_text(encoding="utf-8"), str(path)
-            except OSError as exc:
-                raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+        doc, source = read_scenario_document(scenario, arm_scenario_names(), "arm scenario")
         scenario = arm_scenario_from_dict(doc, source)
     return scenario.with_overrides(overrides) if overrides else scenario
 

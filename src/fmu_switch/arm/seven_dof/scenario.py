@@ -30,13 +30,8 @@ import numpy as np
 
 from ...errors import ParameterError, ScenarioError
 from ...params import (Controller, Environment, InitialState, Manipulator, Scenario, check_number,
-                       scenario_from_dict)
+                       read_scenario_document, scenario_from_dict)
 from .model import Q_READY, Panda, Surface
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["PandaScenario", "load_panda_scenario", "panda_scenario_names", "PANDA_PARAMETERS"]
 
@@ -284,22 +279,6 @@ def load_panda_scenario(scenario: str | Path | PandaScenario, *,
         Unknown parameter or value out of range.
     """
     if not isinstance(scenario, PandaScenario):
-        s = str(scenario)
-        if s in panda_scenario_names():
-            text = (resources.files("fmu_switch") / "scenarios" / f"{s}.toml").read_text(encoding="utf-8")
-            source = f"{s}.toml"
-        else:
-            path = Path(s)
-            if not (path.suffix == ".toml" or path.exists()):
-                raise ScenarioError(f"unknown 7-DOF scenario {s!r}; expected one of "
-                                    f"{', '.join(panda_scenario_names())} or a path to a .toml file")
-            try:
-                text, source = path.read_text(encoding="utf-8"), str(path)
-            except OSError as exc:
-                raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+        doc, source = read_scenario_document(scenario, panda_scenario_names(), "7-DOF scenario")
         scenario = panda_scenario_from_dict(doc, source)
     return scenario.with_overrides(overrides) if overrides else scenario
