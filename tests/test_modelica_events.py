@@ -49,9 +49,9 @@ def fmus(tmp_path_factory):
     (``<name>_rk``); DragBall (nonlinear) on the adaptive one; one FMI 3 archive."""
     out = tmp_path_factory.mktemp("event_fmus")
     got = {}
-    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall"]:
+    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall", "ContactFriction"]:
         got[m] = str(export_fmu(f"Events.{m}", out / f"{m}.fmu", package=PKG))
-    for m in ["BouncingBall", "Counter", "TwoWalls"]:
+    for m in ["BouncingBall", "Counter", "TwoWalls", "ContactFriction"]:
         got[f"{m}_rk"] = str(export_fmu(f"Events.{m}", out / f"{m}_rk.fmu", package=PKG,
                                         integrator="rk"))
     got["BouncingBall3"] = str(export_fmu("Events.BouncingBall", out / "BouncingBall3.fmu",
@@ -108,12 +108,18 @@ def test_bouncing_ball_cs_follows_the_closed_form(fmus, step, flow):
     assert np.max(np.abs(r["v"] - v)) <= 1e-9 * np.sqrt(2 * G * H0)
 
 
-def test_bouncing_ball_fmi3_cs_follows_the_closed_form(fmus):
+def test_bouncing_ball_fmi3_follows_the_closed_form(fmus):
+    """FMI 3.0: Co-Simulation as FMI 2 (1e-9); Model Exchange under CVode (fmi3
+    UpdateDiscreteStates) within 1e3 rtol (measured 1.3e-9 at rtol 1e-10)."""
     r = simulate_fmu(fmus["BouncingBall3"], stop_time=3.5, output_interval=1e-2,
                      output=["h", "v"])
     h, v, _, _ = ball(r["time"])
     assert np.max(np.abs(r["h"] - h)) <= 1e-9 * H0
     assert np.max(np.abs(r["v"] - v)) <= 1e-9 * np.sqrt(2 * G * H0)
+    r = simulate_fmu(fmus["BouncingBall3"], stop_time=3.5, output_interval=1e-3,
+                     fmi_type="ModelExchange", relative_tolerance=1e-10, output=["h", "v"])
+    h, v, _, _ = ball(r["time"])
+    assert np.max(np.abs(r["h"] - h)) <= 1e-7 * H0
 
 
 def _events(r):
@@ -311,6 +317,66 @@ def test_two_walls_model_exchange_under_cvode(fmus, rtol):
     assert len(before) == len(modes) - 1               # every make and break an event
     err = np.max(np.abs(r["x"] - ref[:, 0])) / np.max(np.abs(ref[:, 0]))
     assert err <= 1e5 * rtol, err
+
+
+# ------------------------------------------------------------------ contact and friction
+
+FM, KE, BE, FCOUL, VS, X0, FPUSH = 1.0, 1e4, 2.0, 2.0, 0.01, -0.01, 5.0   # the defaults, a push
+
+
+def contact_friction(times):
+    """Independent solution: solve_ivp (DOP853, rtol 1e-12) with the three relations
+    (x > 0, v > v_s, v < -v_s) as booleans flipped at their located crossings (each
+    watched in the direction that would flip it)."""
+    def rhs(t, z, c):
+        fe = KE * z[0] + BE * z[1] if c[0] else 0.0
+        ff = FCOUL if c[1] else (-FCOUL if c[2] else FCOUL * z[1] / VS)
+        return [z[1], (FPUSH - fe - ff) / FM]
+
+    def indicator(i, on):
+        def g(t, z, c):
+            return (z[0], z[1] - VS, -VS - z[1])[i]
+        g.terminal, g.direction = True, -1.0 if on else 1.0
+        return g
+
+    t, z, c, pieces = 0.0, np.array([X0, 0.0]), [False, False, False], []
+    while t < TEND:
+        sol = solve_ivp(rhs, (t, TEND), z, args=(c,), method="DOP853", rtol=1e-12,
+                        atol=1e-15, events=[indicator(i, c[i]) for i in range(3)],
+                        dense_output=True)
+        end, which = TEND, None
+        if sol.status == 1:
+            end, which = min((te[0], i) for i, te in enumerate(sol.t_events) if len(te))
+        pieces.append((t, end, sol.sol))
+        z, t = sol.sol(end), end
+        if which is not None:
+            c = [not b if i == which else b for i, b in enumerate(c)]
+    out = np.array([next(f(x) for a, b, f in pieces if a <= x <= b) for x in times])
+    return out, len(pieces) - 1
+
+
+@pytest.mark.parametrize("flow", FLOWS)
+@pytest.mark.parametrize("step", [1e-5, 1e-4, 1e-3, 1e-2])
+def test_contact_and_friction_relations_cs(fmus, step, flow):
+    """A wall (x > 0) and friction with a linear zone (v > v_s, v < -v_s): three relations,
+    15 crossings in 0.5 s; within 1e-7 of the peaks (measured <= 7.7e-12 exact flow, 6.1e-10
+    adaptive)."""
+    r = simulate_fmu(fmus["ContactFriction" + flow], stop_time=TEND, output_interval=step,
+                     fmi_type="CoSimulation", start_values={"F_c": FPUSH}, output=["x", "v"])
+    ref, crossings = contact_friction(r["time"])
+    assert crossings >= 12
+    assert np.max(np.abs(r["x"] - ref[:, 0])) <= 1e-7 * np.max(np.abs(ref[:, 0]))
+    assert np.max(np.abs(r["v"] - ref[:, 1])) <= 1e-7 * np.max(np.abs(ref[:, 1]))
+
+
+def test_contact_and_friction_model_exchange(fmus):
+    """Measured 6.9e-8 (x, of its peak) at rtol 1e-10."""
+    r = simulate_fmu(fmus["ContactFriction"], stop_time=TEND, output_interval=1e-4,
+                     fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10,
+                     start_values={"F_c": FPUSH}, output=["x", "v"])
+    ref, _ = contact_friction(r["time"])
+    err = np.max(np.abs(r["x"] - ref[:, 0])) / np.max(np.abs(ref[:, 0]))
+    assert err <= 1e-5, err
 
 
 # ------------------------------------------------------------------ nonlinear, with reinit

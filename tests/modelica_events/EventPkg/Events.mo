@@ -72,4 +72,27 @@ package Events "Event handling of the exporter: reinit, discrete variables, two 
     x = s;
     v = w;
   end TwoWalls;
+
+  model ContactFriction "A mass pushed onto a Kelvin-Voigt wall, Coulomb friction with a linear zone |v| < v_s: three relations"
+    parameter Real M(unit="kg", min=0) = 1 "Mass";
+    parameter Real k_e(unit="N/m", min=0) = 1e4 "Wall stiffness";
+    parameter Real b_e(unit="N.s/m", min=0) = 2 "Wall damping";
+    parameter Real F_C(unit="N", min=0) = 2 "Coulomb friction force";
+    parameter Real v_s(unit="m/s", min=0) = 0.01 "Half width of the linear (stick) zone";
+    parameter Real x0(unit="m") = -0.01 "Initial position";
+    input Real F_c(unit="N", start=0) "Push";
+    output Real x(unit="m") "Position (wall at 0)";
+    output Real v(unit="m/s") "Velocity";
+    output Real F_e(unit="N") "Wall force";
+    output Real F_f(unit="N") "Friction force";
+    Real s(start=x0, fixed=true, unit="m");
+    Real w(start=0, fixed=true, unit="m/s");
+  equation
+    der(s) = w;
+    M*der(w) = F_c - F_e - F_f;
+    F_e = if s > 0 then k_e*s + b_e*w else 0;
+    F_f = if w > v_s then F_C else if w < -v_s then -F_C else F_C*w/v_s;
+    x = s;
+    v = w;
+  end ContactFriction;
 end Events;

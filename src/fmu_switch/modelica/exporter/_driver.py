@@ -11,9 +11,12 @@ parses, flattens and causalizes it with the PyPI ``modelica`` package (pinned in
 ``modelica/exporter/requirements.txt``) and prints what the C generator of the main package
 needs: the variables with causality, variability, unit, min/max, start and description,
 the parameters' values and dependencies as C expressions, the states and their start values,
-the single switching relation (the event indicator), a travel limit ``when abs(s) >= L then
-terminate(...)`` if there is one, and the C unit that ``modelica.sim.cgen`` writes for the
-derivatives, outputs, event indicators and transitions.
+the switching relation (the event indicator) of a model with one relation of the states and
+no when-clause, or else the model's events (every relation and when-branch, in the order of
+the generated ``indicators``/``transition``, with the discrete variables the when-clauses
+assign), a travel limit ``when abs(s) >= L then terminate(...)`` if there is one, and the C
+unit that ``modelica.sim.cgen`` writes for the derivatives, outputs, event indicators and
+transitions.
 
 Two defects of ``modelica`` 0.0.205 are worked around here, generically:
 top-level inputs are dropped by the generated C (it reads an ``F_c`` nothing sets), so they

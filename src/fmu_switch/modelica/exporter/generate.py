@@ -7,13 +7,18 @@ front end's arrays -- parameters ``p`` (inputs among them), states ``y``, deriva
 offset into one of them.  The generated ``rhs``/``observe`` of ``modelica.sim.cgen`` do the
 work; the mode of the shared layer (free / contact) is the latch of the model's one
 switching relation, the contact gap its event indicator, the travel limit its
-``when abs(s) >= L then terminate()``.
+``when abs(s) >= L then terminate()``.  A model with when-clauses, several relations or a
+relation of its inputs takes the generic event path instead (``c/fmu_events.h``): every
+relation and when-condition an event indicator, the discrete state in ``ModelData``, the
+event iteration of ``c/event_core.c`` on the front end's ``transition``.
 
 Co-Simulation: where the right-hand side is affine in (state, input) per mode (the front
 end checks it numerically: ``affine`` in the JSON) the shared integrator ``fmus/src/flow.c``
 extracts the affine system of each mode by evaluating ``derivatives`` at unit vectors and
 integrates it exactly, as in the reference FMUs; otherwise ``c/rk_flow.c`` (adaptive
 Dormand-Prince 5(4) with located events) takes its place behind the same two functions.
+On the event path the same choice: ``c/event_exact.c`` (exact flow per discrete
+configuration) or ``c/event_flow.c`` (adaptive), both locating every event inside a step.
 """
 
 from __future__ import annotations
