@@ -49,7 +49,7 @@ def fmus(tmp_path_factory):
     (``<name>_rk``); DragBall (nonlinear) on the adaptive one; one FMI 3 archive."""
     out = tmp_path_factory.mktemp("event_fmus")
     got = {}
-    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall", "ContactFriction"]:
+    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall", "ContactFriction", "Marker"]:
         got[m] = str(export_fmu(f"Events.{m}", out / f"{m}.fmu", package=PKG))
     for m in ["BouncingBall", "Counter", "TwoWalls", "ContactFriction"]:
         got[f"{m}_rk"] = str(export_fmu(f"Events.{m}", out / f"{m}_rk.fmu", package=PKG,
@@ -187,6 +187,31 @@ def test_bouncing_ball_fmu_state_repeats_a_bounce(fmus):
     fmu.freeInstance()
     assert np.array_equal(runs[0], runs[1])
     assert np.max(runs[0][:, 1]) > 3.4 and np.min(runs[0][:, 0]) > -1e-12   # bounced
+
+
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_elsewhen_branches(fmus, kind):
+    """when h < 0 ... elsewhen h > h_m: k = 1 at each bounce t_k, k = 2 where the ball rises
+    through h_m = 0.5 (E v_k s - G s^2 / 2 = h_m after bounce k, while it gets that high);
+    the elsewhen is not active at the start (h = 1 > h_m already)."""
+    r = simulate_fmu(fmus["Marker"], stop_time=3.5, output_interval=1e-3, fmi_type=kind,
+                     relative_tolerance=1e-10, output=["h", "k"])
+    _, _, tk, vk = ball(r["time"])
+    marks = []
+    for t, v in zip(tk, vk):
+        up = E * v
+        if up**2 > 2 * G * 0.5:
+            marks.append((t + (up - np.sqrt(up**2 - 2 * G * 0.5)) / G, 2.0))
+        marks.append((t, 1.0))
+    marks = sorted(m for m in marks if m[0] < 3.5)
+    # k changes only where it takes a new value (later bounces without a mark keep k = 1)
+    marks = [m for i, m in enumerate(marks) if i == 0 or m[1] != marks[i - 1][1]]
+    change = np.nonzero(np.diff(r["k"]))[0]
+    got = [(r["time"][i + 1], r["k"][i + 1]) for i in change]
+    assert [k for _, k in got] == [k for _, k in marks]
+    tol = 1e-3 if kind == "CoSimulation" else 1e-7    # CS: seen at the next sample
+    for (t, _), (tm, _) in zip(got, marks):
+        assert tm - 1e-9 <= t <= tm + tol
 
 
 # ------------------------------------------------------------------ discrete counter

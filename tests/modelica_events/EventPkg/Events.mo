@@ -14,6 +14,24 @@ package Events "Event handling of the exporter: reinit, discrete variables, two 
     end when;
   end BouncingBall;
 
+  model Marker "The bouncing ball with when/elsewhen: k = 1 at each bounce, 2 when it rises through h_m"
+    parameter Real g(unit="m/s2", min=0) = 9.81 "Gravity";
+    parameter Real e(min=0, max=1) = 0.8 "Coefficient of restitution";
+    parameter Real h_m(unit="m") = 0.5 "Mark";
+    output Real h(unit="m", start=1, fixed=true) "Height";
+    output Real v(unit="m/s", start=0, fixed=true) "Velocity";
+    discrete output Real k(start=0) "1 after a bounce, 2 after rising through h_m";
+  equation
+    der(h) = v;
+    der(v) = -g;
+    when h < 0 then
+      reinit(v, -e*pre(v));
+      k = 1;
+    elsewhen h > h_m then
+      k = 2;
+    end when;
+  end Marker;
+
   model DragBall "The bouncing ball with a cubic air drag: nonlinear, the adaptive integrator"
     parameter Real g(unit="m/s2", min=0) = 9.81 "Gravity";
     parameter Real e(min=0, max=1) = 0.8 "Coefficient of restitution";

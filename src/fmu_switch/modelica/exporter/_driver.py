@@ -488,6 +488,9 @@ def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, e
     discrete variables the when-clauses assign (their workspace slots and start values)."""
     from modelica.ir.rewrite import names  # noqa: PLC0415
     out = []
+    # the branches of each when-clause come first, in order: its elsewhen branches act only
+    # where no earlier branch of the same clause does
+    group = [g for g, when in enumerate(system.whens) for _ in when.branches]
     for k, e in enumerate(events):
         if "time" in set(names(e.indicator)):
             raise Refused(f"{qualified}: the condition {e.trigger.condition} depends on time "
@@ -496,6 +499,7 @@ def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, e
                           _when_line(merged, qualified, e.trigger.condition, r"\btime\b"))
         out.append({"index": k, "kind": "relation" if e.trigger.latch is not None else "when",
                     "latch": e.trigger.latch, "condition": e.trigger.condition,
+                    "group": group[k] if e.trigger.latch is None and k < len(group) else -1,
                     "reinit": bool(e.trigger.reinitialises)})
     discrete = []
     for name in emitter.remembered:

@@ -299,6 +299,7 @@ def _event_c(doc, events) -> str:
     """The event hooks of fmu_events.h: indicators, transitions, discrete initialization."""
     ev = events["list"]
     latch = ", ".join(str(e["latch"]) if e["latch"] is not None else "-1" for e in ev)
+    group = ", ".join(str(e.get("group", -1)) for e in ev)
     conds = ", ".join('"' + e["condition"].replace("\\", "\\\\").replace('"', '\\"') + '"' for e in ev)
     starts = "\n".join(f"    d->w[{dv['slot']}] = {dv['start']};  /* {dv['name']} */"
                        for dv in events["discrete"])
@@ -307,6 +308,7 @@ def _event_c(doc, events) -> str:
 #include "fmu_events.h"
 
 const int eventLatch[NE] = {{{latch}}};
+const int eventGroup[NE] = {{{group}}};
 const char *const eventCondition[NE] = {{{conds}}};
 
 void modelIndicators(const ModelData *d, double t, const double z[NX], double g[NE]) {{
@@ -560,18 +562,14 @@ def _xml(doc, rows, token, name, shared, nz=3) -> str:
   </ModelVariables>
 
   <ModelStructure>
-    <Outputs>
-{unknowns(outputs)}
-    </Outputs>
-    <Derivatives>
-{unknowns(ders)}
-    </Derivatives>
-    <InitialUnknowns>
-{unknowns(initial)}
-    </InitialUnknowns>
-  </ModelStructure>
+{_section("Outputs", unknowns(outputs))}{_section("Derivatives", unknowns(ders))}{_section("InitialUnknowns", unknowns(initial))}  </ModelStructure>
 </fmiModelDescription>
 """
+
+
+def _section(tag, body) -> str:
+    # an empty <Outputs/> list is invalid in FMI 2.0 (a model without outputs omits it)
+    return f"    <{tag}>\n{body}\n    </{tag}>\n" if body else ""
 
 
 def _build3(name, sources) -> str:

@@ -42,7 +42,9 @@ bool eventsPending(const ModelData *d, double t, const double z[NX]) {
 int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
     ModelData *d = &comp->s.d;
     double g[NE], y0[NX], y1[NX], yk[NX], w0[NW], wk[NW];
+    bool actedNow[NE];
     int k, i, acted = 0;
+    for (k = 0; k < NE; k++) actedNow[k] = false;
     getStates(d, y0);
     memcpy(y1, y0, sizeof(y1));
     memcpy(w0, d->w, sizeof(w0));
@@ -60,11 +62,17 @@ int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
     }
     for (k = 0; k < NE; k++) {
         const bool on = g[k] > 0;
+        int j;
+        bool earlier = false;
         if (!disagrees(d, k, g[k])) continue;
         if (eventLatch[k] < 0) {
             d->cpre[k] = on ? 1.0 : 0.0;   /* the when-condition's memory follows it */
             if (!on) continue;              /* it became false: nothing to do */
+            for (j = 0; j < k; j++)         /* an earlier branch of the clause acted */
+                if (eventGroup[j] == eventGroup[k] && actedNow[j]) earlier = true;
+            if (earlier) continue;
         }
+        actedNow[k] = true;
         /* every event of this pass from the values before the pass (pre) */
         memcpy(wk, w0, sizeof(wk));
         modelTransition(d, k, t, y0, wk, yk);

@@ -22,6 +22,9 @@
 /* ---------- implemented by model.c ---------- */
 /* per event: the workspace slot of a relation's latch, -1 for a when-branch */
 extern const int eventLatch[NE];
+/* per event: the when-clause a branch belongs to (its branches in order: an elsewhen acts
+   only where no earlier branch of the clause acts), -1 for a relation */
+extern const int eventGroup[NE];
 /* per event: the condition in Modelica, for the log */
 extern const char *const eventCondition[NE];
 /* the indicators of the model's events at (t, z): > 0 exactly while the condition holds */
