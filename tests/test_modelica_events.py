@@ -98,8 +98,8 @@ def ball(t, bounces=20):
 @pytest.mark.parametrize("step", [1e-4, 1e-3, 1e-2, 1e-1])
 def test_bouncing_ball_cs_follows_the_closed_form(fmus, step, flow):
     """Every bounce inside a communication step located and reinitialised: h and v at every
-    communication point within 1e-9 of the peak (measured: exact flow <= 2.1e-11, adaptive
-    <= 6e-13; 9 bounces in 3.5 s)."""
+    communication point within 1e-9 of the peak (measured: exact flow <= 5.7e-12, adaptive
+    <= 1.9e-13; 9 bounces in 3.5 s)."""
     r = simulate_fmu(fmus["BouncingBall" + flow], stop_time=3.5, output_interval=step,
                      fmi_type="CoSimulation", output=["h", "v"])
     h, v, tk, _ = ball(r["time"])
@@ -131,8 +131,8 @@ def _events(r):
 @pytest.mark.parametrize("rtol", [1e-8, 1e-10])
 def test_bouncing_ball_model_exchange_under_cvode(fmus, rtol):
     """CVode with the FMU's event indicators: every bounce an event, at t_k (to 1e3 rtol),
-    the speed after it E v_k; the trajectory within 1e3 rtol of the peaks (measured 1.0e-7 /
-    8.1e-7 at rtol 1e-8, 1.3e-9 / 9.8e-9 at 1e-10 for h / v)."""
+    the speed after it E v_k; the trajectory within 1e3 rtol of the peaks (measured for h:
+    1.4e-7 at rtol 1e-8, 1.7e-9 at 1e-10; tests/modelica_events/measure_events.py)."""
     r = simulate_fmu(fmus["BouncingBall"], stop_time=3.5, output_interval=1e-3,
                      fmi_type="ModelExchange", solver="CVode", relative_tolerance=rtol,
                      output=["h", "v"])
@@ -234,8 +234,8 @@ def counter(t):
 def test_counter_cs_discrete_updates_with_pre(fmus, step, flow):
     """n = pre(n) + 1 and t_last = time at each crossing, m = pre(m) + 1 at the crossing that
     makes n > 2 (the same instant: a second pass of the event iteration); y = integral of n
-    within 1e-8 (measured <= 7e-11), x within 1e-8 of A (measured <= 4.5e-10 adaptive,
-    3.4e-13 exact)."""
+    within 1e-8 (measured <= 7e-11), x within 1e-8 of A (measured <= 2.3e-10 adaptive,
+    1.7e-13 exact)."""
     r = simulate_fmu(fmus["Counter" + flow], stop_time=4.0, output_interval=step,
                      fmi_type="CoSimulation", output=["x", "y", "n", "m", "t_last"])
     t = r["time"]
