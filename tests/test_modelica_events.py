@@ -49,7 +49,8 @@ def fmus(tmp_path_factory):
     (``<name>_rk``); DragBall (nonlinear) on the adaptive one; one FMI 3 archive."""
     out = tmp_path_factory.mktemp("event_fmus")
     got = {}
-    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall", "ContactFriction", "Marker"]:
+    for m in ["BouncingBall", "Counter", "TwoWalls", "DragBall", "ContactFriction", "Marker",
+              "Gate"]:
         got[m] = str(export_fmu(f"Events.{m}", out / f"{m}.fmu", package=PKG))
     for m in ["BouncingBall", "Counter", "TwoWalls", "ContactFriction"]:
         got[f"{m}_rk"] = str(export_fmu(f"Events.{m}", out / f"{m}_rk.fmu", package=PKG,
@@ -402,6 +403,31 @@ def test_contact_and_friction_model_exchange(fmus):
     ref, _ = contact_friction(r["time"])
     err = np.max(np.abs(r["x"] - ref[:, 0])) / np.max(np.abs(ref[:, 0]))
     assert err <= 1e-5, err
+
+
+def test_relation_of_an_input_follows_the_input_between_steps(fmus):
+    """der(x) = if u > u_0 then 1 else -1, u set between CS steps: the latch is settled at
+    the start of the next step (before: a relation of anything but the states was refused)."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+    path = fmus["Gate"]
+    md = read_model_description(path)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
+                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="g")
+    fmu.instantiate()
+    fmu.setupExperiment(startTime=0.0)
+    fmu.enterInitializationMode()
+    fmu.exitInitializationMode()
+    u = np.r_[np.ones(30), np.zeros(50), np.ones(20)]        # per 0.01 s step
+    x = []
+    for k, uk in enumerate(u):
+        fmu.setReal([vr["u"]], [float(uk)])
+        fmu.doStep(k * 0.01, 0.01)
+        x.append(fmu.getReal([vr["x"]])[0])
+    fmu.terminate()
+    fmu.freeInstance()
+    np.testing.assert_allclose(x, np.cumsum(np.where(u > 0.5, 0.01, -0.01)), rtol=0, atol=1e-12)
 
 
 # ------------------------------------------------------------------ nonlinear, with reinit

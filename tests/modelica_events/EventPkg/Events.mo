@@ -32,6 +32,14 @@ package Events "Event handling of the exporter: reinit, discrete variables, two 
     end when;
   end Marker;
 
+  model Gate "A relation of the input only: x ramps up while u > u_0, down otherwise"
+    parameter Real u_0 = 0.5 "Threshold";
+    input Real u(start=0) "Command";
+    output Real x(start=0, fixed=true) "Ramp";
+  equation
+    der(x) = if u > u_0 then 1 else -1;
+  end Gate;
+
   model DragBall "The bouncing ball with a cubic air drag: nonlinear, the adaptive integrator"
     parameter Real g(unit="m/s2", min=0) = 9.81 "Gravity";
     parameter Real e(min=0, max=1) = 0.8 "Coefficient of restitution";

@@ -93,7 +93,8 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         Pack ``sources/`` too (``fmpy compile`` rebuilds the FMU from them).
     integrator : {"auto", "exact", "rk"}
         Co-Simulation integrator (see :func:`.generate.generate`): exact flow for
-        piecewise-affine models, adaptive Runge-Kutta with located events otherwise.
+        piecewise-affine models, adaptive Runge-Kutta with located events otherwise; models
+        with when-clauses or several relations get the event-path versions of both.
     fmi_version : {2, 3}
         FMI 2.0 (default) or FMI 3.0 (Co-Simulation with event mode and early return).
 

@@ -100,7 +100,9 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
         Co-Simulation integrator: ``"exact"`` the exact flow per mode of fmus/src/flow.c
         (piecewise-affine models only), ``"rk"`` the adaptive Dormand-Prince integrator with
         located events of ``c/rk_flow.c``; ``"auto"`` exact where the model is piecewise
-        affine, else rk.
+        affine, else rk.  A model with events (when-clauses, several relations, a relation
+        of its inputs) takes the same choice on its event path: ``c/event_exact.c`` (exact
+        flow per discrete configuration) or ``c/event_flow.c`` (adaptive).
     fmi_version : {2, 3}
         FMI 2.0 or FMI 3.0 (then also ``buildDescription.xml``); both ME + CS.
 
