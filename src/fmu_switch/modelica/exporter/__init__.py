@@ -130,7 +130,9 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
             shutil.copy(FMUS / "include" / name, src / name)
         lib = tmp / "binaries" / plat / f"{ident}{suffix}"
         lib.parent.mkdir(parents=True)
+        # an undeclared function is an error (as in GCC >= 14), not a guess at its type
         cmd = [cc, "-std=c99", "-O2", "-shared", "-fPIC", "-fvisibility=hidden", "-ffp-contract=off",
+               "-Werror=implicit-function-declaration",
                "-I", str(src), *(str(src / n) for n in (*files["sources"], "model.c")),
                "-o", str(lib), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
