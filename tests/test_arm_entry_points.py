@@ -98,3 +98,13 @@ def test_a_panda_sweep_file_is_read_with_the_panda_parameters():
     assert spec.scenario_for({"b_f": 36000.0}).controller.b_f == 36000.0
     with pytest.raises(SweepFileError, match="unknown parameter `m1`"):    # a planar arm's link mass
         sweep_from_dict({**doc, "grid": {"m1": [1.0, 2.0]}})
+
+
+def test_the_command_line_sets_an_arms_own_parameters(tmp_path, capsys):
+    from fmu_switch.cli import main
+    out = tmp_path / "r.csv"
+    assert main(["simulate", "planar-press", "--t-end", "0.01", "--set", "mass_scale=0.6", "--out", str(out)]) == 0
+    assert json.loads(out.with_suffix(".json").read_text())["parameters"]["mass_scale"] == 0.6
+    assert main(["simulate", "planar-press", "--t-end", "0.01", "--set", "bogus=1", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "`bogus`" in err and "mass_scale" in err and "M_t" not in err     # the arm's names, not the wrist's

@@ -443,13 +443,16 @@ def read_scenario_document(name_or_path: str | Path, names: list[str] | None = N
         raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
 
 
-def parse_assignment(text: str) -> tuple[str, float]:
+def parse_assignment(text: str, names=None) -> tuple[str, float]:
     """Parse ``"name=value"`` as given to ``--set``.
 
     Parameters
     ----------
     text : str
         ``"b_f=9000"``.
+    names : iterable of str, optional
+        The parameter names allowed (an arm scenario's); default the 1-DOF
+        scenario's. ``rate``, ``t_end`` and ``t0`` are always allowed.
 
     Returns
     -------
@@ -464,9 +467,9 @@ def parse_assignment(text: str) -> tuple[str, float]:
         raise ParameterError(text, text, "the form name=value")
     name, _, raw = text.partition("=")
     name, raw = name.strip(), raw.strip()
-    if name not in PARAMETER_NAMES and name not in _RUN_FIELDS:
-        raise ParameterError(name, raw, "a parameter name, one of " + ", ".join(
-            sorted([*PARAMETER_NAMES, *_RUN_FIELDS])))
+    allowed = set(PARAMETER_NAMES) if names is None else set(names)
+    if name not in allowed and name not in _RUN_FIELDS:
+        raise ParameterError(name, raw, "a parameter name, one of " + ", ".join(sorted({*allowed, *_RUN_FIELDS})))
     return name, parse_number(name, raw)
 
 

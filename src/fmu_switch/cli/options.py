@@ -36,7 +36,10 @@ def overrides_from(args: argparse.Namespace) -> dict[str, float]:
     ParameterError
         For an unknown name or a value that is not a finite number.
     """
-    return dict(parse_assignment(a) for a in getattr(args, "overrides", []) or [])
+    from ..arm.kinds import arm_kind
+    arm = arm_kind(getattr(args, "scenario", None))      # an arm scenario has parameters of its own
+    names = arm.parameters() if arm is not None else None
+    return dict(parse_assignment(a, names) for a in getattr(args, "overrides", []) or [])
 
 
 def mapping_from(args: argparse.Namespace) -> dict[str, str]:
