@@ -113,6 +113,9 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     strides = [N * width] * N if same_width else list(n_out)
     Yk = np.zeros((N, 3))
     F_c = np.zeros((n + 1, N))
+    if time_major is None and all(r.refs[0] is prep[0].refs[0] for r in prep):
+        # one trajectory for every run (a gain family): the same column N times, not N copies
+        time_major = [np.broadcast_to(prep[0].refs[i][:, None], (n + 1, N)) for i in range(4)]
     refs = time_major or [np.stack([r.refs[i] for r in prep], axis=1) for i in range(4)]   # (n + 1, N) each
     law = batch_law([s.controller for s in scenarios], switch_on) if controller is None else _array_law(controller)
     measured = np.array([not r.meas.ideal for r in prep])
