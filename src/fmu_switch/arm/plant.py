@@ -57,6 +57,61 @@ def arm_fmu(fmi_version: int = 2) -> Path:
                    "build it with `make fmus`")
 
 
+def hold_through_contact(rhs_for, gap, y, contact: bool, t: float, t_end: float, rtol: float,
+                         atol: float, t_offset: float = 0.0):
+    """Integrate an arm with its torque held over ``[t, t_end]``, locating each contact change.
+
+    The independent reference of the arms' FMUs (scipy's DOP853 with the gap
+    as a terminal event, restarted in the other mode at each crossing), shared
+    by the planar arm and the Panda.
+
+    Parameters
+    ----------
+    rhs_for : callable
+        ``rhs_for(contact) -> f(t, y)``, the right-hand side in that mode.
+    gap : callable
+        ``gap(y)``: x_n, positive in contact.
+    y : numpy.ndarray
+        The state at ``t``.
+    contact : bool
+        The mode at ``t``.
+    t, t_end : float
+        The interval [s].
+    rtol, atol : float
+        Tolerances of the integration.
+    t_offset : float
+        Added to times in messages (a caller integrating in local time).
+
+    Returns
+    -------
+    (numpy.ndarray, bool, list of float)
+        The state and mode at ``t_end`` and the times of the contact changes.
+
+    Raises
+    ------
+    FmuError
+        When the integration fails.
+    """
+    events = []
+    while t_end - t > 1e-15 * max(1.0, abs(t_end)):
+        def event(_t, state):
+            return gap(state)
+        event.terminal = True
+        event.direction = -1.0 if contact else 1.0
+        sol = solve_ivp(rhs_for(contact), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol, events=event)
+        if sol.status == -1:
+            raise FmuError(f"reference integration failed at t = {t_offset + t}: {sol.message}")
+        if sol.status == 1 and sol.t_events[0].size:
+            t = float(sol.t_events[0][0])
+            y = sol.y_events[0][0]
+            contact = not contact
+            events.append(t_offset + t)
+        else:
+            y = sol.y[:, -1]
+            t = t_end
+    return y, contact, events
+
+
 def _start_values(arm: PlanarArm, wall: Wall, q0, dq0) -> dict[str, float]:
     out = {**arm.to_dict(), **wall.to_dict()}
     out.update(q1_0=float(q0[0]), q2_0=float(q0[1]), dq1_0=float(dq0[0]), dq2_0=float(dq0[1]))
@@ -249,24 +304,10 @@ class ReferenceArm:
     def step(self, tau, h: float) -> None:
         """Hold ``tau`` over ``[time, time + h)``, locating contact changes."""
         tau = np.asarray(tau, dtype=float)
-        t, t_end = 0.0, h
-        while t_end - t > 1e-15 * max(1.0, h):
-            def gap(_t, y):
-                return self._gap(y)
-            gap.terminal = True
-            gap.direction = -1.0 if self.contact else 1.0
-            sol = solve_ivp(self._rhs(tau, self.contact), (t, t_end), self.y, method="DOP853",
-                            rtol=self.rtol, atol=self.atol, events=gap)
-            if sol.status == -1:
-                raise FmuError(f"reference integration failed at t = {self.time + t}: {sol.message}")
-            if sol.status == 1 and sol.t_events[0].size:
-                t = float(sol.t_events[0][0])
-                self.y = sol.y_events[0][0]
-                self.contact = not self.contact
-                self.events += 1
-            else:
-                self.y = sol.y[:, -1]
-                t = t_end
+        self.y, self.contact, events = hold_through_contact(
+            lambda contact: self._rhs(tau, contact), self._gap, self.y, self.contact, 0.0, h,
+            self.rtol, self.atol, t_offset=self.time)
+        self.events += len(events)
         self.time += h
 
     def close(self) -> None:

@@ -20,10 +20,10 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ...errors import FMI_STATUS, FmuError
 from ...plant import fmi2_callbacks
+from ..plant import hold_through_contact
 from .model import Panda, Surface, panda_urdf
 
 __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
@@ -267,25 +267,13 @@ class ReferencePanda:
     def step(self, tau, h: float) -> None:
         """Hold ``tau`` over ``[time, time + h)``, locating contact changes."""
         tau = np.asarray(tau, dtype=float)
-        t, t_end = self.time, self.time + h
-        while t_end - t > 1e-15 * max(1.0, abs(t_end)):
-            def gap(_t, y):
-                return self._gap(y)
-            gap.terminal = True
-            gap.direction = -1.0 if self.contact else 1.0
-            sol = solve_ivp(self._rhs(tau, self.contact), (t, t_end), self.y, method="DOP853",
-                            rtol=self.rtol, atol=self.atol, events=gap)
-            if sol.status == -1:
-                raise FmuError(f"reference integration failed at t = {t}: {sol.message}")
-            if sol.status == 1 and sol.t_events[0].size:
-                t = float(sol.t_events[0][0])
-                self.y = sol.y_events[0][0]
-                self.contact = not self.contact
-                self.events += 1
-                self.t_event = t
-            else:
-                self.y = sol.y[:, -1]
-                t = t_end
+        t_end = self.time + h
+        self.y, self.contact, events = hold_through_contact(
+            lambda contact: self._rhs(tau, contact), self._gap, self.y, self.contact, self.time, t_end,
+            self.rtol, self.atol)
+        if events:
+            self.events += len(events)
+            self.t_event = events[-1]
         self.time = t_end
 
     def close(self) -> None:
