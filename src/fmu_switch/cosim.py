@@ -626,17 +626,16 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     from .arm.kinds import arm_kind
     arm = arm_kind(scenario)
     if arm is not None:      # planar-press, panda-press: the arm's own master, the same law along the normal
-        given = {"mapping": mapping, "measurement": measurement, "start_values": start_values,
-                 "interface": interface, "rtol": rtol, "atol": atol, "controller": controller}
-        if measurement is not None and measurement.ideal:
-            given["measurement"] = None                  # the command line always builds one
+        # what the arm's master does not take, as given (None: left at its default; the command
+        # line always builds an ideal measurement and empty mappings)
+        given = {"mapping": mapping or None, "start_values": start_values or None, "interface": interface,
+                 "measurement": None if measurement is None or measurement.ideal else measurement,
+                 "rtol": rtol, "atol": atol, "controller": controller,
+                 "switch_on": None if switch_on == "x" else switch_on, "native": None if native else native}
         for name, value in given.items():
-            if value is not None and not (isinstance(value, Mapping) and not value):
-                raise ParameterError(name, value, "not given for an arm scenario (its master takes fmu, rate, "
-                                     "t_end and overrides; see fmu_switch.arm)")
-        if switch_on != "x" or not native:
-            raise ParameterError("switch_on" if switch_on != "x" else "native", switch_on if switch_on != "x"
-                                 else native, "the defaults for an arm scenario (contact on x_n, compiled plant)")
+            if value is not None:
+                raise ParameterError(name, value, "left at its default for an arm scenario (its master takes "
+                                     "fmu, rate, t_end and overrides; see fmu_switch.arm)")
         return arm.simulate(scenario, overrides=overrides, rate=rate, t_end=t_end, fmu=fmu)
     extra = dict(overrides or {})
     if rate is not None:

@@ -70,14 +70,6 @@ _SEGMENT_KEYS = {"free": {"mode", "t", "x", "v", "a"}, "contact": {"mode", "t", 
 _CHECK_SAMPLES = 200
 
 
-def _derivative_polys(poly: BPoly, n: int) -> tuple:
-    """``(p, p', ..., p^(n))``, built once: ``BPoly.derivative`` makes a new object per call."""
-    out = [poly]
-    for _ in range(n):
-        out.append(out[-1].derivative())
-    return tuple(out)
-
-
 @functools.lru_cache(maxsize=16)
 def _bernstein_to_power(k: int) -> np.ndarray:
     """``T`` with ``T[m, a]`` the coefficient of ``s^m`` in ``C(k, a) s^a (1 - s)^(k - a)``."""

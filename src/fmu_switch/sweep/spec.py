@@ -299,7 +299,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         raise SweepFileError(f"{source}: `scenario` must be a string; found {scen!r}")
     from ..arm.kinds import arm_kind
     from ..params import scenario_names
-    if (scen not in scenario_names() and arm_kind(scen) is None and not Path(scen).is_absolute()):
+    if scen not in scenario_names() and not Path(scen).is_absolute():   # shipped names include the arms'
         scen = str(base_dir / scen)
     arm = arm_kind(scen)                 # planar-press, panda-press: their own parameters and master
     allowed = _arm_sweepable(arm) if arm else SWEEPABLE
