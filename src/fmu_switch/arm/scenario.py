@@ -38,7 +38,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
 __all__ = ["ArmScenario", "load_arm_scenario", "arm_scenario_names", "arm_scenario_from_dict",
-           "decoupled_wall", "is_arm_scenario", "ARM_PARAMETERS"]
+           "decoupled_wall", "is_arm_scenario", "replace_flat", "ARM_PARAMETERS"]
 
 
 @dataclass(frozen=True)
@@ -159,15 +159,37 @@ class ArmScenario:
         ParameterError
             For an unknown name (the message lists the allowed ones) or a value out of range.
         """
-        ov = {**(overrides or {}), **kw}
-        groups: dict[str, dict[str, Any]] = {"arm": {}, "wall": {}, "controller": {}, "own": {}}
-        for k, v in ov.items():
-            if k not in ARM_PARAMETERS:
-                raise ParameterError(k, v, "one of " + ", ".join(sorted(ARM_PARAMETERS)))
-            groups[ARM_PARAMETERS[k]][k] = v
-        return replace(self, arm=replace(self.arm, **groups["arm"]),
-                       wall=replace(self.wall, **groups["wall"]),
-                       controller=replace(self.controller, **groups["controller"]), **groups["own"])
+        return replace_flat(self, {**(overrides or {}), **kw}, ARM_PARAMETERS)
+
+
+def replace_flat(obj, overrides: Mapping[str, Any], owners: Mapping[str, str]):
+    """A copy of a scenario dataclass with parameters replaced by flat name.
+
+    Shared by the arms' scenarios: ``owners`` maps each name to the field that
+    holds it (``"arm"``, ``"controller"``, ...) or ``"own"`` for a field of
+    ``obj`` itself.
+
+    Parameters
+    ----------
+    obj : dataclass instance
+        The scenario.
+    overrides : mapping
+        Flat name -> value.
+    owners : mapping
+        Flat name -> owning part.
+
+    Raises
+    ------
+    ParameterError
+        For an unknown name (the message lists the allowed ones) or a value out of range.
+    """
+    groups: dict[str, dict[str, Any]] = {}
+    for k, v in overrides.items():
+        if k not in owners:
+            raise ParameterError(k, v, "one of " + ", ".join(sorted(owners)))
+        groups.setdefault(owners[k], {})[k] = v
+    own = groups.pop("own", {})
+    return replace(obj, **{part: replace(getattr(obj, part), **vals) for part, vals in groups.items()}, **own)
 
 
 _OWN = ("mass_scale", "k_p_t", "k_d_t", "v_tan_d", "x0", "v0", "x_tan0", "elbow", "rate", "t0", "t_end")

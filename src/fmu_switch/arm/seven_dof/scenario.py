@@ -31,6 +31,7 @@ import numpy as np
 from ...errors import ParameterError, ScenarioError
 from ...params import (Controller, Environment, InitialState, Manipulator, Scenario, check_number,
                        read_scenario_document, scenario_from_dict)
+from ..scenario import replace_flat
 from .model import Q_READY, Panda, Surface
 
 __all__ = ["PandaScenario", "load_panda_scenario", "panda_scenario_names", "PANDA_PARAMETERS"]
@@ -177,13 +178,7 @@ class PandaScenario:
         ParameterError
             For an unknown name (the message lists the allowed ones) or a value out of range.
         """
-        ov = {**(overrides or {}), **kw}
-        own, ctrl = {}, {}
-        for k, v in ov.items():
-            if k not in PANDA_PARAMETERS:
-                raise ParameterError(k, v, "one of " + ", ".join(sorted(PANDA_PARAMETERS)))
-            (ctrl if PANDA_PARAMETERS[k] == "controller" else own)[k] = v
-        return replace(self, controller=replace(self.controller, **ctrl), **own)
+        return replace_flat(self, {**(overrides or {}), **kw}, PANDA_PARAMETERS)
 
 
 _OWN = ("g", "b", "finger", "normal", "point", "k_e", "b_e", "mass_scale", "omega_t", "zeta_t",
