@@ -265,6 +265,8 @@ typedef struct {{
     else:
         sources = ("fmu_core.c", flow_source, f"fmi{fmi_version}Functions.c")
         headers = ()
+    if use in ("rk", "events-rk"):
+        headers += ("dopri5.h",)          # the adaptive integrators' tableau
     out = {"config.h": config, "model.c": body, "identifier": name, "variables": rows,
            "sources": sources, "headers": headers, "integrator": use, "fmi_version": fmi_version}
     if fmi_version == 2:
