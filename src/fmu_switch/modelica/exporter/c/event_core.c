@@ -162,3 +162,28 @@ Status updateDiscreteStates(ModelInstance *comp) {
     if (comp->terminateSimulation) logTravelLimit(comp, OK, "logEvents");
     return OK;
 }
+
+
+/* The end of an event-path doStep, for either integrator: the states (z, the
+ * first NX values) and the time advanced (h when within tol of it), the
+ * travel limit counted and flagged, a non-finite state refused. */
+Status finishEventStep(ModelInstance *comp, const double z[], double t, double h, double tol,
+                       bool limitHit, double t0, double *advanced) {
+    int i;
+    if (t > h) t = h;
+    setStates(&comp->s.d, z);
+    comp->s.mode = MODE_FREE;
+    comp->s.modeValid = true;
+    *advanced = (h - t <= tol) ? h : t;
+    if (limitHit) {
+        comp->flow.nLimits++;
+        comp->s.limitReached = true;
+    }
+    for (i = 0; i < NX; i++)
+        if (!isfinite(z[i])) {
+            logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", i, z[i],
+                     t0 + *advanced);
+            return Error;
+        }
+    return OK;
+}

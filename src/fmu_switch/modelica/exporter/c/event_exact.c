@@ -146,20 +146,5 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (limitReachedAt(w, L)) { limitHit = true; break; }
         if (stopAtEvent) *event = true;
     }
-    if (t > h) t = h;
-    setStates(d, w);
-    comp->s.mode = MODE_FREE;
-    comp->s.modeValid = true;
-    *advanced = (h - t <= tol) ? h : t;
-    if (limitHit) {
-        F->nLimits++;
-        comp->s.limitReached = true;
-    }
-    for (i = 0; i < NX; i++)
-        if (!isfinite(w[i])) {
-            logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", i, w[i],
-                     t0 + *advanced);
-            return Error;
-        }
-    return OK;
+    return finishEventStep(comp, w, t, h, tol, limitHit, t0, advanced);
 }

@@ -188,20 +188,5 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (limitOn(z, L)) { limitHit = true; break; }
         if (stopAtEvent) *event = true;
     }
-    if (t > h) t = h;
-    setStates(d, z);
-    comp->s.mode = MODE_FREE;
-    comp->s.modeValid = true;
-    *advanced = (h - t <= tol) ? h : t;
-    if (limitHit) {
-        F->nLimits++;
-        comp->s.limitReached = true;
-    }
-    for (i = 0; i < NX; i++)
-        if (!isfinite(z[i])) {
-            logError(comp, "DoStep: state %d = %g is not finite at t = %.17g s.", i, z[i],
-                     t0 + *advanced);
-            return Error;
-        }
-    return OK;
+    return finishEventStep(comp, z, t, h, tol, limitHit, t0, advanced);
 }

@@ -46,6 +46,9 @@ bool   eventsPending(const ModelData *d, double t, const double z[NX]);
 int    eventPass(ModelInstance *comp, double t, bool *moved, double tau);
 /* passes until none acts (at most MAX_EVENT_PASSES, else Error, logged) */
 Status eventIteration(ModelInstance *comp, double t, bool *moved);
+/* the end of an event-path doStep (event_exact.c, event_flow.c) */
+Status finishEventStep(ModelInstance *comp, const double z[], double t, double h, double tol,
+                       bool limitHit, double t0, double *advanced);
 
 #define MAX_EVENT_PASSES 100
 
