@@ -473,6 +473,15 @@ void calculateValues(ModelData *d, int mode) {{
 {_event_c(doc, events) if events else ""}"""
 
 
+
+#: the log categories of every exported FMU (the shared FMI layer's), FMI 2 and 3 alike
+_LOG_CATEGORIES = """  <LogCategories>
+    <Category name="logEvents" description="Mode changes of the switching relation, with time; the travel limit reached"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logStatusDiscard" description="Discarded steps: the travel limit reached"/>
+    <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
+  </LogCategories>"""
+
 def _xml(doc, rows, token, name, shared, nz=3) -> str:
     units = sorted({r["unit"] for r in rows if r.get("unit")})
     unit_xml = []
@@ -551,12 +560,7 @@ def _xml(doc, rows, token, name, shared, nz=3) -> str:
 {chr(10).join(unit_xml)}
   </UnitDefinitions>
 
-  <LogCategories>
-    <Category name="logEvents" description="Mode changes of the switching relation, with time; the travel limit reached"/>
-    <Category name="logStatusWarning" description="Warnings"/>
-    <Category name="logStatusDiscard" description="Discarded steps: the travel limit reached"/>
-    <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
-  </LogCategories>
+{_LOG_CATEGORIES}
 
   <DefaultExperiment startTime="0" stopTime="0.1" stepSize="1e-5"/>
 
@@ -654,12 +658,7 @@ def _xml3(doc, rows, token, name) -> str:
   <UnitDefinitions>
 {chr(10).join(unit_xml)}
   </UnitDefinitions>
-  <LogCategories>
-    <Category name="logEvents" description="Mode changes of the switching relation, with time; the travel limit reached"/>
-    <Category name="logStatusWarning" description="Warnings"/>
-    <Category name="logStatusDiscard" description="Discarded steps: the travel limit reached"/>
-    <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
-  </LogCategories>
+{_LOG_CATEGORIES}
   <DefaultExperiment startTime="0" stopTime="0.1" stepSize="1e-5"/>
   <ModelVariables>
 {chr(10).join(var_xml)}
