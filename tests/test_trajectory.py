@@ -49,9 +49,12 @@ def test_eq4_holds_in_contact(name):
     assert np.allclose(F[~w], traj.ke_hat * x[~w] + traj.be_hat * dx[~w], rtol=1e-12, atol=1e-12)
     assert np.all(F[t > 0.26] < 0.0)
     # the derivative of (4) holds too: dF_d = ke dx_d + be ddx_d, closed form
-    piece = next(p for p in traj.pieces if hasattr(p, "F"))
+    piece = next(p for p in traj.pieces if hasattr(p, "knots"))
     tc = t[w]
-    dF = piece.F.derivative()(tc)
+    j = np.clip(np.searchsorted(piece.knots, tc, side="right") - 1, 0, len(piece.knots) - 2)
+    dF = np.empty(tc.size)
+    for jj in np.unique(j):
+        dF[j == jj] = np.polyval(np.polyder(piece.polynomial[:, jj]), tc[j == jj] - piece.knots[jj])
     assert np.allclose(dF, traj.ke_hat * dx[w] + traj.be_hat * ddx[w],
                        rtol=1e-9, atol=1e-9 * np.abs(dF).max())
 
@@ -142,14 +145,24 @@ def test_a_family_sampled_at_once_is_each_trajectory_bit_for_bit():
             np.testing.assert_array_equal(got[:, j], own)
 
 
-def test_power_basis_matches_scipy():
-    """The Bernstein -> power conversion (a binomial matrix) against scipy's PPoly."""
-    from scipy.interpolate import BPoly, PPoly
-    from fmu_switch.trajectory import _power_coefficients
-    b = BPoly.from_derivatives([0.0, 0.1, 0.25, 0.4], [[-0.01, 0, 0], [0, 0.02, 0.3], [0.004, -0.1, 1.0],
-                                                       [-0.01, 0.0, 0.0]])
-    pp = PPoly.from_bernstein_basis(b)
-    for order, c in enumerate(_power_coefficients(b, 2)):
-        ref = pp.derivative(order).c if order else pp.c
-        assert c.shape == ref.shape
-        assert np.abs(c - ref).max() <= 1e-13 * np.abs(ref).max()
+def test_hermite_closed_forms_match_scipy():
+    """The quintic and cubic Hermite coefficients (closed forms) against scipy's BPoly.from_derivatives."""
+    from scipy.interpolate import BPoly
+    from fmu_switch.trajectory import _derivatives, _hermite, _horner
+    t = np.array([0.0, 0.1, 0.25, 0.4])
+    for ys in ([[-0.01, 0, 0], [0, 0.02, 0.3], [0.004, -0.1, 1.0], [-0.01, 0.0, 0.0]],
+               [[0.2, 30.0], [7.0, 0.0], [7.0, -5.0], [0.5, 0.0]]):
+        ref = BPoly.from_derivatives(t, ys)
+        coefficients = _derivatives(_hermite(t, [tuple(y) for y in ys]), len(ys[0]) - 1)
+        s = np.linspace(0.0, 0.4, 4001)
+        j = np.clip(np.searchsorted(t, s, side="right") - 1, 0, len(t) - 2)
+        for order, c in enumerate(coefficients):
+            got = np.array([_horner(c[:, jj], si - t[jj]) for si, jj in zip(s, j)])
+            want = ref.derivative(order)(s) if order else ref(s)
+            assert np.abs(got - want).max() <= 1e-12 * np.abs(want).max()
+    # a batch of first-knot values: each column its own construction, bit for bit
+    v = np.array([0.01, 0.02, 0.05])
+    batch = _hermite(t[:2], [(0.0, v, 0.3 * v), (0.001, 0.0, 0.0)])
+    for r, vr in enumerate(v):
+        np.testing.assert_array_equal(batch[..., r], _hermite(t[:2], [(0.0, float(vr), float(0.3 * vr)),
+                                                                       (0.001, 0.0, 0.0)]))

@@ -32,7 +32,7 @@ from .measurement import MeasurementModel
 from .params import Scenario
 from .plant import PlantFMU
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
-from .trajectory import sample_trajectories, trajectory_for
+from .trajectory import sample_trajectories, trajectories_for
 
 __all__ = ["run_lockstep", "simulate_batch", "timing"]
 
@@ -298,14 +298,11 @@ def _family_references(scenarios) -> dict:
     that its own preparation reports it.
     """
     keys = [reference_key(s) for s in scenarios]
-    found: dict = {}
+    first = {}
     for key, s in zip(keys, scenarios):
-        if key not in found:
-            try:
-                found[key] = trajectory_for(s)
-            except Exception:
-                found[key] = None
-    found = {k: tr for k, tr in found.items() if tr is not None}
+        first.setdefault(key, s)
+    built = trajectories_for(list(first.values()))          # each profile's family at once
+    found = {k: tr for k, tr in zip(first, built) if not isinstance(tr, Exception)}
     if not found:
         return {}, None
     sampled = sample_trajectories(list(found.values()), sample_times(scenarios[0])[2])

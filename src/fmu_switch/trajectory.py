@@ -4,8 +4,8 @@ A profile is a list of segments in time order, starting in free motion:
 
 * a *free* segment gives positions ``x`` at knot times ``t`` (optionally
   velocities ``v`` and accelerations ``a``, default 0). Through its knots x_d
-  is the piecewise quintic matching position, velocity and acceleration
-  (``scipy.interpolate.BPoly.from_derivatives``). A free segment followed by
+  is the piecewise quintic Hermite polynomial matching position, velocity and
+  acceleration (closed form per knot interval). A free segment followed by
   contact ends at the wall, ``x = 0``, with velocity ``v >= 0``: the desired
   impact velocity.
 * a *contact* segment gives the desired force ``F`` at knot times ``t``
@@ -54,52 +54,69 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping, Sequence
 
 import numpy as np
-from scipy.interpolate import BPoly
 
 from .errors import ScenarioError
 from .params import Scenario, is_finite_number, wall_estimates
 
-__all__ = ["Trajectory", "build_trajectory", "trajectory_for", "sample_trajectories"]
+__all__ = ["Trajectory", "build_trajectory", "build_family", "trajectory_for", "trajectories_for",
+           "sample_trajectories"]
 
 _SEGMENT_KEYS = {"free": {"mode", "t", "x", "v", "a"}, "contact": {"mode", "t", "F", "dF"}}
 #: samples per knot interval when checking signs of x_d and F_d
 _CHECK_SAMPLES = 200
 
 
-@functools.lru_cache(maxsize=16)
-def _bernstein_to_power(k: int) -> np.ndarray:
-    """``T`` with ``T[m, a]`` the coefficient of ``s^m`` in ``C(k, a) s^a (1 - s)^(k - a)``."""
-    T = np.zeros((k + 1, k + 1))
-    for a in range(k + 1):
-        for m in range(a, k + 1):
-            T[m, a] = math.comb(k, a) * math.comb(k - a, m - a) * (-1.0) ** (m - a)
-    return T
+def _hermite(t: Sequence[float], ys: Sequence[Sequence]) -> np.ndarray:
+    """Power coefficients of the piecewise Hermite polynomial through knots ``t``.
 
-
-def _power_coefficients(poly: BPoly, n: int) -> list[np.ndarray]:
-    """Local power-basis coefficients of ``poly`` and its first ``n`` derivatives, ``(k + 1, m)`` each.
-
-    Highest power first, in ``t - x_j`` (scipy's PPoly layout). The basis
-    change is one small matrix product per degree: scipy's
-    ``PPoly.from_bernstein_basis`` loops in Python over binomials and cost
-    a third of building a sweep run's trajectory.
+    ``ys[j]`` holds the value and its first ``r - 1`` derivatives at knot
+    ``j`` (``r = 2``: cubic, ``r = 3``: quintic), each a float or an array
+    over a batch of runs. Returns ``(2 r, m, *batch)``, highest power first,
+    in the local time ``s = t - t_j`` of each interval ``j``. The closed
+    forms below are the conditions at ``s = d`` solved once by hand, which
+    keeps the construction elementwise: a batch of wall estimates is built at
+    once with each run's own numbers (what ``scipy.interpolate.BPoly`` does
+    one run at a time, in the Bernstein basis).
     """
-    c = np.asarray(poly.c, dtype=float)             # (k + 1, m) Bernstein coefficients
-    k = c.shape[0] - 1
-    dx = np.diff(np.asarray(poly.x, dtype=float))
-    powers = _bernstein_to_power(k) @ c / dx[None, :] ** np.arange(k + 1)[:, None]   # s^m -> (t - x_j)^m
-    out = [powers[::-1]]
+    r = len(ys[0])
+    intervals = []
+    for j in range(len(t) - 1):
+        d = t[j + 1] - t[j]
+        y0, y1 = ys[j], ys[j + 1]
+        # what the Taylor part from knot j leaves to the higher powers at s = d
+        D = y1[0] - y0[0] - y0[1] * d - (y0[2] * d * d / 2.0 if r == 3 else 0.0)
+        Dv = y1[1] - y0[1] - (y0[2] * d if r == 3 else 0.0)
+        if r == 2:
+            c = [(Dv * d - 2.0 * D) / d**3, (3.0 * D - Dv * d) / d**2, y0[1], y0[0]]
+        else:
+            Da = y1[2] - y0[2]
+            c = [(6.0 * D - 3.0 * Dv * d + Da * d * d / 2.0) / d**5,
+                 (-15.0 * D + 7.0 * Dv * d - Da * d * d) / d**4,
+                 (10.0 * D - 4.0 * Dv * d + Da * d * d / 2.0) / d**3, y0[2] / 2.0, y0[1], y0[0]]
+        intervals.append(np.broadcast_arrays(*map(np.asarray, c)))
+    shape = np.broadcast_shapes(*(a.shape for c in intervals for a in c))
+    out = np.empty((2 * r, len(intervals), *shape))
+    for j, c in enumerate(intervals):
+        for i, a in enumerate(c):
+            out[i, j] = a
+    return out
+
+
+def _derivatives(c: np.ndarray, n: int) -> list[np.ndarray]:
+    """Power coefficients ``c`` (highest first, axis 0) and those of its first ``n`` derivatives."""
+    out = [c]
     for _ in range(n):
         prev = out[-1]
         deg = prev.shape[0] - 1
         if deg == 0:
             out.append(np.zeros_like(prev))
             continue
-        out.append(prev[:-1] * np.arange(deg, 0, -1, dtype=float)[:, None])
+        scale = np.arange(deg, 0, -1, dtype=float).reshape((deg,) + (1,) * (prev.ndim - 1))
+        out.append(prev[:-1] * scale)
     return out
 
 
@@ -150,18 +167,19 @@ def _pad(c: np.ndarray, rows: int) -> np.ndarray:
     return np.concatenate([np.zeros((rows - c.shape[0], *c.shape[1:])), c]) if c.shape[0] < rows else c
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _FreePiece:
-    """x_d as a piecewise quintic over [t_a, t_b]."""
+    """x_d as a piecewise quintic over [t_a, t_b]: power coefficients of x_d, dx_d, ddx_d per interval."""
 
     t_a: float
     t_b: float
-    x: BPoly
+    breaks: np.ndarray            # knot times
+    coefficients: tuple           # x_d, dx_d, ddx_d: (6, m), (5, m), (4, m), highest power first
 
-    def __post_init__(self):
-        # x_d, dx_d, ddx_d in the local power basis: what evaluation uses
-        object.__setattr__(self, "breaks", np.asarray(self.x.x, dtype=float))
-        object.__setattr__(self, "coefficients", tuple(_power_coefficients(self.x, 2)))
+    @property
+    def polynomial(self) -> np.ndarray:
+        """Power coefficients of x_d, ``(6, m)``."""
+        return self.coefficients[0]
 
     def derivatives(self, t, ke, be):
         return _evaluate_free(self.breaks, self.coefficients, np.asarray(t, dtype=float), ke, be)
@@ -193,31 +211,31 @@ def _evaluate_contact(breaks, coefficients, amplitude, tau, t):
     return _piecewise(breaks, t, _batch(coefficients[0]), on)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class _ContactPiece:
-    """x_d solving (4) exactly for a cubic-Hermite F_d over [t_a, t_b]."""
+    """x_d solving (4) exactly for a cubic-Hermite F_d over [t_a, t_b].
+
+    On knot interval j, ``x_d = x_p + c_j exp(-(t - t_j)/tau)`` with the
+    polynomial particular solution ``x_p`` of (4) and ``tau = be/ke``.
+    """
 
     t_a: float
     t_b: float
-    F: BPoly
+    breaks: np.ndarray            # knot times of F_d: the impact, then the segment's knots
+    coefficients: tuple           # x_p, dx_p, ddx_p, F_d: power coefficients per interval
+    c: np.ndarray                 # homogeneous amplitude per knot interval
     ke: float
     be: float
-    knots: np.ndarray       # knot times of F inside [t_a, t_b]
-    c: np.ndarray = field(default=None)  # homogeneous amplitude per knot interval
 
-    def __post_init__(self):
-        # ke x_p + be x_p' = F for a cubic F: x_p = sum_n (-tau)^n F^(n) / ke  (4);
-        # x_p, x_p', x_p'' and F as power coefficients on F's knots
-        tau = self.be / self.ke
-        dF = _power_coefficients(self.F, 5)
-        rows = dF[0].shape[0]
-        xp = [sum((-tau) ** n * _pad(dF[n + m], rows) for n in range(4)) / self.ke for m in range(3)]
-        object.__setattr__(self, "breaks", np.asarray(self.F.x, dtype=float))
-        object.__setattr__(self, "coefficients", (*xp, dF[0]))
+    @property
+    def knots(self) -> np.ndarray:
+        """Knot times of F_d [s]."""
+        return self.breaks
 
-    def _particular(self, t):
-        return _piecewise(self.breaks, np.asarray(t, dtype=float), None,
-                          lambda j, s: [_horner(self.coefficients[0][:, j], s)])[0]
+    @property
+    def polynomial(self) -> np.ndarray:
+        """Power coefficients of F_d, ``(4, m)``."""
+        return self.coefficients[3]
 
     def position(self, t):
         """x_d alone (the side checks need no more)."""
@@ -229,21 +247,6 @@ class _ContactPiece:
     def derivatives(self, t, ke=None, be=None):
         return _evaluate_contact(self.breaks, self.coefficients, self.c, self.be / self.ke,
                                  np.asarray(t, dtype=float))
-
-    def with_start(self, x0: float) -> "_ContactPiece":
-        """Fix the homogeneous terms so that x_d is continuous from x_d(t_a) = x0."""
-        tau = self.be / self.ke
-        starts = self.knots[:-1]
-        # ends of the intervals, evaluated from the left (F^(n) jump at knots)
-        ends = np.nextafter(self.knots[1:], -np.inf)
-        p_start, p_end = self._particular(starts), self._particular(ends)
-        decay = np.exp(-np.diff(self.knots) / tau)
-        c = np.empty(len(self.knots) - 1)
-        x_start = x0
-        for i in range(len(c)):
-            c[i] = x_start - p_start[i]
-            x_start = float(p_end[i] + c[i] * decay[i])
-        return _ContactPiece(self.t_a, self.t_b, self.F, self.ke, self.be, self.knots, c)
 
 
 @dataclass(frozen=True)
@@ -492,57 +495,146 @@ def build_trajectory(profile: Mapping[str, Any], ke_hat: float, be_hat: float) -
         times, a non-positive force, contact not entered at the wall, F_d <= 0
         inside contact, or x_d on the wrong side of the wall.
     """
+    found = build_family(profile, [ke_hat], [be_hat])[0]
+    if isinstance(found, ScenarioError):
+        raise found
+    return found
+
+
+def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
+                 be_hats: Sequence[float]) -> list[Trajectory | ScenarioError]:
+    """The trajectories of one profile for several wall estimates, built at once.
+
+    A sweep's family (wrists, walls) shares the profile and differs in the
+    estimates of (4); the contact pieces, and the free motion after them, are
+    built for all estimates with the same elementwise operations, so each
+    trajectory is the one :func:`build_trajectory` gives for its estimates,
+    bit for bit (it is this function with one estimate). The free motion
+    before the first contact does not depend on the wall and is shared.
+
+    Parameters
+    ----------
+    profile : mapping
+        ``{"segments": [...]}`` as described in the module docstring.
+    ke_hats, be_hats : sequence of float
+        Wall estimates of (4) [N/m], [N s/m], one pair per trajectory.
+
+    Returns
+    -------
+    list of Trajectory or ScenarioError
+        Per pair its trajectory, or the error :func:`build_trajectory` raises
+        for it (a force that dips below zero or a side of the wall crossed
+        for some estimates only).
+
+    Raises
+    ------
+    ScenarioError
+        For errors of the profile itself, whatever the estimates (unknown
+        keys, times, contact not entered at the wall).
+    """
     segments = _segments_of(profile)
-    pieces: list = []
+    ke = np.array(ke_hats, dtype=float)
+    be = np.array(be_hats, dtype=float)
+    N = ke.size
+    errors: list = [None] * N
+    pieces: list = []          # a piece shared by all, or one per estimate
+    per_run: list = []         # (kind, family arrays) of the pieces built per estimate, for the side checks
     windows = []
-    state = None   # (t, x, v, a) where the previous segment ended
-    for i, (mode, d) in enumerate(segments, start=1):
-        if mode == "free":
-            t = np.array(d["t"])
-            ys = [[x, v, a] for x, v, a in zip(d["x"], d["v"], d["a"])]
-            if state is not None:          # leave the wall from where contact ended
-                t = np.concatenate([[state[0]], t])
-                ys = [list(state[1:])] + ys
-            if len(t) < 2:
-                raise ScenarioError(f"profile segment {i} (free): needs at least two knots")
-            pieces.append(_free_piece(tuple(map(float, t)), tuple(tuple(map(float, y)) for y in ys)))
-            state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
-        else:
-            t_m, x_m, v_m, a_m = state
-            if x_m != 0.0 or v_m < 0.0:
-                raise ScenarioError(
-                    f"profile segment {i} (contact): the free motion before it must end at the "
-                    f"wall, x = 0 with v >= 0; it ends at t = {t_m} s with x = {x_m} m, v = {v_m} m/s")
-            t = np.concatenate([[t_m], d["t"]])
-            # (4) and its derivative at the impact, so x_d stays C2 there
-            ys = [[be_hat * v_m, ke_hat * v_m + be_hat * a_m]]
-            ys += [[F, dF] for F, dF in zip(d["F"], d["dF"])]
-            F = BPoly.from_derivatives(t, ys)
-            piece = _ContactPiece(float(t[0]), float(t[-1]), F, ke_hat, be_hat, t).with_start(0.0)
-            _check_force(i, piece)
-            pieces.append(piece)
-            windows.append((float(t[0]), float(t[-1])))
-            state = (float(t[-1]), *d_end(piece))
-    traj = Trajectory(tuple(pieces), float(ke_hat), float(be_hat), tuple(windows))
-    _check_sides(traj)
-    return traj
+    state = None               # (t, x, v, a) where the previous segment ended (x, v, a: floats or (N,))
+    with np.errstate(all="ignore"):      # a failed estimate's numbers are not used
+        for i, (mode, d) in enumerate(segments, start=1):
+            if mode == "free":
+                t = list(d["t"])
+                ys = [(x, v, a) for x, v, a in zip(d["x"], d["v"], d["a"])]
+                if state is not None:          # leave the wall from where contact ended
+                    t = [state[0]] + t
+                    ys = [state[1:]] + ys
+                if len(t) < 2:
+                    raise ScenarioError(f"profile segment {i} (free): needs at least two knots")
+                if np.ndim(ys[0][0]) == 0:     # from the knots alone: shared by every estimate
+                    pieces.append(_free_piece(tuple(map(float, t)), tuple(tuple(map(float, y)) for y in ys)))
+                else:
+                    breaks = np.array(t, dtype=float)
+                    coefficients = _derivatives(_hermite(breaks, ys), 2)
+                    per_run.append(("free", len(pieces), breaks, coefficients))
+                    pieces.append([_FreePiece(t[0], t[-1], breaks, tuple(c[..., r] for c in coefficients))
+                                   for r in range(N)])
+                state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
+            else:
+                t_m, x_m, v_m, a_m = state
+                if x_m != 0.0 or v_m < 0.0:
+                    raise ScenarioError(
+                        f"profile segment {i} (contact): the free motion before it must end at the "
+                        f"wall, x = 0 with v >= 0; it ends at t = {t_m} s with x = {x_m} m, v = {v_m} m/s")
+                breaks = np.array([t_m, *d["t"]], dtype=float)
+                # (4) and its derivative at the impact, so x_d stays C2 there
+                ys = [(be * v_m, ke * v_m + be * a_m)] + list(zip(d["F"], d["dF"]))
+                F = _hermite(breaks, ys)                                   # (4, m, N)
+                xp, amplitude = _contact_solution(breaks, F, ke, be)
+                _check_force(i, breaks, F, errors)
+                per_run.append(("contact", len(pieces), breaks, (xp[0], amplitude, be / ke)))
+                pieces.append([_ContactPiece(float(breaks[0]), float(breaks[-1]), breaks,
+                                             (*(c[..., r] for c in xp), F[..., r]), amplitude[:, r],
+                                             float(ke[r]), float(be[r])) for r in range(N)])
+                windows.append((float(breaks[0]), float(breaks[-1])))
+                state = (float(breaks[-1]), *_contact_end(breaks, xp, amplitude, be / ke))
+        for piece in pieces:
+            if not isinstance(piece, list):
+                _check_shared_sides(piece)
+        for kind, _, breaks, arrays in per_run:
+            _check_sides(kind, breaks, arrays, errors)
+    out: list = []
+    for r in range(N):
+        if errors[r] is not None:
+            out.append(errors[r])
+            continue
+        own = tuple(p[r] if isinstance(p, list) else p for p in pieces)
+        out.append(Trajectory(own, float(ke[r]), float(be[r]), tuple(windows)))
+    return out
 
 
-def d_end(piece):
-    """(x, v, a) at the end of a contact piece, from the left."""
-    t = np.array([np.nextafter(piece.t_b, -np.inf)])
-    return tuple(float(y[0]) for y in piece.derivatives(t)[:3])
+def _contact_solution(breaks, F, ke, be):
+    """x_p, dx_p, ddx_p of (4) for the cubic F_d, and the homogeneous amplitudes that start x_d at 0.
+
+    ``ke x_p + be x_p' = F`` for a cubic F: ``x_p = sum_n (-tau)^n F^(n) / ke``
+    (4); the amplitude of each interval makes x_d continuous from ``x_d = 0``
+    at the impact: ``c_j = x_start - x_p(t_j)``, ``x_start`` the previous
+    interval's end (from the left: F's derivatives jump at knots).
+    """
+    tau = be / ke
+    dF = _derivatives(F, 5)
+    rows = dF[0].shape[0]
+    xp = [sum((-tau) ** n * _pad(dF[n + m], rows) for n in range(4)) / ke for m in range(3)]
+    m = len(breaks) - 1
+    amplitude = np.empty((m, ke.size))
+    x_start = np.zeros(ke.size)
+    for j in range(m):
+        s_end = np.nextafter(breaks[j + 1], -np.inf) - breaks[j]
+        amplitude[j] = x_start - _horner(xp[0][:, j], 0.0)
+        x_start = _horner(xp[0][:, j], s_end) + amplitude[j] * np.exp(-(breaks[j + 1] - breaks[j]) / tau)
+    return xp, amplitude
 
 
-def _check_force(seg_no: int, piece: _ContactPiece) -> None:
-    for a, b in zip(piece.knots[:-1], piece.knots[1:]):
+def _contact_end(breaks, xp, amplitude, tau):
+    """(x, v, a) of x_d at the end of a contact piece, from the left: where the next free motion starts."""
+    j = len(breaks) - 2
+    s = np.nextafter(breaks[-1], -np.inf) - breaks[j]
+    h = amplitude[j] * np.exp(-s / tau)
+    return (_horner(xp[0][:, j], s) + h, _horner(xp[1][:, j], s) - h / tau,
+            _horner(xp[2][:, j], s) + h / tau**2)
+
+
+def _check_force(seg_no: int, breaks: np.ndarray, F: np.ndarray, errors: list) -> None:
+    """F_d > 0 between the knots of a contact segment, for each estimate without an error yet."""
+    for j, (a, b) in enumerate(zip(breaks[:-1], breaks[1:])):
         s = np.linspace(a, b, _CHECK_SAMPLES)[1:-1]
-        F = piece.F(s)
-        if (F <= 0.0).any():
-            k = int(np.argmax(F <= 0.0))
-            raise ScenarioError(
-                f"profile segment {seg_no} (contact): F_d = {F[k]:.3g} N <= 0 at t = {s[k]:.6g} s "
-                f"between knots at {a:.6g} and {b:.6g} s; add a knot or smooth the force profile")
+        values = _horner(F[:, j], (s - a)[:, None])                  # (samples, N)
+        for r in np.flatnonzero((values <= 0.0).any(axis=0)):
+            if errors[r] is None:
+                k = int(np.argmax(values[:, r] <= 0.0))
+                errors[r] = ScenarioError(
+                    f"profile segment {seg_no} (contact): F_d = {values[k, r]:.3g} N <= 0 at t = {s[k]:.6g} s "
+                    f"between knots at {a:.6g} and {b:.6g} s; add a knot or smooth the force profile")
 
 
 @functools.lru_cache(maxsize=64)
@@ -552,29 +644,56 @@ def _free_piece(t: tuple, ys: tuple) -> _FreePiece:
     Immutable and shared: a sweep's runs of one profile start with the same
     free motion whatever their wall, and build, check and sample it once.
     """
-    return _FreePiece(t[0], t[-1], BPoly.from_derivatives(np.array(t), [list(y) for y in ys]))
+    breaks = np.array(t)
+    return _FreePiece(t[0], t[-1], breaks, tuple(_derivatives(_hermite(breaks, ys), 2)))
 
 
-def _check_sides(traj: Trajectory) -> None:
-    """x_d > 0 in contact; in free motion x_d <= 0 once it has left the wall."""
-    for piece in traj.pieces:
-        if getattr(piece, "_sides_ok", False):   # a shared piece, checked before
-            continue
-        s = np.linspace(piece.t_a, piece.t_b, _CHECK_SAMPLES * 8)[1:-1]
-        x = piece.position(s)
-        if isinstance(piece, _ContactPiece):
-            bad = x <= 0.0
-            why = "inside contact the virtual trajectory leaves the wall"
-        else:
-            # after a contact the trajectory may start inside the wall; it must cross out once
-            out = np.maximum.accumulate(x <= 0.0)
-            bad = out & (x > 0.0)
-            why = "free motion pushes into the wall"
-        if bad.any():
-            k = int(np.argmax(bad))
-            raise ScenarioError(f"profile: x_d = {x[k]:.3g} m at t = {s[k]:.6g} s: {why} "
-                                f"(piece {piece.t_a:.6g}..{piece.t_b:.6g} s); move the knots")
-        object.__setattr__(piece, "_sides_ok", True)
+def _side_samples(piece_t_a: float, piece_t_b: float) -> np.ndarray:
+    return np.linspace(piece_t_a, piece_t_b, _CHECK_SAMPLES * 8)[1:-1]
+
+
+def _side_error(x: np.ndarray, s: np.ndarray, contact: bool, t_a: float, t_b: float) -> ScenarioError | None:
+    """x_d > 0 in contact; in free motion x_d <= 0 once it has left the wall (``x``: one trajectory's samples)."""
+    if contact:
+        bad = x <= 0.0
+        why = "inside contact the virtual trajectory leaves the wall"
+    else:
+        # after a contact the trajectory may start inside the wall; it must cross out once
+        bad = np.maximum.accumulate(x <= 0.0) & (x > 0.0)
+        why = "free motion pushes into the wall"
+    if not bad.any():
+        return None
+    k = int(np.argmax(bad))
+    return ScenarioError(f"profile: x_d = {x[k]:.3g} m at t = {s[k]:.6g} s: {why} "
+                         f"(piece {t_a:.6g}..{t_b:.6g} s); move the knots")
+
+
+def _check_shared_sides(piece: _FreePiece) -> None:
+    """The side check of a shared piece, once (it raises: every estimate has the piece)."""
+    if getattr(piece, "_sides_ok", False):
+        return
+    s = _side_samples(piece.t_a, piece.t_b)
+    error = _side_error(piece.position(s), s, False, piece.t_a, piece.t_b)
+    if error is not None:
+        raise error
+    object.__setattr__(piece, "_sides_ok", True)
+
+
+def _check_sides(kind: str, breaks: np.ndarray, arrays, errors: list) -> None:
+    """The side check of a piece built per estimate, for all estimates at once."""
+    t_a, t_b = float(breaks[0]), float(breaks[-1])
+    s = _side_samples(t_a, t_b)
+    if kind == "contact":
+        c, amplitude, tau = arrays
+        x = _piecewise(breaks, s, amplitude.shape[1],
+                       lambda j, u: [_horner(c[:, j], u) + amplitude[j] * np.exp(-u / tau)])[0]
+    else:
+        c = arrays[0]
+        x = _piecewise(breaks, s, c.shape[2], lambda j, u: [_horner(c[:, j], u)])[0]
+    inside = x <= 0.0 if kind == "contact" else np.maximum.accumulate(x <= 0.0, axis=0) & (x > 0.0)
+    for r in np.flatnonzero(inside.any(axis=0)):
+        if errors[r] is None:
+            errors[r] = _side_error(x[:, r], s, kind == "contact", t_a, t_b)
 
 
 def trajectory_for(scenario: Scenario) -> Trajectory:
@@ -589,7 +708,47 @@ def trajectory_for(scenario: Scenario) -> Trajectory:
     ScenarioError
         When the scenario has no profile or the profile is invalid.
     """
-    if not scenario.profile:
-        raise ScenarioError(f"scenario {scenario.name!r} has no [profile] table")
-    ke_hat, be_hat = wall_estimates(scenario)
-    return build_trajectory(scenario.profile, ke_hat, be_hat)
+    found = trajectories_for([scenario])[0]
+    if isinstance(found, Exception):
+        raise found
+    return found
+
+
+def trajectories_for(scenarios: Sequence[Scenario]) -> list[Trajectory | Exception]:
+    """The trajectories of several scenarios, each profile's family built at once (:func:`build_family`).
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+
+    Returns
+    -------
+    list of Trajectory or Exception
+        Per scenario its trajectory (:func:`trajectory_for`'s, bit for bit),
+        or the error :func:`trajectory_for` raises for it.
+    """
+    out: list = [None] * len(scenarios)
+    groups: dict = {}
+    for i, sc in enumerate(scenarios):
+        if not sc.profile:
+            out[i] = ScenarioError(f"scenario {sc.name!r} has no [profile] table")
+            continue
+        groups.setdefault(repr(sc.profile), []).append(i)
+    for members in groups.values():
+        estimates = {}
+        for i in members:
+            try:
+                estimates[i] = wall_estimates(scenarios[i])
+            except Exception as exc:         # reported as trajectory_for would raise it
+                out[i] = exc
+        members = list(estimates)
+        if not members:
+            continue
+        try:
+            built = build_family(scenarios[members[0]].profile, [estimates[i][0] for i in members],
+                                 [estimates[i][1] for i in members])
+        except ScenarioError as exc:
+            built = [exc] * len(members)
+        for i, tr in zip(members, built):
+            out[i] = tr
+    return out

@@ -29,7 +29,6 @@ def modelica_reference(scenario) -> dict:
     dict
         ``n, tk, kind, a, c, tStop, ke_hat, be_hat``.
     """
-    from scipy.interpolate import PPoly
     from ..params import load_scenario, wall_estimates
     from ..trajectory import trajectory_for
     sc = load_scenario(scenario)
@@ -37,14 +36,14 @@ def modelica_reference(scenario) -> dict:
     tk, kind, a, c = [], [], [], []
     for piece in traj.pieces:
         contact = hasattr(piece, "knots")
-        pp = PPoly.from_bernstein_basis(piece.F if contact else piece.x)
-        order = pp.c.shape[0]
-        for i in range(pp.c.shape[1]):
-            tk.append(float(pp.x[i]))
+        poly = piece.polynomial          # F_d (contact) or x_d (free), highest power first
+        order = poly.shape[0]
+        for i in range(poly.shape[1]):
+            tk.append(float(piece.breaks[i]))
             kind.append(int(contact))
             coef = [0.0] * 6
             for j in range(order):
-                coef[order - 1 - j] = float(pp.c[j, i])
+                coef[order - 1 - j] = float(poly[j, i])
             a.append(coef)
             c.append(float(piece.c[i]) if contact else 0.0)
     ke_hat, be_hat = wall_estimates(sc)
