@@ -57,6 +57,17 @@ def test_rigid_batch_equals_single_runs(native, twin_fmu):
             p.close()
     statuses = [b.attrs["status"] for b in batch]
     assert statuses[3] == statuses[4] == "terminated" and statuses[6] == "diverged"
+    # a sweep's records of the batch (the rigid runs measured together, the others one by one)
+    from fmu_switch.sweep.worker import evaluate, evaluate_batch
+    rigid = list(range(6))
+    plants6 = PlantFMU.instances(reference_fmu("RigidContact"), 6)
+    try:
+        together = run_lockstep([scs[i] for i in rigid], plants6, measurements=[meas[i] for i in rigid],
+                                start_values=[starts[i] for i in rigid], native=native, frames=None)
+    finally:
+        for p in reversed(plants6):
+            p.close()
+    assert evaluate_batch([scs[i] for i in rigid], together) == [evaluate(scs[i], singles[i]) for i in rigid]
     assert statuses.count("ok") == 4 and len(batch[0]) == 2501 and len(batch[6]) == 501
     for b, s in zip(batch, singles):
         _same(b, s)
@@ -111,16 +122,20 @@ def test_bad_batch_input_is_named():
 
 def test_arrays_without_pandas_are_the_frames():
     """frames=False (what a sweep evaluates) holds each frame's columns and attrs; the records agree."""
-    from fmu_switch.sweep.worker import evaluate
+    from fmu_switch.sweep.worker import evaluate, evaluate_batch
     base = load_scenario("paper-fig5", overrides={"rate": 5_000, "t_end": 0.2})
     scs = [base.with_overrides({"b_t": bt}) for bt in (20.0, 171.0, 600.0)]
     plants = PlantFMU.instances(reference_fmu("CompliantContact"), len(scs))
     try:
         frames = run_lockstep(scs, plants)
         arrays = run_lockstep(scs, plants, frames=False)
+        batch = run_lockstep(scs, plants, frames=None)
     finally:
         for p in reversed(plants):
             p.close()
+    # the records measured on the batch's columns at once are each run's own, number for number
+    assert evaluate_batch(scs, batch) == [evaluate(s, arr) for s, arr in zip(scs, arrays)]
+    assert [r["status"] for r in evaluate_batch(scs, batch)] == ["ok"] * 3
     for s, df, arr in zip(scs, frames, arrays):
         assert arr.columns == list(df.columns) and len(arr) == len(df)
         _same(arr.to_frame(), df)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import ctypes
 import math
 import time
+from dataclasses import dataclass, replace
 from typing import Callable, Mapping, Sequence
 
 import numpy as np
@@ -34,7 +35,7 @@ from .plant import PlantFMU
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 from .trajectory import sample_trajectories, trajectories_for
 
-__all__ = ["run_lockstep", "simulate_batch", "timing"]
+__all__ = ["run_lockstep", "simulate_batch", "LockstepBatch", "timing"]
 
 #: seconds of the last :func:`run_lockstep` in its phases: ``prepare`` (references,
 #: initialisation), ``loop`` (the samples), ``frames`` (the result tables)
@@ -45,7 +46,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                  measurements: Sequence[MeasurementModel | None] | None = None, switch_on: str = "x",
                  start_values: Sequence[Mapping[str, float] | None] | None = None,
                  controller: Callable | None = None, native: bool = True,
-                 frames: bool = True) -> list[pd.DataFrame]:
+                 frames: bool | None = True) -> "list[pd.DataFrame] | LockstepBatch":
     """Co-simulate N scenarios of one family on N open plants, in lockstep.
 
     Parameters
@@ -66,13 +67,14 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         only); default the paper's (3a)/(3b) with each run's gains.
     native : bool
         Use the compiled exchange when available.
-    frames : bool
+    frames : bool or None
         DataFrames; ``False``, the same columns and attrs as
-        :class:`~fmu_switch.cosim.RunArrays` (a sweep's metrics need no pandas).
+        :class:`~fmu_switch.cosim.RunArrays`; ``None``, the
+        :class:`LockstepBatch` itself (a sweep's metrics read its columns).
 
     Returns
     -------
-    list of pandas.DataFrame (or RunArrays)
+    list of pandas.DataFrame (or RunArrays), or LockstepBatch
         One result per run, as :func:`fmu_switch.cosim.run` returns it.
 
     Raises
@@ -250,21 +252,92 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         for i in np.flatnonzero(active):             # the Python exchange, run by run
             _python_exchange(i, k, F_c, Y, n_out, strides, fns[i], plants[i], tl, h, stop)
     t_frames = time.perf_counter()
-    # run-major copies, once: a run's columns in the time-major block are
-    # strided by the whole batch, and every column read after this (the
-    # frame, the metrics) would touch one cache line per sample
-    if same_width:
-        Y = list(by_run(Y_all))
-    F_runs = by_run(F_c)
-    M_runs = by_run(M.transpose(0, 2, 1)) if measured.any() else None
-    results = []
-    for i in range(N):
-        ms = tuple(M_runs[i].T) if measured[i] else (None, None, None)
-        results.append(result_frame(prep[i], plants[i], Y[i], F_runs[i], status[i], error[i], last[i],
-                                     fault[i], ms, frame=frames))
+    batch = LockstepBatch(prep, list(plants), t, Y, Y_all, F_c, refs, M if measured.any() else None, measured,
+                          status, error, last, fault)
+    results = batch if frames is None else batch.results(frames)
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
                   runs=N, steps=n)
     return results
+
+
+@dataclass
+class LockstepBatch:
+    """A finished lockstep batch, its rows where the loop wrote them (what ``frames=None`` returns).
+
+    For code that reads a few columns of every run (a sweep's metrics,
+    :func:`fmu_switch.sweep.worker.evaluate_batch`): :meth:`column` is a
+    ``(n + 1, N)`` array over the runs, without copying each run's rows out
+    of the batch; :meth:`result` and :meth:`results` give the runs' results
+    as :func:`run_lockstep` returns them.
+
+    Attributes
+    ----------
+    time : numpy.ndarray
+        Sample times ``(n + 1,)`` [s].
+    status, error, last : list
+        Per run: how it ended, its message, the index of its last row.
+    """
+
+    prep: list
+    plants: list
+    time: np.ndarray
+    Y: list                        # each run's output rows (views into Y_all when all have the same outputs)
+    Y_all: np.ndarray | None       # (n + 1, N, outputs): sample k of every run side by side
+    F_c: np.ndarray                # (n + 1, N)
+    refs: list                     # x_d, dx_d, ddx_d, F_d: (n + 1, N) each (a broadcast for one trajectory)
+    M: np.ndarray | None           # measured x, v, F_e: (n + 1, 3, N), when some run has a measurement model
+    measured: np.ndarray
+    status: list
+    error: list
+    last: list
+    fault: list
+
+    def __len__(self) -> int:
+        return len(self.prep)
+
+    @property
+    def output_names(self) -> list[str] | None:
+        """The plants' output names when every run has the same (then :meth:`column` serves them), else None."""
+        names = {tuple(p.output_names) for p in self.plants}
+        return list(next(iter(names))) if self.Y_all is not None and len(names) == 1 else None
+
+    def column(self, name: str) -> np.ndarray:
+        """``(n + 1, N)``: a plant output (all runs with the same outputs), F_c or a reference, over the runs."""
+        if name in ("x_d", "dx_d", "ddx_d", "F_d"):
+            return self.refs[("x_d", "dx_d", "ddx_d", "F_d").index(name)]
+        if name == "F_c":
+            return self.F_c
+        names = self.output_names
+        if names is None or name not in names:
+            raise KeyError(f"{name!r}: not a column of every run of this batch")
+        return self.Y_all[:, :, names.index(name)]
+
+    def result(self, i: int, frame: bool = True):
+        """Run ``i``'s result, as :func:`fmu_switch.cosim.run` returns it (columns are views into the batch)."""
+        ms = tuple(self.M[:, :, i].T) if self.measured[i] else (None, None, None)
+        return result_frame(self.prep[i], self.plants[i], self.Y[i], self.F_c[:, i], self.status[i],
+                            self.error[i], self.last[i], self.fault[i], ms, frame=frame)
+
+    def results(self, frame: bool = True) -> list:
+        """Every run's result, each column one contiguous copy.
+
+        A run's columns in the time-major block are strided by the whole
+        batch, and every read of them (the frame, the metrics) would touch one
+        cache line per sample; so they are copied run-major once, in blocks.
+        """
+        N = len(self.prep)
+        Y = list(by_run(self.Y_all)) if self.Y_all is not None else self.Y
+        F_runs = by_run(self.F_c)
+        M_runs = by_run(self.M.transpose(0, 2, 1)) if self.M is not None else None
+        refs = [None if r.strides[1] == 0 else by_run(r) for r in self.refs]   # a broadcast: the run's own
+        out = []
+        for i in range(N):
+            ms = tuple(M_runs[i].T) if self.measured[i] else (None, None, None)
+            own = tuple(np.ascontiguousarray(self.prep[i].refs[j]) if r is None else r[i]
+                        for j, r in enumerate(refs))
+            out.append(result_frame(replace(self.prep[i], refs=own), self.plants[i], Y[i], F_runs[i],
+                                    self.status[i], self.error[i], self.last[i], self.fault[i], ms, frame=frame))
+        return out
 
 
 def by_run(a: np.ndarray, block: int = 512) -> np.ndarray:
@@ -291,8 +364,8 @@ def _family_references(scenarios) -> dict:
     """The batch's references, sampled at once (:func:`fmu_switch.trajectory.sample_trajectories`).
 
     Returns ``(references, time_major)``: the references keyed as
-    :func:`fmu_switch.cosim.prepare_run` looks them up (one contiguous row
-    per run: its result's columns are read whole later), and the sampled
+    :func:`fmu_switch.cosim.prepare_run` looks them up (columns of the
+    sampled arrays), and the sampled
     ``(n + 1, N)`` arrays when every run has its own trajectory, in order (the
     loop's layout), else None. A run whose profile is invalid is left out, so
     that its own preparation reports it.
@@ -306,8 +379,8 @@ def _family_references(scenarios) -> dict:
     if not found:
         return {}, None
     sampled = sample_trajectories(list(found.values()), sample_times(scenarios[0])[2])
-    x_d, dx_d, ddx_d, F_d = (by_run(a) for a in sampled)
-    references = {key: (traj, (x_d[j], dx_d[j], ddx_d[j], F_d[j])) for j, (key, traj) in enumerate(found.items())}
+    # views, not copies: a run's columns are copied run-major only when its result is built
+    references = {key: (traj, tuple(a[:, j] for a in sampled)) for j, (key, traj) in enumerate(found.items())}
     return references, (list(sampled) if list(found) == keys else None)
 
 

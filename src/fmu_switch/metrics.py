@@ -8,12 +8,12 @@ manipulator (2), ``x_t > 0`` for the tip of a compliant wrist (15).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["RunMetrics", "run_metrics", "plant_contact", "contact_losses", "force_lag",
+__all__ = ["RunMetrics", "run_metrics", "metric_columns", "label_columns", "plant_contact", "contact_losses", "force_lag",
            "bounce_label", "force_tracking_error", "free_position_error", "TRANSIENT"]
 
 #: the part of intended contact treated as impact transient [s] (the paper's 20 ms, Sec. V-D)
@@ -69,21 +69,48 @@ def force_lag(time: np.ndarray, F_e: np.ndarray, F_d: np.ndarray, t_from: float,
     max_lag : float
         Largest delay searched [s].
     """
-    h = time[1] - time[0]
-    sel = np.flatnonzero((time >= t_from) & (time < t_to))
-    if sel.size < 3:
-        return float("nan")
-    a, b = int(sel[0]), int(sel[-1]) + 1          # the window is contiguous
-    S = min(int(round(max_lag / h)), a)           # shifts 0..S stay inside the record
-    e = F_e[a:b]
-    # sum over the window of (e - F_d shifted by s)^2 for every s at once:
-    # squares by cumulative sums, the cross term by one FFT correlation
-    c = np.concatenate([[0.0], np.cumsum(F_d.astype(float) ** 2)])
-    s = np.arange(S + 1)
-    d2 = c[b - s] - c[a - s]
-    cross = _valid_correlation(F_d[a - S:b], e)[::-1]   # index s
-    cost = np.sum(e**2) - 2.0 * cross + d2
-    return float(s[int(np.argmin(cost))] * h)
+    col = (np.asarray(F_e, dtype=float)[:, None], np.asarray(F_d, dtype=float)[:, None])
+    return float(_force_lags(np.asarray(time, dtype=float), *col, np.array([t_from]), np.array([t_to]),
+                             max_lag)[0])
+
+
+def _column_sums(a: np.ndarray) -> np.ndarray:
+    """Sums down axis 0, in sample order: the same numbers for one column as for a batch of them.
+
+    (numpy's ``sum`` adds one column pairwise but a 2-D block row by row, so
+    a run's metrics would depend on the batch it was evaluated in.)
+    """
+    if a.shape[0] == 0:
+        return np.zeros(a.shape[1:])
+    return np.cumsum(a, axis=0)[-1]
+
+
+def _force_lags(t, F_e, F_d, t_from, t_to, max_lag=_MAX_LAG) -> np.ndarray:
+    """:func:`force_lag` of each column of ``F_e``, ``F_d`` (``(n, N)``) with its own interval."""
+    N = F_e.shape[1]
+    out = np.full(N, np.nan)
+    if t.size < 2:
+        return out
+    h = t[1] - t[0]
+    sel = (t[:, None] >= t_from) & (t[:, None] < t_to)
+    count = np.count_nonzero(sel, axis=0)
+    first = np.argmax(sel, axis=0)
+    groups: dict = {}
+    for r in np.flatnonzero(count >= 3):                  # the window is contiguous: first + count
+        groups.setdefault((int(first[r]), int(first[r] + count[r])), []).append(r)
+    for (a, b), cols in groups.items():
+        S = min(int(round(max_lag / h)), a)              # shifts 0..S stay inside the record
+        cols = slice(None) if len(cols) == N else np.array(cols)
+        e, d = F_e[a:b, cols], F_d[:, cols]
+        # sum over the window of (e - F_d shifted by s)^2 for every s at once:
+        # squares by cumulative sums, the cross term by one FFT correlation
+        c = np.concatenate([np.zeros((1, e.shape[1])), np.cumsum(d * d, axis=0)])
+        s = np.arange(S + 1)
+        d2 = c[b - s] - c[a - s]
+        cross = _valid_correlation(d[a - S:b], e)[::-1]   # row s
+        cost = _column_sums(e * e) - 2.0 * cross + d2
+        out[cols] = s[np.argmin(cost, axis=0)] * h
+    return out
 
 
 def _valid_correlation(x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -91,15 +118,19 @@ def _valid_correlation(x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
     What ``scipy.signal.correlate(x, y, "valid", method="fft")`` gives;
     numpy's FFT spares a sweep worker the 0.7 s import of scipy.signal.
+    Along axis 0: columns of ``x`` and ``y`` are correlated pairwise.
     """
-    W = y.size
-    n = 1 << (x.size + W - 2).bit_length()          # a power of two >= the full length
-    full = np.fft.irfft(np.fft.rfft(x, n) * np.fft.rfft(y[::-1], n), n)
-    return full[W - 1:x.size]
+    W, L = y.shape[0], x.shape[0]
+    n = 1 << (L + W - 2).bit_length()               # a power of two >= the full length
+    full = np.fft.irfft(np.fft.rfft(x, n, axis=0) * np.fft.rfft(y[::-1], n, axis=0), n, axis=0)
+    return full[W - 1:L]
 
 
-def _rms(a: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
+def _masked_rms(e: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """RMS of each column of ``e`` over its rows in ``mask`` (NaN where none)."""
+    count = np.count_nonzero(mask, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, np.sqrt(_column_sums(np.where(mask, e * e, 0.0)) / count), np.nan)
 
 
 @dataclass(frozen=True)
@@ -127,7 +158,7 @@ class RunMetrics:
 
     def to_dict(self) -> dict:
         """The metrics as a dict."""
-        return asdict(self)
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def force_tracking_error(df: pd.DataFrame, window, after: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -189,27 +220,61 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
     if len(df) < 2:       # a run that stopped before its second sample: nothing to measure
         nan = float("nan")
         return RunMetrics(nan, nan, 0, 0.0, nan, nan, nan, nan, nan)
-    t = np.asarray(df["time"])
-    c = plant_contact(df)
-    F_e, F_d = np.asarray(df["F_e"]), np.asarray(df["F_d"])
-    first = float(t[np.argmax(c)]) if c.any() else float("nan")
-    if windows:
-        a, b = windows[0]
-    else:
-        a = b = float("nan")
-    in_w = (t >= a) & (t < b)
-    losses = contact_losses(t, c, first, b) if c.any() else np.array([])
-    return RunMetrics(
-        peak_force=float(F_e.max()) if F_e.size else float("nan"),
-        first_contact=first,
-        contact_losses=int(losses.size),
-        bounce_duration=float(losses[-1] - first) if losses.size else 0.0,
-        force_rms=_rms(force_tracking_error(df, (a, b))[1]),
-        force_rms_settled=_rms(force_tracking_error(df, (a, b), TRANSIENT)[1]),
-        position_rms_free=_rms(free_position_error(df, (a, b))[1]),
-        force_lag=force_lag(t, F_e, F_d, a + TRANSIENT, b),
-        contact_fraction=float(c[in_w].mean()) if in_w.any() else float("nan"),
-    )
+    a, b = windows[0] if windows else (float("nan"), float("nan"))
+    cols = [np.asarray(df[c], dtype=float)[:, None] for c in ("F_e", "F_d", "x", "x_d")]
+    table = metric_columns(np.asarray(df["time"]), plant_contact(df)[:, None], *cols, np.array([a]),
+                           np.array([b]))
+    return RunMetrics(**{k: v[0].item() for k, v in table.items()})
+
+
+def metric_columns(t, contact, F_e, F_d, x, x_d, a, b) -> dict:
+    """The :class:`RunMetrics` of a batch of runs of the same length, one column each.
+
+    What :func:`run_metrics` computes for one run (it calls this with one
+    column), over ``(n, N)`` arrays: each column's numbers are its own
+    run's, whatever the batch (sums in sample order).
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times ``(n,)`` [s], n >= 2.
+    contact : numpy.ndarray of bool
+        ``(n, N)``: the plant's contact point in the wall (:func:`plant_contact`).
+    F_e, F_d, x, x_d : numpy.ndarray
+        ``(n, N)`` columns of the results.
+    a, b : numpy.ndarray
+        ``(N,)``: each run's first intended contact window [s] (NaN: none).
+
+    Returns
+    -------
+    dict
+        Field of :class:`RunMetrics` -> ``(N,)`` array.
+    """
+    tc = t[:, None]
+    c = contact
+    hit = c.any(axis=0)
+    first = np.where(hit, t[np.argmax(c, axis=0)], np.nan)
+    # contact losses: contact -> free at sample k, counted in [first contact, b)
+    td = tc[1:]
+    losses = c[:-1] & ~c[1:] & (td >= first) & (td < b)
+    n_losses = np.count_nonzero(losses, axis=0)
+    last_loss = t[t.size - 1 - np.argmax(losses[::-1], axis=0)]
+    in_w = (tc >= a) & (tc < b)
+    n_w = np.count_nonzero(in_w, axis=0)
+    err = F_e - F_d
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fraction = np.where(n_w > 0, np.count_nonzero(c & in_w, axis=0) / n_w, np.nan)
+    return {
+        "peak_force": F_e.max(axis=0),
+        "first_contact": first,
+        "contact_losses": n_losses,
+        "bounce_duration": np.where(n_losses > 0, last_loss - first, 0.0),
+        "force_rms": _masked_rms(err, in_w),
+        "force_rms_settled": _masked_rms(err, (tc >= a + TRANSIENT) & (tc < b)),
+        "position_rms_free": _masked_rms(x - x_d, ~in_w),
+        "force_lag": _force_lags(t, F_e, F_d, a + TRANSIENT, b),
+        "contact_fraction": fraction,
+    }
 
 
 def bounce_label(df) -> dict:
@@ -248,23 +313,47 @@ def bounce_label(df) -> dict:
     """
     windows = df.attrs.get("contact_windows") or []
     t = np.asarray(df["time"])
-    none = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
-            "settled_contact_fraction": None}
     if not windows or t.size < 2:
-        return none
+        return dict(_NO_LABEL)
     a, b = windows[0]
-    c = plant_contact(df)
-    if t[-1] < b - 0.5 * (t[1] - t[0]) or not c.any():
-        return none
-    s, e = max(a, float(t[np.argmax(c)])) + TRANSIENT, b - TRANSIENT
-    eps = 1e-6 * (t[1] - t[0])  # a sample at s or e up to rounding counts as at it
-    sel = (t >= s - eps) & (t < e - eps)
-    if not sel.any():
-        return none
-    makes = np.flatnonzero(~c[:-1] & c[1:]) + 1
-    drops = np.flatnonzero(c[:-1] & ~c[1:]) + 1
-    bounces = int(np.count_nonzero(sel[makes]))
-    off = not c[int(np.argmax(sel))]
-    return {"bouncing": bool(bounces > 0 or off), "bounces": bounces, "off_wall": bool(off),
-            "settled_losses": int(np.count_nonzero(sel[drops])),
-            "settled_contact_fraction": float(c[sel].mean())}
+    return label_columns(t, plant_contact(df)[:, None], np.array([a]), np.array([b]))[0]
+
+
+_NO_LABEL = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
+             "settled_contact_fraction": None}
+
+
+def label_columns(t, contact, a, b) -> list[dict]:
+    """:func:`bounce_label` of a batch of runs of the same length, one column each.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Sample times ``(n,)`` [s], n >= 2.
+    contact : numpy.ndarray of bool
+        ``(n, N)``: the plant's contact point in the wall.
+    a, b : numpy.ndarray
+        ``(N,)``: each run's first intended contact window [s].
+
+    Returns
+    -------
+    list of dict
+        Per run, what :func:`bounce_label` returns.
+    """
+    c = contact
+    tc = t[:, None]
+    h = t[1] - t[0]
+    valid = (t[-1] >= b - 0.5 * h) & c.any(axis=0)
+    start = np.maximum(a, t[np.argmax(c, axis=0)]) + TRANSIENT
+    eps = 1e-6 * h  # a sample at the settled window's ends up to rounding counts as at them
+    sel = (tc >= start - eps) & (tc < b - TRANSIENT - eps)
+    n_sel = np.count_nonzero(sel, axis=0)
+    valid &= n_sel > 0
+    bounces = np.count_nonzero(~c[:-1] & c[1:] & sel[1:], axis=0)
+    losses = np.count_nonzero(c[:-1] & ~c[1:] & sel[1:], axis=0)
+    off = ~c[np.argmax(sel, axis=0), np.arange(c.shape[1])]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fraction = np.count_nonzero(c & sel, axis=0) / n_sel
+    return [{"bouncing": bool(bounces[r] > 0 or off[r]), "bounces": int(bounces[r]), "off_wall": bool(off[r]),
+             "settled_losses": int(losses[r]), "settled_contact_fraction": float(fraction[r])}
+            if valid[r] else dict(_NO_LABEL) for r in range(c.shape[1])]

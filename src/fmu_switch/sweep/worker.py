@@ -22,7 +22,7 @@ import numpy as np
 from ..params import Scenario
 from ..status import FAILED, RunStatus
 
-__all__ = ["run_id", "verdict", "run_one", "evaluate", "run_batch", "worker_plant_loads", "FAILED_STATUSES",
+__all__ = ["run_id", "verdict", "run_one", "evaluate", "evaluate_batch", "run_batch", "worker_plant_loads", "FAILED_STATUSES",
            "RESULT_VERSION"]
 
 #: statuses of a run that did not give a usable result (the run-status vocabulary's)
@@ -218,6 +218,59 @@ def evaluate(scenario: Scenario, df) -> dict:
     return {k: _clean(v) for k, v in out.items()}
 
 
+def evaluate_batch(scenarios: Sequence[Scenario], batch) -> list[dict]:
+    """The records of a finished lockstep batch: :func:`evaluate` of each run, over the batch's columns.
+
+    The runs that ended well with finite outputs are measured together
+    (:func:`fmu_switch.metrics.metric_columns`, :func:`~fmu_switch.metrics.label_columns`)
+    on the ``(n + 1, N)`` columns the loop wrote, with no run's result built;
+    each record is :func:`evaluate` of that run's result, number for number.
+    The others (stopped, failed, non-finite, other outputs) go through
+    :func:`evaluate` one by one.
+
+    Parameters
+    ----------
+    scenarios : sequence of Scenario
+        The runs.
+    batch : fmu_switch.lockstep.LockstepBatch
+        Their lockstep result (``run_lockstep(..., frames=None)``).
+
+    Returns
+    -------
+    list of dict
+        As :func:`run_one` returns each.
+    """
+    from ..metrics import label_columns, metric_columns
+    N = len(scenarios)
+    n = len(batch.time) - 1
+    names = batch.output_names
+    together = []
+    if names is not None and n >= 1 and {"x", "v", "F_e"} <= set(names):
+        finite = np.isfinite(batch.Y_all).all(axis=(0, 2))
+        together = [i for i in range(N) if batch.status[i] == RunStatus.OK and batch.last[i] == n and finite[i]]
+    records: list = [None] * N
+    if together:
+        cols = slice(None) if len(together) == N else np.array(together)
+        windows = [batch.prep[i].traj.contact_windows for i in together]
+        a = np.array([w[0][0] if w else np.nan for w in windows])
+        b = np.array([w[0][1] if w else np.nan for w in windows])
+        t = batch.time
+        contact = batch.column("x_t" if "x_t" in names else "x")[:, cols] > 0.0     # plant_contact
+        metrics = metric_columns(t, contact, *(batch.column(c)[:, cols] for c in ("F_e", "F_d", "x", "x_d")),
+                                 a, b)
+        labels = label_columns(t, contact, a, b)
+        for j, i in enumerate(together):
+            out: dict[str, Any] = {k: v[j].item() for k, v in metrics.items()}
+            out.update(labels[j])
+            out.update(verdict(scenarios[i]))
+            out.update(status=RunStatus.OK.value, error=None, samples=n + 1)
+            records[i] = {k: _clean(v) for k, v in out.items()}
+    for i in range(N):
+        if records[i] is None:
+            records[i] = evaluate(scenarios[i], batch.result(i, frame=False))
+    return records
+
+
 def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[str, Any],
               switch_on: str = "x", controller: str | None = None) -> list[dict]:
     """Run a batch of a sweep on this worker (the Dask task).
@@ -272,12 +325,13 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
             try:
                 from ..lockstep import run_lockstep
                 key, plants = _plants(fmu, len(group))
-                dfs = run_lockstep([scenarios[rid] for rid, _ in group], plants, switch_on=switch_on,
-                                   controller=law, frames=False)
+                runs = [scenarios[rid] for rid, _ in group]
+                batch = run_lockstep(runs, plants, switch_on=switch_on, controller=law, frames=None)
+                records = evaluate_batch(runs, batch)
                 each = (time.perf_counter() - t0) / len(group)
-                for (rid, params), df in zip(group, dfs):
-                    out[rid] = {"result": evaluate(scenarios[rid], df), "elapsed": each}
-                if any(df.attrs["status"] == RunStatus.FMU_ERROR for df in dfs):
+                for (rid, params), record in zip(group, records):
+                    out[rid] = {"result": record, "elapsed": each}
+                if any(st == RunStatus.FMU_ERROR for st in batch.status):
                     _evict_pool(key)           # an instance that failed (Fatal) may not reset
                 continue
             except Exception:                       # find the run that breaks the batch: one by one
