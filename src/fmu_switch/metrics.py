@@ -92,22 +92,23 @@ def _force_lags(t, F_e, F_d, t_from, t_to, max_lag=_MAX_LAG) -> np.ndarray:
     if t.size < 2:
         return out
     h = t[1] - t[0]
-    sel = (t[:, None] >= t_from) & (t[:, None] < t_to)
-    count = np.count_nonzero(sel, axis=0)
-    first = np.argmax(sel, axis=0)
+    # the samples in [t_from, t_to) of the increasing times: rows first..stop - 1
+    first = np.searchsorted(t, np.broadcast_to(t_from, (N,)), side="left")
+    stop = np.searchsorted(t, np.broadcast_to(t_to, (N,)), side="left")
     groups: dict = {}
-    for r in np.flatnonzero(count >= 3):                  # the window is contiguous: first + count
-        groups.setdefault((int(first[r]), int(first[r] + count[r])), []).append(r)
+    for r in np.flatnonzero(stop - first >= 3):
+        groups.setdefault((int(first[r]), int(stop[r])), []).append(r)
     for (a, b), cols in groups.items():
         S = min(int(round(max_lag / h)), a)              # shifts 0..S stay inside the record
         cols = slice(None) if len(cols) == N else np.array(cols)
-        e, d = F_e[a:b, cols], F_d[:, cols]
+        e, d = F_e[a:b, cols], F_d[a - S:b, cols]
         # sum over the window of (e - F_d shifted by s)^2 for every s at once:
-        # squares by cumulative sums, the cross term by one FFT correlation
+        # squares by cumulative sums (from the first row any shift reaches),
+        # the cross term by one FFT correlation
         c = np.concatenate([np.zeros((1, e.shape[1])), np.cumsum(d * d, axis=0)])
         s = np.arange(S + 1)
-        d2 = c[b - s] - c[a - s]
-        cross = _valid_correlation(d[a - S:b], e)[::-1]   # row s
+        d2 = c[b - a + S - s] - c[S - s]
+        cross = _valid_correlation(d, e)[::-1]   # row s
         cost = _column_sums(e * e) - 2.0 * cross + d2
         out[cols] = s[np.argmin(cost, axis=0)] * h
     return out
@@ -121,14 +122,25 @@ def _valid_correlation(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     Along axis 0: columns of ``x`` and ``y`` are correlated pairwise.
     """
     W, L = y.shape[0], x.shape[0]
-    n = 1 << (L + W - 2).bit_length()               # a power of two >= the full length
+    # a circular convolution of length n >= L: the wrapped terms land only
+    # outside the valid part (a full linear one would need n >= L + W - 1)
+    n = 1 << (L - 1).bit_length()
     full = np.fft.irfft(np.fft.rfft(x, n, axis=0) * np.fft.rfft(y[::-1], n, axis=0), n, axis=0)
     return full[W - 1:L]
 
 
 def _masked_rms(e: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """RMS of each column of ``e`` over its rows in ``mask`` (NaN where none)."""
+    """RMS of each column of ``e`` over its rows in ``mask`` (NaN where none).
+
+    Summed over the rows where some column is masked (the zeros outside
+    them change no partial sum).
+    """
     count = np.count_nonzero(mask, axis=0)
+    rows = np.flatnonzero(mask.any(axis=1))
+    if rows.size == 0:
+        return np.full(count.shape, np.nan)
+    lo, hi = rows[0], rows[-1] + 1
+    e, mask = e[lo:hi], mask[lo:hi]
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(count > 0, np.sqrt(_column_sums(np.where(mask, e * e, 0.0)) / count), np.nan)
 
@@ -259,7 +271,8 @@ def metric_columns(t, contact, F_e, F_d, x, x_d, a, b) -> dict:
     losses = c[:-1] & ~c[1:] & (td >= first) & (td < b)
     n_losses = np.count_nonzero(losses, axis=0)
     last_loss = t[t.size - 1 - np.argmax(losses[::-1], axis=0)]
-    in_w = (tc >= a) & (tc < b)
+    wa, wb = _shared(a), _shared(b)         # one window for all runs (one profile): (n, 1) masks
+    in_w = (tc >= wa) & (tc < wb)
     n_w = np.count_nonzero(in_w, axis=0)
     err = F_e - F_d
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -270,11 +283,18 @@ def metric_columns(t, contact, F_e, F_d, x, x_d, a, b) -> dict:
         "contact_losses": n_losses,
         "bounce_duration": np.where(n_losses > 0, last_loss - first, 0.0),
         "force_rms": _masked_rms(err, in_w),
-        "force_rms_settled": _masked_rms(err, (tc >= a + TRANSIENT) & (tc < b)),
+        "force_rms_settled": _masked_rms(err, (tc >= wa + TRANSIENT) & (tc < wb)),
         "position_rms_free": _masked_rms(x - x_d, ~in_w),
         "force_lag": _force_lags(t, F_e, F_d, a + TRANSIENT, b),
         "contact_fraction": fraction,
     }
+
+
+def _shared(a: np.ndarray) -> np.ndarray:
+    """``a[:1]`` when every entry is the same (or NaN), else ``a``: masks over it then broadcast."""
+    if a.size > 1 and (np.all(a == a[0]) or np.all(np.isnan(a))):
+        return a[:1]
+    return a
 
 
 def bounce_label(df) -> dict:

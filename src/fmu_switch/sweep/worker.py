@@ -246,7 +246,8 @@ def evaluate_batch(scenarios: Sequence[Scenario], batch) -> list[dict]:
     names = batch.output_names
     together = []
     if names is not None and n >= 1 and {"x", "v", "F_e"} <= set(names):
-        finite = np.isfinite(batch.Y_all).all(axis=(0, 2))
+        with np.errstate(over="ignore", invalid="ignore"):   # a non-finite output makes its run's sum one
+            finite = np.isfinite(batch.Y_all.sum(axis=0)).all(axis=1)   # (an overflow only sends it one by one)
         together = [i for i in range(N) if batch.status[i] == RunStatus.OK and batch.last[i] == n and finite[i]]
     records: list = [None] * N
     if together:
