@@ -325,15 +325,17 @@ def sample_trajectories(trajectories: Sequence[Trajectory], t, stacked: bool = T
     t = np.asarray(t, dtype=float)
     N = len(trajectories)
     flat = t.ravel()
-    out = [np.empty((flat.size, N)) for _ in range(4)]
     groups: dict = {}
     for i, tr in enumerate(trajectories):
         groups.setdefault(tr._layout(), []).append(i)
-    for members in groups.values():
-        values = _sample_group([trajectories[i] for i in members], flat)
-        cols = slice(None) if len(members) == N else members
-        for o, v in zip(out, values):
-            o[:, cols] = v
+    if len(groups) == 1:                   # one layout (a sweep's family): its arrays as they are
+        out = _sample_group(list(trajectories), flat)
+    else:
+        out = [np.empty((flat.size, N)) for _ in range(4)]
+        for members in groups.values():
+            values = _sample_group([trajectories[i] for i in members], flat)
+            for o, v in zip(out, values):
+                o[:, members] = v
     out = [o.reshape(t.shape + (N,)) for o in out]
     if stacked:
         return tuple(out)
@@ -359,17 +361,27 @@ def _sample_group(trajs, t):
     ke = np.array([tr.ke_hat for tr in trajs])
     be = np.array([tr.be_hat for tr in trajs])
     for k, piece in enumerate(first.pieces):
-        rows = np.flatnonzero(which == k)
-        if rows.size:
+        rows = _rows(which == k)
+        if rows is not None:
             _sample_piece([tr.pieces[k] for tr in trajs], t[rows], ke, be, out, rows)
     if hold.any():
-        rows = np.flatnonzero(hold)
+        rows = _rows(hold)
         end = np.full(1, first.t_stop)
         held = [np.empty((1, N)) for _ in range(4)]
         _sample_piece([tr.pieces[-1] for tr in trajs], end, ke, be, held, slice(None))
         for o, v in zip(out, held):
             o[rows] = v
     return out
+
+
+def _rows(mask: np.ndarray):
+    """The rows of ``mask``: a slice when they are one run of rows (sorted times), an index array else, None if none."""
+    rows = np.flatnonzero(mask)
+    if rows.size == 0:
+        return None
+    if rows[-1] - rows[0] + 1 == rows.size:
+        return slice(int(rows[0]), int(rows[-1]) + 1)
+    return rows
 
 
 def _sample_piece(pieces, t, ke, be, out, rows):

@@ -244,19 +244,10 @@ def _start_client(workers, scheduler):
             raise ParameterError("scheduler", scheduler,
                                  f"the address of a running Dask scheduler ({exc})") from None
         return client, [client]
-    import dask
     n = workers or os.cpu_count() or 1
-    # Dask's nanny starts workers with MALLOC_TRIM_THRESHOLD_=65536, which
-    # turns off glibc's adaptive thresholds: each of a batch's megabyte-sized
-    # arrays is then mapped and unmapped afresh (a 125-run fig5 batch 1.1-1.5x
-    # slower, bench/bench_sweep.py); the sweep's memory is bounded by its
-    # batches, so our own cluster keeps glibc's defaults
-    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
-               if k != "MALLOC_TRIM_THRESHOLD_"}
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR,
-                               local_directory=tempfile.gettempdir())
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=":0", silence_logs=logging.ERROR,
+                           local_directory=tempfile.gettempdir())
     client = Client(cluster)
     return client, [client, cluster]
 
