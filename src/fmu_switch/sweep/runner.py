@@ -234,6 +234,22 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
         store.close()
 
 
+def worker_settings():
+    """The Dask configuration of the sweep's own local cluster (a context manager).
+
+    Dask's statistical profiler takes every worker's stack each 10 ms; each
+    sample takes the GIL from a lockstep batch's Python loop, and when every
+    core has a busy worker the hand-over waits for a core. Without it a
+    1,000-run fig5 sweep's tasks take 0.9x as long on 2 workers
+    (``bench/bench_worker_settings.py``); the dashboard's profile page stays
+    empty. A cluster of your own (``--scheduler``) keeps its settings: set
+    ``DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False`` for its workers to
+    the same effect.
+    """
+    import dask
+    return dask.config.set({"distributed.worker.profile.enabled": False})
+
+
 def _start_client(workers, scheduler):
     import logging
     from distributed import Client, LocalCluster
@@ -245,9 +261,10 @@ def _start_client(workers, scheduler):
                                  f"the address of a running Dask scheduler ({exc})") from None
         return client, [client]
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR,
-                           local_directory=tempfile.gettempdir())
+    with worker_settings():
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=logging.ERROR,
+                               local_directory=tempfile.gettempdir())
     client = Client(cluster)
     return client, [client, cluster]
 
