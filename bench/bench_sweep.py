@@ -2,7 +2,8 @@
 
 The same sweep (``paper-fig5`` over a log grid of b_t, default 120 runs at
 20 kHz, t_end 0.4 s) runs into a fresh store on a local cluster of 1 and of 2
-single-threaded worker processes, interleaved, several times. Both clusters
+single-threaded worker processes (started as the sweep's own, with
+``worker_settings``), interleaved, several times. Both clusters
 are started and warmed up (imports, FMU opened) first, so the figures are the
 steady-state rate: runs / (first submission -> last result stored). Printed:
 the median runs/s of each, the ratio, the in-process serial rate (the same
@@ -26,6 +27,7 @@ from distributed import Client, LocalCluster
 
 from fmu_switch.plant import PlantFMU, reference_fmu
 from fmu_switch.sweep import run_one, run_sweep, sweep_from_dict
+from fmu_switch.sweep.runner import worker_settings
 
 
 def rss_mb() -> float:
@@ -70,8 +72,9 @@ def main() -> None:
     counts = (1, 2)
     clusters, clients, fresh = {}, {}, {}
     for n in counts:
-        clusters[n] = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                   dashboard_address=":0", silence_logs=logging.ERROR)
+        with worker_settings():             # as the sweep's own cluster (no statistical profiler)
+            clusters[n] = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                       dashboard_address=":0", silence_logs=logging.ERROR)
         clients[n] = Client(clusters[n])
         fresh[n] = clients[n].run(rss_mb)
         with tempfile.TemporaryDirectory() as d:  # warm-up: imports and the FMU on every worker
