@@ -271,6 +271,7 @@ def _start_client(workers, scheduler):
 
 def _warm() -> None:
     """Import the modules a run needs and load the compiled exchange (on a worker, before the clock starts)."""
+    import fmpy  # noqa: F401  (imported by the first plant otherwise: 0.04 s of the first task)
     from .. import cosim, lockstep, metrics, stability  # noqa: F401
     from ..fastpath import load_advance_many
     load_advance_many()
