@@ -73,6 +73,33 @@ def test_rigid_batch_equals_single_runs(native, twin_fmu):
         _same(b, s)
 
 
+@pytest.mark.parametrize("switch_on", ["x", "F_e"])
+def test_law_in_c_equals_single_runs_through_failures(switch_on, twin_fmu):
+    """The paper's law on ideal measurements runs in C between the checked rows: each run is still its
+    single run bit for bit, through divergence, a stop request, another tool's FMU that turns nan,
+    and a law whose output overflows to inf."""
+    from fmu_switch import lockstep
+    base = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.25})
+    scs = [base, base.with_overrides({"b_f": 9000.0}), base.with_overrides({"k_p": 9000.0, "k_d": 150.0}),
+           base.with_overrides({"M": 1e-9}), base.with_overrides({"x0": -0.0001}),
+           base.with_overrides({"k_f": 1e308, "b_f": 1e308}),     # (3b) overflows at the first contact
+           base]
+    starts = [{}, {}, {}, {}, {"x_limit": 0.0005}, {}, {"nan_at": 0.05}]
+    plants = PlantFMU.instances(reference_fmu("RigidContact"), 6) + [PlantFMU(twin_fmu)]
+    try:
+        batch = run_lockstep(scs, plants, start_values=starts, switch_on=switch_on)
+        assert lockstep.timing["law_in_c"]
+        singles = [run(s, p, start_values=st, switch_on=switch_on) for s, p, st in zip(scs, plants, starts)]
+    finally:
+        for p in reversed(plants):
+            p.close()
+    statuses = [b.attrs["status"] for b in batch]
+    assert statuses[:3] == ["ok"] * 3 and statuses[3] != "ok" and statuses[4] == "terminated"
+    assert statuses[5] == statuses[6] == "diverged"
+    for b, s in zip(batch, singles):
+        _same(b, s)
+
+
 def test_wrist_batch_and_users_laws():
     base = load_scenario("paper-fig5", overrides={"rate": 5_000, "t_end": 0.2})
     scs = [base.with_overrides({"b_t": bt, "k_t": kt}) for bt in (20.0, 171.0, 600.0) for kt in (2e4, 5e4)]

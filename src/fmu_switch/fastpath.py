@@ -8,24 +8,34 @@ sample k + 1 in one call. The controller stays Python; where no compiler is
 found, or ``FMU_SWITCH_PURE_PYTHON=1`` is set, :func:`load_advance` returns
 ``None`` and the master makes the three FMI calls itself (same results, bit
 for bit; :data:`fallback_reason` says why).
+
+For a lockstep batch on the paper's law with ideal measurements,
+:func:`load_run_law` also gives the law and the exchange sample after
+sample in C; the law's C is generated from the Python of
+:func:`fmu_switch.controller.motion_control` and
+:func:`~fmu_switch.controller.force_control` (:func:`law_c_source`), so
+(3a)/(3b) are written once.
 """
 
 from __future__ import annotations
 
+import ast
 import ctypes
 import functools
 import hashlib
+import inspect
 import os
 import shutil
 import subprocess
 import sys
 import sysconfig
 import tempfile
+import textwrap
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["load_advance", "load_advance_many", "AdvanceContext", "fallback_reason", "make_context",
-           "address"]
+__all__ = ["load_advance", "load_advance_many", "load_run_law", "AdvanceContext", "fallback_reason",
+           "make_context", "address", "c_expression", "law_c_source"]
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
 fallback_reason = ""
@@ -87,7 +97,11 @@ def _library():
     if os.environ.get("FMU_SWITCH_PURE_PYTHON"):
         fallback_reason = "FMU_SWITCH_PURE_PYTHON is set"
         return None
-    source = (resources.files("fmu_switch") / "_native" / "advance.c").read_bytes()
+    try:
+        law = law_c_source()
+    except (ValueError, OSError, TypeError):     # a law without a C translation: the exchange alone
+        law = "#define FMU_SWITCH_NO_LAW 1\n"
+    source = law.encode() + (resources.files("fmu_switch") / "_native" / "advance.c").read_bytes()
     key = hashlib.sha256(source + " ".join(_CFLAGS).encode() + sysconfig.get_platform().encode()
                          + sys.version.encode()).hexdigest()[:16]
     suffix = ".dll" if sys.platform == "win32" else ".so"
@@ -106,12 +120,89 @@ def _library():
         except OSError as exc:
             fallback_reason = f"cannot load {lib}: {exc}"
             return None
-        for fn in (dll.fmu_switch_advance, dll.fmu_switch_advance_many):
+        for fn in (dll.fmu_switch_advance, dll.fmu_switch_advance_many,
+                   *([dll.fmu_switch_run_law] if hasattr(dll, "fmu_switch_run_law") else [])):
             fn.argtypes, fn.restype = None, ctypes.c_int
         fallback_reason = ""
         return dll
     fallback_reason = "no writable cache folder for the compiled exchange"
     return None
+
+
+_C_OPERATORS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
+
+
+def c_expression(fn) -> tuple[list[str], str]:
+    """The parameters and the returned expression of a Python function, as C.
+
+    For the laws of :mod:`fmu_switch.controller`, whose body is one
+    ``return`` of sums, differences, products and quotients of their
+    arguments and constants: each operation becomes one parenthesised C
+    operation in the same tree, so that C (without fused multiply-adds)
+    rounds as numpy does, element for element. Written by hand: no library
+    translates a Python expression to C operation for operation.
+
+    Parameters
+    ----------
+    fn : callable
+        The function.
+
+    Returns
+    -------
+    (list of str, str)
+        Its parameter names and the C expression.
+
+    Raises
+    ------
+    ValueError
+        For anything else in the body.
+    """
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    func = tree.body[0]
+    body = [node for node in func.body if not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))]
+    if len(body) != 1 or not isinstance(body[0], ast.Return):
+        raise ValueError(f"{fn.__name__}: the body is not one return statement")
+    names = [a.arg for a in func.args.args]
+
+    def emit(node) -> str:
+        if isinstance(node, ast.BinOp) and type(node.op) in _C_OPERATORS:
+            return f"({emit(node.left)} {_C_OPERATORS[type(node.op)]} {emit(node.right)})"
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return f"(-{emit(node.operand)})"
+        if isinstance(node, ast.Name) and node.id in names:
+            return node.id
+        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            return repr(float(node.value))
+        raise ValueError(f"{fn.__name__}: {ast.dump(node)[:80]} has no C translation here")
+    return names, emit(body[0].value)
+
+
+def law_c_source() -> str:
+    """``fmu_switch_motion`` and ``fmu_switch_force`` in C, from :func:`~fmu_switch.controller.motion_control`
+    and :func:`~fmu_switch.controller.force_control` (3a)/(3b) (see ``fmu_switch_run_law`` in ``advance.c``)."""
+    from .controller import force_control, motion_control
+    out = []
+    for c_name, fn, expected in (("fmu_switch_motion", motion_control,
+                                  ["x", "v", "x_d", "dx_d", "ddx_d", "M_a", "k_p", "k_d"]),
+                                 ("fmu_switch_force", force_control, ["v", "F_e", "F_d", "k_f", "b_f"])):
+        names, expr = c_expression(fn)
+        if names != expected:       # the call in advance.c passes them in this order
+            raise ValueError(f"{fn.__name__}{tuple(names)}: expected the arguments {tuple(expected)}")
+        args = ", ".join(f"double {a}" for a in names)
+        out.append(f"static double {c_name}({args})\n{{\n    return {expr};\n}}\n")
+    return "/* generated by fmu_switch.fastpath.law_c_source from fmu_switch/controller.py */\n" + "\n".join(out)
+
+
+def load_run_law():
+    """The compiled ``fmu_switch_run_law`` (the paper's law and the exchange, sample after sample), or ``None``.
+
+    Returns
+    -------
+    ctypes function or None
+        See ``fmu_switch_run_law`` in ``_native/advance.c``.
+    """
+    lib = _library()
+    return getattr(lib, "fmu_switch_run_law", None) if lib is not None else None
 
 
 def _compile(source: bytes, lib: Path) -> None:

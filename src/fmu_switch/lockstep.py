@@ -5,7 +5,10 @@ wrists) each keep their own FMU instance, references, measurement model and
 result; per sample the master evaluates the law once over all runs still
 going (:func:`fmu_switch.controller.batch_law`, the same (3a)/(3b) as a single
 run) and makes one compiled call that sets, steps and gets every instance
-(``fmu_switch_advance_many`` in ``_native/advance.c``). Each run's result is
+(``fmu_switch_advance_many`` in ``_native/advance.c``). With the paper's law
+and ideal measurements, the stretches of samples between the rows the master
+checks in full run in C, law and exchange (``fmu_switch_run_law``, its law
+generated from the same Python of (3a)/(3b): :func:`fmu_switch.fastpath.law_c_source`). Each run's result is
 the single-run master's (:func:`fmu_switch.cosim.run`) bit for bit; a run
 that fails, asks to stop or diverges stops alone and the others go on.
 
@@ -28,7 +31,7 @@ import pandas as pd
 from .controller import batch_law
 from .cosim import DIVERGED, prepare_run, reference_key, result_frame, sample_times
 from .errors import FmuCallError, ParameterError
-from .fastpath import AdvanceContext, address, load_advance_many, make_context
+from .fastpath import AdvanceContext, address, load_advance_many, load_run_law, make_context
 from .measurement import MeasurementModel
 from .params import Scenario
 from .plant import PlantFMU
@@ -38,7 +41,8 @@ from .trajectory import sample_trajectories, trajectories_for
 __all__ = ["run_lockstep", "simulate_batch", "LockstepBatch", "timing"]
 
 #: seconds of the last :func:`run_lockstep` in its phases: ``prepare`` (references,
-#: initialisation), ``loop`` (the samples), ``frames`` (the result tables)
+#: initialisation), ``loop`` (the samples), ``frames`` (the result tables); and
+#: ``law_in_c``: whether its law ran in C between the checked rows
 timing: dict = {}
 
 
@@ -148,6 +152,19 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         flag_ptr = flag.ctypes.data_as(ctypes.c_void_p)
         flagged = ctypes.c_int(0)
         flagged_ref, bound = ctypes.byref(flagged), ctypes.c_double(DIVERGED)
+    # the paper's law on ideal measurements: stretches of samples in C, law and
+    # exchange, from the same (3a)/(3b) (fastpath.law_c_source); the master
+    # takes over at row 0 and at every flagged row, as before
+    run_law = load_run_law() if many is not None and controller is None and not measured.any() else None
+    if run_law is not None:
+        gains = np.array([[getattr(s.controller, g) for s in scenarios] for g in ("M_a", "k_p", "k_d", "k_f", "b_f")],
+                         dtype=float)
+        ref_ptrs = (ctypes.c_void_p * 4)(*[address(r) for r in refs])
+        ref_row = (ctypes.c_long * 4)(*[r.strides[0] // r.itemsize for r in refs])
+        ref_col = (ctypes.c_long * 4)(*[r.strides[1] // r.itemsize for r in refs])
+        k_out = ctypes.c_int(0)
+        law_args = (gains.ctypes.data_as(ctypes.c_void_p), ref_ptrs, ref_row, ref_col, int(switch_on == "x"),
+                    ctypes.byref(k_out))
 
     def stop(i, k, record):
         """Run i ends at row k: ``record`` is (message, fault) or the FmuCallError that ended it."""
@@ -166,10 +183,36 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         if st > 1:
             stop(i, -1, FmuCallError(plants[i].function_names[0], st, tl[0], plants[i].log))
     seen = -1
+
+    def exchanged(k, worst):
+        """After the compiled exchange of sample k: the runs it stopped or flagged; whether k + 1 needs full checks."""
+        if worst > 1:
+            for i in np.flatnonzero(active & (st_all > 1)):
+                stop(i, k, plants[i].exchange_error(ctxs[i].failed, int(st_all[i]), tl[k], tl[k + 1]))
+            st_all[:] = 0
+        if not flagged.value:
+            return False
+        for i in np.flatnonzero(flag == 2):     # F_c[k] not finite: not stepped, ends here
+            row = Y[i][k]
+            stop(i, k, first_non_finite(float(row[1]), float(row[2]), float(F_c[k, i]), tl[k]))
+        again = bool((flag == 1).any())         # a row to check in full at k + 1
+        flag[:] = 0
+        return again
+
     # every check of the single-run master at row 0 and wherever the compiled
     # screen flagged a row; elsewhere the screen has done them (fastpath)
     full_checks = True
-    for k in range(n + 1):
+    k = -1
+    while k < n:
+        k += 1
+        if run_law is not None and not full_checks and active.any():
+            flagged.value = 0
+            worst = run_law(ctxs, N, k, n, act_ptr, st_ptr, flag_ptr, bound, flagged_ref, *law_args)
+            k = k_out.value
+            if k >= n:                                  # the law of the last row done: the end
+                break
+            full_checks = exchanged(k, worst)
+            continue
         if seen != stopped[0]:                             # a run stopped: the others go on
             seen = stopped[0]
             idx = np.flatnonzero(active)
@@ -237,17 +280,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             break
         if many is not None:
             flagged.value = 0
-            if many(ctxs, N, k, act_ptr, st_ptr, flag_ptr, bound, flagged_ref) > 1:   # the worst status
-                for i in np.flatnonzero(active & (st_all > 1)):
-                    stop(i, k, plants[i].exchange_error(ctxs[i].failed, int(st_all[i]), tl[k], tl[k + 1]))
-                st_all[:] = 0
-            full_checks = False
-            if flagged.value:
-                for i in np.flatnonzero(flag == 2):     # F_c[k] not finite: not stepped, ends here
-                    row = Y[i][k]
-                    stop(i, k, first_non_finite(float(row[1]), float(row[2]), float(F_c[k, i]), tl[k]))
-                full_checks = bool((flag == 1).any())   # a row to check in full at k + 1
-                flag[:] = 0
+            full_checks = exchanged(k, many(ctxs, N, k, act_ptr, st_ptr, flag_ptr, bound, flagged_ref))
             continue
         for i in np.flatnonzero(active):             # the Python exchange, run by run
             _python_exchange(i, k, F_c, Y, n_out, strides, fns[i], plants[i], tl, h, stop)
@@ -256,7 +289,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                           status, error, last, fault)
     results = batch if frames is None else batch.results(frames)
     timing.update(prepare=t_loop - t_start, loop=t_frames - t_loop, frames=time.perf_counter() - t_frames,
-                  runs=N, steps=n)
+                  runs=N, steps=n, law_in_c=run_law is not None)
     return results
 
 

@@ -88,3 +88,47 @@ int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char
     }
     return worst;
 }
+
+/* The paper's law (3a)/(3b) and the exchange, sample after sample, for the
+ * lockstep batch master when every run uses the paper's law with an ideal
+ * measurement: from sample k, for each run still going, F_c[k] = (3b) in
+ * contact (x > 0, or F_e > 0 with on_x = 0), else (3a), from its row k and
+ * references; then (for k < n) the exchange and screen of
+ * fmu_switch_advance_many. It stops after the first sample whose exchange
+ * failed or flagged a run (*k_out = that sample: the master handles it as
+ * after its own call) or after the law of sample n (*k_out = n).
+ *
+ * fmu_switch_motion and fmu_switch_force are not written here: fastpath.py
+ * generates them from fmu_switch.controller.motion_control and force_control,
+ * the one definition of (3a)/(3b), operation for operation (no FMA: compiled
+ * with -ffp-contract=off), so F_c is the numpy law's bit for bit.
+ * refs[j][k * ref_row[j] + i * ref_col[j]] is reference j (x_d, dx_d, ddx_d,
+ * F_d) of run i at sample k; gains holds M_a, k_p, k_d, k_f, b_f, n runs each. */
+#ifndef FMU_SWITCH_NO_LAW
+int fmu_switch_run_law(fmu_switch_ctx *c, int n_runs, int k, int n, const unsigned char *active, int *status,
+                       unsigned char *flag, double bound, int *flagged, const double *gains,
+                       const double *const *refs, const long *ref_row, const long *ref_col, int on_x,
+                       int *k_out)
+{
+    const double *M_a = gains, *k_p = gains + n_runs, *k_d = gains + 2 * n_runs;
+    const double *k_f = gains + 3 * n_runs, *b_f = gains + 4 * n_runs;
+    int i, worst;
+    for (;; k++) {
+        for (i = 0; i < n_runs; i++) {
+            const double *row;
+            double x, v, F_e, r[4];
+            int j;
+            if (!active[i]) continue;
+            row = c[i].Y + (size_t)k * c[i].row_stride;
+            x = row[0]; v = row[1]; F_e = row[2];
+            for (j = 0; j < 4; j++) r[j] = refs[j][(long)k * ref_row[j] + (long)i * ref_col[j]];
+            c[i].F_c[(size_t)k * c[i].fc_stride] = (on_x ? x > 0.0 : F_e > 0.0)
+                ? fmu_switch_force(v, F_e, r[3], k_f[i], b_f[i])                        /* (3b) */
+                : fmu_switch_motion(x, v, r[0], r[1], r[2], M_a[i], k_p[i], k_d[i]);    /* (3a) */
+        }
+        if (k >= n) { *k_out = n; return 0; }
+        worst = fmu_switch_advance_many(c, n_runs, k, active, status, flag, bound, flagged);
+        if (worst > 1 || *flagged) { *k_out = k; return worst; }
+    }
+}
+#endif
