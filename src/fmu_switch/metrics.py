@@ -129,20 +129,34 @@ def _valid_correlation(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return full[W - 1:L]
 
 
-def _masked_rms(e: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """RMS of each column of ``e`` over its rows in ``mask`` (NaN where none).
+def _masked_rms(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """RMS of each column of ``a - b`` over its rows in ``mask`` (NaN where none).
 
-    Summed over the rows where some column is masked (the zeros outside
-    them change no partial sum).
+    The squares are added in sample order. A mask shared by all columns
+    (``(n, 1)``: one window for the batch) is summed stretch by stretch of
+    its rows, each stretch continuing the sums of the one before (what
+    adding zeros between them would give), with ``a - b`` formed only there.
     """
     count = np.count_nonzero(mask, axis=0)
+    if mask.shape[1] == 1:
+        edges = np.flatnonzero(np.diff(np.concatenate([[False], mask[:, 0], [False]]).astype(np.int8)))
+        total = None
+        for lo, hi in zip(edges[::2], edges[1::2]):
+            e = a[lo:hi] - b[lo:hi]
+            sq = e * e
+            if total is not None:
+                sq[0] = total + sq[0]                 # continue the sums in sample order
+            total = np.cumsum(sq, axis=0)[-1]
+        if total is None:
+            return np.full(a.shape[1], np.nan)
+        return np.sqrt(total / count)
     rows = np.flatnonzero(mask.any(axis=1))
     if rows.size == 0:
         return np.full(count.shape, np.nan)
-    lo, hi = rows[0], rows[-1] + 1
-    e, mask = e[lo:hi], mask[lo:hi]
+    lo, hi = rows[0], rows[-1] + 1                    # zeros outside these rows change no partial sum
+    e = a[lo:hi] - b[lo:hi]
     with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(count > 0, np.sqrt(_column_sums(np.where(mask, e * e, 0.0)) / count), np.nan)
+        return np.where(count > 0, np.sqrt(_column_sums(np.where(mask[lo:hi], e * e, 0.0)) / count), np.nan)
 
 
 @dataclass(frozen=True)
@@ -274,7 +288,6 @@ def metric_columns(t, contact, F_e, F_d, x, x_d, a, b) -> dict:
     wa, wb = _shared(a), _shared(b)         # one window for all runs (one profile): (n, 1) masks
     in_w = (tc >= wa) & (tc < wb)
     n_w = np.count_nonzero(in_w, axis=0)
-    err = F_e - F_d
     with np.errstate(invalid="ignore", divide="ignore"):
         fraction = np.where(n_w > 0, np.count_nonzero(c & in_w, axis=0) / n_w, np.nan)
     return {
@@ -282,9 +295,9 @@ def metric_columns(t, contact, F_e, F_d, x, x_d, a, b) -> dict:
         "first_contact": first,
         "contact_losses": n_losses,
         "bounce_duration": np.where(n_losses > 0, last_loss - first, 0.0),
-        "force_rms": _masked_rms(err, in_w),
-        "force_rms_settled": _masked_rms(err, (tc >= wa + TRANSIENT) & (tc < wb)),
-        "position_rms_free": _masked_rms(x - x_d, ~in_w),
+        "force_rms": _masked_rms(F_e, F_d, in_w),
+        "force_rms_settled": _masked_rms(F_e, F_d, (tc >= wa + TRANSIENT) & (tc < wb)),
+        "position_rms_free": _masked_rms(x, x_d, ~in_w),
         "force_lag": _force_lags(t, F_e, F_d, a + TRANSIENT, b),
         "contact_fraction": fraction,
     }
