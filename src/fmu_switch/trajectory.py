@@ -148,10 +148,12 @@ def _intervals(breaks: np.ndarray, t: np.ndarray):
     return [(int(k), np.flatnonzero(j == k)) for k in np.unique(j)]
 
 
-def _piecewise(breaks, t, batch, evaluate):
-    """Outputs of ``evaluate(j, s)`` on each interval, assembled over ``t`` (``batch``: N runs or None)."""
+def _piecewise(breaks, t, batch, evaluate, out=None):
+    """Outputs of ``evaluate(j, s)`` on each interval, assembled over ``t`` (``batch``: N runs or None).
+
+    Into the arrays ``out`` when given (a sampled batch's own rows), else new ones.
+    """
     shape = t.shape if batch is None else (t.size, batch)
-    out = None
     for j, rows in _intervals(breaks, t):
         s = t[rows] - breaks[j]
         values = evaluate(j, s if batch is None else s[:, None])
@@ -195,20 +197,23 @@ def _batch(c: np.ndarray):
     return c.shape[2] if c.ndim == 3 else None
 
 
-def _evaluate_free(breaks, coefficients, t, ke, be):
+def _evaluate_free(breaks, coefficients, t, ke, be, out=None):
     def on(j, s):
         return [_horner(c[:, j], s) for c in coefficients]
-    x, dx, ddx = _piecewise(breaks, t, _batch(coefficients[0]), on)
-    return x, dx, ddx, ke * x + be * dx          # (4) on the virtual trajectory
+    x, dx, ddx = _piecewise(breaks, t, _batch(coefficients[0]), on, None if out is None else out[:3])
+    if out is None:
+        return x, dx, ddx, ke * x + be * dx          # (4) on the virtual trajectory
+    np.add(ke * x, be * dx, out=out[3])              # (4)
+    return out
 
 
-def _evaluate_contact(breaks, coefficients, amplitude, tau, t):
+def _evaluate_contact(breaks, coefficients, amplitude, tau, t, out=None):
     def on(j, s):
         # x_d = x_p + c_j exp(-(t - t_j)/tau): the exact solution of (4) on interval j
         xp, dxp, ddxp, F = (_horner(c[:, j], s) for c in coefficients)
         h = amplitude[j] * np.exp(-s / tau)
         return xp + h, dxp - h / tau, ddxp + h / tau**2, F
-    return _piecewise(breaks, t, _batch(coefficients[0]), on)
+    return _piecewise(breaks, t, _batch(coefficients[0]), on, out)
 
 
 @dataclass(frozen=True, eq=False)
@@ -387,9 +392,16 @@ def _rows(mask: np.ndarray):
 def _sample_piece(pieces, t, ke, be, out, rows):
     """Piece k of each trajectory at times ``t`` into ``out[:][rows]`` (``(len(t), N)`` each)."""
     piece = pieces[0]
+    # a slice of rows: written in place (views of out); index arrays: copied in
+    dest = [o[rows] for o in out] if isinstance(rows, slice) else None
     if all(p is piece for p in pieces) and isinstance(piece, _FreePiece):
         x, dx, ddx = _evaluate_free(piece.breaks, piece.coefficients, t, 0.0, 0.0)[:3]
         x, dx, ddx = x[:, None], dx[:, None], ddx[:, None]
+        if dest is not None:
+            for o, v in zip(dest, (x, dx, ddx)):
+                o[...] = v
+            np.add(ke * x, be * dx, out=dest[3])            # (4) on the virtual trajectory
+            return
         values = (x, dx, ddx, ke * x + be * dx)               # (4) on the virtual trajectory
     else:
         coefficients = [np.stack([p.coefficients[i] for p in pieces], axis=-1)
@@ -397,9 +409,11 @@ def _sample_piece(pieces, t, ke, be, out, rows):
         if isinstance(piece, _ContactPiece):
             amplitude = np.stack([p.c for p in pieces], axis=-1)
             tau = np.array([p.be / p.ke for p in pieces])
-            values = _evaluate_contact(piece.breaks, coefficients, amplitude, tau, t)
+            values = _evaluate_contact(piece.breaks, coefficients, amplitude, tau, t, dest)
         else:
-            values = _evaluate_free(piece.breaks, coefficients, t, ke, be)
+            values = _evaluate_free(piece.breaks, coefficients, t, ke, be, dest)
+        if dest is not None:
+            return
     for o, v in zip(out, values):
         o[rows] = v
 
