@@ -256,9 +256,12 @@ def evaluate_batch(scenarios: Sequence[Scenario], batch) -> list[dict]:
         a = np.array([w[0][0] if w else np.nan for w in windows])
         b = np.array([w[0][1] if w else np.nan for w in windows])
         t = batch.time
-        contact = batch.column("x_t" if "x_t" in names else "x")[:, cols] > 0.0     # plant_contact
-        metrics = metric_columns(t, contact, *(batch.column(c)[:, cols] for c in ("F_e", "F_d", "x", "x_d")),
-                                 a, b)
+        # each column once into a contiguous (n + 1, runs) array: an output's column of the
+        # time-major block is strided by all outputs, and each pass over it reads them all
+        gap = "x_t" if "x_t" in names else "x"                   # plant_contact's
+        col = {c: np.ascontiguousarray(batch.column(c)[:, cols]) for c in {"x", "F_e", "F_d", "x_d", gap}}
+        contact = col[gap] > 0.0
+        metrics = metric_columns(t, contact, col["F_e"], col["F_d"], col["x"], col["x_d"], a, b)
         labels = label_columns(t, contact, a, b)
         for j, i in enumerate(together):
             out: dict[str, Any] = {k: v[j].item() for k, v in metrics.items()}
