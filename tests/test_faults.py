@@ -165,11 +165,27 @@ def test_non_finite_control_force_is_divergence(scenario, monkeypatch):
             return math.nan if calls[0] > K + 1 else law(*args)
         return law_with_fault
     monkeypatch.setattr(SwitchedController, "force_function", failing)
-    df = simulate(scenario)
+    # the scalar law the Python loop calls (the compiled loop runs the law's C, generated from it)
+    with PlantFMU(reference_fmu("RigidContact")) as plant:
+        df = run(scenario, plant, native=False)
     a = df.attrs
     assert a["status"] == "diverged" and a["fault"]["variable"] == "F_c"
     assert a["stopped_at"] == pytest.approx(T_FAULT) and len(df) == K + 1
     assert math.isnan(df["F_c"].iloc[-1]) and np.isfinite(df["F_c"].iloc[:-1]).all()
+
+
+def test_overflowing_law_is_divergence_in_the_compiled_loop_too(scenario):
+    """Gains that overflow (3b) to inf at the first contact: the compiled law-and-exchange loop ends the
+    run as the Python loop does, with the same rows, status and fault."""
+    s = scenario.with_overrides({"k_f": 1e308, "b_f": 1e308, "t_end": 0.25})     # contact at 0.1 s
+    with PlantFMU(reference_fmu("RigidContact")) as plant, np.errstate(over="ignore"):
+        fast, slow = run(s, plant), run(s, plant, native=False)
+    assert fast.attrs["stopped_at"] == pytest.approx(0.1)
+    assert fast.attrs["status"] == "diverged" and fast.attrs["fault"]["variable"] == "F_c"
+    assert not np.isfinite(fast["F_c"].iloc[-1]) and np.isfinite(fast["F_c"].iloc[:-1]).all()
+    assert json.dumps(fast.attrs["fault"], sort_keys=True) == json.dumps(slow.attrs["fault"], sort_keys=True)
+    for c in fast.columns:
+        np.testing.assert_array_equal(fast[c].to_numpy(), slow[c].to_numpy())
 
 
 def _cli(args, tmp_path, **env):

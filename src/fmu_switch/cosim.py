@@ -53,7 +53,7 @@ from .controller import SwitchedController
 from .errors import FmuCallError, FmuSwitchWarning, ParameterError
 from .interface import (MEASURED, MODES, SIGNAL_UNITS, WRIST_OUTPUTS, initial_outputs, plant_start_values,
                         reference_fmu_for)
-from .fastpath import load_advance, make_context
+from .fastpath import load_advance, load_run_law, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario, wall_estimates
 from .plant import PlantFMU
@@ -437,8 +437,11 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         they may (a same-named output is skipped with a warning).
     native : bool
         Use the compiled exchange (:mod:`fmu_switch.fastpath`) when it is
-        available; ``False`` makes the three FMI calls of a sample from Python
-        (the same numbers, bit for bit, about twice the time per step).
+        available; with the paper's law and an ideal measurement the law runs
+        in C too, between the rows checked in full (its C generated from
+        :func:`fmu_switch.controller.motion_control` and ``force_control``:
+        a lockstep batch of one). ``False`` makes the law's and the three
+        FMI calls of a sample from Python: the same numbers, bit for bit.
     controller : callable, optional
         Your own law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` in SI
         units, called with floats once per sample (and once for F_c during
@@ -451,6 +454,12 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     pandas.DataFrame
         One row per sample; see the module docstring for ``attrs``.
     """
+    if (native and controller is None and (measurement is None or measurement.ideal)
+            and plant.step_functions.addresses is not None and load_run_law() is not None):
+        # the paper's law on an ideal measurement: law and exchange in C between the
+        # rows checked in full, as a lockstep batch of one (the same rows, bit for bit)
+        from .lockstep import run_lockstep
+        return run_lockstep([scenario], [plant], switch_on=switch_on, start_values=[start_values])[0]
     p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller)
     meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
     x_d, dx_d, ddx_d, F_d = p.refs
