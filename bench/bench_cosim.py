@@ -2,10 +2,12 @@
 
 On ``paper-fig2`` at 100 kHz (40,000 steps), in one process, interleaved:
 
-* ``fmu_switch``: :func:`fmu_switch.cosim.run` (the compiled exchange: set,
-  step and get of a sample in one call; preallocated arrays);
-* ``fmu_switch, Python exchange``: the same with ``native=False``, the three
-  FMI calls made from Python through the bound C functions (the fallback);
+* ``fmu_switch``: :func:`fmu_switch.cosim.run` (the paper's law and the
+  exchange in C between the rows checked in full, the law's C generated from
+  its Python; preallocated arrays);
+* ``fmu_switch, Python exchange``: the same with ``native=False``, the law
+  and the three FMI calls made from Python through the bound C functions
+  (the fallback);
 * ``plain fmpy``: the loop a user writes with fmpy's public API, getReal,
   setReal, doStep every step, with the same controller and references;
 * ``doStep only``: the FMU's own fmi2DoStep called in a tight loop through

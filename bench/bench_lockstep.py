@@ -7,7 +7,8 @@ of several repeats:
 
 * ``native loop (C)``: the law (3a)/(3b) in C calling the FMU's fmi2SetReal,
   fmi2DoStep, fmi2GetReal (bench/native_loop.c, compiled here): the limit;
-* ``single-run master``: :func:`fmu_switch.cosim.run` (compiled exchange);
+* ``single-run master``: :func:`fmu_switch.cosim.run` (a lockstep batch of one
+  with the paper's law, its DataFrame included);
 * ``lockstep, N = ...``: :func:`fmu_switch.lockstep.run_lockstep` over N runs
   of the family (b_f varied), per run-step, set-up (references, initialisation)
   included and excluded;

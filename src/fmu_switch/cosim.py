@@ -12,7 +12,10 @@ sample the controller (the Python code of :mod:`fmu_switch.controller`)
 computes F_c, then one *exchange* sets it, steps the FMU and gets the next
 outputs: one call of the compiled :mod:`fmu_switch.fastpath` helper, or, as
 its fallback, three calls of the FMU's C functions bound once in
-:class:`~fmu_switch.plant.PlantFMU`.
+:class:`~fmu_switch.plant.PlantFMU`. With the paper's law and an ideal
+measurement a run is a lockstep batch of one (:mod:`fmu_switch.lockstep`):
+between the rows it checks in full, law and exchange run in C, the law's C
+generated from the same Python (:func:`fmu_switch.fastpath.law_c_source`).
 
 How a run ended is data: ``df.attrs["status"]`` is a
 :class:`~fmu_switch.status.RunStatus` (a ``str``): ``"ok"``, ``"fmu-error"``

@@ -4,7 +4,7 @@ From Python every ctypes call costs about 0.25 µs, several times the
 reference FMU's own step. :func:`load_advance` compiles ``_native/advance.c``
 once (with the system's C compiler, into a per-user cache) and returns its
 ``fmu_switch_advance``: set F_c of sample k, step, and get the outputs of
-sample k + 1 in one call. The controller stays Python; where no compiler is
+sample k + 1 in one call. The law stays Python here; where no compiler is
 found, or ``FMU_SWITCH_PURE_PYTHON=1`` is set, :func:`load_advance` returns
 ``None`` and the master makes the three FMI calls itself (same results, bit
 for bit; :data:`fallback_reason` says why).

@@ -3,9 +3,11 @@
  *
  * Why C: from Python, each call through ctypes costs far more than the
  * reference FMU's own step (about 0.25 us against 0.04 us); doing the three
- * FMI calls of a sample in one call removes two thirds of that. The
- * controller stays in Python; fmu_switch.fastpath compiles this file on
- * first use and falls back to three ctypes calls when no C compiler exists.
+ * FMI calls of a sample in one call removes two thirds of that. The law
+ * is Python (fmu_switch.controller); fmu_switch_run_law below runs it in C
+ * from code generated from that Python. fmu_switch.fastpath compiles this
+ * file on first use and falls back to three ctypes calls when no C compiler
+ * exists.
  *
  * The FMI functions are called through pointers taken from the FMU's own
  * library (no FMI header needed: the signatures are spelled out below).
