@@ -359,6 +359,8 @@ class LockstepBatch:
         cache line per sample; so they are copied run-major once, in blocks.
         """
         N = len(self.prep)
+        if N == 1:                  # one run's columns are contiguous already: no copy (a long single run)
+            return [self.result(0, frame)]
         Y = list(by_run(self.Y_all)) if self.Y_all is not None else self.Y
         F_runs = by_run(self.F_c)
         M_runs = by_run(self.M.transpose(0, 2, 1)) if self.M is not None else None
