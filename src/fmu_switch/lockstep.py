@@ -8,7 +8,8 @@ run) and makes one compiled call that sets, steps and gets every instance
 (``fmu_switch_advance_many`` in ``_native/advance.c``). With the paper's law
 and ideal measurements, the stretches of samples between the rows the master
 checks in full run in C, law and exchange (``fmu_switch_run_law``, its law
-generated from the same Python of (3a)/(3b): :func:`fmu_switch.fastpath.law_c_source`). Each run's result is
+generated from the same Python of (3a)/(3b):
+:func:`fmu_switch.fastpath.law_c_source`). Each run's result is
 the single-run master's (:func:`fmu_switch.cosim.run`) bit for bit; a run
 that fails, asks to stop or diverges stops alone and the others go on.
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass, fields
 import numpy as np
 import pandas as pd
 
-__all__ = ["RunMetrics", "run_metrics", "metric_columns", "label_columns", "plant_contact", "contact_losses", "force_lag",
-           "bounce_label", "force_tracking_error", "free_position_error", "TRANSIENT"]
+__all__ = ["RunMetrics", "run_metrics", "metric_columns", "label_columns", "plant_contact", "contact_losses",
+           "force_lag", "bounce_label", "force_tracking_error", "free_position_error", "TRANSIENT"]
 
 #: the part of intended contact treated as impact transient [s] (the paper's 20 ms, Sec. V-D)
 TRANSIENT = 0.02

@@ -22,8 +22,8 @@ import numpy as np
 from ..params import Scenario
 from ..status import FAILED, RunStatus
 
-__all__ = ["run_id", "verdict", "run_one", "evaluate", "evaluate_batch", "run_batch", "worker_plant_loads", "FAILED_STATUSES",
-           "RESULT_VERSION"]
+__all__ = ["run_id", "verdict", "run_one", "evaluate", "evaluate_batch", "run_batch", "worker_plant_loads",
+           "FAILED_STATUSES", "RESULT_VERSION"]
 
 #: statuses of a run that did not give a usable result (the run-status vocabulary's)
 FAILED_STATUSES = tuple(sorted(s.value for s in FAILED))
