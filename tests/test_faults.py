@@ -174,13 +174,20 @@ def test_non_finite_control_force_is_divergence(scenario, monkeypatch):
     assert math.isnan(df["F_c"].iloc[-1]) and np.isfinite(df["F_c"].iloc[:-1]).all()
 
 
-def test_overflowing_law_is_divergence_in_the_compiled_loop_too(scenario):
-    """Gains that overflow (3b) to inf at the first contact: the compiled law-and-exchange loop ends the
-    run as the Python loop does, with the same rows, status and fault."""
-    s = scenario.with_overrides({"k_f": 1e308, "b_f": 1e308, "t_end": 0.25})     # contact at 0.1 s
+@pytest.mark.parametrize("overrides, t_stop", [
+    ({"k_f": 1e308, "b_f": 1e308, "t_end": 0.25}, 0.1),          # (3b) overflows at the first contact
+    ({"M_a": 1e308, "M": 1e308, "t_end": 0.0006, "rate": 10_000}, 0.0006),   # (3a) at the last row only
+])
+def test_overflowing_law_is_divergence_in_the_compiled_loop_too(scenario, overrides, t_stop):
+    """A law that overflows to inf: the compiled law-and-exchange loop ends the run as the Python loop
+    does, with the same rows, status and fault, also at the last row (no exchange, no screen after it)."""
+    from fmu_switch.measurement import MeasurementModel
+    s = scenario.with_overrides(overrides)
     with PlantFMU(reference_fmu("RigidContact")) as plant, np.errstate(over="ignore"):
-        fast, slow = run(s, plant), run(s, plant, native=False)
-    assert fast.attrs["stopped_at"] == pytest.approx(0.1)
+        fast = run(s, plant, measurement=MeasurementModel(seed=7))
+        slow = run(s, plant, native=False, measurement=MeasurementModel(seed=7))
+    assert fast.attrs["stopped_at"] == pytest.approx(t_stop)
+    assert fast.attrs["measurement"] == slow.attrs["measurement"] and fast.attrs["measurement"]["seed"] == 7
     assert fast.attrs["status"] == "diverged" and fast.attrs["fault"]["variable"] == "F_c"
     assert not np.isfinite(fast["F_c"].iloc[-1]) and np.isfinite(fast["F_c"].iloc[:-1]).all()
     assert json.dumps(fast.attrs["fault"], sort_keys=True) == json.dumps(slow.attrs["fault"], sort_keys=True)

@@ -462,7 +462,8 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         # the paper's law on an ideal measurement: law and exchange in C between the
         # rows checked in full, as a lockstep batch of one (the same rows, bit for bit)
         from .lockstep import run_lockstep
-        return run_lockstep([scenario], [plant], switch_on=switch_on, start_values=[start_values])[0]
+        return run_lockstep([scenario], [plant], measurements=[measurement], switch_on=switch_on,
+                            start_values=[start_values])[0]
     p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller)
     meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
     x_d, dx_d, ddx_d, F_d = p.refs

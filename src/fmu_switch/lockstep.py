@@ -161,8 +161,8 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         gains = np.array([[getattr(s.controller, g) for s in scenarios] for g in ("M_a", "k_p", "k_d", "k_f", "b_f")],
                          dtype=float)
         ref_ptrs = (ctypes.c_void_p * 4)(*[address(r) for r in refs])
-        ref_row = (ctypes.c_long * 4)(*[r.strides[0] // r.itemsize for r in refs])
-        ref_col = (ctypes.c_long * 4)(*[r.strides[1] // r.itemsize for r in refs])
+        ref_row = (ctypes.c_int64 * 4)(*[r.strides[0] // r.itemsize for r in refs])
+        ref_col = (ctypes.c_int64 * 4)(*[r.strides[1] // r.itemsize for r in refs])
         k_out = ctypes.c_int(0)
         law_args = (gains.ctypes.data_as(ctypes.c_void_p), ref_ptrs, ref_row, ref_col, int(switch_on == "x"),
                     ctypes.byref(k_out))
@@ -200,8 +200,18 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         flag[:] = 0
         return again
 
-    # every check of the single-run master at row 0 and wherever the compiled
-    # screen flagged a row; elsewhere the screen has done them (fastpath)
+    def last_row_checks(k):
+        """The single-run master's test on what the law saw at the last row: no exchange, so no screen follows it."""
+        for i in np.flatnonzero(active):
+            row = Y[i][k]
+            if not math.isfinite(row[1] + row[2] + F_c[k, i]):
+                found = first_non_finite(float(row[1]), float(row[2]), float(F_c[k, i]), tl[k])
+                if found is not None:
+                    stop(i, k, found)
+
+    # every check of the single-run master at row 0, at the last row and
+    # wherever the compiled screen flagged a row; elsewhere the screen has
+    # done them (fastpath)
     full_checks = True
     k = -1
     while k < n:
@@ -211,6 +221,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             worst = run_law(ctxs, N, k, n, act_ptr, st_ptr, flag_ptr, bound, flagged_ref, *law_args)
             k = k_out.value
             if k >= n:                                  # the law of the last row done: the end
+                last_row_checks(n)
                 break
             full_checks = exchanged(k, worst)
             continue
@@ -267,7 +278,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                     f[j] = math.nan
                     stop(i, k, law_failed(exc, tl[k]))
         F_c[k, run_sel] = f
-        if full_checks or many is None:
+        if full_checks or many is None or k == n:
             # as the single-run master: the test on what the law saw, the fault from the plant's values
             nonfinite = ~np.isfinite(vs + Fs + f)
             for j in (np.flatnonzero(nonfinite) if nonfinite.any() else ()):

@@ -52,6 +52,7 @@ In a scenario file::
 
 from __future__ import annotations
 
+import copy
 import functools
 import math
 from dataclasses import dataclass
@@ -555,8 +556,10 @@ def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
     Raises
     ------
     ScenarioError
-        For errors of the profile itself, whatever the estimates (unknown
-        keys, times, contact not entered at the wall).
+        For a profile that cannot be read (unknown keys, times, values);
+        an error of its shape found while building (contact not entered at
+        the wall, a free segment of one knot) is each estimate's, returned
+        as the one build would raise it.
     """
     segments = _segments_of(profile)
     ke = np.array(ke_hats, dtype=float)
@@ -567,48 +570,51 @@ def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
     per_run: list = []         # (kind, family arrays) of the pieces built per estimate, for the side checks
     windows = []
     state = None               # (t, x, v, a) where the previous segment ended (x, v, a: floats or (N,))
-    with np.errstate(all="ignore"):      # a failed estimate's numbers are not used
-        for i, (mode, d) in enumerate(segments, start=1):
-            if mode == "free":
-                t = list(d["t"])
-                ys = [(x, v, a) for x, v, a in zip(d["x"], d["v"], d["a"])]
-                if state is not None:          # leave the wall from where contact ended
-                    t = [state[0]] + t
-                    ys = [state[1:]] + ys
-                if len(t) < 2:
-                    raise ScenarioError(f"profile segment {i} (free): needs at least two knots")
-                if np.ndim(ys[0][0]) == 0:     # from the knots alone: shared by every estimate
-                    pieces.append(_free_piece(tuple(map(float, t)), tuple(tuple(map(float, y)) for y in ys)))
+    try:
+        with np.errstate(all="ignore"):      # a failed estimate's numbers are not used
+            for i, (mode, d) in enumerate(segments, start=1):
+                if mode == "free":
+                    t = list(d["t"])
+                    ys = [(x, v, a) for x, v, a in zip(d["x"], d["v"], d["a"])]
+                    if state is not None:          # leave the wall from where contact ended
+                        t = [state[0]] + t
+                        ys = [state[1:]] + ys
+                    if len(t) < 2:
+                        raise ScenarioError(f"profile segment {i} (free): needs at least two knots")
+                    if np.ndim(ys[0][0]) == 0:     # from the knots alone: shared by every estimate
+                        pieces.append(_free_piece(tuple(map(float, t)), tuple(tuple(map(float, y)) for y in ys)))
+                    else:
+                        breaks = np.array(t, dtype=float)
+                        coefficients = _derivatives(_hermite(breaks, ys), 2)
+                        per_run.append(("free", len(pieces), breaks, coefficients))
+                        pieces.append([_FreePiece(t[0], t[-1], breaks, tuple(c[..., r] for c in coefficients))
+                                       for r in range(N)])
+                    state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
                 else:
-                    breaks = np.array(t, dtype=float)
-                    coefficients = _derivatives(_hermite(breaks, ys), 2)
-                    per_run.append(("free", len(pieces), breaks, coefficients))
-                    pieces.append([_FreePiece(t[0], t[-1], breaks, tuple(c[..., r] for c in coefficients))
-                                   for r in range(N)])
-                state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
-            else:
-                t_m, x_m, v_m, a_m = state
-                if x_m != 0.0 or v_m < 0.0:
-                    raise ScenarioError(
-                        f"profile segment {i} (contact): the free motion before it must end at the "
-                        f"wall, x = 0 with v >= 0; it ends at t = {t_m} s with x = {x_m} m, v = {v_m} m/s")
-                breaks = np.array([t_m, *d["t"]], dtype=float)
-                # (4) and its derivative at the impact, so x_d stays C2 there
-                ys = [(be * v_m, ke * v_m + be * a_m)] + list(zip(d["F"], d["dF"]))
-                F = _hermite(breaks, ys)                                   # (4, m, N)
-                xp, amplitude = _contact_solution(breaks, F, ke, be)
-                _check_force(i, breaks, F, errors)
-                per_run.append(("contact", len(pieces), breaks, (xp[0], amplitude, be / ke)))
-                pieces.append([_ContactPiece(float(breaks[0]), float(breaks[-1]), breaks,
-                                             (*(c[..., r] for c in xp), F[..., r]), amplitude[:, r],
-                                             float(ke[r]), float(be[r])) for r in range(N)])
-                windows.append((float(breaks[0]), float(breaks[-1])))
-                state = (float(breaks[-1]), *_contact_end(breaks, xp, amplitude, be / ke))
-        for piece in pieces:
-            if not isinstance(piece, list):
-                _check_shared_sides(piece)
-        for kind, _, breaks, arrays in per_run:
-            _check_sides(kind, breaks, arrays, errors)
+                    t_m, x_m, v_m, a_m = state
+                    if x_m != 0.0 or v_m < 0.0:
+                        raise ScenarioError(
+                            f"profile segment {i} (contact): the free motion before it must end at the "
+                            f"wall, x = 0 with v >= 0; it ends at t = {t_m} s with x = {x_m} m, v = {v_m} m/s")
+                    breaks = np.array([t_m, *d["t"]], dtype=float)
+                    # (4) and its derivative at the impact, so x_d stays C2 there
+                    ys = [(be * v_m, ke * v_m + be * a_m)] + list(zip(d["F"], d["dF"]))
+                    F = _hermite(breaks, ys)                                   # (4, m, N)
+                    xp, amplitude = _contact_solution(breaks, F, ke, be)
+                    _check_force(i, breaks, F, errors)
+                    per_run.append(("contact", len(pieces), breaks, (xp[0], amplitude, be / ke)))
+                    pieces.append([_ContactPiece(float(breaks[0]), float(breaks[-1]), breaks,
+                                                 (*(c[..., r] for c in xp), F[..., r]), amplitude[:, r],
+                                                 float(ke[r]), float(be[r])) for r in range(N)])
+                    windows.append((float(breaks[0]), float(breaks[-1])))
+                    state = (float(breaks[-1]), *_contact_end(breaks, xp, amplitude, be / ke))
+            for piece in pieces:
+                if not isinstance(piece, list):
+                    _check_shared_sides(piece)
+            for kind, _, breaks, arrays in per_run:
+                _check_sides(kind, breaks, arrays, errors)
+    except ScenarioError as exc:       # of the profile itself: each estimate's first error, as one build raises
+        return [e if e is not None else copy.copy(exc) for e in errors]
     out: list = []
     for r in range(N):
         if errors[r] is not None:
@@ -774,7 +780,7 @@ def trajectories_for(scenarios: Sequence[Scenario]) -> list[Trajectory | Excepti
             built = build_family(scenarios[members[0]].profile, [estimates[i][0] for i in members],
                                  [estimates[i][1] for i in members])
         except ScenarioError as exc:
-            built = [exc] * len(members)
+            built = [copy.copy(exc) for _ in members]       # one object per run: each is raised on its own
         for i, tr in zip(members, built):
             out[i] = tr
     return out

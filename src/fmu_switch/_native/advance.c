@@ -15,6 +15,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdbool.h>
+#include <stdint.h>
 
 typedef int (*rw2_t)(void *, const unsigned int *, size_t, double *);
 typedef int (*step2_t)(void *, double, double, int);
@@ -109,7 +110,7 @@ int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char
 #ifndef FMU_SWITCH_NO_LAW
 int fmu_switch_run_law(fmu_switch_ctx *c, int n_runs, int k, int n, const unsigned char *active, int *status,
                        unsigned char *flag, double bound, int *flagged, const double *gains,
-                       const double *const *refs, const long *ref_row, const long *ref_col, int on_x,
+                       const double *const *refs, const int64_t *ref_row, const int64_t *ref_col, int on_x,
                        int *k_out)
 {
     const double *M_a = gains, *k_p = gains + n_runs, *k_d = gains + 2 * n_runs;
@@ -123,7 +124,7 @@ int fmu_switch_run_law(fmu_switch_ctx *c, int n_runs, int k, int n, const unsign
             if (!active[i]) continue;
             row = c[i].Y + (size_t)k * c[i].row_stride;
             x = row[0]; v = row[1]; F_e = row[2];
-            for (j = 0; j < 4; j++) r[j] = refs[j][(long)k * ref_row[j] + (long)i * ref_col[j]];
+            for (j = 0; j < 4; j++) r[j] = refs[j][(int64_t)k * ref_row[j] + (int64_t)i * ref_col[j]];
             c[i].F_c[(size_t)k * c[i].fc_stride] = (on_x ? x > 0.0 : F_e > 0.0)
                 ? fmu_switch_force(v, F_e, r[3], k_f[i], b_f[i])                        /* (3b) */
                 : fmu_switch_motion(x, v, r[0], r[1], r[2], M_a[i], k_p[i], k_d[i]);    /* (3a) */
