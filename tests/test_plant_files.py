@@ -136,3 +136,36 @@ print("alive")
 """
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0 and "alive" in proc.stdout, (proc.returncode, proc.stderr[-500:])
+
+
+def test_plants_opened_by_two_threads_leave_the_working_directory_alone():
+    """fmpy chdirs into the binaries folder while it loads an FMU: opened from two threads at once
+    (a Dask worker with two threads) the process could end in an extraction folder that is removed
+    later, and every later getcwd() fails ("[Errno 2]" when the next FMU is opened). Loads are
+    serialised (plant.fmpy_object): the working directory is the one before, and the next plant opens."""
+    import os
+    import threading
+    cwd = os.getcwd()
+    errors = []
+
+    def open_close():
+        try:
+            for _ in range(15):
+                for p in reversed(PlantFMU.instances(reference_fmu("CompliantContact"), 2)):
+                    p.close()
+        except Exception as exc:           # reported by the assertion below
+            errors.append(exc)
+    import sys
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)           # threads take turns often: without the lock 1 run in 5 failed
+    try:
+        threads = [threading.Thread(target=open_close) for _ in range(3)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert errors == [] and os.getcwd() == cwd
+    with PlantFMU(reference_fmu("RigidContact")) as plant:
+        assert plant.output_names[:3] == ["x", "v", "F_e"]

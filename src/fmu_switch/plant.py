@@ -44,6 +44,25 @@ INTERFACES = ("cs", "me")
 #: extraction folders shared by PlantFMU.instances: folder -> number of open instances
 _SHARED_COUNT: dict = {}
 _SHARED_LOCK = threading.Lock()
+#: fmpy's FMU classes chdir into the binaries folder while they load the
+#: library and chdir back to the folder they found: two threads doing it at
+#: once can leave the process in one of their extraction folders, which is
+#: removed later, and every later getcwd() fails (Errno 2); so one at a time
+_FMPY_LOAD_LOCK = threading.Lock()
+
+
+def fmpy_object(cls, **kwargs):
+    """``cls(**kwargs)`` for one of fmpy's FMU classes, one thread at a time (see :data:`_FMPY_LOAD_LOCK`).
+
+    Parameters
+    ----------
+    cls : type
+        ``fmpy.fmi2.FMU2Slave``, ``FMU2Model``, ``fmpy.fmi3.FMU3Slave`` or ``FMU3Model``.
+    **kwargs
+        Its constructor's arguments.
+    """
+    with _FMPY_LOAD_LOCK:
+        return cls(**kwargs)
 _TYPE_NAMES = ("Real", "Float64")
 
 
@@ -409,7 +428,7 @@ class PlantFMU:
         balances the count and the code stays loaded for the others.
         """
         if like is None or like._fmu is None:
-            return cls(**kw)
+            return fmpy_object(cls, **kw)
         fmu = copy.copy(like._fmu)
         fmu.dll = ctypes.cdll.LoadLibrary(like._fmu.dll._name)
         fmu.component = None

@@ -20,7 +20,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..errors import FMI_STATUS, FmuError
-from ..plant import fmi2_callbacks
+from ..plant import fmi2_callbacks, fmpy_object
 from .model import PlanarArm, Wall
 
 __all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -185,8 +185,8 @@ class PlanarArmFMU:
         md = self._md
         cls = fmi2.FMU2Slave if self._v2 else FMU3Slave
         # fmpy names the instantiation token of FMI 3 `guid` as well
-        self._fmu = cls(guid=md.guid, unzipDirectory=self._dir,
-                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
+        self._fmu = fmpy_object(cls, guid=md.guid, unzipDirectory=self._dir,
+                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
         f = self._fmu
         if self._v2:
             # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import fmi2_callbacks
+from ...plant import fmi2_callbacks, fmpy_object
 from ..plant import hold_through_contact
 from .model import Panda, Surface, panda_urdf
 
@@ -158,8 +158,8 @@ class PandaFMU:
         self._dir = extract(str(self.path))
         md = self._md
         try:
-            self._fmu = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=self._dir,
-                                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
+            self._fmu = fmpy_object(fmi2.FMU2Slave, guid=md.guid, unzipDirectory=self._dir,
+                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
             # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
             cb = fmi2_callbacks(self)
             self._callbacks = cb
