@@ -200,15 +200,6 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         flag[:] = 0
         return again
 
-    def last_row_checks(k):
-        """The single-run master's test on what the law saw at the last row: no exchange, so no screen follows it."""
-        for i in np.flatnonzero(active):
-            row = Y[i][k]
-            if not math.isfinite(row[1] + row[2] + F_c[k, i]):
-                found = first_non_finite(float(row[1]), float(row[2]), float(F_c[k, i]), tl[k])
-                if found is not None:
-                    stop(i, k, found)
-
     # every check of the single-run master at row 0, at the last row and
     # wherever the compiled screen flagged a row; elsewhere the screen has
     # done them (fastpath)
@@ -216,15 +207,14 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     k = -1
     while k < n:
         k += 1
-        if run_law is not None and not full_checks and active.any():
+        if run_law is not None and not full_checks and k < n and active.any():
             flagged.value = 0
             worst = run_law(ctxs, N, k, n, act_ptr, st_ptr, flag_ptr, bound, flagged_ref, *law_args)
             k = k_out.value
-            if k >= n:                                  # the law of the last row done: the end
-                last_row_checks(n)
-                break
-            full_checks = exchanged(k, worst)
-            continue
+            if k < n:                                   # its exchange stopped or flagged a run at sample k
+                full_checks = exchanged(k, worst)
+                continue
+            # the last row goes on below, as the master's own (no exchange, so no screen, follows it)
         if seen != stopped[0]:                             # a run stopped: the others go on
             seen = stopped[0]
             idx = np.flatnonzero(active)
@@ -407,7 +397,7 @@ def by_run(a: np.ndarray, block: int = 512) -> np.ndarray:
     return out
 
 
-def _family_references(scenarios) -> dict:
+def _family_references(scenarios) -> tuple:
     """The batch's references, sampled at once (:func:`fmu_switch.trajectory.sample_trajectories`).
 
     Returns ``(references, time_major)``: the references keyed as

@@ -94,12 +94,12 @@ int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char
 
 /* The paper's law (3a)/(3b) and the exchange, sample after sample, for the
  * lockstep batch master when every run uses the paper's law with an ideal
- * measurement: from sample k, for each run still going, F_c[k] = (3b) in
- * contact (x > 0, or F_e > 0 with on_x = 0), else (3a), from its row k and
- * references; then (for k < n) the exchange and screen of
- * fmu_switch_advance_many. It stops after the first sample whose exchange
- * failed or flagged a run (*k_out = that sample: the master handles it as
- * after its own call) or after the law of sample n (*k_out = n).
+ * measurement: from sample k to n - 1, for each run still going, F_c[k] =
+ * (3b) in contact (x > 0, or F_e > 0 with on_x = 0), else (3a), from its row
+ * k and references; then the exchange and screen of fmu_switch_advance_many.
+ * It stops after the first sample whose exchange failed or flagged a run
+ * (*k_out = that sample: the master handles it as after its own call), or at
+ * the last row (*k_out = n: the master computes and checks it itself).
  *
  * fmu_switch_motion and fmu_switch_force are not written here: fastpath.py
  * generates them from fmu_switch.controller.motion_control and force_control,
@@ -116,7 +116,7 @@ int fmu_switch_run_law(fmu_switch_ctx *c, int n_runs, int k, int n, const unsign
     const double *M_a = gains, *k_p = gains + n_runs, *k_d = gains + 2 * n_runs;
     const double *k_f = gains + 3 * n_runs, *b_f = gains + 4 * n_runs;
     int i, worst;
-    for (;; k++) {
+    for (; k < n; k++) {
         for (i = 0; i < n_runs; i++) {
             const double *row;
             double x, v, F_e, r[4];
@@ -129,9 +129,10 @@ int fmu_switch_run_law(fmu_switch_ctx *c, int n_runs, int k, int n, const unsign
                 ? fmu_switch_force(v, F_e, r[3], k_f[i], b_f[i])                        /* (3b) */
                 : fmu_switch_motion(x, v, r[0], r[1], r[2], M_a[i], k_p[i], k_d[i]);    /* (3a) */
         }
-        if (k >= n) { *k_out = n; return 0; }
         worst = fmu_switch_advance_many(c, n_runs, k, active, status, flag, bound, flagged);
         if (worst > 1 || *flagged) { *k_out = k; return worst; }
     }
+    *k_out = n;
+    return 0;
 }
 #endif
