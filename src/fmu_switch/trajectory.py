@@ -184,14 +184,6 @@ class _FreePiece:
         """Power coefficients of x_d, ``(6, m)``."""
         return self.coefficients[0]
 
-    def derivatives(self, t, ke, be):
-        return _evaluate_free(self.breaks, self.coefficients, np.asarray(t, dtype=float), ke, be)
-
-    def position(self, t):
-        """x_d alone (the side checks need no more)."""
-        c = self.coefficients[0]
-        return _piecewise(self.breaks, np.asarray(t, dtype=float), None, lambda j, s: [_horner(c[:, j], s)])[0]
-
 
 def _batch(c: np.ndarray):
     """N runs stacked on the last axis, or None for one run's ``(k + 1, m)`` coefficients."""
@@ -242,17 +234,6 @@ class _ContactPiece:
     def polynomial(self) -> np.ndarray:
         """Power coefficients of F_d, ``(4, m)``."""
         return self.coefficients[3]
-
-    def position(self, t):
-        """x_d alone (the side checks need no more)."""
-        tau = self.be / self.ke
-        c = self.coefficients[0]
-        return _piecewise(self.breaks, np.asarray(t, dtype=float), None,
-                          lambda j, s: [_horner(c[:, j], s) + self.c[j] * np.exp(-s / tau)])[0]
-
-    def derivatives(self, t, ke=None, be=None):
-        return _evaluate_contact(self.breaks, self.coefficients, self.c, self.be / self.ke,
-                                 np.asarray(t, dtype=float))
 
 
 @dataclass(frozen=True)
@@ -586,7 +567,7 @@ def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
                     else:
                         breaks = np.array(t, dtype=float)
                         coefficients = _derivatives(_hermite(breaks, ys), 2)
-                        per_run.append(("free", len(pieces), breaks, coefficients))
+                        per_run.append(("free", breaks, coefficients))
                         pieces.append([_FreePiece(t[0], t[-1], breaks, tuple(c[..., r] for c in coefficients))
                                        for r in range(N)])
                     state = (float(t[-1]), *map(float, ys[-1]))   # exact knot values
@@ -602,16 +583,16 @@ def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
                     F = _hermite(breaks, ys)                                   # (4, m, N)
                     xp, amplitude = _contact_solution(breaks, F, ke, be)
                     _check_force(i, breaks, F, errors)
-                    per_run.append(("contact", len(pieces), breaks, (xp[0], amplitude, be / ke)))
+                    per_run.append(("contact", breaks, (xp[0], amplitude, be / ke)))
                     pieces.append([_ContactPiece(float(breaks[0]), float(breaks[-1]), breaks,
                                                  (*(c[..., r] for c in xp), F[..., r]), amplitude[:, r],
                                                  float(ke[r]), float(be[r])) for r in range(N)])
                     windows.append((float(breaks[0]), float(breaks[-1])))
-                    state = (float(breaks[-1]), *_contact_end(breaks, xp, amplitude, be / ke))
+                    state = (float(breaks[-1]), *_contact_end(breaks, (*xp, F), amplitude, be / ke))
             for piece in pieces:
                 if not isinstance(piece, list):
                     _check_shared_sides(piece)
-            for kind, _, breaks, arrays in per_run:
+            for kind, breaks, arrays in per_run:
                 _check_sides(kind, breaks, arrays, errors)
     except ScenarioError as exc:       # of the profile itself: each estimate's first error, as one build raises
         return [e if e is not None else copy.copy(exc) for e in errors]
@@ -647,13 +628,11 @@ def _contact_solution(breaks, F, ke, be):
     return xp, amplitude
 
 
-def _contact_end(breaks, xp, amplitude, tau):
+def _contact_end(breaks, coefficients, amplitude, tau):
     """(x, v, a) of x_d at the end of a contact piece, from the left: where the next free motion starts."""
-    j = len(breaks) - 2
-    s = np.nextafter(breaks[-1], -np.inf) - breaks[j]
-    h = amplitude[j] * np.exp(-s / tau)
-    return (_horner(xp[0][:, j], s) + h, _horner(xp[1][:, j], s) - h / tau,
-            _horner(xp[2][:, j], s) + h / tau**2)
+    end = np.array([np.nextafter(breaks[-1], -np.inf)])
+    x, dx, ddx, _ = _evaluate_contact(breaks, coefficients, amplitude, tau, end)
+    return x[0], dx[0], ddx[0]
 
 
 def _check_force(seg_no: int, breaks: np.ndarray, F: np.ndarray, errors: list) -> None:
@@ -680,19 +659,18 @@ def _free_piece(t: tuple, ys: tuple) -> _FreePiece:
     return _FreePiece(t[0], t[-1], breaks, tuple(_derivatives(_hermite(breaks, ys), 2)))
 
 
-def _side_samples(piece_t_a: float, piece_t_b: float) -> np.ndarray:
-    return np.linspace(piece_t_a, piece_t_b, _CHECK_SAMPLES * 8)[1:-1]
+def _off_side(x: np.ndarray, contact: bool) -> np.ndarray:
+    """Samples (axis 0) on the wrong side: x_d <= 0 in contact; in free motion x_d > 0 once it has left the wall."""
+    if contact:
+        return x <= 0.0
+    # after a contact the trajectory may start inside the wall; it must cross out once
+    return np.maximum.accumulate(x <= 0.0, axis=0) & (x > 0.0)
 
 
 def _side_error(x: np.ndarray, s: np.ndarray, contact: bool, t_a: float, t_b: float) -> ScenarioError | None:
-    """x_d > 0 in contact; in free motion x_d <= 0 once it has left the wall (``x``: one trajectory's samples)."""
-    if contact:
-        bad = x <= 0.0
-        why = "inside contact the virtual trajectory leaves the wall"
-    else:
-        # after a contact the trajectory may start inside the wall; it must cross out once
-        bad = np.maximum.accumulate(x <= 0.0) & (x > 0.0)
-        why = "free motion pushes into the wall"
+    """The error of one trajectory's samples ``x`` at times ``s`` on the wrong side (:func:`_off_side`), or None."""
+    bad = _off_side(x, contact)
+    why = "inside contact the virtual trajectory leaves the wall" if contact else "free motion pushes into the wall"
     if not bad.any():
         return None
     k = int(np.argmax(bad))
@@ -704,17 +682,17 @@ def _check_shared_sides(piece: _FreePiece) -> None:
     """The side check of a shared piece, once (it raises: every estimate has the piece)."""
     if getattr(piece, "_sides_ok", False):
         return
-    s = _side_samples(piece.t_a, piece.t_b)
-    error = _side_error(piece.position(s), s, False, piece.t_a, piece.t_b)
-    if error is not None:
-        raise error
+    errors = [None]
+    _check_sides("free", piece.breaks, (piece.coefficients[0][..., None],), errors)     # a batch of one
+    if errors[0] is not None:
+        raise errors[0]
     object.__setattr__(piece, "_sides_ok", True)
 
 
 def _check_sides(kind: str, breaks: np.ndarray, arrays, errors: list) -> None:
-    """The side check of a piece built per estimate, for all estimates at once."""
+    """The side check of a piece, for all its estimates at once (coefficients with the estimates last)."""
     t_a, t_b = float(breaks[0]), float(breaks[-1])
-    s = _side_samples(t_a, t_b)
+    s = np.linspace(t_a, t_b, _CHECK_SAMPLES * 8)[1:-1]
     if kind == "contact":
         c, amplitude, tau = arrays
         x = _piecewise(breaks, s, amplitude.shape[1],
@@ -722,8 +700,7 @@ def _check_sides(kind: str, breaks: np.ndarray, arrays, errors: list) -> None:
     else:
         c = arrays[0]
         x = _piecewise(breaks, s, c.shape[2], lambda j, u: [_horner(c[:, j], u)])[0]
-    inside = x <= 0.0 if kind == "contact" else np.maximum.accumulate(x <= 0.0, axis=0) & (x > 0.0)
-    for r in np.flatnonzero(inside.any(axis=0)):
+    for r in np.flatnonzero(_off_side(x, kind == "contact").any(axis=0)):
         if errors[r] is None:
             errors[r] = _side_error(x[:, r], s, kind == "contact", t_a, t_b)
 
