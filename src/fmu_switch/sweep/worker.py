@@ -213,8 +213,12 @@ def evaluate(scenario: Scenario, df) -> dict:
     if status == RunStatus.OK:
         out.update(run_metrics(df).to_dict())
         out.update(bounce_label(df))
-    out.update(verdict(scenario))
-    out.update(status=status.value, error=error, samples=len(df))
+    return _record(out, scenario, status, error, len(df))
+
+
+def _record(measured: dict, scenario: Scenario, status: RunStatus, error, samples: int) -> dict:
+    """A run's stored record: its metrics and label (if it ended well), its verdict and status, JSON-safe."""
+    out = {**measured, **verdict(scenario), "status": status.value, "error": error, "samples": samples}
     return {k: _clean(v) for k, v in out.items()}
 
 
@@ -264,11 +268,8 @@ def evaluate_batch(scenarios: Sequence[Scenario], batch) -> list[dict]:
         metrics = metric_columns(t, contact, col["F_e"], col["F_d"], col["x"], col["x_d"], a, b)
         labels = label_columns(t, contact, a, b)
         for j, i in enumerate(together):
-            out: dict[str, Any] = {k: v[j].item() for k, v in metrics.items()}
-            out.update(labels[j])
-            out.update(verdict(scenarios[i]))
-            out.update(status=RunStatus.OK.value, error=None, samples=n + 1)
-            records[i] = {k: _clean(v) for k, v in out.items()}
+            measured = {**{k: v[j].item() for k, v in metrics.items()}, **labels[j]}
+            records[i] = _record(measured, scenarios[i], RunStatus.OK, None, n + 1)
     for i in range(N):
         if records[i] is None:
             records[i] = evaluate(scenarios[i], batch.result(i, frame=False))
