@@ -11,7 +11,6 @@ the reference FMUs (tests/test_modelica_export.py).
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,26 +20,15 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from scipy.integrate import solve_ivp
 
-from fmu_switch.errors import ExporterUnavailableError, ModelicaExportError
-from fmu_switch.modelica.exporter import export_fmu, missing
-from fmu_switch.modelica.exporter.frontend import base_interpreter, ensure_venv
+from fmu_switch.errors import ModelicaExportError
+from fmu_switch.modelica.exporter import export_fmu
+
+from modelica_exporter_setup import exporter_venv, needs_exporter  # noqa: F401  (shared set-up)
 
 PKG = Path(__file__).parent / "modelica_events" / "EventPkg"
 FMPY = str(Path(sys.executable).with_name("fmpy"))
 
-_missing = missing()
-if _missing is not None and base_interpreter() is not None and "FMU_SWITCH_MODELICA_PYTHON" not in os.environ:
-    _missing = None
-pytestmark = pytest.mark.skipif(_missing is not None, reason=f"Modelica exporter: {_missing}")
-
-
-@pytest.fixture(scope="module", autouse=True)
-def exporter_venv():
-    if "FMU_SWITCH_MODELICA_PYTHON" not in os.environ:
-        try:
-            ensure_venv()
-        except ExporterUnavailableError as exc:
-            pytest.skip(f"Modelica exporter: {exc}")
+pytestmark = needs_exporter
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,6 @@ Skipped (naming what is missing) only where no Python >= 3.12 exists for the fro
 from __future__ import annotations
 
 import functools
-import os
 import re
 import subprocess
 import sys
@@ -30,11 +29,12 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from fmu_switch import load_scenario, simulate
-from fmu_switch.errors import ExporterUnavailableError, ModelicaExportError
+from fmu_switch.errors import ModelicaExportError
 from fmu_switch.metrics import bounce_label, run_metrics
-from fmu_switch.modelica.exporter import export_fmu, missing
-from fmu_switch.modelica.exporter.frontend import base_interpreter, ensure_venv
+from fmu_switch.modelica.exporter import export_fmu
 from fmu_switch.plant import reference_fmu
+
+from modelica_exporter_setup import exporter_venv, needs_exporter  # noqa: F401  (shared set-up)
 
 ROOT = Path(__file__).resolve().parents[1]
 BAD = Path(__file__).parent / "modelica_bad"
@@ -43,21 +43,7 @@ CLI = str(Path(sys.executable).with_name("fmu-switch"))
 MODELS = ["RigidContact", "CompliantContact"]
 STEPS = [1e-6, 1e-5, 1e-4, 1e-3]
 
-# skipped only where no Python >= 3.12 exists; a missing .venv-modelica is made here
-# (as `make modelica-venv` does), so that a bare `pytest` runs these tests too
-_missing = missing()
-if _missing is not None and base_interpreter() is not None and "FMU_SWITCH_MODELICA_PYTHON" not in os.environ:
-    _missing = None
-pytestmark = pytest.mark.skipif(_missing is not None, reason=f"Modelica exporter: {_missing}")
-
-
-@pytest.fixture(scope="module", autouse=True)
-def exporter_venv():
-    if "FMU_SWITCH_MODELICA_PYTHON" not in os.environ:
-        try:
-            ensure_venv()
-        except ExporterUnavailableError as exc:      # e.g. no registry to install from
-            pytest.skip(f"Modelica exporter: {exc}")
+pytestmark = needs_exporter
 
 
 @pytest.fixture(scope="module")
