@@ -31,7 +31,7 @@ import numpy as np
 from ...errors import ParameterError, ScenarioError
 from ...params import (Controller, Environment, InitialState, Manipulator, Scenario, check_number,
                        read_scenario_document, scenario_from_dict)
-from ..scenario import replace_flat
+from ..scenario import _table, replace_flat
 from .model import Q_READY, Panda, Surface
 
 __all__ = ["PandaScenario", "load_panda_scenario", "panda_scenario_names", "PANDA_PARAMETERS"]
@@ -200,16 +200,6 @@ def _panda(g, b, finger, mass_scale):
 
 
 _CACHE: dict = {}
-
-
-def _table(doc, key, allowed, source) -> dict:
-    t = doc.get(key, {})
-    if not isinstance(t, dict):
-        raise ScenarioError(f"{source}: [{key}] must be a table")
-    for k in t:
-        if k not in allowed:
-            raise ScenarioError(f"{source}: unknown key `{k}` in [{key}]; allowed: {', '.join(sorted(allowed))}")
-    return dict(t)
 
 
 def panda_scenario_from_dict(doc: Mapping[str, Any], source: str = "<panda scenario>") -> PandaScenario:
