@@ -166,3 +166,12 @@ def test_hermite_closed_forms_match_scipy():
     for r, vr in enumerate(v):
         np.testing.assert_array_equal(batch[..., r], _hermite(t[:2], [(0.0, float(vr), float(0.3 * vr)),
                                                                        (0.001, 0.0, 0.0)]))
+
+
+def test_family_of_mismatched_estimates_is_refused_by_name():
+    from fmu_switch import ParameterError
+    from fmu_switch.trajectory import build_family
+    profile = load_scenario("paper-fig2").profile
+    with pytest.raises(ParameterError, match=r"`be_hats` = '1 values'.*as many as ke_hats \(2\)"):
+        build_family(profile, [1e6, 2e6], [10.0])
+    assert len(build_family(profile, [1e6, 2e6], [10.0, 20.0])) == 2

@@ -60,7 +60,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .errors import ScenarioError
+from .errors import ParameterError, ScenarioError
 from .params import Scenario, is_finite_number, wall_estimates
 
 __all__ = ["Trajectory", "build_trajectory", "build_family", "trajectory_for", "trajectories_for",
@@ -536,6 +536,8 @@ def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
 
     Raises
     ------
+    ParameterError
+        When ``ke_hats`` and ``be_hats`` are not sequences of the same length.
     ScenarioError
         For a profile that cannot be read (unknown keys, times, values);
         an error of its shape found while building (contact not entered at
@@ -545,6 +547,9 @@ def build_family(profile: Mapping[str, Any], ke_hats: Sequence[float],
     segments = _segments_of(profile)
     ke = np.array(ke_hats, dtype=float)
     be = np.array(be_hats, dtype=float)
+    if ke.ndim != 1 or ke.shape != be.shape:
+        raise ParameterError("be_hats", f"{be.size} values", f"one estimate pair per trajectory: as many as ke_hats "
+                                                               f"({ke.size}), both sequences of numbers")
     N = ke.size
     errors: list = [None] * N
     pieces: list = []          # a piece shared by all, or one per estimate
