@@ -50,6 +50,33 @@ def write(tmp_path, text, name="sweep.toml") -> Path:
     return p
 
 
+PACED = '''
+import time
+
+
+def paced(pause, every=100):
+    """The impedance law of examples/custom_law, pausing `pause` s every `every` calls."""
+    calls = [0]
+
+    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        calls[0] += 1
+        if calls[0] % every == 0:
+            time.sleep(pause)
+        return 0.8 * ddx_d + 80.0 * (dx_d - v) + 4000.0 * (x_d - x)
+    return law
+'''
+
+
+def paced_law(tmp_path, pause: float) -> str:
+    """A sweep file's `controller` whose runs last at least a known time whatever the machine.
+
+    A test that kills a sweep "mid-way" must not race the sweep: the paper's law in C finishes
+    a small sweep between two polls of the store. The pauses do not change what a run gives.
+    """
+    path = write(tmp_path, PACED, "paced_law.py")
+    return f"{path}:paced(pause={pause!r})"
+
+
 @pytest.fixture(scope="module")
 def client():
     """A local cluster of two single-threaded worker processes, shared by the tests."""
@@ -342,11 +369,13 @@ scenario = "paper-fig5"
 rate = 10000.0
 t_end = 0.3
 batch = 1
+controller = "{law}"
 [grid]
 b_t = { start = 5.0, stop = 800.0, num = 12, log = true }
 k_t = { start = 5e3, stop = 5e5, num = 8, log = true }
 """
-    path = write(tmp_path, text)
+    # 3000 samples a run, a 1 ms pause every 100: >= 2.5 s of runs left after the 10th stored
+    path = write(tmp_path, text.replace("{law}", paced_law(tmp_path, 1e-3)))
     killed = tmp_path / "killed"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([sys.executable, "-m", "fmu_switch.cli", "sweep", str(path), "--out", str(killed),
@@ -461,6 +490,7 @@ scenario = "paper-fig5"
 rate = 20000.0
 t_end = 0.4
 batch = 3
+controller = "{law}"
 
 [grid]
 b_t = [20.0, 60.0, 171.0, 400.0]
@@ -493,7 +523,8 @@ def test_sweep_on_separate_dask_processes_survives_a_killed_worker(tmp_path):
         procs += workers
         with Client(address, timeout=60) as c:
             c.wait_for_workers(2, timeout=120)
-        spec = load_sweep(write(tmp_path, KILL))
+        # 8000 samples a batch, a 5 ms pause every 100: >= 0.4 s a task, 7 tasks on 2 workers
+        spec = load_sweep(write(tmp_path, KILL.replace("{law}", paced_law(tmp_path, 5e-3))))
         out = tmp_path / "killed"
         result = {}
         thread = threading.Thread(target=lambda: result.update(
