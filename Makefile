@@ -41,8 +41,11 @@ modelica-fmus: $(STAMP) $(MODELICA_STAMP)
 demo: $(STAMP)
 	$(VENV)/bin/fmu-switch reproduce --out demo-out
 
+# Two pytest processes (pytest-xdist), one test file each at a time: the files that build
+# into build/ (fuzz, sanitizers) keep their folder to themselves. TEST_WORKERS=0: one process.
+TEST_WORKERS ?= 2
 test: $(STAMP) $(MODELICA_STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The documentation site in build/docs/html (open index.html). Executes the
 # notebooks and the paper's reproduction afresh (-E); warnings are errors, every link
