@@ -117,10 +117,104 @@ def test_wrist_batch_and_users_laws():
         return impedance(x, v, F_e, x_d, dx_d, ddx_d, F_d)
     for law in (impedance, no_contact):
         for b, s in zip(simulate_batch(scs, controller=law), scs):
-            _same(b, run(s, PlantFMU(reference_fmu("CompliantContact")), controller=law))
+            _same(b, run(s, PlantFMU(reference_fmu("CompliantContact")), controller=law, native=False))
     stopped = [b.attrs["status"] for b in simulate_batch(scs, controller=no_contact)]
     assert set(stopped) == {"error"}                            # every wrist reaches the wall...
     assert len({b.attrs["stopped_at"] for b in simulate_batch(scs, controller=no_contact)}) == 1
+
+
+GAIN = 2.0
+
+
+def _impedance(M_a=0.8, K=4000, B=80.0, G=0.0):
+    """An impedance law reading its gains from its closure (K an int) and GAIN from the module;
+    with G = 1e200 its last term overflows to -inf at the first contact."""
+    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return M_a * ddx_d + B * (dx_d - v) / GAIN * 2.0 + K * (x_d - x) - G * F_e * G
+    return law
+
+
+@pytest.mark.parametrize("G", [0.0, 1e200])
+def test_users_law_in_c_equals_its_python_runs(G, twin_fmu):
+    """A law of + - * / of its arguments and constants runs in C between the checked rows (its C
+    from its Python: fastpath.user_law_c), in a batch and in a single run; each run is the Python
+    master's run with floats bit for bit, through an overflow to inf, a stop request and
+    another tool's FMU turning nan."""
+    from fmu_switch import lockstep
+    law = _impedance(G=G)
+    base = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.25})
+    scs = [base, base.with_overrides({"M": 2.0}), base.with_overrides({"x0": -0.0001}), base]
+    starts = [{}, {}, {"x_limit": 0.0005}, {"nan_at": 0.05}]
+    plants = PlantFMU.instances(reference_fmu("RigidContact"), 3) + [PlantFMU(twin_fmu)]
+    try:
+        batch = run_lockstep(scs, plants, start_values=starts, controller=law)
+        assert lockstep.timing["law_in_c"]
+        python = [run(s, p, start_values=st, controller=law, native=False) for s, p, st in zip(scs, plants, starts)]
+        single = run(scs[1], plants[1], start_values=starts[1], controller=law)
+        assert lockstep.timing["law_in_c"] and lockstep.timing["runs"] == 1
+    finally:
+        for p in reversed(plants):
+            p.close()
+    statuses = [b.attrs["status"] for b in batch]
+    assert statuses[2] == "terminated" and statuses[3] == "diverged"
+    assert statuses[:2] == (["ok", "ok"] if G == 0.0 else ["diverged", "diverged"])
+    for b, s in zip(batch, python):
+        _same(b, s)
+    _same(single, python[1])
+
+
+def test_which_users_laws_have_a_c_translation():
+    import ctypes
+    import functools
+    from fmu_switch.fastpath import load_user_law, user_law_c
+
+    source, values = user_law_c(_impedance(K=6000))
+    assert values == (80.0, 0.0, 2.0, 6000.0, 0.8)      # B, G, GAIN, K, M_a: p[0..4]; x .. F_d: a0..a6
+    assert "return ((((p[4] * a5) + (((p[0] * (a4 - a1)) / p[2]) * 2.0)) + (p[3] * (a3 - a0))) - ((p[1] * a2) * p[1]));" in source
+    # other gains, the same compiled library: the constants are an argument
+    (f1, g1), (f2, g2) = load_user_law(_impedance()), load_user_law(_impedance(K=1e5, B=1.0))
+    assert ctypes.cast(f1, ctypes.c_void_p).value == ctypes.cast(f2, ctypes.c_void_p).value
+    assert list(g2) == [1.0, 0.0, 2.0, 1e5, 0.8]
+    assert list(g1) == [80.0, 0.0, 2.0, 4000.0, 0.8]
+    Z, N = 0.0, True
+
+    def branch(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        if x > 0:
+            return -F_e
+        return x_d - x
+
+    def clip(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return np.clip(x_d - x, -1.0, 1.0)
+
+    def by_variable(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return 1.0 / (x - x_d)
+
+    def by_zero(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return (x_d - x) / Z
+
+    def integers(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return 2 * 3 * (x_d - x)
+
+    def flag(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return N * (x_d - x)
+
+    def six(x, v, F_e, x_d, dx_d, ddx_d):
+        return x_d - x
+
+    def default(x, v, F_e, x_d, dx_d, ddx_d, F_d=0.0):
+        return x_d - x
+
+    @functools.wraps(_impedance())
+    def wrapped(*args):
+        return _impedance()(*args)
+    refused = {branch: "not one return", clip: "np.clip", by_variable: "a quotient by 'x - x_d'",
+               by_zero: "a quotient by 'Z'", integers: r"'2 \* 3' is integer arithmetic", flag: "'N'",
+               six: "seven positional", default: "seven positional", wrapped: "not a plain function",
+               (lambda x, v, F_e, x_d, dx_d, ddx_d, F_d: x_d - x): "not a plain def"}
+    for law, why in refused.items():
+        with pytest.raises(ValueError, match=why):
+            user_law_c(law)
+        assert load_user_law(law) is None
 
 
 def test_runs_of_different_families_are_refused():

@@ -12,10 +12,11 @@ sample the controller (the Python code of :mod:`fmu_switch.controller`)
 computes F_c, then one *exchange* sets it, steps the FMU and gets the next
 outputs: one call of the compiled :mod:`fmu_switch.fastpath` helper, or, as
 its fallback, three calls of the FMU's C functions bound once in
-:class:`~fmu_switch.plant.PlantFMU`. With the paper's law and an ideal
-measurement a run is a lockstep batch of one (:mod:`fmu_switch.lockstep`):
-between the rows it checks in full, law and exchange run in C, the law's C
-generated from the same Python (:func:`fmu_switch.fastpath.law_c_source`).
+:class:`~fmu_switch.plant.PlantFMU`. With the paper's law (or a law of
+yours that has a C translation) and an ideal measurement a run is a lockstep
+batch of one (:mod:`fmu_switch.lockstep`): between the rows it checks in
+full, law and exchange run in C, the law's C generated from the same Python
+(:func:`fmu_switch.fastpath.law_c_source`, :func:`~fmu_switch.fastpath.user_law_c`).
 
 How a run ended is data: ``df.attrs["status"]`` is a
 :class:`~fmu_switch.status.RunStatus` (a ``str``): ``"ok"``, ``"fmu-error"``
@@ -56,7 +57,7 @@ from .controller import SwitchedController
 from .errors import FmuCallError, FmuSwitchWarning, ParameterError
 from .interface import (MEASURED, MODES, SIGNAL_UNITS, WRIST_OUTPUTS, initial_outputs, plant_start_values,
                         reference_fmu_for)
-from .fastpath import load_advance, load_run_law, make_context
+from .fastpath import load_advance, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario, wall_estimates
 from .plant import PlantFMU
@@ -440,30 +441,33 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         they may (a same-named output is skipped with a warning).
     native : bool
         Use the compiled exchange (:mod:`fmu_switch.fastpath`) when it is
-        available; with the paper's law and an ideal measurement the law runs
-        in C too, between the rows checked in full (its C generated from
-        :func:`fmu_switch.controller.motion_control` and ``force_control``:
-        a lockstep batch of one). ``False`` makes the law's and the three
-        FMI calls of a sample from Python: the same numbers, bit for bit.
+        available; with an ideal measurement the law runs in C too, between
+        the rows checked in full (a lockstep batch of one), when it is the
+        paper's (its C generated from :func:`fmu_switch.controller.motion_control`
+        and ``force_control``) or a law of yours with a C translation
+        (:func:`fmu_switch.fastpath.user_law_c`). ``False`` makes the law's and
+        the three FMI calls of a sample from Python: the same numbers, bit for bit.
     controller : callable, optional
         Your own law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` in SI
         units, called with floats once per sample (and once for F_c during
-        initialisation); default the paper's (3a)/(3b) with the scenario's
-        gains. A law that raises ends the run as ``"error"`` with a fault
-        naming the time; one that returns nan or inf, as ``"diverged"``.
+        initialisation; with arrays of one value where it runs in C
+        between the checked rows); default the paper's (3a)/(3b) with the
+        scenario's gains. A law that raises ends the run as ``"error"`` with
+        a fault naming the time; one that returns nan or inf, as ``"diverged"``.
 
     Returns
     -------
     pandas.DataFrame
         One row per sample; see the module docstring for ``attrs``.
     """
-    if (native and controller is None and (measurement is None or measurement.ideal)
-            and plant.step_functions.addresses is not None and load_run_law() is not None):
-        # the paper's law on an ideal measurement: law and exchange in C between the
-        # rows checked in full, as a lockstep batch of one (the same rows, bit for bit)
+    if (native and (measurement is None or measurement.ideal) and plant.step_functions.addresses is not None
+            and (load_run_law() if controller is None else load_user_law(controller)) is not None):
+        # a law with a C translation on an ideal measurement: law and exchange in C
+        # between the rows checked in full, as a lockstep batch of one (the same rows,
+        # bit for bit)
         from .lockstep import run_lockstep
         return run_lockstep([scenario], [plant], measurements=[measurement], switch_on=switch_on,
-                            start_values=[start_values])[0]
+                            start_values=[start_values], controller=controller)[0]
     p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller)
     meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
     x_d, dx_d, ddx_d, F_d = p.refs

@@ -34,8 +34,8 @@ import textwrap
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["load_advance", "load_advance_many", "load_run_law", "AdvanceContext", "fallback_reason",
-           "make_context", "address", "c_expression", "law_c_source"]
+__all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "AdvanceContext",
+           "fallback_reason", "make_context", "address", "c_expression", "law_c_source", "user_law_c"]
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
 fallback_reason = ""
@@ -92,15 +92,26 @@ def load_advance_many():
 
 
 @functools.lru_cache(maxsize=None)
-def _library():
+def _library(law: str | None = None):
+    """advance.c compiled with the paper's law, or with the C of a user's law (:func:`user_law_c`).
+
+    Only the paper's library, whose exchange every run uses, sets :data:`fallback_reason`.
+    """
     global fallback_reason
+    dll, reason = _compiled(law)
+    if law is None:
+        fallback_reason = reason
+    return dll
+
+
+def _compiled(law: str | None):
     if os.environ.get("FMU_SWITCH_PURE_PYTHON"):
-        fallback_reason = "FMU_SWITCH_PURE_PYTHON is set"
-        return None
-    try:
-        law = law_c_source()
-    except (ValueError, OSError, TypeError):     # a law without a C translation: the exchange alone
-        law = "#define FMU_SWITCH_NO_LAW 1\n"
+        return None, "FMU_SWITCH_PURE_PYTHON is set"
+    if law is None:
+        try:
+            law = law_c_source()
+        except (ValueError, OSError, TypeError):     # a law without a C translation: the exchange alone
+            law = "#define FMU_SWITCH_NO_LAW 1\n"
     source = law.encode() + (resources.files("fmu_switch") / "_native" / "advance.c").read_bytes()
     key = hashlib.sha256(source + " ".join(_CFLAGS).encode() + sysconfig.get_platform().encode()
                          + sys.version.encode()).hexdigest()[:16]
@@ -113,39 +124,68 @@ def _library():
             except OSError:
                 continue            # folder not writable: try the next
             except RuntimeError as exc:
-                fallback_reason = str(exc)
-                return None
+                return None, str(exc)
         try:
             dll = ctypes.CDLL(str(lib))
         except OSError as exc:
-            fallback_reason = f"cannot load {lib}: {exc}"
-            return None
+            return None, f"cannot load {lib}: {exc}"
         for fn in (dll.fmu_switch_advance, dll.fmu_switch_advance_many,
                    *([dll.fmu_switch_run_law] if hasattr(dll, "fmu_switch_run_law") else [])):
             fn.argtypes, fn.restype = None, ctypes.c_int
-        fallback_reason = ""
-        return dll
-    fallback_reason = "no writable cache folder for the compiled exchange"
-    return None
+        return dll, ""
+    return None, "no writable cache folder for the compiled exchange"
 
 
 _C_OPERATORS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/"}
+#: the arguments of a law, in the order ``fmu_switch_user`` receives them
+LAW_ARGUMENTS = ("x", "v", "F_e", "x_d", "dx_d", "ddx_d", "F_d")
+#: integers up to this magnitude convert to double exactly, in Python and in C
+_EXACT_INT = 2 ** 53
 
 
-def c_expression(fn) -> tuple[list[str], str]:
+def _function_node(fn) -> ast.FunctionDef:
+    code = getattr(fn, "__code__", None)
+    found = _parsed(code) if code is not None else f"{fn!r}: not a Python function"
+    if isinstance(found, str):
+        raise ValueError(found)
+    return found
+
+
+@functools.lru_cache(maxsize=256)
+def _parsed(code) -> "ast.FunctionDef | str":
+    """The def statement of a code object, or why there is none (cached: reading and parsing cost 0.3 ms)."""
+    if code.co_name == "<lambda>":
+        return "a lambda: not a plain def statement"
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(code)))
+    except (OSError, TypeError, SyntaxError) as exc:
+        return f"{code.co_name}: no source to translate ({exc})"
+    func = tree.body[0] if tree.body else None
+    if not isinstance(func, ast.FunctionDef) or func.decorator_list or func.name != code.co_name:
+        return f"{code.co_name}: not a plain def statement"
+    return func
+
+
+def c_expression(fn, constants=None) -> tuple[list[str], str]:
     """The parameters and the returned expression of a Python function, as C.
 
-    For the laws of :mod:`fmu_switch.controller`, whose body is one
-    ``return`` of sums, differences, products and quotients of their
-    arguments and constants: each operation becomes one parenthesised C
-    operation in the same tree, so that C (without fused multiply-adds)
-    rounds as numpy does, element for element. Written by hand: no library
-    translates a Python expression to C operation for operation.
+    For a law whose body is one ``return`` of sums, differences, products and
+    quotients of its arguments and constants: each operation becomes one
+    parenthesised C operation in the same tree, so that C (without fused
+    multiply-adds) rounds as Python floats and numpy do, element for element.
+    Written by hand: no library translates a Python expression to C
+    operation for operation.
 
     Parameters
     ----------
     fn : callable
         The function.
+    constants : mapping of str to float, optional
+        For a user's law (:func:`user_law_c`): the other names it reads, whose
+        values ``p[j]`` (j in the mapping's order) holds; its arguments become
+        ``a0``, ``a1``, ...; and, as Python would raise where C gives inf or
+        nan, a quotient's divisor must be a non-zero literal or constant and
+        an operation on two integers (exact in Python) is refused.
 
     Returns
     -------
@@ -157,23 +197,43 @@ def c_expression(fn) -> tuple[list[str], str]:
     ValueError
         For anything else in the body.
     """
-    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
-    func = tree.body[0]
+    func = _function_node(fn)
     body = [node for node in func.body if not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))]
-    if len(body) != 1 or not isinstance(body[0], ast.Return):
+    if len(body) != 1 or not isinstance(body[0], ast.Return) or body[0].value is None:
         raise ValueError(f"{fn.__name__}: the body is not one return statement")
     names = [a.arg for a in func.args.args]
+    user = constants is not None
+    slot = {name: j for j, name in enumerate(constants or {})}
+
+    def number(node):
+        """The value of a literal or constant operand, or None for an expression."""
+        if isinstance(node, ast.Constant):
+            return node.value
+        if user and isinstance(node, ast.Name) and node.id not in names and node.id in slot:
+            return constants[node.id]
+        return None
+
+    def is_int(node) -> bool:
+        return type(number(node)) is int
 
     def emit(node) -> str:
         if isinstance(node, ast.BinOp) and type(node.op) in _C_OPERATORS:
+            if user and isinstance(node.op, ast.Div) and not number(node.right):
+                raise ValueError(f"{fn.__name__}: a quotient by {ast.unparse(node.right)!r}, not by a non-zero "
+                                 "constant (Python raises on a division by zero, C does not)")
+            if user and is_int(node.left) and is_int(node.right):
+                raise ValueError(f"{fn.__name__}: {ast.unparse(node)!r} is integer arithmetic")
             return f"({emit(node.left)} {_C_OPERATORS[type(node.op)]} {emit(node.right)})"
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
             return f"(-{emit(node.operand)})"
         if isinstance(node, ast.Name) and node.id in names:
-            return node.id
-        if isinstance(node, ast.Constant) and type(node.value) in (int, float):
+            return f"a{names.index(node.id)}" if user else node.id
+        if isinstance(node, ast.Name) and node.id in slot:
+            return f"p[{slot[node.id]}]"
+        if (isinstance(node, ast.Constant) and type(node.value) in (int, float)
+                and not (type(node.value) is int and abs(node.value) > _EXACT_INT)):
             return repr(float(node.value))
-        raise ValueError(f"{fn.__name__}: {ast.dump(node)[:80]} has no C translation here")
+        raise ValueError(f"{fn.__name__}: {ast.unparse(node)[:80]!r} has no C translation here")
     return names, emit(body[0].value)
 
 
@@ -193,6 +253,51 @@ def law_c_source() -> str:
     return "/* generated by fmu_switch.fastpath.law_c_source from fmu_switch/controller.py */\n" + "\n".join(out)
 
 
+def user_law_c(law) -> tuple[str, tuple[float, ...]]:
+    """A user's law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` in C, when it has a translation.
+
+    A plain ``def`` of seven positional arguments whose body is one
+    ``return`` of ``+ - * /`` of its arguments, number literals and the
+    float (or integer) constants it reads from its closure or module: an
+    impedance law written as a factory's inner function, say. Its C,
+    ``fmu_switch_user(p, a0, ..., a6)``, reads those constants from ``p``
+    (their values when the batch starts), so one compiled library serves a
+    factory's laws of any gains. Such a law cannot raise in Python, so its
+    C gives the Python law's values bit for bit, nan and inf included.
+
+    Parameters
+    ----------
+    law : callable
+        The law.
+
+    Returns
+    -------
+    (str, tuple of float)
+        The C source (defining ``FMU_SWITCH_USER_LAW`` and ``fmu_switch_user``)
+        and the constants' values, in the order of ``p``.
+
+    Raises
+    ------
+    ValueError
+        Naming what has no translation (the law then runs in numpy).
+    """
+    if not inspect.isfunction(law) or hasattr(law, "__wrapped__"):
+        raise ValueError(f"{law!r}: not a plain function")
+    code = law.__code__
+    if (code.co_argcount != len(LAW_ARGUMENTS) or code.co_kwonlyargcount or code.co_posonlyargcount
+            or code.co_flags & (inspect.CO_VARARGS | inspect.CO_VARKEYWORDS) or law.__defaults__):
+        raise ValueError(f"{law.__name__}: not seven positional arguments without defaults")
+    found = inspect.getclosurevars(law)
+    constants = {name: value for name, value in sorted({**found.globals, **found.nonlocals}.items())
+                 if type(value) is int and abs(value) <= _EXACT_INT or isinstance(value, float)}
+    _, expr = c_expression(law, constants)
+    args = ", ".join(f"double a{j}" for j in range(len(LAW_ARGUMENTS)))
+    source = (f"/* generated by fmu_switch.fastpath.user_law_c from {law.__qualname__} */\n"
+              "#define FMU_SWITCH_USER_LAW 1\n"
+              f"static double fmu_switch_user(const double *p, {args})\n{{\n    (void)p;\n    return {expr};\n}}\n")
+    return source, tuple(float(value) for value in constants.values())
+
+
 def load_run_law():
     """The compiled ``fmu_switch_run_law`` (the paper's law and the exchange, sample after sample), or ``None``.
 
@@ -203,6 +308,32 @@ def load_run_law():
     """
     lib = _library()
     return getattr(lib, "fmu_switch_run_law", None) if lib is not None else None
+
+
+def load_user_law(law):
+    """``fmu_switch_run_law`` compiled with a user's law, and its constants; or ``None``.
+
+    Parameters
+    ----------
+    law : callable
+        ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c``.
+
+    Returns
+    -------
+    (ctypes function, numpy.ndarray) or None
+        ``None`` when the law has no C translation (:func:`user_law_c`),
+        ``FMU_SWITCH_PURE_PYTHON`` is set or nothing compiles; the array is
+        the ``gains`` argument of the call.
+    """
+    import numpy as np
+    try:
+        source, values = user_law_c(law)
+    except ValueError:
+        return None
+    lib = _library(source)
+    if lib is None or not hasattr(lib, "fmu_switch_run_law"):
+        return None
+    return lib.fmu_switch_run_law, np.array(values, dtype=float)
 
 
 def _compile(source: bytes, lib: Path) -> None:

@@ -5,11 +5,12 @@ wrists) each keep their own FMU instance, references, measurement model and
 result; per sample the master evaluates the law once over all runs still
 going (:func:`fmu_switch.controller.batch_law`, the same (3a)/(3b) as a single
 run) and makes one compiled call that sets, steps and gets every instance
-(``fmu_switch_advance_many`` in ``_native/advance.c``). With the paper's law
-and ideal measurements, the stretches of samples between the rows the master
-checks in full run in C, law and exchange (``fmu_switch_run_law``, its law
-generated from the same Python of (3a)/(3b):
-:func:`fmu_switch.fastpath.law_c_source`). Each run's result is
+(``fmu_switch_advance_many`` in ``_native/advance.c``). With ideal
+measurements and the paper's law, or a law of yours that has a C
+translation, the stretches of samples between the rows the master checks in
+full run in C, law and exchange (``fmu_switch_run_law``, its law generated
+from the same Python: :func:`fmu_switch.fastpath.law_c_source` for
+(3a)/(3b), :func:`fmu_switch.fastpath.user_law_c`). Each run's result is
 the single-run master's (:func:`fmu_switch.cosim.run`) bit for bit; a run
 that fails, asks to stop or diverges stops alone and the others go on.
 
@@ -32,7 +33,7 @@ import pandas as pd
 from .controller import batch_law
 from .cosim import DIVERGED, prepare_run, reference_key, result_frame, sample_times
 from .errors import FmuCallError, ParameterError
-from .fastpath import AdvanceContext, address, load_advance_many, load_run_law, make_context
+from .fastpath import AdvanceContext, address, load_advance_many, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel
 from .params import Scenario
 from .plant import PlantFMU
@@ -69,7 +70,9 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     controller : callable, optional
         Your own law, called with arrays over the runs still going
         (``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c``, numpy operations
-        only); default the paper's (3a)/(3b) with each run's gains.
+        only), in C between the checked rows when it has a translation
+        (:func:`fmu_switch.fastpath.user_law_c`); default the paper's
+        (3a)/(3b) with each run's gains.
     native : bool
         Use the compiled exchange when available.
     frames : bool or None
@@ -153,13 +156,19 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         flag_ptr = flag.ctypes.data_as(ctypes.c_void_p)
         flagged = ctypes.c_int(0)
         flagged_ref, bound = ctypes.byref(flagged), ctypes.c_double(DIVERGED)
-    # the paper's law on ideal measurements: stretches of samples in C, law and
-    # exchange, from the same (3a)/(3b) (fastpath.law_c_source); the master
-    # takes over at row 0 and at every flagged row, as before
-    run_law = load_run_law() if many is not None and controller is None and not measured.any() else None
+    # a law with a C translation on ideal measurements: stretches of samples in C,
+    # law and exchange, from the same Python (the paper's (3a)/(3b):
+    # fastpath.law_c_source; a user's: fastpath.user_law_c); the master takes
+    # over at row 0 and at every flagged row, as before
+    run_law = None
+    if many is not None and not measured.any():
+        if controller is None:
+            run_law = load_run_law()
+            gains = np.array([[getattr(s.controller, g) for s in scenarios]
+                              for g in ("M_a", "k_p", "k_d", "k_f", "b_f")], dtype=float)
+        else:
+            run_law, gains = load_user_law(controller) or (None, None)
     if run_law is not None:
-        gains = np.array([[getattr(s.controller, g) for s in scenarios] for g in ("M_a", "k_p", "k_d", "k_f", "b_f")],
-                         dtype=float)
         ref_ptrs = (ctypes.c_void_p * 4)(*[address(r) for r in refs])
         ref_row = (ctypes.c_int64 * 4)(*[r.strides[0] // r.itemsize for r in refs])
         ref_col = (ctypes.c_int64 * 4)(*[r.strides[1] // r.itemsize for r in refs])

@@ -92,42 +92,59 @@ int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char
     return worst;
 }
 
-/* The paper's law (3a)/(3b) and the exchange, sample after sample, for the
- * lockstep batch master when every run uses the paper's law with an ideal
- * measurement: from sample k to n - 1, for each run still going, F_c[k] =
- * (3b) in contact (x > 0, or F_e > 0 with on_x = 0), else (3a), from its row
- * k and references; then the exchange and screen of fmu_switch_advance_many.
- * It stops after the first sample whose exchange failed or flagged a run
- * (*k_out = that sample: the master handles it as after its own call), or at
- * the last row (*k_out = n: the master computes and checks it itself).
+/* The law and the exchange, sample after sample, for the lockstep batch
+ * master when every run has an ideal measurement and the law has a C
+ * translation: from sample k to n - 1, for each run still going, F_c[k] from
+ * its row k and references; then the exchange and screen of
+ * fmu_switch_advance_many. It stops after the first sample whose exchange
+ * failed or flagged a run (*k_out = that sample: the master handles it as
+ * after its own call), or at the last row (*k_out = n: the master computes
+ * and checks it itself).
  *
- * fmu_switch_motion and fmu_switch_force are not written here: fastpath.py
- * generates them from fmu_switch.controller.motion_control and force_control,
- * the one definition of (3a)/(3b), operation for operation (no FMA: compiled
- * with -ffp-contract=off), so F_c is the numpy law's bit for bit.
- * refs[j][k * ref_row[j] + i * ref_col[j]] is reference j (x_d, dx_d, ddx_d,
- * F_d) of run i at sample k; gains holds M_a, k_p, k_d, k_f, b_f, n runs each. */
+ * The law is not written here: fastpath.py generates it from Python,
+ * operation for operation (no FMA: compiled with -ffp-contract=off), so F_c
+ * is the Python law's bit for bit. The paper's: fmu_switch_motion and
+ * fmu_switch_force from fmu_switch.controller.motion_control and
+ * force_control, the one definition of (3a)/(3b), switched below; gains
+ * holds M_a, k_p, k_d, k_f, b_f, n_runs each. A user's law
+ * (FMU_SWITCH_USER_LAW): fmu_switch_user from its function, gains holding
+ * the constants it reads. refs[j][k * ref_row[j] + i * ref_col[j]] is
+ * reference j (x_d, dx_d, ddx_d, F_d) of run i at sample k. */
 #ifndef FMU_SWITCH_NO_LAW
+#ifdef FMU_SWITCH_USER_LAW
+static double fmu_switch_law(const double *gains, int n_runs, int i, int on_x, double x, double v, double F_e,
+                             const double *r)
+{
+    (void)n_runs; (void)i; (void)on_x;
+    return fmu_switch_user(gains, x, v, F_e, r[0], r[1], r[2], r[3]);
+}
+#else
+static double fmu_switch_law(const double *gains, int n_runs, int i, int on_x, double x, double v, double F_e,
+                             const double *r)
+{
+    const double *M_a = gains, *k_p = gains + n_runs, *k_d = gains + 2 * n_runs;
+    const double *k_f = gains + 3 * n_runs, *b_f = gains + 4 * n_runs;
+    return (on_x ? x > 0.0 : F_e > 0.0)
+        ? fmu_switch_force(v, F_e, r[3], k_f[i], b_f[i])                        /* (3b) */
+        : fmu_switch_motion(x, v, r[0], r[1], r[2], M_a[i], k_p[i], k_d[i]);    /* (3a) */
+}
+#endif
+
 int fmu_switch_run_law(fmu_switch_ctx *c, int n_runs, int k, int n, const unsigned char *active, int *status,
                        unsigned char *flag, double bound, int *flagged, const double *gains,
                        const double *const *refs, const int64_t *ref_row, const int64_t *ref_col, int on_x,
                        int *k_out)
 {
-    const double *M_a = gains, *k_p = gains + n_runs, *k_d = gains + 2 * n_runs;
-    const double *k_f = gains + 3 * n_runs, *b_f = gains + 4 * n_runs;
     int i, worst;
     for (; k < n; k++) {
         for (i = 0; i < n_runs; i++) {
             const double *row;
-            double x, v, F_e, r[4];
+            double r[4];
             int j;
             if (!active[i]) continue;
             row = c[i].Y + (size_t)k * c[i].row_stride;
-            x = row[0]; v = row[1]; F_e = row[2];
             for (j = 0; j < 4; j++) r[j] = refs[j][(int64_t)k * ref_row[j] + (int64_t)i * ref_col[j]];
-            c[i].F_c[(size_t)k * c[i].fc_stride] = (on_x ? x > 0.0 : F_e > 0.0)
-                ? fmu_switch_force(v, F_e, r[3], k_f[i], b_f[i])                        /* (3b) */
-                : fmu_switch_motion(x, v, r[0], r[1], r[2], M_a[i], k_p[i], k_d[i]);    /* (3a) */
+            c[i].F_c[(size_t)k * c[i].fc_stride] = fmu_switch_law(gains, n_runs, i, on_x, row[0], row[1], row[2], r);
         }
         worst = fmu_switch_advance_many(c, n_runs, k, active, status, flag, bound, flagged);
         if (worst > 1 || *flagged) { *k_out = k; return worst; }
