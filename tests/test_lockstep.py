@@ -25,8 +25,8 @@ def _same(a, b):
     for c in a.columns:
         if c == "mode":
             assert (a[c] == b[c]).all()
-        else:
-            np.testing.assert_array_equal(a[c].to_numpy(), b[c].to_numpy())
+        else:                                   # bit for bit: -0.0 is not 0.0
+            np.testing.assert_array_equal(a[c].to_numpy().view(np.int64), b[c].to_numpy().view(np.int64), c)
     for key in ("status", "error", "stopped_at", "fault", "skipped_parameters"):
         assert json.dumps(a.attrs[key], sort_keys=True) == json.dumps(b.attrs[key], sort_keys=True), key
 
@@ -126,11 +126,12 @@ def test_wrist_batch_and_users_laws():
 GAIN = 2.0
 
 
-def _impedance(M_a=0.8, K=4000, B=80.0, G=0.0):
-    """An impedance law reading its gains from its closure (K an int) and GAIN from the module;
-    with G = 1e200 its last term overflows to -inf at the first contact."""
+def _impedance(M_a=0.8, K=4000, B=80.0, G=0.0, Z=0):
+    """An impedance law reading its gains from its closure (K, Z ints) and GAIN from the module;
+    with G = 1e200 its last term overflows to -inf at the first contact; -Z * x is 0 in Python
+    for Z = 0 (an int), never -0.0."""
     def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
-        return M_a * ddx_d + B * (dx_d - v) / GAIN * 2.0 + K * (x_d - x) - G * F_e * G
+        return M_a * ddx_d + B * (dx_d - v) / GAIN * 2.0 + K * (x_d - x) - G * F_e * G + -Z * x
     return law
 
 
@@ -169,14 +170,20 @@ def test_which_users_laws_have_a_c_translation():
     from fmu_switch.fastpath import load_user_law, user_law_c
 
     source, values = user_law_c(_impedance(K=6000))
-    assert values == (80.0, 0.0, 2.0, 6000.0, 0.8)      # B, G, GAIN, K, M_a: p[0..4]; x .. F_d: a0..a6
-    assert "return ((((p[4] * a5) + (((p[0] * (a4 - a1)) / p[2]) * 2.0)) + (p[3] * (a3 - a0))) - ((p[1] * a2) * p[1]));" in source
+    assert values == (80.0, 0.0, 2.0, 6000.0, 0.8, 0.0)   # B, G, GAIN, K, M_a, Z: p[0..5]; x .. F_d: a0..a6
+    assert ("return (((((p[4] * a5) + (((p[0] * (a4 - a1)) / p[2]) * 2.0)) + (p[3] * (a3 - a0))) "
+            "- ((p[1] * a2) * p[1])) + ((0.0 - p[5]) * a0));") in source
     # other gains, the same compiled library: the constants are an argument
     (f1, g1), (f2, g2) = load_user_law(_impedance()), load_user_law(_impedance(K=1e5, B=1.0))
     assert ctypes.cast(f1, ctypes.c_void_p).value == ctypes.cast(f2, ctypes.c_void_p).value
-    assert list(g2) == [1.0, 0.0, 2.0, 1e5, 0.8]
-    assert list(g1) == [80.0, 0.0, 2.0, 4000.0, 0.8]
-    Z, N = 0.0, True
+    assert list(g2) == [1.0, 0.0, 2.0, 1e5, 0.8, 0.0]
+    assert list(g1) == [80.0, 0.0, 2.0, 4000.0, 0.8, 0.0]
+    Z, N, K = 0.0, True, 3
+
+    class Gain(float):                                  # its own product: C would not call it
+        def __mul__(self, other):
+            return float(self) * other * 2.0
+    H = Gain(4000.0)
 
     def branch(x, v, F_e, x_d, dx_d, ddx_d, F_d):
         if x > 0:
@@ -195,6 +202,15 @@ def test_which_users_laws_have_a_c_translation():
     def integers(x, v, F_e, x_d, dx_d, ddx_d, F_d):
         return 2 * 3 * (x_d - x)
 
+    def negated_integers(x, v, F_e, x_d, dx_d, ddx_d, F_d):       # exact in Python, rounded in C
+        return ((-9007199254740992 - 1) - 1) * 1e-12 + (-K * K) * x
+
+    def float_subclass(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return H * (x_d - x)
+
+    def not_finite(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return v / 1e999
+
     def flag(x, v, F_e, x_d, dx_d, ddx_d, F_d):
         return N * (x_d - x)
 
@@ -209,12 +225,54 @@ def test_which_users_laws_have_a_c_translation():
         return _impedance()(*args)
     refused = {branch: "not one return", clip: "np.clip", by_variable: "a quotient by 'x - x_d'",
                by_zero: "a quotient by 'Z'", integers: r"'2 \* 3' is integer arithmetic", flag: "'N'",
+               negated_integers: r"'-9007199254740992 - 1' is integer arithmetic", float_subclass: "'H'",
+               not_finite: "'1e309'",
                six: "seven positional", default: "seven positional", wrapped: "not a plain function",
                (lambda x, v, F_e, x_d, dx_d, ddx_d, F_d: x_d - x): "not a plain def"}
     for law, why in refused.items():
         with pytest.raises(ValueError, match=why):
             user_law_c(law)
         assert load_user_law(law) is None
+
+
+def test_a_law_whose_file_changed_or_too_deep_runs_in_numpy(tmp_path, monkeypatch):
+    """The source on disk is translated only if it compiles to the running code; an expression
+    too deep to translate is refused, not a RecursionError."""
+    import importlib
+    from fmu_switch import lockstep, simulate
+    from fmu_switch.fastpath import user_law_c
+    text = "def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):\n    return 4000.0 * (x_d - x) - 80.0 * v\n"
+    (tmp_path / "edited_law.py").write_text(text)
+    (tmp_path / "deep_law.py").write_text("def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):\n    return 4000.0 * (x_d - x)"
+                                          + " - 1e-9 * v" * 1500 + "\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    edited, deep = importlib.import_module("edited_law").law, importlib.import_module("deep_law").law
+    (tmp_path / "edited_law.py").write_text(text.replace("80.0", "90.0"))     # after the import
+    for law, why in ((edited, "is not the code that runs"), (deep, "too deep")):
+        with pytest.raises(ValueError, match=why):
+            user_law_c(law)
+        lockstep.timing.clear()
+        df = simulate("paper-fig2", rate=10_000, t_end=0.05, controller=law)
+        assert "law_in_c" not in lockstep.timing            # the single-run master's Python loop
+        _same(df, simulate("paper-fig2", rate=10_000, t_end=0.05, controller=law, native=False))
+
+
+def test_a_single_run_calls_the_law_with_floats_where_the_master_does():
+    """Where a translated law runs in C, the rows the master computes still call it with floats, as
+    the Python master does: an overflow is divergence, not a numpy warning turned into an error."""
+    import warnings
+    from fmu_switch import lockstep, simulate
+
+    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        return (x + 1e308) * 10.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        with np.errstate(over="raise"):
+            df = simulate("paper-fig2", rate=10_000, t_end=0.05, controller=law)
+            assert lockstep.timing["law_in_c"]
+            ref = simulate("paper-fig2", rate=10_000, t_end=0.05, controller=law, native=False)
+    assert df.attrs["status"] == ref.attrs["status"] == "diverged"
+    _same(df, ref)
 
 
 def test_runs_of_different_families_are_refused():

@@ -24,6 +24,7 @@ import ctypes
 import functools
 import hashlib
 import inspect
+import math
 import os
 import shutil
 import subprocess
@@ -143,27 +144,53 @@ LAW_ARGUMENTS = ("x", "v", "F_e", "x_d", "dx_d", "ddx_d", "F_d")
 _EXACT_INT = 2 ** 53
 
 
-def _function_node(fn) -> ast.FunctionDef:
+def _function_node(fn) -> tuple[ast.FunctionDef, str]:
+    """The def statement of ``fn`` and its source text."""
     code = getattr(fn, "__code__", None)
-    found = _parsed(code) if code is not None else f"{fn!r}: not a Python function"
+    # code objects of two files compare equal when their bytecode does: the file is part of the key
+    found = _parsed(code, code.co_filename) if code is not None else f"{fn!r}: not a Python function"
     if isinstance(found, str):
         raise ValueError(found)
     return found
 
 
 @functools.lru_cache(maxsize=256)
-def _parsed(code) -> "ast.FunctionDef | str":
-    """The def statement of a code object, or why there is none (cached: reading and parsing cost 0.3 ms)."""
+def _parsed(code, filename: str) -> "tuple[ast.FunctionDef, str] | str":
+    """The def statement of a code object, or why there is none (cached: reading and parsing cost 0.3 ms).
+
+    The source is what the file holds now: :func:`c_expression` uses it only if
+    it compiles to the function's own bytecode (a file edited since the import,
+    or code made by exec under another file's name, is not translated).
+    """
     if code.co_name == "<lambda>":
         return "a lambda: not a plain def statement"
     try:
-        tree = ast.parse(textwrap.dedent(inspect.getsource(code)))
+        text = textwrap.dedent(inspect.getsource(code))
+        tree = ast.parse(text)
     except (OSError, TypeError, SyntaxError) as exc:
         return f"{code.co_name}: no source to translate ({exc})"
     func = tree.body[0] if tree.body else None
     if not isinstance(func, ast.FunctionDef) or func.decorator_list or func.name != code.co_name:
         return f"{code.co_name}: not a plain def statement"
-    return func
+    return func, text
+
+
+def _compiles_to(text: str, code) -> bool:
+    """Whether the def in ``text`` compiles to ``code`` (its closure's names declared around it)."""
+    free = code.co_freevars
+    if free:            # a closure: compile it inside a function that has its free variables
+        text = "def _outer():\n" + "".join(f"    {v} = None\n" for v in free) + textwrap.indent(text, "    ")
+    try:
+        module = compile(text, code.co_filename, "exec", dont_inherit=True)
+    except (SyntaxError, ValueError):
+        return False
+    consts = [c for c in module.co_consts if inspect.iscode(c)]
+    if free:
+        consts = [c for c in consts[0].co_consts if inspect.iscode(c)] if consts else []
+    mine = next((c for c in consts if c.co_name == code.co_name), None)
+    return mine is not None and all(
+        repr(getattr(mine, a)) == repr(getattr(code, a))
+        for a in ("co_code", "co_consts", "co_names", "co_varnames", "co_freevars"))
 
 
 def c_expression(fn, constants=None) -> tuple[list[str], str]:
@@ -197,7 +224,7 @@ def c_expression(fn, constants=None) -> tuple[list[str], str]:
     ValueError
         For anything else in the body.
     """
-    func = _function_node(fn)
+    func, text = _function_node(fn)
     body = [node for node in func.body if not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))]
     if len(body) != 1 or not isinstance(body[0], ast.Return) or body[0].value is None:
         raise ValueError(f"{fn.__name__}: the body is not one return statement")
@@ -214,6 +241,9 @@ def c_expression(fn, constants=None) -> tuple[list[str], str]:
         return None
 
     def is_int(node) -> bool:
+        """An integer operand: Python computes with it exactly (-0 is 0, not -0.0)."""
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+            return is_int(node.operand)
         return type(number(node)) is int
 
     def emit(node) -> str:
@@ -225,16 +255,24 @@ def c_expression(fn, constants=None) -> tuple[list[str], str]:
                 raise ValueError(f"{fn.__name__}: {ast.unparse(node)!r} is integer arithmetic")
             return f"({emit(node.left)} {_C_OPERATORS[type(node.op)]} {emit(node.right)})"
         if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-            return f"(-{emit(node.operand)})"
+            # the negative of an integer (exact below 2**53) has no sign of zero: 0.0 - K
+            return f"(0.0 - {emit(node.operand)})" if user and is_int(node.operand) else f"(-{emit(node.operand)})"
         if isinstance(node, ast.Name) and node.id in names:
             return f"a{names.index(node.id)}" if user else node.id
         if isinstance(node, ast.Name) and node.id in slot:
             return f"p[{slot[node.id]}]"
-        if (isinstance(node, ast.Constant) and type(node.value) in (int, float)
+        if (isinstance(node, ast.Constant) and type(node.value) in (int, float) and math.isfinite(node.value)
                 and not (type(node.value) is int and abs(node.value) > _EXACT_INT)):
             return repr(float(node.value))
         raise ValueError(f"{fn.__name__}: {ast.unparse(node)[:80]!r} has no C translation here")
-    return names, emit(body[0].value)
+    try:
+        expr = emit(body[0].value)
+    except RecursionError:
+        raise ValueError(f"{fn.__name__}: an expression too deep to translate") from None
+    if not _compiles_to(text, fn.__code__):
+        raise ValueError(f"{fn.__name__}: its source in {fn.__code__.co_filename} is not the code that runs "
+                         "(edited since the import?)")
+    return names, expr
 
 
 def law_c_source() -> str:
@@ -287,12 +325,15 @@ def user_law_c(law) -> tuple[str, tuple[float, ...]]:
     if (code.co_argcount != len(LAW_ARGUMENTS) or code.co_kwonlyargcount or code.co_posonlyargcount
             or code.co_flags & (inspect.CO_VARARGS | inspect.CO_VARKEYWORDS) or law.__defaults__):
         raise ValueError(f"{law.__name__}: not seven positional arguments without defaults")
+    import numpy as np
     found = inspect.getclosurevars(law)
+    # exactly these types: a subclass of float may overload its operators; a numpy float32 rounds otherwise
     constants = {name: value for name, value in sorted({**found.globals, **found.nonlocals}.items())
-                 if type(value) is int and abs(value) <= _EXACT_INT or isinstance(value, float)}
+                 if type(value) is int and abs(value) <= _EXACT_INT or type(value) in (float, np.float64)}
     _, expr = c_expression(law, constants)
     args = ", ".join(f"double a{j}" for j in range(len(LAW_ARGUMENTS)))
-    source = (f"/* generated by fmu_switch.fastpath.user_law_c from {law.__qualname__} */\n"
+    # no name in the source: one library for every law of the same expression
+    source = ("/* generated by fmu_switch.fastpath.user_law_c from a user's law */\n"
               "#define FMU_SWITCH_USER_LAW 1\n"
               f"static double fmu_switch_user(const double *p, {args})\n{{\n    (void)p;\n    return {expr};\n}}\n")
     return source, tuple(float(value) for value in constants.values())

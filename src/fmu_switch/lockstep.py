@@ -256,7 +256,8 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             ri = run_idx
             with np.errstate(invalid="ignore", divide="ignore"):
                 qi = q[ri]
-                xm = np.where(qi > 0.0, qi * np.round(x / qi), x)
+                # + 0.0: the single run's round() gives the integer 0 where np.round gives -0.0
+                xm = np.where(qi > 0.0, qi * (np.round(x / qi) + 0.0), x)
                 prev = M[k - 1, 0, ri] if k > 0 else x
                 vm = np.where((qi == 0.0) | (k == 0), v, (xm - prev) / h)
             Fm = Fe + noise[ri, k]
@@ -266,13 +267,21 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
             vs = np.where(run_mm, M[jd, 1, ri], v)
             Fs = np.where(run_mm, M[jd, 2, ri], Fe)
         refs_k = [r[k, run_sel] for r in refs]
-        try:
-            f = law(run_sel, xs, vs, Fs, *refs_k)
-        except Exception:                             # find the run(s) whose law raises, one by one
+        f = None
+        if controller is None or run_idx.size > 1:
+            try:
+                f = law(run_sel, xs, vs, Fs, *refs_k)
+            except Exception:
+                pass
+        if f is None:
+            # a user's law that raised over the runs, or for one run: each run alone, called
+            # with floats as the single-run master calls it (numpy scalars warn and may raise
+            # under np.seterr where floats do not)
             f = np.empty(run_idx.size)
             for j, i in enumerate(run_idx):
                 try:
-                    f[j] = float(prep[i].force(xs[j], vs[j], Fs[j], *(r[j] for r in refs_k)))
+                    f[j] = float(prep[i].force(float(xs[j]), float(vs[j]), float(Fs[j]),
+                                               *(float(r[j]) for r in refs_k)))
                 except Exception as exc:
                     f[j] = math.nan
                     stop(i, k, law_failed(exc, tl[k]))
