@@ -451,8 +451,9 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         Your own law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` in SI
         units, called with floats once per sample (and once for F_c during
         initialisation; where it runs in C, only at the rows checked in
-        full); default the paper's (3a)/(3b) with the scenario's gains. A law that raises ends the run as ``"error"`` with
-        a fault naming the time; one that returns nan or inf, as ``"diverged"``.
+        full); default the paper's (3a)/(3b) with the scenario's gains. A
+        law that raises ends the run as ``"error"`` with a fault naming the
+        time; one that returns nan or inf, as ``"diverged"``.
 
     Returns
     -------

@@ -144,8 +144,8 @@ LAW_ARGUMENTS = ("x", "v", "F_e", "x_d", "dx_d", "ddx_d", "F_d")
 _EXACT_INT = 2 ** 53
 
 
-def _function_node(fn) -> tuple[ast.FunctionDef, str]:
-    """The def statement of ``fn`` and its source text."""
+def _function_node(fn) -> tuple[ast.FunctionDef, bool]:
+    """The def statement of ``fn``, and whether that source compiles to ``fn``'s own bytecode."""
     code = getattr(fn, "__code__", None)
     # code objects of two files compare equal when their bytecode does: the file is part of the key
     found = _parsed(code, code.co_filename) if code is not None else f"{fn!r}: not a Python function"
@@ -155,12 +155,13 @@ def _function_node(fn) -> tuple[ast.FunctionDef, str]:
 
 
 @functools.lru_cache(maxsize=256)
-def _parsed(code, filename: str) -> "tuple[ast.FunctionDef, str] | str":
-    """The def statement of a code object, or why there is none (cached: reading and parsing cost 0.3 ms).
+def _parsed(code, filename: str) -> "tuple[ast.FunctionDef, bool] | str":
+    """The def statement of a code object and whether it compiles to it, or why there is none.
 
-    The source is what the file holds now: :func:`c_expression` uses it only if
-    it compiles to the function's own bytecode (a file edited since the import,
-    or code made by exec under another file's name, is not translated).
+    Cached: reading, parsing and recompiling cost 0.3 ms. The source is what
+    the file holds now: :func:`c_expression` uses it only if it compiles to the
+    function's own bytecode (a file edited since the import, or code made by
+    exec under another file's name, is not translated).
     """
     if code.co_name == "<lambda>":
         return "a lambda: not a plain def statement"
@@ -172,7 +173,7 @@ def _parsed(code, filename: str) -> "tuple[ast.FunctionDef, str] | str":
     func = tree.body[0] if tree.body else None
     if not isinstance(func, ast.FunctionDef) or func.decorator_list or func.name != code.co_name:
         return f"{code.co_name}: not a plain def statement"
-    return func, text
+    return func, _compiles_to(text, code)
 
 
 def _compiles_to(text: str, code) -> bool:
@@ -224,7 +225,7 @@ def c_expression(fn, constants=None) -> tuple[list[str], str]:
     ValueError
         For anything else in the body.
     """
-    func, text = _function_node(fn)
+    func, same_code = _function_node(fn)
     body = [node for node in func.body if not (isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant))]
     if len(body) != 1 or not isinstance(body[0], ast.Return) or body[0].value is None:
         raise ValueError(f"{fn.__name__}: the body is not one return statement")
@@ -269,7 +270,7 @@ def c_expression(fn, constants=None) -> tuple[list[str], str]:
         expr = emit(body[0].value)
     except RecursionError:
         raise ValueError(f"{fn.__name__}: an expression too deep to translate") from None
-    if not _compiles_to(text, fn.__code__):
+    if not same_code:
         raise ValueError(f"{fn.__name__}: its source in {fn.__code__.co_filename} is not the code that runs "
                          "(edited since the import?)")
     return names, expr

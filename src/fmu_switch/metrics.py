@@ -46,9 +46,13 @@ def contact_losses(time: np.ndarray, contact: np.ndarray, t_from: float, t_to: f
     t_from, t_to : float
         The interval counted [s].
     """
-    drop = np.flatnonzero(contact[:-1] & ~contact[1:]) + 1
-    t = time[drop]
-    return t[(t >= t_from) & (t < t_to)]
+    return time[1:][_losses(time, contact[:, None], t_from, t_to)[:, 0]]
+
+
+def _losses(t: np.ndarray, contact: np.ndarray, t_from, t_to) -> np.ndarray:
+    """``(n - 1, N)``: contact -> free from sample k to k + 1, with ``t[k + 1]`` in ``[t_from, t_to)``."""
+    td = t[1:, None]
+    return contact[:-1] & ~contact[1:] & (td >= t_from) & (td < t_to)
 
 
 def force_lag(time: np.ndarray, F_e: np.ndarray, F_d: np.ndarray, t_from: float, t_to: float,
@@ -280,9 +284,7 @@ def metric_columns(t, contact, F_e, F_d, x, x_d, a, b) -> dict:
     c = contact
     hit = c.any(axis=0)
     first = np.where(hit, t[np.argmax(c, axis=0)], np.nan)
-    # contact losses: contact -> free at sample k, counted in [first contact, b)
-    td = tc[1:]
-    losses = c[:-1] & ~c[1:] & (td >= first) & (td < b)
+    losses = _losses(t, c, first, b)        # counted from the first contact to the window's end
     n_losses = np.count_nonzero(losses, axis=0)
     last_loss = t[t.size - 1 - np.argmax(losses[::-1], axis=0)]
     wa, wb = _shared(a), _shared(b)         # one window for all runs (one profile): (n, 1) masks

@@ -63,6 +63,8 @@ def fmpy_object(cls, **kwargs):
     """
     with _FMPY_LOAD_LOCK:
         return cls(**kwargs)
+
+
 _TYPE_NAMES = ("Real", "Float64")
 
 
