@@ -1,7 +1,8 @@
 """fmu_switch: switched position-force tracking control of a manipulator
 against a stiff wall (Heck, Saccon, van de Wouw, Nijmeijer).
 
-Certify a design with Theorem 1 (``analyze``, ``design``), co-simulate it at
+Certify a design with Theorem 1 (``analyze``, ``design``, ``certify`` for a
+box of uncertain parameters), co-simulate it at
 a fixed controller rate against a plant FMU (``simulate``), and reproduce the
 paper's figures (``reproduce``).
 """
@@ -25,7 +26,7 @@ __all__ = [
 # parameter check should not pay.
 _LAZY = {
     "stability": ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
-                  "design", "stability_map"),
+                  "design", "stability_map", "certify", "BoxCertificate"),
     "cosim": ("simulate", "run"),
     "plant": ("PlantFMU",),
     "interface": ("reference_fmu", "parse_mapping", "plant_start_values"),

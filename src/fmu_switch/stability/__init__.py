@@ -10,12 +10,16 @@ One module per concept:
 * :mod:`~fmu_switch.stability.analysis`: :func:`analyze`, a scenario's
   certificate with each mode as a python-control system;
 * :mod:`~fmu_switch.stability.design`: :func:`design` (one-parameter bounds)
-  and :func:`stability_map` (``Λ`` over two parameters).
+  and :func:`stability_map` (``Λ`` over two parameters);
+* :mod:`~fmu_switch.stability.box`: :func:`certify`, Theorem 1 proved for
+  every point of a box of parameters (on the outward-rounded arithmetic of
+  :mod:`~fmu_switch.stability.intervals`).
 
 The figures (maps, Fig. 1's phase portrait) are in :mod:`fmu_switch.plots`.
 """
 
 from .analysis import StabilityResult, analyze
+from .box import BOX_PARAMETERS, BoxCertificate, SubBox, certify, check_box, parse_box
 from .design import (DESIGN_PARAMETERS, MAX_MAP_POINTS, UNITS, DesignResult, StabilityMap, design,
                      parse_axis, stability_map)
 from .return_map import NumericalReturnMap, numerical_lambda
@@ -29,4 +33,5 @@ __all__ = [
     "StabilityResult", "analyze",
     "DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "design", "parse_axis",
     "StabilityMap", "stability_map",
+    "BOX_PARAMETERS", "BoxCertificate", "SubBox", "certify", "check_box", "parse_box",
 ]

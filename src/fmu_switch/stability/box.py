@@ -1,0 +1,651 @@
+"""Theorem 1 for every point of a box of uncertain parameters: :func:`certify`.
+
+A grid of :func:`~fmu_switch.stability.analyze` calls is evidence; this is a
+proof. The box (any of the parameters that enter ``K_i, B_i`` of (8a)-(8b),
+(18), (20)) is cut into sub-boxes by branch and bound. On each sub-box an
+outward-rounded interval enclosure (:mod:`~fmu_switch.stability.intervals`)
+bounds ``Λ`` from above for *every* point at once; a sub-box is proved when
+the bound is below 1 (and ``K2 > K1``, Lemma 1, holds on all of it). A
+sub-box that is not proved has its centre evaluated as ``analyze`` does
+(:func:`~fmu_switch.stability.theorem1` in floats): if Theorem 1 fails
+there the box is *not certified* and that point is the counterexample;
+otherwise the sub-box is split. When the budget of sub-boxes runs out first
+the answer is *undecided*, with the sub-boxes left.
+
+The enclosure rests on one closed form of ``Λ`` valid in every eigenvalue
+case, with visibility built in (derivation in ``docs/analysis.md``,
+"Certified for a box"). With ``k1 = k_p``, ``b1 = k_d + b`` and
+``k2 = (1 + k_f) k_wall``, ``b2 = (1 + k_f) b_wall + b_f + b`` (so that
+``K_i = k_i/M``, ``B_i = b_i/M``, (8a)-(8b), (20)), ``ρ = ΔB/ΔK =
+(b2 - b1)/(k2 - k1)``:
+
+.. math::
+    \\rho_1 = 1 - \\frac{2 k_1 \\rho}{b_1}, \\quad
+    \\rho_2 = \\frac{2 k_2 \\rho}{b_2} - 1, \\quad
+    \\sigma_i = \\frac{4 K_i}{B_i^2} - 1 = \\frac{4 k_i M}{b_i^2} - 1,
+
+    \\Lambda = \\frac{k_2 b_1}{k_1 b_2}
+               \\frac{\\sqrt{\\rho_1^2 + \\sigma_1}}{\\sqrt{\\rho_2^2 + \\sigma_2}}
+               e^{-T(\\rho_1, \\sigma_1) - T(\\rho_2, \\sigma_2)}
+               \\qquad \\text{(12)-(14) in one form}
+
+where ``T(ρ, σ)`` is the time (in units of ``2/B_i``) the solution of mode
+``i`` takes to cross its sector: ``atan(√σ/ρ)/√σ`` for complex eigenvalues
+(``σ > 0``, the branch with ``T`` in ``(0, π/√σ)``), ``1/ρ`` for a repeated one,
+``atanh(√-σ/ρ)/√-σ`` for real ones, and ``+∞`` when the sector is never left,
+which is exactly when ``A_i`` has a visible eigenvector (Definition 2). With
+``Λ_i := 0`` for a visible eigenvector, Theorem 1 certifies a point iff
+``Λ < 1``: conditions i and ii in one inequality. ``T`` is decreasing in ``ρ``
+and in ``σ``, so its enclosure over a sub-box is exact up to rounding; near
+the visibility boundary of mode 2, where ``√(ρ_2² + σ_2) -> 0``, the factor
+``e^{-T}/√(ρ² + σ) = e^{-T}|s(T)|`` is bounded by ``τ e^{-(1-μ)τ}``
+(``μ = √max(0, -σ)``), which stays finite.
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+from ..errors import AnalysisError, ParameterError
+from ..interface import PARAMETER_UNITS
+from ..modes import mode_gains
+from ..params import PARAMETER_NAMES, Scenario, Wrist, load_scenario, parse_number
+from .analysis import analyze
+from .intervals import Interval, exit_time, exp_bounds, point
+from .theorem import theorem1
+
+__all__ = ["BOX_PARAMETERS", "MAX_BOXES", "SubBox", "BoxCertificate", "certify", "parse_box",
+           "check_box"]
+
+#: parameters a box may span: those that enter K1, B1, K2, B2 of (8a)-(8b), (18), (20)
+BOX_PARAMETERS = ("M", "b", "k_e", "b_e", "k_p", "k_d", "k_f", "b_f", "k_t", "b_t")
+_WRIST = ("k_t", "b_t")
+
+#: physical domain of each: (bound, open) -- ``> bound`` if open, else ``>= bound`` (params.py)
+_DOMAIN = {"M": (0.0, True), "b": (0.0, False), "k_e": (0.0, True), "b_e": (0.0, True),
+           "k_p": (0.0, True), "k_d": (0.0, True), "k_f": (0.0, False), "b_f": (0.0, False),
+           "k_t": (0.0, True), "b_t": (0.0, False)}
+
+#: default budget of sub-boxes examined before the answer is "undecided"
+MAX_BOXES = 50_000
+
+ANSWERS = ("certified", "not certified", "undecided")
+
+
+# --------------------------------------------------------------------------
+# the request: a box of parameter ranges
+# --------------------------------------------------------------------------
+
+def _domain_text(name: str) -> str:
+    lo, open_ = _DOMAIN[name]
+    return f"{name} {'>' if open_ else '>='} {lo:g}"
+
+
+def check_box(box: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
+    """Validate a box: names that enter Theorem 1, finite ``lo <= hi`` in the physical domain.
+
+    Parameters
+    ----------
+    box : mapping
+        ``{"k_e": (1e5, 1e7), "M": (0.8, 1.2)}``; a bare number fixes the parameter.
+
+    Returns
+    -------
+    dict
+        ``name -> (lo, hi)`` as floats.
+
+    Raises
+    ------
+    ParameterError
+        Naming the offending parameter or bound and the allowed range.
+    """
+    if not isinstance(box, Mapping) or not box:
+        raise ParameterError("box", box, "a non-empty mapping NAME -> (LO, HI) of parameters in "
+                             + ", ".join(BOX_PARAMETERS))
+    out = {}
+    for name, rng in box.items():
+        if name not in BOX_PARAMETERS:
+            allowed = "a parameter that enters Theorem 1: one of " + ", ".join(BOX_PARAMETERS)
+            if name in PARAMETER_NAMES:
+                allowed += f" (`{name}` does not enter K1, B1, K2, B2)"
+            raise ParameterError(name, rng, allowed)
+        if isinstance(rng, (int, float)) and not isinstance(rng, bool):
+            rng = (rng, rng)
+        try:
+            lo, hi = rng
+        except (TypeError, ValueError):
+            raise ParameterError(name, rng, "a pair (LO, HI) with LO <= HI") from None
+        bounds = []
+        for which, v in (("lower", lo), ("upper", hi)):
+            try:
+                f = float(v)
+            except (TypeError, ValueError):
+                raise ParameterError(f"{name} ({which} bound)", v, "a finite number") from None
+            if isinstance(v, bool) or not math.isfinite(f):
+                raise ParameterError(f"{name} ({which} bound)", v, "a finite number")
+            dlo, open_ = _DOMAIN[name]
+            if f < dlo or (open_ and f == dlo):
+                raise ParameterError(f"{name} ({which} bound)", v,
+                                     f"a value in the physical domain {_domain_text(name)}")
+            bounds.append(f)
+        if bounds[0] > bounds[1]:
+            raise ParameterError(name, f"{lo}..{hi}", "LO <= HI (the lower bound first)")
+        out[name] = (bounds[0], bounds[1])
+    return out
+
+
+def parse_box(items) -> dict[str, tuple[float, float]]:
+    """Parse ``NAME=LO..HI`` items as given to ``--box`` (``NAME=V`` fixes one).
+
+    Parameters
+    ----------
+    items : iterable of str
+        E.g. ``["k_e=1e5..1e7", "M=0.8..1.2"]``.
+
+    Returns
+    -------
+    dict
+        Checked by :func:`check_box`.
+
+    Raises
+    ------
+    ParameterError
+        Wrong form, a name given twice, or a bad bound.
+    """
+    box: dict[str, tuple] = {}
+    for text in items:
+        name, sep, rng = str(text).partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError("--box", text, "the form NAME=LO..HI, e.g. k_e=1e5..1e7")
+        if name in box:
+            raise ParameterError("--box", text, f"each parameter once (`{name}` is given twice)")
+        lo, dots, hi = rng.partition("..")
+        if not dots:
+            lo = hi = rng
+        box[name] = (parse_number(f"--box {name}", lo.strip()), parse_number(f"--box {name}", hi.strip()))
+    return check_box(box)
+
+
+# --------------------------------------------------------------------------
+# the enclosure of Λ over one sub-box
+# --------------------------------------------------------------------------
+
+def _kbar(kt: Interval, ke: Interval) -> Interval:
+    return kt * ke / (kt + ke)  # (18)
+
+
+def _bbar(bt: Interval, kt: Interval, ke: Interval) -> Interval:
+    return bt * ke / (kt + ke)  # (18)
+
+
+def _wall(p: Mapping[str, Interval], compliant: bool) -> tuple[Interval, Interval]:
+    """``(k_wall, b_wall)`` over the box: ``(k_e, b_e)``, or ``(k̄_e, b̄_e)`` of (18).
+
+    ``k̄_e`` increases with ``k_t`` and ``k_e``; ``b̄_e`` increases with ``b_t``
+    and ``k_e`` and decreases with ``k_t``: evaluated at the extreme corners,
+    each enclosure is exact up to rounding (no dependency on the repeated ``k_e``).
+    """
+    if not compliant:
+        return p["k_e"], p["b_e"]
+    kt, ke, bt = p["k_t"], p["k_e"], p["b_t"]
+    lo, hi = point(kt.lo), point(kt.hi)
+    kw = Interval(_kbar(lo, point(ke.lo)).lo, _kbar(hi, point(ke.hi)).hi)
+    bw = Interval(_bbar(point(bt.lo), hi, point(ke.lo)).lo, _bbar(point(bt.hi), lo, point(ke.hi)).hi)
+    return kw, bw
+
+
+def _peak_bound(t_lo: float, a: float) -> float:
+    """Upper bound of ``τ e^{-a τ}`` over ``τ >= t_lo`` (``a > 0``)."""
+    if t_lo == math.inf:
+        return 0.0
+    one_over_a = (1.0 / point(a)).hi
+    if t_lo >= one_over_a:  # decreasing there: the value at t_lo
+        return (point(t_lo) * exp_bounds(-(point(a) * t_lo))).hi
+    return (1.0 / (point(a) * math.e)).hi * (1 + 1e-15)  # the peak 1/(a e); e rounded: widen
+
+
+def _rho1(x: Interval, y: Interval) -> Interval:
+    """``ρ_1 = (1 + x - 2x/y)/(1 - x)`` at a point of ``(x, y)`` (intervals of floats)."""
+    return (1.0 + x - 2.0 * x / y) / (1.0 - x)
+
+
+def _rho2(x: Interval, y: Interval) -> Interval:
+    """``ρ_2 = (1 + x - 2y)/(1 - x)``."""
+    return (1.0 + x - 2.0 * y) / (1.0 - x)
+
+
+def _corner_range(f, x: Interval, y: Interval, dx: int, dy: int) -> Interval:
+    """Range of ``f`` over ``[x] x [y]`` where it is monotone: ``dx, dy`` are the
+    signs of its partial derivatives (0: unknown, then the natural extension)."""
+    if dx == 0 or dy == 0:
+        return f(x, y)
+    xs = (x.lo, x.hi) if dx > 0 else (x.hi, x.lo)
+    ys = (y.lo, y.hi) if dy > 0 else (y.hi, y.lo)
+    return Interval(f(point(xs[0]), point(ys[0])).lo, f(point(xs[1]), point(ys[1])).hi)
+
+
+def _sign(iv: Interval) -> int:
+    return 1 if iv.lo > 0.0 else (-1 if iv.hi < 0.0 else 0)
+
+
+@dataclass(frozen=True, slots=True)
+class _Enclosure:
+    upper: float         # Λ <= upper on the whole sub-box (0: a visible eigenvector everywhere)
+    lemma: bool          # K2 > K1 proved on the whole sub-box
+    visible: int         # 1 or 2: the mode whose eigenvector is visible on the whole sub-box; 0 none
+
+
+def _mode1_factor(r: Interval, s: Interval, t: Interval) -> float:
+    """Upper bound of ``f_1 = √(ρ² + σ) e^{-T(ρ, σ)}`` (``Λ_1`` up to the factor ``B_1 L/(2 K_1 |ΔK|)``).
+
+    ``f_1`` increases with ``σ`` (both factors do) and ``∂ ln f_1/∂ρ = (1 + ρ)/(ρ² + σ)``
+    (from ``∂T/∂ρ = -1/(ρ² + σ)``): at a known sign of ``1 + ρ`` it is the value at
+    one corner, else the product of the two factors' bounds.
+    """
+    d = _sign(1.0 + r)
+    if d != 0:
+        rc = r.hi if d > 0 else r.lo
+        t_c = exit_time(point(rc), point(s.hi))
+        if t_c.lo == math.inf:
+            return 0.0
+        q = point(rc).square() + s.hi
+        return (Interval(0.0, max(q.hi, 0.0)).sqrt() * exp_bounds(-t_c)).hi
+    q = r.square() + s
+    return 0.0 if q.hi <= 0.0 else (Interval(0.0, q.hi).sqrt() * exp_bounds(-t)).hi
+
+
+def _mode2_factor(r: Interval, s: Interval, t: Interval) -> float:
+    """Upper bound of ``f_2 = e^{-T(ρ, σ)}/√(ρ² + σ)``.
+
+    ``∂ ln f_2/∂ρ = (1 - ρ)/(ρ² + σ)``: at a known sign of ``1 - ρ`` the ``ρ`` of one
+    corner; ``e^{-T}`` rises and ``1/√(ρ² + σ)`` falls with ``σ``, each bounded at its
+    end. Near the visibility boundary (``ρ² + σ -> 0``) ``f_2 = e^{-T}|s(T)| <=
+    T e^{-(1 - μ)T}`` with ``μ = √max(0, -σ)`` keeps the bound finite.
+    """
+    d = _sign(1.0 - r)
+    rr = point(r.hi if d > 0 else r.lo) if d != 0 else r
+    tt = exit_time(rr, s) if d != 0 else t
+    if tt.lo == math.inf:
+        return 0.0
+    q = rr.square() + s
+    f = math.inf
+    if q.lo > 0.0:
+        f = (exp_bounds(-Interval(tt.lo, tt.lo)) / Interval(q.lo, q.lo).sqrt()).hi
+    mu = Interval(0.0, max(-s.lo, 0.0)).sqrt().hi
+    if mu < 1.0:
+        f = min(f, _peak_bound(tt.lo, (1.0 - point(mu)).lo))
+    return f
+
+
+def _enclose(p: Mapping[str, Interval], compliant: bool) -> _Enclosure:
+    """Rigorous upper bound of ``Λ`` (Theorem 1, extended by 0 where an eigenvector is visible).
+
+    In ``x = K1/K2``, ``y = B1/B2``: ``ρ_1 = (1 + x - 2x/y)/(1 - x)`` rises with ``y``
+    and has the sign of ``y - 1`` in ``x``; ``ρ_2 = (1 + x - 2y)/(1 - x)`` falls with
+    ``y`` and has the sign of ``1 - y`` in ``x``; ``Λ = (y/x) f_1(ρ_1, σ_1) f_2(ρ_2, σ_2)``.
+    """
+    kw, bw = _wall(p, compliant)
+    g = 1.0 + p["k_f"]
+    k1 = p["k_p"]                            # M K1, (8a)
+    b1 = p["k_d"] + p["b"]                   # M B1, (8a)
+    k2 = g * kw                              # M K2, (8b) / (20)
+    b2 = g * bw + p["b_f"] + p["b"]          # M B2, (8b) / (20)
+    if not b2.lo > 0.0:
+        return _Enclosure(math.inf, False, 0)
+    x = k1 / k2                              # K1/K2 < 1: Lemma 1
+    if not x.hi < 1.0:
+        return _Enclosure(math.inf, False, 0)
+    y = b1 / b2                              # B1/B2
+    sy = _sign(1.0 - y)
+    r1 = _corner_range(_rho1, x, y, -sy, 1)
+    r2 = _corner_range(_rho2, x, y, sy, -1)
+    M = p["M"]
+    s1 = 4.0 * k1 * M / b1.square() - 1.0    # 4 K1/B1² - 1
+    s2 = 4.0 * k2 * M / b2.square() - 1.0    # 4 K2/B2² - 1
+    t1, t2 = exit_time(r1, s1), exit_time(r2, s2)
+    if t1.lo == math.inf:
+        return _Enclosure(0.0, True, 1)    # Theorem 1 i.a on the whole sub-box
+    if t2.lo == math.inf:
+        return _Enclosure(0.0, True, 2)    # Theorem 1 i.b on the whole sub-box
+    f1 = _mode1_factor(r1, s1, t1)
+    if f1 == 0.0:
+        return _Enclosure(0.0, True, 1)
+    f2 = _mode2_factor(r2, s2, t2)
+    c = y / x                                # K2 B1/(K1 B2)
+    return _Enclosure((point(c.hi) * f1 * f2).hi, True, 0)
+
+
+# --------------------------------------------------------------------------
+# branch and bound
+# --------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class SubBox:
+    """A sub-box left undecided.
+
+    Attributes
+    ----------
+    bounds : dict
+        ``name -> (lo, hi)`` of the box's varied parameters.
+    upper : float
+        Proved upper bound of ``Λ`` on it (``inf`` where ``K2 > K1`` is not proved).
+    Lambda_centre : float or None
+        ``Λ`` at its centre, as ``analyze`` gives it (None: visible eigenvector).
+    need : str
+        What it would take to decide it.
+    """
+
+    bounds: dict
+    upper: float
+    Lambda_centre: float | None
+    need: str
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return {"bounds": {k: list(v) for k, v in self.bounds.items()},
+                "upper": None if math.isinf(self.upper) else self.upper,
+                "Lambda_centre": self.Lambda_centre, "need": self.need}
+
+
+@dataclass(frozen=True)
+class BoxCertificate:
+    """The answer of :func:`certify`.
+
+    Attributes
+    ----------
+    answer : str
+        ``"certified"`` (Theorem 1 holds at every point of the box: proved),
+        ``"not certified"`` (``counterexample`` is a point where it fails) or
+        ``"undecided"`` (the budget ran out; see ``remaining``).
+    scenario : str
+    box : dict
+        ``name -> (lo, hi)`` as requested.
+    point : dict
+        The other parameters of Theorem 1, fixed at the scenario's values.
+    bound : float or None
+        Proved: ``Λ <= bound`` on every certified sub-box (for ``"certified"``,
+        on the whole box; 0 where every sub-box has a visible eigenvector).
+        None when no sub-box was proved.
+    counterexample : dict or None
+        The full parameter point (every parameter of Theorem 1) where it fails,
+        with ``"Lambda"`` and ``"condition"`` from ``analyze`` there.
+    boxes : int
+        Sub-boxes examined.
+    proved : dict
+        Proved sub-boxes by what proved them: ``"ii"`` (``Λ < 1``), ``"i.a"``,
+        ``"i.b"`` (a visible eigenvector on the whole sub-box).
+    remaining : tuple of SubBox
+        For ``"undecided"``: the open sub-boxes with the largest bounds (at most 20).
+    remaining_count : int
+        How many sub-boxes were open when the budget ran out.
+    remaining_fraction : float
+        Their share of the box (in the split coordinates: log for ranges over
+        more than a factor 2, linear otherwise).
+    elapsed : float
+        Seconds.
+    method : str
+        How the bound was proved.
+    """
+
+    answer: str
+    scenario: str
+    box: dict
+    point: dict
+    bound: float | None
+    counterexample: dict | None
+    boxes: int
+    proved: dict
+    remaining: tuple = field(default=(), repr=False)
+    remaining_count: int = 0
+    remaining_fraction: float = 0.0
+    elapsed: float = 0.0
+    method: str = ("outward-rounded interval enclosure of Lambda (12)-(14) in one closed form, "
+                   "visibility (Definition 2) included; branch and bound")
+
+    @property
+    def certified(self) -> bool:
+        """True for ``answer == "certified"``."""
+        return self.answer == "certified"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict: ``answer``, ``counterexample``, ``bound``, ``boxes``, ``elapsed``, ..."""
+        return {"answer": self.answer, "scenario": self.scenario,
+                "box": {k: list(v) for k, v in self.box.items()}, "fixed": dict(self.point),
+                "bound": self.bound, "counterexample": self.counterexample,
+                "boxes": self.boxes, "proved": dict(self.proved),
+                "remaining": [b.to_dict() for b in self.remaining],
+                "remaining_count": self.remaining_count,
+                "remaining_fraction": self.remaining_fraction,
+                "elapsed": self.elapsed, "method": self.method}
+
+    def report(self) -> str:
+        """A readable multi-line report."""
+        ranges = ", ".join(f"{k} in [{lo:.6g}, {hi:.6g}] {PARAMETER_UNITS.get(k, '')}".rstrip()
+                           for k, (lo, hi) in self.box.items())
+        lines = [f"scenario {self.scenario}, {ranges}:"]
+        if self.answer == "certified":
+            lines.append(f"  CERTIFIED for every point of the box (proved: Lambda <= {self.bound:.6g} "
+                         f"< 1 or a visible eigenvector on each of {sum(self.proved.values())} sub-boxes)")
+        elif self.answer == "not certified":
+            ce = self.counterexample
+            where = ", ".join(f"{k} = {ce[k]:.10g}" for k in self.box)
+            lam = "undefined" if ce["Lambda"] is None else f"{ce['Lambda']:.6g}"
+            lines.append(f"  NOT certified: Theorem 1 fails at {where} "
+                         f"(Lambda = {lam}, condition {ce['condition']}; as `analyze` gives it)")
+        else:
+            lines.append(f"  UNDECIDED after {self.boxes} sub-boxes: {self.remaining_count} open, "
+                         f"{100 * self.remaining_fraction:.3g} % of the box")
+            for b in self.remaining[:5]:
+                where = ", ".join(f"{k} in [{lo:.6g}, {hi:.6g}]" for k, (lo, hi) in b.bounds.items())
+                lines.append(f"    {where}: {b.need}")
+        by = ", ".join(f"{k}: {v}" for k, v in self.proved.items() if v)
+        lines.append(f"  {self.boxes} sub-boxes examined ({by or 'none proved'}) in {self.elapsed:.3g} s")
+        fixed = ", ".join(f"{k} = {v:g}" for k, v in self.point.items())
+        lines.append(f"  fixed: {fixed}")
+        return "\n".join(lines)
+
+
+def _split_scale(lo: float, hi: float) -> bool:
+    """True where a range is split in log coordinates (more than a factor 2, lo > 0)."""
+    return lo > 0.0 and hi > 2.0 * lo
+
+
+def _half(lo: float, hi: float) -> float:
+    mid = math.sqrt(lo) * math.sqrt(hi) if _split_scale(lo, hi) else 0.5 * (lo + hi)
+    return min(max(mid, lo), hi)
+
+
+def _size(lo: float, hi: float, full: tuple[float, float]) -> float:
+    """Width of ``[lo, hi]`` as a share of the requested range ``full`` (split coordinates)."""
+    flo, fhi = full
+    if fhi == flo:
+        return 0.0
+    if _split_scale(flo, fhi):
+        return math.log(hi / lo) / math.log(fhi / flo)
+    return (hi - lo) / (fhi - flo)
+
+
+class _Problem:
+    """A scenario with a box: the evaluation at points and over sub-boxes."""
+
+    def __init__(self, scenario: Scenario, box: dict[str, tuple[float, float]]):
+        self.scenario = scenario
+        self.box = box
+        params = scenario.parameters()
+        self.compliant = scenario.wrist is not None or any(n in box for n in _WRIST)
+        names = [n for n in BOX_PARAMETERS if self.compliant or n not in _WRIST]
+        fixed = {}
+        for n in names:
+            if n in box:
+                continue
+            v = params.get(n)
+            fixed[n] = float(getattr(Wrist(), n) if v is None else v)  # a default wrist, as overrides add
+        self.fixed = fixed
+        self.names = tuple(box)
+
+    def theorem_at(self, values: Mapping[str, float]):
+        """Theorem 1 at a point, as ``analyze`` evaluates it; None where Lemma 1 does not apply."""
+        try:
+            return theorem1(*mode_gains(self.scenario.with_overrides(dict(values))).as_tuple())
+        except (AnalysisError, ParameterError):
+            return None
+
+    def enclose(self, bounds: Mapping[str, tuple[float, float]]) -> _Enclosure:
+        p = {n: point(v) for n, v in self.fixed.items()}
+        p.update({n: Interval(*bounds[n]) for n in self.names})
+        return _enclose(p, self.compliant)
+
+    def full_point(self, values: Mapping[str, float]) -> dict[str, float]:
+        out = dict(self.fixed)
+        out.update(values)
+        return {n: out[n] for n in BOX_PARAMETERS if n in out}
+
+
+def _failure(t) -> bool:
+    return t is None or not t.guas
+
+
+def _lambda_value(t) -> float | None:
+    return None if t is None or t.visible else t.Lambda
+
+
+def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
+            overrides: Mapping[str, Any] | None = None, max_boxes: int = MAX_BOXES,
+            time_limit: float | None = None) -> BoxCertificate:
+    """Is the design certified by Theorem 1 for every point of a box of parameters?
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+        The design (``"paper-fig2"``, a TOML path, or a Scenario).
+    box : mapping
+        ``{"k_e": (1e5, 1e7), "b_e": (5, 50), "M": (0.8, 1.2)}``: ranges of any of
+        :data:`BOX_PARAMETERS`; the others stay at the scenario's values. A range
+        on ``k_t`` or ``b_t`` of a rigid scenario adds the default wrist, as
+        ``overrides`` would.
+    overrides : mapping, optional
+        Parameter overrides applied to the scenario first.
+    max_boxes : int
+        Budget of sub-boxes examined; beyond it the answer is ``"undecided"``.
+    time_limit : float, optional
+        Seconds; beyond them the answer is ``"undecided"`` too.
+
+    Returns
+    -------
+    BoxCertificate
+
+    Raises
+    ------
+    ParameterError
+        A bad box (unknown or non-entering name, ``lo > hi``, non-finite bound,
+        outside the physical domain), a bad budget or override.
+
+    Notes
+    -----
+    Sampled evaluations never prove anything here: a sub-box counts as proved
+    only by its interval bound. Evaluations at points (the box's corners and
+    centre first, then each unproved sub-box's centre) only look for a
+    counterexample, which is then confirmed by
+    :func:`~fmu_switch.stability.analyze`.
+
+    Examples
+    --------
+    >>> from fmu_switch.stability import certify
+    >>> c = certify("paper-fig2", {"k_e": (8e5, 1.2e6), "b_e": (8, 12), "M": (0.8, 1.2)},
+    ...             overrides={"b_f": 2e4})
+    >>> c.answer, c.bound < 1
+    ('certified', True)
+    """
+    if isinstance(max_boxes, bool) or not isinstance(max_boxes, int) or max_boxes < 1:
+        raise ParameterError("max_boxes", max_boxes, "an integer >= 1 (sub-boxes examined)")
+    if time_limit is not None:
+        time_limit = parse_number("time_limit", time_limit) if isinstance(time_limit, str) else time_limit
+        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) \
+                or not math.isfinite(time_limit) or time_limit <= 0:
+            raise ParameterError("time_limit", time_limit, "a finite number of seconds > 0")
+    box = check_box(box)
+    scenario = load_scenario(scenario, overrides=overrides)
+    prob = _Problem(scenario, box)
+    start = time.perf_counter()
+    names = prob.names
+
+    def done(answer, bound, ce=None, remaining=(), n_open=0, frac=0.0):
+        return BoxCertificate(answer, scenario.name, dict(box), dict(prob.fixed), bound, ce, n_boxes,
+                              dict(proved), tuple(remaining), n_open, frac,
+                              time.perf_counter() - start)
+
+    def counterexample(values):
+        pt = prob.full_point(values)
+        over = {n: pt[n] for n in names}
+        try:
+            r = analyze(scenario, overrides=over, check=False)
+            lam, cond = (None if r.Lambda is None else float(r.Lambda)), r.condition
+        except AnalysisError as exc:  # K2 <= K1: Lemma 1 and Theorem 1 do not apply
+            lam, cond = None, f"none ({exc})"
+        return {**pt, "Lambda": lam, "condition": cond}
+
+    n_boxes = 0
+    proved = {"ii": 0, "i.a": 0, "i.b": 0}
+    # corners and centre first: where a counterexample usually is
+    corners = [dict(zip(names, c)) for c in itertools.product(*(sorted(set(box[n])) for n in names))]
+    centre = {n: _half(*box[n]) for n in names}
+    for pt in [centre] + corners[: 2 ** 10]:
+        if _failure(prob.theorem_at(pt)):
+            return done("not certified", None, counterexample(pt))
+    bound = None
+    heap = [(-math.inf, 0, dict(box), 1.0)]
+    tie = itertools.count(1)
+    while heap:
+        if n_boxes >= max_boxes or (time_limit is not None and time.perf_counter() - start > time_limit):
+            return _undecided(done, prob, heap, bound)
+        _, _, b, share = heapq.heappop(heap)
+        n_boxes += 1
+        enc = prob.enclose(b)
+        if enc.lemma and enc.upper < 1.0:
+            proved["ii" if enc.visible == 0 else ("i.a" if enc.visible == 1 else "i.b")] += 1
+            bound = enc.upper if bound is None else max(bound, enc.upper)
+            continue
+        mid = {n: _half(*b[n]) for n in names}
+        if _failure(prob.theorem_at(mid)):
+            return done("not certified", bound, counterexample(mid))
+        # split the range that is widest in its own (log or linear) coordinates
+        n = max(names, key=lambda k: _size(*b[k], box[k]))
+        lo, hi = b[n]
+        m = mid[n]
+        if not lo < m < hi:  # cannot be split further in floating point
+            heapq.heappush(heap, (-enc.upper, next(tie), b, share))
+            return _undecided(done, prob, heap, bound)
+        for part in ((lo, m), (m, hi)):
+            child = dict(b)
+            child[n] = part
+            heapq.heappush(heap, (-enc.upper, next(tie), child, share / 2))
+    return done("certified", 0.0 if bound is None else bound)
+
+
+def _undecided(done, prob: _Problem, heap, bound) -> BoxCertificate:
+    frac = sum(item[3] for item in heap)
+    worst = heapq.nsmallest(20, heap)
+    left = []
+    for neg_upper, _, b, _ in worst:
+        mid = {n: _half(*b[n]) for n in prob.names}
+        t = prob.theorem_at(mid)
+        lam = _lambda_value(t)
+        enc = prob.enclose(b)
+        if not enc.lemma:
+            need = "K2 > K1 (Lemma 1) not proved on all of it: smaller sub-boxes near K2 = K1"
+        elif lam is not None and lam > 0:
+            gap = 1.0 - lam
+            need = (f"Lambda = {lam:.10g} at its centre, {gap:.3g} below 1: the bound {enc.upper:.6g} "
+                    f"needs sub-boxes some {max(gap, 1e-16):.1g} of Lambda's variation wide; "
+                    f"raise the budget (max_boxes) or shrink the box")
+        else:
+            need = (f"bound {enc.upper:.6g} >= 1 over a sub-box with a visible eigenvector at its "
+                    f"centre: further splitting near the visibility boundary")
+        left.append(SubBox({n: b[n] for n in prob.names}, enc.upper, lam, need))
+    return done("undecided", bound, None, left, len(heap), frac)
