@@ -20,8 +20,8 @@ The figures (maps, Fig. 1's phase portrait) are in :mod:`fmu_switch.plots`.
 
 from .analysis import StabilityResult, analyze
 from .box import BOX_PARAMETERS, BoxCertificate, SubBox, certify, check_box, parse_box
-from .design import (DESIGN_PARAMETERS, MAX_MAP_POINTS, UNITS, DesignResult, StabilityMap, design,
-                     parse_axis, stability_map)
+from .design import (DESIGN_PARAMETERS, MAX_MAP_POINTS, UNITS, BoxDesignResult, DesignResult, StabilityMap,
+                     design, parse_axis, stability_map)
 from .return_map import NumericalReturnMap, numerical_lambda
 from .theorem import (CONDITIONS, Eigenvector, Theorem1, WorstCaseSystem, lambda_i, theorem1,
                       visible_eigenvectors, worst_case_system)
@@ -31,7 +31,8 @@ __all__ = [
     "Theorem1", "theorem1", "CONDITIONS",
     "NumericalReturnMap", "numerical_lambda",
     "StabilityResult", "analyze",
-    "DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "design", "parse_axis",
+    "DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "BoxDesignResult", "design",
+    "parse_axis",
     "StabilityMap", "stability_map",
     "BOX_PARAMETERS", "BoxCertificate", "SubBox", "certify", "check_box", "parse_box",
 ]

@@ -48,15 +48,16 @@ import heapq
 import itertools
 import math
 import time
+import types
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
 from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
 from ..modes import mode_gains
-from ..params import PARAMETER_NAMES, Scenario, Wrist, load_scenario, parse_number
+from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
 from .analysis import analyze
-from .intervals import Interval, exit_time, exp_bounds, point
+from .intervals import Interval, exit_time_lower, exp_bounds, point
 from .theorem import theorem1
 
 __all__ = ["BOX_PARAMETERS", "MAX_BOXES", "SubBox", "BoxCertificate", "certify", "parse_box",
@@ -241,27 +242,35 @@ class _Enclosure:
     visible: int         # 1 or 2: the mode whose eigenvector is visible on the whole sub-box; 0 none
 
 
-def _mode1_factor(r: Interval, s: Interval, t: Interval) -> float:
-    """Upper bound of ``f_1 = √(ρ² + σ) e^{-T(ρ, σ)}`` (``Λ_1`` up to the factor ``B_1 L/(2 K_1 |ΔK|)``).
+def _mode1_factor(r: Interval, s: Interval) -> float:
+    """Upper bound of ``f_1 = √(ρ² + σ) e^{-T(ρ, σ)}`` over the box (0: the sector of
+    mode 1 is never left anywhere in it, a visible eigenvector).
 
     ``f_1`` increases with ``σ`` (both factors do) and ``∂ ln f_1/∂ρ = (1 + ρ)/(ρ² + σ)``
-    (from ``∂T/∂ρ = -1/(ρ² + σ)``): at a known sign of ``1 + ρ`` it is the value at
-    one corner, else the product of the two factors' bounds.
+    (from ``∂T/∂ρ = -1/(ρ² + σ)``): at a known sign of ``1 + ρ`` the bound is the
+    value at one corner, else the product of the two factors' bounds. ``f_1 -> 0``
+    where the sector stops being left (``T -> inf``), so a corner with ``T = inf`` at
+    the peak of ``f_1`` means ``f_1 = 0`` on the whole box.
     """
+    t_min = exit_time_lower(r.hi, s.hi)     # T decreases in ρ and σ
+    if t_min == math.inf:
+        return 0.0
     d = _sign(1.0 + r)
-    if d != 0:
+    if d == 0:
+        t, q = t_min, r.square() + s
+    else:
         rc = r.hi if d > 0 else r.lo
-        t_c = exit_time(point(rc), point(s.hi))
-        if t_c.lo == math.inf:
+        t = t_min if d > 0 else exit_time_lower(rc, s.hi)
+        if t == math.inf:
             return 0.0
         q = point(rc).square() + s.hi
-        return (Interval(0.0, max(q.hi, 0.0)).sqrt() * exp_bounds(-t_c)).hi
-    q = r.square() + s
-    return 0.0 if q.hi <= 0.0 else (Interval(0.0, q.hi).sqrt() * exp_bounds(-t)).hi
+    if q.hi <= 0.0:
+        return 0.0
+    return (Interval(0.0, q.hi).sqrt() * exp_bounds(Interval(-t, -t))).hi
 
 
-def _mode2_factor(r: Interval, s: Interval, t: Interval) -> float:
-    """Upper bound of ``f_2 = e^{-T(ρ, σ)}/√(ρ² + σ)``.
+def _mode2_factor(r: Interval, s: Interval) -> float:
+    """Upper bound of ``f_2 = e^{-T(ρ, σ)}/√(ρ² + σ)`` (0: never leaves, visible).
 
     ``∂ ln f_2/∂ρ = (1 - ρ)/(ρ² + σ)``: at a known sign of ``1 - ρ`` the ``ρ`` of one
     corner; ``e^{-T}`` rises and ``1/√(ρ² + σ)`` falls with ``σ``, each bounded at its
@@ -270,16 +279,16 @@ def _mode2_factor(r: Interval, s: Interval, t: Interval) -> float:
     """
     d = _sign(1.0 - r)
     rr = point(r.hi if d > 0 else r.lo) if d != 0 else r
-    tt = exit_time(rr, s) if d != 0 else t
-    if tt.lo == math.inf:
+    t_lo = exit_time_lower(rr.hi, s.hi)    # T decreases in ρ and σ
+    if t_lo == math.inf:
         return 0.0
     q = rr.square() + s
     f = math.inf
     if q.lo > 0.0:
-        f = (exp_bounds(-Interval(tt.lo, tt.lo)) / Interval(q.lo, q.lo).sqrt()).hi
+        f = (exp_bounds(Interval(-t_lo, -t_lo)) / Interval(q.lo, q.lo).sqrt()).hi
     mu = Interval(0.0, max(-s.lo, 0.0)).sqrt().hi
     if mu < 1.0:
-        f = min(f, _peak_bound(tt.lo, (1.0 - point(mu)).lo))
+        f = min(f, _peak_bound(t_lo, (1.0 - point(mu)).lo))
     return f
 
 
@@ -308,15 +317,12 @@ def _enclose(p: Mapping[str, Interval], compliant: bool) -> _Enclosure:
     M = p["M"]
     s1 = 4.0 * k1 * M / b1.square() - 1.0    # 4 K1/B1² - 1
     s2 = 4.0 * k2 * M / b2.square() - 1.0    # 4 K2/B2² - 1
-    t1, t2 = exit_time(r1, s1), exit_time(r2, s2)
-    if t1.lo == math.inf:
-        return _Enclosure(0.0, True, 1)    # Theorem 1 i.a on the whole sub-box
-    if t2.lo == math.inf:
-        return _Enclosure(0.0, True, 2)    # Theorem 1 i.b on the whole sub-box
-    f1 = _mode1_factor(r1, s1, t1)
+    f1 = _mode1_factor(r1, s1)
     if f1 == 0.0:
-        return _Enclosure(0.0, True, 1)
-    f2 = _mode2_factor(r2, s2, t2)
+        return _Enclosure(0.0, True, 1)      # Theorem 1 i.a on the whole sub-box
+    f2 = _mode2_factor(r2, s2)
+    if f2 == 0.0:
+        return _Enclosure(0.0, True, 2)      # Theorem 1 i.b on the whole sub-box
     c = y / x                                # K2 B1/(K1 B2)
     return _Enclosure((point(c.hi) * f1 * f2).hi, True, 0)
 
@@ -389,6 +395,8 @@ class BoxCertificate:
         more than a factor 2, linear otherwise).
     elapsed : float
         Seconds.
+    target : float
+        The ``Λ < target`` proved (1: Theorem 1).
     method : str
         How the bound was proved.
     """
@@ -405,6 +413,7 @@ class BoxCertificate:
     remaining_count: int = 0
     remaining_fraction: float = 0.0
     elapsed: float = 0.0
+    target: float = 1.0
     method: str = ("outward-rounded interval enclosure of Lambda (12)-(14) in one closed form, "
                    "visibility (Definition 2) included; branch and bound")
 
@@ -414,7 +423,7 @@ class BoxCertificate:
         return self.answer == "certified"
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict: ``answer``, ``counterexample``, ``bound``, ``boxes``, ``elapsed``, ..."""
+        """JSON-ready dict: ``answer``, ``counterexample``, ``bound``, ``boxes``, ``time_s``, ..."""
         return {"answer": self.answer, "scenario": self.scenario,
                 "box": {k: list(v) for k, v in self.box.items()}, "fixed": dict(self.point),
                 "bound": self.bound, "counterexample": self.counterexample,
@@ -422,7 +431,7 @@ class BoxCertificate:
                 "remaining": [b.to_dict() for b in self.remaining],
                 "remaining_count": self.remaining_count,
                 "remaining_fraction": self.remaining_fraction,
-                "elapsed": self.elapsed, "method": self.method}
+                "time_s": self.elapsed, "target": self.target, "method": self.method}
 
     def report(self) -> str:
         """A readable multi-line report."""
@@ -431,7 +440,8 @@ class BoxCertificate:
         lines = [f"scenario {self.scenario}, {ranges}:"]
         if self.answer == "certified":
             lines.append(f"  CERTIFIED for every point of the box (proved: Lambda <= {self.bound:.6g} "
-                         f"< 1 or a visible eigenvector on each of {sum(self.proved.values())} sub-boxes)")
+                         f"< {self.target:g} or a visible eigenvector on each of "
+                         f"{sum(self.proved.values())} sub-boxes)")
         elif self.answer == "not certified":
             ce = self.counterexample
             where = ", ".join(f"{k} = {ce[k]:.10g}" for k in self.box)
@@ -490,9 +500,20 @@ class _Problem:
         self.names = tuple(box)
 
     def theorem_at(self, values: Mapping[str, float]):
-        """Theorem 1 at a point, as ``analyze`` evaluates it; None where Lemma 1 does not apply."""
+        """Theorem 1 at a point, as ``analyze`` evaluates it (:func:`~fmu_switch.modes.mode_gains`
+        then :func:`~fmu_switch.stability.theorem1`); None where it does not apply.
+
+        The point's parameters were checked with the box, so ``mode_gains`` reads
+        them from plain namespaces instead of a re-validated Scenario (27 of 42 µs).
+        """
+        v = {**self.fixed, **values}
+        ns = types.SimpleNamespace
+        view = ns(manipulator=ns(M=v["M"], b=v["b"]),
+                  environment=ns(k_e=v["k_e"], b_e=v["b_e"]),
+                  controller=ns(k_p=v["k_p"], k_d=v["k_d"], k_f=v["k_f"], b_f=v["b_f"]),
+                  wrist=ns(k_t=v["k_t"], b_t=v["b_t"]) if self.compliant else None)
         try:
-            return theorem1(*mode_gains(self.scenario.with_overrides(dict(values))).as_tuple())
+            return theorem1(*mode_gains(view).as_tuple())
         except (AnalysisError, ParameterError):
             return None
 
@@ -507,8 +528,10 @@ class _Problem:
         return {n: out[n] for n in BOX_PARAMETERS if n in out}
 
 
-def _failure(t) -> bool:
-    return t is None or not t.guas
+def _failure(t, target: float = 1.0) -> bool:
+    """Theorem 1 fails at a point (``Λ >= target`` without a visible eigenvector, or
+    Lemma 1 does not apply); with ``target = 1`` exactly ``not guas``."""
+    return t is None or (not t.visible and (t.Lambda is None or not t.Lambda < target))
 
 
 def _lambda_value(t) -> float | None:
@@ -516,8 +539,8 @@ def _lambda_value(t) -> float | None:
 
 
 def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
-            overrides: Mapping[str, Any] | None = None, max_boxes: int = MAX_BOXES,
-            time_limit: float | None = None) -> BoxCertificate:
+            overrides: Mapping[str, Any] | None = None, target: float = 1.0,
+            max_boxes: int = MAX_BOXES, time_limit: float | None = None) -> BoxCertificate:
     """Is the design certified by Theorem 1 for every point of a box of parameters?
 
     Parameters
@@ -531,6 +554,9 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
         ``overrides`` would.
     overrides : mapping, optional
         Parameter overrides applied to the scenario first.
+    target : float
+        Required ``Λ < target`` (``0 < target <= 1``; 1 is Theorem 1 itself); a
+        visible eigenvector (Theorem 1 i) always counts as certified.
     max_boxes : int
         Budget of sub-boxes examined; beyond it the answer is ``"undecided"``.
     time_limit : float, optional
@@ -569,6 +595,7 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
         if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) \
                 or not math.isfinite(time_limit) or time_limit <= 0:
             raise ParameterError("time_limit", time_limit, "a finite number of seconds > 0")
+    target = check_number("target", target, lo=0.0, hi=1.0)
     box = check_box(box)
     scenario = load_scenario(scenario, overrides=overrides)
     prob = _Problem(scenario, box)
@@ -578,7 +605,7 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
     def done(answer, bound, ce=None, remaining=(), n_open=0, frac=0.0):
         return BoxCertificate(answer, scenario.name, dict(box), dict(prob.fixed), bound, ce, n_boxes,
                               dict(proved), tuple(remaining), n_open, frac,
-                              time.perf_counter() - start)
+                              time.perf_counter() - start, target)
 
     def counterexample(values):
         pt = prob.full_point(values)
@@ -596,31 +623,30 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
     corners = [dict(zip(names, c)) for c in itertools.product(*(sorted(set(box[n])) for n in names))]
     centre = {n: _half(*box[n]) for n in names}
     for pt in [centre] + corners[: 2 ** 10]:
-        if _failure(prob.theorem_at(pt)):
+        if _failure(prob.theorem_at(pt), target):
             return done("not certified", None, counterexample(pt))
     bound = None
     heap = [(-math.inf, 0, dict(box), 1.0)]
     tie = itertools.count(1)
     while heap:
         if n_boxes >= max_boxes or (time_limit is not None and time.perf_counter() - start > time_limit):
-            return _undecided(done, prob, heap, bound)
+            return _undecided(done, prob, heap, bound, target)
         _, _, b, share = heapq.heappop(heap)
         n_boxes += 1
         enc = prob.enclose(b)
-        if enc.lemma and enc.upper < 1.0:
+        if enc.lemma and enc.upper < target:
             proved["ii" if enc.visible == 0 else ("i.a" if enc.visible == 1 else "i.b")] += 1
             bound = enc.upper if bound is None else max(bound, enc.upper)
             continue
         mid = {n: _half(*b[n]) for n in names}
-        if _failure(prob.theorem_at(mid)):
+        if _failure(prob.theorem_at(mid), target):
             return done("not certified", bound, counterexample(mid))
-        # split the range that is widest in its own (log or linear) coordinates
-        n = max(names, key=lambda k: _size(*b[k], box[k]))
+        n = _split_choice(prob, b, mid, box, target)
         lo, hi = b[n]
         m = mid[n]
         if not lo < m < hi:  # cannot be split further in floating point
             heapq.heappush(heap, (-enc.upper, next(tie), b, share))
-            return _undecided(done, prob, heap, bound)
+            return _undecided(done, prob, heap, bound, target)
         for part in ((lo, m), (m, hi)):
             child = dict(b)
             child[n] = part
@@ -628,7 +654,32 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
     return done("certified", 0.0 if bound is None else bound)
 
 
-def _undecided(done, prob: _Problem, heap, bound) -> BoxCertificate:
+def _split_choice(prob: "_Problem", b: dict, mid: dict, box: dict, target: float) -> str:
+    """The range to halve: where ``Λ`` varies most across the sub-box (at the centres
+    of its two opposite faces), ties broken by the widest range in split coordinates."""
+    best, best_key = None, None
+    for n in prob.names:
+        lo, hi = b[n]
+        if not lo < hi:
+            continue
+        vals = []
+        for v in (lo, hi):
+            t = prob.theorem_at({**mid, n: v})
+            vals.append(_margin_value(t, target))
+        key = (abs(vals[1] - vals[0]), _size(lo, hi, box[n]))
+        if best_key is None or key > best_key:
+            best, best_key = n, key
+    return best if best is not None else prob.names[0]
+
+
+def _margin_value(t, target: float) -> float:
+    """``Λ`` at a point for comparing sensitivities (0 with a visible eigenvector)."""
+    if t is None:
+        return 2.0 * target
+    return 0.0 if t.visible or t.Lambda is None else min(t.Lambda, 2.0 * target)
+
+
+def _undecided(done, prob: _Problem, heap, bound, target: float) -> BoxCertificate:
     frac = sum(item[3] for item in heap)
     worst = heapq.nsmallest(20, heap)
     left = []
@@ -640,8 +691,8 @@ def _undecided(done, prob: _Problem, heap, bound) -> BoxCertificate:
         if not enc.lemma:
             need = "K2 > K1 (Lemma 1) not proved on all of it: smaller sub-boxes near K2 = K1"
         elif lam is not None and lam > 0:
-            gap = 1.0 - lam
-            need = (f"Lambda = {lam:.10g} at its centre, {gap:.3g} below 1: the bound {enc.upper:.6g} "
+            gap = target - lam
+            need = (f"Lambda = {lam:.10g} at its centre, {gap:.3g} below {target:g}: the bound {enc.upper:.6g} "
                     f"needs sub-boxes some {max(gap, 1e-16):.1g} of Lambda's variation wide; "
                     f"raise the budget (max_boxes) or shrink the box")
         else:

@@ -1,4 +1,4 @@
-"""Design tools on Theorem 1: one-parameter bounds and stability maps.
+"""Design tools on Theorem 1: one-parameter bounds (at a point or for a box) and stability maps.
 
 Both run :func:`~fmu_switch.stability.theorem1` (four numbers, no
 python-control) many times:
@@ -8,6 +8,9 @@ python-control) many times:
   visible eigenvector with a stable eigenvalue (Theorem 1 i, no bouncing).
   A log-spaced scan brackets the boundary, :func:`scipy.optimize.brentq` on
   ``log Λ - log target`` over ``log p`` refines it.
+* :func:`design` with ``box=``: the smallest (or largest) value certified for
+  *every* point of a box of the other parameters, with the certificate of
+  :func:`~fmu_switch.stability.certify` (a :class:`BoxDesignResult`).
 * :func:`stability_map`: ``Λ`` over a log grid of two parameters, as a
   DataFrame (and a CSV); :meth:`StabilityMap.plot` draws it with the
   ``Λ = target`` contour and the visible-eigenvector regions hatched.
@@ -16,6 +19,7 @@ python-control) many times:
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,9 +33,11 @@ from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
 from ..modes import mode_gains
 from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
+from .box import MAX_BOXES, BoxCertificate, certify, check_box
 from .theorem import Theorem1, theorem1
 
-__all__ = ["DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "design", "parse_axis",
+__all__ = ["DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "BoxDesignResult", "design",
+           "parse_axis",
            "StabilityMap", "stability_map"]
 
 
@@ -179,8 +185,12 @@ class DesignResult:
 def design(scenario: Scenario | str, vary: str, target: float = 1.0, *,
            overrides: Mapping[str, Any] | None = None, lo: float | None = None,
            hi: float | None = None, largest: bool = False,
-           points_per_decade: int = 25) -> DesignResult:
+           points_per_decade: int = 25, box: Mapping[str, Any] | None = None,
+           max_boxes: int = MAX_BOXES) -> "DesignResult | BoxDesignResult":
     """Smallest (or largest) value of one parameter that certifies the design.
+
+    With ``box``, the value must certify every point of the box of the other
+    parameters (:func:`~fmu_switch.stability.certify`): see :class:`BoxDesignResult`.
 
     Parameters
     ----------
@@ -200,10 +210,16 @@ def design(scenario: Scenario | str, vary: str, target: float = 1.0, *,
         Find the largest certified value instead of the smallest.
     points_per_decade : int
         Density of the bracketing scan.
+    box : mapping, optional
+        ``{"k_e": (1e5, 1e7), ...}``: ranges of other parameters the value must
+        certify all of (``vary`` not among them).
+    max_boxes : int
+        Sub-box budget of each :func:`~fmu_switch.stability.certify` call (with ``box``).
 
     Returns
     -------
-    DesignResult
+    DesignResult or BoxDesignResult
+        The latter with ``box``.
 
     Raises
     ------
@@ -222,6 +238,9 @@ def design(scenario: Scenario | str, vary: str, target: float = 1.0, *,
     name = _check_name(vary)
     target = _check_target(target)
     scenario = load_scenario(scenario, overrides=overrides)
+    if box is not None:
+        return _design_for_box(scenario, name, target, box, lo=lo, hi=hi, largest=largest,
+                               points_per_decade=points_per_decade, max_boxes=max_boxes)
     current = scenario.parameters().get(name)
     if current is None and name in ("k_t", "b_t"):
         current = getattr(Wrist(), name)  # the default wrist with_overrides would add
@@ -298,6 +317,127 @@ def design(scenario: Scenario | str, vary: str, target: float = 1.0, *,
             more = bool(ok[:j].any())
     return DesignResult(name, float(value), side, lam, cond, target, lo, hi, bool(at_limit),
                         scenario.name, limit, other_end, more)
+
+
+@dataclass(frozen=True)
+class BoxDesignResult:
+    """The bound :func:`design` finds for a whole box of the other parameters.
+
+    Attributes
+    ----------
+    answer : str
+        ``"certified"``: ``value`` is proved to certify every point of the box
+        (``certificate``); ``"undecided"``: the certificate at ``value`` ran out of budget.
+    parameter : str
+    value : float
+        The value certified for the whole box, just beyond ``limit_value``.
+    side : str
+        ``"above"`` (smallest certified value) or ``"below"`` (largest).
+    limit_value : float
+        The bound of ``parameter`` at the point ``limit_point`` of the box
+        (:func:`design` there): on the other side of it that point is not
+        certified, so no value beyond ``limit_value`` certifies the box.
+    limit_point : dict
+        The box's parameters at that point.
+    certificate : BoxCertificate
+        :func:`~fmu_switch.stability.certify` of the box with ``parameter = value``.
+    iterations : int
+        Certificates tried (each failure gives a point whose own bound moves ``value``).
+    target : float
+    scenario : str
+    box : dict
+    """
+
+    answer: str
+    parameter: str
+    value: float
+    side: str
+    limit_value: float
+    limit_point: dict
+    certificate: BoxCertificate = field(repr=False)
+    iterations: int
+    target: float
+    scenario: str
+    box: dict
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (the certificate's own dict under ``certificate``)."""
+        return {"answer": self.answer, "parameter": self.parameter, "value": self.value,
+                "side": self.side, "limit_value": self.limit_value,
+                "limit_point": dict(self.limit_point), "iterations": self.iterations,
+                "target": self.target, "scenario": self.scenario,
+                "box": {k: list(v) for k, v in self.box.items()},
+                "certificate": self.certificate.to_dict()}
+
+    def report(self) -> str:
+        """One readable paragraph."""
+        unit = UNITS.get(self.parameter, "")
+        cmp = ">=" if self.side == "above" else "<="
+        ranges = ", ".join(f"{k} in [{lo:.6g}, {hi:.6g}]" for k, (lo, hi) in self.box.items())
+        at = ", ".join(f"{k} = {v:.6g}" for k, v in self.limit_point.items())
+        if self.answer != "certified":
+            return (f"{self.scenario}: UNDECIDED for {self.parameter} = {self.value:.6g} {unit} over "
+                    f"{ranges}: the certificate ran out of sub-boxes "
+                    f"({self.certificate.remaining_count} open); the point {at} needs "
+                    f"{self.parameter} {'>' if self.side == 'above' else '<'} {self.limit_value:.6g}.")
+        return (f"{self.scenario}: certified for {self.parameter} {cmp} {self.value:.6g} {unit} on the "
+                f"whole box {ranges} (proved: Lambda <= {self.certificate.bound:.6g} < {self.target:g} "
+                f"or a visible eigenvector, {self.certificate.boxes} sub-boxes). No value "
+                f"{'below' if self.side == 'above' else 'above'} {self.limit_value:.6g} certifies "
+                f"the box: the point {at} is not certified there.")
+
+
+#: relative step beyond the worst point's own bound at which the box is certified
+_BOX_STEP = 1e-4
+
+
+def _design_for_box(scenario: Scenario, name: str, target: float, box, *, lo, hi, largest: bool,
+                    points_per_decade: int, max_boxes: int) -> BoxDesignResult:
+    """Adversarial search: the box's bound is the worst of its points' own bounds.
+
+    Start from the worst corner or centre; certify the box just beyond it; a
+    counterexample is a point whose own bound lies further out: move there and
+    repeat. Each step is a rigorous certificate or a point that refutes one.
+    """
+    box = check_box(box)
+    if name in box:
+        raise ParameterError(name, box[name], f"a parameter outside the box (`{name}` is the one varied)")
+    names = list(box)
+
+    def own_bound(pt: Mapping[str, float]) -> DesignResult:
+        try:
+            return design(scenario.with_overrides(dict(pt)), name, target, lo=lo, hi=hi,
+                          largest=largest, points_per_decade=points_per_decade)
+        except AnalysisError as exc:
+            at = ", ".join(f"{k} = {v:.6g}" for k, v in pt.items())
+            raise AnalysisError(f"at {at} of the box: {exc}; so no value certifies the whole box") from None
+
+    worse = (lambda a, b: a > b) if not largest else (lambda a, b: a < b)  # noqa: E731
+    corners = itertools.product(*(sorted(set(box[n])) for n in names))
+    candidates = [{n: math.sqrt(lo_ * hi_) if lo_ > 0 else 0.5 * (lo_ + hi_)
+                   for n, (lo_, hi_) in box.items()}]
+    candidates += [dict(zip(names, c)) for c in itertools.islice(corners, 1024)]
+    limit_pt, limit = None, None
+    for pt in candidates:
+        r = own_bound(pt)
+        if limit is None or worse(r.value, limit):
+            limit_pt, limit = pt, r.value
+    step = _BOX_STEP
+    for it in range(1, 61):
+        value = limit * (1.0 + step) if not largest else limit * (1.0 - step)
+        cert = certify(scenario, {**box, name: (value, value)}, target=target, max_boxes=max_boxes)
+        if cert.answer != "not certified":
+            return BoxDesignResult(cert.answer, name, value, "below" if largest else "above", limit,
+                                   dict(limit_pt), cert, it, target, scenario.name, dict(box))
+        pt = {n: cert.counterexample[n] for n in names}
+        r = own_bound(pt)
+        if worse(r.value, limit):
+            limit_pt, limit = pt, r.value
+        else:  # the point fails at `value` although its own bound is inside: step further out
+            step *= 10.0
+    raise AnalysisError(f"no certified value of `{name}` found for the box after 60 certificates "
+                        f"(the last bound tried {value:.6g}); Theorem 1's certified set in `{name}` "
+                        f"is not one interval over this box")
 
 
 def parse_axis(text: str) -> tuple[str, float, float]:

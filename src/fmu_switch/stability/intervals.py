@@ -12,10 +12,13 @@ wheels here. This module is the smallest thing that is still a proof:
   computed one; moving each bound one ulp outward (:func:`math.nextafter`)
   encloses it.
 * The elementary functions (``exp``, ``atan``, ``atanh``) are evaluated at the
-  bounds, where they are monotone, by mpmath at 200 bits from the exact float
+  bounds, where they are monotone, by mpmath at 113 bits from the exact float
   inputs (mpmath's functions are accurate to the working precision with guard
   bits), then rounded to a float and moved one ulp outward: the error of
-  the 200-bit value is some 2^-190 relative, far inside that ulp.
+  the 113-bit value is some 2^-110 relative, far inside that ulp. The one
+  subtraction that can cancel, ``ρ² + σ`` in :func:`exit_time`, is exact at
+  113 bits when it cancels (the square of a double has 106 bits, and operands
+  whose exponents differ by more than a bit or two cannot cancel).
 
 Nothing here is sampled: every function returns bounds that contain the exact
 real value for every point of its input intervals.
@@ -28,11 +31,11 @@ from dataclasses import dataclass
 
 import mpmath
 
-__all__ = ["Interval", "point", "hull", "exp_bounds", "exit_time"]
+__all__ = ["Interval", "point", "hull", "exp_bounds", "exit_time", "exit_time_lower"]
 
 _INF = math.inf
 _ctx = mpmath.MPContext()
-_ctx.prec = 200  # bits for the elementary functions at interval bounds
+_ctx.prec = 113  # bits for the elementary functions at interval bounds
 
 
 def _down(x: float) -> float:
@@ -159,7 +162,7 @@ def exp_bounds(x: Interval) -> Interval:
 
 
 def _exit_time_mp(rho: float, sigma: float):
-    """The exit time ``T(ρ, σ)`` at one point, as a 200-bit mpmath number (or inf)."""
+    """The exit time ``T(ρ, σ)`` at one point, as a 113-bit mpmath number (or inf)."""
     r, s = _ctx.mpf(rho), _ctx.mpf(sigma)
     if s > 0:  # complex eigenvalues: ν = √σ, T = arg(ρ + iν)/ν
         nu = _ctx.sqrt(s)
@@ -170,11 +173,16 @@ def _exit_time_mp(rho: float, sigma: float):
         return 1 / r if r > 0 else _ctx.inf
     # real eigenvalues: μ = √-σ; the line is reached only if ρ > μ (else the
     # eigenvector is visible, Definition 2, and the solution never leaves)
-    if not (r > 0 and r * r + s > 0):   # ρ² - μ² exact at 200 bits for float inputs
+    if not (r > 0 and r * r + s > 0):   # ρ² - μ², exact at 113 bits where it cancels
         return _ctx.inf
     mu = _ctx.sqrt(-s)
     # atanh(μ/ρ) = ½ log((ρ + μ)/(ρ - μ)), with ρ - μ = (ρ² + σ)/(ρ + μ): no cancellation
     return _ctx.log((r + mu) ** 2 / (r * r + s)) / (2 * mu)
+
+
+def exit_time_lower(rho: float, sigma: float) -> float:
+    """A float ``<= T(ρ, σ)`` at one point (``inf`` where the sector is never left)."""
+    return _mp_down(_exit_time_mp(rho, sigma))
 
 
 def exit_time(rho: Interval, sigma: Interval) -> Interval:
