@@ -1,7 +1,8 @@
 """Sub-commands ``analyze``, ``design`` and ``map`` of ``fmu-switch``.
 
 * ``fmu-switch analyze SCENARIO [--set NAME=VALUE ...] [--json] [--portrait FILE.png]``
-* ``fmu-switch design SCENARIO --vary NAME [--target 1.0] [--range LO:HI] [--largest] [--json]``
+* ``fmu-switch design SCENARIO --vary NAME [--target 1.0] [--range LO:HI] [--largest] [--box NAME=LO..HI ...] [--json]``
+* ``fmu-switch certify SCENARIO --box NAME=LO..HI [--box ...] [--target 1.0] [--max-boxes N] [--json]``
 * ``fmu-switch map SCENARIO --x NAME:LO:HI --y NAME:LO:HI --out FILE.png [--n N] [--target T]``
 
 Bad input raises :class:`~fmu_switch.errors.ParameterError`, which
@@ -16,7 +17,7 @@ import json
 from .options import add_set_option, overrides_from
 from ..errors import ParameterError
 from ..params import parse_number
-from ..stability import analyze, design, parse_axis, stability_map
+from ..stability import MAX_BOXES_DEFAULT, analyze, certify, design, parse_axis, parse_box, stability_map
 
 __all__ = ["register"]
 
@@ -57,10 +58,31 @@ def _cmd_design(args: argparse.Namespace) -> int:
             raise ParameterError("--range", args.range, "the form LO:HI with 0 < LO < HI")
         lo, hi = (parse_number("--range", p) for p in parts)
     target = parse_number("--target", args.target)
+    box = parse_box(args.box) if args.box else None
     result = design(args.scenario, args.vary, target, overrides=overrides_from(args),
-                    lo=lo, hi=hi, largest=args.largest)
+                    lo=lo, hi=hi, largest=args.largest, box=box, max_boxes=_max_boxes(args))
     print(_dump(result.to_dict()) if args.json else result.report())
     return 0
+
+
+def _max_boxes(args: argparse.Namespace) -> int:
+    text = args.max_boxes
+    try:
+        n = int(text)
+    except (TypeError, ValueError):
+        raise ParameterError("--max-boxes", text, "an integer >= 1 (sub-boxes examined)") from None
+    if n < 1:
+        raise ParameterError("--max-boxes", text, "an integer >= 1 (sub-boxes examined)")
+    return n
+
+
+def _cmd_certify(args: argparse.Namespace) -> int:
+    box = parse_box(args.box)
+    target = parse_number("--target", args.target)
+    result = certify(args.scenario, box, overrides=overrides_from(args), target=target,
+                     max_boxes=_max_boxes(args))
+    print(_dump(result.to_dict()) if args.json else result.report())
+    return 0   # every answer is an answer: certified, not certified or undecided
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
@@ -77,8 +99,17 @@ def _cmd_map(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_box_options(p: argparse.ArgumentParser, required: bool) -> None:
+    p.add_argument("--box", action="append", default=[], required=required, metavar="NAME=LO..HI",
+                   help="a range of one parameter of Theorem 1 (repeatable): "
+                        "M, b, k_e, b_e, k_p, k_d, k_f, b_f, k_t, b_t; NAME=V fixes one")
+    p.add_argument("--max-boxes", default=str(MAX_BOXES_DEFAULT), metavar="N",
+                   help=f"sub-boxes a certificate may examine before it answers 'undecided' "
+                        f"(default {MAX_BOXES_DEFAULT})")
+
+
 def register(subparsers) -> None:
-    """Add ``analyze``, ``design`` and ``map`` to the ``fmu-switch`` parser.
+    """Add ``analyze``, ``design``, ``certify`` and ``map`` to the ``fmu-switch`` parser.
 
     Parameters
     ----------
@@ -104,9 +135,25 @@ def register(subparsers) -> None:
     p.add_argument("--target", default="1.0", help="required Lambda < TARGET, 0 < TARGET <= 1")
     p.add_argument("--range", metavar="LO:HI", help="search range (default: value x 1e-4 .. 1e4)")
     p.add_argument("--largest", action="store_true", help="find the largest certified value")
+    _add_box_options(p, required=False)
     add_set_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_design)
+
+    p = subparsers.add_parser(
+        "certify", help="prove Theorem 1 for every point of a box of uncertain parameters",
+        description="Theorem 1 for every wall, payload and gain in the given ranges: outward-rounded "
+                    "interval bounds of Lambda (12)-(14) on sub-boxes (a proof, never a sample). "
+                    "Answers 'certified', 'not certified' (with a counterexample that analyze "
+                    "confirms) or 'undecided' (the budget ran out; the open sub-boxes are listed). "
+                    "Exit status 0 for any answer, 2 for a bad request.")
+    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML path")
+    _add_box_options(p, required=True)
+    p.add_argument("--target", default="1.0", help="prove Lambda < TARGET, 0 < TARGET <= 1 (default 1)")
+    add_set_option(p)
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON object: answer, counterexample, bound, boxes, time_s, ...")
+    p.set_defaults(func=_cmd_certify)
 
     p = subparsers.add_parser(
         "map", help="stability map of Lambda over two parameters (PNG + CSV)",

@@ -20,6 +20,7 @@ The figures (maps, Fig. 1's phase portrait) are in :mod:`fmu_switch.plots`.
 
 from .analysis import StabilityResult, analyze
 from .box import BOX_PARAMETERS, BoxCertificate, SubBox, certify, check_box, parse_box
+from .box import MAX_BOXES as MAX_BOXES_DEFAULT
 from .design import (DESIGN_PARAMETERS, MAX_MAP_POINTS, UNITS, BoxDesignResult, DesignResult, StabilityMap,
                      design, parse_axis, stability_map)
 from .return_map import NumericalReturnMap, numerical_lambda
@@ -34,5 +35,5 @@ __all__ = [
     "DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "BoxDesignResult", "design",
     "parse_axis",
     "StabilityMap", "stability_map",
-    "BOX_PARAMETERS", "BoxCertificate", "SubBox", "certify", "check_box", "parse_box",
+    "BOX_PARAMETERS", "BoxCertificate", "SubBox", "certify", "check_box", "parse_box", "MAX_BOXES_DEFAULT",
 ]

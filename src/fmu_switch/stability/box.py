@@ -381,6 +381,9 @@ class BoxCertificate:
     counterexample : dict or None
         The full parameter point (every parameter of Theorem 1) where it fails,
         with ``"Lambda"`` and ``"condition"`` from ``analyze`` there.
+    largest_seen : float or None
+        The largest ``Λ`` among the points evaluated (corners, centres): with
+        ``bound``, the supremum of ``Λ`` over the box lies in ``[largest_seen, bound]``.
     boxes : int
         Sub-boxes examined.
     proved : dict
@@ -407,6 +410,7 @@ class BoxCertificate:
     point: dict
     bound: float | None
     counterexample: dict | None
+    largest_seen: float | None
     boxes: int
     proved: dict
     remaining: tuple = field(default=(), repr=False)
@@ -426,7 +430,8 @@ class BoxCertificate:
         """JSON-ready dict: ``answer``, ``counterexample``, ``bound``, ``boxes``, ``time_s``, ..."""
         return {"answer": self.answer, "scenario": self.scenario,
                 "box": {k: list(v) for k, v in self.box.items()}, "fixed": dict(self.point),
-                "bound": self.bound, "counterexample": self.counterexample,
+                "bound": self.bound, "largest_seen": self.largest_seen,
+                "counterexample": self.counterexample,
                 "boxes": self.boxes, "proved": dict(self.proved),
                 "remaining": [b.to_dict() for b in self.remaining],
                 "remaining_count": self.remaining_count,
@@ -442,6 +447,8 @@ class BoxCertificate:
             lines.append(f"  CERTIFIED for every point of the box (proved: Lambda <= {self.bound:.6g} "
                          f"< {self.target:g} or a visible eigenvector on each of "
                          f"{sum(self.proved.values())} sub-boxes)")
+            if self.largest_seen is not None:
+                lines.append(f"  largest Lambda at the points evaluated: {self.largest_seen:.6g}")
         elif self.answer == "not certified":
             ce = self.counterexample
             where = ", ".join(f"{k} = {ce[k]:.10g}" for k in self.box)
@@ -603,7 +610,7 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
     names = prob.names
 
     def done(answer, bound, ce=None, remaining=(), n_open=0, frac=0.0):
-        return BoxCertificate(answer, scenario.name, dict(box), dict(prob.fixed), bound, ce, n_boxes,
+        return BoxCertificate(answer, scenario.name, dict(box), dict(prob.fixed), bound, ce, seen[0], n_boxes,
                               dict(proved), tuple(remaining), n_open, frac,
                               time.perf_counter() - start, target)
 
@@ -619,11 +626,20 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
 
     n_boxes = 0
     proved = {"ii": 0, "i.a": 0, "i.b": 0}
+    seen = [None]   # the largest Λ evaluated at a point
+
+    def check(pt) -> bool:
+        t = prob.theorem_at(pt)
+        lam = _lambda_value(t)
+        if lam is not None and (seen[0] is None or lam > seen[0]):
+            seen[0] = lam
+        return _failure(t, target)
+
     # corners and centre first: where a counterexample usually is
     corners = [dict(zip(names, c)) for c in itertools.product(*(sorted(set(box[n])) for n in names))]
     centre = {n: _half(*box[n]) for n in names}
     for pt in [centre] + corners[: 2 ** 10]:
-        if _failure(prob.theorem_at(pt), target):
+        if check(pt):
             return done("not certified", None, counterexample(pt))
     bound = None
     heap = [(-math.inf, 0, dict(box), 1.0)]
@@ -639,7 +655,7 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
             bound = enc.upper if bound is None else max(bound, enc.upper)
             continue
         mid = {n: _half(*b[n]) for n in names}
-        if _failure(prob.theorem_at(mid), target):
+        if check(mid):
             return done("not certified", bound, counterexample(mid))
         n = _split_choice(prob, b, mid, box, target)
         lo, hi = b[n]
@@ -691,12 +707,11 @@ def _undecided(done, prob: _Problem, heap, bound, target: float) -> BoxCertifica
         if not enc.lemma:
             need = "K2 > K1 (Lemma 1) not proved on all of it: smaller sub-boxes near K2 = K1"
         elif lam is not None and lam > 0:
-            gap = target - lam
-            need = (f"Lambda = {lam:.10g} at its centre, {gap:.3g} below {target:g}: the bound {enc.upper:.6g} "
-                    f"needs sub-boxes some {max(gap, 1e-16):.1g} of Lambda's variation wide; "
-                    f"raise the budget (max_boxes) or shrink the box")
+            need = (f"bound {enc.upper:.6g} here, Lambda = {lam:.10g} at its centre "
+                    f"({target - lam:.3g} below {target:g}): smaller sub-boxes (raise max_boxes) "
+                    f"or a smaller box")
         else:
-            need = (f"bound {enc.upper:.6g} >= 1 over a sub-box with a visible eigenvector at its "
-                    f"centre: further splitting near the visibility boundary")
+            need = (f"bound {enc.upper:.6g} >= {target:g} over a sub-box with a visible eigenvector at "
+                    f"its centre: smaller sub-boxes near the visibility boundary (raise max_boxes)")
         left.append(SubBox({n: b[n] for n in prob.names}, enc.upper, lam, need))
     return done("undecided", bound, None, left, len(heap), frac)
