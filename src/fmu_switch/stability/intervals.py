@@ -144,18 +144,45 @@ def _as_interval(x) -> Interval:
 
 
 def point(x: float) -> Interval:
-    """The degenerate interval ``[x, x]`` of a float (exact)."""
+    """The degenerate interval ``[x, x]`` of a float (exact).
+
+    Parameters
+    ----------
+    x : float
+
+    Returns
+    -------
+    Interval
+    """
     x = float(x)
     return Interval(x, x)
 
 
 def hull(a: Interval, b: Interval) -> Interval:
-    """The smallest interval containing both."""
+    """The smallest interval containing both.
+
+    Parameters
+    ----------
+    a, b : Interval
+
+    Returns
+    -------
+    Interval
+    """
     return Interval(min(a.lo, b.lo), max(a.hi, b.hi))
 
 
 def exp_bounds(x: Interval) -> Interval:
-    """``exp`` over an interval (monotone: the bounds' images, outward)."""
+    """``exp`` over an interval (monotone: the bounds' images, outward).
+
+    Parameters
+    ----------
+    x : Interval
+
+    Returns
+    -------
+    Interval
+    """
     lo = 0.0 if x.lo == -_INF else max(_mp_down(_ctx.exp(_ctx.mpf(x.lo))), 0.0)
     hi = _INF if x.hi == _INF else _mp_up(_ctx.exp(_ctx.mpf(x.hi)))
     return Interval(lo, hi)
@@ -181,7 +208,17 @@ def _exit_time_mp(rho: float, sigma: float):
 
 
 def exit_time_lower(rho: float, sigma: float) -> float:
-    """A float ``<= T(ρ, σ)`` at one point (``inf`` where the sector is never left)."""
+    """A float ``<= T(ρ, σ)`` at one point (``inf`` where the sector is never left).
+
+    Parameters
+    ----------
+    rho, sigma : float
+        ``ρ`` and ``σ >= -1`` (see :func:`exit_time`).
+
+    Returns
+    -------
+    float
+    """
     return _mp_down(_exit_time_mp(rho, sigma))
 
 
