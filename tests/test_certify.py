@@ -407,3 +407,61 @@ def test_cli_design_box(capsys):
     d = json.loads(out)
     assert d["answer"] == "certified" and d["certificate"]["answer"] == "certified"
     assert d["value"] > d["limit_value"] > 9586.11
+
+
+# ---------------------------------------------------------------------------
+# the proof against the 1,000-run sweep and the map
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_cells_certified_for_the_sweep_range_agree_with_its_1000_runs():
+    """examples/sweeps/fig5-wrist.toml (b_t x k_t, 40 x 25 log grid): every grid cell is
+    certified or refuted as a box; every run at a corner of a certified cell is
+    certified by analyze's verdict and does not bounce (the confusion table's
+    "certified / bouncing" is 0), and the proved cells cover most certified runs."""
+    from fmu_switch.stability.box import certify_cells
+    from fmu_switch.sweep.runner import plan_runs
+    from fmu_switch.sweep.spec import load_sweep
+    from fmu_switch.sweep.worker import run_batch
+    spec = load_sweep("examples/sweeps/fig5-wrist.toml")
+    runs, payloads = plan_runs(spec)
+    base = spec.scenario_for({})
+    records = {}
+    for k in range(0, len(runs), 125):
+        chunk = runs[k:k + 125]
+        for rec in run_batch(base, [(r.run_id, r.params) for r in chunk], payloads[chunk[0].fmu]):
+            p = rec["params"]
+            records[(p["b_t"], p["k_t"])] = rec["result"]
+    assert len(records) == 1000 and all(r["status"] == "ok" for r in records.values())
+    bts = sorted({k[0] for k in records})
+    kts = sorted({k[1] for k in records})
+    cells = certify_cells("paper-fig5", "b_t", bts, "k_t", kts, {})
+    proved_corners = set()
+    for c in cells[cells["answer"] == "certified"].itertuples(index=False):
+        proved_corners |= {(c.b_t_lo, c.k_t_lo), (c.b_t_lo, c.k_t_hi), (c.b_t_hi, c.k_t_lo), (c.b_t_hi, c.k_t_hi)}
+    certified_runs = {k for k, r in records.items() if r["certified"]}
+    assert proved_corners <= certified_runs
+    assert not any(records[k]["bouncing"] for k in proved_corners)
+    assert not any(records[k]["bouncing"] for k in certified_runs)      # the table's 0
+    assert len(proved_corners) >= 0.9 * len(certified_runs)
+    # a refuted cell has a corner or an inside point that analyze does not certify
+    refuted = cells[cells["answer"] == "not certified"]
+    assert len(refuted) > 0
+
+
+def test_map_with_a_box_shades_the_cells_certified_for_the_whole_box(capsys, tmp_path):
+    png = tmp_path / "m.png"
+    code = main(["map", "paper-fig5", "--x", "b_t:100:1000", "--y", "k_t:1e4:1e5", "--n", "6",
+                 "--box", "k_e=5e5..2e6", "--box", "M=0.9..1.1", "--out", str(png)])
+    out, _ = capsys.readouterr()
+    assert code == 0 and png.exists() and "25 cells" in out
+    import pandas as pd
+    cells = pd.read_csv(tmp_path / "m-box.csv")
+    assert len(cells) == 25 and set(cells["answer"]) <= {"certified", "not certified", "undecided"}
+    for r in cells.itertuples(index=False):
+        box = {"k_e": (5e5, 2e6), "M": (0.9, 1.1), "b_t": (r.b_t_lo, r.b_t_hi), "k_t": (r.k_t_lo, r.k_t_hi)}
+        if r.answer == "certified":
+            worst, fails = _sample_max("paper-fig5", box, 300, seed=1)
+            assert fails == 0
+    assert (cells["answer"] == "certified").any() and (cells["answer"] == "not certified").any()

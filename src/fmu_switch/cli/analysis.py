@@ -90,12 +90,18 @@ def _cmd_map(args: argparse.Namespace) -> int:
     target = parse_number("--target", args.target)
     if not args.out.lower().endswith(".png"):
         raise ParameterError("--out", args.out, "a file name ending in .png (the CSV goes beside it)")
+    box = parse_box(args.box) if args.box else None
     result = stability_map(args.scenario, x, y, overrides=overrides_from(args), n=args.n,
-                           target=target, out=args.out)
+                           target=target, out=args.out, box=box, max_boxes=_max_boxes(args))
     df = result.data
     n_cert = int(df["guas"].sum())
     print(f"{result.png}: Lambda over {x[0]} x {y[0]} ({len(df)} points, {n_cert} certified)")
     print(f"{result.csv}: the same as CSV")
+    if result.cells is not None:
+        counts = result.cells["answer"].value_counts()
+        print(f"{result.png.with_name(result.png.stem + '-box.csv')}: {len(result.cells)} cells, "
+              f"{int(counts.get('certified', 0))} certified for the whole box, "
+              f"{int(counts.get('undecided', 0))} undecided")
     return 0
 
 
@@ -165,5 +171,10 @@ def register(subparsers) -> None:
     p.add_argument("--out", required=True, metavar="FILE.png")
     p.add_argument("--n", type=int, default=61, help="grid points per axis (default 61)")
     p.add_argument("--target", default="1.0", help="contour level (default 1)")
+    p.add_argument("--box", action="append", default=[], metavar="NAME=LO..HI",
+                   help="a range of another parameter (repeatable): shade the cells certified for "
+                        "every point of the box too")
+    p.add_argument("--max-boxes", default="300", metavar="N",
+                   help="sub-boxes each cell's certificate may examine (default 300)")
     add_set_option(p)
     p.set_defaults(func=_cmd_map)

@@ -74,6 +74,9 @@ def plot_stability_map(result, path=None):
         axes.contourf(xs, ys, vis, levels=[0.5, 1.5], colors="none", hatches=["//"])
         axes.contour(xs, ys, vis, levels=[0.5], colors="g", linewidths=1.0)
         axes.plot([], [], color="g", label="visible eigenvector, no bouncing (hatched)")
+    cells = getattr(result, "cells", None)
+    if cells is not None and len(cells):
+        _shade_cells(axes, cells, xn, yn)
     sc = result.scenario
     if sc is not None:
         p = sc.parameters()
@@ -85,10 +88,32 @@ def plot_stability_map(result, path=None):
     axes.set_xlabel(f"{xn} [{PARAMETER_UNITS[xn]}]")
     axes.set_ylabel(f"{yn} [{PARAMETER_UNITS[yn]}]")
     name = sc.name if sc is not None else df.attrs.get("scenario", "")
-    axes.set_title(f"{name}: Theorem 1 over {xn} and {yn}")
+    title = f"{name}: Theorem 1 over {xn} and {yn}"
+    if getattr(result, "box", None):
+        title += "\nbox: " + ", ".join(f"{k} in [{lo:g}, {hi:g}]" for k, (lo, hi) in result.box.items())
+    axes.set_title(title, fontsize="medium")
     if axes.get_legend_handles_labels()[0]:
         axes.legend(loc="best", fontsize="small")
     return finish(fig, path, dpi=120)
+
+
+def _shade_cells(axes, cells, xn: str, yn: str) -> None:
+    """The grid cells certified for the whole box (dense green hatch), undecided ones grey."""
+    from matplotlib.patches import Rectangle
+    styles = {"certified": dict(facecolor="#2ca02c", alpha=0.45, hatch="xx", edgecolor="#1a661a",
+                                label="certified for the whole box (proved)"),
+              "undecided": dict(facecolor="0.6", alpha=0.5, edgecolor="0.4", label="undecided (budget)")}
+    for answer, style in styles.items():
+        sel = cells[cells["answer"] == answer]
+        first = True
+        for r in sel.itertuples(index=False):
+            d = r._asdict()
+            x0, x1, y0, y1 = d[f"{xn}_lo"], d[f"{xn}_hi"], d[f"{yn}_lo"], d[f"{yn}_hi"]
+            kw = dict(style)
+            if not first:
+                kw.pop("label")
+            axes.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, linewidth=0.3, **kw))
+            first = False
 
 
 def _segment(A: np.ndarray, z0: np.ndarray, t_end: float, n: int = 200) -> np.ndarray:

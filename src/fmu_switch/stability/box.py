@@ -56,12 +56,11 @@ from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
 from ..modes import mode_gains
 from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
-from .analysis import analyze
 from .intervals import Interval, exit_time_lower, exp_bounds, point
 from .theorem import theorem1
 
 __all__ = ["BOX_PARAMETERS", "MAX_BOXES", "SubBox", "BoxCertificate", "certify", "parse_box",
-           "check_box"]
+           "check_box", "certify_cells"]
 
 #: parameters a box may span: those that enter K1, B1, K2, B2 of (8a)-(8b), (18), (20)
 BOX_PARAMETERS = ("M", "b", "k_e", "b_e", "k_p", "k_d", "k_f", "b_f", "k_t", "b_t")
@@ -584,8 +583,10 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
     Sampled evaluations never prove anything here: a sub-box counts as proved
     only by its interval bound. Evaluations at points (the box's corners and
     centre first, then each unproved sub-box's centre) only look for a
-    counterexample, which is then confirmed by
-    :func:`~fmu_switch.stability.analyze`.
+    counterexample, evaluated as :func:`~fmu_switch.stability.analyze` evaluates
+    its verdict (:func:`~fmu_switch.modes.mode_gains`, then
+    :func:`~fmu_switch.stability.theorem1`): ``analyze(scenario,
+    overrides=counterexample)`` gives the same ``Λ`` and condition.
 
     Examples
     --------
@@ -615,13 +616,13 @@ def certify(scenario: Scenario | str, box: Mapping[str, Any], *,
                               time.perf_counter() - start, target)
 
     def counterexample(values):
+        # Theorem 1 at the point through mode_gains -> theorem1, the path of analyze's verdict
         pt = prob.full_point(values)
-        over = {n: pt[n] for n in names}
-        try:
-            r = analyze(scenario, overrides=over, check=False)
-            lam, cond = (None if r.Lambda is None else float(r.Lambda)), r.condition
-        except AnalysisError as exc:  # K2 <= K1: Lemma 1 and Theorem 1 do not apply
-            lam, cond = None, f"none ({exc})"
+        t = prob.theorem_at({n: pt[n] for n in names})
+        if t is None:
+            lam, cond = None, "none (Lemma 1 does not apply: K2 <= K1 or B2 = 0 there)"
+        else:
+            lam, cond = _lambda_value(t), t.condition
         return {**pt, "Lambda": lam, "condition": cond}
 
     n_boxes = 0
@@ -715,3 +716,62 @@ def _undecided(done, prob: _Problem, heap, bound, target: float) -> BoxCertifica
                     f"its centre: smaller sub-boxes near the visibility boundary (raise max_boxes)")
         left.append(SubBox({n: b[n] for n in prob.names}, enc.upper, lam, need))
     return done("undecided", bound, None, left, len(heap), frac)
+
+
+def certify_cells(scenario: Scenario | str, x: str, x_edges, y: str, y_edges, box: Mapping[str, Any], *,
+                  overrides: Mapping[str, Any] | None = None, target: float = 1.0,
+                  max_boxes: int = 300) -> "pd.DataFrame":
+    """Certify every cell of a two-parameter grid together with a box of the others.
+
+    Cell ``[x_i, x_{i+1}] x [y_j, y_{j+1}]`` is certified when Theorem 1 holds for
+    every point of the cell *and* of ``box``: the region a map shades as certified
+    whatever the other parameters do within their ranges.
+
+    Parameters
+    ----------
+    scenario : Scenario or str
+    x, y : str
+        The map's parameters (not in ``box``).
+    x_edges, y_edges : sequence of float
+        Increasing grid values; the cells lie between neighbours.
+    box : mapping
+        Ranges of other parameters (:func:`check_box`); empty: the cells alone.
+    overrides : mapping, optional
+        Parameter overrides applied first.
+    target : float
+        Required ``Λ < target``.
+    max_boxes : int
+        Sub-box budget per cell (beyond it the cell is ``"undecided"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per cell: ``{x}_lo, {x}_hi, {y}_lo, {y}_hi, answer, bound, boxes``.
+
+    Raises
+    ------
+    ParameterError
+        A bad box, ``x`` or ``y`` in the box, or edges that do not increase.
+    """
+    import pandas as pd   # only this function needs it
+
+    box = check_box(box) if box else {}    # no box: the cells alone
+    for name in (x, y):
+        if name in box:
+            raise ParameterError(name, box[name], f"a parameter outside the box (`{name}` is a map axis)")
+    xe, ye = [float(v) for v in x_edges], [float(v) for v in y_edges]
+    for name, e in ((x, xe), (y, ye)):
+        if len(e) < 2 or any(not a < b for a, b in zip(e, e[1:])):
+            raise ParameterError(name, e, "at least two increasing grid values")
+    scenario = load_scenario(scenario, overrides=overrides)
+    rows = []
+    for j in range(len(ye) - 1):
+        for i in range(len(xe) - 1):
+            cell = {**box, x: (xe[i], xe[i + 1]), y: (ye[j], ye[j + 1])}
+            c = certify(scenario, cell, target=target, max_boxes=max_boxes)
+            rows.append({f"{x}_lo": xe[i], f"{x}_hi": xe[i + 1], f"{y}_lo": ye[j], f"{y}_hi": ye[j + 1],
+                         "answer": c.answer, "bound": c.bound, "boxes": c.boxes})
+    df = pd.DataFrame(rows)
+    df.attrs["box"] = {k: list(v) for k, v in box.items()}
+    df.attrs["scenario"] = scenario.name
+    return df

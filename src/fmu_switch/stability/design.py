@@ -33,7 +33,7 @@ from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
 from ..modes import mode_gains
 from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
-from .box import MAX_BOXES, BoxCertificate, certify, check_box
+from .box import MAX_BOXES, BoxCertificate, certify, certify_cells, check_box
 from .theorem import Theorem1, theorem1
 
 __all__ = ["DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "BoxDesignResult", "design",
@@ -490,6 +490,12 @@ class StabilityMap:
         Files written.
     scenario : Scenario or None
         The design mapped (its point is marked on the plot).
+    cells : pandas.DataFrame or None
+        With a ``box``: each grid cell certified for the whole box or not
+        (:func:`~fmu_switch.stability.box.certify_cells`); its CSV is written
+        beside the map's (``-box.csv``).
+    box : dict or None
+        The ranges of the other parameters.
     """
 
     data: pd.DataFrame = field(repr=False)
@@ -499,6 +505,8 @@ class StabilityMap:
     png: Path | None = None
     csv: Path | None = None
     scenario: Scenario | None = field(default=None, repr=False)
+    cells: pd.DataFrame | None = field(default=None, repr=False)
+    box: dict | None = None
 
     def plot(self, path: str | Path | None = None):
         """Draw the map (:func:`fmu_switch.plots.plot_stability_map`).
@@ -522,7 +530,8 @@ MAX_MAP_POINTS = 1001
 
 def stability_map(scenario: Scenario | str, x: tuple | str, y: tuple | str, *,
                   overrides: Mapping[str, Any] | None = None, n: int | tuple = 61,
-                  target: float = 1.0, out: str | Path | None = None) -> StabilityMap:
+                  target: float = 1.0, out: str | Path | None = None,
+                  box: Mapping[str, Any] | None = None, max_boxes: int = 300) -> StabilityMap:
     """Map ``Λ`` over two parameters on log grids.
 
     Parameters
@@ -540,6 +549,11 @@ def stability_map(scenario: Scenario | str, x: tuple | str, y: tuple | str, *,
         Level of the contour drawn (``0 < target <= 1``).
     out : str or Path, optional
         PNG file to write; the CSV goes beside it (same stem, ``.csv``).
+    box : mapping, optional
+        Ranges of other parameters: each cell of the grid is then certified for
+        the whole box too (``cells``), and the plot shades those cells.
+    max_boxes : int
+        Sub-box budget of each cell's certificate (with ``box``).
 
     Returns
     -------
@@ -585,11 +599,19 @@ def stability_map(scenario: Scenario | str, x: tuple | str, y: tuple | str, *,
     df.attrs["units"] = {ax[0][0]: UNITS[ax[0][0]], ax[1][0]: UNITS[ax[1][0]],
                          "K1": "1/s^2", "K2": "1/s^2", "B1": "1/s", "B2": "1/s", "Lambda": "-"}
     df.attrs["scenario"] = scenario.name
-    result = StabilityMap(df, tuple(ax[0]), tuple(ax[1]), target, scenario=scenario)
+    cells = None
+    if box is not None:
+        cells = certify_cells(scenario, ax[0][0], xs, ax[1][0], ys, box, target=target,
+                              max_boxes=max_boxes)
+        box = cells.attrs["box"]
+    result = StabilityMap(df, tuple(ax[0]), tuple(ax[1]), target, scenario=scenario, cells=cells,
+                          box=box)
     if out is None:
         return result
     from ..results import write_csv
     png = Path(out)
     csv = write_csv(df, png.with_suffix(".csv"))
+    if cells is not None:
+        write_csv(cells, png.with_name(png.stem + "-box.csv"))
     result.plot(png)
     return dataclasses.replace(result, png=png, csv=csv)
