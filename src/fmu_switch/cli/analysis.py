@@ -77,12 +77,39 @@ def _max_boxes(args: argparse.Namespace) -> int:
 
 
 def _cmd_certify(args: argparse.Namespace) -> int:
-    box = parse_box(args.box)
+    from ..arm.kinds import arm_kind
+    box = parse_box(args.box) if args.box else {}
     target = parse_number("--target", args.target)
-    result = certify(args.scenario, box, overrides=overrides_from(args), target=target,
-                     max_boxes=_max_boxes(args))
+    if arm_kind(args.scenario) is not None:       # an arm: M is Lambda_n over a joint region
+        if not args.joints:
+            raise ParameterError("--joints", None, "joint ranges for an arm scenario, e.g. "
+                                 "--joints q1=-0.8..-0.5 --joints q2=1.1..1.4 [rad]")
+        if target != 1.0:
+            raise ParameterError("--target", args.target, "1 for an arm region")
+        from ..arm.region import certify_region
+        result = certify_region(args.scenario, _parse_joints(args.joints), box,
+                                overrides=overrides_from(args), max_boxes=_max_boxes(args))
+    else:
+        if args.joints:
+            raise ParameterError("--joints", args.joints[0], "an arm scenario (planar-press, panda-press)")
+        if not box:
+            raise ParameterError("--box", None, "at least one range NAME=LO..HI, e.g. k_e=1e5..1e7")
+        result = certify(args.scenario, box, overrides=overrides_from(args), target=target,
+                         max_boxes=_max_boxes(args))
     print(_dump(result.to_dict()) if args.json else result.report())
     return 0   # every answer is an answer: certified, not certified or undecided
+
+
+def _parse_joints(items) -> dict[str, tuple[float, float]]:
+    out = {}
+    for text in items:
+        name, sep, rng = str(text).partition("=")
+        lo, dots, hi = rng.partition("..")
+        if not sep or not dots:
+            raise ParameterError("--joints", text, "the form qN=LO..HI [rad], e.g. q2=1.1..1.4")
+        out[name.strip()] = (parse_number(f"--joints {name.strip()}", lo.strip()),
+                             parse_number(f"--joints {name.strip()}", hi.strip()))
+    return out
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
@@ -153,8 +180,12 @@ def register(subparsers) -> None:
                     "Answers 'certified', 'not certified' (with a counterexample that analyze "
                     "confirms) or 'undecided' (the budget ran out; the open sub-boxes are listed). "
                     "Exit status 0 for any answer, 2 for a bad request.")
-    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML path")
-    _add_box_options(p, required=True)
+    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5, planar-press, "
+                                    "panda-press) or TOML path")
+    _add_box_options(p, required=False)
+    p.add_argument("--joints", action="append", default=[], metavar="qN=LO..HI",
+                   help="an arm: a range of contact joint angles [rad] (repeatable); M = Lambda_n over "
+                        "the region, enclosed for the planar arm, bounded by sampling for the Panda")
     p.add_argument("--target", default="1.0", help="prove Lambda < TARGET, 0 < TARGET <= 1 (default 1)")
     add_set_option(p)
     p.add_argument("--json", action="store_true",

@@ -31,7 +31,8 @@ from dataclasses import dataclass
 
 import mpmath
 
-__all__ = ["Interval", "point", "hull", "exp_bounds", "exit_time", "exit_time_lower"]
+__all__ = ["Interval", "point", "hull", "exp_bounds", "sin_bounds", "cos_bounds", "exit_time",
+           "exit_time_lower"]
 
 _INF = math.inf
 _ctx = mpmath.MPContext()
@@ -186,6 +187,56 @@ def exp_bounds(x: Interval) -> Interval:
     lo = 0.0 if x.lo == -_INF else max(_mp_down(_ctx.exp(_ctx.mpf(x.lo))), 0.0)
     hi = _INF if x.hi == _INF else _mp_up(_ctx.exp(_ctx.mpf(x.hi)))
     return Interval(lo, hi)
+
+
+def _periodic_bounds(x: Interval, f, peak: float, trough: float) -> Interval:
+    """Range of a 2π-periodic ``f`` in ``[-1, 1]`` with maxima at ``peak + 2kπ`` and
+    minima at ``trough + 2kπ``: its values at the ends, and ±1 where an extremum lies
+    inside (decided at 113 bits)."""
+    a, b = _ctx.mpf(x.lo), _ctx.mpf(x.hi)
+    if b - a >= 2 * _ctx.pi:
+        return Interval(-1.0, 1.0)
+    fa, fb = f(a), f(b)
+    lo, hi = _mp_down(min(fa, fb)), _mp_up(max(fa, fb))
+
+    def inside(c):
+        k = _ctx.ceil((a - c) / (2 * _ctx.pi))
+        return c + 2 * k * _ctx.pi <= b
+    if inside(_ctx.mpf(peak) * _ctx.pi):
+        hi = 1.0
+    if inside(_ctx.mpf(trough) * _ctx.pi):
+        lo = -1.0
+    return Interval(max(lo, -1.0), min(hi, 1.0))
+
+
+def sin_bounds(x: Interval) -> Interval:
+    """``sin`` over an interval.
+
+    Parameters
+    ----------
+    x : Interval
+        Radians.
+
+    Returns
+    -------
+    Interval
+    """
+    return _periodic_bounds(x, _ctx.sin, 0.5, -0.5)
+
+
+def cos_bounds(x: Interval) -> Interval:
+    """``cos`` over an interval.
+
+    Parameters
+    ----------
+    x : Interval
+        Radians.
+
+    Returns
+    -------
+    Interval
+    """
+    return _periodic_bounds(x, _ctx.cos, 0.0, 1.0)
 
 
 def _exit_time_mp(rho: float, sigma: float):
