@@ -83,13 +83,13 @@ def with_approach_velocity(scenario, velocity: float):
     return replace(scenario, profile={**scenario.profile, "segments": segs})
 
 
-def reduced_scenario(name: str = "paper-fig5"):
+def reduced_scenario(name="paper-fig5"):
     """The wrist scenario with the wrist replaced by the reduced wall (17)-(18).
 
     Parameters
     ----------
-    name : str
-        A scenario with a wrist.
+    name : str or Scenario
+        A scenario with a wrist (a name, a TOML path or a Scenario).
     """
     s = load_scenario(name)
     k_bar, b_bar = reduced_wall(s.environment, s.wrist)                   # (18)

@@ -7,12 +7,14 @@ script it is written with ``path=`` (atomically) and freed with the object.
 * :mod:`~fmu_switch.plots.runs`: results as the paper's Figs. 2, 3 and 5;
 * :mod:`~fmu_switch.plots.maps`: stability maps, Fig. 1's phase portrait,
   sweep maps;
-* :mod:`~fmu_switch.plots.rates`: the controller-rate study.
+* :mod:`~fmu_switch.plots.rates`: the controller-rate study;
+* :mod:`~fmu_switch.plots.wrist`: the wrist's early make-and-break map.
 """
 
 from .maps import LAMBDA_RANGE, phase_portrait, plot_stability_map, plot_sweep_map
 from .rates import plot_rates
 from .runs import plot_run, plot_runs, shade_contact
+from .wrist import plot_early_losses
 
 __all__ = ["plot_run", "plot_runs", "shade_contact", "plot_stability_map", "phase_portrait",
-           "plot_sweep_map", "plot_rates", "LAMBDA_RANGE"]
+           "plot_sweep_map", "plot_rates", "plot_early_losses", "LAMBDA_RANGE"]
