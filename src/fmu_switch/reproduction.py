@@ -337,7 +337,10 @@ def _claims(runs, analyses, metrics) -> pd.DataFrame:
     early = losses[losses <= t_make + TRANSIENT]
     claim("V-D", "wrist: the tip makes and breaks contact in the first 20 ms (fast dynamics of (15))",
           ">= 1 loss in 20 ms", f"{early.size} losses", early.size >= 1,
-          "contact -> free transitions of the tip x_t > 0 up to 20 ms after the intended make")
+          "contact -> free transitions of the tip x_t > 0 up to 20 ms after the intended make; "
+          "fmu_switch.wrist_transient maps where it appears: nowhere at the printed wrist and wall "
+          "(impact 0.01-0.5 m/s, F_d ramp, criterion, estimate, rate, model), with b_t = 171 for "
+          "M_t = 0.5 kg or k_e = 1e7 from 0.05 m/s")
     claim("V-D", "wrist: make and break only in the first 20 ms of intended contact", "<= 20 ms",
           f"{losses.size} losses, {late.size} after 20 ms", late.size == 0,
           "contact -> free transitions of the tip x_t > 0")
