@@ -9,7 +9,7 @@ wheels here. This module is the smallest thing that is still a proof:
 
 * ``+ - * /`` and ``sqrt`` on IEEE 754 doubles are correctly rounded (the
   standard requires it), so the exact result lies within half an ulp of the
-  computed one; moving each bound one ulp outward (:func:`math.nextafter`)
+  computed one; moving each bound one ulp outward (``math.nextafter``)
   encloses it.
 * The elementary functions (``exp``, ``atan``, ``atanh``) are evaluated at the
   bounds, where they are monotone, by mpmath at 113 bits from the exact float
