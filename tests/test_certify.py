@@ -465,3 +465,9 @@ def test_map_with_a_box_shades_the_cells_certified_for_the_whole_box(capsys, tmp
             worst, fails = _sample_max("paper-fig5", box, 300, seed=1)
             assert fails == 0
     assert (cells["answer"] == "certified").any() and (cells["answer"] == "not certified").any()
+
+
+def test_the_cli_default_budget_is_the_librarys():
+    from fmu_switch.cli.analysis import MAX_BOXES_DEFAULT
+    from fmu_switch.stability.box import MAX_BOXES
+    assert MAX_BOXES_DEFAULT == MAX_BOXES

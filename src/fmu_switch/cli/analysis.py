@@ -17,7 +17,10 @@ import json
 from .options import add_set_option, overrides_from
 from ..errors import ParameterError
 from ..params import parse_number
-from ..stability import MAX_BOXES_DEFAULT, analyze, certify, design, parse_axis, parse_box, stability_map
+
+#: fmu_switch.stability.box.MAX_BOXES, written out: the parser is built without importing the
+#: analysis (pandas, python-control), which every other sub-command would pay for (test_certify checks it)
+MAX_BOXES_DEFAULT = 50_000
 
 __all__ = ["register"]
 
@@ -37,6 +40,7 @@ def _dump(obj) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    from ..stability import analyze
     result = analyze(args.scenario, overrides=overrides_from(args))
     if args.portrait:
         from ..plots import phase_portrait
@@ -51,6 +55,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
+    from ..stability import design, parse_box
     lo = hi = None
     if args.range is not None:
         parts = args.range.split(":")
@@ -77,6 +82,7 @@ def _max_boxes(args: argparse.Namespace) -> int:
 
 
 def _cmd_certify(args: argparse.Namespace) -> int:
+    from ..stability import certify, parse_box
     from ..arm.kinds import arm_kind
     box = parse_box(args.box) if args.box else {}
     target = parse_number("--target", args.target)
@@ -113,6 +119,7 @@ def _parse_joints(items) -> dict[str, tuple[float, float]]:
 
 
 def _cmd_map(args: argparse.Namespace) -> int:
+    from ..stability import parse_axis, parse_box, stability_map
     x, y = parse_axis(args.x), parse_axis(args.y)
     target = parse_number("--target", args.target)
     if not args.out.lower().endswith(".png"):

@@ -19,7 +19,7 @@ def _positive_int(text: str) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from ..sweep import load_sweep, run_sweep
+    from ..sweep import load_sweep
     spec = load_sweep(args.file)
     where = (f"the scheduler at {args.scheduler}" if args.scheduler
              else f"a local cluster of {args.workers or 'one worker per core'}"
@@ -27,6 +27,12 @@ def _sweep(args: argparse.Namespace) -> int:
     print(f"sweep {spec.name}: {len(spec)} runs of {spec.scenario.name} at {spec.scenario.rate:g} Hz, "
           f"t_end {spec.scenario.t_end:g} s; swept {', '.join(spec.swept) or 'nothing'}; on {where}",
           flush=True)
+    from ..sweep.runner import estimate, run_sweep
+    est = estimate(spec, args.workers, args.out)
+    print(f"  {est.text()}", flush=True)
+    if args.dry_run:
+        print("  dry run: nothing run, nothing written")
+        return 0
     s = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler, batch=args.batch,
                   retry_failed=args.retry_failed, progress=not args.quiet)
     if s.skipped:
@@ -69,6 +75,9 @@ def register(sub) -> None:
     p.add_argument("--retry-failed", action="store_true",
                    help="run again the stored runs that raised an exception (status error)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the run count and the estimated time and store size, then exit "
+                        "(nothing run, nothing written)")
     p.set_defaults(func=_sweep)
 
     r = sub.add_parser("sweep-report", help="table, aggregates, confusion table and map of a sweep",

@@ -16,17 +16,36 @@ parameters (:func:`fmu_switch.stability.theorem1` on the mode gains
 ``docs/sweeps.md`` describes the file format and the measured figures.
 """
 
-from .report import SweepReport, confusion_table, sweep_report
-from .runner import SweepSummary, plan_runs, run_sweep
-from .spec import SWEEPABLE, RunSpec, SweepFileError, SweepSpec, load_sweep, sweep_from_dict
-from .store import STORE_NAME, ResultStore, load_table
-from .worker import (FAILED_STATUSES, RESULT_VERSION, run_batch, run_id, run_one, verdict,
-                     worker_plant_loads)
+import importlib
+
+# Loaded on first use: a sweep file is read and checked (``fmu-switch sweep`` refusing a
+# plan that is too large) without importing pandas, Dask or the master.
+_LAZY = {
+    "report": ("SweepReport", "confusion_table", "sweep_report"),
+    "runner": ("SweepSummary", "plan_runs", "run_sweep", "estimate", "SweepEstimate"),
+    "spec": ("SWEEPABLE", "MAX_RUNS", "RunSpec", "SweepFileError", "SweepSpec", "load_sweep",
+             "sweep_from_dict"),
+    "store": ("STORE_NAME", "ResultStore", "load_table"),
+    "worker": ("FAILED_STATUSES", "RESULT_VERSION", "run_batch", "run_id", "run_one", "verdict",
+               "worker_plant_loads"),
+}
+_WHERE = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
-    "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict", "SWEEPABLE",
+    "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS",
     "run_id", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs",
     "RESULT_VERSION",
-    "ResultStore", "SweepSummary", "run_sweep", "load_table",
+    "ResultStore", "SweepSummary", "run_sweep", "load_table", "estimate", "SweepEstimate",
     "SweepReport", "sweep_report", "confusion_table", "STORE_NAME", "FAILED_STATUSES",
 ]
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+
+
+def __getattr__(name):
+    module = _WHERE.get(name)
+    if module is not None:
+        return getattr(importlib.import_module(f".{module}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

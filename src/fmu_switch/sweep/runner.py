@@ -26,14 +26,118 @@ else:  # pragma: no cover
     pass
 
 
-from ..errors import ParameterError
+from ..errors import ParameterError, SweepFileError
 from ..params import Scenario
 from ..status import RunStatus
 from .spec import RunSpec, SweepSpec, load_sweep
 from .store import ResultStore
 from .worker import run_batch, run_id
 
-__all__ = ["SweepSummary", "plan_runs", "run_sweep"]
+__all__ = ["SweepSummary", "SweepEstimate", "estimate", "plan_runs", "run_sweep",
+           "RUN_STEP_SECONDS", "STORE_BYTES_PER_RUN"]
+
+#: wall time per run-step per worker, all included (set-up, metrics, storing): the 1,000-run
+#: wrist sweep (8.0e6 run-steps) took 1.5-2.6 s on 2 workers of this 2-core machine
+#: (docs/sweeps.md), 0.38-0.65 µs; the estimate takes the slow end
+RUN_STEP_SECONDS = 0.65e-6
+#: bytes of results.sqlite per stored run: 950 kB for the 1,000-run wrist sweep
+STORE_BYTES_PER_RUN = 1_000
+_STORE_FIXED_BYTES = 64 * 1024
+
+
+@dataclass(frozen=True)
+class SweepEstimate:
+    """What a sweep will cost, before it starts (``fmu-switch sweep --dry-run``).
+
+    Attributes
+    ----------
+    runs : int
+        Runs planned.
+    steps_per_run : int
+        Controller periods of the longest run (the base scenario's, or the largest
+        swept ``rate`` x ``t_end``).
+    workers : int
+        Worker processes the estimate assumes.
+    seconds : float
+        Estimated wall time of the runs (:data:`RUN_STEP_SECONDS` per run-step and worker).
+    store_bytes : int
+        Estimated size of ``results.sqlite`` (:data:`STORE_BYTES_PER_RUN` a run).
+    free_bytes : int or None
+        Free disk where the store goes (None: not known).
+    """
+
+    runs: int
+    steps_per_run: int
+    workers: int
+    seconds: float
+    store_bytes: int
+    free_bytes: int | None
+
+    def text(self) -> str:
+        """One line: runs, steps, time and store size against the free disk."""
+        free = "" if self.free_bytes is None else f" of {self.free_bytes / 1e9:.3g} GB free"
+        return (f"{self.runs:,} runs of up to {self.steps_per_run:,} steps; estimated "
+                f"{_duration(self.seconds)} on {self.workers} worker{'s' if self.workers != 1 else ''} "
+                f"(at {RUN_STEP_SECONDS * 1e6:.2g} us a run-step and worker, this machine's) and a store "
+                f"of about {self.store_bytes / 1e6:.3g} MB{free}")
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.3g} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.3g} min"
+    return f"{seconds / 3600:.3g} h"
+
+
+def _free_bytes(out: str | Path) -> int | None:
+    import shutil
+    p = Path(out).absolute()
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    try:
+        return shutil.disk_usage(p).free
+    except OSError:   # pragma: no cover - an unreadable mount
+        return None
+
+
+def estimate(spec: SweepSpec, workers: int | None = None, out: str | Path | None = None) -> SweepEstimate:
+    """Run count, time and store size of a sweep, without running or writing anything.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The sweep.
+    workers : int, optional
+        Worker processes; default one per core.
+    out : str or Path, optional
+        The output folder, for the free disk there (and the store already in it).
+
+    Returns
+    -------
+    SweepEstimate
+    """
+    from ..cosim import step_count
+    sc = spec.scenario
+
+    def largest(name, default):
+        if name in spec.grid:
+            return max(spec.grid[name])
+        if name in spec.random:
+            return spec.random[name][1]
+        return default
+    rate, t_end = largest("rate", sc.rate), largest("t_end", sc.t_end)
+    steps = step_count(sc.t0, t_end, rate)
+    n_workers = int(workers or os.cpu_count() or 1)
+    runs = len(spec)
+    store = _STORE_FIXED_BYTES + STORE_BYTES_PER_RUN * runs
+    free = None
+    if out is not None:
+        free = _free_bytes(out)
+        existing = Path(out) / "results.sqlite"
+        if existing.is_file():
+            store = max(store - existing.stat().st_size, 0)
+    return SweepEstimate(runs, steps, n_workers, runs * steps * RUN_STEP_SECONDS / n_workers, store, free)
 
 # --------------------------------------------------------------------------
 
@@ -194,7 +298,8 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
     Raises
     ------
     SweepFileError, ParameterError
-        Bad sweep file or arguments, before anything runs.
+        Bad sweep file or arguments, or a store larger than the free disk
+        (:func:`estimate`), before anything runs or is written.
     """
     if not isinstance(spec, SweepSpec):
         spec = load_sweep(spec)
@@ -205,6 +310,12 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
     if scheduler is not None and workers is not None:
         raise ParameterError("workers", workers, "not given together with a scheduler "
                              "(the existing cluster has its own workers)")
+    est = estimate(spec, workers, out)
+    if est.free_bytes is not None and est.store_bytes > est.free_bytes:
+        raise SweepFileError(f"{spec.source}: the store of {est.runs:,} runs needs about "
+                             f"{est.store_bytes / 1e6:.3g} MB and {Path(out)} has "
+                             f"{est.free_bytes / 1e6:.3g} MB free; free disk, another --out, or a "
+                             f"smaller sweep (nothing was written)")
     runs, payloads = plan_runs(spec)
     store = ResultStore(out)
     try:

@@ -55,7 +55,13 @@ import numpy as np
 from ..errors import ParameterError, SweepFileError
 from ..params import PARAMETER_NAMES, Scenario, is_finite_number, load_scenario
 
-__all__ = ["SweepSpec", "RunSpec", "SweepFileError", "load_sweep", "sweep_from_dict", "SWEEPABLE"]
+__all__ = ["SweepSpec", "RunSpec", "SweepFileError", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS"]
+
+#: the most runs a sweep may plan. The plan (every run's parameters, scenario and id)
+#: is built in the submitting process before the first run, about 1.3 kB a run
+#: (1.26 GB measured for 1e6 runs), so the limit keeps a client under ~3 GB; a
+#: count beyond it is refused with the numbers before anything is built or written
+MAX_RUNS = 2_000_000
 
 #: names a sweep may vary or set: every scenario parameter and the run settings
 SWEEPABLE = tuple(sorted([*PARAMETER_NAMES, "rate", "t_end", "t0"]))
@@ -219,6 +225,9 @@ def _grid_values(source, name, value) -> list[float]:
         num = value["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise SweepFileError(f"{source}: {where}.num must be an integer >= 1; found {num!r}")
+        if num > MAX_RUNS:
+            raise SweepFileError(f"{source}: {where}.num = {num:,} exceeds the limit of {MAX_RUNS:,} runs "
+                                 f"a sweep may plan; coarsen the grid or split the sweep")
         log = value.get("log", False)
         if not isinstance(log, bool):
             raise SweepFileError(f"{source}: {where}.log must be true or false; found {log!r}")
@@ -297,6 +306,15 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     scen = doc["scenario"]
     if not isinstance(scen, str):
         raise SweepFileError(f"{source}: `scenario` must be a string; found {scen!r}")
+    # the count first, from the tables' sizes as written: a plan too large is refused before
+    # its values are read or the base scenario (and the arms' code) is loaded
+    raw_grid, raw_random = doc.get("grid"), doc.get("random")
+    if isinstance(raw_grid, dict) or isinstance(raw_random, dict):
+        samples_raw = raw_random.get("samples", 0) if isinstance(raw_random, dict) else 0
+        _check_count(source, {n: _grid_size(v) for n, v in (raw_grid or {}).items()}
+                     if isinstance(raw_grid, dict) else {},
+                     samples_raw if isinstance(samples_raw, int) and not isinstance(samples_raw, bool)
+                     and samples_raw > 0 else 0)
     from ..arm.kinds import arm_kind
     from ..params import scenario_names
     if scen not in scenario_names() and not Path(scen).is_absolute():   # shipped names include the arms'
@@ -325,10 +343,14 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
             raise SweepFileError(f"{source}: [random] needs `samples` (an integer >= 1)")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
             raise SweepFileError(f"{source}: [random] `samples` must be an integer >= 1; found {samples!r}")
+        if samples > MAX_RUNS:
+            raise SweepFileError(f"{source}: [random] `samples` = {samples:,} exceeds the limit of "
+                                 f"{MAX_RUNS:,} runs a sweep may plan; split the sweep")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepFileError(f"{source}: [random] `seed` must be an integer >= 0; found {seed!r}")
     elif samples is not None:
         raise SweepFileError(f"{source}: [random] has `samples` but no parameter; add name = [low, high]")
+    _check_count(source, {n: len(v) for n, v in grid.items()}, int(samples or 0) if random else 0)
     for a, b in (("grid", "random"), ("set", "grid"), ("set", "random")):
         names_a = set(fixed) if a == "set" else set(grid if a == "grid" else random)
         names_b = set(grid if b == "grid" else random)
@@ -393,6 +415,29 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
                      description=str(doc.get("description", "")))
     _check_runs(spec)
     return spec
+
+
+def _grid_size(value) -> int:
+    """Values of a [grid] entry as written (1 where the entry is malformed: its own check says why)."""
+    if isinstance(value, list):
+        return max(len(value), 1)
+    if isinstance(value, dict):
+        num = value.get("num")
+        if isinstance(num, int) and not isinstance(num, bool) and num >= 1:
+            return num
+    return 1
+
+
+def _check_count(source: str, sizes: Mapping[str, int], samples: int) -> None:
+    """Refuse a sweep of more than :data:`MAX_RUNS` runs, with its count, before it is expanded."""
+    count = math.prod(sizes.values()) * (samples or 1)
+    if count > MAX_RUNS:
+        parts = " x ".join(f"{n} {k:,}" for n, k in sizes.items())
+        if samples:
+            parts = f"{parts} x {samples:,} random samples" if parts else f"{samples:,} random samples"
+        raise SweepFileError(f"{source}: {count:,} runs ({parts}) exceed the limit of {MAX_RUNS:,} runs a "
+                             f"sweep may plan (its plan is built in memory, about 1.3 kB a run); "
+                             f"coarsen the grid or split the sweep")
 
 
 def _check_runs(spec: SweepSpec) -> None:
