@@ -7,6 +7,7 @@ a fixed controller rate against a plant FMU (``simulate``), and reproduce the
 paper's figures (``reproduce``).
 """
 
+from ._lazy import lazy_exports
 from .errors import (AnalysisError, FmuCallError, FmuError, FmuSwitchError, FmuSwitchWarning, ParameterError,
                      ScenarioError, SweepFileError)
 from .params import (Controller, Environment, InitialState, Manipulator, Scenario, Wrist,
@@ -47,14 +48,4 @@ _LAZY_NAMES = {name: module for module, names in _LAZY.items() for name in names
 __all__ += list(_LAZY_NAMES)
 
 
-def __dir__():
-    # the lazy names too, so that tab completion and dir() show the whole API
-    return sorted(set(globals()) | set(__all__))
-
-
-def __getattr__(name):
-    module = _LAZY_NAMES.get(name)
-    if module is not None:
-        import importlib
-        return getattr(importlib.import_module(f".{module}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

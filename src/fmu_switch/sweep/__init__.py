@@ -16,7 +16,7 @@ parameters (:func:`fmu_switch.stability.theorem1` on the mode gains
 ``docs/sweeps.md`` describes the file format and the measured figures.
 """
 
-import importlib
+from .._lazy import lazy_exports
 
 # Loaded on first use: a sweep file is read and checked (``fmu-switch sweep`` refusing a
 # plan that is too large) without importing pandas, Dask or the master.
@@ -29,7 +29,6 @@ _LAZY = {
     "worker": ("FAILED_STATUSES", "RESULT_VERSION", "run_batch", "run_id", "run_one", "verdict",
                "worker_plant_loads"),
 }
-_WHERE = {name: module for module, names in _LAZY.items() for name in names}
 
 __all__ = [
     "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS",
@@ -40,12 +39,4 @@ __all__ = [
 ]
 
 
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
-
-
-def __getattr__(name):
-    module = _WHERE.get(name)
-    if module is not None:
-        return getattr(importlib.import_module(f".{module}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())
