@@ -471,3 +471,12 @@ def test_the_cli_default_budget_is_the_librarys():
     from fmu_switch.cli.analysis import MAX_BOXES_DEFAULT
     from fmu_switch.stability.box import MAX_BOXES
     assert MAX_BOXES_DEFAULT == MAX_BOXES
+
+
+def test_a_time_limit_answers_undecided_with_what_was_proved():
+    box = {"M": (0.95, 1.05), "k_e": (9.5e5, 1.05e6), "b_e": (9.5, 10.5), "k_p": (3800, 4200),
+           "k_d": (76, 84), "k_t": (4.75e4, 5.25e4), "b_t": (205.0, 226.0)}
+    c = certify("paper-fig5", box, time_limit=0.05)
+    assert c.answer == "undecided" and c.remaining_count > 0 and c.elapsed < 5.0
+    with pytest.raises(ParameterError, match="time_limit"):
+        certify("paper-fig5", box, time_limit=-1)

@@ -50,7 +50,7 @@ import math
 import time
 import types
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
@@ -58,6 +58,9 @@ from ..modes import mode_gains
 from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
 from .intervals import Interval, exit_time_lower, exp_bounds, point
 from .theorem import theorem1
+
+if TYPE_CHECKING:   # the cells' table only; pandas is imported where it is made
+    import pandas as pd
 
 __all__ = ["BOX_PARAMETERS", "MAX_BOXES", "SubBox", "BoxCertificate", "certify", "parse_box",
            "check_box", "certify_cells"]
