@@ -126,3 +126,21 @@ def test_panda_region_is_bounded_by_its_stated_method():
         assert r.lo <= s.lambda_n(q) <= r.hi
     assert c.answer == "certified"
     assert certify_region(s, joints).answer == "not certified"     # the scenario's own b_f
+
+
+def test_analyze_design_and_map_take_an_arm_scenario_at_its_contact_point(capsys, tmp_path):
+    """The 1-DOF model of the arm at its contact point (M = Lambda_n), as arm.analysis.certify_arm."""
+    from fmu_switch.arm.analysis import certify_arm
+    from fmu_switch.stability import design
+    assert main(["analyze", "planar-press", "--set", "b_f=9000", "--json"]) == 0
+    d = json.loads(capsys.readouterr()[0])
+    ref = certify_arm(PLANAR.with_overrides({"b_f": 9000}))
+    assert d["guas"] is True and d["Lambda"] == ref.Lambda          # 0.605, docs/arm.md
+    assert main(["analyze", "planar-press"]) == 0
+    assert "NOT certified" in capsys.readouterr()[0]
+    assert main(["design", "planar-press", "--vary", "b_f", "--json"]) == 0
+    d = json.loads(capsys.readouterr()[0])
+    assert d["value"] == design(PLANAR.one_dof(), "b_f").value
+    assert main(["map", "planar-press", "--x", "b_f:1:1e5", "--y", "k_d:10:1e3", "--n", "4",
+                 "--out", str(tmp_path / "m.png")]) == 0
+    assert (tmp_path / "m.png").exists()

@@ -39,12 +39,23 @@ def _dump(obj) -> str:
     return json.dumps(obj, indent=2, default=_json_default, allow_nan=False)
 
 
+def _design_point(args: argparse.Namespace):
+    """``(scenario, overrides)`` for the 1-DOF analysis: an arm scenario becomes its 1-DOF model at
+    the contact point (``M = Lambda_n``, :meth:`one_dof`), with the ``--set`` values applied to the arm."""
+    from ..arm.kinds import arm_kind
+    kind = arm_kind(args.scenario)
+    if kind is None:
+        return args.scenario, overrides_from(args)
+    return kind.load(args.scenario, overrides=overrides_from(args)).one_dof(), None
+
+
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from ..stability import analyze
-    result = analyze(args.scenario, overrides=overrides_from(args))
+    scenario, overrides = _design_point(args)
     if args.portrait:
         from ..plots import phase_portrait
-        phase_portrait(args.scenario, args.portrait, overrides=overrides_from(args))
+        phase_portrait(scenario, args.portrait, overrides=overrides)
+    result = analyze(scenario, overrides=overrides)
     if args.json:
         print(_dump(result.to_dict()))
     else:
@@ -64,7 +75,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         lo, hi = (parse_number("--range", p) for p in parts)
     target = parse_number("--target", args.target)
     box = parse_box(args.box) if args.box else None
-    result = design(args.scenario, args.vary, target, overrides=overrides_from(args),
+    scenario, overrides = _design_point(args)
+    result = design(scenario, args.vary, target, overrides=overrides,
                     lo=lo, hi=hi, largest=args.largest, box=box, max_boxes=_max_boxes(args))
     print(_dump(result.to_dict()) if args.json else result.report())
     return 0
@@ -125,7 +137,8 @@ def _cmd_map(args: argparse.Namespace) -> int:
     if not args.out.lower().endswith(".png"):
         raise ParameterError("--out", args.out, "a file name ending in .png (the CSV goes beside it)")
     box = parse_box(args.box) if args.box else None
-    result = stability_map(args.scenario, x, y, overrides=overrides_from(args), n=args.n,
+    scenario, overrides = _design_point(args)
+    result = stability_map(scenario, x, y, overrides=overrides, n=args.n,
                            target=target, out=args.out, box=box, max_boxes=_max_boxes(args))
     df = result.data
     n_cert = int(df["guas"].sum())
@@ -160,7 +173,8 @@ def register(subparsers) -> None:
         "analyze", help="certify a design with Theorem 1 (Lambda, visible eigenvectors)",
         description="Theorem 1 of Heck et al. on the error dynamics (7): per-mode poles and "
                     "eigenvectors, their visibility, Lambda_1, Lambda_2, Lambda, the verdict.")
-    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML path")
+    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5, planar-press, "
+                                    "panda-press: an arm at its contact point, M = Lambda_n) or TOML path")
     add_set_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--portrait", metavar="FILE.png", help="also write a phase portrait (Fig. 1)")
