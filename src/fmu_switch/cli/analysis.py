@@ -105,7 +105,9 @@ def _cmd_certify(args: argparse.Namespace) -> int:
         if target != 1.0:
             raise ParameterError("--target", args.target, "1 for an arm region")
         from ..arm.region import certify_region
-        result = certify_region(args.scenario, _parse_joints(args.joints), box,
+        from ..stability.box import parse_ranges
+        joints = parse_ranges(args.joints, "--joints", "q2=1.1..1.4")
+        result = certify_region(args.scenario, joints, box,
                                 overrides=overrides_from(args), max_boxes=_max_boxes(args))
     else:
         if args.joints:
@@ -116,18 +118,6 @@ def _cmd_certify(args: argparse.Namespace) -> int:
                          max_boxes=_max_boxes(args))
     print(_dump(result.to_dict()) if args.json else result.report())
     return 0   # every answer is an answer: certified, not certified or undecided
-
-
-def _parse_joints(items) -> dict[str, tuple[float, float]]:
-    out = {}
-    for text in items:
-        name, sep, rng = str(text).partition("=")
-        lo, dots, hi = rng.partition("..")
-        if not sep or not dots:
-            raise ParameterError("--joints", text, "the form qN=LO..HI [rad], e.g. q2=1.1..1.4")
-        out[name.strip()] = (parse_number(f"--joints {name.strip()}", lo.strip()),
-                             parse_number(f"--joints {name.strip()}", hi.strip()))
-    return out
 
 
 def _cmd_map(args: argparse.Namespace) -> int:

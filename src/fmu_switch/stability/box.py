@@ -63,9 +63,10 @@ if TYPE_CHECKING:   # the cells' table only; pandas is imported where it is made
     import pandas as pd
 
 __all__ = ["BOX_PARAMETERS", "MAX_BOXES", "SubBox", "BoxCertificate", "certify", "parse_box",
-           "check_box", "certify_cells"]
+           "check_box", "parse_ranges", "certify_cells"]
 
 #: parameters a box may span: those that enter K1, B1, K2, B2 of (8a)-(8b), (18), (20)
+#: (also :data:`fmu_switch.stability.design.DESIGN_PARAMETERS`)
 BOX_PARAMETERS = ("M", "b", "k_e", "b_e", "k_p", "k_d", "k_f", "b_f", "k_t", "b_t")
 _WRIST = ("k_t", "b_t")
 
@@ -142,6 +143,43 @@ def check_box(box: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
     return out
 
 
+def parse_ranges(items, flag: str = "--box", example: str = "k_e=1e5..1e7") -> dict[str, tuple[float, float]]:
+    """Parse ``NAME=LO..HI`` items of a command-line flag (``NAME=V``: ``LO = HI = V``), names unchecked.
+
+    Parameters
+    ----------
+    items : iterable of str
+        E.g. ``["k_e=1e5..1e7", "M=0.8..1.2"]``.
+    flag : str
+        The flag, named in errors.
+    example : str
+        An item of the right form, shown in errors.
+
+    Returns
+    -------
+    dict
+        ``name -> (lo, hi)`` as floats, in the order given.
+
+    Raises
+    ------
+    ParameterError
+        Wrong form, a name given twice, or a bound that is not a finite number.
+    """
+    out: dict[str, tuple[float, float]] = {}
+    for text in items:
+        name, sep, rng = str(text).partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise ParameterError(flag, text, f"the form NAME=LO..HI, e.g. {example}")
+        if name in out:
+            raise ParameterError(flag, text, f"each name once (`{name}` is given twice)")
+        lo, dots, hi = rng.partition("..")
+        if not dots:
+            lo = hi = rng
+        out[name] = (parse_number(f"{flag} {name}", lo.strip()), parse_number(f"{flag} {name}", hi.strip()))
+    return out
+
+
 def parse_box(items) -> dict[str, tuple[float, float]]:
     """Parse ``NAME=LO..HI`` items as given to ``--box`` (``NAME=V`` fixes one).
 
@@ -160,19 +198,7 @@ def parse_box(items) -> dict[str, tuple[float, float]]:
     ParameterError
         Wrong form, a name given twice, or a bad bound.
     """
-    box: dict[str, tuple] = {}
-    for text in items:
-        name, sep, rng = str(text).partition("=")
-        name = name.strip()
-        if not sep or not name:
-            raise ParameterError("--box", text, "the form NAME=LO..HI, e.g. k_e=1e5..1e7")
-        if name in box:
-            raise ParameterError("--box", text, f"each parameter once (`{name}` is given twice)")
-        lo, dots, hi = rng.partition("..")
-        if not dots:
-            lo = hi = rng
-        box[name] = (parse_number(f"--box {name}", lo.strip()), parse_number(f"--box {name}", hi.strip()))
-    return check_box(box)
+    return check_box(parse_ranges(items, "--box"))
 
 
 # --------------------------------------------------------------------------

@@ -33,7 +33,7 @@ from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
 from ..modes import mode_gains
 from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
-from .box import MAX_BOXES, BoxCertificate, certify, certify_cells, check_box
+from .box import BOX_PARAMETERS, MAX_BOXES, BoxCertificate, _half, certify, certify_cells, check_box
 from .theorem import Theorem1, theorem1
 
 __all__ = ["DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "BoxDesignResult", "design",
@@ -42,8 +42,8 @@ __all__ = ["DESIGN_PARAMETERS", "UNITS", "MAX_MAP_POINTS", "DesignResult", "BoxD
 
 
 #: parameters that enter K_i, B_i of (8a)-(8b), (18), (20); M_a, M_t and the
-#: wall estimates do not (M_a and ke_hat, be_hat only enter w_i).
-DESIGN_PARAMETERS = ("M", "b", "k_e", "b_e", "k_p", "k_d", "k_f", "b_f", "k_t", "b_t")
+#: wall estimates do not (M_a and ke_hat, be_hat only enter w_i). The same as a box may span.
+DESIGN_PARAMETERS = BOX_PARAMETERS
 
 #: SI units of the design parameters
 UNITS = {name: PARAMETER_UNITS[name] for name in DESIGN_PARAMETERS}
@@ -414,8 +414,7 @@ def _design_for_box(scenario: Scenario, name: str, target: float, box, *, lo, hi
 
     worse = (lambda a, b: a > b) if not largest else (lambda a, b: a < b)  # noqa: E731
     corners = itertools.product(*(sorted(set(box[n])) for n in names))
-    candidates = [{n: math.sqrt(lo_ * hi_) if lo_ > 0 else 0.5 * (lo_ + hi_)
-                   for n, (lo_, hi_) in box.items()}]
+    candidates = [{n: _half(lo_, hi_) for n, (lo_, hi_) in box.items()}]   # the box's centre
     candidates += [dict(zip(names, c)) for c in itertools.islice(corners, 1024)]
     limit_pt, limit = None, None
     for pt in candidates:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import mpmath
 
-__all__ = ["Interval", "point", "hull", "exp_bounds", "sin_bounds", "cos_bounds", "exit_time",
+__all__ = ["Interval", "point", "exp_bounds", "sin_bounds", "cos_bounds", "exit_time",
            "exit_time_lower"]
 
 _INF = math.inf
@@ -157,20 +157,6 @@ def point(x: float) -> Interval:
     """
     x = float(x)
     return Interval(x, x)
-
-
-def hull(a: Interval, b: Interval) -> Interval:
-    """The smallest interval containing both.
-
-    Parameters
-    ----------
-    a, b : Interval
-
-    Returns
-    -------
-    Interval
-    """
-    return Interval(min(a.lo, b.lo), max(a.hi, b.hi))
 
 
 def exp_bounds(x: Interval) -> Interval:
