@@ -34,6 +34,10 @@ def test_bad_documents(doc, message):
     with pytest.raises((ScenarioError, ParameterError)) as err:
         scenario_from_dict(doc, "s.toml")
     assert message in str(err.value)
+    assert str(err.value).startswith("s.toml")          # the file is named, for keys and values alike
+    if isinstance(err.value, ParameterError):
+        table = next(iter(doc))
+        assert str(err.value).startswith(f"s.toml [{table}]: parameter")
 
 
 def test_cli_reports_bad_file_with_exit_2(tmp_path, capsys):

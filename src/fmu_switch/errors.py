@@ -35,11 +35,14 @@ class ParameterError(FmuSwitchError, ValueError):
         The offending value.
     allowed : str
         The allowed range, e.g. ``"> 0"``.
+    where : str, optional
+        Where the value came from (``"t1.toml [controller]"``), put first in the message.
     """
 
-    def __init__(self, name, value, allowed):
-        self.name, self.value, self.allowed = name, value, allowed
-        super().__init__(f"parameter `{name}` = {value!r} is not allowed; expected {allowed}")
+    def __init__(self, name, value, allowed, *, where: str | None = None):
+        self.name, self.value, self.allowed, self.where = name, value, allowed, where
+        text = f"parameter `{name}` = {value!r} is not allowed; expected {allowed}"
+        super().__init__(f"{where}: {text}" if where else text)
 
 
 class ScenarioError(FmuSwitchError, ValueError):

@@ -335,7 +335,10 @@ def _group_from_table(group: str, table: Any, source: str):
         if key not in known:
             raise ScenarioError(
                 f"{source}: unknown key `{key}` in [{group}]; allowed: {', '.join(sorted(known))}")
-    return cls(**table)
+    try:
+        return cls(**table)
+    except ParameterError as exc:      # name the file and the table the value came from
+        raise ParameterError(exc.name, exc.value, exc.allowed, where=f"{source} [{group}]") from None
 
 
 def scenario_from_dict(doc: Mapping[str, Any], source: str = "<scenario>") -> Scenario:
@@ -365,8 +368,13 @@ def scenario_from_dict(doc: Mapping[str, Any], source: str = "<scenario>") -> Sc
     profile = doc.get("profile", {})
     if not isinstance(profile, dict):
         raise ScenarioError(f"{source}: [profile] must be a table")
-    return Scenario(name=str(doc.get("name", Path(source).stem)),
-                    description=str(doc.get("description", "")), profile=profile, **kw)
+    try:
+        return Scenario(name=str(doc.get("name", Path(source).stem)),
+                        description=str(doc.get("description", "")), profile=profile, **kw)
+    except ParameterError as exc:
+        if exc.where is not None:
+            raise
+        raise ParameterError(exc.name, exc.value, exc.allowed, where=f"{source} [simulation]") from None
 
 
 def scenario_names() -> list[str]:
