@@ -480,3 +480,4 @@ def test_a_time_limit_answers_undecided_with_what_was_proved():
     assert c.answer == "undecided" and c.remaining_count > 0 and c.elapsed < 5.0
     with pytest.raises(ParameterError, match="time_limit"):
         certify("paper-fig5", box, time_limit=-1)
+

@@ -44,6 +44,10 @@ class ParameterError(FmuSwitchError, ValueError):
         text = f"parameter `{name}` = {value!r} is not allowed; expected {allowed}"
         super().__init__(f"{where}: {text}" if where else text)
 
+    def __reduce__(self):
+        # rebuilt from its fields, not its message, when it crosses a process (a Dask worker's error)
+        return _rebuild, (type(self), (self.name, self.value, self.allowed), {"where": self.where})
+
 
 class ScenarioError(FmuSwitchError, ValueError):
     """A scenario or profile file cannot be read or is inconsistent."""
@@ -90,6 +94,9 @@ class FmuCallError(FmuError):
         tail = f"; FMU log: {' | '.join(self.log[-5:])}" if self.log else ""
         super().__init__(f"{function} returned {label}{at}{tail}")
 
+    def __reduce__(self):
+        return _rebuild, (type(self), (self.function, self.status, self.time, self.log), {})
+
 
 class ModelicaExportError(FmuSwitchError, ValueError):
     """A Modelica model cannot be exported as an FMU (fmu_switch.modelica.exporter).
@@ -108,7 +115,11 @@ class ModelicaExportError(FmuSwitchError, ValueError):
     def __init__(self, message: str, construct: str = "", file: str = "", line: int = 0):
         self.construct, self.file, self.line = construct, file, line
         where = f"{file}:{line}: " if file and line else (f"{file}: " if file else "")
+        self.message = message
         super().__init__(f"{where}{message}")
+
+    def __reduce__(self):
+        return _rebuild, (type(self), (self.message, self.construct, self.file, self.line), {})
 
 
 class ExporterUnavailableError(FmuSwitchError, RuntimeError):
@@ -119,3 +130,8 @@ class ExporterUnavailableError(FmuSwitchError, RuntimeError):
 class FmuSwitchWarning(UserWarning):
     """Something the user should know that does not stop the work (e.g. an FMU
     that lacks parameters of the scenario)."""
+
+
+def _rebuild(cls, args, kwargs):
+    """Unpickle an error whose ``__init__`` takes its fields (pickle passes only the message)."""
+    return cls(*args, **kwargs)
