@@ -357,6 +357,7 @@ def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] |
     s = _load(scenario)
     if overrides:
         s = s.with_overrides(overrides)
+    joints = _check_joints(joints, 2 if isinstance(s, ArmScenario) else 7)
     box = dict(check_box(box)) if box else {}
     if "M" in box:
         raise ParameterError("M", box["M"], "no range: M is Lambda_n over the region")
@@ -371,5 +372,4 @@ def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] |
                             f"normal at the contact point), whose range over the region is not enclosed: "
                             f"give it as a box range, e.g. b=LO..HI")
     cert = certify(one, {**box, "M": (lam.lo, lam.hi)}, max_boxes=max_boxes)
-    return RegionCertificate(s.name, {k: tuple(v) for k, v in _check_joints(joints, 7 if not isinstance(
-        s, ArmScenario) else 2).items()}, lam, cert)
+    return RegionCertificate(s.name, joints, lam, cert)

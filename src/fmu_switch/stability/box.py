@@ -55,7 +55,8 @@ from typing import TYPE_CHECKING, Any, Mapping
 from ..errors import AnalysisError, ParameterError
 from ..interface import PARAMETER_UNITS
 from ..modes import mode_gains
-from ..params import PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number
+from ..params import (PARAMETER_NAMES, Scenario, Wrist, check_number, load_scenario, parse_number,
+                      reduced_wall)
 from .intervals import Interval, exit_time_lower, exp_bounds, point
 from .theorem import theorem1
 
@@ -205,27 +206,23 @@ def parse_box(items) -> dict[str, tuple[float, float]]:
 # the enclosure of Λ over one sub-box
 # --------------------------------------------------------------------------
 
-def _kbar(kt: Interval, ke: Interval) -> Interval:
-    return kt * ke / (kt + ke)  # (18)
-
-
-def _bbar(bt: Interval, kt: Interval, ke: Interval) -> Interval:
-    return bt * ke / (kt + ke)  # (18)
-
-
 def _wall(p: Mapping[str, Interval], compliant: bool) -> tuple[Interval, Interval]:
     """``(k_wall, b_wall)`` over the box: ``(k_e, b_e)``, or ``(k̄_e, b̄_e)`` of (18).
 
     ``k̄_e`` increases with ``k_t`` and ``k_e``; ``b̄_e`` increases with ``b_t``
-    and ``k_e`` and decreases with ``k_t``: evaluated at the extreme corners,
-    each enclosure is exact up to rounding (no dependency on the repeated ``k_e``).
+    and ``k_e`` and decreases with ``k_t``: evaluated at the extreme corners, by
+    :func:`fmu_switch.params.reduced_wall` itself on point intervals, each enclosure
+    is exact up to rounding (no dependency on the repeated ``k_e``).
     """
     if not compliant:
         return p["k_e"], p["b_e"]
     kt, ke, bt = p["k_t"], p["k_e"], p["b_t"]
-    lo, hi = point(kt.lo), point(kt.hi)
-    kw = Interval(_kbar(lo, point(ke.lo)).lo, _kbar(hi, point(ke.hi)).hi)
-    bw = Interval(_bbar(point(bt.lo), hi, point(ke.lo)).lo, _bbar(point(bt.hi), lo, point(ke.hi)).hi)
+
+    def corner(k_t, k_e, b_t):        # (18) at one corner, in outward-rounded arithmetic
+        ns = types.SimpleNamespace
+        return reduced_wall(ns(k_e=point(k_e)), ns(k_t=point(k_t), b_t=point(b_t)))
+    kw = Interval(corner(kt.lo, ke.lo, bt.lo)[0].lo, corner(kt.hi, ke.hi, bt.hi)[0].hi)
+    bw = Interval(corner(kt.hi, ke.lo, bt.lo)[1].lo, corner(kt.lo, ke.hi, bt.hi)[1].hi)
     return kw, bw
 
 
@@ -532,6 +529,7 @@ class _Problem:
             v = params.get(n)
             fixed[n] = float(getattr(Wrist(), n) if v is None else v)  # a default wrist, as overrides add
         self.fixed = fixed
+        self._fixed_points = {n: point(v) for n, v in fixed.items()}   # made once, not per sub-box
         self.names = tuple(box)
 
     def theorem_at(self, values: Mapping[str, float]):
@@ -553,7 +551,7 @@ class _Problem:
             return None
 
     def enclose(self, bounds: Mapping[str, tuple[float, float]]) -> _Enclosure:
-        p = {n: point(v) for n, v in self.fixed.items()}
+        p = dict(self._fixed_points)
         p.update({n: Interval(*bounds[n]) for n in self.names})
         return _enclose(p, self.compliant)
 

@@ -225,9 +225,6 @@ def _grid_values(source, name, value) -> list[float]:
         num = value["num"]
         if isinstance(num, bool) or not isinstance(num, int) or num < 1:
             raise SweepFileError(f"{source}: {where}.num must be an integer >= 1; found {num!r}")
-        if num > MAX_RUNS:
-            raise SweepFileError(f"{source}: {where}.num = {num:,} exceeds the limit of {MAX_RUNS:,} runs "
-                                 f"a sweep may plan; coarsen the grid or split the sweep")
         log = value.get("log", False)
         if not isinstance(log, bool):
             raise SweepFileError(f"{source}: {where}.log must be true or false; found {log!r}")
@@ -343,14 +340,10 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
             raise SweepFileError(f"{source}: [random] needs `samples` (an integer >= 1)")
         if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
             raise SweepFileError(f"{source}: [random] `samples` must be an integer >= 1; found {samples!r}")
-        if samples > MAX_RUNS:
-            raise SweepFileError(f"{source}: [random] `samples` = {samples:,} exceeds the limit of "
-                                 f"{MAX_RUNS:,} runs a sweep may plan; split the sweep")
         if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
             raise SweepFileError(f"{source}: [random] `seed` must be an integer >= 0; found {seed!r}")
     elif samples is not None:
         raise SweepFileError(f"{source}: [random] has `samples` but no parameter; add name = [low, high]")
-    _check_count(source, {n: len(v) for n, v in grid.items()}, int(samples or 0) if random else 0)
     for a, b in (("grid", "random"), ("set", "grid"), ("set", "random")):
         names_a = set(fixed) if a == "set" else set(grid if a == "grid" else random)
         names_b = set(grid if b == "grid" else random)
