@@ -9,7 +9,7 @@ import pytest
 
 from fmu_switch.cli import main
 from fmu_switch.sweep import MAX_RUNS, load_sweep
-from fmu_switch.sweep.runner import RUN_STEP_SECONDS, STORE_BYTES_PER_RUN, estimate
+from fmu_switch.sweep.runner import RUN_SECONDS, RUN_STEP_SECONDS, STORE_BYTES_PER_RUN, estimate
 
 
 def _write(tmp_path, text, name="s.toml"):
@@ -30,12 +30,13 @@ def test_a_ten_billion_run_grid_is_refused_with_its_count_and_nothing_written(tm
 
 
 @pytest.mark.parametrize("text, words", [
-    ('[grid]\nb_t = { start = 1, stop = 10, num = 3000000 }\n', ["3,000,000 runs (b_t 3,000,000)", "exceed the limit"]),
-    ('[grid]\nb_t = { start = 1, stop = 10, num = 2000 }\nk_t = { start = 1e4, stop = 1e5, num = 2000 }\n',
-     ["4,000,000 runs (b_t 2,000 x k_t 2,000)"]),
-    ('[grid]\nb_t = [1.0, 2.0, 3.0]\n[random]\nsamples = 1000000\nk_t = [1e4, 1e5]\n',
-     ["3,000,000 runs (b_t 3 x 1,000,000 random samples)"]),
-    ('[random]\nsamples = 5000000\nk_t = [1e4, 1e5]\n', ["5,000,000 runs (5,000,000 random samples)"]),
+    ('[grid]\nb_t = { start = 1, stop = 10, num = 300000000 }\n', ["300,000,000 runs (b_t 300,000,000)",
+                                                                 "exceed the limit"]),
+    ('[grid]\nb_t = { start = 1, stop = 10, num = 20000 }\nk_t = { start = 1e4, stop = 1e5, num = 20000 }\n',
+     ["400,000,000 runs (b_t 20,000 x k_t 20,000)"]),
+    ('[grid]\nb_t = [1.0, 2.0, 3.0]\n[random]\nsamples = 100000000\nk_t = [1e4, 1e5]\n',
+     ["300,000,000 runs (b_t 3 x 100,000,000 random samples)"]),
+    ('[random]\nsamples = 500000000\nk_t = [1e4, 1e5]\n', ["500,000,000 runs (500,000,000 random samples)"]),
 ])
 def test_counts_beyond_the_limit_are_refused_before_expansion(tmp_path, text, words):
     from fmu_switch.errors import SweepFileError
@@ -56,7 +57,7 @@ def test_dry_run_states_count_time_and_store_and_writes_nothing(tmp_path, capsys
     assert not out.exists()
     est = estimate(load_sweep("examples/sweeps/fig5-wrist.toml"), 2)
     assert est.runs == 1000 and est.steps_per_run == 8000
-    assert est.seconds == pytest.approx(1000 * 8000 * RUN_STEP_SECONDS / 2)
+    assert est.seconds == pytest.approx(1000 * (RUN_SECONDS + 8000 * RUN_STEP_SECONDS) / 2)
     assert est.store_bytes == pytest.approx(1000 * STORE_BYTES_PER_RUN, rel=0.1)
 
 

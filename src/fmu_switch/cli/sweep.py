@@ -46,7 +46,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def _report(args: argparse.Namespace) -> int:
     from ..sweep import sweep_report
-    r = sweep_report(args.dir, x=args.x, y=args.y, folder=args.report_dir)
+    r = sweep_report(args.dir, x=args.x, y=args.y, folder=args.report_dir, table=args.table)
     sys.stdout.write(r.text)
     return 0
 
@@ -89,4 +89,7 @@ def register(sub) -> None:
     r.add_argument("--x", help="map x axis (a swept parameter)")
     r.add_argument("--y", help="map y axis (a swept parameter)")
     r.add_argument("--report-dir", metavar="DIR", help="where to write (default DIR/report)")
+    r.add_argument("--table", action=argparse.BooleanOptionalAction, default=None,
+                   help="write runs.csv, every field of every run (default: for plans of up to "
+                        "100,000 runs; a million runs make about 600 MB of CSV)")
     r.set_defaults(func=_report)

@@ -11,10 +11,12 @@ script it is written with ``path=`` (atomically) and freed with the object.
 * :mod:`~fmu_switch.plots.wrist`: the wrist's early make-and-break map.
 """
 
-from .maps import LAMBDA_RANGE, phase_portrait, plot_stability_map, plot_sweep_map
+from .maps import (LAMBDA_RANGE, OutcomeCells, count_outcomes, outcome_cells, phase_portrait, plot_stability_map,
+                   plot_sweep_map)
 from .rates import plot_rates
 from .runs import plot_run, plot_runs, shade_contact
 from .wrist import plot_early_losses
 
 __all__ = ["plot_run", "plot_runs", "shade_contact", "plot_stability_map", "phase_portrait",
-           "plot_sweep_map", "plot_rates", "plot_early_losses", "LAMBDA_RANGE"]
+           "plot_sweep_map", "OutcomeCells", "outcome_cells", "count_outcomes", "plot_rates", "plot_early_losses",
+           "LAMBDA_RANGE"]

@@ -7,6 +7,7 @@ when given a path).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
@@ -222,15 +223,79 @@ def phase_portrait(scenario: Scenario | str | tuple, path=None, *,
     return finish(fig, path, dpi=120)
 
 
+@dataclass(frozen=True)
+class OutcomeCells:
+    """A large sweep's runs counted on a grid of cells of the map plane (instead of one marker a run).
+
+    Attributes
+    ----------
+    x_edges, y_edges : numpy.ndarray
+        Cell edges along each axis (geometric on a log axis).
+    counts : numpy.ndarray
+        ``(3, len(x_edges) - 1, len(y_edges) - 1)`` runs per cell: no bouncing,
+        persistent bouncing, failed.
+    log : (bool, bool)
+        Whether each axis is drawn logarithmic.
+    """
+
+    x_edges: np.ndarray
+    y_edges: np.ndarray
+    counts: np.ndarray
+    log: tuple
+
+
+def outcome_cells(x_range, y_range, n: int = 200) -> OutcomeCells:
+    """Empty cells over ``x_range`` x ``y_range``, to count runs into with :func:`count_outcomes`.
+
+    Parameters
+    ----------
+    x_range, y_range : (float, float)
+        The axes' value ranges; an axis is logarithmic when positive and wider
+        than a factor 5 (as the scatter map draws it).
+    n : int
+        Cells per axis.
+    """
+    edges, log = [], []
+    for lo, hi in (x_range, y_range):
+        lg = lo > 0 and hi / lo > 5
+        lo, hi = (lo, hi) if hi > lo else (lo - 0.5 * (abs(lo) or 1.0), hi + 0.5 * (abs(hi) or 1.0))
+        edges.append(np.geomspace(lo, hi, n + 1) if lg else np.linspace(lo, hi, n + 1))
+        log.append(lg)
+    return OutcomeCells(edges[0], edges[1], np.zeros((3, n, n), dtype=np.int64), tuple(log))
+
+
+def count_outcomes(cells: OutcomeCells, x, y, outcome) -> None:
+    """Add runs to ``cells``: ``outcome`` 0 no bouncing, 1 bouncing, 2 failed (other values left out).
+
+    Parameters
+    ----------
+    cells : OutcomeCells
+        Counted in place.
+    x, y : array_like
+        The runs' values of the two axes.
+    outcome : array_like of int
+    """
+    x, y, outcome = np.asarray(x, dtype=float), np.asarray(y, dtype=float), np.asarray(outcome)
+    for k in range(3):
+        sel = outcome == k
+        if sel.any():
+            h, _, _ = np.histogram2d(x[sel], y[sel], bins=(cells.x_edges, cells.y_edges))
+            cells.counts[k] += h.astype(np.int64)
+
+
+#: runs beyond which the map draws its markers rasterized and its legend in a fixed corner
+_MANY_RUNS = 20_000
+
+
 def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), path=None,
-                   n_map: int = 121, failed_statuses=FAILED):
+                   n_map: int = 121, failed_statuses=FAILED, cells: OutcomeCells | None = None):
     """A sweep's runs on the (x, y) plane over the certified region and the ``Λ = 1`` contour.
 
     Parameters
     ----------
-    table : pandas.DataFrame
+    table : pandas.DataFrame or None
         The sweep's runs (:func:`fmu_switch.load_table`), with the two axes,
-        ``status`` and ``bouncing``.
+        ``status`` and ``bouncing``; one marker a run. None with ``cells``.
     scenario : Scenario
         The sweep's base scenario (values of the parameters not on the axes).
     axes : (str, str)
@@ -243,6 +308,9 @@ def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), p
         Grid points per axis of the Theorem 1 field.
     failed_statuses : sequence of str
         Run statuses drawn as failed runs.
+    cells : OutcomeCells, optional
+        The runs counted per cell (a large sweep's report): each cell is drawn
+        by its fraction of bouncing runs, grey where every run failed.
 
     Returns
     -------
@@ -251,19 +319,23 @@ def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), p
         are still plotted).
     """
     xn, yn = axes
-    xs, ys = table[xn].astype(float), table[yn].astype(float)
     fig = new_figure((7.0, 5.2))
     ax = fig.subplots()
-    log = [v.min() > 0 and v.max() / v.min() > 5 for v in (xs, ys)]
-    lims = []
-    for v, lg in zip((xs, ys), log):  # 4 % margin so that the edge runs show whole
-        lo, hi = v.min(), v.max()
-        if lg:
-            f = (hi / lo) ** 0.04
-            lims.append((lo / f, hi * f))
-        else:
-            d = 0.04 * (hi - lo) or 0.04 * abs(hi) or 1.0
-            lims.append((lo - d, hi + d))
+    if cells is not None:
+        log = list(cells.log)
+        lims = [(cells.x_edges[0], cells.x_edges[-1]), (cells.y_edges[0], cells.y_edges[-1])]
+    else:
+        xs, ys = table[xn].astype(float), table[yn].astype(float)
+        log = [v.min() > 0 and v.max() / v.min() > 5 for v in (xs, ys)]
+        lims = []
+        for v, lg in zip((xs, ys), log):  # 4 % margin so that the edge runs show whole
+            lo, hi = v.min(), v.max()
+            if lg:
+                f = (hi / lo) ** 0.04
+                lims.append((lo / f, hi * f))
+            else:
+                d = 0.04 * (hi - lo) or 0.04 * abs(hi) or 1.0
+                lims.append((lo - d, hi + d))
     note = None
     title = f"{scenario.name}: simulated bouncing vs Theorem 1"
     if xn in DESIGN_PARAMETERS and yn in DESIGN_PARAMETERS and lims[0][0] > 0 and lims[1][0] > 0:
@@ -271,30 +343,39 @@ def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), p
         gx, gy = np.geomspace(*lims[0], n_map), np.geomspace(*lims[1], n_map)
         lam = sm.data["Lambda"].to_numpy(dtype=float).reshape(n_map, n_map)
         guas = sm.data["guas"].to_numpy(dtype=float).reshape(n_map, n_map)
-        if guas.any():
+        if guas.any() and cells is not None:   # over the cells: hatched, with its edge
+            ax.contourf(gx, gy, guas, levels=[0.5, 1.5], colors="none", hatches=["//"], zorder=3)
+            ax.contour(gx, gy, guas, levels=[0.5], colors="tab:green", linewidths=1.5, zorder=3)
+            ax.fill_between([], [], facecolor="none", edgecolor="tab:green", hatch="//",
+                            label="certified by Theorem 1")
+        elif guas.any():
             ax.contourf(gx, gy, guas, levels=[0.5, 1.5], colors=["#d9ead3"])
             ax.fill_between([], [], color="#d9ead3", label="certified by Theorem 1")
         with np.errstate(invalid="ignore", divide="ignore"):
             ll = np.log(lam)
         if np.isfinite(ll).any() and np.nanmin(ll) < 0 < np.nanmax(ll):
-            ax.contour(gx, gy, ll, levels=[0.0], colors="k", linewidths=1.8)
+            ax.contour(gx, gy, ll, levels=[0.0], colors="k", linewidths=1.8, zorder=4)
             ax.plot([], [], "k-", label=r"$\Lambda = 1$ (Theorem 1 ii)")
         others = [n for n in swept if n not in (xn, yn)]
         if others:
             title += f"\n(Λ at the base values of {', '.join(others)})"
     else:
         note = f"no Λ contour: {xn} and {yn} must both be positive Theorem 1 parameters"
-    st = table["status"]
-    groups = [
-        ((st == RunStatus.OK) & (table["bouncing"] == False), dict(marker="o", s=14, c="tab:blue",  # noqa: E712
-                                                            label="simulated: no bouncing")),
-        ((st == RunStatus.OK) & (table["bouncing"] == True), dict(marker="x", s=24, c="tab:red",  # noqa: E712
-                                                           label="simulated: persistent bouncing")),
-        (st.isin([str(s) for s in failed_statuses]), dict(marker="^", s=22, c="0.4", label="failed run")),
-    ]
-    for sel, kw in groups:
-        if sel.any():
-            ax.scatter(xs[sel], ys[sel], linewidths=1.0, **kw)
+    many = cells is not None or len(table) > _MANY_RUNS
+    if cells is not None:
+        _draw_cells(ax, cells)
+    else:
+        st = table["status"]
+        groups = [
+            ((st == RunStatus.OK) & (table["bouncing"] == False), dict(marker="o", s=14, c="tab:blue",  # noqa: E712
+                                                                label="simulated: no bouncing")),
+            ((st == RunStatus.OK) & (table["bouncing"] == True), dict(marker="x", s=24, c="tab:red",  # noqa: E712
+                                                               label="simulated: persistent bouncing")),
+            (st.isin([str(s) for s in failed_statuses]), dict(marker="^", s=22, c="0.4", label="failed run")),
+        ]
+        for sel, kw in groups:
+            if sel.any():     # many markers as one raster image
+                ax.scatter(xs[sel], ys[sel], linewidths=1.0, rasterized=many, **kw)
     for lg, setter in zip(log, (ax.set_xscale, ax.set_yscale)):
         if lg:
             setter("log")
@@ -303,5 +384,27 @@ def plot_sweep_map(table, scenario: Scenario, axes: tuple[str, str], swept=(), p
     ax.set_xlabel(f"{xn} [{PARAMETER_UNITS.get(xn, '-')}]")
     ax.set_ylabel(f"{yn} [{PARAMETER_UNITS.get(yn, '-')}]")
     ax.set_title(title, fontsize="small")
-    ax.legend(loc="best", fontsize="x-small", framealpha=0.9)
+    # "best" tests every marker against each candidate place: 20 s for 1e6 runs
+    ax.legend(loc="upper right" if many else "best", fontsize="x-small", framealpha=0.9)
     return finish(fig, path, dpi=120), note
+
+
+def _draw_cells(ax, cells: OutcomeCells) -> None:
+    """Each cell with runs by its fraction of bouncing runs (blue none .. red all), grey where all failed."""
+    from matplotlib.colors import LinearSegmentedColormap
+    from matplotlib.patches import Patch
+    ok = cells.counts[0] + cells.counts[1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(ok > 0, cells.counts[1] / ok, np.nan)
+    cmap = LinearSegmentedColormap.from_list("bounce", ["#9ecae1", "#de2d26"])
+    ax.pcolormesh(cells.x_edges, cells.y_edges, np.ma.masked_invalid(frac).T, cmap=cmap, vmin=0.0, vmax=1.0,
+                  shading="flat", antialiased=False, rasterized=True, zorder=1)
+    failed_only = np.where((ok == 0) & (cells.counts[2] > 0), 1.0, np.nan)
+    if np.isfinite(failed_only).any():
+        ax.pcolormesh(cells.x_edges, cells.y_edges, np.ma.masked_invalid(failed_only).T, cmap="Greys",
+                      vmin=0.0, vmax=2.5, shading="flat", antialiased=False, rasterized=True, zorder=1)
+        ax.add_artist(ax.legend(handles=[Patch(color="0.4", label="failed runs")], loc="lower left",
+                                fontsize="x-small"))
+    n = len(cells.x_edges) - 1
+    ax.fill_between([], [], color="#9ecae1", label=f"simulated: no bouncing ({n} x {n} cells)")
+    ax.fill_between([], [], color="#de2d26", label="simulated: all runs of the cell bouncing")

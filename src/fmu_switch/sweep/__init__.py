@@ -7,10 +7,11 @@ run is one co-simulation (:func:`fmu_switch.cosim.run`) with its metrics
 parameters (:func:`fmu_switch.stability.theorem1` on the mode gains
 (8a)-(8b)/(20)). One module per part:
 
-* :mod:`~fmu_switch.sweep.spec`: the sweep file and its expansion into runs;
+* :mod:`~fmu_switch.sweep.spec`: the sweep file and its expansion into runs, by index;
+* :mod:`~fmu_switch.sweep.plan`: run ids and the FMU, a chunk of runs at a time;
 * :mod:`~fmu_switch.sweep.worker`: one run (and one batch) on a worker;
 * :mod:`~fmu_switch.sweep.store`: the SQLite store (resume, no duplicates);
-* :mod:`~fmu_switch.sweep.runner`: the Dask cluster, batches, progress;
+* :mod:`~fmu_switch.sweep.runner`: the Dask cluster, a bounded window of batches, progress;
 * :mod:`~fmu_switch.sweep.report`: tables, confusion table, map.
 
 ``docs/sweeps.md`` describes the file format and the measured figures.
@@ -22,17 +23,18 @@ from .._lazy import lazy_exports
 # plan that is too large) without importing pandas, Dask or the master.
 _LAZY = {
     "report": ("SweepReport", "confusion_table", "sweep_report"),
-    "runner": ("SweepSummary", "plan_runs", "run_sweep", "estimate", "SweepEstimate"),
+    "plan": ("Plan", "plan_runs", "PLAN_CHUNK"),
+    "runner": ("SweepSummary", "run_sweep", "estimate", "SweepEstimate"),
     "spec": ("SWEEPABLE", "MAX_RUNS", "RunSpec", "SweepFileError", "SweepSpec", "load_sweep",
              "sweep_from_dict"),
     "store": ("STORE_NAME", "ResultStore", "load_table"),
-    "worker": ("FAILED_STATUSES", "RESULT_VERSION", "run_batch", "run_id", "run_one", "verdict",
+    "worker": ("FAILED_STATUSES", "RESULT_VERSION", "run_batch", "run_id", "run_id_of", "run_one", "verdict",
                "worker_plant_loads"),
 }
 
 __all__ = [
     "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS",
-    "run_id", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs",
+    "run_id", "run_id_of", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs", "Plan", "PLAN_CHUNK",
     "RESULT_VERSION",
     "ResultStore", "SweepSummary", "run_sweep", "load_table", "estimate", "SweepEstimate",
     "SweepReport", "sweep_report", "confusion_table", "STORE_NAME", "FAILED_STATUSES",

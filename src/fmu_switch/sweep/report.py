@@ -3,25 +3,19 @@
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-if sys.version_info >= (3, 11):
-    pass
-else:  # pragma: no cover
-    pass
-
 import numpy as np
 
 from ..errors import ParameterError, SweepFileError
-from ..results import write_csv, write_text
+from ..results import atomic_write, write_csv, write_text
 from ..status import RunStatus
-from .store import ResultStore, load_table, scenario_from_doc
+from .store import REPORT_FIELDS, ResultStore, iter_table, scenario_from_doc
 from .worker import FAILED_STATUSES
 
-__all__ = ["SweepReport", "sweep_report", "confusion_table"]
+__all__ = ["SweepReport", "sweep_report", "confusion_table", "report_table", "TABLE_RUNS"]
 
 # --------------------------------------------------------------------------
 
@@ -38,16 +32,12 @@ def confusion_table(table):
     ``bouncing``, ``no bouncing``, with totals.
     """
     import pandas as pd
-    ok = table[(table["status"] == RunStatus.OK) & table["certified"].notna() & table["bouncing"].notna()]
-    cert = ok["certified"].astype(bool).map({True: "certified", False: "not certified"})
-    bnc = ok["bouncing"].astype(bool).map({True: "bouncing", False: "no bouncing"})
-    ct = pd.crosstab(cert, bnc).reindex(index=["certified", "not certified"],
-                                        columns=["bouncing", "no bouncing"], fill_value=0)
-    ct = ct.fillna(0).astype(int)
-    ct.index.name, ct.columns.name = "Theorem 1", "simulation"
-    ct["total"] = ct.sum(axis=1)
-    ct.loc["total"] = ct.sum(axis=0)
-    return ct
+    ok = table.loc[(table["status"] == RunStatus.OK) & table["certified"].notna() & table["bouncing"].notna(),
+                   ["certified", "bouncing"]]        # two columns, not a copy of the whole table
+    c, b = ok["certified"].to_numpy(dtype=bool), ok["bouncing"].to_numpy(dtype=bool)
+    ct = pd.DataFrame([[int(np.sum(c & b)), int(np.sum(c & ~b))], [int(np.sum(~c & b)), int(np.sum(~c & ~b))]],
+                      index=["certified", "not certified"], columns=["bouncing", "no bouncing"])
+    return _totals(ct)
 
 
 @dataclass
@@ -56,8 +46,8 @@ class SweepReport:
 
     Attributes
     ----------
-    table : pandas.DataFrame
-        One row per run (:func:`load_table`).
+    out : Path
+        The sweep's output folder.
     confusion : pandas.DataFrame
         :func:`confusion_table`.
     status : pandas.Series
@@ -71,17 +61,247 @@ class SweepReport:
         The printed summary.
     """
 
-    table: Any
+    out: Path
     confusion: Any
     status: Any
     aggregates: dict
     files: dict = field(default_factory=dict)
     text: str = ""
 
+    @property
+    def table(self):
+        """The columns the report counted, one row per planned run (:func:`report_table`, read on first use)."""
+        if not hasattr(self, "_table"):
+            self._table = report_table(self.out)
+        return self._table
+
+
+#: runs up to which the report writes ``runs.csv`` unless told: the table of a million runs is
+#: about 600 MB of CSV and takes longer to write than the rest of the report
+TABLE_RUNS = 100_000
+#: planned runs up to which the map draws a marker a run; beyond, the runs are counted per cell
+_MAP_MARKERS = 20_000
+_METRICS = ("peak_force", "contact_losses", "bounces", "force_rms_settled", "Lambda")
+
+
+def _pages(store: ResultStore, params, page: int):
+    """The planned runs' report columns, a page at a time, as ``name -> numpy array``.
+
+    ``index``, the swept parameters, the result's numeric
+    :data:`~fmu_switch.sweep.store.REPORT_FIELDS` and ``elapsed`` as floats
+    (NaN where undefined); ``status`` (``"pending"`` for runs not stored) and
+    ``condition`` as object arrays.
+    """
+    order = ["index", *params, "status", *REPORT_FIELDS, "elapsed"]
+    select = ["p.idx", *("json_extract(p.params, ?)" for _ in params), "r.status",
+              *(f'r."{k}"' for k in REPORT_FIELDS), "r.elapsed"]
+    paths = [f'$."{p}"' for p in params]
+    last = -1
+    while True:
+        rows = store.db.execute(
+            f"SELECT {', '.join(select)} FROM plan p LEFT JOIN runs r ON r.run_id = p.run_id "
+            "WHERE p.idx > ? ORDER BY p.idx LIMIT ?", (*paths, last, page)).fetchall()
+        if not rows:
+            return
+        last = rows[-1][0]
+        cols = {}
+        for j, name in enumerate(order):
+            values = [r[j] for r in rows]
+            if name == "status":
+                cols[name] = np.array(["pending" if v is None else v for v in values], dtype=object)
+            elif REPORT_FIELDS.get(name) == "TEXT":
+                cols[name] = np.array(values, dtype=object)
+            else:
+                cols[name] = np.array(values, dtype=float)
+        yield cols
+
+
+def report_table(out: str | Path, *, page: int = 20_000):
+    """The columns the report counts, one row per planned run, read in SQL.
+
+    ``index``, the swept parameters, ``status`` (``"pending"`` for runs not
+    stored), the result's :data:`~fmu_switch.sweep.store.REPORT_FIELDS`
+    (``certified`` and ``bouncing`` as 1.0 / 0.0, NaN where undefined), and
+    ``elapsed``: about 100 bytes a run, where
+    :func:`~fmu_switch.sweep.store.load_table` holds every field (1.5 kB).
+    :func:`sweep_report` itself never holds it: it counts page by page.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder of the sweep.
+    page : int
+        Rows read at a time.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    import pandas as pd
+    with ResultStore(out, create=False) as store:
+        params = _swept(store)
+        parts = list(_pages(store, params, page))
+    cols = {k: np.concatenate([p[k] for p in parts]) if parts else np.array([]) for k in
+            ["index", *params, "status", *REPORT_FIELDS, "elapsed"]}
+    table = pd.DataFrame({k: (pd.Categorical(v) if v.dtype == object else v) for k, v in cols.items()})
+    table["index"] = table["index"].astype(np.int64)
+    return table
+
+
+def _swept(store: ResultStore) -> list[str]:
+    spec = json.loads(store.meta("spec") or "{}")
+    return [*spec.get("grid", {}), *spec.get("random", {})]
+
+
+class _Tally:
+    """The report's counts and sums, added up a page at a time (memory: the map's points, not the table)."""
+
+    def __init__(self, spec: dict, bins: dict, cells=None):
+        self.cells = cells                        # a large sweep's map: runs counted per cell
+        self.grid = {k: np.unique(np.asarray(v, dtype=float)) for k, v in (spec.get("grid") or {}).items()}
+        self.bins = bins                          # random parameter -> its decile edges
+        self.status: dict = {}
+        self.confusion = np.zeros((2, 2), dtype=np.int64)    # [certified, not] x [bouncing, no bouncing]
+        self.condition: dict = {}
+        self.unlabeled = 0
+        self.elapsed: list = []
+        self.points: list = []
+        names = [*self.grid, *self.bins]
+        size = {k: len(self.grid[k]) if k in self.grid else len(bins[k]) - 1 for k in names}
+        self.sums = {k: {c: np.zeros(size[k]) for c in ("runs", *self._means())} for k in names}
+        self.counts = {k: {c: np.zeros(size[k]) for c in self._means()} for k in names}
+
+    @staticmethod
+    def _means():
+        return ("bouncing", "certified", *_METRICS)
+
+    def add(self, cols: dict, axes) -> None:
+        st = cols["status"]
+        for v, n in zip(*np.unique(st, return_counts=True)):
+            self.status[v] = self.status.get(v, 0) + int(n)
+        ok = st == RunStatus.OK.value
+        cert, bnc = cols["certified"], cols["bouncing"]
+        both = ok & ~np.isnan(cert) & ~np.isnan(bnc)
+        c, b = cert[both] == 1, bnc[both] == 1
+        self.confusion += [[np.sum(c & b), np.sum(c & ~b)], [np.sum(~c & b), np.sum(~c & ~b)]]
+        labeled = ok & ~np.isnan(bnc)
+        self.unlabeled += int(np.sum(ok & np.isnan(bnc)))
+        cond = np.array(["n/a" if v is None else v for v in cols["condition"][labeled]], dtype=object)
+        for key, n in zip(*np.unique(np.char.add(cond.astype(str), np.where(bnc[labeled] == 1, "|1", "|0")),
+                                     return_counts=True)):
+            self.condition[key] = self.condition.get(key, 0) + int(n)
+        el = cols["elapsed"]
+        self.elapsed.append(el[~np.isnan(el)])
+        for name in self.sums:
+            v = cols[name][ok]
+            group = (np.searchsorted(self.grid[name], v) if name in self.grid
+                     else np.clip(np.searchsorted(self.bins[name], v, side="left") - 1, 0, len(self.bins[name]) - 2))
+            size = len(self.sums[name]["runs"])
+            self.sums[name]["runs"] += np.bincount(group, minlength=size)
+            for m in self._means():
+                x = cols[m][ok]
+                valid = ~np.isnan(x)
+                self.sums[name][m] += np.bincount(group[valid], weights=x[valid], minlength=size)
+                self.counts[name][m] += np.bincount(group[valid], minlength=size)
+        if axes:
+            code = np.full(len(st), -1, dtype=np.int8)       # -1 pending, 0 no bouncing, 1 bouncing, 2 failed
+            code[ok & (bnc == 0)], code[ok & (bnc == 1)] = 0, 1
+            code[np.isin(st, FAILED_STATUSES)] = 2
+            if self.cells is not None:
+                from ..plots.maps import count_outcomes
+                count_outcomes(self.cells, cols[axes[0]], cols[axes[1]], code)
+            else:
+                self.points.append((cols[axes[0]], cols[axes[1]], code))
+
+    def aggregate(self, name: str):
+        """Runs, bouncing and certified fractions, mean metrics per value (or bin) of ``name``; observed only."""
+        import pandas as pd
+        s, n = self.sums[name], self.counts[name]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = {"runs": s["runs"].astype(np.int64), "bouncing": s["bouncing"] / n["bouncing"],
+                   "certified": s["certified"] / n["certified"],
+                   **{f"mean_{m}": s[m] / n[m] for m in _METRICS}}
+        if name in self.grid:
+            index = pd.Index(self.grid[name], name=name)
+        else:
+            index = pd.IntervalIndex.from_breaks(self.bins[name], closed="right", name=name)
+        df = pd.DataFrame(out, index=index)
+        return df[df["runs"] > 0]
+
+    def confusion_table(self):
+        """:func:`confusion_table` of what was added."""
+        import pandas as pd
+        ct = pd.DataFrame(self.confusion, index=["certified", "not certified"], columns=["bouncing", "no bouncing"])
+        return _totals(ct)
+
+    def condition_table(self):
+        """Runs per Theorem 1 condition (NaN as "n/a") and simulated bouncing, as ``pandas.crosstab`` shows it."""
+        import pandas as pd
+        by: dict = {}
+        for key, n in self.condition.items():
+            cond, flag = key.rsplit("|", 1)
+            by.setdefault(cond, {})["bouncing" if flag == "1" else "no bouncing"] = n
+        df = pd.DataFrame.from_dict(by, orient="index").fillna(0).astype(np.int64).sort_index()
+        df = df[[c for c in ("bouncing", "no bouncing") if c in df]]
+        df.index.name, df.columns.name = "condition", "simulation"
+        return df
+
+    def map_table(self, axes):
+        """The runs' map coordinates and outcome, as :func:`~fmu_switch.plots.plot_sweep_map` reads a table."""
+        import pandas as pd
+        x, y, code = (np.concatenate(p) for p in zip(*self.points))
+        status = pd.Categorical.from_codes(np.array([0, 1, 1, 2], dtype=np.int8)[code + 1],
+                                           categories=["pending", RunStatus.OK.value, RunStatus.ERROR.value])
+        bouncing = np.array([np.nan, 0.0, 1.0, np.nan])[code + 1]
+        return pd.DataFrame({axes[0]: x, axes[1]: y, "status": status, "bouncing": bouncing})
+
+
+def _totals(ct):
+    ct = ct.fillna(0).astype(int)
+    ct.index.name, ct.columns.name = "Theorem 1", "simulation"
+    ct["total"] = ct.sum(axis=1)
+    ct.loc["total"] = ct.sum(axis=0)
+    return ct
+
+
+def _value_range(spec: dict, name: str) -> tuple[float, float]:
+    """The values a swept parameter takes: its grid's smallest and largest, or its random range."""
+    if name in (spec.get("grid") or {}):
+        return min(spec["grid"][name]), max(spec["grid"][name])
+    lo, hi, _ = spec["random"][name]
+    return lo, hi
+
+
+def _decile_edges(store: ResultStore, params, spec: dict, page: int) -> dict:
+    """Edges of ``pandas.qcut(values, 10)`` of each random parameter over its ok runs (a first pass)."""
+    import pandas as pd
+    names = list(spec.get("random") or {})
+    if not names:
+        return {}
+    values: dict = {k: [] for k in names}
+    for cols in _pages(store, params, page):
+        ok = cols["status"] == RunStatus.OK.value
+        for k in names:
+            values[k].append(cols[k][ok])
+    edges = {}
+    for k in names:
+        v = np.concatenate(values[k]) if values[k] else np.array([])
+        if len(v) == 0:
+            edges[k] = np.array([0.0, 1.0])
+            continue
+        _, e = pd.qcut(v, q=min(10, max(1, len(np.unique(v)))), duplicates="drop", retbins=True)
+        edges[k] = e
+    return edges
+
 
 def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
-                 folder: str | Path | None = None, n_map: int = 121) -> SweepReport:
-    """Report of a sweep: CSV table, aggregates, confusion table, stability map.
+                 folder: str | Path | None = None, n_map: int = 121, table: bool | None = None) -> SweepReport:
+    """Report of a sweep: status, aggregates, confusion table, stability map, and the runs' table.
+
+    Everything is counted in streaming passes over the store (SQL pages of the
+    columns it needs; a second pass for the decile bins of random parameters),
+    so that a store of a million runs is reported in seconds and in the memory
+    of its map's points; ``runs.csv`` is streamed page by page.
 
     Parameters
     ----------
@@ -94,11 +314,14 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
         Where to write; default ``OUT/report``.
     n_map : int
         Grid points per axis of the Λ field behind the map.
+    table : bool, optional
+        Write ``runs.csv`` (every field of every planned run); default: when
+        the plan has at most :data:`TABLE_RUNS` runs.
 
     Returns
     -------
     SweepReport
-        Files: ``runs.csv``, ``status.csv``, ``confusion.csv``,
+        Files: ``runs.csv`` (see ``table``), ``status.csv``, ``confusion.csv``,
         ``by_<name>.csv`` per swept parameter, ``summary.txt``, ``map.png``
         (when two swept parameters enter Theorem 1).
 
@@ -109,68 +332,77 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
     """
     import pandas as pd
     out = Path(out)
+    page = 20_000
     with ResultStore(out, create=False) as store:
         spec = json.loads(store.meta("spec") or "{}")
         base_doc = store.meta("base_scenario")
-    table = load_table(out)
+        swept = _swept(store)
+        axes = (x, y) if x and y else tuple(spec.get("map") or swept[:2])
+        if x or y:
+            if not (x and y):
+                raise ParameterError("x" if not x else "y", None, "both map axes x and y, or neither")
+            for a in (x, y):
+                if a not in swept:
+                    raise SweepFileError(f"map axis `{a}` is not allowed; expected one of the swept "
+                                         f"parameters: {', '.join(swept) or '(none)'}")
+        failed_rows = store.db.execute(
+            "SELECT r.run_id, r.status, r.error FROM plan p JOIN runs r ON r.run_id = p.run_id WHERE r.status IN "
+            f"({', '.join('?' * len(FAILED_STATUSES))}) ORDER BY p.idx LIMIT 5", FAILED_STATUSES).fetchall()
+        planned = store.db.execute("SELECT COUNT(*) FROM plan").fetchone()[0]
+        draw = len(axes) == 2 and bool(base_doc)
+        cells = None
+        if draw and planned > _MAP_MARKERS:      # a marker a run would cost the memory of the table
+            from ..plots.maps import outcome_cells
+            cells = outcome_cells(*(_value_range(spec, a) for a in axes))
+        tally = _Tally(spec, _decile_edges(store, swept, spec, page), cells)
+        for cols in _pages(store, swept, page):
+            tally.add(cols, axes if draw else None)
     folder = Path(folder) if folder is not None else out / "report"
     folder.mkdir(parents=True, exist_ok=True)
     files = {}
-    swept = [*spec.get("grid", {}), *spec.get("random", {})]
-    files["runs"] = folder / "runs.csv"
-    write_csv(table, files["runs"])
-    status = table["status"].value_counts().rename_axis("status").rename("runs")
+    write_table = planned <= TABLE_RUNS if table is None else bool(table)
+    if write_table:
+        files["runs"] = folder / "runs.csv"
+        _write_runs_csv(out, files["runs"])
+    status = pd.Series(tally.status, dtype=np.int64).sort_values(ascending=False, kind="stable")
+    status = status.rename_axis("status").rename("runs")
     files["status"] = folder / "status.csv"
     write_csv(status, files["status"], index=True)
-    if "certified" not in table:
-        table["certified"] = None
-    if "bouncing" not in table:
-        table["bouncing"] = None
-    ct = confusion_table(table)
+    ct = tally.confusion_table()
     files["confusion"] = folder / "confusion.csv"
     write_csv(ct, files["confusion"], index=True)
     aggregates = {}
-    ok = table[table["status"] == RunStatus.OK].copy()
-    metrics = [c for c in ("peak_force", "contact_losses", "bounces", "force_rms_settled", "Lambda") if c in ok]
     for name in swept:
-        if name not in ok:
-            continue
-        key = ok[name] if name in spec.get("grid", {}) else pd.qcut(ok[name], q=min(10, max(1, ok[name].nunique())),
-                                                                      duplicates="drop")
-        agg = ok.groupby(key, observed=True).agg(
-            runs=(name, "size"),
-            bouncing=("bouncing", lambda s: s.dropna().astype(float).mean()),
-            certified=("certified", lambda s: s.dropna().astype(float).mean()),
-            **{f"mean_{m}": (m, "mean") for m in metrics})
-        aggregates[name] = agg
+        aggregates[name] = tally.aggregate(name)
         files[f"by_{name}"] = folder / f"by_{name}.csv"
-        write_csv(agg, files[f"by_{name}"], index=True)
-    axes = (x, y) if x and y else tuple(spec.get("map") or swept[:2])
-    if x or y:
-        if not (x and y):
-            raise ParameterError("x" if not x else "y", None, "both map axes x and y, or neither")
-        for a in (x, y):
-            if a not in swept:
-                raise SweepFileError(f"map axis `{a}` is not allowed; expected one of the swept "
-                                     f"parameters: {', '.join(swept) or '(none)'}")
-    text = _summary_text(spec, table, status, ct)
-    if len(axes) == 2 and base_doc:
+        write_csv(aggregates[name], files[f"by_{name}"], index=True)
+    text = _summary_text(spec, planned, status, ct, tally, failed_rows)
+    if not write_table:
+        text += (f"\nruns.csv not written for {planned:,} runs (more than {TABLE_RUNS:,}): "
+                 "`fmu-switch sweep-report --table` writes it, or read the store with fmu_switch.sweep.iter_table\n")
+    if draw:
         png = folder / "map.png"
         from ..plots import plot_sweep_map     # the report is a job: it draws
-        _, note = plot_sweep_map(table, scenario_from_doc(json.loads(base_doc)), axes, swept, png, n_map,
-                                 failed_statuses=FAILED_STATUSES)
+        _, note = plot_sweep_map(None if cells is not None else tally.map_table(axes),
+                                 scenario_from_doc(json.loads(base_doc)), axes, swept, png, n_map,
+                                 failed_statuses=FAILED_STATUSES, cells=cells)
         files["map"] = png
         if note:
             text += f"\nmap: {note}\n"
     files["summary"] = folder / "summary.txt"
     text += "\nwrote " + ", ".join(str(p) for p in files.values()) + "\n"
     write_text(files["summary"], text)
-    return SweepReport(table, ct, status, aggregates, files, text)
+    return SweepReport(out, ct, status, aggregates, files, text)
 
 
-def _summary_text(spec, table, status, ct) -> str:
-    import pandas as pd
-    n = len(table)
+def _write_runs_csv(out: Path, path: Path) -> None:
+    """``runs.csv`` from :func:`~fmu_switch.sweep.store.iter_table`, a page at a time, atomically."""
+    with atomic_write(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
+        for i, page in enumerate(iter_table(out)):
+            page.to_csv(fh, index=False, header=i == 0)
+
+
+def _summary_text(spec, n, status, ct, tally, failed_rows) -> str:
     lines = [f"sweep {spec.get('name', '?')}: {n} runs of {spec.get('scenario', '?')} "
              f"({', '.join(f'{k} {v}' for k, v in status.items())})"]
     fixed = spec.get("fixed") or {}
@@ -193,24 +425,19 @@ def _summary_text(spec, table, status, ct) -> str:
                      f"({100.0 * nn / (nb + nn):.1f} %)")
     if cb + cn:
         lines.append(f"  certified and no bouncing: {cn} of {cb + cn}")
-    ok = table[(table["status"] == RunStatus.OK) & table["bouncing"].notna()]
-    if len(ok) and "condition" in ok:
-        by = pd.crosstab(ok["condition"].fillna("n/a").rename("condition"),
-                         ok["bouncing"].astype(bool).map({True: "bouncing", False: "no bouncing"})
-                         .rename("simulation"))
+    if tally.condition:
         lines.append("By Theorem 1 condition (i.a, i.b.*: a visible eigenvector, bounceless; "
                      "ii: Lambda < 1, bouncing decays; none: not certified):")
-        lines.append(by.to_string())
-    unlabeled = int(((table["status"] == RunStatus.OK) & table["bouncing"].isna()).sum())
-    if unlabeled:
-        lines.append(f"  {unlabeled} ok runs without a label (no contact, or too late for a settled window)")
-    failed = table[table["status"].isin(FAILED_STATUSES)]
-    if len(failed):
+        lines.append(tally.condition_table().to_string())
+    if tally.unlabeled:
+        lines.append(f"  {tally.unlabeled} ok runs without a label (no contact, or too late for a settled window)")
+    failed = sum(v for k, v in status.items() if k in FAILED_STATUSES)
+    if failed:
         lines.append("")
-        lines.append(f"failed runs: {len(failed)}; first errors:")
-        for _, r in failed.head(5).iterrows():
-            lines.append(f"  {r['run_id']} {r['status']}: {r.get('error')}")
-    el = table["elapsed"].dropna() if "elapsed" in table else []
+        lines.append(f"failed runs: {failed}; first errors:")
+        for rid, st, err in failed_rows:
+            lines.append(f"  {rid} {st}: {err}")
+    el = np.concatenate(tally.elapsed) if tally.elapsed else np.array([])
     if len(el):
         lines.append(f"\ntime per run: median {np.median(el) * 1e3:.1f} ms, "
                      f"total {np.sum(el):.1f} s of worker time")

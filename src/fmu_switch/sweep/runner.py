@@ -10,7 +10,7 @@ reuses it for all its runs (:func:`worker_plant_loads` counts the openings).
 
 from __future__ import annotations
 
-import hashlib
+import itertools
 import math
 import os
 import sys
@@ -18,28 +18,24 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Sequence
-
-if sys.version_info >= (3, 11):
-    pass
-else:  # pragma: no cover
-    pass
-
 
 from ..errors import ParameterError, SweepFileError
-from ..params import Scenario
 from ..status import RunStatus
+from .plan import Plan, plan_runs  # noqa: F401  (plan_runs: where it was)
 from .spec import RunSpec, SweepSpec, load_sweep
 from .store import ResultStore
-from .worker import run_batch, run_id
+from .worker import run_batch
 
 __all__ = ["SweepSummary", "SweepEstimate", "estimate", "plan_runs", "run_sweep",
-           "RUN_STEP_SECONDS", "STORE_BYTES_PER_RUN"]
+           "RUN_SECONDS", "RUN_STEP_SECONDS", "STORE_BYTES_PER_RUN"]
 
-#: wall time per run-step per worker, all included (set-up, metrics, storing): the 1,000-run
-#: wrist sweep (8.0e6 run-steps) took 1.5-2.6 s on 2 workers of this 2-core machine
-#: (docs/sweeps.md), 0.38-0.65 µs; the estimate takes the slow end
+#: wall time per run-step per worker: the 1,000-run wrist sweep (8.0e6 run-steps) took
+#: 1.5-2.6 s on 2 workers of this 2-core machine (docs/sweeps.md), 0.38-0.65 µs with the per-run
+#: cost; the estimate takes the slow end
 RUN_STEP_SECONDS = 0.65e-6
+#: wall time per run per worker besides its steps (set-up, metrics, verdict, storing): 10,000
+#: runs of 10 steps took 5.0 s on 2 workers here (2,000 runs/s)
+RUN_SECONDS = 1.0e-3
 #: bytes of results.sqlite per stored run: 950 kB for the 1,000-run wrist sweep
 STORE_BYTES_PER_RUN = 1_000
 _STORE_FIXED_BYTES = 64 * 1024
@@ -59,7 +55,8 @@ class SweepEstimate:
     workers : int
         Worker processes the estimate assumes.
     seconds : float
-        Estimated wall time of the runs (:data:`RUN_STEP_SECONDS` per run-step and worker).
+        Estimated wall time of the runs (:data:`RUN_SECONDS` a run and :data:`RUN_STEP_SECONDS`
+        a run-step, per worker).
     store_bytes : int
         Estimated size of ``results.sqlite`` (:data:`STORE_BYTES_PER_RUN` a run).
     free_bytes : int or None
@@ -78,7 +75,8 @@ class SweepEstimate:
         free = "" if self.free_bytes is None else f" of {self.free_bytes / 1e9:.3g} GB free"
         return (f"{self.runs:,} runs of up to {self.steps_per_run:,} steps; estimated "
                 f"{_duration(self.seconds)} on {self.workers} worker{'s' if self.workers != 1 else ''} "
-                f"(at {RUN_STEP_SECONDS * 1e6:.2g} us a run-step and worker, this machine's) and a store "
+                f"(at {RUN_SECONDS * 1e3:.2g} ms a run and {RUN_STEP_SECONDS * 1e6:.2g} us a run-step "
+                f"per worker, this machine's) and a store "
                 f"of about {self.store_bytes / 1e6:.3g} MB{free}")
 
 
@@ -137,7 +135,8 @@ def estimate(spec: SweepSpec, workers: int | None = None, out: str | Path | None
         existing = Path(out) / "results.sqlite"
         if existing.is_file():
             store = max(store - existing.stat().st_size, 0)
-    return SweepEstimate(runs, steps, n_workers, runs * steps * RUN_STEP_SECONDS / n_workers, store, free)
+    seconds = runs * (RUN_SECONDS + steps * RUN_STEP_SECONDS) / n_workers
+    return SweepEstimate(runs, steps, n_workers, seconds, store, free)
 
 # --------------------------------------------------------------------------
 
@@ -205,58 +204,6 @@ class _Progress:
         self.stream.flush()
 
 
-def _fmu_payloads(spec: SweepSpec, runs_scen: Sequence[Scenario]) -> tuple[dict, list[str]]:
-    """The FMU of each run as ``digest -> payload``, and each run's digest."""
-    from ..arm.kinds import arm_kind
-    from ..interface import reference_fmu, reference_fmu_name
-    paths: dict[str, Path] = {}
-    if spec.fmu is not None:
-        paths["user"] = spec.fmu
-    keys = []
-    for sc in runs_scen:
-        if spec.fmu is not None:
-            keys.append("user")
-        else:
-            arm = arm_kind(sc)
-            name = f"arm:{arm.name}" if arm else reference_fmu_name(sc)
-            if name not in paths:
-                paths[name] = arm.fmu() if arm else reference_fmu(name)
-            keys.append(name)
-    payloads, digest_of = {}, {}
-    for k, p in paths.items():
-        data = Path(p).read_bytes()
-        d = hashlib.sha256(data).hexdigest()
-        digest_of[k] = d
-        payloads[d] = {"digest": d, "name": Path(p).name, "data": data, "mapping": {}}
-    return payloads, [digest_of[k] for k in keys]
-
-
-def plan_runs(spec: SweepSpec) -> tuple[list[RunSpec], dict]:
-    """Expand a sweep into :class:`RunSpec` (duplicates merged) and its FMU payloads.
-
-    Parameters
-    ----------
-    spec : SweepSpec
-        The sweep.
-
-    Returns
-    -------
-    (list of RunSpec, dict)
-        The runs in order, and ``digest -> {"digest", "name", "data", "mapping"}``.
-    """
-    points = spec.points()
-    scens = [spec.scenario_for(p) for p in points]
-    payloads, digests = _fmu_payloads(spec, scens)
-    runs, seen = [], set()
-    for p, sc, d in zip(points, scens, digests):
-        rid = run_id(sc, d, spec.switch_on, controller=spec.controller)
-        if rid in seen:
-            continue
-        seen.add(rid)
-        runs.append(RunSpec(len(runs), rid, p, d))
-    return runs, payloads
-
-
 def _auto_batch(pending: int, threads: int) -> int:
     # ~4 tasks per worker thread keeps every worker busy to the end; up to 128
     # runs a task, because a task's runs of one family advance in lockstep
@@ -316,23 +263,26 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
                              f"{est.store_bytes / 1e6:.3g} MB and {Path(out)} has "
                              f"{est.free_bytes / 1e6:.3g} MB free; free disk, another --out, or a "
                              f"smaller sweep (nothing was written)")
-    runs, payloads = plan_runs(spec)
+    plan = Plan(spec)
     store = ResultStore(out)
     try:
-        store.write_plan(spec, runs)
-        done_ids = store.finished_ids(include_failed=not retry_failed)
-        pending = [r for r in runs if r.run_id not in done_ids]
-        summary = SweepSummary(planned=len(runs), skipped=len(runs) - len(pending), store=store.path)
-        if not pending:
+        planned = store.begin_plan(spec, plan.key)
+        include_failed = not retry_failed
+        summary = SweepSummary(planned=plan.size, skipped=0, store=store.path)
+        first = _pending(plan, store, planned, include_failed)
+        head = next(first, None)
+        if head is None:                       # everything is stored: no cluster to start
+            summary.skipped = plan.size
             return summary
         own = None
         try:
             if client is None:
                 client, own = _start_client(workers, scheduler)
             summary.workers = sum(client.nthreads().values())
-            n = batch or spec.batch or _auto_batch(len(pending), summary.workers)
-            _execute(spec, pending, payloads, client, n, store, summary,
-                     _Progress(len(pending), stream, progress))
+            remaining = plan.size - store.stored_in_plan(include_failed=include_failed)
+            n = batch or spec.batch or _auto_batch(remaining, summary.workers)
+            _execute(plan, itertools.chain([head], first), client, n, store, summary,
+                     _Progress(remaining, stream, progress))
         finally:
             if own is not None:
                 for c in own:
@@ -340,9 +290,25 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
                         c.close()
                     except Exception:  # pragma: no cover - closing on the way out
                         pass
+        summary.skipped = plan.size - summary.done
         return summary
     finally:
         store.close()
+
+
+def _pending(plan: Plan, store: ResultStore, planned: int, include_failed: bool):
+    """The runs still to do, in plan order: the planned ones not stored, then the rest, planned a chunk at a time.
+
+    Each chunk is written to the store's plan (with how far the plan goes, in
+    one transaction) before its runs are handed out, so a sweep killed while it
+    plans resumes where its plan stopped.
+    """
+    for idx, rid, params in store.unfinished(include_failed=include_failed):
+        yield RunSpec(idx, rid, params, plan.fmu)
+    for chunk in plan.chunks(planned):
+        store.extend_plan(chunk, chunk[-1].index + 1)
+        stored = store.stored_among([r.run_id for r in chunk], include_failed=include_failed)
+        yield from (r for r in chunk if r.run_id not in stored)
 
 
 def worker_settings():
@@ -388,28 +354,46 @@ def _warm() -> None:
     load_advance_many()
 
 
-def _execute(spec, pending, payloads, client, n, store, summary, bar) -> None:
+def _execute(plan: Plan, pending, client, n: int, store: ResultStore, summary: SweepSummary, bar) -> None:
+    """Submit ``pending`` in tasks of ``n`` runs, at most a window of tasks ahead of the workers; store each result.
+
+    The window (four tasks per worker thread) bounds what the submitting
+    process holds: the runs in flight and their ids, whatever the run count.
+    A run whose id is in flight already (a duplicate value of the expansion)
+    is not submitted again.
+    """
     from distributed import as_completed
     client.run(_warm)
-    fmu_futures = {d: client.scatter(p, broadcast=True, hash=False) for d, p in payloads.items()
-                   if any(r.fmu == d for r in pending)}
-    by_fmu: dict[str, list[RunSpec]] = {}
-    for r in pending:
-        by_fmu.setdefault(r.fmu, []).append(r)
-    base = spec.scenario
-    what = {}
+    fmu = client.scatter(plan.payload, broadcast=True, hash=False)
+    base, spec = plan.spec.scenario, plan.spec
+    window = 4 * max(summary.workers, 1) + 2
+    what: dict = {}
+    in_flight: set = set()
+    ahead: list = []
+    queue = as_completed()
 
     def submit(batch_runs):
-        d = batch_runs[0].fmu
-        fut = client.submit(run_batch, base, [(r.run_id, r.params) for r in batch_runs],
-                            fmu_futures[d], spec.switch_on, spec.controller, pure=False)
+        fut = client.submit(run_batch, base, [(r.run_id, r.params) for r in batch_runs], fmu,
+                            spec.switch_on, spec.controller, pure=False)
         what[fut.key] = batch_runs
         summary.batches += 1
-        return fut
+        queue.add(fut)
 
-    futures = [submit(rs[i:i + n]) for rs in by_fmu.values() for i in range(0, len(rs), n)]
+    def top_up():
+        while len(what) < window:
+            for r in pending:
+                if r.run_id not in in_flight:
+                    in_flight.add(r.run_id)
+                    ahead.append(r)
+                    if len(ahead) >= n:
+                        break
+            if not ahead:
+                return
+            submit(ahead[:n])
+            del ahead[:n]
+
     t0 = bar.t0 = time.perf_counter()      # one clock for the progress line and the summary
-    queue = as_completed(futures)
+    top_up()
     for fut in queue:
         batch_runs = what.pop(fut.key)
         try:
@@ -417,16 +401,18 @@ def _execute(spec, pending, payloads, client, n, store, summary, bar) -> None:
         except Exception as exc:  # the task itself died (e.g. a worker crashed in the FMU)
             if len(batch_runs) > 1:  # find the culprit: run the batch one by one
                 for r in batch_runs:
-                    queue.add(submit([r]))
+                    submit([r])
                 continue
             records = [{"run_id": batch_runs[0].run_id, "params": batch_runs[0].params,
                         "result": {"status": RunStatus.ERROR.value,
                                    "error": f"task failed: {type(exc).__name__}: {exc}"},
                         "elapsed": None, "worker": None}]
         store.add(records)
+        in_flight.difference_update(r["run_id"] for r in records)
         summary.done += len(records)
         summary.failed += sum(r["result"]["status"] != "ok" for r in records)
         summary.wall = time.perf_counter() - t0
         bar.update(summary.done, summary.failed)
         fut.release()
+        top_up()
     bar.update(summary.done, summary.failed, final=True)

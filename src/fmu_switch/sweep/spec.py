@@ -55,13 +55,15 @@ import numpy as np
 from ..errors import ParameterError, SweepFileError
 from ..params import PARAMETER_NAMES, Scenario, is_finite_number, load_scenario
 
-__all__ = ["SweepSpec", "RunSpec", "SweepFileError", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS"]
+__all__ = ["SweepSpec", "RunSpec", "SweepFileError", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS",
+           "EAGER_CHECK_RUNS"]
 
-#: the most runs a sweep may plan. The plan (every run's parameters, scenario and id)
-#: is built in the submitting process before the first run, about 1.3 kB a run
-#: (1.26 GB measured for 1e6 runs), so the limit keeps a client under ~3 GB; a
-#: count beyond it is refused with the numbers before anything is built or written
-MAX_RUNS = 2_000_000
+#: the most runs a sweep may plan. The plan streams (run i computed from i, a chunk at a
+#: time), so the client's memory does not grow with the count; what does is the store, about
+#: 1 kB a run (100 GB at the limit), and the submitting process's planning, 36 us a run
+#: (an hour at the limit). A count beyond it is refused with the numbers before anything is
+#: built or written
+MAX_RUNS = 100_000_000
 
 #: names a sweep may vary or set: every scenario parameter and the run settings
 SWEEPABLE = tuple(sorted([*PARAMETER_NAMES, "rate", "t_end", "t0"]))
@@ -158,19 +160,89 @@ class SweepSpec:
 
         Random draws are made once (``numpy.random.default_rng(seed)``, one
         vector of ``samples`` per parameter in file order) and crossed with
-        every grid point.
+        every grid point. Built from :meth:`points_range`, whole; a large sweep
+        reads its runs in chunks instead (:meth:`iter_points`).
         """
-        grid = [dict(zip(self.grid, combo)) for combo in itertools.product(*self.grid.values())]
-        if not self.random:
-            return grid
-        rng = np.random.default_rng(self.seed)
-        draws = {}
-        for name, (lo, hi, log) in self.random.items():
-            u = rng.random(self.samples)
-            draws[name] = (np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) if log
-                           else lo + u * (hi - lo)).tolist()
-        rand = [{n: draws[n][j] for n in self.random} for j in range(self.samples)]
-        return [{**g, **r} for g in grid for r in rand]
+        return self.points_range(0, len(self))
+
+    def point(self, index: int) -> dict:
+        """The swept values of run ``index`` (0-based), computed from the index alone.
+
+        Parameters
+        ----------
+        index : int
+            Position in the expansion, ``0 <= index < len(self)``.
+        """
+        return self.points_range(index, index + 1)[0]
+
+    def iter_points(self, chunk: int = 4096):
+        """``(start, points)`` for consecutive chunks of the expansion, in order.
+
+        Parameters
+        ----------
+        chunk : int
+            Runs per chunk; memory is that of one chunk whatever the run count.
+        """
+        n = len(self)
+        for start in range(0, n, chunk):
+            yield start, self.points_range(start, min(start + chunk, n))
+
+    def points_range(self, start: int, stop: int) -> list[dict]:
+        """The swept values of runs ``start .. stop - 1``, computed from their indices.
+
+        Run ``i`` is grid point ``i // samples`` (the product in file order, the
+        last entry fastest, as :func:`itertools.product`) crossed with draw
+        ``i % samples``. Draw ``j`` of the ``k``-th random parameter is number
+        ``k * samples + j`` of the seed's PCG64 stream (each uniform double takes
+        one 64-bit output), reached by ``advance`` without drawing the ones
+        before it, so any range costs its own size.
+
+        Parameters
+        ----------
+        start, stop : int
+            ``0 <= start <= stop <= len(self)``.
+
+        Raises
+        ------
+        IndexError
+            A range outside the expansion.
+        """
+        n = len(self)
+        if not (0 <= start <= stop <= n):
+            raise IndexError(f"runs {start}..{stop - 1} are outside this sweep's 0..{n - 1}")
+        if start == stop:
+            return []
+        samples = self.samples if self.random else 1
+        idx = np.arange(start, stop, dtype=np.int64)
+        g, r = np.divmod(idx, samples)
+        cols: list[list] = []
+        if self.grid:
+            subs = np.unravel_index(g, tuple(len(v) for v in self.grid.values()))
+            cols += [[values[j] for j in k.tolist()] for values, k in zip(self.grid.values(), subs)]
+        if self.random:
+            if stop - start >= samples:                 # the range holds every draw
+                spans = [(0, samples)]
+            elif r[-1] >= r[0]:                         # one stretch of draws
+                spans = [(int(r[0]), int(r[-1]) + 1)]
+            else:                                       # the end of one grid point's draws, the start of the next's
+                spans = [(int(r[0]), samples), (0, int(r[-1]) + 1)]
+            for k in range(len(self.random)):
+                u = np.concatenate([self._draws(k, a, b - a) for a, b in spans])
+                pos = r - spans[0][0] if len(spans) == 1 else np.where(r >= spans[0][0], r - spans[0][0],
+                                                                       r + (samples - spans[0][0]))
+                cols.append(u[pos].tolist())
+        if not cols:                                    # nothing swept: one run of the base scenario
+            return [{} for _ in range(stop - start)]
+        names = self.swept
+        return [dict(zip(names, vals)) for vals in zip(*cols)]
+
+    def _draws(self, k: int, first: int, count: int) -> np.ndarray:
+        """Draws ``first .. first + count - 1`` of the ``k``-th random parameter, transformed."""
+        lo, hi, log = self.random[list(self.random)[k]]
+        bits = np.random.PCG64(self.seed)
+        bits.advance(k * self.samples + first)
+        u = np.random.Generator(bits).random(count)
+        return np.exp(math.log(lo) + u * (math.log(hi) - math.log(lo))) if log else lo + u * (hi - lo)
 
     def scenario_for(self, params: Mapping[str, float]) -> Scenario:
         """The scenario of one run."""
@@ -429,24 +501,84 @@ def _check_count(source: str, sizes: Mapping[str, int], samples: int) -> None:
         if samples:
             parts = f"{parts} x {samples:,} random samples" if parts else f"{samples:,} random samples"
         raise SweepFileError(f"{source}: {count:,} runs ({parts}) exceed the limit of {MAX_RUNS:,} runs a "
-                             f"sweep may plan (its plan is built in memory, about 1.3 kB a run); "
+                             f"sweep may plan (its store takes about 1 kB a run); "
                              f"coarsen the grid or split the sweep")
 
 
+#: sweeps up to this many runs have every run's scenario built and checked at load (80 us a run);
+#: larger ones have each swept value checked once, which is exact for the 1-DOF scenarios, whose
+#: bounds are each on one value (the run times' joint ones are checked per combination)
+EAGER_CHECK_RUNS = 10_000
+_RUN_NAMES = ("rate", "t_end", "t0")
+
+
 def _check_runs(spec: SweepSpec) -> None:
+    """Refuse a sweep with a run whose scenario is not valid, naming the first such run."""
+    n = len(spec)
+    if n <= EAGER_CHECK_RUNS or hasattr(spec.scenario, "one_dof") or set(spec.random) & set(_RUN_NAMES):
+        families: set = set()
+        for start, pts in spec.iter_points():
+            for i, p in enumerate(pts, start=start):
+                _check_run(spec, i, p, families)
+        return
+    first = _first_bad_run(spec)
+    if first is not None:
+        _check_run(spec, first, spec.point(first), set())
+
+
+def _first_bad_run(spec: SweepSpec) -> int | None:
+    """Index of the first run with a value out of range, from each swept value checked once.
+
+    A run is bad when one of its values is (the bounds are each on one value),
+    so the first bad run is the one that meets the earliest bad value of some
+    axis with the other axes at their first values; a random range is good when
+    both its ends are; the run times are checked per combination of their values.
+    """
     from ..cosim import step_count
-    seen = set()
-    points = spec.points()
-    for i, p in enumerate(points, start=1):          # runs are numbered from 1, as in the docs
+    samples = spec.samples if spec.random else 1
+    sizes = [len(v) for v in spec.grid.values()]
+    strides = [math.prod(sizes[k + 1:]) * samples for k in range(len(sizes))]
+    base = spec.scenario
+
+    def ok(overrides) -> bool:
         try:
-            sc = spec.scenario_for(p)
-            key = (sc.t0, sc.t_end, sc.rate)
-            if key not in seen:
-                step_count(*key)
-                seen.add(key)
-        except ParameterError as exc:
-            vals = ", ".join(f"{k} = {v:g}" for k, v in p.items())
-            raise SweepFileError(f"{spec.source}: run {i} of {len(points)} ({vals}): {exc}") from None
+            sc = base.with_overrides(overrides)
+            step_count(sc.t0, sc.t_end, sc.rate)
+        except ParameterError:
+            return False
+        return True
+
+    bad = []
+    for k, (name, values) in enumerate(spec.grid.items()):
+        if name not in _RUN_NAMES:
+            bad += [j * strides[k] for j, v in enumerate(values) if not ok({name: v})][:1]
+    for k, (name, (lo, hi, _)) in enumerate(spec.random.items()):
+        if ok({name: lo}) and ok({name: hi}):
+            continue
+        for first in range(0, samples, 4096):
+            vals = spec._draws(k, first, min(4096, samples - first)).tolist()
+            found = [first + j for j, v in enumerate(vals) if not ok({name: v})][:1]
+            if found:
+                bad += found
+                break
+    times = [(k, name) for k, name in enumerate(spec.grid) if name in _RUN_NAMES]
+    for combo in itertools.product(*(range(sizes[k]) for k, _ in times)):
+        if not ok({name: spec.grid[name][j] for (_, name), j in zip(times, combo)}):
+            bad.append(sum(j * strides[k] for (k, _), j in zip(times, combo)))
+    return min(bad) if bad else None
+
+
+def _check_run(spec: SweepSpec, index: int, point: dict, families: set) -> None:
+    from ..cosim import step_count
+    try:
+        sc = spec.scenario_for(point)
+        key = (sc.t0, sc.t_end, sc.rate)
+        if key not in families:
+            step_count(*key)
+            families.add(key)
+    except ParameterError as exc:                    # runs are numbered from 1, as in the docs
+        vals = ", ".join(f"{k} = {v:g}" for k, v in point.items())
+        raise SweepFileError(f"{spec.source}: run {index + 1} of {len(spec)} ({vals}): {exc}") from None
 
 
 def load_sweep(path: str | Path) -> SweepSpec:

@@ -30,20 +30,28 @@ from ..params import Scenario
 from ..status import RunStatus
 from .spec import RunSpec, SweepSpec
 
-__all__ = ["ResultStore", "load_table", "scenario_doc", "scenario_from_doc", "STORE_NAME"]
+__all__ = ["ResultStore", "load_table", "iter_table", "REPORT_FIELDS", "scenario_doc", "scenario_from_doc", "STORE_NAME"]
 
 #: file name of the result store inside the output folder
 STORE_NAME = "results.sqlite"
-_SCHEMA_VERSION = "1"
+_SCHEMA_VERSION = "2"
+#: fields of a run's result kept as columns of ``runs`` beside its JSON (schema 2), so that the
+#: report reads them in SQL, 1e6 runs in seconds, without parsing a million JSON records
+REPORT_FIELDS = {"certified": "INTEGER", "bouncing": "INTEGER", "condition": "TEXT", "Lambda": "REAL",
+                 "peak_force": "REAL", "contact_losses": "REAL", "bounces": "REAL", "force_rms_settled": "REAL"}
+_RUN_COLUMNS = ("run_id", "params", "status", "error", "result", "elapsed", "worker", "finished",
+                *REPORT_FIELDS)
 
 # --------------------------------------------------------------------------
 
 class ResultStore:
     """The durable result store of a sweep: ``OUT/results.sqlite``.
 
-    Tables: ``meta`` (key, value), ``plan`` (index, run_id, params) of the
-    latest sweep written into the folder, ``runs`` (run_id primary key,
-    params, status, error, result JSON, elapsed, worker, finished).
+    Tables: ``meta`` (key, value), ``plan`` (index, run_id unique, params) of
+    the latest sweep written into the folder and how far it is written
+    (``meta.planned``), ``runs`` (run_id primary key, params, status, error,
+    result JSON, elapsed, worker, finished, and the result's
+    :data:`REPORT_FIELDS` as columns).
 
     Parameters
     ----------
@@ -71,7 +79,16 @@ class ResultStore:
             self.db.execute("CREATE TABLE IF NOT EXISTS runs (run_id TEXT PRIMARY KEY, params TEXT, "
                             "status TEXT NOT NULL, error TEXT, result TEXT NOT NULL, elapsed REAL, "
                             "worker TEXT, finished REAL)")
-            self.db.execute("INSERT OR IGNORE INTO meta VALUES ('schema', ?)", (_SCHEMA_VERSION,))
+            have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
+            for name, kind in REPORT_FIELDS.items():   # a schema-1 store: its runs' fields filled once
+                if name not in have:
+                    self.db.execute(f'ALTER TABLE runs ADD COLUMN "{name}" {kind}')
+            if "certified" not in have:
+                self.db.execute("UPDATE runs SET " + ", ".join(
+                    f'"{k}" = json_extract(result, \'$.{k}\')' for k in REPORT_FIELDS))
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES ('schema', ?)", (_SCHEMA_VERSION,))
+            # one plan row per distinct run: a duplicate of the expansion is planned (and run) once
+            self.db.execute("CREATE UNIQUE INDEX IF NOT EXISTS plan_run_id ON plan (run_id)")
 
     def _tx(self):
         db = self.db
@@ -84,15 +101,95 @@ class ResultStore:
                 db.execute("COMMIT" if et is None else "ROLLBACK")
         return _Tx()
 
-    def write_plan(self, spec: SweepSpec, runs: Sequence[RunSpec]) -> None:
-        """Replace the plan with ``runs`` and record the sweep file (one transaction)."""
+    def begin_plan(self, spec: SweepSpec, key: str) -> int:
+        """Start or resume the plan of ``spec``; return how many of its runs are planned already.
+
+        ``key`` identifies the sweep's definition (:func:`plan_key`): the same
+        key resumes the plan written so far; another starts it anew (the stored
+        runs stay, and the ones the new plan shares are not run again).
+
+        Parameters
+        ----------
+        spec : SweepSpec
+            The sweep (its file and description go into the meta table).
+        key : str
+            Its definition's hash.
+        """
         with self._tx():
-            self.db.execute("DELETE FROM plan")
-            self.db.executemany("INSERT INTO plan VALUES (?, ?, ?)",
-                                [(r.index, r.run_id, json.dumps(r.params)) for r in runs])
-            for k, v in (("spec", json.dumps(spec.to_dict())), ("sweep_file", spec.text),
+            if self.meta("plan_key") != key:
+                self.db.execute("DELETE FROM plan")
+                self.db.execute("INSERT OR REPLACE INTO meta VALUES ('planned', '0')")
+            for k, v in (("plan_key", key), ("spec", json.dumps(spec.to_dict())), ("sweep_file", spec.text),
                          ("base_scenario", json.dumps(scenario_doc(spec.scenario)))):
                 self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (k, v))
+        return self.planned()
+
+    def planned(self) -> int:
+        """How many runs of the expansion the plan holds (0 .. the sweep's count)."""
+        return int(self.meta("planned") or 0)
+
+    def extend_plan(self, runs: Sequence[RunSpec], planned: int) -> None:
+        """Add a chunk of runs to the plan (a duplicate id keeps its first index) in one transaction."""
+        with self._tx():
+            self.db.executemany("INSERT OR IGNORE INTO plan VALUES (?, ?, ?)",
+                                [(r.index, r.run_id, json.dumps(r.params)) for r in runs])
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES ('planned', ?)", (str(planned),))
+
+    def write_plan(self, spec: SweepSpec, runs: Sequence[RunSpec], key: str = "") -> None:
+        """Replace the plan with ``runs``, whole (one transaction).
+
+        Parameters
+        ----------
+        spec : SweepSpec
+            The sweep.
+        runs : sequence of RunSpec
+            All its runs.
+        key : str
+            Its definition's hash (:func:`plan_key`).
+        """
+        self.begin_plan(spec, key or "written whole")
+        with self._tx():
+            self.db.execute("DELETE FROM plan")
+        self.extend_plan(runs, len(spec))
+
+    def stored_among(self, run_ids: Sequence[str], *, include_failed: bool = True) -> set[str]:
+        """Which of ``run_ids`` are stored (without ``status = 'error'`` ones unless ``include_failed``)."""
+        cond = "" if include_failed else f" AND status != '{RunStatus.ERROR.value}'"
+        found: set[str] = set()
+        ids = list(run_ids)
+        for a in range(0, len(ids), 900):
+            part = ids[a:a + 900]
+            q = f"SELECT run_id FROM runs WHERE run_id IN ({','.join('?' * len(part))}){cond}"
+            found.update(r[0] for r in self.db.execute(q, part))
+        return found
+
+    def unfinished(self, *, include_failed: bool = True, page: int = 4096):
+        """The planned runs not stored, in plan order, a page at a time: ``(index, run_id, params)``.
+
+        Parameters
+        ----------
+        include_failed : bool
+            ``False``: stored runs with ``status = 'error'`` count as unfinished.
+        page : int
+            Rows read at a time (the store may be written between pages).
+        """
+        cond = "" if include_failed else f" AND r.status != '{RunStatus.ERROR.value}'"
+        last = -1
+        while True:
+            rows = self.db.execute(
+                "SELECT p.idx, p.run_id, p.params FROM plan p WHERE p.idx > ? AND NOT EXISTS "
+                f"(SELECT 1 FROM runs r WHERE r.run_id = p.run_id{cond}) ORDER BY p.idx LIMIT ?",
+                (last, page)).fetchall()
+            if not rows:
+                return
+            for idx, rid, params in rows:
+                yield idx, rid, json.loads(params)
+            last = rows[-1][0]
+
+    def stored_in_plan(self, *, include_failed: bool = True) -> int:
+        """How many planned runs are stored (without ``status = 'error'`` ones unless ``include_failed``)."""
+        cond = "" if include_failed else f" WHERE r.status != '{RunStatus.ERROR.value}'"
+        return self.db.execute(f"SELECT COUNT(*) FROM plan p JOIN runs r ON r.run_id = p.run_id{cond}").fetchone()[0]
 
     def finished_ids(self, *, include_failed: bool = True) -> set[str]:
         """Ids of the stored runs (without ``status = 'error'`` ones unless ``include_failed``)."""
@@ -104,9 +201,11 @@ class ResultStore:
         now = time.time()
         with self._tx():
             self.db.executemany(
-                "INSERT OR REPLACE INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                f"INSERT OR REPLACE INTO runs ({', '.join(map(_quoted, _RUN_COLUMNS))}) "
+                f"VALUES ({', '.join('?' * len(_RUN_COLUMNS))})",
                 [(r["run_id"], json.dumps(r["params"]), r["result"]["status"], r["result"].get("error"),
-                  json.dumps(r["result"], allow_nan=False), r.get("elapsed"), r.get("worker"), now)
+                  json.dumps(r["result"], allow_nan=False), r.get("elapsed"), r.get("worker"), now,
+                  *(r["result"].get(k) for k in REPORT_FIELDS))
                  for r in records])
 
     def count(self) -> int:
@@ -127,6 +226,10 @@ class ResultStore:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _quoted(name: str) -> str:
+    return f'"{name}"'
 
 
 def scenario_doc(sc: Scenario) -> dict:
@@ -169,8 +272,74 @@ def scenario_from_doc(doc: dict) -> Scenario:
     return scenario_from_dict(doc, doc.get("name", "<store>"))
 
 
+_LEAD = ("status", "error", "certified", "condition", "Lambda", "bouncing", "bounces", "off_wall",
+         "settled_losses")
+_PAGE = 20_000
+
+
+def _page_records(rows) -> list[dict]:
+    """Table records of ``(index, run_id, params, status, result, elapsed, worker)`` rows."""
+    recs = []
+    for idx, rid, params, status, result, elapsed, worker in rows:
+        rec = {"index": idx, "run_id": rid, **json.loads(params)}
+        res = json.loads(result) if result else {}
+        rec["status"] = status or "pending"
+        rec.update({k: v for k, v in res.items() if k != "status"})
+        rec.update(elapsed=elapsed, worker=worker)
+        recs.append(rec)
+    return recs
+
+
+def _ordered(columns, params) -> list[str]:
+    lead = [c for c in dict.fromkeys(["index", "run_id", *params, *_LEAD]) if c in columns]
+    tail = [c for c in ("elapsed", "worker") if c in columns]
+    return [*lead, *[c for c in columns if c not in lead and c not in tail], *tail]
+
+
+def iter_table(out: str | Path, *, page: int = _PAGE):
+    """The sweep's table (:func:`load_table`) a page of runs at a time, every page with the same columns.
+
+    Memory is one page whatever the run count; ``sweep-report --table`` writes
+    ``runs.csv`` from it.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder of the sweep.
+    page : int
+        Runs a page.
+
+    Yields
+    ------
+    pandas.DataFrame
+        Consecutive runs of the plan, in plan order.
+    """
+    import pandas as pd
+    with ResultStore(out, create=False) as store:
+        params = list(json.loads(store.db.execute("SELECT params FROM plan ORDER BY idx LIMIT 1").fetchone()[0])
+                      if store.db.execute("SELECT 1 FROM plan LIMIT 1").fetchone() else [])
+        keys = [k for (k,) in store.db.execute(
+            "SELECT j.key FROM plan p JOIN runs r ON r.run_id = p.run_id, json_each(r.result) j "
+            "WHERE j.key != 'status' GROUP BY j.key ORDER BY MIN(p.idx), MIN(j.id)")]
+        columns = _ordered(["index", "run_id", *params, "status", *keys, "elapsed", "worker"], params)
+        last = -1
+        while True:
+            rows = store.db.execute(
+                "SELECT p.idx, p.run_id, p.params, r.status, r.result, r.elapsed, r.worker FROM plan p "
+                "LEFT JOIN runs r ON r.run_id = p.run_id WHERE p.idx > ? ORDER BY p.idx LIMIT ?",
+                (last, page)).fetchall()
+            if not rows:
+                return
+            last = rows[-1][0]
+            yield pd.DataFrame(_page_records(rows)).reindex(columns=columns)
+
+
 def load_table(out: str | Path, *, plan_only: bool = True):
     """The sweep's results as one DataFrame, one row per run in plan order.
+
+    Every run's record whole (about 1.5 kB of memory a run): for a large store
+    read :func:`iter_table` page by page, or the store in SQL; the report reads
+    only the columns it needs (:func:`fmu_switch.sweep.report.report_table`).
 
     Parameters
     ----------
@@ -198,18 +367,5 @@ def load_table(out: str | Path, *, plan_only: bool = True):
             rows = store.db.execute(
                 "SELECT NULL, run_id, params, status, result, elapsed, worker FROM runs "
                 "ORDER BY finished, run_id").fetchall()
-    recs = []
-    for idx, rid, params, status, result, elapsed, worker in rows:
-        rec = {"index": idx, "run_id": rid, **json.loads(params)}
-        res = json.loads(result) if result else {}
-        rec["status"] = status or "pending"
-        rec.update({k: v for k, v in res.items() if k != "status"})
-        rec.update(elapsed=elapsed, worker=worker)
-        recs.append(rec)
-    df = pd.DataFrame(recs)
-    lead = ["index", "run_id", *(json.loads(rows[0][2]) if rows else {}), "status", "error",
-            "certified", "condition", "Lambda", "bouncing", "bounces", "off_wall", "settled_losses"]
-    lead = [c for c in dict.fromkeys(lead) if c in df]
-    tail = [c for c in ("elapsed", "worker") if c in df]
-    df = df[[*lead, *[c for c in df if c not in lead and c not in tail], *tail]]
-    return df
+    df = pd.DataFrame(_page_records(rows))
+    return df[_ordered(list(df), json.loads(rows[0][2]) if rows else {})]

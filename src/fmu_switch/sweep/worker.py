@@ -22,7 +22,7 @@ import numpy as np
 from ..params import Scenario
 from ..status import FAILED, RunStatus
 
-__all__ = ["run_id", "verdict", "run_one", "evaluate", "evaluate_batch", "run_batch", "worker_plant_loads",
+__all__ = ["run_id", "run_id_of", "verdict", "run_one", "evaluate", "evaluate_batch", "run_batch", "worker_plant_loads",
            "FAILED_STATUSES", "RESULT_VERSION"]
 
 #: statuses of a run that did not give a usable result (the run-status vocabulary's)
@@ -55,7 +55,23 @@ def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
         A user's law (``"module:function"``); ``None``, the paper's (the
         ids of earlier sweeps are unchanged).
     """
-    doc = {"version": RESULT_VERSION, "parameters": scenario.parameters(), "profile": scenario.profile,
+    return run_id_of(scenario.parameters(), scenario.profile, fmu_digest, switch_on, mapping, controller)
+
+
+def run_id_of(parameters: Mapping[str, Any], profile: Mapping[str, Any], fmu_digest: str, switch_on: str = "x",
+              mapping: Mapping[str, str] | None = None, controller: str | None = None) -> str:
+    """:func:`run_id` from the scenario's flat parameters and profile (no scenario built).
+
+    Parameters
+    ----------
+    parameters : mapping
+        ``Scenario.parameters()`` of the run.
+    profile : mapping
+        ``Scenario.profile``.
+    fmu_digest, switch_on, mapping, controller
+        As :func:`run_id`.
+    """
+    doc = {"version": RESULT_VERSION, "parameters": dict(parameters), "profile": profile,
            "fmu": fmu_digest, "switch_on": switch_on, "mapping": dict(mapping or {})}
     if controller is not None:
         doc["controller"] = controller
