@@ -4,6 +4,7 @@ partial plan, and the report counted in streaming passes."""
 from __future__ import annotations
 
 import itertools
+import json
 import math
 import os
 import signal
@@ -92,13 +93,60 @@ def test_plan_ids_are_the_runs_full_ids(doc):
         assert r.params == spec.point(r.index)
 
 
-def test_plan_ids_of_a_users_law(tmp_path):
+LAW = "def make(K=1.0):\n    return lambda x, v, F_e, x_d, dx_d, ddx_d, F_d: K * (x_d - x)\n"
+
+
+def test_run_ids_change_with_the_gains_and_the_source_of_a_users_law(tmp_path):
+    """Two gains of one factory are two runs, and so is the same gain once the law's file is
+    edited: an edited law is a new run, not a skipped one."""
     law = tmp_path / "law.py"
-    law.write_text("def make(K=1.0):\n    return lambda x, v, F_e, x_d, dx_d, ddx_d, F_d: K * (x_d - x)\n")
-    spec = sweep_from_dict({**FIG5, "controller": f"{law}:make(K=2.0)", "grid": {"b_f": [1.0, 2.0]}})
-    plan = Plan(spec)
-    for r in plan.chunk(0, 2):
-        assert r.run_id == run_id(spec.scenario_for(r.params), plan.fmu, "x", controller=spec.controller)
+    law.write_text(LAW)
+
+    def ids(K):
+        spec = sweep_from_dict({**FIG5, "controller": f"{law}:make(K={K})", "grid": {"b_f": [1.0, 2.0]}})
+        plan = Plan(spec)
+        runs = plan.chunk(0, 2)
+        for r in runs:
+            assert r.run_id == run_id(spec.scenario_for(r.params), plan.fmu, "x", controller=spec.controller_identity)
+        return [r.run_id for r in runs], plan.provenance
+    (a, prov_a), (b, prov_b) = ids(2.0), ids(3.0)
+    assert not set(a) & set(b)
+    assert prov_a["controller"]["arguments"] == {"K": 2.0} and prov_b["controller"]["arguments"] == {"K": 3.0}
+    law.write_text(LAW.replace("K * (x_d - x)", "K * (x_d - x) + 0.0"))
+    c, prov_c = ids(2.0)
+    assert not set(a) & set(c) and prov_c["controller"]["source_sha256"] != prov_a["controller"]["source_sha256"]
+
+
+def test_the_store_and_the_sidecar_say_what_ran(tmp_path, client):
+    """Each stored run names its provenance (law as written with its arguments and source hash,
+    the FMU's path, GUID and hash, the scenario and its overrides, the versions), and a single
+    run's JSON sidecar carries the same for `simulate --controller`."""
+    from fmu_switch.cli import main
+    from fmu_switch.provenance import file_sha256
+    law = tmp_path / "law.py"
+    law.write_text(LAW.replace("K * (x_d - x)", "0.8 * ddx_d + 80.0 * (dx_d - v) + K * (x_d - x)"))
+    ref = f"{law}:make(K=6000.0)"
+    spec = sweep_from_dict({**FIG5, "t_end": 0.05, "controller": ref, "grid": {"b_f": [1.0, 2.0]}})
+    run_sweep(spec, tmp_path / "out", client=client, progress=False)
+    with ResultStore(tmp_path / "out") as store:
+        ids = [r for (r,) in store.db.execute("SELECT run_id FROM runs")]
+        prov = store.provenance_of(ids[0])
+        assert prov == store.provenance_of(ids[1])
+    assert prov["controller"] == {"reference": ref, "module": str(law), "factory": "make",
+                                  "arguments": {"K": 6000.0}, "source_file": str(law),
+                                  "source_sha256": file_sha256(law)}
+    fmu = prov["fmu"]
+    assert fmu["guid"].startswith("{") and len(fmu["sha256"]) == 64 and "CompliantContact" in fmu["path"]
+    assert prov["scenario"]["name"] == "paper-fig5" and prov["scenario"]["overrides"]["t_end"] == 0.05
+    assert prov["version"] and prov["result_version"] >= 3 and prov["measurement"] == "ideal"
+    csv = tmp_path / "one.csv"
+    assert main(["simulate", "paper-fig5", "--rate", "5000", "--t-end", "0.05", "--controller", ref,
+                 "--set", "b_f=2", "--out", str(csv)]) == 0
+    side = json.loads(csv.with_suffix(".json").read_text())
+    assert side["controller"] == ref
+    assert side["provenance"]["controller"] == prov["controller"]
+    assert side["provenance"]["fmu"]["sha256"] == fmu["sha256"] and side["provenance"]["fmu"]["guid"] == fmu["guid"]
+    assert side["provenance"]["scenario"]["overrides"] == {"b_f": 2.0, "rate": 5000.0, "t_end": 0.05}
 
 
 @pytest.mark.parametrize("doc", [
@@ -195,9 +243,9 @@ def test_tasks_in_flight_stay_within_the_window(tmp_path, client, monkeypatch):
         most[0] = max(most[0], submitted[0] - stored[0])
         return real_submit(*a, **k)
 
-    def add(self, records):
+    def add(self, records, provenance=None):
         stored[0] += 1
-        return real_add(self, records)
+        return real_add(self, records, provenance)
     monkeypatch.setattr(client, "submit", submit)
     monkeypatch.setattr(ResultStore, "add", add)
     spec = sweep_from_dict({**FIG5, "t_end": 0.05, "batch": 1,

@@ -274,4 +274,10 @@ def load_law(reference: str):
                              f"{type(exc).__name__}: {exc}") from None
     if not callable(law):
         raise ParameterError("controller", reference, f"{allowed} naming a callable")
+    from .provenance import LAW_REFERENCE, reference_provenance
+    origin = where if where.endswith(".py") else getattr(module, "__file__", None)
+    try:                                   # what a result's sidecar records of this law
+        setattr(law, LAW_REFERENCE, reference_provenance(text, where, name, call, origin))
+    except (AttributeError, TypeError):    # pragma: no cover - a callable that takes no attributes
+        pass
     return law

@@ -61,6 +61,7 @@ from .fastpath import load_advance, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario, wall_estimates
 from .plant import PlantFMU
+from .provenance import LAW_REFERENCE, fmu_provenance, law_provenance, package_version, scenario_provenance
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 from .trajectory import trajectory_for
 
@@ -121,6 +122,9 @@ def _warn_mismatch(scenario: Scenario, plant: PlantFMU, skipped: list[str]) -> N
 def _law_name(law) -> str:
     if law is None:
         return "paper (3a)/(3b)"
+    ref = getattr(law, LAW_REFERENCE, None)       # named by the user ("laws.py:impedance(K=6000.0)")
+    if ref is not None:
+        return ref["reference"]
     return f"{getattr(law, '__module__', '?')}.{getattr(law, '__qualname__', type(law).__name__)}"
 
 
@@ -363,6 +367,8 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
         fmu=str(plant.path), model_name=plant.model_name, guid=plant.guid,
         fmi_version=plant.fmi_version, interface=plant.interface, rate=scenario.rate, h=h,
         switch_on=switch_on, controller=_law_name(controller),
+        provenance={"controller": law_provenance(controller), "fmu": fmu_provenance(plant.path, plant.guid),
+                    "version": package_version()},
         measurement={"encoder_resolution": meas.encoder_resolution, "force_noise": meas.force_noise,
                      "delay": meas.delay, "seed": meas.seed},
         contact_windows=[list(w) for w in traj.contact_windows], status=status, error=error,
@@ -663,5 +669,7 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     step_count(sc.t0, sc.t_end, sc.rate)                # fail before opening the FMU
     path = fmu if fmu is not None else reference_fmu_for(sc)
     with PlantFMU(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:
-        return run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
-                   native=native, controller=controller)
+        df = run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
+                 native=native, controller=controller)
+    df.attrs["provenance"] = _read_only({**df.attrs["provenance"], "scenario": scenario_provenance(scenario, extra)})
+    return df

@@ -72,6 +72,34 @@ class Plan:
         self._merge = True
 
     @property
+    def provenance(self) -> dict:
+        """What every run of the sweep ran: the law as written, the FMU, the base scenario, the versions.
+
+        Kept in the store's ``provenance`` table; each stored run names it.
+        """
+        import io
+        import zipfile
+        from xml.etree import ElementTree
+
+        from ..provenance import package_version, scenario_provenance
+        from .worker import RESULT_VERSION
+        spec = self.spec
+        with zipfile.ZipFile(io.BytesIO(self.payload["data"])) as z:
+            root = ElementTree.fromstring(z.read("modelDescription.xml"))
+        guid = root.get("guid") or root.get("instantiationToken")
+        if spec.controller is None:
+            law = {"law": "paper (3a)/(3b)"}
+        else:
+            from ..controller import load_law
+            from ..provenance import law_provenance
+            law = law_provenance(load_law(spec.controller))
+        path = str(spec.fmu) if spec.fmu is not None else self.payload["name"] + " (reference FMU)"
+        return {"controller": law, "fmu": {"path": path, "guid": guid, "sha256": self.fmu},
+                "scenario": scenario_provenance(spec.scenario_source or spec.scenario, spec.fixed),
+                "switch_on": spec.switch_on, "measurement": "ideal", "version": package_version(),
+                "result_version": RESULT_VERSION}
+
+    @property
     def key(self) -> str:
         """Hash of the sweep's definition: its expansion, base scenario, FMU bytes, law and result version.
 
@@ -85,11 +113,11 @@ class Plan:
 
     def _full_id(self, point: dict) -> str:
         return run_id(self.spec.scenario_for(point), self.fmu, self.spec.switch_on,
-                      controller=self.spec.controller)
+                      controller=self.spec.controller_identity)
 
     def _merged_id(self, point: dict) -> str:
         return run_id_of({**self._template, **point}, self._profile, self.fmu, self.spec.switch_on,
-                         controller=self.spec.controller)
+                         controller=self.spec.controller_identity)
 
     def chunk(self, start: int, stop: int) -> list[RunSpec]:
         """Runs ``start .. stop - 1`` with their ids.

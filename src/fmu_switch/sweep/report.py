@@ -164,6 +164,7 @@ class _Tally:
         self.confusion = np.zeros((2, 2), dtype=np.int64)    # [certified, not] x [bouncing, no bouncing]
         self.condition: dict = {}
         self.unlabeled = 0
+        self.first_failed: list = []              # plan indices of the first five failed runs
         self.elapsed: list = []
         self.points: list = []
         names = [*self.grid, *self.bins]
@@ -190,6 +191,9 @@ class _Tally:
         for key, n in zip(*np.unique(np.char.add(cond.astype(str), np.where(bnc[labeled] == 1, "|1", "|0")),
                                      return_counts=True)):
             self.condition[key] = self.condition.get(key, 0) + int(n)
+        if len(self.first_failed) < 5:
+            failed = cols["index"][np.isin(st, FAILED_STATUSES)]
+            self.first_failed += [int(i) for i in failed[:5 - len(self.first_failed)]]
         el = cols["elapsed"]
         self.elapsed.append(el[~np.isnan(el)])
         for name in self.sums:
@@ -345,9 +349,6 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
                 if a not in swept:
                     raise SweepFileError(f"map axis `{a}` is not allowed; expected one of the swept "
                                          f"parameters: {', '.join(swept) or '(none)'}")
-        failed_rows = store.db.execute(
-            "SELECT r.run_id, r.status, r.error FROM plan p JOIN runs r ON r.run_id = p.run_id WHERE r.status IN "
-            f"({', '.join('?' * len(FAILED_STATUSES))}) ORDER BY p.idx LIMIT 5", FAILED_STATUSES).fetchall()
         planned = store.db.execute("SELECT COUNT(*) FROM plan").fetchone()[0]
         draw = len(axes) == 2 and bool(base_doc)
         cells = None
@@ -357,6 +358,10 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
         tally = _Tally(spec, _decile_edges(store, swept, spec, page), cells)
         for cols in _pages(store, swept, page):
             tally.add(cols, axes if draw else None)
+        failed_rows = store.db.execute(           # the first five failed runs, found by the pass
+            "SELECT r.run_id, r.status, r.error FROM plan p JOIN runs r ON r.run_id = p.run_id "
+            f"WHERE p.idx IN ({', '.join('?' * len(tally.first_failed))}) ORDER BY p.idx",
+            tally.first_failed).fetchall()
     folder = Path(folder) if folder is not None else out / "report"
     folder.mkdir(parents=True, exist_ok=True)
     files = {}

@@ -267,6 +267,7 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
     store = ResultStore(out)
     try:
         planned = store.begin_plan(spec, plan.key)
+        provenance = store.add_provenance(plan.provenance)
         include_failed = not retry_failed
         summary = SweepSummary(planned=plan.size, skipped=0, store=store.path)
         first = _pending(plan, store, planned, include_failed)
@@ -282,7 +283,7 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
             remaining = plan.size - store.stored_in_plan(include_failed=include_failed)
             n = batch or spec.batch or _auto_batch(remaining, summary.workers)
             _execute(plan, itertools.chain([head], first), client, n, store, summary,
-                     _Progress(remaining, stream, progress))
+                     _Progress(remaining, stream, progress), provenance)
         finally:
             if own is not None:
                 for c in own:
@@ -354,7 +355,8 @@ def _warm() -> None:
     load_advance_many()
 
 
-def _execute(plan: Plan, pending, client, n: int, store: ResultStore, summary: SweepSummary, bar) -> None:
+def _execute(plan: Plan, pending, client, n: int, store: ResultStore, summary: SweepSummary, bar,
+             provenance: str | None = None) -> None:
     """Submit ``pending`` in tasks of ``n`` runs, at most a window of tasks ahead of the workers; store each result.
 
     The window (four tasks per worker thread) bounds what the submitting
@@ -407,7 +409,7 @@ def _execute(plan: Plan, pending, client, n: int, store: ResultStore, summary: S
                         "result": {"status": RunStatus.ERROR.value,
                                    "error": f"task failed: {type(exc).__name__}: {exc}"},
                         "elapsed": None, "worker": None}]
-        store.add(records)
+        store.add(records, provenance)
         in_flight.difference_update(r["run_id"] for r in records)
         summary.done += len(records)
         summary.failed += sum(r["result"]["status"] != "ok" for r in records)

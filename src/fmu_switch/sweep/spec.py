@@ -128,6 +128,12 @@ class SweepSpec:
         Where the spec came from.
     text : str
         The sweep file's text, kept in the store.
+    description : str
+        What the sweep is for.
+    controller_sha256 : str or None
+        SHA-256 of the law's source file (``controller``).
+    scenario_source : str
+        The base scenario as the file names it: a shipped name or a resolved path.
     """
 
     name: str
@@ -145,6 +151,15 @@ class SweepSpec:
     source: str = "<sweep>"
     text: str = ""
     description: str = ""
+    controller_sha256: str | None = None
+    scenario_source: str = ""
+
+    @property
+    def controller_identity(self) -> str | None:
+        """The law as written and the SHA-256 of its source: part of every run id (an edited law is a new run)."""
+        if self.controller is None:
+            return None
+        return f"{self.controller}#source-sha256={self.controller_sha256}"
 
     @property
     def swept(self) -> list[str]:
@@ -254,7 +269,7 @@ class SweepSpec:
                 "grid": self.grid, "random": {k: list(v) for k, v in self.random.items()},
                 "samples": self.samples, "seed": self.seed,
                 "fmu": None if self.fmu is None else str(self.fmu), "switch_on": self.switch_on,
-                "controller": self.controller,
+                "controller": self.controller, "controller_sha256": self.controller_sha256,
                 "batch": self.batch, "map": list(self.map_axes) if self.map_axes else None,
                 "source": self.source, "runs": len(self)}
 
@@ -433,7 +448,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     switch_on = doc.get("switch_on", "x")
     if switch_on not in ("x", "F_e"):
         raise SweepFileError(f"{source}: `switch_on` = {switch_on!r} is not allowed; expected \"x\" or \"F_e\"")
-    controller = doc.get("controller")
+    controller, controller_sha256 = doc.get("controller"), None
     if controller is not None:
         from ..controller import load_law
         if not isinstance(controller, str):
@@ -442,9 +457,11 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         if sep and where.endswith(".py") and not Path(where).is_absolute():
             controller = f"{base_dir / where}:{rest}"
         try:
-            load_law(controller)                 # importable here; the workers load it again
+            law = load_law(controller)           # importable here; the workers load it again
         except ParameterError as exc:
             raise SweepFileError(f"{source}: {exc}") from None
+        from ..provenance import law_provenance
+        controller_sha256 = law_provenance(law).get("source_sha256")
     batch = doc.get("batch")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise SweepFileError(f"{source}: `batch` must be an integer >= 1; found {batch!r}")
@@ -477,7 +494,8 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     spec = SweepSpec(name=str(name), scenario=base, fixed=fixed, grid=grid, random=random,
                      samples=int(samples or 0), seed=int(seed), fmu=fmu, switch_on=switch_on,
                      controller=controller, batch=batch, map_axes=axes, source=source, text=text,
-                     description=str(doc.get("description", "")))
+                     description=str(doc.get("description", "")), controller_sha256=controller_sha256,
+                     scenario_source=scen)
     _check_runs(spec)
     return spec
 

@@ -40,7 +40,7 @@ _SCHEMA_VERSION = "2"
 REPORT_FIELDS = {"certified": "INTEGER", "bouncing": "INTEGER", "condition": "TEXT", "Lambda": "REAL",
                  "peak_force": "REAL", "contact_losses": "REAL", "bounces": "REAL", "force_rms_settled": "REAL"}
 _RUN_COLUMNS = ("run_id", "params", "status", "error", "result", "elapsed", "worker", "finished",
-                *REPORT_FIELDS)
+                "provenance", *REPORT_FIELDS)
 
 # --------------------------------------------------------------------------
 
@@ -79,7 +79,10 @@ class ResultStore:
             self.db.execute("CREATE TABLE IF NOT EXISTS runs (run_id TEXT PRIMARY KEY, params TEXT, "
                             "status TEXT NOT NULL, error TEXT, result TEXT NOT NULL, elapsed REAL, "
                             "worker TEXT, finished REAL)")
+            self.db.execute("CREATE TABLE IF NOT EXISTS provenance (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
             have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
+            if "provenance" not in have:
+                self.db.execute("ALTER TABLE runs ADD COLUMN provenance TEXT")
             for name, kind in REPORT_FIELDS.items():   # a schema-1 store: its runs' fields filled once
                 if name not in have:
                     self.db.execute(f'ALTER TABLE runs ADD COLUMN "{name}" {kind}')
@@ -196,15 +199,48 @@ class ResultStore:
         q = "SELECT run_id FROM runs" + ("" if include_failed else f" WHERE status != '{RunStatus.ERROR.value}'")
         return {r[0] for r in self.db.execute(q)}
 
-    def add(self, records: Sequence[dict]) -> None:
-        """Store finished runs, all in one transaction."""
+    def add_provenance(self, provenance: dict) -> str:
+        """Keep what a sweep's runs ran (:attr:`fmu_switch.sweep.Plan.provenance`); return its key.
+
+        Parameters
+        ----------
+        provenance : dict
+        """
+        import hashlib
+        text = json.dumps(provenance, sort_keys=True)
+        key = hashlib.sha256(text.encode()).hexdigest()[:16]
+        with self._tx():
+            self.db.execute("INSERT OR IGNORE INTO provenance VALUES (?, ?)", (key, text))
+        return key
+
+    def provenance_of(self, run_id: str) -> dict | None:
+        """What a stored run ran (None for a run stored before provenance was kept).
+
+        Parameters
+        ----------
+        run_id : str
+        """
+        row = self.db.execute("SELECT p.value FROM runs r JOIN provenance p ON p.key = r.provenance "
+                              "WHERE r.run_id = ?", (run_id,)).fetchone()
+        return None if row is None else json.loads(row[0])
+
+    def add(self, records: Sequence[dict], provenance: str | None = None) -> None:
+        """Store finished runs, all in one transaction.
+
+        Parameters
+        ----------
+        records : sequence of dict
+            ``run_id, params, result, elapsed, worker`` each.
+        provenance : str, optional
+            Key of what they ran (:meth:`add_provenance`).
+        """
         now = time.time()
         with self._tx():
             self.db.executemany(
                 f"INSERT OR REPLACE INTO runs ({', '.join(map(_quoted, _RUN_COLUMNS))}) "
                 f"VALUES ({', '.join('?' * len(_RUN_COLUMNS))})",
                 [(r["run_id"], json.dumps(r["params"]), r["result"]["status"], r["result"].get("error"),
-                  json.dumps(r["result"], allow_nan=False), r.get("elapsed"), r.get("worker"), now,
+                  json.dumps(r["result"], allow_nan=False), r.get("elapsed"), r.get("worker"), now, provenance,
                   *(r["result"].get(k) for k in REPORT_FIELDS))
                  for r in records])
 
@@ -274,7 +310,7 @@ def scenario_from_doc(doc: dict) -> Scenario:
 
 _LEAD = ("status", "error", "certified", "condition", "Lambda", "bouncing", "bounces", "off_wall",
          "settled_losses")
-_PAGE = 20_000
+_PAGE = 5_000
 
 
 def _page_records(rows) -> list[dict]:

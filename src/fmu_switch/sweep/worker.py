@@ -38,8 +38,9 @@ def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
     """Identity of a run: SHA-256 (16 hex digits) of all that determines its result.
 
     All scenario parameters (floats by their exact ``repr``), the profile,
-    the FMU's digest, the variable mapping, the contact criterion and
-    :data:`RESULT_VERSION`.
+    the FMU's digest, the variable mapping, the contact criterion, the law
+    (as written, with its source's hash), :data:`RESULT_VERSION` and the
+    package version.
 
     Parameters
     ----------
@@ -52,8 +53,8 @@ def run_id(scenario: Scenario, fmu_digest: str, switch_on: str = "x",
     mapping : mapping, optional
         Variable mapping of the FMU.
     controller : str, optional
-        A user's law (``"module:function"``); ``None``, the paper's (the
-        ids of earlier sweeps are unchanged).
+        A user's law (``SweepSpec.controller_identity``: ``"module:function"``
+        and its source's SHA-256); ``None``, the paper's.
     """
     return run_id_of(scenario.parameters(), scenario.profile, fmu_digest, switch_on, mapping, controller)
 
@@ -71,8 +72,9 @@ def run_id_of(parameters: Mapping[str, Any], profile: Mapping[str, Any], fmu_dig
     fmu_digest, switch_on, mapping, controller
         As :func:`run_id`.
     """
-    doc = {"version": RESULT_VERSION, "parameters": dict(parameters), "profile": profile,
-           "fmu": fmu_digest, "switch_on": switch_on, "mapping": dict(mapping or {})}
+    from ..provenance import package_version
+    doc = {"version": RESULT_VERSION, "package": package_version(), "parameters": dict(parameters),
+           "profile": profile, "fmu": fmu_digest, "switch_on": switch_on, "mapping": dict(mapping or {})}
     if controller is not None:
         doc["controller"] = controller
     blob = json.dumps(doc, sort_keys=True, default=str, allow_nan=True)
