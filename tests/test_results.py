@@ -85,3 +85,16 @@ def test_round_trip_keeps_values_and_mode_type(tmp_path, short_run):
     np.testing.assert_array_equal(back[num].to_numpy(), short_run[num].to_numpy())   # %.17g: exact
     assert back.attrs["rate"] == short_run.attrs["rate"] == 10_000.0
     assert json.loads(path.with_suffix(".json").read_text())["units"]["F_e"] == "N"
+
+
+def test_a_written_file_has_the_mode_open_would_give(tmp_path, short_run):
+    """Written through a private temporary file, but readable as a plainly opened file is (umask)."""
+    import os
+    import stat
+    old = os.umask(0o022)
+    try:
+        save_result(short_run, tmp_path / "run.csv")
+    finally:
+        os.umask(old)
+    for name in ("run.csv", "run.json"):
+        assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, name

@@ -17,6 +17,7 @@ __all__ = [
     "FmuSwitchWarning",
     "ModelicaExportError",
     "ExporterUnavailableError",
+    "Interrupted",
 ]
 
 
@@ -125,6 +126,22 @@ class ModelicaExportError(FmuSwitchError, ValueError):
 class ExporterUnavailableError(FmuSwitchError, RuntimeError):
     """The Modelica exporter's own environment (Python >= 3.12 with the pinned
     ``modelica``) or a C compiler is missing; the message says what and how to get it."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A command stopped by SIGINT (Ctrl-C) or SIGTERM, with what it kept.
+
+    Parameters
+    ----------
+    signum : int
+        The signal (``signal.SIGINT`` or ``signal.SIGTERM``).
+    kept : str
+        What was kept and how to go on (``"1,280 of 40,000 runs stored in out/results.sqlite; ..."``).
+    """
+
+    def __init__(self, signum: int, kept: str = ""):
+        super().__init__(signum, kept)
+        self.signum, self.kept = signum, kept
 
 
 class FmuSwitchWarning(UserWarning):

@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import signal
 import sys
 
 from ..errors import FmuSwitchError
@@ -50,6 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = _terminate_as_interrupt()
     try:
         status = int(args.func(args) or 0)
         sys.stdout.flush()                 # a closed pipe shows here, not at interpreter exit
@@ -69,9 +71,33 @@ def main(argv: list[str] | None = None) -> int:
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
         print(f"fmu-switch {args.command}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"fmu-switch {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        # one line, whatever was running: what is kept (files are written whole or not at all)
+        signum = getattr(exc, "signum", signal.SIGINT)
+        kept = getattr(exc, "kept", "") or "the files written so far are whole (each is renamed into place complete)"
+        print(f"fmu-switch {args.command}: interrupted by {signal.Signals(signum).name}; {kept}", file=sys.stderr)
+        return 128 + int(signum)
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def _terminate_as_interrupt():
+    """SIGTERM raises :class:`~fmu_switch.errors.Interrupted`, as Ctrl-C raises KeyboardInterrupt.
+
+    So that ``kill PID`` runs the same clean-up (a sweep's cluster shut down,
+    temporary files removed) and ends with one line and exit status 143.
+    Returns the handler it replaced (None off the main thread, where Python
+    cannot set one).
+    """
+    from ..errors import Interrupted
+
+    def handler(signum, frame):
+        raise Interrupted(signum)
+    try:
+        return signal.signal(signal.SIGTERM, handler)
+    except ValueError:          # not the main thread (a test calling main() from a thread)
+        return None
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

@@ -10,11 +10,14 @@ reuses it for all its runs (:func:`worker_plant_loads` counts the openings).
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
 import os
+import signal
 import sys
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -293,6 +296,11 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
                         pass
         summary.skipped = plan.size - summary.done
         return summary
+    except KeyboardInterrupt as exc:   # Ctrl-C or SIGTERM: the cluster is closed; say what the store kept
+        from ..errors import Interrupted
+        kept = (f"{store.stored_in_plan():,} of {plan.size:,} runs are stored in {store.path}; "
+                "the same command resumes")
+        raise Interrupted(getattr(exc, "signum", signal.SIGINT), kept) from None
     finally:
         store.close()
 
@@ -339,12 +347,52 @@ def _start_client(workers, scheduler):
                                  f"the address of a running Dask scheduler ({exc})") from None
         return client, [client]
     n = workers or os.cpu_count() or 1
-    with worker_settings():
+    with worker_settings(), _children_ignore_interrupts():
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=logging.ERROR,
                                local_directory=tempfile.gettempdir())
     client = Client(cluster)
+    client.register_plugin(_IgnoreInterrupts())    # a worker the nanny restarts, too
     return client, [client, cluster]
+
+
+@contextlib.contextmanager
+def _children_ignore_interrupts():
+    """SIGINT and SIGTERM ignored while our cluster's worker processes are started.
+
+    Ctrl-C goes to the whole process group: the workers would each print a
+    KeyboardInterrupt traceback and die under the client, which closes them
+    itself. An ignored signal stays ignored across exec (and Python then
+    installs no handler for it), so the workers started now ignore both; a
+    Ctrl-C within these seconds of start-up is lost, not half-handled.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = {s: signal.signal(s, signal.SIG_IGN) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+def _ignore_interrupts() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+
+
+def _IgnoreInterrupts():
+    """A worker plugin: each worker process, a restarted one too, ignores SIGINT and SIGTERM (the client closes it)."""
+    from distributed import WorkerPlugin
+
+    class IgnoreInterrupts(WorkerPlugin):
+        name = "fmu-switch-ignore-interrupts"
+
+        def setup(self, worker) -> None:
+            if threading.current_thread() is threading.main_thread():
+                _ignore_interrupts()
+    return IgnoreInterrupts()
 
 
 def _warm() -> None:
