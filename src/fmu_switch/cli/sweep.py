@@ -34,7 +34,7 @@ def _sweep(args: argparse.Namespace) -> int:
         print("  dry run: nothing run, nothing written")
         return 0
     s = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler, batch=args.batch,
-                  retry_failed=args.retry_failed, progress=not args.quiet)
+                  retry_failed=args.retry_failed, progress=not args.quiet, join=args.join)
     if s.skipped:
         print(f"  {s.skipped} of {s.planned} runs already in the store, skipped")
     if s.done:
@@ -74,6 +74,9 @@ def register(sub) -> None:
                    help="runs per Dask task (default: the file's `batch`, else automatic)")
     p.add_argument("--retry-failed", action="store_true",
                    help="run again the stored runs that raised an exception (status error)")
+    p.add_argument("--join", action="store_true",
+                   help="share the remaining runs with a sweep of the same file already writing --out "
+                        "(each run is taken by one of them); without it such a store is refused")
     p.add_argument("--quiet", action="store_true", help="no progress line")
     p.add_argument("--dry-run", action="store_true",
                    help="print the run count and the estimated time and store size, then exit "

@@ -350,6 +350,7 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
                     raise SweepFileError(f"map axis `{a}` is not allowed; expected one of the swept "
                                          f"parameters: {', '.join(swept) or '(none)'}")
         planned = store.db.execute("SELECT COUNT(*) FROM plan").fetchone()[0]
+        outside = store.count() - store.stored_in_plan()     # runs of earlier definitions kept in the store
         draw = len(axes) == 2 and bool(base_doc)
         cells = None
         if draw and planned > _MAP_MARKERS:      # a marker a run would cost the memory of the table
@@ -382,6 +383,9 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
         files[f"by_{name}"] = folder / f"by_{name}.csv"
         write_csv(aggregates[name], files[f"by_{name}"], index=True)
     text = _summary_text(spec, planned, status, ct, tally, failed_rows)
+    if outside:
+        text += (f"\nthe store also holds {outside:,} runs that are not in this plan (earlier sweeps into "
+                 f"{out}): fmu_switch.sweep.load_table(out, plan_only=False) reads every stored run\n")
     if not write_table:
         text += (f"\nruns.csv not written for {planned:,} runs (more than {TABLE_RUNS:,}): "
                  "`fmu-switch sweep-report --table` writes it, or read the store with fmu_switch.sweep.iter_table\n")

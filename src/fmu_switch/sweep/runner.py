@@ -11,6 +11,7 @@ reuses it for all its runs (:func:`worker_plant_loads` counts the openings).
 from __future__ import annotations
 
 import contextlib
+import functools
 import itertools
 import math
 import os
@@ -216,7 +217,7 @@ def _auto_batch(pending: int, threads: int) -> int:
 
 def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, client=None, batch: int | None = None,
-              retry_failed: bool = False, progress: bool = True, stream=None) -> SweepSummary:
+              retry_failed: bool = False, progress: bool = True, stream=None, join: bool = False) -> SweepSummary:
     """Run a sweep on Dask, storing each batch of runs as it finishes.
 
     Parameters
@@ -240,6 +241,10 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
         Show the progress line on ``stream``.
     stream : file, optional
         Where the progress line goes; default stderr.
+    join : bool
+        Share the remaining runs with a sweep process already writing ``out``
+        (the same sweep definition): each run is taken by one of them.
+        Without it a store being written by another process is refused.
 
     Returns
     -------
@@ -248,8 +253,9 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
     Raises
     ------
     SweepFileError, ParameterError
-        Bad sweep file or arguments, or a store larger than the free disk
-        (:func:`estimate`), before anything runs or is written.
+        Bad sweep file or arguments, a store larger than the free disk
+        (:func:`estimate`), or a store another process writes (named, with
+        what to do), before anything runs or is written.
     """
     if not isinstance(spec, SweepSpec):
         spec = load_sweep(spec)
@@ -269,33 +275,9 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
     plan = Plan(spec)
     store = ResultStore(out)
     try:
-        planned = store.begin_plan(spec, plan.key)
-        provenance = store.add_provenance(plan.provenance)
-        include_failed = not retry_failed
-        summary = SweepSummary(planned=plan.size, skipped=0, store=store.path)
-        first = _pending(plan, store, planned, include_failed)
-        head = next(first, None)
-        if head is None:                       # everything is stored: no cluster to start
-            summary.skipped = plan.size
-            return summary
-        own = None
-        try:
-            if client is None:
-                client, own = _start_client(workers, scheduler)
-            summary.workers = sum(client.nthreads().values())
-            remaining = plan.size - store.stored_in_plan(include_failed=include_failed)
-            n = batch or spec.batch or _auto_batch(remaining, summary.workers)
-            _execute(plan, itertools.chain([head], first), client, n, store, summary,
-                     _Progress(remaining, stream, progress), provenance)
-        finally:
-            if own is not None:
-                for c in own:
-                    try:
-                        c.close()
-                    except Exception:  # pragma: no cover - closing on the way out
-                        pass
-        summary.skipped = plan.size - summary.done
-        return summary
+        with _writer(store, plan, join) as owner:
+            return _run_plan(plan, store, owner, client, workers, scheduler, batch, retry_failed, progress,
+                             stream)
     except KeyboardInterrupt as exc:   # Ctrl-C or SIGTERM: the cluster is closed; say what the store kept
         from ..errors import Interrupted
         kept = (f"{store.stored_in_plan():,} of {plan.size:,} runs are stored in {store.path}; "
@@ -305,12 +287,47 @@ def run_sweep(spec: SweepSpec | str | Path, out: str | Path, *, workers: int | N
         store.close()
 
 
+def _run_plan(plan, store, owner, client, workers, scheduler, batch, retry_failed, progress, stream):
+    """:func:`run_sweep` once the store is ours to write: plan, skip what is stored, run the rest."""
+    spec = plan.spec
+    planned = store.begin_plan(spec, plan.key)
+    provenance = store.add_provenance(plan.provenance)
+    include_failed = not retry_failed
+    summary = SweepSummary(planned=plan.size, skipped=0, store=store.path)
+    first = _pending(plan, store, planned, include_failed)
+    head = next(first, None)
+    if head is None:                       # everything is stored (or taken): no cluster to start
+        summary.skipped = plan.size
+        return summary
+    own = None
+    try:
+        if client is None:
+            client, own = _start_client(workers, scheduler)
+        summary.workers = sum(client.nthreads().values())
+        remaining = plan.size - store.stored_in_plan(include_failed=include_failed)
+        n = batch or spec.batch or _auto_batch(remaining, summary.workers)
+        claim = functools.partial(store.claim, owner, include_failed=include_failed)
+        _execute(plan, itertools.chain([head], first), client, n, store, summary,
+                 _Progress(remaining, stream, progress), provenance, claim)
+    finally:
+        if own is not None:
+            for c in own:
+                try:
+                    c.close()
+                except Exception:  # pragma: no cover - closing on the way out
+                    pass
+    summary.skipped = plan.size - summary.done
+    return summary
+
+
 def _pending(plan: Plan, store: ResultStore, planned: int, include_failed: bool):
     """The runs still to do, in plan order: the planned ones not stored, then the rest, planned a chunk at a time.
 
     Each chunk is written to the store's plan (with how far the plan goes, in
     one transaction) before its runs are handed out, so a sweep killed while it
-    plans resumes where its plan stopped.
+    plans resumes where its plan stopped. A run is claimed only as it is
+    submitted (:func:`_execute`), so that processes sharing the sweep
+    (``--join``) split what is left.
     """
     for idx, rid, params in store.unfinished(include_failed=include_failed):
         yield RunSpec(idx, rid, params, plan.fmu)
@@ -318,6 +335,29 @@ def _pending(plan: Plan, store: ResultStore, planned: int, include_failed: bool)
         store.extend_plan(chunk, chunk[-1].index + 1)
         stored = store.stored_among([r.run_id for r in chunk], include_failed=include_failed)
         yield from (r for r in chunk if r.run_id not in stored)
+
+
+@contextlib.contextmanager
+def _writer(store: ResultStore, plan: Plan, join: bool):
+    """This process as a writer of the store for the block: registered, beating every 5 s, released."""
+    owner = store.register_writer(plan.key, plan.spec.name, join=join)
+    stop = threading.Event()
+
+    def beat():                          # its own connection: SQLite connections stay in their thread
+        beats = ResultStore(store.folder, create=False)
+        try:
+            while not stop.wait(5.0):
+                beats.heartbeat(owner)
+        finally:
+            beats.close()
+    thread = threading.Thread(target=beat, name="fmu-switch-store-heartbeat", daemon=True)
+    thread.start()
+    try:
+        yield owner
+    finally:
+        stop.set()
+        thread.join(timeout=10)
+        store.release_writer(owner)
 
 
 def worker_settings():
@@ -348,8 +388,10 @@ def _start_client(workers, scheduler):
         return client, [client]
     n = workers or os.cpu_count() or 1
     with worker_settings(), _children_ignore_interrupts():
+        # CRITICAL: Dask's own errors at shut-down (a worker's heartbeat to a scheduler that has just
+        # closed) would print tracebacks after a Ctrl-C; a run's failure is recorded in the store
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=":0", silence_logs=logging.ERROR,
+                               dashboard_address=":0", silence_logs=logging.CRITICAL,
                                local_directory=tempfile.gettempdir())
     client = Client(cluster)
     client.register_plugin(_IgnoreInterrupts())    # a worker the nanny restarts, too
@@ -404,13 +446,15 @@ def _warm() -> None:
 
 
 def _execute(plan: Plan, pending, client, n: int, store: ResultStore, summary: SweepSummary, bar,
-             provenance: str | None = None) -> None:
+             provenance: str | None = None, claim=None) -> None:
     """Submit ``pending`` in tasks of ``n`` runs, at most a window of tasks ahead of the workers; store each result.
 
     The window (four tasks per worker thread) bounds what the submitting
     process holds: the runs in flight and their ids, whatever the run count.
     A run whose id is in flight already (a duplicate value of the expansion)
-    is not submitted again.
+    is not submitted again; with ``claim`` (the store's, for this process) a
+    batch is claimed as it is submitted, and the runs another process took
+    are left to it.
     """
     from distributed import as_completed
     client.run(_warm)
@@ -439,8 +483,14 @@ def _execute(plan: Plan, pending, client, n: int, store: ResultStore, summary: S
                         break
             if not ahead:
                 return
-            submit(ahead[:n])
+            take = ahead[:n]
             del ahead[:n]
+            if claim is not None:             # taken now, not at planning: a joined process shares the rest
+                mine = claim([r.run_id for r in take])
+                in_flight.difference_update(r.run_id for r in take if r.run_id not in mine)
+                take = [r for r in take if r.run_id in mine]
+            if take:
+                submit(take)
 
     t0 = bar.t0 = time.perf_counter()      # one clock for the progress line and the summary
     top_up()

@@ -35,6 +35,8 @@ __all__ = ["ResultStore", "load_table", "iter_table", "REPORT_FIELDS", "scenario
 #: file name of the result store inside the output folder
 STORE_NAME = "results.sqlite"
 _SCHEMA_VERSION = "2"
+#: seconds without a heartbeat after which a writer of the store counts as gone (it beats every 5 s)
+WRITER_STALE_S = 60.0
 #: fields of a run's result kept as columns of ``runs`` beside its JSON (schema 2), so that the
 #: report reads them in SQL, 1e6 runs in seconds, without parsing a million JSON records
 REPORT_FIELDS = {"certified": "INTEGER", "bouncing": "INTEGER", "condition": "TEXT", "Lambda": "REAL",
@@ -80,6 +82,11 @@ class ResultStore:
                             "status TEXT NOT NULL, error TEXT, result TEXT NOT NULL, elapsed REAL, "
                             "worker TEXT, finished REAL)")
             self.db.execute("CREATE TABLE IF NOT EXISTS provenance (key TEXT PRIMARY KEY, value TEXT NOT NULL)")
+            # who writes the store now (one row a sweep process) and which planned runs each has taken
+            self.db.execute("CREATE TABLE IF NOT EXISTS writers (owner TEXT PRIMARY KEY, host TEXT NOT NULL, "
+                            "pid INTEGER NOT NULL, started REAL NOT NULL, heartbeat REAL NOT NULL, "
+                            "plan_key TEXT NOT NULL, sweep TEXT NOT NULL)")
+            self.db.execute("CREATE TABLE IF NOT EXISTS claims (run_id TEXT PRIMARY KEY, owner TEXT NOT NULL)")
             have = {r[1] for r in self.db.execute("PRAGMA table_info(runs)")}
             if "provenance" not in have:
                 self.db.execute("ALTER TABLE runs ADD COLUMN provenance TEXT")
@@ -132,11 +139,121 @@ class ResultStore:
         return int(self.meta("planned") or 0)
 
     def extend_plan(self, runs: Sequence[RunSpec], planned: int) -> None:
-        """Add a chunk of runs to the plan (a duplicate id keeps its first index) in one transaction."""
+        """Add a chunk of runs to the plan (a duplicate id keeps its first index) in one transaction.
+
+        ``planned`` only grows: two processes of one sweep (``--join``) plan the same chunks.
+        """
         with self._tx():
             self.db.executemany("INSERT OR IGNORE INTO plan VALUES (?, ?, ?)",
                                 [(r.index, r.run_id, json.dumps(r.params)) for r in runs])
-            self.db.execute("INSERT OR REPLACE INTO meta VALUES ('planned', ?)", (str(planned),))
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES ('planned', ?)",
+                            (str(max(planned, self.planned())),))
+
+    # ---------------------------------------------------------------- writers
+
+    def writers(self) -> list[dict]:
+        """The live processes writing this store (stale entries removed first)."""
+        with self._tx():
+            self._drop_stale_writers()
+        rows = self.db.execute("SELECT owner, host, pid, started, heartbeat, plan_key, sweep FROM writers "
+                               "ORDER BY started").fetchall()
+        return [dict(zip(("owner", "host", "pid", "started", "heartbeat", "plan_key", "sweep"), r)) for r in rows]
+
+    def _drop_stale_writers(self) -> None:
+        """Forget writers that are gone: a dead process on this host, or no heartbeat for WRITER_STALE_S."""
+        import os
+        import socket
+        host, now = socket.gethostname(), time.time()
+        for owner, w_host, pid, beat in self.db.execute("SELECT owner, host, pid, heartbeat FROM writers").fetchall():
+            dead = now - beat > WRITER_STALE_S
+            if w_host == host and not dead:
+                try:
+                    os.kill(pid, 0)
+                except ProcessLookupError:
+                    dead = True
+                except PermissionError:        # alive, someone else's
+                    pass
+            if dead:
+                self.db.execute("DELETE FROM writers WHERE owner = ?", (owner,))
+        self.db.execute("DELETE FROM claims WHERE owner NOT IN (SELECT owner FROM writers)")
+
+    def register_writer(self, plan_key: str, sweep: str, *, join: bool = False) -> str:
+        """Become a writer of this store; return the owner id for :meth:`claim` and :meth:`release_writer`.
+
+        Parameters
+        ----------
+        plan_key : str
+            The sweep definition's hash (:attr:`fmu_switch.sweep.Plan.key`).
+        sweep : str
+            Its name, for the other writers' messages.
+        join : bool
+            Share the remaining runs with the live writers of the *same*
+            definition; otherwise a live writer is an error.
+
+        Raises
+        ------
+        SweepFileError
+            Another live process writes the store (without ``join``), or one of
+            another definition does (with it); the message names it and what to do.
+        """
+        import os
+        import socket
+        host, pid, now = socket.gethostname(), os.getpid(), time.time()
+        owner = f"{host}:{pid}:{now:.6f}"
+        with self._tx():
+            self._drop_stale_writers()
+            others = self.db.execute("SELECT host, pid, started, plan_key, sweep FROM writers").fetchall()
+            for o_host, o_pid, started, key, name in others:
+                since = time.strftime("%Y-%m-%d %H:%M:%S", time.localtime(started))
+                who = f"sweep `{name}` (pid {o_pid} on {o_host}, since {since})"
+                if not join:
+                    raise SweepFileError(
+                        f"{self.path} is being written by {who}; wait for it to end, `--join` to share its "
+                        "remaining runs (the same sweep file only), or give another --out")
+                if key != plan_key:
+                    raise SweepFileError(
+                        f"{self.path} is being written by {who}, a different sweep definition: `--join` "
+                        "shares the runs of the same sweep only; wait for it to end, or give another --out")
+            self.db.execute("INSERT INTO writers VALUES (?, ?, ?, ?, ?, ?, ?)",
+                            (owner, host, pid, now, now, plan_key, sweep))
+        return owner
+
+    def heartbeat(self, owner: str) -> None:
+        """Say this writer is alive (the runner does so every few seconds from a thread)."""
+        with self._tx():
+            self.db.execute("UPDATE writers SET heartbeat = ? WHERE owner = ?", (time.time(), owner))
+
+    def release_writer(self, owner: str) -> None:
+        """Stop being a writer: the runs it took and did not store are free again."""
+        with self._tx():
+            self.db.execute("DELETE FROM claims WHERE owner = ?", (owner,))
+            self.db.execute("DELETE FROM writers WHERE owner = ?", (owner,))
+
+    def claim(self, owner: str, run_ids: Sequence[str], *, include_failed: bool = True) -> set[str]:
+        """Take the runs of ``run_ids`` that are neither stored nor taken by a live writer; return them.
+
+        One transaction, so two writers of one sweep never take the same run.
+
+        Parameters
+        ----------
+        owner : str
+            :meth:`register_writer`'s id.
+        run_ids : sequence of str
+        include_failed : bool
+            ``False``: a stored run with ``status = 'error'`` may be taken again.
+        """
+        ids = list(dict.fromkeys(run_ids))
+        with self._tx():
+            stored = self.stored_among(ids, include_failed=include_failed)
+            free = [r for r in ids if r not in stored]
+            self.db.executemany("INSERT OR IGNORE INTO claims VALUES (?, ?)", [(r, owner) for r in free])
+            mine: set[str] = set()
+            for a in range(0, len(free), 900):
+                part = free[a:a + 900]
+                mine.update(r for (r,) in self.db.execute(
+                    f"SELECT run_id FROM claims WHERE owner = ? AND run_id IN ({','.join('?' * len(part))})",
+                    [owner, *part]))
+        return mine
 
     def write_plan(self, spec: SweepSpec, runs: Sequence[RunSpec], key: str = "") -> None:
         """Replace the plan with ``runs``, whole (one transaction).
@@ -243,6 +360,7 @@ class ResultStore:
                   json.dumps(r["result"], allow_nan=False), r.get("elapsed"), r.get("worker"), now, provenance,
                   *(r["result"].get(k) for k in REPORT_FIELDS))
                  for r in records])
+            self.db.executemany("DELETE FROM claims WHERE run_id = ?", [(r["run_id"],) for r in records])
 
     def count(self) -> int:
         """Number of stored runs."""
