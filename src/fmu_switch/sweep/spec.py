@@ -595,6 +595,8 @@ def _check_run(spec: SweepSpec, index: int, point: dict, families: set) -> None:
             step_count(*key)
             families.add(key)
     except ParameterError as exc:                    # runs are numbered from 1, as in the docs
+        if not point:                                # nothing swept: the file's own values
+            raise SweepFileError(f"{spec.source}: {exc}") from None
         vals = ", ".join(f"{k} = {v:g}" for k, v in point.items())
         raise SweepFileError(f"{spec.source}: run {index + 1} of {len(spec)} ({vals}): {exc}") from None
 
