@@ -24,3 +24,28 @@ def test_other_errors_with_fields_survive_pickling():
     for e in (FmuCallError("fmi2DoStep", 3, 0.5, ["a", "b"]), ModelicaExportError("bad", "syntax", "M.mo", 3)):
         back = pickle.loads(pickle.dumps(e))
         assert type(back) is type(e) and str(back) == str(e)
+
+
+@pytest.mark.parametrize("argv, where", [
+    (["simulate", "paper-fig2", "--rate", "-5"], "--rate: parameter `rate` = -5.0"),
+    (["simulate", "paper-fig2", "--t-end", "0.400001"], "--t-end: parameter `t_end` = 0.400001"),
+    (["simulate", "paper-fig2", "--set", "b_f=-3"], "--set b_f: parameter `b_f` = -3.0"),
+    (["analyze", "paper-fig2", "--set", "k_p=-1"], "--set k_p: parameter `k_p` = -1.0"),
+])
+def test_a_bad_value_on_the_command_line_names_its_flag(tmp_path, capsys, argv, where):
+    from fmu_switch.cli import main
+    assert main([*argv, *(["--out", str(tmp_path / "r.csv")] if argv[0] == "simulate" else [])]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"fmu-switch {argv[0]}: error: {where} is not allowed") and not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("kwargs, where", [
+    ({"rate": -5}, "keyword rate=: parameter `rate` = -5"),
+    ({"t_end": 0.4000001}, "keyword t_end=: parameter `t_end` = 0.4000001"),
+    ({"overrides": {"b_f": -3}}, "overrides['b_f']: parameter `b_f` = -3"),
+])
+def test_a_bad_value_in_a_python_call_names_its_keyword(kwargs, where):
+    import fmu_switch as fs
+    with pytest.raises(ParameterError) as e:
+        fs.simulate("paper-fig2", **kwargs)
+    assert str(e.value).startswith(f"{where} is not allowed")

@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()                 # a closed pipe shows here, not at interpreter exit
         return status
     except FmuSwitchError as exc:
-        print(f"fmu-switch {args.command}: error: {exc}", file=sys.stderr)
+        print(f"fmu-switch {args.command}: error: {_with_flag(exc, args)}", file=sys.stderr)
         return 2
     except BrokenPipeError:
         # output piped into `head` and closed early: not an error of ours; point
@@ -80,6 +80,25 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _with_flag(exc, args: argparse.Namespace):
+    """A parameter error that names no source, named by the flag the value came from (``--rate``, ``--set b_f``)."""
+    from ..errors import ParameterError
+    if not isinstance(exc, ParameterError):
+        return exc
+    python_side = str(exc.where or "").startswith(("keyword ", "overrides["))   # how the CLI passed it on
+    if exc.where and not python_side:
+        return exc
+    name = str(exc.name)
+    given = [a.partition("=")[0].strip() for a in getattr(args, "overrides", None) or []]
+    if name in given:
+        where = f"--set {name}"
+    elif getattr(args, name, None) is not None and name not in ("command", "func", "overrides"):
+        where = f"--{name.replace('_', '-')}"
+    else:
+        return exc
+    return ParameterError(exc.name, exc.value, exc.allowed, where=where)
 
 
 def _terminate_as_interrupt():
