@@ -39,11 +39,18 @@ def _count(db) -> int:
         return 0
 
 
+def _default_signals() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _interrupt(argv, signum, *, when=lambda: True, timeout=300.0):
     """Run the CLI in its own process group, send ``signum`` to the group once ``when()``, and
     return (exit status, stderr, processes left in the group)."""
+    # the signals' default actions in the child: a test run started in the background (make test
+    # under `&`, a CI runner) has SIGINT ignored, and an ignored signal stays ignored across exec
     proc = subprocess.Popen([*CLI, *argv], start_new_session=True, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_default_signals)
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and proc.poll() is None and not when():
         time.sleep(0.02)

@@ -21,7 +21,8 @@ from ..stability.return_map import first_crossing
 from ..status import FAILED, RunStatus
 from ._figure import finish, new_figure
 
-__all__ = ["plot_stability_map", "phase_portrait", "plot_sweep_map", "LAMBDA_RANGE"]
+__all__ = ["OutcomeCells", "outcome_cells", "count_outcomes", "plot_stability_map", "phase_portrait",
+           "plot_sweep_map", "LAMBDA_RANGE"]
 
 #: the range of Λ the colour scale resolves; beyond it the colour saturates
 LAMBDA_RANGE = (0.1, 10.0)

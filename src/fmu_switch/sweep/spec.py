@@ -206,7 +206,7 @@ class SweepSpec:
         """The swept values of runs ``start .. stop - 1``, computed from their indices.
 
         Run ``i`` is grid point ``i // samples`` (the product in file order, the
-        last entry fastest, as :func:`itertools.product`) crossed with draw
+        last entry fastest, as ``itertools.product``) crossed with draw
         ``i % samples``. Draw ``j`` of the ``k``-th random parameter is number
         ``k * samples + j`` of the seed's PCG64 stream (each uniform double takes
         one 64-bit output), reached by ``advance`` without drawing the ones

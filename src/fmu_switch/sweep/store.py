@@ -114,7 +114,7 @@ class ResultStore:
     def begin_plan(self, spec: SweepSpec, key: str) -> int:
         """Start or resume the plan of ``spec``; return how many of its runs are planned already.
 
-        ``key`` identifies the sweep's definition (:func:`plan_key`): the same
+        ``key`` identifies the sweep's definition (:attr:`~fmu_switch.sweep.plan.Plan.key`): the same
         key resumes the plan written so far; another starts it anew (the stored
         runs stay, and the ones the new plan shares are not run again).
 
@@ -183,7 +183,7 @@ class ResultStore:
         Parameters
         ----------
         plan_key : str
-            The sweep definition's hash (:attr:`fmu_switch.sweep.Plan.key`).
+            The sweep definition's hash (:attr:`~fmu_switch.sweep.plan.Plan.key`).
         sweep : str
             Its name, for the other writers' messages.
         join : bool
@@ -265,7 +265,7 @@ class ResultStore:
         runs : sequence of RunSpec
             All its runs.
         key : str
-            Its definition's hash (:func:`plan_key`).
+            Its definition's hash (:attr:`~fmu_switch.sweep.plan.Plan.key`).
         """
         self.begin_plan(spec, key or "written whole")
         with self._tx():
@@ -317,7 +317,7 @@ class ResultStore:
         return {r[0] for r in self.db.execute(q)}
 
     def add_provenance(self, provenance: dict) -> str:
-        """Keep what a sweep's runs ran (:attr:`fmu_switch.sweep.Plan.provenance`); return its key.
+        """Keep what a sweep's runs ran (:attr:`~fmu_switch.sweep.plan.Plan.provenance`); return its key.
 
         Parameters
         ----------
