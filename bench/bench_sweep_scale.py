@@ -14,7 +14,7 @@ Side by side in one run (fresh processes of ``fmu-switch``, paper-fig5 at 20 kHz
   its first new result and its client's peak memory (the plan is read back a
   page at a time, not into memory).
 * **report**: ``fmu-switch sweep-report`` of a store of 1e6 stored runs
-  (``tests/sweep_synth.py``: the finished runs' records of the 4e4-run sweep
+  (``tests/sweep_tools.py``: the finished runs' records of the 4e4-run sweep
   under the 1e6-run plan; a report's cost is its rows) against one of 4e4 runs: wall time and peak memory.
 
 Targets (issue 27): 1e6-run plan, client peak <= 200 MB and first result <= 10 s,
@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import tempfile
@@ -36,6 +35,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from sweep_tools import count_rows, replicate_store  # noqa: E402  (the tests' store helpers)
 CLI = [sys.executable, "-m", "fmu_switch.cli"]
 SWEEP = """
 name = "scale"
@@ -59,17 +60,9 @@ def _status(pid: int, key: str) -> float:
     return int(text.split(f"{key}:")[1].split()[0]) / 1e3
 
 
-def _count(db: Path) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
-
-
 def watch_sweep(path: Path, out: Path, window: float) -> dict:
     """Start ``fmu-switch sweep``, follow its store, kill it ``window`` s after the first result."""
-    before = _count(out / "results.sqlite")
+    before = count_rows(out / "results.sqlite")
     t0 = time.perf_counter()
     proc = subprocess.Popen([*CLI, "sweep", str(path), "--out", str(out), "--workers", "2", "--quiet"],
                             start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -78,7 +71,7 @@ def watch_sweep(path: Path, out: Path, window: float) -> dict:
         while proc.poll() is None:
             time.sleep(0.2)
             peak = max(peak, _status(proc.pid, "VmHWM"))
-            n = _count(out / "results.sqlite") - before
+            n = count_rows(out / "results.sqlite") - before
             now = time.perf_counter() - t0
             if n > 0 and first is None:
                 first = now
@@ -128,9 +121,6 @@ def main() -> None:
           f"targets: first result <= 10 s ({'met' if big['first'] <= 10 else 'NOT met'}), "
           f"client peak <= 200 MB ({'met' if big['peak'] <= 200 else 'NOT met'})")
     # the report of stores of 1e4 and 1e6 stored runs (records of the 1e4 sweep's finished runs)
-    sys.path.insert(0, str(ROOT / "tests"))
-    from sweep_synth import replicate_store
-
     from fmu_switch.sweep import load_sweep
     print()
     for n in (200, 1000):

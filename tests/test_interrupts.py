@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -14,6 +13,7 @@ import time
 import numpy as np
 import pandas as pd
 import pytest
+from sweep_tools import count_rows
 
 from fmu_switch.sweep import load_sweep, load_table, run_sweep
 
@@ -29,14 +29,6 @@ batch = 16
 b_f = { start = 1.0, stop = 10000.0, num = 60, log = true }
 k_p = { start = 1000.0, stop = 8000.0, num = 50 }
 """
-
-
-def _count(db) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
 
 
 def _default_signals() -> None:
@@ -74,8 +66,8 @@ def test_an_interrupted_sweep_says_what_it_kept_and_resumes_to_the_whole_table(t
     out = tmp_path / "out"
     at = int(np.random.default_rng().integers(16, 1500))     # a random point of the 3,000 runs
     rc, err, left = _interrupt(["sweep", str(path), "--out", str(out), "--workers", "2", "--quiet"], signum,
-                               when=lambda: _count(out / "results.sqlite") >= at)
-    kept = _count(out / "results.sqlite")
+                               when=lambda: count_rows(out / "results.sqlite") >= at)
+    kept = count_rows(out / "results.sqlite")
     assert rc == 128 + signum and not left
     assert err.strip().splitlines() == [
         f"fmu-switch sweep: interrupted by {signal.Signals(signum).name}; {kept:,} of 3,000 runs are stored in "

@@ -6,39 +6,25 @@ from __future__ import annotations
 
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
 
 import pandas as pd
 import pytest
+from sweep_tools import count_rows, paced_law
 
 from fmu_switch.sweep import ResultStore, load_sweep, load_table, run_sweep, sweep_report
 
 CLI = [sys.executable, "-m", "fmu_switch.cli"]
 TIMING = ["elapsed", "worker"]
-PACED = '''
-import time
-
-
-def paced(pause=0.05, every=50):
-    calls = [0]
-
-    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
-        calls[0] += 1
-        if calls[0] % every == 0:
-            time.sleep(pause)
-        return 0.8 * ddx_d + 80.0 * (dx_d - v) + 4000.0 * (x_d - x)
-    return law
-'''
 SWEEP = """
 name = "{name}"
 scenario = "paper-fig2"
 rate = 2000.0
 t_end = 0.1
 batch = 1
-controller = "paced_law.py:paced(pause={pause})"
+controller = "{law}"
 [grid]
 b_f = {{ start = 1.0, stop = 10000.0, num = {n}, log = true }}
 k_p = [2000.0, 4000.0, 6000.0]
@@ -47,9 +33,8 @@ k_p = [2000.0, 4000.0, 6000.0]
 
 def _files(tmp_path, name="shared", n=40, pause=0.05):
     """A sweep of 3 n runs whose runs take at least 4 x ``pause`` each (200 samples, a pause every 50)."""
-    (tmp_path / "paced_law.py").write_text(PACED)
     path = tmp_path / f"{name}.toml"
-    path.write_text(SWEEP.format(name=name, n=n, pause=pause))
+    path.write_text(SWEEP.format(name=name, n=n, law=paced_law(tmp_path, pause, every=50)))
     return path
 
 
@@ -59,11 +44,7 @@ def _start(path, out, *extra):
 
 
 def _writers(out) -> int:
-    try:
-        with sqlite3.connect(f"file:{out / 'results.sqlite'}?mode=ro", uri=True, timeout=5) as db:
-            return db.execute("SELECT COUNT(*) FROM writers").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
+    return count_rows(out / "results.sqlite", "writers")
 
 
 def _wait(cond, timeout=300.0):

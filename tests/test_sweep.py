@@ -19,6 +19,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from sweep_tools import count_rows, paced_law
+
 from fmu_switch import load_scenario
 from fmu_switch.cli import main
 from fmu_switch.errors import FmuSwitchError
@@ -48,46 +50,6 @@ def write(tmp_path, text, name="sweep.toml") -> Path:
     p = tmp_path / name
     p.write_text(text)
     return p
-
-
-PACED = '''
-import time
-
-
-def paced(pause, every=100):
-    """The impedance law of examples/custom_law, pausing `pause` s every `every` calls."""
-    calls = [0]
-
-    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
-        calls[0] += 1
-        if calls[0] % every == 0:
-            time.sleep(pause)
-        return 0.8 * ddx_d + 80.0 * (dx_d - v) + 4000.0 * (x_d - x)
-    return law
-'''
-
-
-def paced_law(tmp_path, pause: float) -> str:
-    """A sweep file's `controller` whose runs last at least a known time whatever the machine.
-
-    A test that kills a sweep "mid-way" must not race the sweep: the paper's law in C finishes
-    a small sweep between two polls of the store. The pauses do not change what a run gives.
-    """
-    path = write(tmp_path, PACED, "paced_law.py")
-    return f"{path}:paced(pause={pause!r})"
-
-
-@pytest.fixture(scope="module")
-def client():
-    """A local cluster of two single-threaded worker processes, shared by the tests."""
-    import logging
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
 
 
 # ---------------------------------------------------------------- sweep file
@@ -354,14 +316,6 @@ def test_a_run_that_raises_is_recorded_as_failed(tmp_path, monkeypatch):
     assert (rep.table.status == "ok").all() and len(rep.table) == 9
 
 
-def _count(db_path: Path) -> int:
-    try:
-        with sqlite3.connect(f"file:{db_path}?mode=ro", uri=True, timeout=5) as db:
-            return db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
-
-
 def test_kill_9_mid_sweep_then_resume_gives_the_uninterrupted_table(tmp_path, client):
     text = """
 name = "killme"
@@ -383,13 +337,13 @@ k_t = { start = 5e3, stop = 5e5, num = 8, log = true }
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     db = killed / STORE_NAME
     deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and proc.poll() is None and _count(db) < 10:
+    while time.monotonic() < deadline and proc.poll() is None and count_rows(db) < 10:
         time.sleep(0.02)
     assert proc.poll() is None, proc.stderr.read().decode()
     os.killpg(proc.pid, signal.SIGKILL)  # the CLI, the nanny, the worker: the whole group
     proc.wait(timeout=10)
     proc.stderr.close()
-    n_kept = _count(db)
+    n_kept = count_rows(db)
     assert 10 <= n_kept < 96  # stopped mid-way
     with sqlite3.connect(db) as con:
         assert con.execute("PRAGMA integrity_check").fetchone() == ("ok",)

@@ -18,7 +18,7 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from sweep_synth import replicate_store
+from sweep_tools import count_rows, replicate_store
 
 from fmu_switch.errors import SweepFileError
 from fmu_switch.sweep import (STORE_NAME, Plan, ResultStore, load_sweep, load_table, run_id, run_sweep,
@@ -176,18 +176,6 @@ def test_a_large_sweep_is_checked_in_a_moment():
     assert time.perf_counter() - t < 20.0     # 80 us a run would be 80 s; here, about 0.2 s
 
 
-@pytest.fixture(scope="module")
-def client():
-    import logging
-    from distributed import Client, LocalCluster
-    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                           silence_logs=logging.ERROR)
-    c = Client(cluster)
-    yield c
-    c.close()
-    cluster.close()
-
-
 GRID = {**FIG5, "batch": 2, "grid": {"b_t": [5.0, 60.0, 400.0], "k_t": [1e4, 5e4, 3e5]}}
 
 
@@ -255,14 +243,6 @@ def test_tasks_in_flight_stay_within_the_window(tmp_path, client, monkeypatch):
     assert window < 60 and most[0] == window
 
 
-def _count(db) -> int:
-    try:
-        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
-            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
-    except sqlite3.OperationalError:
-        return 0
-
-
 TINY = """
 name = "tiny"
 scenario = "paper-fig2"
@@ -286,12 +266,12 @@ def test_a_100000_run_sweep_killed_at_a_random_point_resumes_to_the_uninterrupte
                              "--workers", "1", "--quiet"], start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 600
-    while time.monotonic() < deadline and proc.poll() is None and _count(killed / STORE_NAME) < stop_at:
+    while time.monotonic() < deadline and proc.poll() is None and count_rows(killed / STORE_NAME) < stop_at:
         time.sleep(0.05)
     assert proc.poll() is None
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
-    kept = _count(killed / STORE_NAME)
+    kept = count_rows(killed / STORE_NAME)
     assert stop_at <= kept < 100_000, kept
     spec = load_sweep(path)
     s = run_sweep(spec, killed, client=client, progress=False)

@@ -1,10 +1,11 @@
-"""Large result stores for the report's tests and bench: a plan of N runs, each given a stored record.
+"""What the sweep tests share: a store's row counts read from outside, a law whose runs last a
+known time, and large synthetic stores for the report's tests and bench.
 
 Running a million runs takes half an hour here; what the report's cost depends
-on is the store's rows, so these stores take the records of a small real sweep
-(cycled) under the ids and values of a large plan, with some runs left pending
-and some marked failed. The counts the report must find are then known from
-the store itself (SQL) and from the eager table (pandas).
+on is the store's rows, so :func:`replicate_store` takes the records of a small
+real sweep (cycled) under the ids and values of a large plan, with some runs
+left pending and some marked failed. The counts the report must find are then
+known from the store itself (SQL) and from the eager table (pandas).
 """
 
 from __future__ import annotations
@@ -14,6 +15,43 @@ import sqlite3
 
 from fmu_switch.sweep.plan import Plan
 from fmu_switch.sweep.store import ResultStore
+
+
+def count_rows(db, table: str = "runs") -> int:
+    """Rows of a table of ``db`` (a results.sqlite another process writes), read-only; 0 before it exists."""
+    try:
+        with sqlite3.connect(f"file:{db}?mode=ro", uri=True, timeout=5) as con:
+            return con.execute(f"SELECT COUNT(*) FROM {table}").fetchone()[0]
+    except sqlite3.OperationalError:
+        return 0
+
+
+PACED = '''
+import time
+
+
+def paced(pause, every=100):
+    """The impedance law of examples/custom_law, pausing `pause` s every `every` calls."""
+    calls = [0]
+
+    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):
+        calls[0] += 1
+        if calls[0] % every == 0:
+            time.sleep(pause)
+        return 0.8 * ddx_d + 80.0 * (dx_d - v) + 4000.0 * (x_d - x)
+    return law
+'''
+
+
+def paced_law(folder, pause: float, every: int = 100) -> str:
+    """A sweep file's `controller` whose runs last at least a known time whatever the machine.
+
+    A test that kills or joins a sweep "mid-way" must not race it: the paper's law in C finishes
+    a small sweep between two polls of the store. The pauses do not change what a run gives.
+    """
+    path = folder / "paced_law.py"
+    path.write_text(PACED)
+    return f"{path}:paced(pause={pause!r}, every={every})"
 
 
 def replicate_store(source_out, spec, out, *, pending_every: int = 0, failed_every: int = 0,
