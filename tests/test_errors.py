@@ -49,3 +49,27 @@ def test_a_bad_value_in_a_python_call_names_its_keyword(kwargs, where):
     with pytest.raises(ParameterError) as e:
         fs.simulate("paper-fig2", **kwargs)
     assert str(e.value).startswith(f"{where} is not allowed")
+
+
+@pytest.mark.parametrize("call, where", [
+    (lambda fs: fs.analyze("paper-fig2", overrides={"k_p": -1}), "overrides['k_p']: parameter `k_p` = -1"),
+    (lambda fs: fs.design("paper-fig2", "b_f", overrides={"k_d": -1}), "overrides['k_d']: parameter `k_d` = -1"),
+    (lambda fs: fs.certify("paper-fig2", {"k_e": (8e5, 1.2e6)}, overrides={"b_f": -2}),
+     "overrides['b_f']: parameter `b_f` = -2"),
+])
+def test_the_analysis_entry_points_name_the_override(call, where):
+    import fmu_switch as fs
+    with pytest.raises(ParameterError) as e:
+        call(fs)
+    assert str(e.value).startswith(f"{where} is not allowed")
+
+
+@pytest.mark.parametrize("doc, shown", [
+    ({"set": {"b_f": -3.0}}, "sweep.toml: [set]: parameter `b_f` = -3.0 is not allowed"),
+    ({"rate": -5.0}, "sweep.toml: `rate`: parameter `rate` = -5.0 is not allowed"),
+])
+def test_a_sweep_files_fixed_value_names_its_table(doc, shown):
+    from fmu_switch.sweep import SweepFileError, sweep_from_dict
+    with pytest.raises(SweepFileError) as e:
+        sweep_from_dict({"scenario": "paper-fig5", **doc}, "sweep.toml")
+    assert str(e.value).startswith(shown)

@@ -669,14 +669,9 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
         sc = load_scenario(scenario, overrides=extra)
         step_count(sc.t0, sc.t_end, sc.rate)            # fail before opening the FMU
     except ParameterError as exc:                       # name the keyword the value came in by
-        if exc.where is not None:
-            raise
         given = {"rate": rate, "t_end": t_end}
-        if given.get(exc.name) is not None:
+        if given.get(exc.name) is not None and exc.where in (None, f"overrides[{exc.name!r}]"):
             raise ParameterError(exc.name, exc.value, exc.allowed, where=f"keyword {exc.name}=") from None
-        if exc.name in (overrides or {}):
-            raise ParameterError(exc.name, exc.value, exc.allowed,
-                                 where=f"overrides[{exc.name!r}]") from None
         raise
     path = fmu if fmu is not None else reference_fmu_for(sc)
     with PlantFMU(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:

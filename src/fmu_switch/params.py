@@ -398,12 +398,20 @@ def load_scenario(scenario: str | Path | Scenario, *, overrides: Mapping[str, An
     ScenarioError
         Unknown name, unreadable file, TOML syntax error (with its line).
     ParameterError
-        Unknown parameter or value out of range.
+        Unknown parameter or value out of range; one that came in ``overrides``
+        says so (``overrides['b_f']: parameter ...``).
     """
     if not isinstance(scenario, Scenario):
         doc, source = read_scenario_document(scenario)
         scenario = scenario_from_dict(doc, source)
-    return scenario.with_overrides(overrides) if overrides else scenario
+    if not overrides:
+        return scenario
+    try:
+        return scenario.with_overrides(overrides)
+    except ParameterError as exc:           # name where the value came in: the caller's overrides
+        if exc.where is None and exc.name in overrides:
+            raise ParameterError(exc.name, exc.value, exc.allowed, where=f"overrides[{exc.name!r}]") from None
+        raise
 
 
 def read_scenario_document(name_or_path: str | Path, names: list[str] | None = None,

@@ -490,6 +490,9 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         else:
             base = load_scenario(scen, overrides=fixed)
     except ParameterError as exc:
+        if str(exc.where or "").startswith("overrides["):     # from this file: its [set] table or top key
+            where = f"`{exc.name}`" if exc.name in ("rate", "t_end") and exc.name in doc else "[set]"
+            exc = ParameterError(exc.name, exc.value, exc.allowed, where=where)
         raise SweepFileError(f"{source}: {exc}") from None
     spec = SweepSpec(name=str(name), scenario=base, fixed=fixed, grid=grid, random=random,
                      samples=int(samples or 0), seed=int(seed), fmu=fmu, switch_on=switch_on,
