@@ -377,3 +377,12 @@ def test_a_schema_1_store_gets_its_report_columns(tmp_path, small_store):
         for k in ("certified", "bouncing", "Lambda"):
             n = db.execute(f'SELECT COUNT(*) FROM runs WHERE "{k}" IS NOT json_extract(result, \'$.{k}\')').fetchone()
             assert n == (0,), k
+
+
+def test_the_report_of_a_store_whose_plan_was_never_written(tmp_path):
+    """A sweep killed before its first chunk was planned: the report says 0 runs, draws no map."""
+    spec = sweep_from_dict({**FIG5, "grid": {"b_t": [5.0, 60.0], "k_t": [1e4, 5e4]}})
+    with ResultStore(tmp_path / "out") as store:
+        store.begin_plan(spec, Plan(spec).key)
+    rep = sweep_report(tmp_path / "out")
+    assert "0 runs of paper-fig5" in rep.text and "map" not in rep.files and rep.confusion.loc["total", "total"] == 0

@@ -351,7 +351,7 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
                                          f"parameters: {', '.join(swept) or '(none)'}")
         planned = store.db.execute("SELECT COUNT(*) FROM plan").fetchone()[0]
         outside = store.count() - store.stored_in_plan()     # runs of earlier definitions kept in the store
-        draw = len(axes) == 2 and bool(base_doc)
+        draw = len(axes) == 2 and bool(base_doc) and planned > 0     # a plan not yet written has nothing to map
         cells = None
         if draw and planned > _MAP_MARKERS:      # a marker a run would cost the memory of the table
             from ..plots.maps import outcome_cells
