@@ -107,9 +107,16 @@ def test_an_interrupted_simulate_writes_nothing(tmp_path, signum):
 
 
 def test_an_interrupted_reproduce_leaves_only_whole_files(tmp_path):
+    """SIGTERM at a random moment of the writing (the first file there, then 0-1 s more)."""
     out = tmp_path / "rep"
-    rc, err, left = _interrupt(["reproduce", "--out", str(out)], signal.SIGTERM,
-                               when=lambda: out.is_dir() and any(out.iterdir()))
+    extra = float(np.random.default_rng().uniform(0.0, 1.0))
+    seen: list = []
+
+    def writing() -> bool:
+        if not seen and out.is_dir() and any(out.iterdir()):
+            seen.append(time.monotonic())
+        return bool(seen) and time.monotonic() >= seen[0] + extra
+    rc, err, left = _interrupt(["reproduce", "--out", str(out)], signal.SIGTERM, when=writing)
     assert rc == 143 and not left and "Traceback" not in err
     assert err.strip().splitlines()[-1].startswith("fmu-switch reproduce: interrupted by SIGTERM; ")
     assert not [p for p in out.rglob("*") if ".part" in p.name]       # no temporary file left behind

@@ -19,7 +19,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import tempfile
+import secrets
 from pathlib import Path
 
 import numpy as np
@@ -53,15 +53,21 @@ def atomic_write(path):
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".part{path.suffix}", dir=path.parent)
-    os.close(fd)
-    tmp = Path(tmp)
+    # the name is chosen before the file exists, so that an interrupt (SIGINT, SIGTERM as
+    # Interrupted) at any point after it finds the file to remove; O_EXCL makes it ours, and the
+    # kernel applies the umask to 0o666, as a plain open() would
+    while True:
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(6)}.part{path.suffix}"
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+            break
+        except FileExistsError:       # pragma: no cover - 48 random bits taken already
+            continue
+        except BaseException:
+            tmp.unlink(missing_ok=True)
+            raise
     try:
         yield tmp
-        # mkstemp makes the file private (0600); the result gets the mode a plain open() would give
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
