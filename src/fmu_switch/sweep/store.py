@@ -35,6 +35,8 @@ __all__ = ["ResultStore", "load_table", "iter_table", "REPORT_FIELDS", "scenario
 #: file name of the result store inside the output folder
 STORE_NAME = "results.sqlite"
 _SCHEMA_VERSION = "2"
+#: the SQL condition of a stored run that did not raise (``--retry-failed`` runs the others again)
+_NOT_FAILED = f"status != '{RunStatus.ERROR.value}'"
 #: seconds without a heartbeat after which a writer of the store counts as gone (it beats every 5 s)
 WRITER_STALE_S = 60.0
 #: fields of a run's result kept as columns of ``runs`` beside its JSON (schema 2), so that the
@@ -255,26 +257,9 @@ class ResultStore:
                     [owner, *part]))
         return mine
 
-    def write_plan(self, spec: SweepSpec, runs: Sequence[RunSpec], key: str = "") -> None:
-        """Replace the plan with ``runs``, whole (one transaction).
-
-        Parameters
-        ----------
-        spec : SweepSpec
-            The sweep.
-        runs : sequence of RunSpec
-            All its runs.
-        key : str
-            Its definition's hash (:attr:`~fmu_switch.sweep.plan.Plan.key`).
-        """
-        self.begin_plan(spec, key or "written whole")
-        with self._tx():
-            self.db.execute("DELETE FROM plan")
-        self.extend_plan(runs, len(spec))
-
     def stored_among(self, run_ids: Sequence[str], *, include_failed: bool = True) -> set[str]:
         """Which of ``run_ids`` are stored (without ``status = 'error'`` ones unless ``include_failed``)."""
-        cond = "" if include_failed else f" AND status != '{RunStatus.ERROR.value}'"
+        cond = "" if include_failed else f" AND {_NOT_FAILED}"
         found: set[str] = set()
         ids = list(run_ids)
         for a in range(0, len(ids), 900):
@@ -293,7 +278,7 @@ class ResultStore:
         page : int
             Rows read at a time (the store may be written between pages).
         """
-        cond = "" if include_failed else f" AND r.status != '{RunStatus.ERROR.value}'"
+        cond = "" if include_failed else f" AND r.{_NOT_FAILED}"
         last = -1
         while True:
             rows = self.db.execute(
@@ -308,13 +293,8 @@ class ResultStore:
 
     def stored_in_plan(self, *, include_failed: bool = True) -> int:
         """How many planned runs are stored (without ``status = 'error'`` ones unless ``include_failed``)."""
-        cond = "" if include_failed else f" WHERE r.status != '{RunStatus.ERROR.value}'"
+        cond = "" if include_failed else f" WHERE r.{_NOT_FAILED}"
         return self.db.execute(f"SELECT COUNT(*) FROM plan p JOIN runs r ON r.run_id = p.run_id{cond}").fetchone()[0]
-
-    def finished_ids(self, *, include_failed: bool = True) -> set[str]:
-        """Ids of the stored runs (without ``status = 'error'`` ones unless ``include_failed``)."""
-        q = "SELECT run_id FROM runs" + ("" if include_failed else f" WHERE status != '{RunStatus.ERROR.value}'")
-        return {r[0] for r in self.db.execute(q)}
 
     def add_provenance(self, provenance: dict) -> str:
         """Keep what a sweep's runs ran (:attr:`~fmu_switch.sweep.plan.Plan.provenance`); return its key.
