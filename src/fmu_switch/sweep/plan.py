@@ -87,12 +87,7 @@ class Plan:
         with zipfile.ZipFile(io.BytesIO(self.payload["data"])) as z:
             root = ElementTree.fromstring(z.read("modelDescription.xml"))
         guid = root.get("guid") or root.get("instantiationToken")
-        if spec.controller is None:
-            law = {"law": "paper (3a)/(3b)"}
-        else:
-            from ..controller import load_law
-            from ..provenance import law_provenance
-            law = law_provenance(load_law(spec.controller))
+        law = spec.controller_provenance or {"law": "paper (3a)/(3b)"}    # loaded once, with the file
         path = str(spec.fmu) if spec.fmu is not None else self.payload["name"] + " (reference FMU)"
         return {"controller": law, "fmu": {"path": path, "guid": guid, "sha256": self.fmu},
                 "scenario": scenario_provenance(spec.scenario_source or spec.scenario, spec.fixed),

@@ -130,8 +130,9 @@ class SweepSpec:
         The sweep file's text, kept in the store.
     description : str
         What the sweep is for.
-    controller_sha256 : str or None
-        SHA-256 of the law's source file (``controller``).
+    controller_provenance : dict or None
+        Where the law comes from (:func:`fmu_switch.provenance.law_provenance`
+        of ``controller``, loaded once here): its arguments and source hash.
     scenario_source : str
         The base scenario as the file names it: a shipped name or a resolved path.
     """
@@ -151,8 +152,13 @@ class SweepSpec:
     source: str = "<sweep>"
     text: str = ""
     description: str = ""
-    controller_sha256: str | None = None
+    controller_provenance: dict | None = None
     scenario_source: str = ""
+
+    @property
+    def controller_sha256(self) -> str | None:
+        """SHA-256 of the law's source file (None for the paper's law)."""
+        return (self.controller_provenance or {}).get("source_sha256")
 
     @property
     def controller_identity(self) -> str | None:
@@ -448,7 +454,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     switch_on = doc.get("switch_on", "x")
     if switch_on not in ("x", "F_e"):
         raise SweepFileError(f"{source}: `switch_on` = {switch_on!r} is not allowed; expected \"x\" or \"F_e\"")
-    controller, controller_sha256 = doc.get("controller"), None
+    controller, controller_provenance = doc.get("controller"), None
     if controller is not None:
         from ..controller import load_law
         if not isinstance(controller, str):
@@ -461,7 +467,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
         except ParameterError as exc:
             raise SweepFileError(f"{source}: {exc}") from None
         from ..provenance import law_provenance
-        controller_sha256 = law_provenance(law).get("source_sha256")
+        controller_provenance = law_provenance(law)
     batch = doc.get("batch")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise SweepFileError(f"{source}: `batch` must be an integer >= 1; found {batch!r}")
@@ -497,7 +503,7 @@ def sweep_from_dict(doc: Mapping[str, Any], source: str = "<sweep>", *, base_dir
     spec = SweepSpec(name=str(name), scenario=base, fixed=fixed, grid=grid, random=random,
                      samples=int(samples or 0), seed=int(seed), fmu=fmu, switch_on=switch_on,
                      controller=controller, batch=batch, map_axes=axes, source=source, text=text,
-                     description=str(doc.get("description", "")), controller_sha256=controller_sha256,
+                     description=str(doc.get("description", "")), controller_provenance=controller_provenance,
                      scenario_source=scen)
     _check_runs(spec)
     return spec
