@@ -92,11 +92,12 @@ def test_wrong_variable_type(tmp_path, fmu):
 
 
 def test_close_removes_extraction(fmu):
-    before = _temp_dirs()
+    # the plant's own folder: other test processes extract FMUs into the same /tmp meanwhile
     with PlantFMU(fmu) as plant:
-        assert len(_temp_dirs() - before) == 1
+        folder = plant._dir
+        assert folder in _temp_dirs() and (folder / "modelDescription.xml").is_file()
         assert plant.output_names == ["x", "v", "F_e"]
-    assert _temp_dirs() == before
+    assert not folder.exists()
 
 
 def test_each_instance_gets_its_own_log_messages():
