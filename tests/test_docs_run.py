@@ -29,7 +29,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 SEEN = ("examples", "fmus", "bench", "tests", ".venv", "notebooks", "modelica")
-FENCE = re.compile(r"^```(console|sh|python)\s*$")
+FENCE = re.compile(r"^( *)```(console|sh|python)\s*$")     # indented too: a block inside a list item
 SKIP = re.compile(r"^<!-- docs-test: skip (.+?) -->\s*$")
 NUMBER = re.compile(r"[-+]?(?:\d+(?:[.,]\d+)*(?:\.\d*)?|\.\d+)(?:e[-+]?\d+)?", re.IGNORECASE)
 
@@ -45,11 +45,13 @@ def blocks():
             if not m:
                 i += 1
                 continue
+            indent = len(m.group(1))
             j = i + 1
-            while j < len(lines) and not lines[j].startswith("```"):
+            while j < len(lines) and not lines[j].lstrip(" ").startswith("```"):
                 j += 1
-            skip = SKIP.match(lines[i - 1]) if i else None
-            out.append((page, i + 1, m.group(1), "\n".join(lines[i + 1:j]), skip.group(1) if skip else None))
+            skip = SKIP.match(lines[i - 1].lstrip(" ")) if i else None
+            text = "\n".join(line[indent:] if line[:indent].isspace() else line for line in lines[i + 1:j])
+            out.append((page, i + 1, m.group(2), text, skip.group(1) if skip else None))
             i = j + 1
     return out
 

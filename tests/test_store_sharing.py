@@ -1,6 +1,6 @@
 """A store that several processes reach: a second writer is refused by name, `--join` shares
 the remaining runs of the same sweep (each run stored once), a killed writer's lock is stale,
-and the report says when the store holds runs outside its plan."""
+and a store holds several named sweeps that the report shows side by side."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 from sweep_tools import count_rows, paced_law
 
-from fmu_switch.sweep import ResultStore, load_sweep, load_table, run_sweep, sweep_report
+from fmu_switch.sweep import ResultStore, SweepFileError, load_sweep, load_table, run_sweep, sweep_report
 
 CLI = [sys.executable, "-m", "fmu_switch.cli"]
 TIMING = ["elapsed", "worker"]
@@ -105,15 +105,63 @@ def test_a_killed_writers_lock_is_stale(tmp_path):
         assert store.count() == 120 and not store.writers()
 
 
-def test_the_report_names_the_stored_runs_outside_its_plan(tmp_path):
+def _store_counts(out, sweep):
+    """Runs per status of one sweep's plan, counted in SQL (pending: planned, not stored)."""
+    import sqlite3
+    with sqlite3.connect(out / "results.sqlite") as db:
+        return dict(db.execute("SELECT COALESCE(r.status, 'pending'), COUNT(*) FROM plan p LEFT JOIN runs r "
+                               "ON r.run_id = p.run_id WHERE p.sweep = ? GROUP BY 1", (sweep,)).fetchall())
+
+
+def test_two_named_sweeps_share_a_store_and_are_reported_side_by_side(tmp_path):
+    """Two sweeps of different names into one folder keep both plans; a run they share is stored and
+    run once; the report shows both (its counts the store's) and never leaves stored runs out."""
+    from fmu_switch.sweep import sweep_reports
     out = tmp_path / "out"
     first, second = _files(tmp_path, "first", n=4, pause=0.0), _files(tmp_path, "second", n=2, pause=0.0)
-    run_sweep(load_sweep(first), out, workers=1, progress=False)
-    run_sweep(load_sweep(second), out, workers=1, progress=False)
+    a = run_sweep(load_sweep(first), out, workers=1, progress=False)
+    b = run_sweep(load_sweep(second), out, workers=1, progress=False)
+    # 12 runs, then 6 of which 6 are shared (b_f = 1 and 1e4 at each k_p): none run again
+    assert (a.done, b.done, b.skipped) == (12, 0, 6)
+    with ResultStore(out) as store:
+        assert store.sweep_names() == ["first", "second"] and store.count() == 12
+        store.select("second")
+        assert store.outside() == (6, 0)       # the first sweep's other 6 runs, none in no plan
+    with pytest.raises(SweepFileError, match=r"holds 2 sweeps \(`first`, `second`\): name one with --sweep NAME"):
+        sweep_report(out)
+    with pytest.raises(SweepFileError, match=r"sweep `third` is not in .*; allowed: `first`, `second`"):
+        load_table(out, sweep="third")
+    rep = sweep_report(out, sweep="second")
+    assert len(rep.table) == 6 and dict(rep.status) == _store_counts(out, "second") == {"ok": 6}
+    assert "the store also holds 6 runs of its other sweeps (`first`)" in rep.text
+    over = sweep_reports(out)
+    assert list(over.table.index) == ["first", "second"]
+    for name, runs in (("first", 12), ("second", 6)):
+        assert over.table.loc[name, "runs"] == runs == sum(_store_counts(out, name).values())
+        assert over.table.loc[name, "ok"] == _store_counts(out, name)["ok"]
+        ct = over.reports[name].confusion
+        assert over.table.loc[name, "certified & bouncing"] == ct.loc["certified", "bouncing"]
+        assert (out / "report" / name / "summary.txt").is_file()
+    pd.testing.assert_frame_equal(over.reports["second"].confusion, rep.confusion)
+    # the command line: every sweep without --sweep, one with it
+    r = subprocess.run([*CLI, "sweep-report", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and "2 sweeps side by side" in r.stdout and "--- sweep `second` ---" in r.stdout
+    r = subprocess.run([*CLI, "sweep-report", str(out), "--sweep", "thrid"], capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 2 and "sweep `thrid` is not in" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_an_edited_sweep_is_planned_anew_and_its_old_runs_are_named(tmp_path):
+    """The same name with another definition replans that sweep; the runs only the old one had stay
+    stored, and the report says so (in no plan), with load_table(plan_only=False) reading them all."""
+    out = tmp_path / "out"
+    path = _files(tmp_path, "edited", n=4, pause=0.0)
+    run_sweep(load_sweep(path), out, workers=1, progress=False)
+    path.write_text(path.read_text().replace("num = 4", "num = 2"))
+    run_sweep(load_sweep(path), out, workers=1, progress=False)
     rep = sweep_report(out)
     with ResultStore(out) as store:
-        outside = store.count() - store.stored_in_plan()
-    # 12 runs, then 6 of which 6 are shared (b_f = 1 and 1e4 at each k_p): 6 stored runs outside the plan
-    assert (outside, len(rep.table)) == (6, 6)
-    assert f"the store also holds {outside:,} runs that are not in this plan" in rep.text
-    assert len(load_table(out, plan_only=False)) == len(rep.table) + outside
+        assert store.sweep_names() == ["edited"] and store.outside() == (0, 6)
+    assert len(rep.table) == 6
+    assert "the store also holds 6 runs that are in no sweep's plan" in rep.text
+    assert len(load_table(out, plan_only=False)) == len(rep.table) + 6

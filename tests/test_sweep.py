@@ -409,8 +409,9 @@ def test_store_survives_reopen_and_keeps_the_sweep_file(tmp_path, client):
     path = write(tmp_path, SMALL)
     run_sweep(load_sweep(path), tmp_path / "o", client=client, progress=False)
     with ResultStore(tmp_path / "o") as st_:
-        assert st_.meta("sweep_file") == SMALL
-        assert json.loads(st_.meta("spec"))["runs"] == 9
+        st_.select()
+        assert st_.info("sweep_file") == SMALL
+        assert st_.info("spec")["runs"] == 9
         assert st_.db.execute("PRAGMA journal_mode").fetchone() == ("wal",)
 
 

@@ -373,10 +373,36 @@ def test_a_schema_1_store_gets_its_report_columns(tmp_path, small_store):
     pd.testing.assert_frame_equal(rep_old.confusion, rep_new.confusion)
     pd.testing.assert_frame_equal(rep_old.aggregates["b_t"], rep_new.aggregates["b_t"])
     with sqlite3.connect(old / STORE_NAME) as db:
-        assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("2",)
+        assert db.execute("SELECT value FROM meta WHERE key = 'schema'").fetchone() == ("3",)
         for k in ("certified", "bouncing", "Lambda"):
             n = db.execute(f'SELECT COUNT(*) FROM runs WHERE "{k}" IS NOT json_extract(result, \'$.{k}\')').fetchone()
             assert n == (0,), k
+
+
+def test_a_schema_2_store_keeps_its_plan_under_its_sweeps_name(tmp_path, small_store):
+    """A store written with one unnamed plan (schema 2): its plan and meta move to the sweep of its
+    file's name, and the report, the table and a resume read it as before."""
+    import shutil
+    old = tmp_path / "old"
+    shutil.copytree(small_store, old)
+    with sqlite3.connect(old / STORE_NAME) as db:
+        name, key, planned, spec, text, base = db.execute(
+            "SELECT name, plan_key, planned, spec, sweep_file, base_scenario FROM sweeps").fetchone()
+        rows = db.execute("SELECT idx, run_id, params FROM plan ORDER BY idx").fetchall()
+        db.execute("DROP TABLE plan")
+        db.execute("DROP TABLE sweeps")
+        db.execute("CREATE TABLE plan (idx INTEGER PRIMARY KEY, run_id TEXT NOT NULL, params TEXT NOT NULL)")
+        db.executemany("INSERT INTO plan VALUES (?, ?, ?)", rows)
+        db.executemany("INSERT INTO meta VALUES (?, ?)", [("plan_key", key), ("planned", str(planned)),
+                                                          ("spec", spec), ("sweep_file", text),
+                                                          ("base_scenario", base)])
+        db.execute("UPDATE meta SET value = '2' WHERE key = 'schema'")
+    pd.testing.assert_frame_equal(load_table(old), load_table(small_store))
+    with ResultStore(old) as store:
+        assert store.sweep_names() == [name] and store.sweep == name
+        assert (store.planned(), store.info("plan_key"), store.stored_in_plan()) == (planned, key, len(rows))
+        assert store.meta("plan_key") is None and store.meta("schema") == "3"
+    pd.testing.assert_frame_equal(sweep_report(old).confusion, sweep_report(small_store).confusion)
 
 
 def test_the_report_of_a_store_whose_plan_was_never_written(tmp_path):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 
 __all__ = ["register"]
@@ -45,8 +46,11 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from ..sweep import sweep_report
-    r = sweep_report(args.dir, x=args.x, y=args.y, folder=args.report_dir, table=args.table)
+    from ..sweep import ResultStore, sweep_report, sweep_reports
+    with ResultStore(args.dir, create=False) as store:
+        several = args.sweep is None and len(store.sweep_names()) > 1
+    report = sweep_reports if several else functools.partial(sweep_report, sweep=args.sweep)
+    r = report(args.dir, x=args.x, y=args.y, folder=args.report_dir, table=args.table)
     sys.stdout.write(r.text)
     return 0
 
@@ -87,8 +91,12 @@ def register(sub) -> None:
                        description="Read DIR/results.sqlite and write DIR/report/: runs.csv, "
                                    "status.csv, confusion.csv (Theorem 1 certified/not vs simulated "
                                    "bouncing/not), by_<parameter>.csv, summary.txt and map.png "
-                                   "(runs over the certified region and the Lambda = 1 contour).")
+                                   "(runs over the certified region and the Lambda = 1 contour). "
+                                   "A store that holds several named sweeps (their files' `name`) is "
+                                   "reported sweep by sweep into DIR/report/NAME/, with sweeps.csv "
+                                   "side by side; --sweep NAME reports one.")
     r.add_argument("dir", help="output folder of a sweep")
+    r.add_argument("--sweep", metavar="NAME", help="the sweep of the store to report (default: every one)")
     r.add_argument("--x", help="map x axis (a swept parameter)")
     r.add_argument("--y", help="map y axis (a swept parameter)")
     r.add_argument("--report-dir", metavar="DIR", help="where to write (default DIR/report)")

@@ -22,12 +22,12 @@ from .._lazy import lazy_exports
 # Loaded on first use: a sweep file is read and checked (``fmu-switch sweep`` refusing a
 # plan that is too large) without importing pandas, Dask or the master.
 _LAZY = {
-    "report": ("SweepReport", "confusion_table", "sweep_report"),
+    "report": ("SweepReport", "SweepOverview", "confusion_table", "sweep_report", "sweep_reports"),
     "plan": ("Plan", "plan_runs", "PLAN_CHUNK"),
     "runner": ("SweepSummary", "run_sweep", "estimate", "SweepEstimate"),
     "spec": ("SWEEPABLE", "MAX_RUNS", "RunSpec", "SweepFileError", "SweepSpec", "load_sweep",
              "sweep_from_dict"),
-    "store": ("STORE_NAME", "ResultStore", "load_table"),
+    "store": ("STORE_NAME", "ResultStore", "load_table", "iter_table"),
     "worker": ("FAILED_STATUSES", "RESULT_VERSION", "run_batch", "run_id", "run_id_of", "run_one", "verdict",
                "worker_plant_loads"),
 }
@@ -36,8 +36,9 @@ __all__ = [
     "SweepFileError", "SweepSpec", "RunSpec", "load_sweep", "sweep_from_dict", "SWEEPABLE", "MAX_RUNS",
     "run_id", "run_id_of", "verdict", "run_one", "run_batch", "worker_plant_loads", "plan_runs", "Plan", "PLAN_CHUNK",
     "RESULT_VERSION",
-    "ResultStore", "SweepSummary", "run_sweep", "load_table", "estimate", "SweepEstimate",
-    "SweepReport", "sweep_report", "confusion_table", "STORE_NAME", "FAILED_STATUSES",
+    "ResultStore", "SweepSummary", "run_sweep", "load_table", "iter_table", "estimate", "SweepEstimate",
+    "SweepReport", "SweepOverview", "sweep_report", "sweep_reports", "confusion_table", "STORE_NAME",
+    "FAILED_STATUSES",
 ]
 
 

@@ -15,7 +15,8 @@ from ..status import RunStatus
 from .store import REPORT_FIELDS, ResultStore, iter_table, scenario_from_doc
 from .worker import FAILED_STATUSES
 
-__all__ = ["SweepReport", "sweep_report", "confusion_table", "report_table", "TABLE_RUNS"]
+__all__ = ["SweepReport", "SweepOverview", "sweep_report", "sweep_reports", "confusion_table", "report_table",
+           "TABLE_RUNS"]
 
 # --------------------------------------------------------------------------
 
@@ -48,6 +49,8 @@ class SweepReport:
     ----------
     out : Path
         The sweep's output folder.
+    sweep : str
+        Its name in the store.
     confusion : pandas.DataFrame
         :func:`confusion_table`.
     status : pandas.Series
@@ -62,6 +65,7 @@ class SweepReport:
     """
 
     out: Path
+    sweep: str
     confusion: Any
     status: Any
     aggregates: dict
@@ -72,7 +76,7 @@ class SweepReport:
     def table(self):
         """The columns the report counted, one row per planned run (:func:`report_table`, read on first use)."""
         if not hasattr(self, "_table"):
-            self._table = report_table(self.out)
+            self._table = report_table(self.out, sweep=self.sweep)
         return self._table
 
 
@@ -85,7 +89,7 @@ _METRICS = ("peak_force", "contact_losses", "bounces", "force_rms_settled", "Lam
 
 
 def _pages(store: ResultStore, params, page: int):
-    """The planned runs' report columns, a page at a time, as ``name -> numpy array``.
+    """The selected sweep's planned runs' report columns, a page at a time, as ``name -> numpy array``.
 
     ``index``, the swept parameters, the result's numeric
     :data:`~fmu_switch.sweep.store.REPORT_FIELDS` and ``elapsed`` as floats
@@ -100,7 +104,7 @@ def _pages(store: ResultStore, params, page: int):
     while True:
         rows = store.db.execute(
             f"SELECT {', '.join(select)} FROM plan p LEFT JOIN runs r ON r.run_id = p.run_id "
-            "WHERE p.idx > ? ORDER BY p.idx LIMIT ?", (*paths, last, page)).fetchall()
+            "WHERE p.sweep = ? AND p.idx > ? ORDER BY p.idx LIMIT ?", (*paths, store.sweep, last, page)).fetchall()
         if not rows:
             return
         last = rows[-1][0]
@@ -116,7 +120,7 @@ def _pages(store: ResultStore, params, page: int):
         yield cols
 
 
-def report_table(out: str | Path, *, page: int = 20_000):
+def report_table(out: str | Path, *, sweep: str | None = None, page: int = 20_000):
     """The columns the report counts, one row per planned run, read in SQL.
 
     ``index``, the swept parameters, ``status`` (``"pending"`` for runs not
@@ -130,6 +134,8 @@ def report_table(out: str | Path, *, page: int = 20_000):
     ----------
     out : str or Path
         Output folder of the sweep.
+    sweep : str, optional
+        Which sweep of the store; default: the only one.
     page : int
         Rows read at a time.
 
@@ -139,6 +145,7 @@ def report_table(out: str | Path, *, page: int = 20_000):
     """
     import pandas as pd
     with ResultStore(out, create=False) as store:
+        store.select(sweep)
         params = _swept(store)
         parts = list(_pages(store, params, page))
     cols = {k: np.concatenate([p[k] for p in parts]) if parts else np.array([]) for k in
@@ -149,7 +156,7 @@ def report_table(out: str | Path, *, page: int = 20_000):
 
 
 def _swept(store: ResultStore) -> list[str]:
-    spec = json.loads(store.meta("spec") or "{}")
+    spec = store.info("spec")
     return [*spec.get("grid", {}), *spec.get("random", {})]
 
 
@@ -298,7 +305,7 @@ def _decile_edges(store: ResultStore, params, spec: dict, page: int) -> dict:
     return edges
 
 
-def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
+def sweep_report(out: str | Path, *, sweep: str | None = None, x: str | None = None, y: str | None = None,
                  folder: str | Path | None = None, n_map: int = 121, table: bool | None = None) -> SweepReport:
     """Report of a sweep: status, aggregates, confusion table, stability map, and the runs' table.
 
@@ -311,6 +318,9 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
     ----------
     out : str or Path
         Output folder of the sweep.
+    sweep : str, optional
+        Which sweep of the store (a store holds several named ones side by
+        side); default: the only one. :func:`sweep_reports` reports them all.
     x, y : str, optional
         Axes of the map; default the sweep file's ``[map]``, else the first
         two swept parameters.
@@ -332,14 +342,16 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
     Raises
     ------
     SweepFileError
-        No store in ``out``, or a map axis that was not swept.
+        No store in ``out``, no sweep ``sweep`` in it (or several and none
+        named), or a map axis that was not swept.
     """
     import pandas as pd
     out = Path(out)
     page = 20_000
     with ResultStore(out, create=False) as store:
-        spec = json.loads(store.meta("spec") or "{}")
-        base_doc = store.meta("base_scenario")
+        this = store.select(sweep)
+        spec = store.info("spec")
+        base_doc = store.info("base_scenario")
         swept = _swept(store)
         axes = (x, y) if x and y else tuple(spec.get("map") or swept[:2])
         if x or y:
@@ -347,10 +359,11 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
                 raise ParameterError("x" if not x else "y", None, "both map axes x and y, or neither")
             for a in (x, y):
                 if a not in swept:
-                    raise SweepFileError(f"map axis `{a}` is not allowed; expected one of the swept "
-                                         f"parameters: {', '.join(swept) or '(none)'}")
-        planned = store.db.execute("SELECT COUNT(*) FROM plan").fetchone()[0]
-        outside = store.count() - store.stored_in_plan()     # runs of earlier definitions kept in the store
+                    raise SweepFileError(f"map axis `{a}` is not allowed; expected one of the parameters "
+                                         f"sweep `{this}` varies: {', '.join(swept) or '(none)'}")
+        planned = store.db.execute("SELECT COUNT(*) FROM plan WHERE sweep = ?", (this,)).fetchone()[0]
+        in_others, in_none = store.outside()     # stored runs of the store's other sweeps, of earlier definitions
+        others = [n for n in store.sweep_names() if n != this]
         draw = len(axes) == 2 and bool(base_doc) and planned > 0     # a plan not yet written has nothing to map
         cells = None
         if draw and planned > _MAP_MARKERS:      # a marker a run would cost the memory of the table
@@ -361,15 +374,15 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
             tally.add(cols, axes if draw else None)
         failed_rows = store.db.execute(           # the first five failed runs, found by the pass
             "SELECT r.run_id, r.status, r.error FROM plan p JOIN runs r ON r.run_id = p.run_id "
-            f"WHERE p.idx IN ({', '.join('?' * len(tally.first_failed))}) ORDER BY p.idx",
-            tally.first_failed).fetchall()
+            f"WHERE p.sweep = ? AND p.idx IN ({', '.join('?' * len(tally.first_failed))}) ORDER BY p.idx",
+            (this, *tally.first_failed)).fetchall()
     folder = Path(folder) if folder is not None else out / "report"
     folder.mkdir(parents=True, exist_ok=True)
     files = {}
     write_table = planned <= TABLE_RUNS if table is None else bool(table)
     if write_table:
         files["runs"] = folder / "runs.csv"
-        _write_runs_csv(out, files["runs"])
+        _write_runs_csv(out, this, files["runs"])
     status = pd.Series(tally.status, dtype=np.int64).sort_values(ascending=False, kind="stable")
     status = status.rename_axis("status").rename("runs")
     files["status"] = folder / "status.csv"
@@ -383,9 +396,14 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
         files[f"by_{name}"] = folder / f"by_{name}.csv"
         write_csv(aggregates[name], files[f"by_{name}"], index=True)
     text = _summary_text(spec, planned, status, ct, tally, failed_rows)
-    if outside:
-        text += (f"\nthe store also holds {outside:,} runs that are not in this plan (earlier sweeps into "
-                 f"{out}): fmu_switch.sweep.load_table(out, plan_only=False) reads every stored run\n")
+    if in_others:
+        text += (f"\nthe store also holds {in_others:,} runs of its other sweeps "
+                 f"({', '.join(f'`{n}`' for n in others)}): `fmu-switch sweep-report {out}` reports them all "
+                 "side by side, --sweep NAME one of them\n")
+    if in_none:
+        text += (f"\nthe store also holds {in_none:,} runs that are in no sweep's plan (an earlier definition "
+                 f"of a sweep into {out}): fmu_switch.sweep.load_table(out, plan_only=False) reads every stored "
+                 "run\n")
     if not write_table:
         text += (f"\nruns.csv not written for {planned:,} runs (more than {TABLE_RUNS:,}): "
                  "`fmu-switch sweep-report --table` writes it, or read the store with fmu_switch.sweep.iter_table\n")
@@ -401,13 +419,86 @@ def sweep_report(out: str | Path, *, x: str | None = None, y: str | None = None,
     files["summary"] = folder / "summary.txt"
     text += "\nwrote " + ", ".join(str(p) for p in files.values()) + "\n"
     write_text(files["summary"], text)
-    return SweepReport(out, ct, status, aggregates, files, text)
+    return SweepReport(out, this, ct, status, aggregates, files, text)
 
 
-def _write_runs_csv(out: Path, path: Path) -> None:
+@dataclass
+class SweepOverview:
+    """The sweeps of one store side by side (:func:`sweep_reports`).
+
+    Attributes
+    ----------
+    table : pandas.DataFrame
+        One row per sweep: its planned runs, runs per status (a failed or
+        pending status only where some sweep has it), and the four cells of its
+        Theorem 1 confusion table (``certified & bouncing``, ...).
+    reports : dict of SweepReport
+        Sweep name -> its whole report (written to ``FOLDER/NAME``).
+    files : dict
+        Name -> Path of what was written besides the reports (``sweeps.csv``,
+        ``summary.txt``).
+    text : str
+        The printed summary: the table, then each sweep's summary.
+    """
+
+    table: Any
+    reports: dict
+    files: dict
+    text: str
+
+
+def sweep_reports(out: str | Path, *, folder: str | Path | None = None, **options) -> SweepOverview:
+    """Report every sweep of a store, each in its own folder, and the sweeps side by side.
+
+    Parameters
+    ----------
+    out : str or Path
+        Output folder of the sweeps.
+    folder : str or Path, optional
+        Where to write; default ``OUT/report``. Sweep ``NAME`` is reported to
+        ``FOLDER/NAME``; ``FOLDER/sweeps.csv`` holds :attr:`SweepOverview.table`.
+    **options
+        ``x``, ``y``, ``n_map``, ``table`` of :func:`sweep_report`, for every sweep.
+
+    Returns
+    -------
+    SweepOverview
+    """
+    import pandas as pd
+    with ResultStore(out, create=False) as store:
+        names = store.sweep_names()
+        in_none = store.db.execute("SELECT COUNT(*) FROM runs r WHERE NOT EXISTS "
+                                   "(SELECT 1 FROM plan p WHERE p.run_id = r.run_id)").fetchone()[0]
+    if not names:
+        raise SweepFileError(f"{Path(out) / 'results.sqlite'} holds no sweep yet; run "
+                             f"`fmu-switch sweep FILE --out {out}` first")
+    folder = Path(folder) if folder is not None else Path(out) / "report"
+    reports = {n: sweep_report(out, sweep=n, folder=folder / n, **options) for n in names}
+    rows = {}
+    for n, r in reports.items():
+        ct = r.confusion
+        rows[n] = {"runs": int(r.status.sum()), **{k: int(r.status.get(k, 0)) for k in
+                                                    ("ok", *FAILED_STATUSES, "pending")},
+                   **{f"{v} & {b}": int(ct.loc[v, b]) for v in ("certified", "not certified")
+                      for b in ("bouncing", "no bouncing")}}
+    table = pd.DataFrame.from_dict(rows, orient="index").rename_axis("sweep")
+    table = table.loc[:, (table != 0).any(axis=0) | ~table.columns.isin([*FAILED_STATUSES, "pending"])]
+    files = {"sweeps": folder / "sweeps.csv", "summary": folder / "summary.txt"}
+    write_csv(table, files["sweeps"], index=True)
+    text = f"{out}: {len(names)} sweeps side by side\n{table.to_string()}\n"
+    if in_none:
+        text += (f"the store also holds {in_none:,} runs that are in no sweep's plan (earlier definitions); "
+                 "fmu_switch.sweep.load_table(out, plan_only=False) reads every stored run\n")
+    text += "\nwrote " + ", ".join(str(p) for p in files.values()) + "\n"
+    write_text(files["summary"], text)
+    text += "".join(f"\n--- sweep `{n}` ---\n{r.text}" for n, r in reports.items())
+    return SweepOverview(table, reports, files, text)
+
+
+def _write_runs_csv(out: Path, sweep: str, path: Path) -> None:
     """``runs.csv`` from :func:`~fmu_switch.sweep.store.iter_table`, a page at a time, atomically."""
     with atomic_write(path) as tmp, open(tmp, "w", newline="", encoding="utf-8") as fh:
-        for i, page in enumerate(iter_table(out)):
+        for i, page in enumerate(iter_table(out, sweep=sweep)):
             page.to_csv(fh, index=False, header=i == 0)
 
 

@@ -103,6 +103,19 @@ def _free_bytes(out: str | Path) -> int | None:
         return None
 
 
+def _holds_sweep(path: Path, name: str) -> bool:
+    """Whether the store at ``path`` has a sweep called ``name`` (read only; a schema-2 store: its one sweep)."""
+    import sqlite3
+    try:
+        db = sqlite3.connect(f"{path.absolute().as_uri()}?mode=ro", uri=True)
+        try:
+            return db.execute("SELECT 1 FROM sweeps WHERE name = ?", (name,)).fetchone() is not None
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return True
+
+
 def estimate(spec: SweepSpec, workers: int | None = None, out: str | Path | None = None) -> SweepEstimate:
     """Run count, time and store size of a sweep, without running or writing anything.
 
@@ -137,7 +150,7 @@ def estimate(spec: SweepSpec, workers: int | None = None, out: str | Path | None
     if out is not None:
         free = _free_bytes(out)
         existing = Path(out) / "results.sqlite"
-        if existing.is_file():
+        if existing.is_file() and _holds_sweep(existing, spec.name):   # a resume: much of it is written
             store = max(store - existing.stat().st_size, 0)
     seconds = runs * (RUN_SECONDS + steps * RUN_STEP_SECONDS) / n_workers
     return SweepEstimate(runs, steps, n_workers, seconds, store, free)

@@ -14,16 +14,9 @@ from __future__ import annotations
 
 import json
 import sqlite3
-import sys
 import time
 from pathlib import Path
 from typing import Sequence
-
-if sys.version_info >= (3, 11):
-    pass
-else:  # pragma: no cover
-    pass
-
 
 from ..errors import SweepFileError
 from ..params import Scenario
@@ -34,7 +27,9 @@ __all__ = ["ResultStore", "load_table", "iter_table", "REPORT_FIELDS", "scenario
 
 #: file name of the result store inside the output folder
 STORE_NAME = "results.sqlite"
-_SCHEMA_VERSION = "2"
+_SCHEMA_VERSION = "3"
+#: what a schema-2 store kept of its one sweep in ``meta``: schema 3 keeps it per sweep in ``sweeps``
+_SWEEP_META = ("plan_key", "planned", "spec", "sweep_file", "base_scenario")
 #: the SQL condition of a stored run that did not raise (``--retry-failed`` runs the others again)
 _NOT_FAILED = f"status != '{RunStatus.ERROR.value}'"
 #: seconds without a heartbeat after which a writer of the store counts as gone (it beats every 5 s)
@@ -51,11 +46,16 @@ _RUN_COLUMNS = ("run_id", "params", "status", "error", "result", "elapsed", "wor
 class ResultStore:
     """The durable result store of a sweep: ``OUT/results.sqlite``.
 
-    Tables: ``meta`` (key, value), ``plan`` (index, run_id unique, params) of
-    the latest sweep written into the folder and how far it is written
-    (``meta.planned``), ``runs`` (run_id primary key, params, status, error,
-    result JSON, elapsed, worker, finished, and the result's
-    :data:`REPORT_FIELDS` as columns).
+    Tables: ``meta`` (key, value), ``sweeps`` (one row per named sweep: its
+    definition's key, how far its plan is written, its file and description),
+    ``plan`` (sweep, index, run_id unique within the sweep, params), ``runs``
+    (run_id primary key, params, status, error, result JSON, elapsed, worker,
+    finished, and the result's :data:`REPORT_FIELDS` as columns; a run that
+    two sweeps share is stored once), and the writers' tables.
+
+    The plan methods (:meth:`planned`, :meth:`extend_plan`, :meth:`unfinished`,
+    :meth:`stored_in_plan`) read the sweep chosen by :meth:`begin_plan` (a
+    writer) or :meth:`select` (a reader).
 
     Parameters
     ----------
@@ -78,8 +78,10 @@ class ResultStore:
         self.db.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: atomic and crash-safe
         with self._tx():
             self.db.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
-            self.db.execute("CREATE TABLE IF NOT EXISTS plan (idx INTEGER PRIMARY KEY, "
-                            "run_id TEXT NOT NULL, params TEXT NOT NULL)")
+            self.db.execute("CREATE TABLE IF NOT EXISTS sweeps (name TEXT PRIMARY KEY, plan_key TEXT NOT NULL, "
+                            "planned INTEGER NOT NULL, spec TEXT, sweep_file TEXT, base_scenario TEXT, "
+                            "started REAL NOT NULL)")
+            self._plan_per_sweep()
             self.db.execute("CREATE TABLE IF NOT EXISTS runs (run_id TEXT PRIMARY KEY, params TEXT, "
                             "status TEXT NOT NULL, error TEXT, result TEXT NOT NULL, elapsed REAL, "
                             "worker TEXT, finished REAL)")
@@ -99,8 +101,32 @@ class ResultStore:
                 self.db.execute("UPDATE runs SET " + ", ".join(
                     f'"{k}" = json_extract(result, \'$.{k}\')' for k in REPORT_FIELDS))
             self.db.execute("INSERT OR REPLACE INTO meta VALUES ('schema', ?)", (_SCHEMA_VERSION,))
-            # one plan row per distinct run: a duplicate of the expansion is planned (and run) once
-            self.db.execute("CREATE UNIQUE INDEX IF NOT EXISTS plan_run_id ON plan (run_id)")
+            # one plan row per distinct run of a sweep: a duplicate of the expansion is planned (and run) once
+            self.db.execute("CREATE UNIQUE INDEX IF NOT EXISTS plan_sweep_run_id ON plan (sweep, run_id)")
+            self.db.execute("CREATE INDEX IF NOT EXISTS plan_run_id_any ON plan (run_id)")
+        names = self.sweep_names()
+        #: the sweep the plan methods read: the only one of the store, else chosen by begin_plan or select
+        self.sweep: str | None = names[0] if len(names) == 1 else None
+
+    def _plan_per_sweep(self) -> None:
+        """Create the plan table, or give a schema-2 store's one plan the name of its sweep (inside a transaction)."""
+        have = {r[1] for r in self.db.execute("PRAGMA table_info(plan)")}
+        if "sweep" in have:
+            return
+        self.db.execute("CREATE TABLE plan_3 (sweep TEXT NOT NULL, idx INTEGER NOT NULL, run_id TEXT NOT NULL, "
+                        "params TEXT NOT NULL, PRIMARY KEY (sweep, idx))")
+        if have:                                    # schema 2: one unnamed plan, its sweep in meta
+            old = {k: v for k, v in self.db.execute(
+                f"SELECT key, value FROM meta WHERE key IN ({', '.join('?' * len(_SWEEP_META))})", _SWEEP_META)}
+            name = str(json.loads(old.get("spec") or "{}").get("name") or "sweep")
+            if "plan_key" in old:
+                self.db.execute("INSERT INTO sweeps VALUES (?, ?, ?, ?, ?, ?, ?)",
+                                (name, old["plan_key"], int(old.get("planned") or 0), old.get("spec"),
+                                 old.get("sweep_file"), old.get("base_scenario"), time.time()))
+            self.db.execute("INSERT INTO plan_3 SELECT ?, idx, run_id, params FROM plan", (name,))
+            self.db.execute("DROP TABLE plan")
+            self.db.execute(f"DELETE FROM meta WHERE key IN ({', '.join('?' * len(_SWEEP_META))})", _SWEEP_META)
+        self.db.execute("ALTER TABLE plan_3 RENAME TO plan")
 
     def _tx(self):
         db = self.db
@@ -114,42 +140,112 @@ class ResultStore:
         return _Tx()
 
     def begin_plan(self, spec: SweepSpec, key: str) -> int:
-        """Start or resume the plan of ``spec``; return how many of its runs are planned already.
+        """Start or resume the plan of the sweep named ``spec.name``; return how many of its runs are planned.
 
         ``key`` identifies the sweep's definition (:attr:`~fmu_switch.sweep.plan.Plan.key`): the same
-        key resumes the plan written so far; another starts it anew (the stored
-        runs stay, and the ones the new plan shares are not run again).
+        key resumes the plan written so far; another (the file was edited)
+        plans that sweep anew (its stored runs stay, and the ones the new plan
+        shares are not run again). Sweeps of other names keep their plans: a
+        store holds several side by side. The sweep becomes the one the plan
+        methods read.
 
         Parameters
         ----------
         spec : SweepSpec
-            The sweep (its file and description go into the meta table).
+            The sweep (its name, file and description go into the sweeps table).
         key : str
             Its definition's hash.
         """
+        name = spec.name
         with self._tx():
-            if self.meta("plan_key") != key:
-                self.db.execute("DELETE FROM plan")
-                self.db.execute("INSERT OR REPLACE INTO meta VALUES ('planned', '0')")
-            for k, v in (("plan_key", key), ("spec", json.dumps(spec.to_dict())), ("sweep_file", spec.text),
-                         ("base_scenario", json.dumps(scenario_doc(spec.scenario)))):
-                self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (k, v))
+            row = self.db.execute("SELECT plan_key FROM sweeps WHERE name = ?", (name,)).fetchone()
+            docs = (json.dumps(spec.to_dict()), spec.text, json.dumps(scenario_doc(spec.scenario)))
+            if row is None:
+                self.db.execute("INSERT INTO sweeps VALUES (?, ?, 0, ?, ?, ?, ?)", (name, key, *docs, time.time()))
+            else:
+                if row[0] != key:
+                    self.db.execute("DELETE FROM plan WHERE sweep = ?", (name,))
+                    self.db.execute("UPDATE sweeps SET planned = 0 WHERE name = ?", (name,))
+                self.db.execute("UPDATE sweeps SET plan_key = ?, spec = ?, sweep_file = ?, base_scenario = ? "
+                                "WHERE name = ?", (key, *docs, name))
+        self.sweep = name
         return self.planned()
 
+    def sweep_names(self) -> list[str]:
+        """The names of the sweeps the store holds, oldest first."""
+        return [n for (n,) in self.db.execute("SELECT name FROM sweeps ORDER BY started, name")]
+
+    def select(self, name: str | None = None) -> str:
+        """Make ``name`` the sweep the plan methods read; return it.
+
+        Parameters
+        ----------
+        name : str, optional
+            A sweep of the store; default: the only one.
+
+        Raises
+        ------
+        SweepFileError
+            No such sweep, no sweep at all, or several and none named (the
+            message lists them).
+        """
+        names = self.sweep_names()
+        if name is None and len(names) == 1:
+            name = names[0]
+        elif name is None:
+            raise SweepFileError(
+                f"{self.path} holds no sweep yet; run `fmu-switch sweep FILE --out {self.folder}` first" if not names
+                else f"{self.path} holds {len(names)} sweeps ({', '.join(f'`{n}`' for n in names)}): name one "
+                     "with --sweep NAME (sweep=NAME in Python), or report them all side by side without it")
+        elif name not in names:
+            raise SweepFileError(f"sweep `{name}` is not in {self.path}; allowed: "
+                                 f"{', '.join(f'`{n}`' for n in names) or '(none yet)'}")
+        self.sweep = name
+        return name
+
+    def info(self, field: str):
+        """A field of the selected sweep's row: ``plan_key``, ``planned``, ``spec``, ``sweep_file``, ``base_scenario``.
+
+        ``spec`` comes back as a dict (``{}`` before any sweep is selected).
+
+        Parameters
+        ----------
+        field : str
+        """
+        if field not in _SWEEP_META:
+            raise ValueError(f"field {field!r} is not allowed; expected one of {', '.join(_SWEEP_META)}")
+        row = None if self.sweep is None else self.db.execute(
+            f"SELECT {field} FROM sweeps WHERE name = ?", (self.sweep,)).fetchone()
+        value = None if row is None else row[0]
+        if field == "spec":
+            return json.loads(value or "{}")
+        return int(value or 0) if field == "planned" else value
+
     def planned(self) -> int:
-        """How many runs of the expansion the plan holds (0 .. the sweep's count)."""
-        return int(self.meta("planned") or 0)
+        """How many runs of the selected sweep's expansion its plan holds (0 .. the sweep's count)."""
+        return self.info("planned")
 
     def extend_plan(self, runs: Sequence[RunSpec], planned: int) -> None:
-        """Add a chunk of runs to the plan (a duplicate id keeps its first index) in one transaction.
+        """Add a chunk of runs to the selected sweep's plan (a duplicate id keeps its first index), one transaction.
 
         ``planned`` only grows: two processes of one sweep (``--join``) plan the same chunks.
         """
         with self._tx():
-            self.db.executemany("INSERT OR IGNORE INTO plan VALUES (?, ?, ?)",
-                                [(r.index, r.run_id, json.dumps(r.params)) for r in runs])
-            self.db.execute("INSERT OR REPLACE INTO meta VALUES ('planned', ?)",
-                            (str(max(planned, self.planned())),))
+            self.db.executemany("INSERT OR IGNORE INTO plan VALUES (?, ?, ?, ?)",
+                                [(self.sweep, r.index, r.run_id, json.dumps(r.params)) for r in runs])
+            self.db.execute("UPDATE sweeps SET planned = MAX(planned, ?) WHERE name = ?", (planned, self.sweep))
+
+    def outside(self) -> tuple[int, int]:
+        """Stored runs outside the selected sweep's plan: ``(in other sweeps' plans, in no plan)``.
+
+        A run in no plan was planned by an earlier definition of a sweep (its file was edited).
+        """
+        mine = "NOT EXISTS (SELECT 1 FROM plan p WHERE p.sweep = ? AND p.run_id = r.run_id)"
+        other = "EXISTS (SELECT 1 FROM plan q WHERE q.sweep != ? AND q.run_id = r.run_id)"
+        n_other, n_none = self.db.execute(
+            f"SELECT COALESCE(SUM({other}), 0), COALESCE(SUM(NOT {other}), 0) FROM runs r WHERE {mine}",
+            (self.sweep, self.sweep, self.sweep)).fetchone()
+        return int(n_other), int(n_none)
 
     # ---------------------------------------------------------------- writers
 
@@ -269,7 +365,7 @@ class ResultStore:
         return found
 
     def unfinished(self, *, include_failed: bool = True, page: int = 4096):
-        """The planned runs not stored, in plan order, a page at a time: ``(index, run_id, params)``.
+        """The selected sweep's planned runs not stored, in plan order, a page at a time: ``(index, run_id, params)``.
 
         Parameters
         ----------
@@ -282,9 +378,9 @@ class ResultStore:
         last = -1
         while True:
             rows = self.db.execute(
-                "SELECT p.idx, p.run_id, p.params FROM plan p WHERE p.idx > ? AND NOT EXISTS "
+                "SELECT p.idx, p.run_id, p.params FROM plan p WHERE p.sweep = ? AND p.idx > ? AND NOT EXISTS "
                 f"(SELECT 1 FROM runs r WHERE r.run_id = p.run_id{cond}) ORDER BY p.idx LIMIT ?",
-                (last, page)).fetchall()
+                (self.sweep, last, page)).fetchall()
             if not rows:
                 return
             for idx, rid, params in rows:
@@ -292,9 +388,11 @@ class ResultStore:
             last = rows[-1][0]
 
     def stored_in_plan(self, *, include_failed: bool = True) -> int:
-        """How many planned runs are stored (without ``status = 'error'`` ones unless ``include_failed``)."""
-        cond = "" if include_failed else f" WHERE r.{_NOT_FAILED}"
-        return self.db.execute(f"SELECT COUNT(*) FROM plan p JOIN runs r ON r.run_id = p.run_id{cond}").fetchone()[0]
+        """How many of the selected sweep's planned runs are stored (without ``status = 'error'`` ones unless
+        ``include_failed``)."""
+        cond = "" if include_failed else f" AND r.{_NOT_FAILED}"
+        return self.db.execute(f"SELECT COUNT(*) FROM plan p JOIN runs r ON r.run_id = p.run_id WHERE p.sweep = ?"
+                               f"{cond}", (self.sweep,)).fetchone()[0]
 
     def add_provenance(self, provenance: dict) -> str:
         """Keep what a sweep's runs ran (:attr:`~fmu_switch.sweep.plan.Plan.provenance`); return its key.
@@ -430,8 +528,8 @@ def _ordered(columns, params) -> list[str]:
     return [*lead, *[c for c in columns if c not in lead and c not in tail], *tail]
 
 
-def iter_table(out: str | Path, *, page: int = _PAGE):
-    """The sweep's table (:func:`load_table`) a page of runs at a time, every page with the same columns.
+def iter_table(out: str | Path, *, sweep: str | None = None, page: int = _PAGE):
+    """A sweep's table (:func:`load_table`) a page of runs at a time, every page with the same columns.
 
     Memory is one page whatever the run count; ``sweep-report --table`` writes
     ``runs.csv`` from it.
@@ -440,6 +538,8 @@ def iter_table(out: str | Path, *, page: int = _PAGE):
     ----------
     out : str or Path
         Output folder of the sweep.
+    sweep : str, optional
+        Which sweep of the store (:meth:`ResultStore.select`); default: the only one.
     page : int
         Runs a page.
 
@@ -450,26 +550,27 @@ def iter_table(out: str | Path, *, page: int = _PAGE):
     """
     import pandas as pd
     with ResultStore(out, create=False) as store:
-        params = list(json.loads(store.db.execute("SELECT params FROM plan ORDER BY idx LIMIT 1").fetchone()[0])
-                      if store.db.execute("SELECT 1 FROM plan LIMIT 1").fetchone() else [])
+        name = store.select(sweep)
+        first = store.db.execute("SELECT params FROM plan WHERE sweep = ? ORDER BY idx LIMIT 1", (name,)).fetchone()
+        params = list(json.loads(first[0])) if first else []
         keys = [k for (k,) in store.db.execute(
             "SELECT j.key FROM plan p JOIN runs r ON r.run_id = p.run_id, json_each(r.result) j "
-            "WHERE j.key != 'status' GROUP BY j.key ORDER BY MIN(p.idx), MIN(j.id)")]
+            "WHERE p.sweep = ? AND j.key != 'status' GROUP BY j.key ORDER BY MIN(p.idx), MIN(j.id)", (name,))]
         columns = _ordered(["index", "run_id", *params, "status", *keys, "elapsed", "worker"], params)
         last = -1
         while True:
             rows = store.db.execute(
                 "SELECT p.idx, p.run_id, p.params, r.status, r.result, r.elapsed, r.worker FROM plan p "
-                "LEFT JOIN runs r ON r.run_id = p.run_id WHERE p.idx > ? ORDER BY p.idx LIMIT ?",
-                (last, page)).fetchall()
+                "LEFT JOIN runs r ON r.run_id = p.run_id WHERE p.sweep = ? AND p.idx > ? ORDER BY p.idx LIMIT ?",
+                (name, last, page)).fetchall()
             if not rows:
                 return
             last = rows[-1][0]
             yield pd.DataFrame(_page_records(rows)).reindex(columns=columns)
 
 
-def load_table(out: str | Path, *, plan_only: bool = True):
-    """The sweep's results as one DataFrame, one row per run in plan order.
+def load_table(out: str | Path, *, sweep: str | None = None, plan_only: bool = True):
+    """A sweep's results as one DataFrame, one row per run in plan order.
 
     Every run's record whole (about 1.5 kB of memory a run): for a large store
     read :func:`iter_table` page by page, or the store in SQL; the report reads
@@ -479,10 +580,13 @@ def load_table(out: str | Path, *, plan_only: bool = True):
     ----------
     out : str or Path
         Output folder of the sweep.
+    sweep : str, optional
+        Which sweep of the store (:meth:`ResultStore.select`); default: the
+        only one (a store of several asks for the name).
     plan_only : bool
-        Only the runs of the latest sweep written into the folder (with
-        ``status = "pending"`` for those not finished); otherwise every
-        stored run.
+        Only the runs of the sweep's plan (with ``status = "pending"`` for
+        those not finished); ``False``: every stored run of every sweep
+        (``index`` empty), ``sweep`` ignored.
 
     Returns
     -------
@@ -496,7 +600,8 @@ def load_table(out: str | Path, *, plan_only: bool = True):
         if plan_only:
             rows = store.db.execute(
                 "SELECT p.idx, p.run_id, p.params, r.status, r.result, r.elapsed, r.worker "
-                "FROM plan p LEFT JOIN runs r ON r.run_id = p.run_id ORDER BY p.idx").fetchall()
+                "FROM plan p LEFT JOIN runs r ON r.run_id = p.run_id WHERE p.sweep = ? ORDER BY p.idx",
+                (store.select(sweep),)).fetchall()
         else:
             rows = store.db.execute(
                 "SELECT NULL, run_id, params, status, result, elapsed, worker FROM runs "
