@@ -81,6 +81,16 @@ def _export_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+def _in_scratch(command):
+    """``command`` with every temporary file it and its libraries make in one folder removed whole at the end
+    (:func:`fmu_switch.scratch.scratch_folder`): an interrupt leaves no half-deleted build folder in /tmp."""
+    def run(args: argparse.Namespace) -> int:
+        from ..scratch import scratch_folder
+        with scratch_folder("fmu_switch_export_"):
+            return command(args)
+    return run
+
+
 def register(sub) -> None:
     """Add the ``export-controller``, ``export-loop``, ``export-modelica`` and ``export-fmu``
     sub-commands.
@@ -96,7 +106,7 @@ def register(sub) -> None:
                                    "the gains as parameters, the reference embedded.")
     _common(p)
     p.add_argument("--out", default="SwitchedController.fmu", help="FMU file or folder")
-    p.set_defaults(func=_export_controller)
+    p.set_defaults(func=_in_scratch(_export_controller))
 
     p = sub.add_parser("export-loop", help="write plant + controller as one container FMU",
                        description="Join a plant FMU and the scenario's controller FMU in fmpy's "
@@ -107,7 +117,7 @@ def register(sub) -> None:
     p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
                    help="map a variable to the plant FMU's name, e.g. x=body.s (repeatable)")
     p.add_argument("--out", default="ClosedLoop.fmu", help="container FMU to write")
-    p.set_defaults(func=_export_loop)
+    p.set_defaults(func=_in_scratch(_export_loop))
 
     p = sub.add_parser("export-modelica", help="write the controller of a scenario as a Modelica declaration",
                        description="Print (or write) a FmuSwitch.Controllers.SwitchedController "
@@ -117,7 +127,7 @@ def register(sub) -> None:
     p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
     add_set_option(p)
     p.add_argument("--out", help="file to write (default: standard output)")
-    p.set_defaults(func=_export_modelica)
+    p.set_defaults(func=_in_scratch(_export_modelica))
 
     p = sub.add_parser("export-fmu", help="export a Modelica model as an FMU (ME + CS)",
                        description="Export a class of modelica/FmuSwitch (or of --package DIR) as an "
@@ -129,4 +139,4 @@ def register(sub) -> None:
     p.add_argument("--package", help="Modelica package directory (default: modelica/FmuSwitch)")
     p.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, dest="fmi_version",
                    help="FMI version of the archive (default 2)")
-    p.set_defaults(func=_export_fmu)
+    p.set_defaults(func=_in_scratch(_export_fmu))
