@@ -28,7 +28,8 @@ __all__ = [
 _LAZY = {
     "stability": ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
                   "design", "stability_map", "certify", "BoxCertificate"),
-    "cosim": ("simulate", "run"),
+    "simulation": ("simulate",),
+    "cosim": ("run",),
     "plant": ("PlantFMU",),
     "interface": ("reference_fmu", "parse_mapping", "plant_start_values"),
     "controller": ("SwitchedController",),

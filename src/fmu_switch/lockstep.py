@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from .controller import batch_law
-from .cosim import DIVERGED, prepare_run, reference_key, result_frame, sample_times
+from .pipeline import DIVERGED, prepare_run, reference_key, result_frame, sample_times
 from .errors import FmuCallError, ParameterError
 from .fastpath import AdvanceContext, address, load_advance_many, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel

@@ -174,7 +174,7 @@ def cosim(plant_fmu):
 
     def run(scenario: str = "paper-fig3", **kw):
         from .arm.kinds import arm_kind
-        from .cosim import simulate
+        from .simulation import simulate
         if arm_kind(scenario) is None:        # an arm scenario runs on its own arm FMU
             kw.setdefault("fmu", plant_fmu.path)
             kw.setdefault("mapping", plant_fmu.mapping)

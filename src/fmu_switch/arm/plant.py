@@ -135,6 +135,9 @@ class PlanarArmFMU:
         Which of the shipped archives (when ``path`` is not given).
     """
 
+    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: a bound per plant kind)
+    DIVERGED = 1e3
+
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,
                  tol: float = 1e-10, fmi_version: int = 2):
         from fmpy import extract, read_model_description
@@ -158,6 +161,10 @@ class PlanarArmFMU:
         status, message = (args[2], args[4]) if self._v2 else (args[1], args[3])
         text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
         self.log.append(f"[{FMI_STATUS[status] if 0 <= status < len(FMI_STATUS) else status}] {text}")
+
+    def describe(self) -> dict:
+        """Model name, FMI version, GUID and path, for a result's attrs."""
+        return {"model_name": "PlanarArm", "fmi_version": 2 if self._v2 else 3, "guid": self._md.guid, "fmu": str(self.path)}
 
     def start(self, t0: float = 0.0) -> None:
         """Instantiate, set the parameters, initialise at ``t0``.
@@ -258,6 +265,9 @@ class ReferenceArm:
         Tolerances of ``solve_ivp`` (1e-10 and 1e-13 by default).
     """
 
+    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: a bound per plant kind)
+    DIVERGED = 1e3
+
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, rtol: float = 1e-10,
                  atol: float = 1e-13):
         self.arm, self.wall = arm, wall
@@ -283,6 +293,10 @@ class ReferenceArm:
             r = tau - arm.coriolis(q, dq) - arm.friction(dq) - arm.gravity(q) - Jn * F_e
             return np.r_[dq, np.linalg.solve(arm.mass_matrix(q), r)]
         return f
+
+    def describe(self) -> dict:
+        """Model name (no FMU behind it), for a result's attrs."""
+        return {"model_name": "ReferenceArm (scipy)", "fmi_version": None, "guid": None, "fmu": None}
 
     def start(self, t0: float = 0.0) -> None:
         """Set the clock to ``t0``."""

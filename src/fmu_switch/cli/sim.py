@@ -19,7 +19,7 @@ PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 def _simulate(args: argparse.Namespace) -> int:
     import warnings
     from ..controller import load_law
-    from ..cosim import simulate
+    from ..simulation import simulate
     from ..errors import FmuSwitchWarning
     from ..measurement import MeasurementModel
     from ..results import save_result

@@ -519,7 +519,7 @@ class StabilityMap:
         -------
         matplotlib.figure.Figure
         """
-        from ..plots import plot_stability_map   # plotting sits above the analysis
+        from ..plots.stability_map import plot_stability_map   # drawing only: no analysis behind it
         return plot_stability_map(self, path)
 
 

@@ -1,38 +1,26 @@
-"""Fixed-rate co-simulation of the 7-joint arm under the operational-space switched law.
+"""Co-simulation of the 7-joint arm under the operational-space switched law.
 
-The sampling of :mod:`fmu_switch.cosim` and :mod:`fmu_switch.arm.cosim`: row
-``k`` at ``t_k = t0 + k h``, measurements at ``t_k``, torques held over
-``[t_k, t_k + h)``, the normal's references from the scenario's profile
-((4)/(5), :func:`fmu_switch.trajectory.trajectory_for`). The planar arm's
-master (:func:`fmu_switch.arm.cosim.run_arm`) is written for two joints (its
-columns and its plant call carry ``tau1, tau2``), so this is its 7-joint
-sibling; the law is the same code.
-
-The result has the 1-DOF columns with the normal in the place of the 1-DOF
-coordinate (``x = x_n``, ``v = v_n``, ``F_c = F_n``), so
-:func:`fmu_switch.metrics.bounce_label` and :func:`fmu_switch.plots.plot_run`
-read it unchanged, plus the arm's columns.
+The arm's law adapter (:func:`panda_law`), its FMU and plant choice on the one
+arm loop (:func:`fmu_switch.arm.loop.run_arm_loop`, shared with the planar
+arm): its sampling, divergence rule, fault report and result are written there.
 """
 
 from __future__ import annotations
 
-import math
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ...cosim import step_count
 from ...errors import FmuError
-from ...interface import MODES, SIGNAL_UNITS
-from ...status import RunStatus
-from ...trajectory import trajectory_for
+from ...interface import SIGNAL_UNITS
+from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
 from .controller import PandaController
 from .plant import PandaFMU, ReferencePanda, build_panda_fmu
 from .scenario import PandaScenario, load_panda_scenario
 
-__all__ = ["simulate_panda", "run_panda", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
+__all__ = ["simulate_panda", "run_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
 
 #: result columns, in order
 PANDA_COLUMNS = (("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
@@ -42,8 +30,8 @@ PANDA_COLUMNS = (("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d",
 PANDA_UNITS = {**{c: SIGNAL_UNITS.get(c, "") for c in PANDA_COLUMNS[:10]}, "mode": "", "M_a": "kg",
                "Lambda_n": "kg", "p_x": "m", "p_y": "m", "p_z": "m",
                **{f"q{i}": "rad" for i in range(1, 8)}, **{f"tau{i}": "N m" for i in range(1, 8)}}
-#: |x_n| beyond this [m] ends a run as diverged
-DIVERGED = 1.0
+#: the law as a result's ``attrs["controller"]`` names it
+LAW_NAME = "operational space: paper (3a)/(3b) along the normal, pose hold (7-joint arm)"
 _FMU: dict = {}
 
 
@@ -75,8 +63,36 @@ def panda_controller(scenario: PandaScenario) -> PandaController:
                            q_rest=s.initial_joints()[0])
 
 
+def panda_law(scenario: PandaScenario, controller: PandaController | None = None) -> ArmLaw:
+    """The 7-joint arm's operational-space law as the arm loop calls it (:class:`~fmu_switch.arm.loop.ArmLaw`).
+
+    The normal tracks (3a)/(3b); the tool holds the scenario's point and orientation.
+
+    Parameters
+    ----------
+    scenario : PandaScenario
+    controller : PandaController, optional
+        Default :func:`panda_controller`.
+
+    Returns
+    -------
+    ArmLaw
+    """
+    ctrl = controller if controller is not None else panda_controller(scenario)
+    p_d, R_d = np.asarray(scenario.point), scenario.orientation()
+    joints = range(1, 8)
+
+    def command(t_k, y, x_d, dx_d, ddx_d, F_d) -> ArmStep:
+        q = np.array([y[f"q{i}"] for i in joints])
+        dq = np.array([y[f"dq{i}"] for i in joints])
+        c = ctrl.command(q, dq, y["x_n"], y["v_n"], y["F_e"], x_d, dx_d, ddx_d, F_d, p_d, R_d)
+        return ArmStep(c.F_n, c.contact, c.tau, (c.M_a, y["Lambda_n"], y["p_x"], y["p_y"], y["p_z"], *q, *c.tau))
+    own = PANDA_COLUMNS[len(ONE_DOF_COLUMNS):]
+    return ArmLaw(own, {c: PANDA_UNITS[c] for c in own}, command, LAW_NAME)
+
+
 def run_panda(scenario: PandaScenario, plant, controller: PandaController | None = None) -> pd.DataFrame:
-    """Run a 7-DOF scenario on a plant with ``start/outputs/step/close``.
+    """Run a 7-DOF scenario on a plant (the FMU, scipy or MuJoCo): the arm loop with its law.
 
     Parameters
     ----------
@@ -89,62 +105,10 @@ def run_panda(scenario: PandaScenario, plant, controller: PandaController | None
     Returns
     -------
     pandas.DataFrame
-        :data:`PANDA_COLUMNS` (``mode`` categorical, as a 1-DOF result);
-        ``attrs``: ``scenario``, ``parameters``, ``units``, ``contact_windows``,
-        ``status`` (a :class:`~fmu_switch.status.RunStatus`: ``"ok"``,
-        ``"diverged"``, ``"fmu-error"`` for an FMU's error, ``"error"`` for
-        another plant's failure), ``error``, ``rate``, ``h``, the plant's
-        ``model_name``, ``fmi_version`` (2 for the FMU, None else), ``interface``.
+        :data:`PANDA_COLUMNS`, ``attrs`` as a 1-DOF result's
+        (:func:`fmu_switch.arm.loop.run_arm_loop`).
     """
-    s = scenario
-    ctrl = controller if controller is not None else panda_controller(s)
-    traj = trajectory_for(s.one_dof())
-    h = 1.0 / s.rate
-    n = step_count(s.t0, s.t_end, s.rate)
-    t = s.t0 + np.arange(n + 1) * h
-    x_d, dx_d, ddx_d, F_d = traj(t)
-    p_d, R_d = np.asarray(s.point), s.orientation()
-    rows = np.full((n + 1, len(PANDA_COLUMNS)), np.nan)
-    status, error, last = RunStatus.OK, None, -1
-    plant.start(s.t0)
-    try:
-        for k in range(n + 1):
-            y = plant.outputs()
-            q = np.array([y[f"q{i}"] for i in range(1, 8)])
-            dq = np.array([y[f"dq{i}"] for i in range(1, 8)])
-            x_n, v_n = y["x_n"], y["v_n"]
-            if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > DIVERGED:
-                status, error = RunStatus.DIVERGED, f"|x_n| = {abs(x_n):.6g} m at t = {t[k]:.9g} s"
-                break
-            c = ctrl.command(q, dq, x_n, v_n, y["F_e"], x_d[k], dx_d[k], ddx_d[k], F_d[k], p_d, R_d)
-            rows[k, :15] = (t[k], x_n, v_n, y["F_e"], c.F_n, x_d[k], dx_d[k], ddx_d[k], F_d[k],
-                            1.0 if c.contact else 0.0, c.M_a, y["Lambda_n"], y["p_x"], y["p_y"], y["p_z"])
-            rows[k, 15:22] = q
-            rows[k, 22:29] = c.tau
-            last = k
-            if k < n:
-                plant.step(c.tau, h)
-    except Exception as exc:      # an FMU error or a failed reference integration ends the run
-        status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
-        error = f"{type(exc).__name__}: {exc}"
-    finally:
-        plant.close()
-    df = pd.DataFrame(rows[: last + 1], columns=list(PANDA_COLUMNS))
-    df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8),
-                                           categories=list(MODES))
-    df.attrs.update(scenario=s.name, parameters=s.parameters(), units=dict(PANDA_UNITS),
-                    contact_windows=[list(w) for w in traj.contact_windows], status=status,
-                    error=error, rate=s.rate, h=h, model_name=_plant_name(plant),
-                    fmi_version=2 if isinstance(plant, PandaFMU) else None, interface="cs")
-    return df
-
-
-def _plant_name(plant) -> str:
-    if isinstance(plant, PandaFMU):
-        return "PandaPlant"
-    if isinstance(plant, ReferencePanda):
-        return "ReferencePanda (scipy)"
-    return type(plant).__name__
+    return run_arm_loop(scenario, plant, panda_law(scenario, controller))
 
 
 def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "fmu",

@@ -128,6 +128,9 @@ class MujocoPanda:
         MuJoCo's step [s]; ``substeps = round(1 / (rate timestep))`` per control period.
     """
 
+    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: the arm reaches about 0.85 m)
+    DIVERGED = 1.0
+
     def __init__(self, scenario: PandaScenario, q0, dq0=None, *, impedance: str = "default",
                  timestep: float = 1e-5):
         self._mj = _mujoco()
@@ -145,6 +148,10 @@ class MujocoPanda:
         self._table = self.model.geom("table").id
         self._d_w = scenario.surface().d_w
         self.time = 0.0
+
+    def describe(self) -> dict:
+        """Model name (MuJoCo, no FMU), for a result's attrs."""
+        return {"model_name": "MujocoPanda", "fmi_version": None, "guid": None, "fmu": None}
 
     def start(self, t0: float = 0.0) -> None:
         """Set the state and clock."""

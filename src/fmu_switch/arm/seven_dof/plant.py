@@ -119,6 +119,9 @@ class PandaFMU:
         Relative tolerance of the FMU's DOP853.
     """
 
+    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: the arm reaches about 0.85 m)
+    DIVERGED = 1.0
+
     def __init__(self, path, surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                  tol: float = 1e-10):
         from fmpy import read_model_description
@@ -145,6 +148,10 @@ class PandaFMU:
     def _failure(self, exc) -> str:
         last = next((m for m in reversed(self.log) if m.startswith(("[Error]", "[Fatal]"))), None)
         return f"{self.path.name}: {exc}" + (f": {last}" if last else "")
+
+    def describe(self) -> dict:
+        """Model name, FMI version, GUID and path, for a result's attrs."""
+        return {"model_name": "PandaPlant", "fmi_version": 2, "guid": self._md.guid, "fmu": str(self.path)}
 
     def start(self, t0: float = 0.0) -> None:
         """Instantiate, set the parameters, initialise at ``t0``.
@@ -222,6 +229,9 @@ class ReferencePanda:
         Tolerances of ``solve_ivp`` (DOP853).
     """
 
+    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: the arm reaches about 0.85 m)
+    DIVERGED = 1.0
+
     def __init__(self, arm: Panda, surface: Surface, q0, dq0=None, *, rtol: float = 1e-10,
                  atol: float = 1e-13):
         self.arm, self.surface = arm, surface
@@ -246,6 +256,10 @@ class ReferencePanda:
                 r = r - Jn * (s.k_e * s.gap(arm.position(q)) + s.b_e * float(Jn @ dq))   # (2)
             return np.r_[dq, np.linalg.solve(arm.mass_matrix(q), r)]
         return f
+
+    def describe(self) -> dict:
+        """Model name (no FMU behind it), for a result's attrs."""
+        return {"model_name": "ReferencePanda (scipy)", "fmi_version": None, "guid": None, "fmu": None}
 
     def start(self, t0: float = 0.0) -> None:
         """Set the clock to ``t0``."""

@@ -1,0 +1,181 @@
+"""The fixed-rate sample loop of every arm: one loop, a law adapter and a plant per arm.
+
+The sampling of :mod:`fmu_switch.cosim`: row ``k`` at ``t_k = t0 + k h``
+(:func:`fmu_switch.pipeline.sample_times`: an integer counter, never
+accumulated), measurements at ``t_k``, torques held over ``[t_k, t_k + h)``,
+the normal's references the 1-DOF trajectory of the scenario's profile
+((4)/(5), :func:`fmu_switch.trajectory.trajectory_for`). The last row holds
+the measurement at t_end (its command is computed but not applied).
+
+What differs between arms is behind two small interfaces, so that the loop,
+its divergence rule, its fault report and its result are written once:
+
+* the **plant** (:class:`~fmu_switch.arm.plant.PlanarArmFMU`, the Panda's
+  FMU, the scipy references, MuJoCo): ``start(t0)``, ``outputs()`` (a dict
+  with ``x_n``, ``v_n``, ``F_e`` and the arm's own), ``step(tau, h)``,
+  ``close()``, ``describe()`` (model name, FMI version, GUID, path) and
+  ``DIVERGED``, the distance along the normal [m] beyond which a run has
+  diverged (declared by the plant: a 2-link arm of 1 m links is not a 7-joint
+  arm reaching 0.85 m);
+* the **law** (:class:`ArmLaw`): per sample, from the plant's outputs and the
+  references, the normal force ``F_n`` of (3a)/(3b), the contact mode, the
+  joint torques and the arm's own columns.
+
+The result has the 1-DOF columns with the normal in the place of the 1-DOF
+coordinate (``x = x_n``, ``v = v_n``, ``F_c = F_n``), so
+:func:`fmu_switch.metrics.bounce_label` and :func:`~fmu_switch.metrics.run_metrics`
+read it unchanged, then the arm's columns; its ``attrs`` carry every key of
+a 1-DOF result (status, fault, stopped_at, guid, controller, measurement,
+switch_on, provenance, ...).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from ..errors import FmuError
+from ..interface import MODES, SIGNAL_UNITS
+from ..pipeline import sample_times
+from ..provenance import fmu_provenance, package_version
+from ..status import Fault, RunStatus, diverged
+from ..trajectory import trajectory_for
+
+__all__ = ["ONE_DOF_COLUMNS", "ArmStep", "ArmLaw", "run_arm_loop"]
+
+#: the 1-DOF result's columns, first in every arm result (the normal in the 1-DOF coordinate's place)
+ONE_DOF_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode")
+
+
+@dataclass(frozen=True)
+class ArmStep:
+    """What an arm's law gives for one sample.
+
+    Attributes
+    ----------
+    F_n : float
+        The normal force of (3a)/(3b) [N] (the ``F_c`` column).
+    contact : bool
+        The law's mode: (3b) contact, else (3a) free motion.
+    tau : sequence of float
+        Joint torques held over the next period [N m].
+    extra : sequence of float
+        The arm's own columns of this row (:attr:`ArmLaw.columns`), in order.
+    """
+
+    F_n: float
+    contact: bool
+    tau: Sequence[float]
+    extra: Sequence[float]
+
+
+@dataclass(frozen=True)
+class ArmLaw:
+    """An arm's operational-space law as the loop calls it.
+
+    Attributes
+    ----------
+    columns : tuple of str
+        The arm's own result columns, after :data:`ONE_DOF_COLUMNS`.
+    units : dict
+        Their units.
+    command : callable
+        ``command(t_k, y, x_d, dx_d, ddx_d, F_d) -> ArmStep``: ``y`` the plant's
+        outputs at ``t_k``, the rest the normal's references (4)/(5) there.
+    name : str
+        The law as a result's ``attrs["controller"]`` names it.
+    """
+
+    columns: tuple
+    units: dict
+    command: Callable[..., ArmStep]
+    name: str
+
+
+def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
+    """Run an arm scenario: the plant started at ``scenario.t0``, stepped at the rate, closed at the end.
+
+    Parameters
+    ----------
+    scenario : ArmScenario or PandaScenario
+        Its ``one_dof()`` model gives the profile's references; ``rate``,
+        ``t0``, ``t_end``, ``name``, ``parameters()``.
+    plant : object
+        The arm's plant (module docstring).
+    law : ArmLaw
+
+    Returns
+    -------
+    pandas.DataFrame
+        :data:`ONE_DOF_COLUMNS` then ``law.columns`` (``mode`` categorical);
+        ``attrs`` as a 1-DOF result's: ``status`` (a
+        :class:`~fmu_switch.status.RunStatus`: ``"ok"``, ``"diverged"`` past the
+        plant's ``DIVERGED`` or at a non-finite x_n, v_n, ``"fmu-error"`` for an
+        FMU's error, ``"error"`` for another plant's failure), ``error``,
+        ``fault`` (:class:`~fmu_switch.status.Fault` as a dict), ``stopped_at``
+        (time of the last row of a run that ended early), the plant's
+        ``model_name``, ``fmi_version``, ``guid``, ``fmu``, and ``controller``,
+        ``measurement`` (ideal), ``switch_on`` (``"x"``), ``provenance``.
+    """
+    traj = trajectory_for(scenario.one_dof())
+    h, n, t = sample_times(scenario)
+    x_d, dx_d, ddx_d, F_d = traj(t)
+    columns = ONE_DOF_COLUMNS + tuple(law.columns)
+    rows = np.full((n + 1, len(columns)), np.nan)
+    bound = float(plant.DIVERGED)
+    status, error, fault, last = RunStatus.OK, None, None, -1
+    plant.start(scenario.t0)
+    try:
+        for k in range(n + 1):
+            y = plant.outputs()
+            x_n, v_n = y["x_n"], y["v_n"]
+            if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > bound:   # the plant's own bound
+                name, value = ("v_n", v_n) if math.isfinite(x_n) and abs(x_n) <= bound else ("x_n", x_n)
+                status = RunStatus.DIVERGED
+                error, fault = diverged(name, value, float(t[k]), " m" if name == "x_n" else " m/s")
+                break
+            c = law.command(t[k], y, x_d[k], dx_d[k], ddx_d[k], F_d[k])
+            rows[k, :10] = (t[k], x_n, v_n, y["F_e"], c.F_n, x_d[k], dx_d[k], ddx_d[k], F_d[k],
+                            1.0 if c.contact else 0.0)
+            rows[k, 10:] = c.extra
+            last = k
+            if k < n:
+                plant.step(c.tau, h)
+    except Exception as exc:       # an FMU error or a failed reference integration ends the run
+        status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
+        error = f"{type(exc).__name__}: {exc}"
+        fault = _fault_of(exc, status, float(t[last]) if last >= 0 else float(scenario.t0), plant)
+    finally:
+        plant.close()
+    df = pd.DataFrame(rows[: last + 1], columns=list(columns))
+    df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8), categories=list(MODES))
+    info = plant.describe()
+    units = {**{c: SIGNAL_UNITS.get(c, "") for c in ONE_DOF_COLUMNS}, "mode": "", **law.units}
+    provenance = {"controller": {"law": law.name}, "package": package_version()}
+    if info.get("fmu"):
+        provenance["fmu"] = fmu_provenance(info["fmu"], info.get("guid"))
+    df.attrs.update(scenario=scenario.name, parameters=scenario.parameters(),
+                    units={c: units[c] for c in columns}, contact_windows=[list(w) for w in traj.contact_windows],
+                    status=status, error=error, fault=None if fault is None else fault.to_dict(),
+                    stopped_at=None if status == RunStatus.OK else (float(t[last]) if last >= 0 else None),
+                    rate=scenario.rate, h=h, interface="cs", controller=law.name,
+                    measurement={"encoder_resolution": 0.0, "force_noise": 0.0, "delay": 0, "seed": 0},
+                    switch_on="x", skipped_parameters=[], provenance=provenance, **info)
+    return df
+
+
+def _fault_of(exc: BaseException, status: RunStatus, t_k: float, plant) -> Fault:
+    """The fault of a plant's failure: the FMI function and its status where an FMI call failed (as a 1-DOF run's)."""
+    from ..errors import FMI_STATUS
+    call = next((e for e in (exc, exc.__context__, exc.__cause__)
+                 if e is not None and hasattr(e, "function") and isinstance(getattr(e, "status", None), int)), None)
+    if call is None:
+        return Fault(status, time=t_k)
+    code = int(call.status)
+    name = FMI_STATUS[code] if 0 <= code < len(FMI_STATUS) else f"illegal status {code}"
+    return Fault(status, time=t_k, function=str(call.function), status=code, status_name=name,
+                 log=list(getattr(plant, "log", []))[-20:])
