@@ -11,6 +11,7 @@ import json
 
 import numpy as np
 import pytest
+from sweep_tools import count_rows
 
 from fmu_switch import ParameterError, simulate
 from fmu_switch.arm import simulate_arm
@@ -108,3 +109,82 @@ def test_the_command_line_sets_an_arms_own_parameters(tmp_path, capsys):
     assert main(["simulate", "planar-press", "--t-end", "0.01", "--set", "bogus=1", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "`bogus`" in err and "mass_scale" in err and "M_t" not in err     # the arm's names, not the wrist's
+
+
+# ---------------------------------------------------------------- every entry point takes every scenario
+
+def _cli(*argv, cwd=None):
+    import subprocess
+    import sys
+    return subprocess.run([sys.executable, "-m", "fmu_switch.cli", *argv], capture_output=True, text=True,
+                          timeout=600, cwd=cwd)
+
+
+def test_a_plant_that_is_not_the_arms_is_refused_by_name_before_any_run(tmp_path):
+    from fmu_switch.interface import reference_fmu
+    r = _cli("simulate", "planar-press", "--fmu", str(reference_fmu("RigidContact")), "--out", str(tmp_path / "p.csv"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "RigidContact.fmu is not a planar-arm plant: it lacks the variables q1, q2, dq1, dq2, x_n" in r.stderr
+    assert not (tmp_path / "p.csv").exists()
+
+
+@pytest.mark.parametrize("scenario, fmu, says", [
+    ("planar-press", "RigidContact", "is not a planar-arm plant: it lacks the variables q1, q2"),
+    ("paper-fig2", "arm", "the FMU has no variable `F_c`"),
+])
+def test_a_sweep_whose_plant_cannot_play_its_scenario_is_refused_before_any_run(tmp_path, scenario, fmu, says):
+    from fmu_switch.arm.plant import arm_fmu
+    from fmu_switch.interface import reference_fmu
+    fmu = arm_fmu() if fmu == "arm" else reference_fmu(fmu)
+    path = tmp_path / "bad.toml"
+    path.write_text(f'scenario = "{scenario}"\nfmu = "{fmu}"\nt_end = 0.01\n'
+                    '[grid]\nb_f = [100.0, 200.0]\n')
+    r = _cli("sweep", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet")
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert f"bad.toml: fmu = '{fmu}' cannot play scenario `{scenario}`" in r.stderr and says in r.stderr
+    assert not (tmp_path / "out" / "results.sqlite").exists() or count_rows(tmp_path / "out" / "results.sqlite",
+                                                                             "runs") == 0
+
+
+def test_the_python_analysis_takes_an_arm_at_its_contact_point():
+    """fs.analyze / design / stability_map of planar-press are Theorem 1 of its 1-DOF model at the
+    contact point (M = Lambda_n), overrides applied to the arm, as the command line's."""
+    import fmu_switch as fs
+    from fmu_switch.arm.scenario import load_arm_scenario
+    from fmu_switch.stability import analyze as analyze_one_dof
+    point = load_arm_scenario("planar-press", overrides={"b_f": 3000.0}).one_dof()
+    a = fs.analyze("planar-press", overrides={"b_f": 3000.0})
+    assert a.Lambda == analyze_one_dof(point).Lambda and a.Lambda != fs.analyze("planar-press").Lambda
+    assert fs.analyze("planar-press").Lambda == pytest.approx(9.453127639714417, rel=1e-12)
+    d = fs.design("planar-press", "b_f")
+    assert (d.value, d.side) == (pytest.approx(6456.06, rel=1e-5), "above")   # the CLI's "certified for b_f > 6456.06"
+    from fmu_switch.stability import stability_map as map_one_dof
+    m = fs.stability_map("planar-press", ("b_f", 10.0, 1e5), ("k_p", 1e3, 1e5), n=5)
+    ref = map_one_dof(load_arm_scenario("planar-press").one_dof(), ("b_f", 10.0, 1e5), ("k_p", 1e3, 1e5), n=5)
+    assert m.data.shape[0] == 25
+    np.testing.assert_array_equal(m.data["Lambda"].to_numpy(), ref.data["Lambda"].to_numpy())
+    r = _cli("analyze", "planar-press", "--json")
+    assert r.returncode == 0 and json.loads(r.stdout)["Lambda"] == pytest.approx(fs.analyze("planar-press").Lambda,
+                                                                                rel=1e-15)
+
+
+@pytest.mark.parametrize("command", ["export-loop", "export-controller", "export-modelica"])
+def test_an_export_of_an_arm_is_refused_saying_what_it_is(tmp_path, command):
+    r = _cli(command, "planar-press", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "planar-press.toml: an arm scenario (its [arm] table) where a 1-DOF scenario is needed" in r.stderr
+    assert "an arm's controller has no FMU export" in r.stderr and not (tmp_path / "x").exists()
+
+
+def test_the_help_lists_every_shipped_scenario_without_loading_the_arms():
+    import subprocess
+    import sys
+
+    from fmu_switch.params import scenario_names
+    r = _cli("simulate", "--help")
+    text = " ".join(r.stdout.split())
+    assert all(n in text for n in scenario_names()) and {"planar-press", "panda-press"} <= set(scenario_names())
+    probe = ("import sys, fmu_switch.cli as c; c.build_parser(); "
+             "print(sorted(m for m in sys.modules if m.startswith('fmu_switch.arm.')))")
+    loaded = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120).stdout
+    assert loaded.strip() == "['fmu_switch.arm.kinds']"

@@ -26,8 +26,8 @@ __all__ = [
 # matplotlib take about a second to import, which `fmu-switch --help` or a
 # parameter check should not pay.
 _LAZY = {
-    "stability": ("analyze", "StabilityResult", "theorem1", "numerical_lambda",
-                  "design", "stability_map", "certify", "BoxCertificate"),
+    "stability": ("StabilityResult", "theorem1", "numerical_lambda", "certify", "BoxCertificate"),
+    "design_point": ("analyze", "design", "stability_map"),
     "simulation": ("simulate",),
     "cosim": ("run",),
     "plant": ("PlantFMU",),

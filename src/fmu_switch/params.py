@@ -352,6 +352,14 @@ def scenario_from_dict(doc: Mapping[str, Any], source: str = "<scenario>") -> Sc
         For a value out of range.
     """
     allowed_top = {"name", "description", "simulation", "profile", *_GROUPS}
+    arm = next((k for k in ("arm", "robot") if isinstance(doc.get(k), Mapping)), None)
+    if arm is not None:      # an arm's scenario given where a 1-DOF one is read: say what it is and what to do
+        raise ScenarioError(
+            f"{source}: an arm scenario (its [{arm}] table) where a 1-DOF scenario is needed; "
+            "fmu_switch.simulate, analyze, design, stability_map and the commands simulate, analyze, "
+            "design, map, certify and sweep take it; the arm's 1-DOF model at its contact point "
+            "(M = Lambda_n) is load_arm_scenario(...).one_dof() (load_panda_scenario for [robot]); "
+            "an arm's controller has no FMU export (export-controller, export-loop, export-modelica)")
     for key in doc:
         if key not in allowed_top:
             raise ScenarioError(f"{source}: unknown key `{key}`; allowed: {', '.join(sorted(allowed_top))}")

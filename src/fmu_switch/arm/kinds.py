@@ -16,7 +16,7 @@ from typing import Any, Mapping
 
 from ..errors import ParameterError
 
-__all__ = ["ArmKind", "arm_kind"]
+__all__ = ["ArmKind", "arm_kind", "names_an_arm"]
 
 
 @dataclass(frozen=True)
@@ -83,6 +83,37 @@ class ArmKind:
             return self._module("planar").arm_fmu()
         return self._module("panda")["cosim"].panda_fmu()
 
+    def plant_variables(self) -> tuple[str, ...]:
+        """The variables the arm's plant FMU must have (its outputs, then its torque inputs)."""
+        if self.name == "planar":
+            from .plant import OUTPUTS
+            return (*OUTPUTS, "tau1", "tau2")
+        from .seven_dof.plant import OUTPUTS as PANDA_OUTPUTS
+        return (*PANDA_OUTPUTS, *(f"tau{i}" for i in range(1, 8)))
+
+    def check_plant(self, path) -> None:
+        """Refuse, naming what is missing, an FMU that is not this arm's plant (before any run).
+
+        Parameters
+        ----------
+        path : path-like
+
+        Raises
+        ------
+        FmuError
+        """
+        from fmpy import read_model_description
+
+        from ..errors import FmuError
+        try:
+            names = {v.name for v in read_model_description(str(path)).modelVariables}
+        except Exception as exc:
+            raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from None
+        missing = [n for n in self.plant_variables() if n not in names]
+        if missing:
+            arm = "planar-arm" if self.name == "planar" else "7-joint-arm"
+            raise FmuError(f"{Path(path).name} is not a {arm} plant: it lacks the variables {', '.join(missing)}")
+
     def parameters(self) -> tuple[str, ...]:
         """The flat parameter names a sweep may vary (beside ``rate``, ``t_end``, ``t0``)."""
         if self.name == "planar":
@@ -105,6 +136,18 @@ def _has_table(scenario, table: str) -> bool:
     except (OSError, UnicodeDecodeError):
         return False
     return f"\n[{table}]" in "\n" + text
+
+
+def names_an_arm(scenario: str | Path) -> bool:
+    """Whether a shipped name or TOML path is an arm scenario, read from the file's tables alone.
+
+    Imports none of the arms' code (``fmu-switch --help`` lists the scenarios with it).
+
+    Parameters
+    ----------
+    scenario : str or Path
+    """
+    return _has_table(scenario, "arm") or _has_table(scenario, "robot")
 
 
 def arm_kind(scenario) -> ArmKind | None:

@@ -146,9 +146,17 @@ class PlanarArmFMU:
             raise FmuError(f"FMU {self.path} not found")
         self._md = read_model_description(str(self.path))
         self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
-        self._dir = extract(str(self.path))
         self._values = _start_values(arm, wall, q0, dq0)
         self._values["tol"] = float(tol)
+        missing = [n for n in (*OUTPUTS, "tau1", "tau2") if n not in self._vr]
+        params = [n for n in self._values if n not in self._vr]
+        if missing or params:      # another kind of plant (a 1-DOF FMU): refused before anything runs
+            also = f" and {len(params)} of its parameters ({', '.join(params[:4])}, ...)" if len(params) > 4 else (
+                f" and the parameters {', '.join(params)}" if params else "")
+            raise FmuError(f"{self.path.name} is not a planar-arm plant: it lacks the variables "
+                           f"{', '.join(missing) or '(none)'}{also} (a planar-arm scenario needs PlanarArm's "
+                           "variables, e.g. fmus/PlanarArm.fmu)")
+        self._dir = extract(str(self.path))
         self._out = [self._vr[n] for n in OUTPUTS]
         self._in = [self._vr["tau1"], self._vr["tau2"]]
         self._fmu = None

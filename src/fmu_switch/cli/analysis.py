@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from .options import add_set_option, overrides_from
+from .options import add_set_option, overrides_from, scenario_help
 from ..errors import ParameterError
 from ..params import parse_number
 
@@ -41,12 +41,9 @@ def _dump(obj) -> str:
 
 def _design_point(args: argparse.Namespace):
     """``(scenario, overrides)`` for the 1-DOF analysis: an arm scenario becomes its 1-DOF model at
-    the contact point (``M = Lambda_n``, :meth:`one_dof`), with the ``--set`` values applied to the arm."""
-    from ..arm.kinds import arm_kind
-    kind = arm_kind(args.scenario)
-    if kind is None:
-        return args.scenario, overrides_from(args)
-    return kind.load(args.scenario, overrides=overrides_from(args)).one_dof(), None
+    the contact point (``M = Lambda_n``), with the ``--set`` values applied to the arm."""
+    from ..design_point import design_point
+    return design_point(args.scenario, overrides_from(args))
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
@@ -163,8 +160,7 @@ def register(subparsers) -> None:
         "analyze", help="certify a design with Theorem 1 (Lambda, visible eigenvectors)",
         description="Theorem 1 of Heck et al. on the error dynamics (7): per-mode poles and "
                     "eigenvectors, their visibility, Lambda_1, Lambda_2, Lambda, the verdict.")
-    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5, planar-press, "
-                                    "panda-press: an arm at its contact point, M = Lambda_n) or TOML path")
+    p.add_argument("scenario", help=scenario_help(what="an arm at its contact point, M = Lambda_n"))
     add_set_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--portrait", metavar="FILE.png", help="also write a phase portrait (Fig. 1)")
@@ -191,8 +187,7 @@ def register(subparsers) -> None:
                     "Answers 'certified', 'not certified' (with a counterexample that analyze "
                     "confirms) or 'undecided' (the budget ran out; the open sub-boxes are listed). "
                     "Exit status 0 for any answer, 2 for a bad request.")
-    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5, planar-press, "
-                                    "panda-press) or TOML path")
+    p.add_argument("scenario", help=scenario_help())
     _add_box_options(p, required=False)
     p.add_argument("--joints", action="append", default=[], metavar="qN=LO..HI",
                    help="an arm: a range of contact joint angles [rad] (repeatable); M = Lambda_n over "

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from .options import add_set_option, mapping_from, overrides_from
+from .options import add_set_option, mapping_from, overrides_from, scenario_help
 
 __all__ = ["register"]
 
@@ -50,7 +50,7 @@ def _export_loop(args: argparse.Namespace) -> int:
 
 
 def _common(p) -> None:
-    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML file")
+    p.add_argument("scenario", help=scenario_help(arms=False))
     p.add_argument("--rate", type=float, help="controller rate [Hz]")
     p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
     add_set_option(p)

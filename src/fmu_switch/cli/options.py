@@ -11,6 +11,24 @@ from ..params import parse_assignment
 __all__ = ["add_set_option", "overrides_from", "mapping_from", "starts_from"]
 
 
+def scenario_help(*, arms: bool = True, what: str = "") -> str:
+    """The help of a ``scenario`` argument: every shipped name (read from the package), or a TOML path.
+
+    Parameters
+    ----------
+    arms : bool
+        List the arms' scenarios too (the command takes them).
+    what : str
+        Said of the arms after their names (e.g. how the command reads them).
+    """
+    from ..arm.kinds import names_an_arm
+    from ..params import scenario_names
+    names = scenario_names()
+    one_dof = [n for n in names if not names_an_arm(n)]
+    listed = ", ".join(names if arms else one_dof) + (f": {what}" if arms and what else "")
+    return f"scenario name ({listed}) or TOML path"
+
+
 def add_set_option(parser: argparse.ArgumentParser) -> None:
     """Add ``--set name=value`` (repeatable) to a sub-command.
 

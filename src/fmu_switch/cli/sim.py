@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .options import add_set_option, mapping_from, overrides_from, starts_from
+from .options import add_set_option, mapping_from, overrides_from, scenario_help, starts_from
 from ..errors import ParameterError
 
 __all__ = ["register"]
@@ -65,7 +65,7 @@ def register(sub) -> None:
     p = sub.add_parser("simulate", help="co-simulate a scenario against a plant FMU",
                        description="Run the switched controller at a fixed rate against a plant FMU "
                                    "and write the result as CSV (+ JSON sidecar).")
-    p.add_argument("scenario", help="scenario name (paper-fig2, paper-fig3, paper-fig5) or TOML file")
+    p.add_argument("scenario", help=scenario_help(what="an arm on its own master"))
     p.add_argument("--fmu", help="plant FMU (default: the reference FMU)")
     p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
                    help="map a variable to the FMU's name, e.g. x=body.s (repeatable)")

@@ -16,6 +16,7 @@ import hashlib
 import json
 from pathlib import Path
 
+from ..errors import SweepFileError
 from .spec import RunSpec, SweepSpec
 from .worker import run_id, run_id_of
 
@@ -36,11 +37,28 @@ def _fmu_payload(spec: SweepSpec, first) -> dict:
     from ..interface import reference_fmu, reference_fmu_name
     if spec.fmu is not None:
         path = Path(spec.fmu)
+        _check_plant(spec, first, path)
     else:
         arm = arm_kind(first)
         path = Path(arm.fmu() if arm else reference_fmu(reference_fmu_name(first)))
     data = path.read_bytes()
     return {"digest": hashlib.sha256(data).hexdigest(), "name": path.name, "data": data, "mapping": {}}
+
+
+def _check_plant(spec: SweepSpec, first, path: Path) -> None:
+    """A user's FMU that lacks what the runs need is refused by name before any run, as ``simulate`` refuses it."""
+    from ..arm.kinds import arm_kind
+    from ..errors import FmuError
+    arm = arm_kind(first)
+    try:
+        if arm is not None:
+            arm.check_plant(path)
+        else:
+            from ..plant import PlantFMU
+            PlantFMU(path).close()
+    except FmuError as exc:
+        raise SweepFileError(f"{spec.source}: fmu = {str(path)!r} cannot play scenario "
+                             f"`{spec.scenario.name}`: {exc}") from None
 
 
 class Plan:

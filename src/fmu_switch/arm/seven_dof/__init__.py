@@ -6,8 +6,8 @@ the MuJoCo cross-check also ``mujoco``. Modules:
 :mod:`~fmu_switch.arm.seven_dof.plant` (the PandaPlant FMU and an independent
 scipy plant), :mod:`~fmu_switch.arm.seven_dof.controller` (operational space
 with (3a)/(3b) along the normal), :mod:`~fmu_switch.arm.seven_dof.scenario`
-(``panda-press``), :mod:`~fmu_switch.arm.seven_dof.cosim` (the fixed-rate
-master), :mod:`~fmu_switch.arm.seven_dof.analysis` (Theorem 1 with
+(``panda-press``), :mod:`~fmu_switch.arm.seven_dof.cosim` (its law on
+the one arm loop), :mod:`~fmu_switch.arm.seven_dof.analysis` (Theorem 1 with
 ``M = Lambda_n``), :mod:`~fmu_switch.arm.seven_dof.mujoco_check`,
 :mod:`~fmu_switch.arm.seven_dof.figures`. Nothing is imported here, so that
 ``fmu_switch.arm`` loads without pinocchio.
