@@ -3,14 +3,17 @@
 On planar-press and paper-fig2 at 100 kHz over the first 0.15 s (15,000
 samples, through the first impact), in one process, interleaved:
 
-* ``arm master``: :func:`fmu_switch.arm.simulate_arm` (fmpy calls from
-  Python, the operational-space law with its 2 x 2 algebra in numpy);
+* ``arm master``: :func:`fmu_switch.arm.simulate_arm` (the one arm loop, its
+  law and exchange compiled: ``_native/planar_arm.c``);
+* ``arm master, Python``: the same loop with the compiled stretch switched
+  off (fmpy calls and the law's 2 x 2 algebra from Python, as before);
 * ``1-DOF master``: :func:`fmu_switch.cosim.simulate` (the compiled exchange);
 * ``arm doStep``: the PlanarArm FMU's fmi2DoStep alone, torques fixed
   (Dormand-Prince 5(4) with event location);
 * ``1-DOF doStep``: RigidContact's fmi2DoStep alone (exact flow).
 
-Prints the median time per sample of each and the ratios.
+Prints the median time per sample of each and the ratios; the target of
+issue 21 is the arm master within 3x its FMU's doStep alone.
 Run: ``.venv/bin/python bench/bench_arm.py [--repeats 3]``.
 """
 
@@ -21,6 +24,7 @@ import time
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
+from fmu_switch import fastpath
 from fmu_switch.arm import arm_fmu, load_arm_scenario, simulate_arm
 from fmu_switch.cosim import simulate
 from fmu_switch.plant import reference_fmu
@@ -59,11 +63,19 @@ def main():
     q0, _ = s.initial_joints()
     tau_push = {**s.arm.to_dict(), **s.wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
                 "tau1": 0.0, "tau2": -0.3}
-    times = {k: [] for k in ("arm master", "1-DOF master", "arm doStep", "1-DOF doStep")}
+    times = {k: [] for k in ("arm master", "arm master, Python", "1-DOF master", "arm doStep", "1-DOF doStep")}
+    compiled = fastpath.load_planar_arm
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         simulate_arm(s, t_end=T_END)
         times["arm master"].append((time.perf_counter() - t0) / N)
+        fastpath.load_planar_arm = lambda: None
+        try:
+            t0 = time.perf_counter()
+            simulate_arm(s, t_end=T_END)
+            times["arm master, Python"].append((time.perf_counter() - t0) / N)
+        finally:
+            fastpath.load_planar_arm = compiled
         t0 = time.perf_counter()
         simulate("paper-fig2", t_end=T_END)
         times["1-DOF master"].append((time.perf_counter() - t0) / N)
@@ -71,7 +83,9 @@ def main():
         times["1-DOF doStep"].append(dostep_only(reference_fmu("RigidContact"), {"F_c": 5.0}))
     med = {k: statistics.median(v) for k, v in times.items()}
     for k, v in med.items():
-        print(f"{k:14s} {v * 1e6:8.2f} us/sample")
+        print(f"{k:20s} {v * 1e6:8.2f} us/sample")
+    print(f"arm master / arm doStep: {med['arm master'] / med['arm doStep']:.2f}x (target <= 3x; in Python: "
+          f"{med['arm master, Python'] / med['arm doStep']:.1f}x)")
     print(f"arm / 1-DOF master: {med['arm master'] / med['1-DOF master']:.1f}x;  "
           f"arm / 1-DOF doStep: {med['arm doStep'] / med['1-DOF doStep']:.1f}x;  "
           f"arm doStep share of the arm master: {med['arm doStep'] / med['arm master']:.0%}")

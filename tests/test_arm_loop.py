@@ -119,3 +119,48 @@ def test_run_arm_is_the_loop_with_the_planar_law():
     a = run_arm(s, PlanarArmFMU(s.arm, s.wall, q0, dq0))
     b = run_arm_loop(s, PlanarArmFMU(s.arm, s.wall, q0, dq0), planar_law(s))
     np.testing.assert_array_equal(a.drop(columns="mode").to_numpy(), b.drop(columns="mode").to_numpy())
+
+
+# ---------------------------------------------------------------- the law and exchange in C
+
+def _both(monkeypatch, **kw):
+    """The same planar run with the compiled stretch and in Python (the stretch's loader switched off)."""
+    import fmu_switch.fastpath as fastpath
+    assert fastpath.load_planar_arm() is not None          # a C compiler is there: the stretch runs
+    compiled = simulate_arm("planar-press", **kw)
+    monkeypatch.setattr(fastpath, "load_planar_arm", lambda: None)
+    python = simulate_arm("planar-press", **kw)
+    monkeypatch.undo()
+    return compiled, python
+
+
+@pytest.mark.parametrize("kw", [
+    {"t_end": 0.3},                                             # free motion, impact, contact, bounces
+    {"t_end": 0.1, "plant": "fmu3"},                            # FMI 3
+    {"t_end": 0.2, "overrides": {"mass_scale": 0.5, "b_f": 20.0, "k_p_t": 100.0, "v_tan_d": 0.2}},
+])
+def test_the_compiled_planar_law_is_the_python_law_bit_for_bit(monkeypatch, kw):
+    compiled, python = _both(monkeypatch, **kw)
+    assert compiled.attrs["status"] == python.attrs["status"] == RunStatus.OK
+    np.testing.assert_array_equal(compiled.drop(columns="mode").to_numpy(), python.drop(columns="mode").to_numpy())
+    assert (compiled["mode"] == python["mode"]).all() and (compiled["mode"] == "contact").any()
+
+
+def test_the_compiled_law_without_decoupling_or_compensation_is_the_python_law(monkeypatch):
+    from fmu_switch.arm.cosim import controller_for
+    s = load_arm_scenario("planar-press", overrides={"t_end": 0.2})
+    for options in ({"decouple": False}, {"compensate": False}):
+        compiled, python = _both(monkeypatch, t_end=0.2, controller=controller_for(s, **options))
+        np.testing.assert_array_equal(compiled.drop(columns="mode").to_numpy(),
+                                      python.drop(columns="mode").to_numpy())
+
+
+def test_a_failed_step_inside_the_compiled_stretch_ends_the_run_as_in_python(monkeypatch):
+    """k_p = 1e9: the FMU's doStep fails at t = 9.78 ms; the same rows, status, call and log."""
+    compiled, python = _both(monkeypatch, t_end=0.1, overrides={"k_p": 1e9})
+    np.testing.assert_array_equal(compiled.drop(columns="mode").to_numpy(), python.drop(columns="mode").to_numpy())
+    a, b = compiled.attrs, python.attrs
+    assert a["status"] == b["status"] == RunStatus.FMU_ERROR and a["stopped_at"] == b["stopped_at"]
+    assert {k: a["fault"][k] for k in ("function", "status", "time")} == \
+        {k: b["fault"][k] for k in ("function", "status", "time")} == \
+        {"function": "fmi2DoStep", "status": 3, "time": a["stopped_at"]}

@@ -51,7 +51,8 @@ class AdvanceContext(ctypes.Structure):
                 ("get", ctypes.c_void_p), ("vr_in", ctypes.c_void_p), ("vr_out", ctypes.c_void_p),
                 ("n_out", ctypes.c_size_t), ("F_c", ctypes.c_void_p), ("Y", ctypes.c_void_p),
                 ("t0", ctypes.c_double), ("h", ctypes.c_double), ("fmi_version", ctypes.c_int),
-                ("failed", ctypes.c_int), ("row_stride", ctypes.c_size_t), ("fc_stride", ctypes.c_size_t)]
+                ("failed", ctypes.c_int), ("row_stride", ctypes.c_size_t), ("fc_stride", ctypes.c_size_t),
+                ("n_in", ctypes.c_size_t)]
 
 
 def _cache_dir() -> Path:
@@ -93,19 +94,43 @@ def load_advance_many():
 
 
 @functools.lru_cache(maxsize=None)
-def _library(law: str | None = None):
-    """advance.c compiled with the paper's law, or with the C of a user's law (:func:`user_law_c`).
+def _library(law: str | None = None, tail: str | None = None):
+    """advance.c compiled with the paper's law, or with the C of a user's law (:func:`user_law_c`),
+    and ``tail`` (a file of ``_native/`` compiled after it: an arm's law and loop).
 
     Only the paper's library, whose exchange every run uses, sets :data:`fallback_reason`.
     """
     global fallback_reason
-    dll, reason = _compiled(law)
-    if law is None:
+    dll, reason = _compiled(law, tail)
+    if law is None and tail is None:
         fallback_reason = reason
     return dll
 
 
-def _compiled(law: str | None):
+class PlanarLawParameters(ctypes.Structure):
+    """Mirror of ``fmu_switch_planar_law`` in ``_native/planar_arm.c``."""
+
+    _fields_ = [(name, ctypes.c_double) for name in
+                ("m1", "m2", "l1", "l2", "lc1", "lc2", "I1", "I2", "g", "nx", "ny", "tx", "ty",
+                 "k_p", "k_d", "k_f", "b_f", "k_p_t", "k_d_t", "x_tan0", "v_tan_d", "t0", "h")] + \
+               [("compensate", ctypes.c_int), ("decouple", ctypes.c_int)]
+
+
+def load_planar_arm():
+    """The compiled ``fmu_switch_planar_run`` (the planar arm's law and exchange, sample after sample), or ``None``.
+
+    Returns
+    -------
+    ctypes function or None
+        See ``_native/planar_arm.c``; ``None`` when nothing compiles or
+        ``FMU_SWITCH_PURE_PYTHON`` is set (the arm loop then runs in Python,
+        with the same numbers).
+    """
+    lib = _library(None, "planar_arm.c")
+    return getattr(lib, "fmu_switch_planar_run", None) if lib is not None else None
+
+
+def _compiled(law: str | None, tail: str | None = None):
     if os.environ.get("FMU_SWITCH_PURE_PYTHON"):
         return None, "FMU_SWITCH_PURE_PYTHON is set"
     if law is None:
@@ -113,7 +138,8 @@ def _compiled(law: str | None):
             law = law_c_source()
         except (ValueError, OSError, TypeError):     # a law without a C translation: the exchange alone
             law = "#define FMU_SWITCH_NO_LAW 1\n"
-    source = law.encode() + (resources.files("fmu_switch") / "_native" / "advance.c").read_bytes()
+    native = resources.files("fmu_switch") / "_native"
+    source = law.encode() + (native / "advance.c").read_bytes() + (b"" if tail is None else (native / tail).read_bytes())
     key = hashlib.sha256(source + " ".join(_CFLAGS).encode() + sysconfig.get_platform().encode()
                          + sys.version.encode()).hexdigest()[:16]
     suffix = ".dll" if sys.platform == "win32" else ".so"
@@ -131,7 +157,8 @@ def _compiled(law: str | None):
         except OSError as exc:
             return None, f"cannot load {lib}: {exc}"
         for fn in (dll.fmu_switch_advance, dll.fmu_switch_advance_many,
-                   *([dll.fmu_switch_run_law] if hasattr(dll, "fmu_switch_run_law") else [])):
+                   *(getattr(dll, name) for name in ("fmu_switch_run_law", "fmu_switch_planar_run")
+                     if hasattr(dll, name))):
             fn.argtypes, fn.restype = None, ctypes.c_int
         return dll, ""
     return None, "no writable cache folder for the compiled exchange"
@@ -423,7 +450,7 @@ def make_context(plant, F_c, Y, t0: float, h: float, row_stride: int | None = No
     set_fn, step_fn, get_fn = fns.addresses
     return AdvanceContext(fns.component.value, set_fn, step_fn, get_fn, ctypes.addressof(fns.vr_in),
                           ctypes.addressof(fns.vr_out), n_out, address(F_c), address(Y), t0, h,
-                          plant.fmi_version, -1, n_out if row_stride is None else row_stride, fc_stride)
+                          plant.fmi_version, -1, n_out if row_stride is None else row_stride, fc_stride, 1)
 
 
 def address(a) -> int:

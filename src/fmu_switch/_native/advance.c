@@ -1,5 +1,6 @@
-/* One co-simulation exchange in one call: set F_c of sample k, step the FMU
- * over [t_k, t_k + h), get the outputs of sample k + 1 into the result row.
+/* One co-simulation exchange in one call: set the inputs of sample k (F_c,
+ * or an arm's joint torques), step the FMU over [t_k, t_k + h), get the
+ * outputs of sample k + 1 into the result row.
  *
  * Why C: from Python, each call through ctypes costs far more than the
  * reference FMU's own step (about 0.25 us against 0.04 us); doing the three
@@ -36,7 +37,9 @@ typedef struct {
     int fmi_version;      /* 2 or 3 */
     int failed;           /* which call failed: 0 get, 1 set, 2 step, 3 step asked to terminate */
     size_t row_stride;    /* doubles from row k to row k + 1 of Y (n_out for one run's own array) */
-    size_t fc_stride;     /* doubles from F_c of sample k to k + 1 (1 for one run's own array) */
+    size_t fc_stride;     /* doubles from F_c of sample k to k + 1 (n_in for one run's own array) */
+    size_t n_in;          /* inputs set each sample from F_c[k * fc_stride ...]: 1 for the 1-DOF plant,
+                             the joint torques for an arm */
 } fmu_switch_ctx;
 
 int fmu_switch_advance(fmu_switch_ctx *c, int k)
@@ -46,7 +49,7 @@ int fmu_switch_advance(fmu_switch_ctx *c, int k)
     double *row = c->Y + (size_t)(k + 1) * c->row_stride;
     double *fc = c->F_c + (size_t)k * c->fc_stride;
     if (c->fmi_version == 2) {
-        s = ((rw2_t)c->set)(c->component, c->vr_in, 1, fc);
+        s = ((rw2_t)c->set)(c->component, c->vr_in, c->n_in, fc);
         if (s > 1) { c->failed = 1; return s; }
         s = ((step2_t)c->step)(c->component, t, c->h, 1);
         if (s > 1) { c->failed = 2; return s; }
@@ -54,7 +57,7 @@ int fmu_switch_advance(fmu_switch_ctx *c, int k)
     } else {
         bool event = false, terminate = false, early = false;
         double last = t;
-        s = ((rw3_t)c->set)(c->component, c->vr_in, 1, fc, 1);
+        s = ((rw3_t)c->set)(c->component, c->vr_in, c->n_in, fc, c->n_in);
         if (s > 1) { c->failed = 1; return s; }
         s = ((step3_t)c->step)(c->component, t, c->h, true, &event, &terminate, &early, &last);
         if (s > 1) { c->failed = 2; return s; }

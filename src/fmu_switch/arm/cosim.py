@@ -7,12 +7,15 @@ arm): its sampling, divergence rule, fault report and result are written there.
 
 from __future__ import annotations
 
+import functools
+
 import pandas as pd
 
 from ..errors import FmuError
 from ..interface import SIGNAL_UNITS
 from .controller import ArmController
 from .loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
+from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import PlanarArmFMU, ReferenceArm
 from .scenario import ArmScenario, load_arm_scenario
 
@@ -74,8 +77,66 @@ def planar_law(scenario: ArmScenario, controller: ArmController | None = None) -
                          xt_d, v_tan_d)
         return ArmStep(c.F_n, c.contact, c.tau, (y["x_tan"], y["v_tan"], xt_d, c.F_t, q[0], q[1], dq[0], dq[1],
                                                  c.tau[0], c.tau[1], c.M_a, y["Lambda_n"]))
-    return ArmLaw(ARM_COLUMNS[len(ONE_DOF_COLUMNS):], {c: ARM_UNITS[c] for c in ARM_COLUMNS[len(ONE_DOF_COLUMNS):]},
-                  command, LAW_NAME)
+    own = ARM_COLUMNS[len(ONE_DOF_COLUMNS):]
+    return ArmLaw(own, {c: ARM_UNITS[c] for c in own}, command, LAW_NAME,
+                  native=functools.partial(_compiled_stretch, scenario, ctrl))
+
+
+def _compiled_stretch(scenario: ArmScenario, ctrl: ArmController, plant, n: int, t, refs, rows, bound: float):
+    """The law and the exchange in C (``_native/planar_arm.c``) for a started PlanarArm FMU; None otherwise.
+
+    Bit for bit :func:`planar_law`'s ``command`` (tests/test_arm_loop.py);
+    ``None`` (the loop stays in Python) for another plant, a controller that
+    is not :class:`ArmController`, or without a C compiler.
+    """
+    import ctypes
+
+    import numpy as np
+
+    from ..fastpath import PlanarLawParameters, address, load_planar_arm
+    run = load_planar_arm()
+    if run is None or not isinstance(plant, PlanarArmFMU) or type(ctrl) is not ArmController \
+            or ctrl._switch.switch_on != "x":
+        return None
+    m, g = ctrl.model, ctrl.gains
+    (nx, ny), (tx, ty) = (float(v) for v in ctrl._n), (float(v) for v in ctrl._t)
+    params = PlanarLawParameters(m.m1, m.m2, m.l1, m.l2, m.lc1, m.lc2, m.I1, m.I2, m.g, nx, ny, tx, ty,
+                                 g.k_p, g.k_d, g.k_f, g.b_f, ctrl.k_p_t, ctrl.k_d_t, scenario.x_tan0,
+                                 scenario.v_tan_d, scenario.t0, 1.0 / scenario.rate,
+                                 int(ctrl.compensate), int(ctrl.decouple))
+    h = 1.0 / scenario.rate
+    Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
+    U = np.zeros((n + 1, 2))
+    L = np.zeros((n + 1, 5))
+    ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
+    ref_ptrs = (ctypes.c_void_p * 4)(*(address(r) for r in ref))
+    ctx = plant.native_context(U, Y, h)
+    k_out = ctypes.c_int(0)
+    law_out = ctypes.c_void_p(address(L))          # a pointer, not a (32-bit) int: no argtypes are set
+    col = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
+
+    def stretch(k: int):
+        status = run(ctypes.byref(ctx), ctypes.byref(params), k, n, ref_ptrs, law_out, ctypes.c_double(bound),
+                     ctypes.byref(k_out))
+        done = k_out.value + 1 if status > 1 else k_out.value      # rows k .. done - 1 are complete
+        # steps taken from t0: one per row reached, and the step before a failed get of the next row
+        plant.advanced_to(k_out.value + (1 if status > 1 and ctx.failed == 0 else 0), h)
+        if done > k:
+            a, b = k, done
+            y = Y[a:b]
+            rows[a:b, 0] = t[a:b]
+            rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
+            rows[a:b, 4] = L[a:b, 0]
+            for j, r in enumerate(ref):
+                rows[a:b, 5 + j] = r[a:b]
+            rows[a:b, 9] = L[a:b, 3]
+            rows[a:b, 10:] = np.column_stack([y[:, col["x_tan"]], y[:, col["v_tan"]], L[a:b, 4], L[a:b, 1],
+                                              y[:, col["q1"]], y[:, col["q2"]], y[:, col["dq1"]], y[:, col["dq2"]],
+                                              U[a:b, 0], U[a:b, 1], L[a:b, 2], y[:, col["Lambda_n"]]])
+        if status > 1:
+            return k_out.value, plant.call_failed(ctx.failed, status)
+        return k_out.value, None
+    return stretch
 
 
 def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = None) -> pd.DataFrame:

@@ -88,12 +88,21 @@ class ArmLaw:
         outputs at ``t_k``, the rest the normal's references (4)/(5) there.
     name : str
         The law as a result's ``attrs["controller"]`` names it.
+    native : callable, optional
+        ``native(plant, n, t, refs, rows, bound)`` -> a *stretch* or None: the law and
+        the exchange compiled (``_native/``), for this plant and run, bit for bit
+        :attr:`command`. ``stretch(k)`` runs rows ``k ..`` in C, writes the rows it
+        completes into ``rows`` and returns ``(k_next, failure)``: the loop goes on
+        in Python at row ``k_next`` (a row to check in full, or the last row),
+        or, with a ``failure`` (an FmuError, rows up to ``k_next`` complete),
+        ends the run as the plant's own error would. None: no compiled form.
     """
 
     columns: tuple
     units: dict
     command: Callable[..., ArmStep]
     name: str
+    native: Callable | None = None
 
 
 def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
@@ -130,7 +139,15 @@ def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
     status, error, fault, last = RunStatus.OK, None, None, -1
     plant.start(scenario.t0)
     try:
-        for k in range(n + 1):
+        stretch = None if law.native is None else law.native(plant, n, t, (x_d, dx_d, ddx_d, F_d), rows, bound)
+        k = 0
+        while k <= n:
+            if stretch is not None and k < n:       # rows k .. in C; the loop checks the row it stops at
+                k, failure = stretch(k)
+                last = max(last, k - 1)
+                if failure is not None:
+                    last = k
+                    raise failure
             y = plant.outputs()
             x_n, v_n = y["x_n"], y["v_n"]
             if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > bound:   # the plant's own bound
@@ -145,6 +162,7 @@ def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
             last = k
             if k < n:
                 plant.step(c.tau, h)
+            k += 1
     except Exception as exc:       # an FMU error or a failed reference integration ends the run
         status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
         error = f"{type(exc).__name__}: {exc}"

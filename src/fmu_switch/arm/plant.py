@@ -12,6 +12,8 @@ Both have ``start(t0)``, ``outputs() -> dict``, ``step(tau, h)``, ``close()``.
 
 from __future__ import annotations
 
+import ctypes
+
 import shutil
 from importlib import resources
 from pathlib import Path
@@ -222,14 +224,24 @@ class PlanarArmFMU:
             f.setFloat64([self._vr[n] for n in names], [self._values[n] for n in names])
             f.exitInitializationMode()
             self._get, self._set = f.getFloat64, f.setFloat64
+        self._t0, self._k = float(t0), 0
         self.time = t0
 
     def outputs(self) -> dict[str, float]:
-        """The plant's outputs (:data:`OUTPUTS`) now."""
-        return dict(zip(OUTPUTS, self._get(self._out)))
+        """The plant's outputs (:data:`OUTPUTS`) now.
+
+        Raises
+        ------
+        FmuError
+            When the FMU's get call fails.
+        """
+        try:
+            return dict(zip(OUTPUTS, self._get(self._out)))
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
 
     def step(self, tau, h: float) -> None:
-        """Hold ``tau`` over ``[time, time + h)``.
+        """Hold ``tau`` over ``[t_k, t_k + h)``, ``t_k = t0 + k h`` from the count of steps (never accumulated).
 
         Raises
         ------
@@ -238,10 +250,68 @@ class PlanarArmFMU:
         """
         try:
             self._set(self._in, [float(tau[0]), float(tau[1])])
-            self._fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
+            self._fmu.doStep(currentCommunicationPoint=self._t0 + self._k * h, communicationStepSize=h)
         except Exception as exc:
             raise FmuError(self._failure(exc)) from None
-        self.time += h
+        self.advanced_to(self._k + 1, h)
+
+    # ------------------------------------------------ the compiled stretch (fastpath)
+    def native_context(self, U, Y, h: float):
+        """The exchange's C context of this started instance: torques from ``U``, outputs into ``Y``.
+
+        Parameters
+        ----------
+        U : numpy.ndarray
+            ``(n + 1, 2)`` C-contiguous: the torques of each sample (written by the law).
+        Y : numpy.ndarray
+            ``(n + 1, len(OUTPUTS))`` C-contiguous: the outputs of each row.
+        h : float
+            Sample period [s]; sample k is stepped from ``t0 + k h``.
+
+        Returns
+        -------
+        fmu_switch.fastpath.AdvanceContext
+        """
+        from ..fastpath import AdvanceContext, address
+        lib = ctypes.CDLL(self._fmu.dll._name)
+        names = (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if self._v2
+                 else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"))
+        set_fn, step_fn, get_fn = (ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)
+        self._vr_in_c = (ctypes.c_uint32 * 2)(*self._in)        # kept alive with the instance
+        self._vr_out_c = (ctypes.c_uint32 * len(self._out))(*self._out)
+        return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
+                              ctypes.addressof(self._vr_out_c), len(self._out), address(U), address(Y),
+                              self._t0, float(h), 2 if self._v2 else 3, -1, len(self._out), 2, 2)
+
+    def advanced_to(self, k: int, h: float) -> None:
+        """The instance has been stepped ``k`` times from ``t0`` (by :meth:`step` or the compiled stretch)."""
+        self._k = int(k)
+        self.time = self._t0 + self._k * h
+
+    def call_failed(self, which: int, status: int) -> FmuError:
+        """The error of a failed FMI call of the compiled stretch, worded as :meth:`step`'s.
+
+        Parameters
+        ----------
+        which : int
+            The context's ``failed``: 0 get, 1 set, 2 step, 3 the step asked to terminate.
+        status : int
+            The call's FMI status.
+
+        Returns
+        -------
+        FmuError
+            Raised by the caller; its context is fmpy's exception for the call, as from :meth:`step`.
+        """
+        from fmpy.fmi1 import FMICallException
+        names = (("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2DoStep") if self._v2
+                 else ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep", "fmi3DoStep"))
+        try:
+            raise FMICallException(names[which if 0 <= which < 4 else 2], int(status))
+        except FMICallException as exc:
+            error = FmuError(self._failure(exc))
+            error.__context__ = exc
+            return error
 
     def close(self) -> None:
         """Terminate and free the instance; remove the extraction."""
