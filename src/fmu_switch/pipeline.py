@@ -122,7 +122,37 @@ def _warn_slow_rate(scenario: Scenario) -> None:
 
 @dataclass
 class PreparedRun:
-    """A run set up: the law, the sampled references, the plant initialised."""
+    """A run set up: the law, the sampled references, the plant initialised (:func:`prepare_run`).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The run's parameters.
+    meas : MeasurementModel
+        What the law sees of the plant's outputs.
+    ctrl : SwitchedController
+        The paper's law (3a)/(3b) with the scenario's gains.
+    traj : Trajectory
+        The reference (4)/(5).
+    h : float
+        Sample period [s].
+    n : int
+        Number of steps (rows ``0 .. n``).
+    t : numpy.ndarray
+        Sample times ``t0 + k h``.
+    refs : tuple of numpy.ndarray
+        ``x_d, dx_d, ddx_d, F_d`` at the samples.
+    force : callable
+        The law as the loop calls it.
+    controller : callable or None
+        A user's law, or None for the paper's.
+    switch_on : str
+        The contact criterion, ``"x"`` or ``"F_e"``.
+    skipped : list
+        Scenario parameters the FMU does not have.
+    noise : numpy.ndarray or None
+        The force noise of every sample, drawn once.
+    """
 
     scenario: Scenario
     meas: MeasurementModel
@@ -170,7 +200,7 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
                 references: dict | None = None) -> PreparedRun:
     """Everything before the first sample: references, law, F_c at t0, the plant initialised.
 
-    Shared by :func:`run` and :mod:`fmu_switch.lockstep` (not public API).
+    Shared by :func:`fmu_switch.cosim.run` and :mod:`fmu_switch.lockstep` (not public API).
 
     Parameters
     ----------
@@ -270,7 +300,7 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
                  frame: bool = True) -> "pd.DataFrame | RunArrays":
     """The result of a run: rows 0..last, the mode column, ``attrs``.
 
-    Shared by :func:`run` and :mod:`fmu_switch.lockstep` (not public API):
+    Shared by :func:`fmu_switch.cosim.run` and :mod:`fmu_switch.lockstep` (not public API):
     the wrist outputs' non-finite check, the mode of each row, the columns.
 
     Parameters
@@ -358,7 +388,7 @@ class RunArrays:
     For code that reads a few columns of many runs (a sweep's metrics:
     :func:`fmu_switch.metrics.run_metrics` takes either); ``run["x"]`` is a
     numpy array, ``run.attrs`` the frame's attrs, :meth:`to_frame` the
-    DataFrame :func:`run` returns. ``mode`` holds the codes of :data:`MODES`.
+    DataFrame :func:`fmu_switch.cosim.run` returns. ``mode`` holds the codes of :data:`MODES`.
 
     Parameters
     ----------
@@ -389,7 +419,7 @@ class RunArrays:
         return list(self._columns)
 
     def to_frame(self) -> pd.DataFrame:
-        """The DataFrame :func:`run` returns: ``mode`` categorical, ``attrs`` attached."""
+        """The DataFrame :func:`fmu_switch.cosim.run` returns: ``mode`` categorical, ``attrs`` attached."""
         data = dict(self._columns)
         data["mode"] = pd.Categorical.from_codes(data["mode"], categories=list(MODES))
         df = pd.DataFrame(data)

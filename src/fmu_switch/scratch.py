@@ -4,7 +4,7 @@ An export builds its FMU in temporary folders, some of them made by the
 libraries it calls (pythonfmu, the C compiler's driver). A SIGINT or SIGTERM
 that lands while such a folder is being removed (inside a
 ``TemporaryDirectory.__exit__``) leaves it half-deleted in ``/tmp``.
-:func:`scratch_folder` points :mod:`tempfile` at one private folder for the
+:func:`scratch_folder` points ``tempfile`` at one private folder for the
 block, and removes that folder whole at the end, with interrupts held until
 it is gone (:func:`interrupts_deferred`): whatever the block or the libraries
 did, nothing of theirs stays.
@@ -46,7 +46,7 @@ def interrupts_deferred():
 
 @contextlib.contextmanager
 def scratch_folder(prefix: str = "fmu_switch_scratch_"):
-    """Every temporary file of the block (:mod:`tempfile`'s, the libraries' too) in one folder, removed whole.
+    """Every temporary file of the block (``tempfile``'s, the libraries' too) in one folder, removed whole.
 
     Parameters
     ----------

@@ -64,7 +64,7 @@ class ArmStep:
     tau : sequence of float
         Joint torques held over the next period [N m].
     extra : sequence of float
-        The arm's own columns of this row (:attr:`ArmLaw.columns`), in order.
+        The arm's own columns of this row (``ArmLaw.columns``), in order.
     """
 
     F_n: float
@@ -91,7 +91,7 @@ class ArmLaw:
     native : callable, optional
         ``native(plant, n, t, refs, rows, bound)`` -> a *stretch* or None: the law and
         the exchange compiled (``_native/``), for this plant and run, bit for bit
-        :attr:`command`. ``stretch(k)`` runs rows ``k ..`` in C, writes the rows it
+        ``command``. ``stretch(k)`` runs rows ``k ..`` in C, writes the rows it
         completes into ``rows`` and returns ``(k_next, failure)``: the loop goes on
         in Python at row ``k_next`` (a row to check in full, or the last row),
         or, with a ``failure`` (an FmuError, rows up to ``k_next`` complete),

@@ -137,7 +137,7 @@ class PlanarArmFMU:
         Which of the shipped archives (when ``path`` is not given).
     """
 
-    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: a bound per plant kind)
+    #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm loop reads it)
     DIVERGED = 1e3
 
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,
@@ -343,7 +343,7 @@ class ReferenceArm:
         Tolerances of ``solve_ivp`` (1e-10 and 1e-13 by default).
     """
 
-    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: a bound per plant kind)
+    #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm loop reads it)
     DIVERGED = 1e3
 
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, rtol: float = 1e-10,

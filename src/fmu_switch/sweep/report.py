@@ -456,7 +456,7 @@ def sweep_reports(out: str | Path, *, folder: str | Path | None = None, **option
         Output folder of the sweeps.
     folder : str or Path, optional
         Where to write; default ``OUT/report``. Sweep ``NAME`` is reported to
-        ``FOLDER/NAME``; ``FOLDER/sweeps.csv`` holds :attr:`SweepOverview.table`.
+        ``FOLDER/NAME``; ``FOLDER/sweeps.csv`` holds ``SweepOverview.table``.
     **options
         ``x``, ``y``, ``n_map``, ``table`` of :func:`sweep_report`, for every sweep.
 

@@ -128,7 +128,7 @@ class MujocoPanda:
         MuJoCo's step [s]; ``substeps = round(1 / (rate timestep))`` per control period.
     """
 
-    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: the arm reaches about 0.85 m)
+    #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
 
     def __init__(self, scenario: PandaScenario, q0, dq0=None, *, impedance: str = "default",

@@ -119,7 +119,7 @@ class PandaFMU:
         Relative tolerance of the FMU's DOP853.
     """
 
-    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: the arm reaches about 0.85 m)
+    #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
 
     def __init__(self, path, surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
@@ -229,7 +229,7 @@ class ReferencePanda:
         Tolerances of ``solve_ivp`` (DOP853).
     """
 
-    #: |x_n| beyond this [m] ends a run as diverged (the loop reads it: the arm reaches about 0.85 m)
+    #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
 
     def __init__(self, arm: Panda, surface: Surface, q0, dq0=None, *, rtol: float = 1e-10,
