@@ -148,7 +148,8 @@ def test_planar_press_loads_and_the_1dof_loader_refuses_it():
     st = s.contact_state()
     assert one.manipulator.M == st.Lambda_n
     assert one.controller.M_a == pytest.approx(0.8 * st.Lambda_n, rel=1e-15)
-    with pytest.raises(ScenarioError, match="unknown key `arm`"):
+    with pytest.raises(ScenarioError, match=r"planar-press.toml: an arm scenario \(its \[arm\] table\) where a "
+                                            r"1-DOF scenario is needed; .* load_arm_scenario\(...\).one_dof\(\)"):
         load_scenario("planar-press")
 
 

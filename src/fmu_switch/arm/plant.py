@@ -164,7 +164,7 @@ class PlanarArmFMU:
         self._fmu = None
         self._v2 = self._md.fmiVersion.startswith("2")
         self.log: list[str] = []
-        self.time = 0.0
+        self.time = self._t_set = 0.0
 
     def _logger(self, *args):
         # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
@@ -225,7 +225,7 @@ class PlanarArmFMU:
             f.exitInitializationMode()
             self._get, self._set = f.getFloat64, f.setFloat64
         self._t0, self._k = float(t0), 0
-        self.time = t0
+        self.time = self._t_set = float(t0)
 
     def outputs(self) -> dict[str, float]:
         """The plant's outputs (:data:`OUTPUTS`) now.
@@ -248,6 +248,8 @@ class PlanarArmFMU:
         FmuError
             With the FMU's message (e.g. the arm reached a singularity).
         """
+        if self.time != self._t_set:        # set from outside (an FMU state restored): count from there
+            self._t0, self._k = self.time, 0
         try:
             self._set(self._in, [float(tau[0]), float(tau[1])])
             self._fmu.doStep(currentCommunicationPoint=self._t0 + self._k * h, communicationStepSize=h)
@@ -286,7 +288,7 @@ class PlanarArmFMU:
     def advanced_to(self, k: int, h: float) -> None:
         """The instance has been stepped ``k`` times from ``t0`` (by :meth:`step` or the compiled stretch)."""
         self._k = int(k)
-        self.time = self._t0 + self._k * h
+        self.time = self._t_set = self._t0 + self._k * h
 
     def call_failed(self, which: int, status: int) -> FmuError:
         """The error of a failed FMI call of the compiled stretch, worded as :meth:`step`'s.
