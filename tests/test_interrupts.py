@@ -210,10 +210,35 @@ def test_an_interrupt_that_an_import_turned_into_an_importerror_is_the_interrupt
         struck = KeyboardInterrupt()
         sys.excepthook(KeyboardInterrupt, struck, None)
         assert guard.behind(ImportError("numpy._core.multiarray failed to import")) is struck
+        guard.settle()                     # main reports it: it does not come again
+        time.sleep(0.2)
     finally:
         guard.undo()
     assert capsys.readouterr().err == ""
-    assert _Interrupts().behind(ImportError("no module")) is None
+    other = _Interrupts()
+    try:
+        assert other.behind(ImportError("no module")) is None
+    finally:
+        other.undo()
+
+
+def test_an_interrupt_behind_an_importerror_that_a_library_catches_comes_again():
+    """An optional import that catches the ImportError numpy raised in place of Ctrl-C: the interrupt
+    is not lost, it is raised again in ordinary code."""
+    from fmu_switch.cli import _Interrupts
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)   # ignored in a background run
+    guard = _Interrupts()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            sys.excepthook(KeyboardInterrupt, KeyboardInterrupt(), None)
+            try:
+                raise ImportError("numpy._core.multiarray failed to import")
+            except ImportError:
+                pass                        # the library's fallback goes on
+            time.sleep(5.0)                 # the interrupt comes again 50 ms later
+    finally:
+        guard.undo()
+        signal.signal(signal.SIGINT, previous)
 
 
 def test_the_program_exits_with_its_status_after_an_extensions_caught_interrupt(tmp_path):

@@ -78,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         interrupt = interrupts.behind(exc)
         if interrupt is None:
             raise
+        interrupts.settle()
         exc = interrupt
         signum = getattr(exc, "signum", signal.SIGINT)
         kept = getattr(exc, "kept", "") or "the files written so far are whole (each is renamed into place complete)"
@@ -149,7 +150,10 @@ class _Interrupts:
     "Exception ignored" and goes on), where it is sent again a moment later
     to be raised in ordinary code; and an extension's import (numpy's C API
     prints it through ``sys.excepthook`` and raises ImportError instead), where
-    it is kept in :attr:`struck`, silently, for :func:`main` to report. Off
+    it is kept in :attr:`struck`, silently, for :func:`main` to report, and
+    sent again in case the ImportError is caught on the way (an optional
+    import). :meth:`settle` stops what is to come again once the command
+    reports the interrupt. Off
     the main thread, where Python cannot set a handler, SIGTERM is left alone.
     """
 
@@ -159,6 +163,7 @@ class _Interrupts:
         def handler(signum, frame):
             raise Interrupted(signum)
         self.struck: KeyboardInterrupt | None = None
+        self._settled = False
         self._hooks = sys.unraisablehook, sys.excepthook
         sys.unraisablehook, sys.excepthook = self._unraisable, self._excepthook
         try:
@@ -166,21 +171,33 @@ class _Interrupts:
         except ValueError:          # not the main thread (a test calling main() from a thread)
             self._previous = None
 
+    def _send_again(self, value: KeyboardInterrupt) -> None:
+        """Deliver a swallowed interrupt again in 50 ms, from a thread: raised in the hook, it would be
+        swallowed too. :meth:`settle` calls it off once the command handles an interrupt."""
+        import threading
+        signum = getattr(value, "signum", signal.SIGINT)
+        again = threading.Timer(0.05, lambda: None if self._settled else os.kill(os.getpid(), signum))
+        again.daemon = True
+        again.start()
+
     def _unraisable(self, info):
         if isinstance(info.exc_value, KeyboardInterrupt):
-            # sent again from a thread a moment later: raised here, in the hook, it would be swallowed too
-            import threading
-            again = threading.Timer(0.05, os.kill, (os.getpid(), getattr(info.exc_value, "signum", signal.SIGINT)))
-            again.daemon = True
-            again.start()
+            self._send_again(info.exc_value)
             return
         self._hooks[0](info)
 
     def _excepthook(self, kind, value, tb):
         if isinstance(value, KeyboardInterrupt):
+            # an ImportError follows; if the library catches it (an optional import), the interrupt
+            # is not lost: it comes again
             self.struck = value
+            self._send_again(value)
             return
         self._hooks[1](kind, value, tb)
+
+    def settle(self) -> None:
+        """The command handles an interrupt now: one that was to come again does not."""
+        self._settled = True
 
     def behind(self, exc: BaseException) -> KeyboardInterrupt | None:
         """The interrupt ``exc`` is, or was raised in place of; None for an ordinary error."""
@@ -197,6 +214,7 @@ class _Interrupts:
         sys.unraisablehook, sys.excepthook = self._hooks
         if self._previous is not None:
             signal.signal(signal.SIGTERM, self._previous)
+
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())
