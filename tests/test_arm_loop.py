@@ -164,3 +164,25 @@ def test_a_failed_step_inside_the_compiled_stretch_ends_the_run_as_in_python(mon
     assert {k: a["fault"][k] for k in ("function", "status", "time")} == \
         {k: b["fault"][k] for k in ("function", "status", "time")} == \
         {"function": "fmi2DoStep", "status": 3, "time": a["stopped_at"]}
+
+
+def test_an_fmu_file_is_extracted_once_per_version(tmp_path):
+    """Runs that open the same PlanarArm FMU share one extraction; a changed file is extracted anew;
+    back-to-back runs on the shared extraction give the same rows."""
+    import os
+    import shutil
+
+    from fmu_switch.arm.plant import PlanarArmFMU, arm_fmu
+    s = load_arm_scenario("planar-press", overrides={"t_end": 0.02})
+    q0, dq0 = s.initial_joints()
+    path = tmp_path / "PlanarArm.fmu"
+    shutil.copy(arm_fmu(), path)
+    a, b = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path), PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path)
+    assert a._dir == b._dir
+    first, again = run_arm(s, a), run_arm(s, b)
+    np.testing.assert_array_equal(first.drop(columns="mode").to_numpy(), again.drop(columns="mode").to_numpy())
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))       # the file is rebuilt
+    c = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path)
+    assert c._dir != a._dir and os.path.isdir(c._dir)
+    c.close()

@@ -12,9 +12,11 @@ Both have ``start(t0)``, ``outputs() -> dict``, ``step(tau, h)``, ``close()``.
 
 from __future__ import annotations
 
+import atexit
 import ctypes
 
 import shutil
+import threading
 from importlib import resources
 from pathlib import Path
 
@@ -120,6 +122,35 @@ def _start_values(arm: PlanarArm, wall: Wall, q0, dq0) -> dict[str, float]:
     return out
 
 
+#: FMU files extracted in this process: (path, size, mtime) -> (model description, folder), the newest few
+_EXTRACTED: dict = {}
+_EXTRACTED_KEPT = 4
+_EXTRACT_LOCK = threading.Lock()
+
+
+def _extracted(path: Path):
+    """The model description and extraction folder of an FMU file, made once per process and file version.
+
+    A sweep's runs (and a user's loop of runs) open the same FMU each run:
+    reading and unzipping it again cost 8 ms a run, about as much as a short
+    run itself. A changed file (size or modification time) is extracted
+    anew; the folders are removed when the process ends (the oldest sooner,
+    beyond :data:`_EXTRACTED_KEPT` files).
+    """
+    from fmpy import extract, read_model_description
+    st = path.stat()
+    key = (str(path.resolve()), st.st_size, st.st_mtime_ns)
+    with _EXTRACT_LOCK:
+        hit = _EXTRACTED.get(key)
+        if hit is None or not Path(hit[1]).is_dir():
+            hit = _EXTRACTED[key] = (read_model_description(str(path)), extract(str(path)))
+            atexit.register(shutil.rmtree, hit[1], True)
+            while len(_EXTRACTED) > _EXTRACTED_KEPT:        # dict order: the oldest first
+                _, folder = _EXTRACTED.pop(next(iter(_EXTRACTED)))
+                shutil.rmtree(folder, ignore_errors=True)   # a loaded library stays mapped
+    return hit
+
+
 class PlanarArmFMU:
     """The PlanarArm reference FMU in Co-Simulation, stepped by fmpy.
 
@@ -142,11 +173,10 @@ class PlanarArmFMU:
 
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,
                  tol: float = 1e-10, fmi_version: int = 2):
-        from fmpy import extract, read_model_description
         self.path = Path(path) if path is not None else arm_fmu(fmi_version)
         if not self.path.is_file():
             raise FmuError(f"FMU {self.path} not found")
-        self._md = read_model_description(str(self.path))
+        self._md, self._dir = _extracted(self.path)
         self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
         self._values = _start_values(arm, wall, q0, dq0)
         self._values["tol"] = float(tol)
@@ -158,7 +188,6 @@ class PlanarArmFMU:
             raise FmuError(f"{self.path.name} is not a planar-arm plant: it lacks the variables "
                            f"{', '.join(missing) or '(none)'}{also} (a planar-arm scenario needs PlanarArm's "
                            "variables, e.g. fmus/PlanarArm.fmu)")
-        self._dir = extract(str(self.path))
         self._out = [self._vr[n] for n in OUTPUTS]
         self._in = [self._vr["tau1"], self._vr["tau2"]]
         self._fmu = None
@@ -316,7 +345,7 @@ class PlanarArmFMU:
             return error
 
     def close(self) -> None:
-        """Terminate and free the instance; remove the extraction."""
+        """Terminate and free the instance (the extraction stays for the next instance: :func:`_extracted`)."""
         if self._fmu is not None:
             try:
                 self._fmu.terminate()
@@ -327,7 +356,6 @@ class PlanarArmFMU:
             except Exception:      # not instantiated
                 pass
             self._fmu = None
-        shutil.rmtree(self._dir, ignore_errors=True)
 
 
 class ReferenceArm:
