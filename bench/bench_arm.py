@@ -7,6 +7,10 @@ samples, through the first impact), in one process, interleaved:
   law and exchange compiled: ``_native/planar_arm.c``);
 * ``arm master, Python``: the same loop with the compiled stretch switched
   off (fmpy calls and the law's 2 x 2 algebra from Python, as before);
+* ``arm sweep batch, N = 64``: a sweep task of 64 planar-press runs (b_f
+  varied, :func:`fmu_switch.sweep.worker.run_batch`: each run's set-up,
+  metrics and Theorem 1 verdict included), per run-step; the runs go one
+  after the other on one extraction of the FMU (not yet in lockstep);
 * ``1-DOF master``: :func:`fmu_switch.cosim.simulate` (the compiled exchange);
 * ``arm doStep``: the PlanarArm FMU's fmi2DoStep alone, torques fixed
   (Dormand-Prince 5(4) with event location);
@@ -21,6 +25,8 @@ import argparse
 import statistics
 import time
 
+import numpy as np
+
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
@@ -28,6 +34,7 @@ from fmu_switch import fastpath
 from fmu_switch.arm import arm_fmu, load_arm_scenario, simulate_arm
 from fmu_switch.cosim import simulate
 from fmu_switch.plant import reference_fmu
+from fmu_switch.sweep import Plan, run_batch, sweep_from_dict
 
 T_END = 0.15
 N = int(round(T_END * 1e5))
@@ -63,7 +70,12 @@ def main():
     q0, _ = s.initial_joints()
     tau_push = {**s.arm.to_dict(), **s.wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
                 "tau1": 0.0, "tau2": -0.3}
-    times = {k: [] for k in ("arm master", "arm master, Python", "1-DOF master", "arm doStep", "1-DOF doStep")}
+    times = {k: [] for k in ("arm master", "arm master, Python", "arm sweep batch, N = 64", "1-DOF master",
+                             "arm doStep", "1-DOF doStep")}
+    spec = sweep_from_dict({"scenario": "planar-press", "rate": 1e5, "t_end": T_END,
+                            "grid": {"b_f": np.geomspace(5.0, 2e4, 64).tolist()}})
+    plan = Plan(spec)
+    items = [(r.run_id, r.params) for r in plan.chunk(0, 64)]
     compiled = fastpath.load_planar_arm
     for _ in range(args.repeats):
         t0 = time.perf_counter()
@@ -77,6 +89,10 @@ def main():
         finally:
             fastpath.load_planar_arm = compiled
         t0 = time.perf_counter()
+        records = run_batch(spec.scenario, items, plan.payload)
+        times["arm sweep batch, N = 64"].append((time.perf_counter() - t0) / (64 * N))
+        assert all(r["result"]["status"] == "ok" for r in records)
+        t0 = time.perf_counter()
         simulate("paper-fig2", t_end=T_END)
         times["1-DOF master"].append((time.perf_counter() - t0) / N)
         times["arm doStep"].append(dostep_only(arm_fmu(), tau_push))
@@ -86,6 +102,8 @@ def main():
         print(f"{k:20s} {v * 1e6:8.2f} us/sample")
     print(f"arm master / arm doStep: {med['arm master'] / med['arm doStep']:.2f}x (target <= 3x; in Python: "
           f"{med['arm master, Python'] / med['arm doStep']:.1f}x)")
+    print(f"arm sweep batch of 64 / arm doStep, per run-step: "
+          f"{med['arm sweep batch, N = 64'] / med['arm doStep']:.2f}x (target <= 2x)")
     print(f"arm / 1-DOF master: {med['arm master'] / med['1-DOF master']:.1f}x;  "
           f"arm / 1-DOF doStep: {med['arm doStep'] / med['1-DOF doStep']:.1f}x;  "
           f"arm doStep share of the arm master: {med['arm doStep'] / med['arm master']:.0%}")
