@@ -80,3 +80,16 @@ def test_unwritable_output_is_exit_2(tmp_path, capsys):
     assert "cannot write" in capsys.readouterr().err
     assert main(["simulate", "paper-fig2", "--rate", "5000", "--out", str(blocker / "run.csv")]) == 2
     assert "cannot write" in capsys.readouterr().err
+
+
+def test_the_version_is_the_installed_metadata(capsys):
+    """fmu_switch.__version__, `fmu-switch --version` and a run's provenance say what pip installed."""
+    from importlib.metadata import version
+
+    import fmu_switch
+    from fmu_switch.cli import main
+    from fmu_switch.provenance import package_version
+    assert fmu_switch.__version__ == version("fmu_switch") == package_version()
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0 and capsys.readouterr().out.strip() == f"fmu-switch {version('fmu_switch')}"

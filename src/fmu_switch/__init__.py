@@ -13,7 +13,16 @@ from .errors import (AnalysisError, FmuCallError, FmuError, FmuSwitchError, FmuS
 from .params import (Controller, Environment, InitialState, Manipulator, Scenario, Wrist,
                      load_scenario, scenario_names)
 
-__version__ = "0.1.0"
+def _installed_version() -> str:
+    """The version pip installed (pyproject.toml's), read from the package metadata."""
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("fmu_switch")
+    except PackageNotFoundError:     # a source tree on sys.path without an install
+        return "0+unknown"
+
+
+__version__ = _installed_version()
 
 __all__ = [
     "AnalysisError", "FmuCallError", "FmuError", "FmuSwitchError", "FmuSwitchWarning", "ParameterError",

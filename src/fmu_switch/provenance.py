@@ -52,12 +52,9 @@ def file_sha256(path) -> str | None:
 
 @functools.lru_cache(maxsize=1)
 def package_version() -> str:
-    """fmu_switch's version from the installed metadata (``"unknown"`` when not installed)."""
-    from importlib.metadata import PackageNotFoundError, version
-    try:
-        return version("fmu_switch")
-    except PackageNotFoundError:   # pragma: no cover - run from a source tree without install
-        return "unknown"
+    """fmu_switch's version from the installed metadata (``fmu_switch.__version__``)."""
+    from . import __version__
+    return __version__
 
 
 def _plain(value) -> Any:
