@@ -94,7 +94,7 @@ def test_arm_leaving_its_reach_is_an_error_not_nan():
     # open loop into the stretched singularity: the run ends as 'fmu-error' (the shared run-status
     # vocabulary: an FMI call failed) with the FMU's message
     s = load_arm_scenario("planar-press", overrides={"t_end": 0.3, "x_tan0": -0.2})
-    from fmu_switch.arm.controller import ArmCommand
+    from fmu_switch.arm.loop import ArmCommand
 
     class Push:
         def command(self, *a, **k):

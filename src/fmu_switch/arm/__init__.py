@@ -13,7 +13,8 @@ from .._lazy import lazy_exports
 # Loaded on first use: the entry points ask which arm a scenario is for (arm.kinds) without
 # importing the arms' models, plants and masters (pandas, fmpy, scipy).
 _LAZY = {
-    "controller": ("ArmCommand", "ArmController"),
+    "controller": ("ArmController",),
+    "loop": ("ArmCommand",),
     "cosim": ("ARM_COLUMNS", "run_arm", "simulate_arm"),
     "model": ("ArmState", "PlanarArm", "Wall", "effective_damping", "wall_force"),
     "plant": ("PlanarArmFMU", "ReferenceArm", "arm_fmu"),

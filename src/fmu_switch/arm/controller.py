@@ -36,38 +36,15 @@ the normal through ``J_n M^-1 J_t^T`` (``coupling`` of
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..controller import SwitchedController, force_control, motion_control
 from ..params import Controller, check_number
+from .loop import ArmCommand
 from .model import PlanarArm, Wall
 
-__all__ = ["ArmController", "ArmCommand"]
-
-
-@dataclass(frozen=True)
-class ArmCommand:
-    """One sample's output of :meth:`ArmController.command`.
-
-    Attributes
-    ----------
-    tau : numpy.ndarray
-        Joint torques [N m].
-    F_n, F_t : float
-        Operational-space forces along the normal ((3a)/(3b)) and tangent [N].
-    M_a : float
-        The normal inertia estimate used in (3a) [kg].
-    contact : bool
-        Force control (3b) active.
-    """
-
-    tau: np.ndarray
-    F_n: float
-    F_t: float
-    M_a: float
-    contact: bool
+__all__ = ["ArmController", "ArmCommand"]   # ArmCommand: defined in .loop, for both arms
 
 
 class ArmController:

@@ -45,10 +45,36 @@ from ..provenance import fmu_provenance, package_version
 from ..status import Fault, RunStatus, diverged
 from ..trajectory import trajectory_for
 
-__all__ = ["ONE_DOF_COLUMNS", "ArmStep", "ArmLaw", "run_arm_loop"]
+__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "run_arm_loop"]
 
 #: the 1-DOF result's columns, first in every arm result (the normal in the 1-DOF coordinate's place)
 ONE_DOF_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode")
+
+
+@dataclass(frozen=True)
+class ArmCommand:
+    """One sample's output of an arm's operational-space law (the planar arm's and the 7-joint arm's).
+
+    Attributes
+    ----------
+    tau : numpy.ndarray
+        Joint torques [N m], one per joint.
+    F_n : float
+        Operational-space force along the normal, (3a) or (3b) [N].
+    F_t : float or None
+        Along the tangent [N] (the planar arm's tangential tracking); None
+        for a law without one (the 7-joint arm holds its pose instead).
+    M_a : float
+        The normal inertia estimate used in (3a) [kg].
+    contact : bool
+        Force control (3b) active.
+    """
+
+    tau: np.ndarray
+    F_n: float
+    F_t: float | None
+    M_a: float
+    contact: bool
 
 
 @dataclass(frozen=True)

@@ -32,37 +32,14 @@ sample, the surface force also accelerates the other task directions
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ...controller import SwitchedController, force_control, motion_control
 from ...params import Controller, check_number
+from ..loop import ArmCommand
 from .model import Panda, Surface
 
-__all__ = ["PandaController", "PandaCommand", "orientation_error"]
-
-
-@dataclass(frozen=True)
-class PandaCommand:
-    """One sample's output of :meth:`PandaController.command`.
-
-    Attributes
-    ----------
-    tau : numpy.ndarray
-        Joint torques (7) [N m].
-    F_n : float
-        Operational-space force along the normal, (3a) or (3b) [N].
-    M_a : float
-        The normal inertia estimate used in (3a) [kg].
-    contact : bool
-        Force control (3b) active.
-    """
-
-    tau: np.ndarray
-    F_n: float
-    M_a: float
-    contact: bool
+__all__ = ["PandaController", "orientation_error"]
 
 
 def orientation_error(R_d, R) -> np.ndarray:
@@ -122,7 +99,7 @@ class PandaController:
         self._P = np.eye(3) - np.outer(self._n, self._n)      # onto the tangent plane
 
     def command(self, q, dq, x_n: float, v_n: float, F_e: float, x_d: float, dx_d: float,
-                ddx_d: float, F_d: float, p_d, R_d, dp_d=(0.0, 0.0, 0.0)) -> PandaCommand:
+                ddx_d: float, F_d: float, p_d, R_d, dp_d=(0.0, 0.0, 0.0)) -> ArmCommand:
         """Joint torques for one sample.
 
         Parameters
@@ -140,7 +117,8 @@ class PandaController:
 
         Returns
         -------
-        PandaCommand
+        ArmCommand
+            ``F_t`` is None: this law has no tangential force of its own.
         """
         arm, n, g = self.arm, self._n, self.gains
         q = np.asarray(q, dtype=float)
@@ -169,4 +147,4 @@ class PandaController:
         Jbar = MiJT @ Lam                                     # (7 x 6), scale-free
         tau0 = -self.k_null * (q - self.q_rest) - self.d_null * dq
         tau = J.T @ F + tau0 - J.T @ (Jbar.T @ tau0) + arm.bias(q, dq)
-        return PandaCommand(tau, float(F_n), float(M_a), bool(contact))
+        return ArmCommand(tau, float(F_n), None, float(M_a), bool(contact))
