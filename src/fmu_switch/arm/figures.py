@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import AnalysisError
 from ..params import Controller, Environment, Manipulator, Scenario
 from ..plots._figure import finish, new_figure
 from ..plots.runs import shade_contact
-from ..stability import analyze
+from ..stability import design
 from .model import PlanarArm, Wall
 
 __all__ = ["plot_press", "plot_arm_pose", "plot_certificate_grid", "certified_b_f"]
@@ -114,11 +115,12 @@ def plot_arm_pose(arm: PlanarArm, wall: Wall, run, times=(0.0, 0.1, 0.2), path=N
 
 
 def certified_b_f(M: float, controller: Controller, environment: Environment, b: float = 0.0,
-                  lo: float = 1.0, hi: float = 1e6, rel: float = 1e-4) -> float:
-    """The smallest ``b_f`` for which Theorem 1 certifies a 1-DOF plant of mass ``M`` (bisection).
+                  lo: float = 1.0, hi: float = 1e6) -> float:
+    """The smallest ``b_f`` for which Theorem 1 certifies a 1-DOF plant of mass ``M``: :func:`fmu_switch.stability.design`.
 
-    Assumes the verdict is monotone in ``b_f`` on ``[lo, hi]`` (more damping
-    in contact only helps on this family); ``nan`` if ``hi`` is not certified.
+    The design's bound (``Λ = 1`` located on Theorem 1's closed forms, or the
+    edge where an eigenvector becomes visible), for a plant whose controller
+    estimates its mass exactly (``M_a = M``): along an arm's path, ``M = Λ_n``.
 
     Parameters
     ----------
@@ -130,26 +132,22 @@ def certified_b_f(M: float, controller: Controller, environment: Environment, b:
     b : float
         Friction [N s/m].
     lo, hi : float
-        Bracket of ``b_f`` [N s/m].
-    rel : float
-        Relative width at which the bisection stops.
+        The range of ``b_f`` searched [N s/m].
 
     Returns
     -------
     float
+        ``nan`` when no ``b_f`` in ``[lo, hi]`` is certified, or the certified
+        ones lie below a bound (not the shape of this family: more damping in
+        contact only helps); ``lo`` when all of them are.
     """
-    def ok(b_f):
-        s = Scenario(manipulator=Manipulator(M=M, b=b), environment=environment,
-                     controller=Controller(**{**_fields(controller), "b_f": b_f, "M_a": M}))
-        return analyze(s, check=False).guas
-    if not ok(hi):
+    s = Scenario(manipulator=Manipulator(M=M, b=b), environment=environment,
+                 controller=Controller(**{**_fields(controller), "M_a": M}))
+    try:
+        r = design(s, "b_f", lo=lo, hi=hi)
+    except AnalysisError:          # nothing in [lo, hi] is certified
         return float("nan")
-    if ok(lo):
-        return lo
-    while hi / lo > 1.0 + rel:
-        mid = np.sqrt(lo * hi)
-        lo, hi = (lo, mid) if ok(mid) else (mid, hi)
-    return float(hi)
+    return float(r.value) if r.side == "above" else float("nan")
 
 
 def _fields(c: Controller) -> dict:
