@@ -119,6 +119,27 @@ class _Var:
     vr: int
 
 
+#: the FMI calls of the compiled exchange (``_native/advance.c``), in its context's order: set, step, get
+EXCHANGE_CALLS = {2: ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal"),
+                  3: ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")}
+
+
+def exchange_addresses(lib, fmi_version: int) -> tuple[int, int, int]:
+    """The C addresses of an FMU library's set, step and get calls, for the compiled exchange.
+
+    Parameters
+    ----------
+    lib : ctypes.CDLL
+        A handle on the FMU's loaded library.
+    fmi_version : {2, 3}
+
+    Returns
+    -------
+    tuple of int
+    """
+    return tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in EXCHANGE_CALLS[fmi_version])
+
+
 @dataclass(frozen=True)
 class StepFunctions:
     """The calls of one plant instance that the stepping loop makes, bound once.
@@ -475,12 +496,9 @@ class PlantFMU:
         self._vr_in = (ctypes.c_uint32 * 1)(self.input.vr)
         self._out = (ctypes.c_double * n_out)()
         self._in = (ctypes.c_double * 1)()
-        names = (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if self.fmi_version == 2
-                 else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"))
         # addresses of (set, step, get) for the compiled exchange (fastpath); a
         # Model Exchange plant has no doStep: its step is the Python integration
-        self._addresses = (None if self.interface == "me" else
-                           tuple(ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names))
+        self._addresses = None if self.interface == "me" else exchange_addresses(lib, self.fmi_version)
         if self.fmi_version == 2:
             get, put = lib.fmi2GetReal, lib.fmi2SetReal
             step = None if self.interface == "me" else lib.fmi2DoStep

@@ -98,13 +98,11 @@ def _compiled_stretch(scenario: ArmScenario, ctrl: ArmController, plant, n: int,
     if run is None or not isinstance(plant, PlanarArmFMU) or type(ctrl) is not ArmController \
             or ctrl._switch.switch_on != "x":
         return None
-    m, g = ctrl.model, ctrl.gains
+    m, g, h = ctrl.model, ctrl.gains, 1.0 / scenario.rate       # h as the loop's sample_times
     (nx, ny), (tx, ty) = (float(v) for v in ctrl._n), (float(v) for v in ctrl._t)
     params = PlanarLawParameters(m.m1, m.m2, m.l1, m.l2, m.lc1, m.lc2, m.I1, m.I2, m.g, nx, ny, tx, ty,
                                  g.k_p, g.k_d, g.k_f, g.b_f, ctrl.k_p_t, ctrl.k_d_t, scenario.x_tan0,
-                                 scenario.v_tan_d, scenario.t0, 1.0 / scenario.rate,
-                                 int(ctrl.compensate), int(ctrl.decouple))
-    h = 1.0 / scenario.rate
+                                 scenario.v_tan_d, scenario.t0, h, int(ctrl.compensate), int(ctrl.decouple))
     Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
     U = np.zeros((n + 1, 2))
     L = np.zeros((n + 1, 5))

@@ -86,10 +86,10 @@ class ArmKind:
     def plant_variables(self) -> tuple[str, ...]:
         """The variables the arm's plant FMU must have (its outputs, then its torque inputs)."""
         if self.name == "planar":
-            from .plant import OUTPUTS
-            return (*OUTPUTS, "tau1", "tau2")
-        from .seven_dof.plant import OUTPUTS as PANDA_OUTPUTS
-        return (*PANDA_OUTPUTS, *(f"tau{i}" for i in range(1, 8)))
+            from .plant import PLANT_VARIABLES
+            return PLANT_VARIABLES
+        from .seven_dof.plant import PLANT_VARIABLES as PANDA_VARIABLES
+        return PANDA_VARIABLES
 
     def check_plant(self, path) -> None:
         """Refuse, naming what is missing, an FMU that is not this arm's plant (before any run).

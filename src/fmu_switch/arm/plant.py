@@ -24,13 +24,15 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..errors import FMI_STATUS, FmuError
-from ..plant import fmi2_callbacks, fmpy_object
+from ..plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
 from .model import PlanarArm, Wall
 
 __all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
 
 #: what a plant reports each sample
 OUTPUTS = ("q1", "q2", "dq1", "dq2", "x_n", "v_n", "x_tan", "v_tan", "F_e", "Lambda_n")
+#: what a planar-arm plant FMU must have: its outputs, then its torque inputs
+PLANT_VARIABLES = (*OUTPUTS, "tau1", "tau2")
 
 
 def arm_fmu(fmi_version: int = 2) -> Path:
@@ -180,7 +182,7 @@ class PlanarArmFMU:
         self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
         self._values = _start_values(arm, wall, q0, dq0)
         self._values["tol"] = float(tol)
-        missing = [n for n in (*OUTPUTS, "tau1", "tau2") if n not in self._vr]
+        missing = [n for n in PLANT_VARIABLES if n not in self._vr]
         params = [n for n in self._values if n not in self._vr]
         if missing or params:      # another kind of plant (a 1-DOF FMU): refused before anything runs
             also = f" and {len(params)} of its parameters ({', '.join(params[:4])}, ...)" if len(params) > 4 else (
@@ -193,7 +195,7 @@ class PlanarArmFMU:
         self._fmu = None
         self._v2 = self._md.fmiVersion.startswith("2")
         self.log: list[str] = []
-        self.time = self._t_set = 0.0
+        self.time = 0.0
 
     def _logger(self, *args):
         # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
@@ -254,7 +256,7 @@ class PlanarArmFMU:
             f.exitInitializationMode()
             self._get, self._set = f.getFloat64, f.setFloat64
         self._t0, self._k = float(t0), 0
-        self.time = self._t_set = float(t0)
+        self.time = float(t0)
 
     def outputs(self) -> dict[str, float]:
         """The plant's outputs (:data:`OUTPUTS`) now.
@@ -277,7 +279,7 @@ class PlanarArmFMU:
         FmuError
             With the FMU's message (e.g. the arm reached a singularity).
         """
-        if self.time != self._t_set:        # set from outside (an FMU state restored): count from there
+        if self.time != self._t0 + self._k * h:    # set from outside (an FMU state restored): count from there
             self._t0, self._k = self.time, 0
         try:
             self._set(self._in, [float(tau[0]), float(tau[1])])
@@ -304,10 +306,7 @@ class PlanarArmFMU:
         fmu_switch.fastpath.AdvanceContext
         """
         from ..fastpath import AdvanceContext, address
-        lib = ctypes.CDLL(self._fmu.dll._name)
-        names = (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if self._v2
-                 else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64"))
-        set_fn, step_fn, get_fn = (ctypes.cast(getattr(lib, n), ctypes.c_void_p).value for n in names)
+        set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), 2 if self._v2 else 3)
         self._vr_in_c = (ctypes.c_uint32 * 2)(*self._in)        # kept alive with the instance
         self._vr_out_c = (ctypes.c_uint32 * len(self._out))(*self._out)
         return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
@@ -317,7 +316,7 @@ class PlanarArmFMU:
     def advanced_to(self, k: int, h: float) -> None:
         """The instance has been stepped ``k`` times from ``t0`` (by :meth:`step` or the compiled stretch)."""
         self._k = int(k)
-        self.time = self._t_set = self._t0 + self._k * h
+        self.time = self._t0 + self._k * h
 
     def call_failed(self, which: int, status: int) -> FmuError:
         """The error of a failed FMI call of the compiled stretch, worded as :meth:`step`'s.
@@ -335,8 +334,8 @@ class PlanarArmFMU:
             Raised by the caller; its context is fmpy's exception for the call, as from :meth:`step`.
         """
         from fmpy.fmi1 import FMICallException
-        names = (("fmi2GetReal", "fmi2SetReal", "fmi2DoStep", "fmi2DoStep") if self._v2
-                 else ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep", "fmi3DoStep"))
+        set_name, step_name, get_name = EXCHANGE_CALLS[2 if self._v2 else 3]
+        names = (get_name, set_name, step_name, step_name)
         try:
             raise FMICallException(names[which if 0 <= which < 4 else 2], int(status))
         except FMICallException as exc:

@@ -210,7 +210,8 @@ class _Interrupts:
         return self.struck
 
     def undo(self) -> None:
-        """The hooks and the SIGTERM handler as they were."""
+        """The hooks and the SIGTERM handler as they were; nothing sent again after the command."""
+        self._settled = True
         sys.unraisablehook, sys.excepthook = self._hooks
         if self._previous is not None:
             signal.signal(signal.SIGTERM, self._previous)

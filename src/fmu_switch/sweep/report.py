@@ -467,11 +467,9 @@ def sweep_reports(out: str | Path, *, folder: str | Path | None = None, **option
     import pandas as pd
     with ResultStore(out, create=False) as store:
         names = store.sweep_names()
-        in_none = store.db.execute("SELECT COUNT(*) FROM runs r WHERE NOT EXISTS "
-                                   "(SELECT 1 FROM plan p WHERE p.run_id = r.run_id)").fetchone()[0]
-    if not names:
-        raise SweepFileError(f"{Path(out) / 'results.sqlite'} holds no sweep yet; run "
-                             f"`fmu-switch sweep FILE --out {out}` first")
+        if not names:
+            store.select()                   # raises: the store holds no sweep yet
+        in_none = store.unplanned()
     folder = Path(folder) if folder is not None else Path(out) / "report"
     reports = {n: sweep_report(out, sweep=n, folder=folder / n, **options) for n in names}
     rows = {}

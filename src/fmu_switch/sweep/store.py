@@ -240,12 +240,16 @@ class ResultStore:
 
         A run in no plan was planned by an earlier definition of a sweep (its file was edited).
         """
-        mine = "NOT EXISTS (SELECT 1 FROM plan p WHERE p.sweep = ? AND p.run_id = r.run_id)"
-        other = "EXISTS (SELECT 1 FROM plan q WHERE q.sweep != ? AND q.run_id = r.run_id)"
-        n_other, n_none = self.db.execute(
-            f"SELECT COALESCE(SUM({other}), 0), COALESCE(SUM(NOT {other}), 0) FROM runs r WHERE {mine}",
-            (self.sweep, self.sweep, self.sweep)).fetchone()
-        return int(n_other), int(n_none)
+        n_other = self.db.execute(
+            "SELECT COUNT(*) FROM runs r WHERE NOT EXISTS (SELECT 1 FROM plan p WHERE p.sweep = ? AND "
+            "p.run_id = r.run_id) AND EXISTS (SELECT 1 FROM plan q WHERE q.sweep != ? AND q.run_id = r.run_id)",
+            (self.sweep, self.sweep)).fetchone()[0]
+        return int(n_other), self.unplanned()
+
+    def unplanned(self) -> int:
+        """Stored runs in no sweep's plan (of earlier definitions of a sweep)."""
+        return int(self.db.execute("SELECT COUNT(*) FROM runs r WHERE NOT EXISTS "
+                                   "(SELECT 1 FROM plan p WHERE p.run_id = r.run_id)").fetchone()[0])
 
     # ---------------------------------------------------------------- writers
 

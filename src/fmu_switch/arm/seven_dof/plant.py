@@ -31,6 +31,8 @@ __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_st
 #: what a 7-DOF plant reports each sample
 OUTPUTS = tuple(f"q{i}" for i in range(1, 8)) + tuple(f"dq{i}" for i in range(1, 8)) + (
     "x_n", "v_n", "F_e", "Lambda_n", "p_x", "p_y", "p_z", "contact", "t_event", "events")
+#: what a 7-joint-arm plant FMU must have: its outputs, then its torque inputs
+PLANT_VARIABLES = (*OUTPUTS, *(f"tau{i}" for i in range(1, 8)))
 _SLAVE = Path(__file__).with_name("panda_slave.py")
 
 
@@ -130,7 +132,7 @@ class PandaFMU:
             raise FmuError(f"FMU {self.path} not found (build it with build_panda_fmu)")
         self._md = read_model_description(str(self.path))
         self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
-        missing = [n for n in OUTPUTS + tuple(f"tau{i}" for i in range(1, 8)) if n not in self._vr]
+        missing = [n for n in PLANT_VARIABLES if n not in self._vr]
         if missing:
             raise FmuError(f"{self.path.name} lacks the variables {', '.join(missing)}")
         self._values = panda_start_values(surface, q0, dq0, g=g, b=b, tol=tol)
