@@ -16,12 +16,12 @@ Nothing here imports fmpy: the contract is plain data and small functions.
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 from typing import Iterable, Mapping
 
 from .errors import FmuError, ParameterError
 from .params import PARAMETER_NAMES, Scenario
+from .resources import candidates, shipped
 
 __all__ = [
     "INPUT", "REQUIRED_OUTPUTS", "WRIST_OUTPUTS", "REFERENCES", "MEASURED", "MODES",
@@ -148,12 +148,10 @@ def reference_fmu(name: str = "RigidContact", fmi_version: int = 2) -> Path:
     if fmi_version not in (2, 3):
         raise FmuError(f"fmi_version = {fmi_version!r} is not allowed; expected 2 or 3")
     sub = Path(f"{name}.fmu") if fmi_version == 2 else Path("fmi3") / f"{name}.fmu"
-    candidates = [Path(str(resources.files("fmu_switch"))) / "fmus" / sub,   # installed wheel
-                  Path(__file__).resolve().parents[2] / "fmus" / sub]       # source checkout
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise FmuError(f"reference FMU {sub} not found (looked in {', '.join(map(str, candidates))}); "
+    path = shipped(Path("fmus", sub))         # installed wheel, else the source checkout
+    if path.is_file():
+        return path
+    raise FmuError(f"reference FMU {sub} not found (looked in {', '.join(map(str, candidates(Path('fmus', sub))))}); "
                    "build it with `make fmus`")
 
 

@@ -17,7 +17,6 @@ import ctypes
 
 import shutil
 import threading
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +24,7 @@ from scipy.integrate import solve_ivp
 
 from ..errors import FMI_STATUS, FmuError
 from ..plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
+from ..resources import candidates, shipped
 from .model import PlanarArm, Wall
 
 __all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -54,12 +54,10 @@ def arm_fmu(fmi_version: int = 2) -> Path:
     if fmi_version not in (2, 3):
         raise FmuError(f"fmi_version = {fmi_version!r} is not allowed; expected 2 or 3")
     sub = Path("PlanarArm.fmu") if fmi_version == 2 else Path("fmi3") / "PlanarArm.fmu"
-    candidates = [Path(str(resources.files("fmu_switch"))) / "fmus" / sub,   # installed wheel
-                  Path(__file__).resolve().parents[3] / "fmus" / sub]       # source checkout
-    for c in candidates:
-        if c.is_file():
-            return c
-    raise FmuError(f"PlanarArm FMU {sub} not found (looked in {', '.join(map(str, candidates))}); "
+    path = shipped(Path("fmus", sub))         # installed wheel, else the source checkout
+    if path.is_file():
+        return path
+    raise FmuError(f"PlanarArm FMU {sub} not found (looked in {', '.join(map(str, candidates(Path('fmus', sub))))}); "
                    "build it with `make fmus`")
 
 

@@ -28,13 +28,16 @@ from pathlib import Path
 
 from ...errors import ExporterUnavailableError
 from ...results import atomic_write
-from .frontend import PACKAGE, REPO, find_python, missing, translate
+from ...resources import shipped
+from .frontend import PACKAGE, find_python, missing, translate
 from .generate import generate
 
 __all__ = ["export_fmu", "translate", "generate", "missing", "find_python", "compiler",
            "PACKAGE", "platform_folder"]
 
-FMUS = REPO / "fmus"
+#: the shared FMI layer (``src/``) and headers (``include/``) of the reference FMUs: the
+#: wheel's copy, else the checkout's ``fmus/``
+FMUS = shipped("fmus")
 OWN_C = Path(__file__).with_name("c")
 HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h"),
            3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h", "fmu_model.h")}
@@ -88,7 +91,7 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
     package : path, optional
         Modelica package directory (with package.mo); default ``modelica/FmuSwitch``.
     python : Path, optional
-        Interpreter of the exporter environment (default: ``.venv-modelica``).
+        Interpreter of the front end (default: :func:`.frontend.find_python`).
     keep_sources : bool
         Pack ``sources/`` too (``fmpy compile`` rebuilds the FMU from them).
     integrator : {"auto", "exact", "rk"}
