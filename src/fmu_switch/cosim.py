@@ -56,10 +56,11 @@ from .interface import reference_fmu_for
 from .fastpath import load_advance, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel
 from .params import Scenario, load_scenario
-from .pipeline import (DIVERGED, UNITS, RunArrays, _read_only, prepare_run,  # noqa: F401  (DIVERGED, UNITS: re-exported)
-                       reference_key, result_frame, sample_times, step_count)
+from .pipeline import (DIVERGED, UNITS, RunArrays, _read_only, next_window, prepare_run,  # noqa: F401
+                       reference_key, result_frame, sample_times, step_count)   # (DIVERGED, UNITS: re-exported)
 from .plant import PlantFMU
 from .provenance import scenario_provenance
+from .recording import WINDOW, Recorder, check_memory, full_record_bytes, record_every
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 
 # re-exported: the names users and the arms import from here (defined in fmu_switch.pipeline)
@@ -68,7 +69,8 @@ __all__ = ["simulate", "run", "RunArrays", "UNITS", "step_count", "sample_times"
 
 def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | None = None,
         switch_on: str = "x", start_values: Mapping[str, float] | None = None,
-        native: bool = True, controller: Callable[..., float] | None = None) -> pd.DataFrame:
+        native: bool = True, controller: Callable[..., float] | None = None,
+        output_interval: float | None = None, stream=None) -> pd.DataFrame:
     """Co-simulate ``scenario`` on an open plant; the FMU is (re)initialised first.
 
     Parameters
@@ -102,28 +104,90 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         full); default the paper's (3a)/(3b) with the scenario's gains. A
         law that raises ends the run as ``"error"`` with a fault naming the
         time; one that returns nan or inf, as ``"diverged"``.
+    output_interval : float, optional
+        Record every m-th sample only (``output_interval = m / rate``, a
+        multiple of the period), and the last; the controller still runs at
+        its rate, and the metrics (:func:`fmu_switch.metrics.run_metrics`,
+        :func:`~fmu_switch.metrics.bounce_label`) are computed from every
+        sample as the run goes, into ``attrs["metrics"]`` and
+        ``attrs["bounce"]``. The run goes window after window
+        (:mod:`fmu_switch.recording`), so its memory is bounded whatever its length.
+    stream : str or Path, optional
+        Write the recorded rows to this CSV as the run goes (the file of
+        :func:`fmu_switch.results.save_result`, with its JSON sidecar, in
+        place when the run ends); the frame returned then has no rows, only
+        ``attrs``.
 
     Returns
     -------
     pandas.DataFrame
-        One row per sample; see the module docstring for ``attrs``.
+        One row per sample (per recorded sample with ``output_interval``);
+        see the module docstring for ``attrs``.
+
+    Raises
+    ------
+    ParameterError
+        ``output_interval`` not a positive multiple of the period, or a full
+        record that does not fit in the memory this process can have (the
+        message names the estimate, the memory available and the options that fit).
     """
-    if (native and (measurement is None or measurement.ideal) and plant.step_functions.addresses is not None
-            and (load_run_law() if controller is None else load_user_law(controller)) is not None):
+    every = record_every(scenario, output_interval)
+    law_in_c = (native and (measurement is None or measurement.ideal) and plant.step_functions.addresses is not None
+                and (load_run_law() if controller is None else load_user_law(controller)) is not None)
+    if every > 1 or stream is not None:
+        return _run_in_windows(scenario, plant, measurement, switch_on, start_values, native, controller,
+                               law_in_c, every, stream)
+    if law_in_c:
         # a law with a C translation on an ideal measurement: law and exchange in C
         # between the rows checked in full, as a lockstep batch of one (the same rows,
-        # bit for bit)
+        # bit for bit); it checks its memory itself
         from .lockstep import run_lockstep
         return run_lockstep([scenario], [plant], measurements=[measurement], switch_on=switch_on,
                             start_values=[start_values], controller=controller)[0]
+    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    check_memory(full_record_bytes(n, len(plant.output_names), measured=not (measurement is None or measurement.ideal)),
+                 scenario)
     p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller)
+    return _loop(p, plant, native).to_frame()
+
+
+def _run_in_windows(scenario, plant, measurement, switch_on, start_values, native, controller, law_in_c,
+                    every: int, stream) -> pd.DataFrame:
+    """A run window after window (:data:`~fmu_switch.recording.WINDOW` samples each), its rows kept
+    and its metrics accumulated by a :class:`~fmu_switch.recording.Recorder`: memory bounded by the
+    window, whatever the run's length.
+
+    The windows' rows are the whole run's bit for bit: one plant goes on from window to
+    window, the times are the run's ``t0 + k h``, the reference is sampled at them.
+    """
+    if measurement is not None and not measurement.ideal:
+        raise ParameterError("measurement", measurement, "an ideal measurement with output_interval or stream "
+                             "(a measurement model's delay line and differences span the windows): "
+                             "record every sample, or measure ideally")
+    p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller, rows=WINDOW)
+    with Recorder(p.h, p.traj.contact_windows, every, stream) as recorder:
+        while True:
+            if law_in_c:
+                from .lockstep import run_prepared
+                res = run_prepared([p], [plant], controller=controller, frames=False)[0]
+            else:
+                res = _loop(p, plant, native)
+            recorder.add(res, p.k0, final=p.final)
+            if p.final or res.attrs["status"] != RunStatus.OK:
+                return recorder.finish(res.attrs)
+            p = next_window(p, WINDOW)
+
+
+def _loop(p, plant: PlantFMU, native: bool) -> RunArrays:
+    """The fixed-rate loop of one prepared run (or window) from Python, the exchange compiled when it can be."""
+    scenario = p.scenario
     meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
     x_d, dx_d, ddx_d, F_d = p.refs
 
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
     F_c = np.zeros(n + 1)
-    status, error, last = RunStatus.OK, None, n
+    status, error, last = RunStatus.OK, None, n if p.final else n - 1
     fns = plant.step_functions                         # locals: no attribute look-up per step
     get, put, step, comp = fns.get, fns.set, fns.step, fns.component
     vr_out, vr_in, inp = fns.vr_out, fns.vr_in, fns.inp
@@ -148,7 +212,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
     # outputs of t_(k+1) into row k + 1 of Y; compiled when possible (fastpath).
     advance = load_advance() if native and fns.addresses is not None else None
     if advance is not None:
-        ctx = make_context(plant, F_c, Y, scenario.t0, h)
+        ctx = make_context(plant, F_c, Y, scenario.t0, h, k0=p.k0)
         ctx_ref = ctypes.byref(ctx)
     k = -1                                              # no row yet
     fault = None
@@ -157,7 +221,10 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         st = get(comp, vr_out, n_out, row_ptr)          # outputs of t_0
         if st > 1:
             raise FmuCallError(fname[0], st, tl[0], plant.log)
+        final = p.final
         for k in range(n + 1):
+            if k == n and not final:
+                break                                   # a window's last row: the next window's first
             b = k * n_out
             x, v, Fe = y[b], y[b + 1], y[b + 2]
             if not lo < x < hi:
@@ -216,7 +283,7 @@ def run(scenario: Scenario, plant: PlantFMU, *, measurement: MeasurementModel | 
         status, error, fault = fmu_stopped(exc, fname[3], tl[max(k, 0)])
     if ideal:
         xm_arr = vm_arr = Fm_arr = None
-    return result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr))
+    return result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr), frame=False)
 
 
 def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float | None = None,
@@ -224,7 +291,8 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
              mapping: Mapping[str, str] | None = None, measurement: MeasurementModel | None = None,
              switch_on: str = "x", start_values: Mapping[str, float] | None = None,
              native: bool = True, interface: str | None = None, rtol: float | None = None,
-             atol: float | None = None, controller: Callable[..., float] | None = None) -> pd.DataFrame:
+             atol: float | None = None, controller: Callable[..., float] | None = None,
+             output_interval: float | None = None, stream=None) -> pd.DataFrame:
     """Co-simulate a 1-DOF scenario against a plant FMU at the controller's fixed rate.
 
     Parameters
@@ -264,6 +332,11 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     controller : callable, optional
         Your own law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` (see :func:`run`);
         default the paper's (3a)/(3b).
+    output_interval : float, optional
+        Record every m-th sample only, ``m = output_interval * rate`` (see
+        :func:`run`); the metrics in ``attrs`` are from every sample.
+    stream : str or Path, optional
+        Write the recorded rows to this CSV as the run goes, not into memory (see :func:`run`).
 
     Returns
     -------
@@ -292,6 +365,7 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     try:
         sc = load_scenario(scenario, overrides=extra)
         step_count(sc.t0, sc.t_end, sc.rate)            # fail before opening the FMU
+        record_every(sc, output_interval)
     except ParameterError as exc:                       # name the keyword the value came in by
         given = {"rate": rate, "t_end": t_end}
         if given.get(exc.name) is not None and exc.where in (None, f"overrides[{exc.name!r}]"):
@@ -300,6 +374,6 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
     path = fmu if fmu is not None else reference_fmu_for(sc)
     with PlantFMU(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:
         df = run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
-                 native=native, controller=controller)
+                 native=native, controller=controller, output_interval=output_interval, stream=stream)
     df.attrs["provenance"] = _read_only({**df.attrs["provenance"], "scenario": scenario_provenance(scenario, extra)})
     return df

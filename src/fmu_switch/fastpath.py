@@ -52,7 +52,7 @@ class AdvanceContext(ctypes.Structure):
                 ("n_out", ctypes.c_size_t), ("F_c", ctypes.c_void_p), ("Y", ctypes.c_void_p),
                 ("t0", ctypes.c_double), ("h", ctypes.c_double), ("fmi_version", ctypes.c_int),
                 ("failed", ctypes.c_int), ("row_stride", ctypes.c_size_t), ("fc_stride", ctypes.c_size_t),
-                ("n_in", ctypes.c_size_t)]
+                ("n_in", ctypes.c_size_t), ("k0", ctypes.c_int64)]
 
 
 def _cache_dir() -> Path:
@@ -422,7 +422,7 @@ def _compile(source: bytes, lib: Path) -> None:
 
 
 def make_context(plant, F_c, Y, t0: float, h: float, row_stride: int | None = None,
-                 fc_stride: int = 1) -> AdvanceContext:
+                 fc_stride: int = 1, k0: int = 0) -> AdvanceContext:
     """The context of one run: the plant's C functions, its value references, the result arrays.
 
     Parameters
@@ -440,6 +440,9 @@ def make_context(plant, F_c, Y, t0: float, h: float, row_stride: int | None = No
         own array). A lockstep batch keeps the rows of all runs time-major.
     fc_stride : int
         Doubles from one sample's F_c to the next.
+    k0 : int
+        The run's sample at row 0 of ``Y`` and ``F_c`` (a window of a long
+        run): row k is stepped from ``t0 + (k0 + k) h``.
 
     Returns
     -------
@@ -450,7 +453,8 @@ def make_context(plant, F_c, Y, t0: float, h: float, row_stride: int | None = No
     set_fn, step_fn, get_fn = fns.addresses
     return AdvanceContext(fns.component.value, set_fn, step_fn, get_fn, ctypes.addressof(fns.vr_in),
                           ctypes.addressof(fns.vr_out), n_out, address(F_c), address(Y), t0, h,
-                          plant.fmi_version, -1, n_out if row_stride is None else row_stride, fc_stride, 1)
+                          plant.fmi_version, -1, n_out if row_stride is None else row_stride, fc_stride, 1,
+                          k0)
 
 
 def address(a) -> int:

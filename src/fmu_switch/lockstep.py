@@ -31,7 +31,8 @@ import numpy as np
 import pandas as pd
 
 from .controller import batch_law
-from .pipeline import DIVERGED, prepare_run, reference_key, result_frame, sample_times
+from .pipeline import DIVERGED, prepare_run, reference_key, result_frame, sample_times, step_count
+from .recording import check_memory, full_record_bytes
 from .errors import FmuCallError, ParameterError
 from .fastpath import AdvanceContext, address, load_advance_many, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel
@@ -102,12 +103,51 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     starts = list(start_values) if start_values is not None else [None] * N
     if len(starts) != N:
         raise ParameterError("start_values", len(starts), f"one mapping (or None) per run: {N}")
+    # before anything is allocated: a batch that does not fit is refused, with the options that do
+    check_memory(full_record_bytes(step_count(scenarios[0].t0, scenarios[0].t_end, scenarios[0].rate),
+                                   max(len(p.output_names) for p in plants), runs=N,
+                                   measured=any(m is not None and not m.ideal for m in meas)), scenarios[0])
     # per run: references, law (for F_c at t0 and the scalar fallback), the plant initialised
     t_start = time.perf_counter()
     references, time_major = _family_references(scenarios)   # one trajectory per profile and wall estimate
     prep = [prepare_run(s, p, m, switch_on, sv, controller, references)
             for s, p, m, sv in zip(scenarios, plants, meas, starts)]
+    return run_prepared(prep, plants, controller=controller, native=native, frames=frames,
+                        time_major=time_major, t_start=t_start)
+
+
+def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Callable | None = None,
+                 native: bool = True, frames: bool | None = True, time_major: list | None = None,
+                 t_start: float | None = None):
+    """The loop of :func:`run_lockstep` over runs already prepared (:func:`fmu_switch.pipeline.prepare_run`).
+
+    Also one window of a long run (:func:`fmu_switch.pipeline.next_window`):
+    its rows are the window's, its times the run's; a window that is not the
+    run's last stops at its last row without computing it (the next window's
+    first).
+
+    Parameters
+    ----------
+    prep : sequence of PreparedRun
+        The runs (or windows), of one family: the same grid.
+    plants : sequence of PlantFMU
+        Their plants, initialised.
+    controller, native, frames
+        As in :func:`run_lockstep`.
+    time_major : list of numpy.ndarray, optional
+        The references as ``(n + 1, N)`` arrays, when sampled so already.
+    t_start : float, optional
+        When the preparation began (for :data:`timing`).
+
+    Returns
+    -------
+    list of pandas.DataFrame (or RunArrays), or LockstepBatch
+    """
+    N = len(prep)
     t_loop = time.perf_counter()
+    t_start = t_loop if t_start is None else t_start
+    scenarios = [r.scenario for r in prep]
+    switch_on, final, k0 = prep[0].switch_on, prep[0].final, prep[0].k0
     n, h = prep[0].n, prep[0].h
     t = prep[0].t
     tl = t.tolist()
@@ -138,7 +178,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
         noise = np.stack([r.noise if r.noise is not None else np.zeros(n + 1) for r in prep])
     status = [RunStatus.OK] * N
     error: list = [None] * N
-    last = [n] * N
+    last = [n if final else n - 1] * N            # a window's last row is the next window's first
     fault: list = [None] * N
     active = np.ones(N, dtype=np.uint8)
     stopped = [0]                             # runs stopped so far (the index of those going is rebuilt then)
@@ -147,7 +187,7 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
     many = load_advance_many() if native and all(f.addresses is not None for f in fns) else None
     if many is not None:
         ctxs = (AdvanceContext * N)(*[make_context(p, F_c[:, i], Y[i], prep[i].scenario.t0, h,
-                                                   row_stride=strides[i], fc_stride=N)
+                                                   row_stride=strides[i], fc_stride=N, k0=k0)
                                       for i, p in enumerate(plants)])
         st_all = np.zeros(N, dtype=np.int32)
         st_ptr = st_all.ctypes.data_as(ctypes.c_void_p)
@@ -224,6 +264,8 @@ def run_lockstep(scenarios: Sequence[Scenario], plants: Sequence[PlantFMU], *,
                 full_checks = exchanged(k, worst)
                 continue
             # the last row goes on below, as the master's own (no exchange, so no screen, follows it)
+        if k == n and not final:
+            break                                       # a window's last row: the next window's first
         if seen != stopped[0]:                             # a run stopped: the others go on
             seen = stopped[0]
             idx = np.flatnonzero(active)

@@ -13,7 +13,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 import pandas as pd
 
-__all__ = ["RunMetrics", "run_metrics", "metric_columns", "label_columns", "plant_contact", "contact_losses",
+__all__ = ["RunMetrics", "OnlineMetrics", "run_metrics", "metric_columns", "label_columns", "plant_contact", "contact_losses",
            "force_lag", "bounce_label", "force_tracking_error", "free_position_error", "TRANSIENT"]
 
 #: the part of intended contact treated as impact transient [s] (the paper's 20 ms, Sec. V-D)
@@ -89,13 +89,16 @@ def _column_sums(a: np.ndarray) -> np.ndarray:
     return np.cumsum(a, axis=0)[-1]
 
 
-def _force_lags(t, F_e, F_d, t_from, t_to, max_lag=_MAX_LAG) -> np.ndarray:
-    """:func:`force_lag` of each column of ``F_e``, ``F_d`` (``(n, N)``) with its own interval."""
+def _force_lags(t, F_e, F_d, t_from, t_to, max_lag=_MAX_LAG, h=None) -> np.ndarray:
+    """:func:`force_lag` of each column of ``F_e``, ``F_d`` (``(n, N)``) with its own interval.
+
+    ``h``: the record's ``t[1] - t[0]`` when ``t`` is a part of it (:class:`OnlineMetrics`).
+    """
     N = F_e.shape[1]
     out = np.full(N, np.nan)
     if t.size < 2:
         return out
-    h = t[1] - t[0]
+    h = t[1] - t[0] if h is None else h
     # the samples in [t_from, t_to) of the increasing times: rows first..stop - 1
     first = np.searchsorted(t, np.broadcast_to(t_from, (N,)), side="left")
     stop = np.searchsorted(t, np.broadcast_to(t_to, (N,)), side="left")
@@ -241,11 +244,15 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
     Parameters
     ----------
     df : pandas.DataFrame or fmu_switch.cosim.RunArrays
-        A co-simulation result.
+        A co-simulation result. One that recorded every m-th sample only
+        (``output_interval``) carries the metrics of all its samples in
+        ``attrs["metrics"]``, computed as it ran; they are returned.
     windows : list of (float, float), optional
         Intended contact windows; default ``df.attrs["contact_windows"]``.
         The metrics use the first window.
     """
+    if windows is None and df.attrs.get("metrics") is not None:
+        return RunMetrics(**df.attrs["metrics"])
     windows = windows if windows is not None else df.attrs.get("contact_windows") or []
     if len(df) < 2:       # a run that stopped before its second sample: nothing to measure
         nan = float("nan")
@@ -336,7 +343,8 @@ def bounce_label(df) -> dict:
     Parameters
     ----------
     df : pandas.DataFrame or fmu_switch.cosim.RunArrays
-        A co-simulation result (:func:`fmu_switch.cosim.run`).
+        A co-simulation result (:func:`fmu_switch.cosim.run`); a decimated
+        one's label is ``attrs["bounce"]``, from every sample.
 
     Returns
     -------
@@ -346,6 +354,8 @@ def bounce_label(df) -> dict:
         stopped before ``b``), ``bounces``, ``off_wall``, ``settled_losses``
         (contact losses in the settled window), ``settled_contact_fraction``.
     """
+    if df.attrs.get("bounce") is not None:       # a decimated record: its label from every sample
+        return dict(df.attrs["bounce"])
     windows = df.attrs.get("contact_windows") or []
     t = np.asarray(df["time"])
     if not windows or t.size < 2:
@@ -392,3 +402,150 @@ def label_columns(t, contact, a, b) -> list[dict]:
     return [{"bouncing": bool(bounces[r] > 0 or off[r]), "bounces": int(bounces[r]), "off_wall": bool(off[r]),
              "settled_losses": int(losses[r]), "settled_contact_fraction": float(fraction[r])}
             if valid[r] else dict(_NO_LABEL) for r in range(c.shape[1])]
+
+
+class OnlineMetrics:
+    """:class:`RunMetrics` and :func:`bounce_label` of a run fed in consecutive parts, as it goes.
+
+    For runs that do not keep every sample (``output_interval``,
+    :mod:`fmu_switch.recording`): each part's rows are read once and let go.
+    The numbers are those of :func:`run_metrics` and :func:`bounce_label` on
+    the whole record, bit for bit: the same comparisons per sample, the sums
+    of squares continued in sample order, and the force lag computed by
+    :func:`force_lag` itself on the rows of its interval, which alone are kept
+    (the intended contact window after the transient, plus the largest lag:
+    its memory grows with that window, not with the run).
+
+    Parameters
+    ----------
+    windows : list of (float, float)
+        The run's intended contact windows (the first is used, as :func:`run_metrics` does).
+    """
+
+    def __init__(self, windows):
+        self._a, self._b = windows[0] if windows else (np.nan, np.nan)
+        self._has_window = bool(windows)
+        self._rows = 0
+        self._head = None                    # a first part of a single row, until the next
+        self._t01: list = []                 # the record's first two times (its h)
+        self._t_last = np.nan
+        self._c_prev = None                  # contact at the last row fed
+        self._peak = None
+        self._first = np.nan
+        self._losses, self._last_loss = 0, np.nan
+        self._n_w = self._c_w = 0
+        self._sums = {"force_rms": [None, 0], "force_rms_settled": [None, 0], "position_rms_free": [None, 0]}
+        self._lag_rows: list = []            # (t, F_e, F_d) parts inside the lag's interval
+        self._bounces = self._settled_losses = self._n_sel = self._c_sel = 0
+        self._off = None
+
+    def add(self, part) -> None:
+        """Feed the next rows of the run.
+
+        Parameters
+        ----------
+        part : pandas.DataFrame or fmu_switch.cosim.RunArrays
+            Consecutive rows (``time``, ``x`` or ``x_t``, ``F_e``, ``F_d``, ``x_d``).
+        """
+        cols = {k: np.asarray(part[k], dtype=float) for k in ("time", "F_e", "F_d", "x", "x_d")}
+        cols["contact"] = plant_contact(part)
+        if self._head is not None:            # a first part of one row: read with this one
+            cols = {k: np.concatenate([self._head[k], v]) for k, v in cols.items()}
+            self._head = None
+        if self._rows == 0 and cols["time"].size < 2:
+            self._head = cols                 # h is not known before the second row
+            return
+        self._add(cols["time"], cols["contact"], cols["F_e"], cols["F_d"], cols["x"], cols["x_d"])
+
+    def _add(self, t, c, F_e, F_d, x, x_d) -> None:
+        a, b = self._a, self._b
+        if not self._t01:
+            self._t01 = t[:2].tolist()
+        peak = F_e.max()
+        self._peak = peak if self._peak is None else np.max([self._peak, peak])
+        if np.isnan(self._first) and c.any():
+            self._first = t[np.argmax(c)]
+        # transitions from the row before (the previous part's last) to each row of this part
+        before = np.concatenate([[self._c_prev], c[:-1]]) if self._c_prev is not None else None
+        c_from, c_to, t_to = (before, c, t) if before is not None else (c[:-1], c[1:], t[1:])
+        lost = c_from & ~c_to & (t_to >= self._first) & (t_to < b)
+        if lost.any():
+            self._losses += int(np.count_nonzero(lost))
+            self._last_loss = t_to[np.flatnonzero(lost)[-1]]
+        in_w = (t >= a) & (t < b)
+        self._n_w += int(np.count_nonzero(in_w))
+        self._c_w += int(np.count_nonzero(c & in_w))
+        self._sum("force_rms", F_e, F_d, in_w)
+        self._sum("force_rms_settled", F_e, F_d, (t >= a + TRANSIENT) & (t < b))
+        self._sum("position_rms_free", x, x_d, ~in_w)
+        # the lag's interval [a + T, b), with the largest shift's rows before it (a few more
+        # for rounding): _force_lags then finds the same first row, shifts and sums
+        h = self._t01[1] - self._t01[0]
+        keep = (t >= a + TRANSIENT - (round(_MAX_LAG / h) + 3) * h) & (t < b)
+        if keep.any():
+            self._lag_rows.append((t[keep], F_e[keep], F_d[keep]))
+        self._label(t, c, c_from, c_to, t_to)
+        self._c_prev = bool(c[-1])
+        self._t_last = t[-1]
+        self._rows += t.size
+
+    def _sum(self, name, u, w, mask) -> None:
+        """Continue the sum of squares of ``u - w`` over the rows in ``mask``, in sample order."""
+        if not mask.any():
+            return
+        e = u[mask] - w[mask]
+        sq = e * e
+        entry = self._sums[name]
+        if entry[0] is not None:
+            sq[0] = entry[0] + sq[0]
+        entry[0] = np.cumsum(sq)[-1]
+        entry[1] += sq.size
+
+    def _label(self, t, c, c_from, c_to, t_to) -> None:
+        """The settled window's counts of :func:`label_columns`, once the first contact is known."""
+        if np.isnan(self._first):
+            return
+        h = self._t01[1] - self._t01[0]
+        start = max(self._a, self._first) + TRANSIENT
+        eps = 1e-6 * h
+        lo, hi = start - eps, self._b - TRANSIENT - eps
+        sel = (t >= lo) & (t < hi)
+        if sel.any():
+            if self._off is None:
+                self._off = not bool(c[np.argmax(sel)])
+            self._n_sel += int(np.count_nonzero(sel))
+            self._c_sel += int(np.count_nonzero(c & sel))
+        sel_to = (t_to >= lo) & (t_to < hi)
+        self._bounces += int(np.count_nonzero(~c_from & c_to & sel_to))
+        self._settled_losses += int(np.count_nonzero(c_from & ~c_to & sel_to))
+
+    def metrics(self) -> RunMetrics:
+        """The run's :class:`RunMetrics`, as :func:`run_metrics` gives them on the whole record."""
+        nan = float("nan")
+        if self._rows < 2:
+            return RunMetrics(nan, nan, 0, 0.0, nan, nan, nan, nan, nan)
+        a, b = self._a, self._b
+        rms = {k: (float(np.sqrt(v[0] / v[1])) if v[1] else nan) for k, v in self._sums.items()}
+        lag = nan
+        if self._lag_rows:
+            t, F_e, F_d = (np.concatenate(parts) for parts in zip(*self._lag_rows))
+            lag = float(_force_lags(t, F_e[:, None], F_d[:, None], np.array([a + TRANSIENT]), np.array([b]),
+                                    h=self._t01[1] - self._t01[0])[0])
+        return RunMetrics(
+            peak_force=float(self._peak), first_contact=float(self._first), contact_losses=self._losses,
+            bounce_duration=float(self._last_loss - self._first) if self._losses else 0.0,
+            force_rms=rms["force_rms"], force_rms_settled=rms["force_rms_settled"],
+            position_rms_free=rms["position_rms_free"], force_lag=lag,
+            contact_fraction=self._c_w / self._n_w if self._n_w else nan)
+
+    def label(self) -> dict:
+        """The run's :func:`bounce_label`, as on the whole record."""
+        if not self._has_window or self._rows < 2:
+            return dict(_NO_LABEL)
+        h = self._t01[1] - self._t01[0]
+        valid = self._t_last >= self._b - 0.5 * h and not np.isnan(self._first) and self._n_sel > 0
+        if not valid:
+            return dict(_NO_LABEL)
+        return {"bouncing": bool(self._bounces > 0 or self._off), "bounces": self._bounces,
+                "off_wall": bool(self._off), "settled_losses": self._settled_losses,
+                "settled_contact_fraction": float(self._c_sel / self._n_sel)}

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable
 
 import numpy as np
@@ -38,7 +38,7 @@ from .trajectory import trajectory_for
 
 
 __all__ = ["UNITS", "DIVERGED", "MAX_STEPS", "step_count", "PreparedRun", "sample_times", "reference_key",
-           "prepare_run", "result_frame", "RunArrays"]
+           "prepare_run", "next_window", "result_frame", "RunArrays"]
 
 #: units of the result columns (the plant contract's table)
 UNITS = SIGNAL_UNITS
@@ -152,6 +152,12 @@ class PreparedRun:
         Scenario parameters the FMU does not have.
     noise : numpy.ndarray or None
         The force noise of every sample, drawn once.
+    k0 : int
+        The run's sample at row 0: 0, or the first sample of a window of a
+        long run (:func:`next_window`); ``t``, ``refs`` and ``n`` are the window's.
+    final : bool
+        Whether the last row is the run's last; a window's last row is the
+        next window's first, measured here but not computed.
     """
 
     scenario: Scenario
@@ -167,6 +173,8 @@ class PreparedRun:
     switch_on: str
     skipped: list
     noise: np.ndarray | None
+    k0: int = 0
+    final: bool = True
 
 
 def sample_times(scenario: Scenario) -> tuple[float, int, np.ndarray]:
@@ -197,7 +205,7 @@ def reference_key(scenario: Scenario) -> tuple:
 
 
 def prepare_run(scenario, plant, measurement, switch_on, start_values, controller,
-                references: dict | None = None) -> PreparedRun:
+                references: dict | None = None, rows: int | None = None) -> PreparedRun:
     """Everything before the first sample: references, law, F_c at t0, the plant initialised.
 
     Shared by :func:`fmu_switch.cosim.run` and :mod:`fmu_switch.lockstep` (not public API).
@@ -219,6 +227,9 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
     references : dict, optional
         Cache of sampled trajectories across the runs of a batch that share
         profile, wall estimates and time grid (a b_f or gain family).
+    rows : int, optional
+        Prepare the first window of a long run: rows ``0 .. rows`` only (the
+        next come from :func:`next_window`); default the whole run.
 
     Returns
     -------
@@ -227,6 +238,10 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
     meas = measurement or MeasurementModel()
     ctrl = SwitchedController.from_params(scenario.controller, switch_on)
     h, n, t = sample_times(scenario)
+    final = rows is None or rows >= n
+    if not final:
+        n, t = rows, t[:rows + 1]
+        references = None              # keyed by the whole grid
     key = reference_key(scenario)
     if references is not None and key in references:
         traj, (x_d, dx_d, ddx_d, F_d) = references[key]
@@ -253,7 +268,35 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
     noise = (None if meas.ideal else
              np.random.default_rng(meas.seed).standard_normal(n + 1) * meas.force_noise)
     return PreparedRun(scenario, meas, ctrl, traj, h, n, t, (x_d, dx_d, ddx_d, F_d), force, controller,
-                     switch_on, skipped, noise)
+                       switch_on, skipped, noise, 0, final)
+
+
+def next_window(p: PreparedRun, rows: int) -> PreparedRun:
+    """The window of a long run after ``p``: it starts at ``p``'s last row, for ``rows`` more.
+
+    The plant is not touched (it goes on from where ``p``'s window left it);
+    the time grid and the references are those of the whole run at these
+    samples, bit for bit (``t0 + k h`` with the run's k; the reference is
+    evaluated sample by sample).
+
+    Parameters
+    ----------
+    p : PreparedRun
+        The window before (not the last).
+    rows : int
+        Samples the new window advances (it ends early at the run's end).
+
+    Returns
+    -------
+    PreparedRun
+    """
+    if p.final:
+        raise ValueError("the run's last window has no next")
+    n_run = step_count(p.scenario.t0, p.scenario.t_end, p.scenario.rate)
+    k0 = p.k0 + p.n
+    n = min(rows, n_run - k0)
+    t = p.scenario.t0 + np.arange(k0, k0 + n + 1) * p.h     # as sample_times: the run's k times h
+    return replace(p, n=n, t=t, refs=tuple(p.traj(t)), k0=k0, final=k0 + n == n_run)
 
 
 class _ReadOnlyDict(dict):

@@ -20,7 +20,8 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
              overrides: Mapping[str, Any] | None = None, mapping: Mapping[str, str] | None = None,
              measurement=None, switch_on: str = "x", start_values: Mapping[str, float] | None = None,
              native: bool = True, interface: str | None = None, rtol: float | None = None,
-             atol: float | None = None, controller: Callable[..., float] | None = None):
+             atol: float | None = None, controller: Callable[..., float] | None = None,
+             output_interval: float | None = None, stream=None):
     """Co-simulate a scenario, 1-DOF or arm, at the controller's fixed rate.
 
     Parameters
@@ -39,6 +40,9 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
     mapping, measurement, switch_on, start_values, native, interface, rtol, atol, controller
         1-DOF scenarios only, as in :func:`fmu_switch.cosim.simulate`; given
         for an arm scenario they are refused by name.
+    output_interval, stream
+        Record every m-th sample, or stream the rows to a CSV file, as in
+        :func:`fmu_switch.cosim.simulate` (1-DOF scenarios; refused by name for an arm's).
 
     Returns
     -------
@@ -60,13 +64,15 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
         from .cosim import simulate as simulate_one_dof
         return simulate_one_dof(scenario, fmu=fmu, rate=rate, t_end=t_end, overrides=overrides, mapping=mapping,
                                 measurement=measurement, switch_on=switch_on, start_values=start_values,
-                                native=native, interface=interface, rtol=rtol, atol=atol, controller=controller)
+                                native=native, interface=interface, rtol=rtol, atol=atol, controller=controller,
+                                output_interval=output_interval, stream=stream)
     # what the arm's master does not take, as given (None: left at its default; the command
     # line always builds an ideal measurement and empty mappings)
     given = {"mapping": mapping or None, "start_values": start_values or None, "interface": interface,
              "measurement": None if measurement is None or measurement.ideal else measurement,
              "rtol": rtol, "atol": atol, "controller": controller,
-             "switch_on": None if switch_on == "x" else switch_on, "native": None if native else native}
+             "switch_on": None if switch_on == "x" else switch_on, "native": None if native else native,
+             "output_interval": output_interval, "stream": stream}
     for name, value in given.items():
         if value is not None:
             raise ParameterError(name, value, "left at its default for an arm scenario (its master takes "

@@ -40,12 +40,14 @@ typedef struct {
     size_t fc_stride;     /* doubles from F_c of sample k to k + 1 (n_in for one run's own array) */
     size_t n_in;          /* inputs set each sample from F_c[k * fc_stride ...]: 1 for the 1-DOF plant,
                              the joint torques for an arm */
+    int64_t k0;           /* the run's sample at row 0 of Y and F_c: 0, or the first sample of a window
+                             of a long run (rows are the window's, the time the run's: t0 + (k0 + k) h) */
 } fmu_switch_ctx;
 
 int fmu_switch_advance(fmu_switch_ctx *c, int k)
 {
     int s;
-    double t = c->t0 + (double)k * c->h;   /* t_k = t0 + k h, as the master's time column */
+    double t = c->t0 + (double)(c->k0 + k) * c->h;   /* t_k = t0 + k h, as the master's time column */
     double *row = c->Y + (size_t)(k + 1) * c->row_stride;
     double *fc = c->F_c + (size_t)k * c->fc_stride;
     if (c->fmi_version == 2) {

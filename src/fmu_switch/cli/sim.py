@@ -33,16 +33,26 @@ def _simulate(args: argparse.Namespace) -> int:
                       overrides=overrides_from(args), mapping=mapping_from(args),
                       measurement=meas, switch_on=args.switch_on, start_values=starts_from(args),
                       interface=args.interface, rtol=args.rtol, atol=args.atol,
-                      controller=None if args.controller is None else load_law(args.controller))
+                      controller=None if args.controller is None else load_law(args.controller),
+                      output_interval=args.output_interval, stream=args.out if args.stream else None)
     for w in caught:
         print(f"fmu-switch simulate: warning: {w.message}", file=sys.stderr)
-    path = save_result(df, args.out)
+    path = Path(args.out) if args.stream else save_result(df, args.out)
     a = df.attrs
-    contact = df["mode"] == "contact"
     kind = {"cs": "Co-Simulation", "me": "Model Exchange"}[a["interface"]]
-    print(f"{a['scenario']}: {len(df)} samples at {a['rate']:g} Hz on {a['model_name']} "
-          f"(FMI {a['fmi_version']} {kind}), status {a['status']}")
-    print(f"  peak F_e {df['F_e'].max():.4g} N, contact in {contact.mean() * 100:.1f} % of samples")
+    if a.get("metrics") is None:
+        contact = df["mode"] == "contact"
+        print(f"{a['scenario']}: {len(df)} samples at {a['rate']:g} Hz on {a['model_name']} "
+              f"(FMI {a['fmi_version']} {kind}), status {a['status']}")
+        print(f"  peak F_e {df['F_e'].max():.4g} N, contact in {contact.mean() * 100:.1f} % of samples")
+    else:                        # recorded every m-th sample or streamed: the metrics are of every sample
+        m, bounce = a["metrics"], a["bounce"]
+        kept = "streamed" if args.stream else "kept"
+        print(f"{a['scenario']}: {kept} one row every {a['output_interval']:g} s at {a['rate']:g} Hz on "
+              f"{a['model_name']} (FMI {a['fmi_version']} {kind}), status {a['status']}")
+        label = {True: "bouncing", False: "not bouncing", None: "no bounce label"}[bounce["bouncing"]]
+        print(f"  from every sample: peak F_e {m['peak_force']:.4g} N, {m['contact_losses']} contact losses, "
+              f"force RMS {m['force_rms']:.4g} N, {label}")
     print(f"  wrote {path} and {path.with_suffix('.json')}")
     if args.plot:
         from ..plots import plot_run
@@ -90,6 +100,12 @@ def register(sub) -> None:
     p.add_argument("--controller", metavar="MODULE:FUNCTION",
                    help="your own law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c instead of (3a)/(3b), "
                         "as module:function, file.py:function or module:factory(key=value)")
+    p.add_argument("--output-interval", type=float, dest="output_interval", metavar="SECONDS",
+                   help="record one row every SECONDS (a multiple of 1/rate), and the last; the controller "
+                        "still runs at its rate and the metrics in the JSON sidecar are of every sample")
+    p.add_argument("--stream", action="store_true",
+                   help="write the rows to --out as the run goes instead of holding them in memory "
+                        "(runs of any length; the file is in place when the run ends)")
     p.add_argument("--out", required=True, help="result CSV file")
     p.add_argument("--plot", help="also write a figure (PNG)")
     p.set_defaults(func=_simulate)
