@@ -3,11 +3,33 @@
 import shutil
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
 import pytest
 
 HERE = Path(__file__).parent
+
+#: test files of minutes that start first (``make test``: ``pytest -n 2 --dist loadfile``), so
+#: that one worker runs them while the other shares the rest, instead of one ending the run alone
+EARLY = ("test_wheel.py",)
+
+
+def pytest_configure(config):
+    """pytest-xdist's ``--dist loadfile`` hands out the files with most tests first
+    (``--loadscope-reorder``, its default); :func:`pytest_collection_modifyitems` makes that
+    order itself, with :data:`EARLY` before it, so xdist is told to keep the collection's order."""
+    if getattr(config.option, "dist", "no") in ("loadfile", "loadscope"):
+        config.option.loadscopereorder = False
+
+
+def pytest_collection_modifyitems(config, items):
+    """:data:`EARLY` first; then, in an xdist worker (whose collection the controller hands
+    out), the files by their number of tests, most first, as xdist would order them; within a
+    file the collection's order."""
+    in_worker = hasattr(config, "workerinput")
+    count = Counter(item.path for item in items)
+    items.sort(key=lambda item: (item.path.name not in EARLY, -count[item.path] if in_worker else 0))
 
 
 @pytest.fixture(scope="session")

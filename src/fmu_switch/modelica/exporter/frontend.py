@@ -301,7 +301,9 @@ def missing() -> str | None:
     """
     given = os.environ.get(ENV_VAR)
     if given:
-        return None if Path(given).exists() else f"${ENV_VAR} = {given} does not exist"
+        return None if Path(given).exists() else (
+            f"${ENV_VAR} = {given} does not exist: point it at a Python >= 3.12 with "
+            f"modelica=={pinned_version()}, or unset it")
     if running_python_has_modelica():
         return None
     venv = venv_dir()
