@@ -177,7 +177,7 @@ class PreparedRun:
     final: bool = True
 
 
-def sample_times(scenario: Scenario) -> tuple[float, int, np.ndarray]:
+def sample_times(scenario: Scenario, rows: int | None = None) -> tuple[float, int, np.ndarray]:
     """``(h, n, t)``: the period, the number of steps and the sample times ``t_k = t0 + k h``.
 
     An integer counter, never an accumulated sum (the sampling convention).
@@ -186,9 +186,12 @@ def sample_times(scenario: Scenario) -> tuple[float, int, np.ndarray]:
     ----------
     scenario : Scenario
         Its ``rate``, ``t0`` and ``t_end``.
+    rows : int, optional
+        The first window of a long run only: steps ``0 .. min(rows, n)``.
     """
     h = 1.0 / scenario.rate
     n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    n = n if rows is None else min(n, rows)
     return h, n, scenario.t0 + np.arange(n + 1) * h
 
 
@@ -237,10 +240,9 @@ def prepare_run(scenario, plant, measurement, switch_on, start_values, controlle
     """
     meas = measurement or MeasurementModel()
     ctrl = SwitchedController.from_params(scenario.controller, switch_on)
-    h, n, t = sample_times(scenario)
-    final = rows is None or rows >= n
+    h, n, t = sample_times(scenario, rows)
+    final = rows is None or rows >= step_count(scenario.t0, scenario.t_end, scenario.rate)
     if not final:
-        n, t = rows, t[:rows + 1]
         references = None              # keyed by the whole grid
     key = reference_key(scenario)
     if references is not None and key in references:
