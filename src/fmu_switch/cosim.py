@@ -372,8 +372,12 @@ def simulate(scenario: str | Scenario = "paper-fig2", *, fmu=None, rate: float |
             raise ParameterError(exc.name, exc.value, exc.allowed, where=f"keyword {exc.name}=") from None
         raise
     path = fmu if fmu is not None else reference_fmu_for(sc)
-    with PlantFMU(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:
+    # the open plant of an earlier call when there is one (PlantFMU.borrowed): a short run costs
+    # less than opening its FMU
+    with PlantFMU.borrowed(path, mapping, interface=interface, rtol=rtol, atol=atol) as plant:
         df = run(sc, plant, measurement=measurement, switch_on=switch_on, start_values=start_values,
                  native=native, controller=controller, output_interval=output_interval, stream=stream)
+        if df.attrs["status"] in (RunStatus.FMU_ERROR, RunStatus.TERMINATED):
+            plant.close()                        # an FMU that failed or stopped is not reused
     df.attrs["provenance"] = _read_only({**df.attrs["provenance"], "scenario": scenario_provenance(scenario, extra)})
     return df

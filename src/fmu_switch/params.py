@@ -14,6 +14,7 @@ does on the command line.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import numbers
@@ -461,10 +462,20 @@ def read_scenario_document(name_or_path: str | Path, names: list[str] | None = N
             text, source = path.read_text(encoding="utf-8"), str(path)
         except OSError as exc:
             raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
-    try:
-        return tomllib.loads(text), source
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+    doc = _PARSED.get(text)
+    if doc is None:
+        try:
+            doc = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+        _PARSED[text] = doc
+        while len(_PARSED) > 64:
+            del _PARSED[next(iter(_PARSED))]
+    return copy.deepcopy(doc), source      # the caller's to change
+
+
+#: parsed scenario documents by their text (a file changed on disk is parsed anew)
+_PARSED: dict = {}
 
 
 def parse_assignment(text: str, names=None) -> tuple[str, float]:

@@ -427,6 +427,9 @@ def result_frame(p: PreparedRun, plant, Y, F_c, status, error, last, fault, meas
     return arrays.to_frame() if frame else arrays
 
 
+_MODE_DTYPE = pd.CategoricalDtype(list(MODES))
+
+
 class RunArrays:
     """A run's result as plain numpy columns: what a DataFrame holds, without pandas.
 
@@ -466,7 +469,7 @@ class RunArrays:
     def to_frame(self) -> pd.DataFrame:
         """The DataFrame :func:`fmu_switch.cosim.run` returns: ``mode`` categorical, ``attrs`` attached."""
         data = dict(self._columns)
-        data["mode"] = pd.Categorical.from_codes(data["mode"], categories=list(MODES))
+        data["mode"] = pd.Categorical.from_codes(data["mode"], dtype=_MODE_DTYPE)
         df = pd.DataFrame(data)
         df.attrs.update(self.attrs)
         return df

@@ -21,9 +21,12 @@ An FMU is native code and runs with the user's rights: open only FMUs you trust.
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import copy
 import ctypes
 import itertools
+import os
 import shutil
 import tempfile
 import threading
@@ -49,6 +52,33 @@ _SHARED_LOCK = threading.Lock()
 #: once can leave the process in one of their extraction folders, which is
 #: removed later, and every later getcwd() fails (Errno 2); so one at a time
 _FMPY_LOAD_LOCK = threading.Lock()
+#: idle open plants of :meth:`PlantFMU.borrowed`, by file version and options, least recently used first
+_POOL: dict = {}
+_POOL_LOCK = threading.Lock()
+#: most idle plants the pool keeps
+POOL_SIZE = 8
+
+
+def _close_pool() -> None:
+    """Close the idle plants (their instances, their extraction folders) at exit."""
+    with _POOL_LOCK:
+        plants = [p for v in _POOL.values() for p in v]
+        _POOL.clear()
+    for p in plants:
+        p.close()
+
+
+def _forget_pool_in_child() -> None:
+    """A forked child leaves its parent's plants alone: their folders are the parent's to remove."""
+    for v in _POOL.values():
+        for p in v:
+            p._fmu = p._dir = None
+    _POOL.clear()
+
+
+atexit.register(_close_pool)
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool_in_child)
 
 
 def fmpy_object(cls, **kwargs):
@@ -798,6 +828,73 @@ class PlantFMU:
                 shutil.rmtree(folder, ignore_errors=True)
             raise
         return plants
+
+    @classmethod
+    @contextlib.contextmanager
+    def borrowed(cls, path, mapping: Mapping[str, str] | None = None, **kwargs):
+        """An open plant of ``path`` from the process's pool, handed back after the block.
+
+        Extracting an FMU, reading its description and loading its library
+        cost more than a short run (12 of 16 ms of a 500-sample
+        ``simulate`` here); calls that follow one another reuse the plant.
+        Safe: a plant serves one block at a time (a second thread opens its
+        own); a file changed on disk (its size, mtime or inode) is opened
+        anew and its old plants closed; a plant closed in the block (after
+        an FMU error) is not handed back; at most :data:`POOL_SIZE` idle
+        plants are kept, the least recently used closed first; a forked
+        child does not touch its parent's.
+
+        Parameters
+        ----------
+        path : str or Path
+            The ``.fmu`` file.
+        mapping : mapping, optional
+            As for :class:`PlantFMU`.
+        **kwargs
+            ``interface``, ``rtol``, ``atol``, as for :class:`PlantFMU`.
+
+        Yields
+        ------
+        PlantFMU
+            To be (re)started by the run (:meth:`start`).
+        """
+        path = Path(path)
+        try:
+            st = path.stat()
+            version = (st.st_size, st.st_mtime_ns, st.st_ino)
+        except OSError:
+            version = None                          # PlantFMU names the missing file
+        key = (str(path.resolve()), version, tuple(sorted(parse_mapping(mapping).items())),
+               tuple(sorted(kwargs.items())))
+        plant, stale = None, []
+        with _POOL_LOCK:
+            for k in [k for k in _POOL if k[0] == key[0] and k[1] != version]:
+                stale += _POOL.pop(k)               # the file changed: its old plants go
+            idle = _POOL.get(key)
+            if idle:
+                plant = idle.pop()
+                _POOL[key] = _POOL.pop(key)         # most recently used last
+        for old in stale:
+            old.close()
+        if plant is None:
+            plant = cls(path, mapping, **kwargs)
+        try:
+            yield plant
+        except BaseException:
+            plant.close()
+            raise
+        if plant._fmu is None or version is None:
+            return
+        evicted = []
+        with _POOL_LOCK:
+            _POOL.setdefault(key, []).append(plant)
+            while sum(len(v) for v in _POOL.values()) > POOL_SIZE:
+                first = next(iter(_POOL))
+                evicted.append(_POOL[first].pop(0))
+                if not _POOL[first]:
+                    del _POOL[first]
+        for old in evicted:
+            old.close()
 
     def __enter__(self):
         return self

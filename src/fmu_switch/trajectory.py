@@ -755,6 +755,12 @@ def trajectories_for(scenarios: Sequence[Scenario]) -> list[Trajectory | Excepti
                 estimates[i] = wall_estimates(scenarios[i])
             except Exception as exc:         # reported as trajectory_for would raise it
                 out[i] = exc
+        profile = repr(scenarios[members[0]].profile) if estimates else ""
+        for i in list(estimates):                 # built before (a simulate() called in a loop)
+            found = _BUILT.get((profile, *estimates[i]))
+            if found is not None:
+                out[i] = found
+                del estimates[i]
         members = list(estimates)
         if not members:
             continue
@@ -765,4 +771,14 @@ def trajectories_for(scenarios: Sequence[Scenario]) -> list[Trajectory | Excepti
             built = [copy.copy(exc) for _ in members]       # one object per run: each is raised on its own
         for i, tr in zip(members, built):
             out[i] = tr
+            if not isinstance(tr, Exception):
+                _BUILT[(profile, *estimates[i])] = tr
+                while len(_BUILT) > _BUILT_SIZE:
+                    del _BUILT[next(iter(_BUILT))]
     return out
+
+
+#: trajectories built, by profile and wall estimates (all they depend on); a Trajectory is
+#: frozen and its arrays are only read, so one object serves every run of its key
+_BUILT: dict = {}
+_BUILT_SIZE = 256
