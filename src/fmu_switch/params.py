@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import functools
 import math
 import numbers
 import sys
@@ -388,8 +389,14 @@ def scenario_from_dict(doc: Mapping[str, Any], source: str = "<scenario>") -> Sc
 
 def scenario_names() -> list[str]:
     """Names of the scenarios shipped with the package."""
+    return list(_shipped_names())
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_names() -> tuple:
+    """Listed once: the package's files do not change under a running process."""
     folder = resources.files("fmu_switch") / "scenarios"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml")))
 
 
 def load_scenario(scenario: str | Path | Scenario, *, overrides: Mapping[str, Any] | None = None) -> Scenario:

@@ -149,6 +149,8 @@ def check_memory(need: int, scenario) -> None:
         (``t_end``) naming the estimate, the memory available, an
         ``output_interval`` that fits, and ``stream``.
     """
+    if need < 2 ** 26:                # 64 MB: not worth reading /proc for
+        return
     free, bound = available_memory()
     if free is None or need <= 0.8 * free:
         return

@@ -19,6 +19,7 @@ The profile is the normal's (4)/(5); tangentially the end effector tracks
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
@@ -257,12 +258,15 @@ def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>
 
 def arm_scenario_names() -> list[str]:
     """Names of the arm scenarios shipped with the package (files with an ``[arm]`` table)."""
+    return list(_shipped_arm_names())
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_arm_names() -> tuple:
+    """Read once: the package's files do not change under a running process."""
     folder = resources.files("fmu_switch") / "scenarios"
-    out = []
-    for p in folder.iterdir():
-        if p.name.endswith(".toml") and "\n[arm]" in p.read_text(encoding="utf-8"):
-            out.append(p.name[:-5])
-    return sorted(out)
+    return tuple(sorted(p.name[:-5] for p in folder.iterdir()
+                        if p.name.endswith(".toml") and "\n[arm]" in p.read_text(encoding="utf-8")))
 
 
 def is_arm_scenario(scenario) -> bool:
