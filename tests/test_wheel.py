@@ -12,6 +12,7 @@ user would type them:
   environment in the cache folder (saying so on stderr): ``fmpy validate`` clean, every
   member of the archive equal to the same export from the checkout, the Co-Simulation within
   1e-9 of each signal's peak of the reference FMU (tests/test_modelica_export.py's check);
+  and from a Python >= 3.12 with the ``[modelica]`` extra, in that interpreter, the same bytes;
 * a 10-run ``fmu-switch sweep``: its table equal to the same runs in this process;
 * the pytest plugin on the exported plant FMU (``--plant-fmu``).
 
@@ -259,6 +260,25 @@ def test_exported_fmu_matches_the_reference_fmu(exported, name):
         assert _contacts(ref, name) >= 10
         err = np.abs(got - ref).max(axis=0) / np.abs(ref).max(axis=0)
         assert err.max() <= 1e-9, dict(zip(signals(name), err))
+
+
+@needs_python312
+def test_export_in_a_python_312_with_the_modelica_extra(user, exported, tmp_path):
+    """``pip install 'fmu_switch[modelica]'`` into a Python >= 3.12: the front end runs in that
+    interpreter (no environment made in the cache), the FMU the same bytes as above."""
+    venv, cache = tmp_path / "venv312", tmp_path / "cache"
+    bin_dir = venv / "bin"
+    _run([base_interpreter(), "-m", "venv", venv], cwd=tmp_path, env=user.env)
+    _run([bin_dir / "python", "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--no-compile",
+          f"{user.wheel}[modelica]"], cwd=tmp_path, env=user.env)
+    env = _user_env(bin_dir, cache)
+    proc = _run([bin_dir / "fmu-switch", "export-fmu", "Plants.CompliantContact", "--out", "C.fmu"],
+                cwd=tmp_path, env=env)
+    assert proc.stderr == "" and not cache.exists()
+    with zipfile.ZipFile(tmp_path / "C.fmu") as a, zipfile.ZipFile(exported.fmus["CompliantContact"]) as b:
+        assert a.namelist() == b.namelist()
+        for member in a.namelist():
+            assert a.read(member) == b.read(member), member
 
 
 # -- the pytest plugin on a plant FMU -------------------------------------------------------------
