@@ -130,13 +130,17 @@ def register(sub) -> None:
     p.set_defaults(func=_in_scratch(_export_modelica))
 
     p = sub.add_parser("export-fmu", help="export a Modelica model as an FMU (ME + CS)",
-                       description="Export a class of modelica/FmuSwitch (or of --package DIR) as an "
-                                   "FMI 2.0 FMU (Model Exchange + Co-Simulation) through the PyPI "
-                                   "`modelica` front end (its own Python >= 3.12 venv, `make "
-                                   "modelica-venv`) and the shared FMI C layer of fmus/src.")
+                       description="Export a class of the shipped Modelica package FmuSwitch (or of "
+                                   "--package DIR) as an FMI 2.0 FMU (Model Exchange + Co-Simulation) "
+                                   "through the PyPI `modelica` front end and the shared FMI C layer of "
+                                   "the reference FMUs. The front end needs Python >= 3.12: this Python "
+                                   "with the [modelica] extra, else (in a clone) .venv-modelica from "
+                                   "`make modelica-venv`, else an environment made in the cache folder "
+                                   "on first use from a python3.12 or later on the PATH.")
     p.add_argument("model", help="class, e.g. Plants.RigidContact (relative to the package) or qualified")
     p.add_argument("--out", required=True, help="FMU file to write (replaced only on success)")
-    p.add_argument("--package", help="Modelica package directory (default: modelica/FmuSwitch)")
+    p.add_argument("--package", help="Modelica package directory (default: the shipped FmuSwitch, "
+                                     "modelica/FmuSwitch in a clone)")
     p.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, dest="fmi_version",
                    help="FMI version of the archive (default 2)")
     p.set_defaults(func=_in_scratch(_export_fmu))
