@@ -30,15 +30,16 @@ def _interrupt_mid_write(monkeypatch):
 
 
 def test_interrupted_result_leaves_no_file(tmp_path, monkeypatch, short_run):
+    import fmu_switch.results as results
     target = tmp_path / "run.csv"
-    real = np.savetxt
+    real = results.write_rows
 
-    def half_then_interrupt(fname, X, *args, **kwargs):
-        real(fname, X[: len(X) // 2], *args, **kwargs)     # half the rows are on disk
-        with open(fname, "a") as f:
-            f.write("0.00012")                              # cut mid-number
+    def half_then_interrupt(file, X):
+        real(file, X[: len(X) // 2])                        # half the rows are on disk
+        file.write(b"0.00012")                              # cut mid-number
+        file.flush()
         raise KeyboardInterrupt
-    monkeypatch.setattr(np, "savetxt", half_then_interrupt)
+    monkeypatch.setattr(results, "write_rows", half_then_interrupt)
     with pytest.raises(KeyboardInterrupt):
         save_result(short_run, target)
     assert not target.exists()
@@ -98,3 +99,25 @@ def test_a_written_file_has_the_mode_open_would_give(tmp_path, short_run):
         os.umask(old)
     for name in ("run.csv", "run.json"):
         assert stat.S_IMODE((tmp_path / name).stat().st_mode) == 0o644, name
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_write_rows_writes_numpys_savetxt_bytes(compiled, monkeypatch):
+    """The compiled formatter (where there is one) and numpy's give the same file, value for value."""
+    import io
+    from fmu_switch import results
+    from fmu_switch.results import _formatter, write_rows
+    if not compiled:
+        monkeypatch.setattr(results, "_FORMATTER", [None])
+    rng = np.random.default_rng(3)
+    table = rng.standard_normal((3000, 7)) * 10.0 ** rng.integers(-320, 308, (3000, 7))
+    table[5, 3], table[7, 1], table[9, 2], table[11, 0], table[13, 4] = np.nan, -np.inf, -0.0, 5e-324, np.inf
+    table[15, 5] = -np.nan
+    ours, numpys = io.BytesIO(), io.BytesIO()
+    write_rows(ours, table)
+    np.savetxt(numpys, table, fmt="%.17g", delimiter=",")
+    assert ours.getvalue() == numpys.getvalue()
+    assert np.array_equal(np.loadtxt(io.BytesIO(ours.getvalue()), delimiter=","), table, equal_nan=True)
+    import shutil
+    if compiled and (shutil.which("cc") or shutil.which("gcc")):
+        assert _formatter() is not None          # the compiled one was the one checked here

@@ -130,6 +130,23 @@ def load_planar_arm():
     return getattr(lib, "fmu_switch_planar_run", None) if lib is not None else None
 
 
+def load_format_rows():
+    """The compiled ``fmu_switch_format_rows`` (``_native/format_rows.c``), or ``None``.
+
+    Returns
+    -------
+    ctypes function or None
+        Called as ``format_rows(values, rows, cols, buffer, capacity) -> bytes written``
+        (0: the buffer is too small); see :func:`fmu_switch.results.write_rows`.
+    """
+    lib = _library(None, "format_rows.c")
+    fn = getattr(lib, "fmu_switch_format_rows", None) if lib is not None else None
+    if fn is not None:
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t]
+        fn.restype = ctypes.c_size_t
+    return fn
+
+
 def _compiled(law: str | None, tail: str | None = None):
     if os.environ.get("FMU_SWITCH_PURE_PYTHON"):
         return None, "FMU_SWITCH_PURE_PYTHON is set"

@@ -32,7 +32,7 @@ import numpy as np
 from .errors import FmuSwitchError, ParameterError
 from .metrics import OnlineMetrics
 from .pipeline import RunArrays, _read_only, step_count
-from .results import _jsonable, atomic_write, sidecar_path, write_text
+from .results import _jsonable, atomic_write, sidecar_path, write_rows, write_text
 
 __all__ = ["WINDOW", "record_every", "Recorder", "full_record_bytes", "available_memory", "check_memory"]
 
@@ -201,7 +201,7 @@ class Recorder:
         if self.stream is not None:
             tmp = self._stack.enter_context(atomic_write(self.stream))
             try:
-                self._file = self._stack.enter_context(open(tmp, "w", encoding="ascii", newline="\n"))
+                self._file = self._stack.enter_context(open(tmp, "wb"))
             except OSError as exc:
                 self._stack.close()
                 raise FmuSwitchError(f"cannot write result {self.stream}: {exc.strerror}") from None
@@ -232,12 +232,12 @@ class Recorder:
         if self._columns is None:
             self._columns = list(part.columns)
             if self._file is not None:
-                self._file.write(",".join(self._columns) + "\n")
+                self._file.write((",".join(self._columns) + "\n").encode())
         if self._file is not None:
             table = np.column_stack([kept[c].astype(float) for c in self._columns]) if rows else None
             if table is not None and len(table):
                 try:
-                    np.savetxt(self._file, table, fmt="%.17g", delimiter=",")
+                    write_rows(self._file, table)
                 except OSError as exc:
                     raise FmuSwitchError(f"cannot write result {self.stream}: {exc.strerror}") from None
         else:
