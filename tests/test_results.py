@@ -121,3 +121,13 @@ def test_write_rows_writes_numpys_savetxt_bytes(compiled, monkeypatch):
     import shutil
     if compiled and (shutil.which("cc") or shutil.which("gcc")):
         assert _formatter() is not None          # the compiled one was the one checked here
+
+
+def test_a_result_pickles_with_its_attrs(short_run):
+    """A result goes through pickle (multiprocessing, Dask, joblib) whole: rows, attrs, read-only entries."""
+    import pickle
+    back = pickle.loads(pickle.dumps(short_run))
+    pd.testing.assert_frame_equal(back, short_run, check_exact=True)
+    assert back.attrs == short_run.attrs and back.attrs["units"]["F_e"] == "N"
+    with pytest.raises(TypeError, match="read-only"):
+        back.attrs["units"]["F_e"] = "kN"

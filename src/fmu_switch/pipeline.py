@@ -313,6 +313,9 @@ class _ReadOnlyDict(dict):
     def __deepcopy__(self, memo):
         return self
 
+    def __reduce__(self):               # pickled by value (pickle's default fills it item by item)
+        return (_ReadOnlyDict, (dict(self),))
+
     def _refuse(self, *args, **kwargs):
         raise TypeError("a result's attrs entries are read-only; copy them with dict(...) to change them")
 
@@ -324,6 +327,9 @@ class _ReadOnlyList(list):
 
     def __deepcopy__(self, memo):
         return self
+
+    def __reduce__(self):
+        return (_ReadOnlyList, (list(self),))
 
     def _refuse(self, *args, **kwargs):
         raise TypeError("a result's attrs entries are read-only; copy them with list(...) to change them")
