@@ -21,6 +21,9 @@ writes into one folder:
 
 from __future__ import annotations
 
+import multiprocessing
+import os
+import signal
 import time
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -30,6 +33,7 @@ import numpy as np
 import pandas as pd
 
 from .cosim import run
+from .errors import FmuSwitchError
 from .measurement import MeasurementModel
 from .metrics import TRANSIENT, bounce_label, contact_losses, plant_contact, run_metrics
 from .modes import mode_gains
@@ -168,6 +172,9 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         load_scenario("paper-fig2", overrides={"rate": r})     # every rate checked before anything runs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    # the main runs' files are written by a second process while the studies run (its start,
+    # imports included, overlaps the main runs); on one core, here after them
+    writer = _FileWriter() if _cores() >= 2 else None
     plants = {kind: PlantFMU(reference_fmu(name)) for kind, name in REFERENCE_FMUS.items()}
     n_runs = len(scenarios) + 2 * len(rates) * 3 + 2 * len(APPROACH_VELOCITIES)
     counter = iter(range(1, n_runs + 1))
@@ -182,9 +189,10 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
     try:
         phase(f"main runs at {rate:g} Hz")
         runs = {name: simulate_one(sc) for name, sc in scenarios.items()}
-        phase(f"writing {len(runs)} run CSVs")
-        for name, df in runs.items():
-            save_result(df, out / f"{name}.csv")
+        titles = {name: f"{name}: {_title(scenarios[name])}" for name in ("paper-fig2", "paper-fig3", "paper-fig5")}
+        if writer is not None:
+            phase(f"{len(runs)} run CSVs and 5 figures of them: written by a second process from here")
+            writer.submit(_main_run_files, out, runs, titles)
 
         # -- summary: metrics and Theorem 1 ---------------------------------
         phase("Theorem 1 and metrics of the main runs (summary.csv)")
@@ -249,20 +257,100 @@ def reproduce(out="reproduction", *, rate: float = RATE, rates=RATES,
         write_csv(claims, out / "claims.csv")
 
         # -- figures --------------------------------------------------------
-        phase("figures: fig2, fig3, fig5, comparison, fig5_reduced, rates (PNG)")
-        for name, fig in (("paper-fig2", "fig2"), ("paper-fig3", "fig3"), ("paper-fig5", "fig5")):
-            plot_run(runs[name], out / f"{fig}.png",
-                     title=f"{name}: {_title(scenarios[name])}")
-        plot_runs({n: runs[n] for n in ("paper-fig2", "paper-fig3", "paper-fig5")}, out / "comparison.png")
-        plot_runs({"paper-fig5 (full wrist, (15))": runs["paper-fig5"],
-                   "paper-fig5-reduced ((17)-(18))": runs["paper-fig5-reduced"]}, out / "fig5_reduced.png")
+        phase("figures: rates (PNG)" if writer is not None else
+              "run CSVs; figures: fig2, fig3, fig5, comparison, fig5_reduced, rates (PNG)")
         plot_rates(rates_df, out / "rates.png")
+        if writer is not None:
+            writer.result()
+        else:
+            _main_run_files(out, runs, titles)
         phase("done")
     finally:
+        if writer is not None:
+            writer.close()
         for p in plants.values():
             p.close()
     seconds = time.perf_counter() - t_start
     return Reproduction(out, runs, summary, claims, rates_df, lowest_df, seconds)
+
+
+def _main_run_files(out: Path, runs: dict, titles: dict) -> None:
+    """The main runs' CSVs and their figures fig2, fig3, fig5, comparison, fig5_reduced."""
+    for name, df in runs.items():
+        save_result(df, out / f"{name}.csv")
+    for name, fig in (("paper-fig2", "fig2"), ("paper-fig3", "fig3"), ("paper-fig5", "fig5")):
+        plot_run(runs[name], out / f"{fig}.png", title=titles[name])
+    plot_runs({n: runs[n] for n in ("paper-fig2", "paper-fig3", "paper-fig5")}, out / "comparison.png")
+    plot_runs({"paper-fig5 (full wrist, (15))": runs["paper-fig5"],
+               "paper-fig5-reduced ((17)-(18))": runs["paper-fig5-reduced"]}, out / "fig5_reduced.png")
+
+
+def _cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:                  # not Linux
+        return os.cpu_count() or 1
+
+
+class _FileWriter:
+    """A second process that writes files while this one computes: one job, its result or its error.
+
+    Spawned (not forked: this process may hold threads and open FMUs) when made, so that its
+    imports overlap the work before the job. It ignores SIGINT (this process handles an
+    interrupt and ends it) and turns SIGTERM into an exit that lets :func:`~fmu_switch.results.atomic_write`
+    remove a half-written file; :meth:`close` ends it and waits for it.
+    """
+
+    def __init__(self):
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_file_writer_main, args=(child,), daemon=True, name="fmu_switch files")
+        self._proc.start()
+        child.close()
+
+    def submit(self, fn, *args) -> None:
+        """Send the job ``fn(*args)`` (picklable)."""
+        self._conn.send((fn, args))
+
+    def result(self):
+        """Wait for the job; its return value, or its exception raised here."""
+        try:
+            kind, value = self._conn.recv()
+        except EOFError:
+            raise FmuSwitchError(f"the process writing the run files ended without a result "
+                                 f"(exit code {self._proc.exitcode})") from None
+        if kind == "error":
+            raise value
+        return value
+
+    def close(self) -> None:
+        """End the process (a job still running is stopped, its half file removed) and wait for it."""
+        self._conn.close()
+        if self._proc.is_alive():
+            self._proc.join(timeout=0.5)          # it ends by itself when the pipe closes
+        if self._proc.is_alive():
+            self._proc.terminate()
+            self._proc.join(timeout=30)
+
+
+def _file_writer_main(conn) -> None:
+    """The writer process: warm up (imports), then one job from ``conn``."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _exit_on_term)
+    try:
+        job = conn.recv()
+    except (EOFError, OSError):
+        return
+    fn, args = job
+    try:
+        conn.send(("ok", fn(*args)))
+    except Exception as exc:  # sent back: the caller raises it
+        conn.send(("error", exc))
+
+
+def _exit_on_term(signum, frame):
+    raise SystemExit(128 + signum)
 
 
 def _title(sc) -> str:
