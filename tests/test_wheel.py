@@ -16,7 +16,9 @@ user would type them:
 * a 10-run ``fmu-switch sweep``: its table equal to the same runs in this process;
 * the pytest plugin on the exported plant FMU (``--plant-fmu``).
 
-About 2 minutes here (pip's cache warm); tests/conftest.py schedules this file first.  The
+About 2 minutes here (2 min 6 s alone, 2 min 21 s beside another test file under xdist, pip's
+cache warm: the wheel 3 s, its install 28 s, the first export with the front end's environment
+18 s); tests/conftest.py schedules this file first.  The
 exporter's part skips only where no Python >= 3.12 exists for its front end.
 """
 
@@ -24,6 +26,7 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 import time
@@ -104,8 +107,11 @@ def user(tmp_path_factory):
     timings["install"] = time.perf_counter() - t0
     print(f"wheel built in {timings['wheel']:.1f} s, installed with [sweep] and pytest in "
           f"{timings['install']:.1f} s")
-    return SimpleNamespace(wheel=wheel, bin=bin_dir, env=_user_env(bin_dir, cache), cwd=home,
-                           cache=cache, timings=timings)
+    yield SimpleNamespace(wheel=wheel, bin=bin_dir, env=_user_env(bin_dir, cache), cwd=home,
+                          cache=cache, timings=timings)
+    # the environments are about 1 GB together; pytest keeps the last three runs' tmp folders
+    for folder in (venv, cache):
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def fmu_switch(user, *args, timeout=900, check=True):
@@ -274,6 +280,7 @@ def test_export_in_a_python_312_with_the_modelica_extra(user, exported, tmp_path
     env = _user_env(bin_dir, cache)
     proc = _run([bin_dir / "fmu-switch", "export-fmu", "Plants.CompliantContact", "--out", "C.fmu"],
                 cwd=tmp_path, env=env)
+    shutil.rmtree(venv)
     assert proc.stderr == "" and not cache.exists()
     with zipfile.ZipFile(tmp_path / "C.fmu") as a, zipfile.ZipFile(exported.fmus["CompliantContact"]) as b:
         assert a.namelist() == b.namelist()
