@@ -120,10 +120,15 @@ def test_streamed_rows_are_the_saved_file(tmp_path, monkeypatch):
     assert (tmp_path / "streamed.csv").read_bytes() == saved.read_bytes()
     side = json.loads((tmp_path / "streamed.json").read_text())
     assert side["metrics"] == json.loads(saved.with_suffix(".json").read_text())["metrics"]
+    # a run that never touches the wall: NaN metrics, through the sidecar and back
+    never = simulate("paper-fig2", rate=10_000, t_end=0.05, output_interval=1e-3, stream=tmp_path / "never.csv")
+    assert math.isnan(run_metrics(never).first_contact)
+    assert math.isnan(run_metrics(load_result(tmp_path / "never.csv")).first_contact)
     back = load_result(tmp_path / "streamed.csv")
     m_back, m_thin = run_metrics(back).to_dict(), run_metrics(thin).to_dict()   # the sidecar's, of every sample
     assert all(_same(m_back[k], m_thin[k]) for k in m_thin)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["saved.csv", "saved.json", "streamed.csv", "streamed.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["never.csv", "never.json", "saved.csv", "saved.json",
+                                                          "streamed.csv", "streamed.json"]
     # every sample streamed, window by window: the full record's file
     monkeypatch.setattr(cosim, "WINDOW", 333)
     full = save_result(simulate("paper-fig2", rate=10_000), tmp_path / "full.csv")

@@ -358,10 +358,19 @@ def test_sweep_of_ten_runs(user):
 # -- a long run, recorded sparsely ------------------------------------------------------------------
 
 def test_simulate_with_output_interval(user):
-    """``fmu-switch simulate paper-fig2 --output-interval 1e-3`` from the installed wheel.
-
-    PLACEHOLDER (issue 22, item 3): `--output-interval` is being built in cli/sim.py by
-    another change; its author fills this test in (the CSV at 1 ms steps, the metrics of the
-    full-rate run).
-    """
-    pytest.skip("--output-interval: filled in with issue 22 item 3 (cli/sim.py)")
+    """``fmu-switch simulate paper-fig2 --output-interval 1e-3`` from the installed wheel: one row a
+    millisecond, the rows the full record's, the metrics in the sidecar those of every sample."""
+    import json
+    proc = fmu_switch(user, "simulate", "paper-fig2", "--rate", "20000", "--output-interval", "1e-3",
+                      "--out", "thin.csv")
+    full = simulate("paper-fig2", rate=20_000)                 # the same run in this process, in full
+    rows = np.loadtxt(user.cwd / "thin.csv", delimiter=",", skiprows=1)
+    want = full.assign(mode=(full["mode"] == "contact").astype(float)).to_numpy(dtype=float)[::20]
+    assert rows.shape == (401, 10) and np.array_equal(rows, want)
+    side = json.loads((user.cwd / "thin.json").read_text())
+    assert side["output_interval"] == 1e-3
+    m = run_metrics(full).to_dict()
+    got = {k: float(v) for k, v in side["metrics"].items()}          # NaN is "nan" in the sidecar
+    assert all(got[k] == v or (v != v and got[k] != got[k]) for k, v in m.items())
+    assert side["bounce"] == bounce_label(full)
+    assert f"{m['contact_losses']} contact losses" in proc.stdout

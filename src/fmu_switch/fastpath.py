@@ -35,6 +35,8 @@ import textwrap
 from importlib import resources
 from pathlib import Path
 
+from .resources import cache_dir
+
 __all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "AdvanceContext",
            "fallback_reason", "make_context", "address", "c_expression", "law_c_source", "user_law_c"]
 
@@ -53,12 +55,6 @@ class AdvanceContext(ctypes.Structure):
                 ("t0", ctypes.c_double), ("h", ctypes.c_double), ("fmi_version", ctypes.c_int),
                 ("failed", ctypes.c_int), ("row_stride", ctypes.c_size_t), ("fc_stride", ctypes.c_size_t),
                 ("n_in", ctypes.c_size_t), ("k0", ctypes.c_int64)]
-
-
-def _cache_dir() -> Path:
-    base = os.environ.get("FMU_SWITCH_CACHE") or os.path.join(
-        os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "fmu_switch")
-    return Path(base)
 
 
 def load_advance():
@@ -160,7 +156,7 @@ def _compiled(law: str | None, tail: str | None = None):
     key = hashlib.sha256(source + " ".join(_CFLAGS).encode() + sysconfig.get_platform().encode()
                          + sys.version.encode()).hexdigest()[:16]
     suffix = ".dll" if sys.platform == "win32" else ".so"
-    for folder in (_cache_dir(), Path(tempfile.gettempdir()) / f"fmu_switch-{os.getuid() if hasattr(os, 'getuid') else 'u'}"):
+    for folder in (cache_dir(), Path(tempfile.gettempdir()) / f"fmu_switch-{os.getuid() if hasattr(os, 'getuid') else 'u'}"):
         lib = folder / f"advance-{key}{suffix}"
         if not lib.exists():
             try:

@@ -252,7 +252,8 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
         The metrics use the first window.
     """
     if windows is None and df.attrs.get("metrics") is not None:
-        return RunMetrics(**df.attrs["metrics"])
+        # (from a JSON sidecar, a NaN or an infinity is the string "nan", "inf")
+        return RunMetrics(**{k: float(v) if isinstance(v, str) else v for k, v in df.attrs["metrics"].items()})
     windows = windows if windows is not None else df.attrs.get("contact_windows") or []
     if len(df) < 2:       # a run that stopped before its second sample: nothing to measure
         nan = float("nan")

@@ -840,7 +840,7 @@ class PlantFMU:
         Safe: a plant serves one block at a time (a second thread opens its
         own); a file changed on disk (its size, mtime or inode) is opened
         anew and its old plants closed; a plant closed in the block (after
-        an FMU error) is not handed back; at most :data:`POOL_SIZE` idle
+        an FMU error) is not handed back; at most ``POOL_SIZE`` idle
         plants are kept, the least recently used closed first; a forked
         child does not touch its parent's.
 
