@@ -8,6 +8,8 @@ process, interleaved call by call:
 * ``no plant reuse``: the same with the pool kept empty (``POOL_SIZE = 0``:
   every call extracts, reads and loads its FMU, as before).
 
+In blocks of 20 calls of each, alternating.
+
 Prints the median and range per call of each, their ratio, and the phases
 of the shipped call (median): the lockstep loop's ``prepare``, ``loop`` and
 ``frames`` (:data:`fmu_switch.lockstep.timing`) and the rest (scenario file,
@@ -30,13 +32,14 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=200)
     args = ap.parse_args()
     print(f"load before: {os.getloadavg()[0]:.2f}  simulate('paper-fig2', rate=10000, t_end=0.05), "
-          f"{args.calls} calls each, interleaved")
+          f"{args.calls} calls each, in alternating blocks of 20")
     fs.simulate("paper-fig2", rate=10_000, t_end=0.05)            # imports, the compiled law
     times = {"shipped": [], "no plant reuse": []}
     phases = {"prepare": [], "loop": [], "frames": [], "rest": []}
     size = plant_module.POOL_SIZE
-    for _ in range(args.calls):
-        for variant in times:
+    block = 20                 # calls of one variant in a row (a call right after the other variant's
+    for _ in range(args.calls // block):        # 13 ms of FMU loading finds its caches cold)
+        for variant in [v for v in times for _ in range(block)]:
             shipped = variant == "shipped"
             # the other variant's calls see an empty pool of their own that keeps nothing
             kept = None if shipped else dict(plant_module._POOL)

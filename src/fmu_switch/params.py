@@ -418,8 +418,14 @@ def load_scenario(scenario: str | Path | Scenario, *, overrides: Mapping[str, An
         says so (``overrides['b_f']: parameter ...``).
     """
     if not isinstance(scenario, Scenario):
-        doc, source = read_scenario_document(scenario)
-        scenario = scenario_from_dict(doc, source)
+        text, source = _scenario_text(scenario)
+        built = _LOADED.get((text, source))           # a Scenario is frozen: one object serves every call
+        if built is None:
+            built = scenario_from_dict(_parsed(text, source), source)
+            _LOADED[(text, source)] = built
+            while len(_LOADED) > 64:
+                del _LOADED[next(iter(_LOADED))]
+        scenario = built
     if not overrides:
         return scenario
     try:
@@ -455,20 +461,28 @@ def read_scenario_document(name_or_path: str | Path, names: list[str] | None = N
     ScenarioError
         Unknown name, unreadable file, TOML syntax error (with its line).
     """
+    text, source = _scenario_text(name_or_path, names, kind)
+    return copy.deepcopy(_parsed(text, source)), source      # the caller's to change
+
+
+def _scenario_text(name_or_path, names: list[str] | None = None, kind: str = "scenario") -> tuple[str, str]:
+    """The text of a shipped scenario or a scenario file, and its source (for messages)."""
     names = scenario_names() if names is None else names
     s = str(name_or_path)
     if s in names:
-        text = (resources.files("fmu_switch") / "scenarios" / f"{s}.toml").read_text(encoding="utf-8")
-        source = f"{s}.toml"
-    else:
-        path = Path(s)
-        if not (path.suffix == ".toml" or path.exists()):
-            raise ScenarioError(f"unknown {kind} {s!r}; expected one of {', '.join(names)} "
-                                "or a path to a .toml file")
-        try:
-            text, source = path.read_text(encoding="utf-8"), str(path)
-        except OSError as exc:
-            raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
+        return (resources.files("fmu_switch") / "scenarios" / f"{s}.toml").read_text(encoding="utf-8"), f"{s}.toml"
+    path = Path(s)
+    if not (path.suffix == ".toml" or path.exists()):
+        raise ScenarioError(f"unknown {kind} {s!r}; expected one of {', '.join(names)} "
+                            "or a path to a .toml file")
+    try:
+        return path.read_text(encoding="utf-8"), str(path)
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario file {path}: {exc.strerror}") from None
+
+
+def _parsed(text: str, source: str) -> dict:
+    """The TOML document of ``text``, parsed once (not to be changed: :func:`read_scenario_document` copies it)."""
     doc = _PARSED.get(text)
     if doc is None:
         try:
@@ -478,11 +492,13 @@ def read_scenario_document(name_or_path: str | Path, names: list[str] | None = N
         _PARSED[text] = doc
         while len(_PARSED) > 64:
             del _PARSED[next(iter(_PARSED))]
-    return copy.deepcopy(doc), source      # the caller's to change
+    return doc
 
 
 #: parsed scenario documents by their text (a file changed on disk is parsed anew)
 _PARSED: dict = {}
+#: scenarios loaded, by text and source (load_scenario)
+_LOADED: dict = {}
 
 
 def parse_assignment(text: str, names=None) -> tuple[str, float]:
