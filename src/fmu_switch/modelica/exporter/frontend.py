@@ -127,18 +127,12 @@ def find_python() -> Path:
         No such interpreter, or it lacks ``modelica`` at the pinned version, or none can be
         made; the message says what is missing and the command that fixes it.
     """
-    want = pinned_version()
     given = os.environ.get(ENV_VAR)
     if given:
         python = Path(given)
         if not python.exists():
             raise ExporterUnavailableError(missing())
-        have = _probe(python)
-        if want and have != want:
-            raise ExporterUnavailableError(
-                f"${ENV_VAR} = {python} has modelica {have or 'not installed'}, the exporter needs "
-                f"modelica=={want}: run `{python} -m pip install -r {REQUIREMENTS}`")
-        return python
+        return _pinned(python, f"${ENV_VAR} = {python}", f"`{python} -m pip install -r {REQUIREMENTS}`")
     if running_python_has_modelica():
         return Path(sys.executable)
     venv = venv_dir()
@@ -147,11 +141,15 @@ def find_python() -> Path:
     python = _venv_python(venv)
     if not python.exists():
         raise ExporterUnavailableError(missing() or f"no exporter environment at {python}")
-    have = _probe(python)
+    return _pinned(python, str(python), f"`make modelica-venv` (or pip install -r {REQUIREMENTS})")
+
+
+def _pinned(python: Path, named: str, fix: str) -> Path:
+    """``python`` when it has ``modelica`` at the pinned version; else an error that says ``fix``."""
+    want, have = pinned_version(), _probe(python)
     if want and have != want:
-        raise ExporterUnavailableError(
-            f"{python} has modelica {have or 'not installed'}, the exporter needs modelica=={want}: "
-            f"run `make modelica-venv` (or pip install -r {REQUIREMENTS})")
+        raise ExporterUnavailableError(f"{named} has modelica {have or 'not installed'}, the exporter needs "
+                                       f"modelica=={want}: run {fix}")
     return python
 
 
