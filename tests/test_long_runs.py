@@ -214,3 +214,14 @@ def test_cli_output_interval_and_stream(tmp_path):
     back = load_result(tmp_path / "a.csv")
     m_back = run_metrics(back).to_dict()
     assert len(back) == 401 and all(_same(m_back[k], v) for k, v in m.to_dict().items())
+
+
+def test_an_arm_run_that_does_not_fit_is_refused_and_output_interval_is_refused_by_name(monkeypatch):
+    from fmu_switch import simulate as simulate_any
+    monkeypatch.setattr(recording, "available_memory", lambda: (50_000_000, "available memory"))
+    with pytest.raises(ParameterError) as e:
+        simulate_any("planar-press", rate=100_000, t_end=10.0)     # 1e6 samples of 20 columns: 0.4 GB
+    assert e.value.name == "t_end" and "keeping all 1e+06 samples at 100000 Hz needs about" in str(e.value)
+    with pytest.raises(ParameterError) as e:
+        simulate_any("planar-press", output_interval=1e-3)
+    assert e.value.name == "output_interval" and "arm scenario" in str(e.value)

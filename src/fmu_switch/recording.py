@@ -34,7 +34,8 @@ from .metrics import OnlineMetrics
 from .pipeline import RunArrays, _read_only, step_count
 from .results import _jsonable, atomic_write, sidecar_path, write_rows, write_text
 
-__all__ = ["WINDOW", "record_every", "Recorder", "full_record_bytes", "available_memory", "check_memory"]
+__all__ = ["WINDOW", "record_every", "Recorder", "full_record_bytes", "record_bytes", "available_memory",
+           "check_memory"]
 
 #: samples per window of a thinned or streamed run: 2**16 rows of about 15 columns, 8 MB
 WINDOW = 65_536
@@ -96,7 +97,25 @@ def full_record_bytes(n: int, n_out: int, runs: int = 1, measured: bool = False)
     int
     """
     # time, 4 references, outputs, F_c, mode (1 byte), the measured columns
-    columns = 1 + 4 + n_out + 1 + (3 if measured else 0)
+    return record_bytes(n, 1 + 4 + n_out + 1 + (3 if measured else 0), runs)
+
+
+def record_bytes(n: int, columns: int, runs: int = 1) -> int:
+    """Memory of ``runs`` records of ``n + 1`` rows of ``columns`` float columns and a mode byte [bytes].
+
+    Parameters
+    ----------
+    n : int
+        Steps of the run.
+    columns : int
+        Float columns held per sample, the sampled references included.
+    runs : int
+        Runs held at once.
+
+    Returns
+    -------
+    int
+    """
     return int((n + 1) * runs * (columns * _BYTES_PER_VALUE + 2))
 
 
@@ -147,7 +166,8 @@ def check_memory(need: int, scenario) -> None:
     ------
     ParameterError
         (``t_end``) naming the estimate, the memory available, an
-        ``output_interval`` that fits, and ``stream``.
+        ``output_interval`` that fits, and ``stream`` (options of the 1-DOF
+        master; an arm's run is refused with the same estimate).
     """
     if need < 2 ** 26:                # 64 MB: not worth reading /proc for
         return

@@ -40,7 +40,8 @@ import pandas as pd
 
 from ..errors import FmuError
 from ..interface import MODES, SIGNAL_UNITS
-from ..pipeline import sample_times
+from ..pipeline import sample_times, step_count
+from ..recording import check_memory, record_bytes
 from ..provenance import fmu_provenance, package_version
 from ..status import Fault, RunStatus, diverged
 from ..trajectory import trajectory_for
@@ -156,10 +157,13 @@ def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
         ``model_name``, ``fmi_version``, ``guid``, ``fmu``, and ``controller``,
         ``measurement`` (ideal), ``switch_on`` (``"x"``), ``provenance``.
     """
+    columns = ONE_DOF_COLUMNS + tuple(law.columns)
+    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    # before anything is allocated: the rows, the time and the references, and the frame's copy
+    check_memory(record_bytes(n, len(columns) + 5), scenario)
     traj = trajectory_for(scenario.one_dof())
     h, n, t = sample_times(scenario)
     x_d, dx_d, ddx_d, F_d = traj(t)
-    columns = ONE_DOF_COLUMNS + tuple(law.columns)
     rows = np.full((n + 1, len(columns)), np.nan)
     bound = float(plant.DIVERGED)
     status, error, fault, last = RunStatus.OK, None, None, -1
