@@ -12,6 +12,7 @@ __all__ = [
     "AnalysisError",
     "FmuError",
     "FmuCallError",
+    "SspError",
     "SweepFileError",
     "FMI_STATUS",
     "FmuSwitchWarning",
@@ -64,6 +65,12 @@ class SweepFileError(ScenarioError):
 
 class FmuError(FmuSwitchError, RuntimeError):
     """An FMU could not be loaded, or one of its functions failed."""
+
+
+class SspError(FmuSwitchError, ValueError):
+    """An SSP archive (System Structure and Parameterization 1.0) cannot be used: not a zip, a
+    schema violation, a missing FMU or parameter file, a connection to an unknown connector, an
+    unknown component (:mod:`fmu_switch.ssp`)."""
 
 
 #: names of the FMI status codes, by value
