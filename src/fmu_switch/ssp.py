@@ -24,18 +24,19 @@ components, their connectors and the connections), the FMUs (here under
 
 Which delay. Both masters that read it here (libcosim's fixed-step
 algorithm, ``fmpy.ssp.simulate_ssp``) are Jacobi masters: every component
-steps from the inputs it had, then the outputs are copied to the inputs. A
-feedthrough controller's ``F_c`` is read after its step, before the master
-has set the inputs of the next sample, so it is the law of the previous
-sample's inputs evaluated against the wrong reference sample: neither
-:func:`fmu_switch.simulate` nor its one-sample-delay run. The controller built
-with one sample of delay (``delay=1``, ``feedthrough=False``) computes ``F_c``
-inside the step from the inputs present then: a Jacobi master gives exactly
-``MeasurementModel(delay=1)``. Hence ``delay=1`` is the default here. A
-Gauss-Seidel master that sets the controller's inputs and reads its output
-at each communication point before stepping the plant (fmpy's container, see
-:mod:`fmu_switch.container`) takes the feedthrough variant (``delay=0``) for
-the run without delay.
+steps from the inputs it had, then the outputs are read and copied to the
+inputs. So ``F_c`` is read after the controller's step and before the master
+has set the inputs of the new sample, whatever the variant: the feedthrough
+controller (``delay=0``) then evaluates the law at the previous sample's
+inputs too, and neither variant gives the run without delay. The controller
+built with one sample of delay (``delay=1``) says so: it computes ``F_c``
+inside its step from the inputs present then, and a Jacobi master turns it
+into exactly ``fmu_switch.simulate(..., measurement=MeasurementModel(delay=1))``
+(libcosim: to about 5e-11 of the peak, tests/test_ssp.py). Hence ``delay=1``
+is the default here. A Gauss-Seidel master that sets the controller's inputs
+before it reads ``F_c`` at each communication point (fmpy's container, see
+:mod:`fmu_switch.container`) takes the feedthrough variant for the run
+without delay.
 
 :func:`plant_from_ssp` (``fmu-switch simulate --ssp Their.ssp --component
 NAME``) reads the other way: the FMU of one component, the name mapping from
@@ -249,7 +250,8 @@ def export_ssp(scenario: str | Scenario = "paper-fig2", out="Loop.ssp", *, plant
         Jacobi master (libcosim, ``fmpy.ssp``) then gives
         ``fmu_switch.simulate(..., measurement=MeasurementModel(delay=1))``;
         0: the feedthrough variant, for a Gauss-Seidel master that sets the
-        controller's inputs before it reads ``F_c``. See the module docstring.
+        controller's inputs before it reads ``F_c`` (in a Jacobi master it
+        is one sample late all the same). See the module docstring.
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
 

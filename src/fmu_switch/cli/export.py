@@ -3,7 +3,9 @@
 ``export-controller`` writes the switched controller of a scenario as a
 Co-Simulation FMU (:mod:`fmu_switch.controller_fmu`); ``export-loop`` joins it
 with a plant FMU into one container FMU (:mod:`fmu_switch.container`) that
-``fmpy simulate ClosedLoop.fmu --output-interval 1e-5`` runs as it is.
+``fmpy simulate ClosedLoop.fmu --output-interval 1e-5`` runs as it is;
+``export-ssp`` writes plant and controller as an SSP 1.0 archive (:mod:`fmu_switch.ssp`)
+for SSP masters (libcosim, ``fmpy.ssp``).
 ``export-fmu`` exports a Modelica model as an FMU (:mod:`fmu_switch.modelica.exporter`).
 """
 
@@ -49,14 +51,29 @@ def _export_loop(args: argparse.Namespace) -> int:
     return 0
 
 
-def _common(p) -> None:
+def _export_ssp(args: argparse.Namespace) -> int:
+    from ..params import load_scenario
+    from ..ssp import export_ssp
+    sc = load_scenario(args.scenario, overrides=_overrides(args))
+    path = export_ssp(sc, args.out, plant_fmu=args.fmu, mapping=mapping_from(args), delay=args.delay,
+                      switch_on=args.switch_on)
+    print(f"wrote {path}: {sc.name}, components plant and controller at {sc.rate:g} Hz, "
+          f"{sc.t0:g}..{sc.t_end:g} s, {_delay_text(args.delay)}")
+    if args.delay == 0:
+        print("  note: a Jacobi master (libcosim, fmpy.ssp) reads F_c before it sets the inputs of the same "
+              "sample, so there the loop is one sample late all the same (fmu-switch simulate --delay 1); "
+              "--delay 0 gives the run without delay only in a master that sets the inputs first")
+    return 0
+
+
+def _common(p, delay_default: int = 0, delay_help: str | None = None) -> None:
     p.add_argument("scenario", help=scenario_help(arms=False))
     p.add_argument("--rate", type=float, help="controller rate [Hz]")
     p.add_argument("--t-end", type=float, dest="t_end", help="end time [s]")
     add_set_option(p)
-    p.add_argument("--delay", type=int, default=0, choices=[0, 1],
-                   help="measurement delay [samples]: 0 = F_c from the same sample (as "
-                        "`fmu-switch simulate`), 1 = from the previous one")
+    p.add_argument("--delay", type=int, default=delay_default, choices=[0, 1],
+                   help=delay_help or "measurement delay [samples]: 0 = F_c from the same sample (as "
+                                      "`fmu-switch simulate`), 1 = from the previous one")
     p.add_argument("--switch-on", choices=["x", "F_e"], default="x", help="contact criterion")
 
 
@@ -92,8 +109,8 @@ def _in_scratch(command):
 
 
 def register(sub) -> None:
-    """Add the ``export-controller``, ``export-loop``, ``export-modelica`` and ``export-fmu``
-    sub-commands.
+    """Add the ``export-controller``, ``export-loop``, ``export-ssp``, ``export-modelica`` and
+    ``export-fmu`` sub-commands.
 
     Parameters
     ----------
@@ -118,6 +135,24 @@ def register(sub) -> None:
                    help="map a variable to the plant FMU's name, e.g. x=body.s (repeatable)")
     p.add_argument("--out", default="ClosedLoop.fmu", help="container FMU to write")
     p.set_defaults(func=_in_scratch(_export_loop))
+
+    p = sub.add_parser("export-ssp", help="write plant + controller as an SSP 1.0 archive",
+                       description="Write the closed loop of a scenario as an SSP 1.0 archive (.ssp): "
+                                   "SystemStructure.ssd with components plant and controller, their "
+                                   "connections and the default experiment; the two FMUs under resources/; "
+                                   "the scenario's parameter values as parameter sets (.ssv) bound to the "
+                                   "components. Runs in libcosim (CosimExecution.from_ssp_file) and "
+                                   "fmpy.ssp.simulate_ssp.")
+    _common(p, delay_default=1,
+            delay_help="measurement delay of the controller FMU [samples]: 1 (default) = F_c from the "
+                       "previous sample, which a Jacobi master (libcosim, fmpy.ssp) turns into exactly "
+                       "`fmu-switch simulate --delay 1`; 0 = the feedthrough variant, the run without delay "
+                       "only in a master that sets the controller's inputs before it reads F_c")
+    p.add_argument("--fmu", help="plant FMU, FMI 2.0 CS (default: the reference FMU)")
+    p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
+                   help="map a variable to the plant FMU's name, e.g. x=body.s (repeatable)")
+    p.add_argument("--out", default="Loop.ssp", help="SSP archive to write")
+    p.set_defaults(func=_in_scratch(_export_ssp))
 
     p = sub.add_parser("export-modelica", help="write the controller of a scenario as a Modelica declaration",
                        description="Print (or write) a FmuSwitch.Controllers.SwitchedController "

@@ -1,4 +1,9 @@
-"""``fmu-switch simulate``: co-simulate a scenario against a plant FMU."""
+"""``fmu-switch simulate``: co-simulate a scenario against a plant FMU.
+
+With ``--ssp Their.ssp --component NAME`` the plant FMU, the name mapping and the
+parameter values come from someone else's SSP archive (:func:`fmu_switch.ssp.plant_from_ssp`),
+checked before anything runs.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +21,46 @@ __all__ = ["register"]
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 
 
+def _from_ssp(args: argparse.Namespace) -> tuple:
+    """``(fmu, mapping, overrides, start_values)`` of the run: from the SSP when ``--ssp`` is given.
+
+    A parameter of the SSP that is one of the scenario's plant parameters (under our name or
+    mapped) becomes an override of the scenario, so that the run's record and the controller's
+    exact wall estimates follow the SSP's plant; the others are start values of the FMU's own
+    variables. ``--set``, ``--start`` and ``--map`` win over the SSP.
+    """
+    overrides, starts, mapping = overrides_from(args), starts_from(args), mapping_from(args)
+    if args.ssp is None:
+        if args.component is not None:
+            raise ParameterError("--component", args.component, "to come with --ssp FILE.ssp")
+        return args.fmu, mapping, overrides, starts
+    if args.fmu is not None:
+        raise ParameterError("--fmu", args.fmu, "no --fmu with --ssp (the plant FMU is the SSP component's)")
+    from ..interface import plant_start_values
+    from ..params import load_scenario
+    from ..ssp import plant_from_ssp
+    fmu, full, values = plant_from_ssp(args.ssp, args.component, mapping=mapping)
+    ours_of = {theirs: ours for ours, theirs in full.items()}
+    plant_names = set(plant_start_values(load_scenario(args.scenario, overrides=overrides)))
+    from_ssp, ssp_starts = {}, {}
+    for name, value in values.items():
+        ours = ours_of.get(name, name)
+        if ours in plant_names:
+            from_ssp[ours] = value
+        else:
+            ssp_starts[name] = value
+    return str(fmu), full, {**from_ssp, **overrides}, {**ssp_starts, **starts}
+
+
 def _simulate(args: argparse.Namespace) -> int:
+    if args.ssp is None:
+        return _simulate_in(args)
+    from ..scratch import scratch_folder
+    with scratch_folder("fmu_switch_ssp_"):            # the FMU extracted from the SSP goes with it
+        return _simulate_in(args)
+
+
+def _simulate_in(args: argparse.Namespace) -> int:
     import warnings
     from ..controller import load_law
     from ..simulation import simulate
@@ -29,9 +73,10 @@ def _simulate(args: argparse.Namespace) -> int:
                             delay=args.delay, seed=args.seed)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", FmuSwitchWarning)
-        df = simulate(args.scenario, fmu=args.fmu, rate=args.rate, t_end=args.t_end,
-                      overrides=overrides_from(args), mapping=mapping_from(args),
-                      measurement=meas, switch_on=args.switch_on, start_values=starts_from(args),
+        fmu, mapping, overrides, starts = _from_ssp(args)
+        df = simulate(args.scenario, fmu=fmu, rate=args.rate, t_end=args.t_end,
+                      overrides=overrides, mapping=mapping,
+                      measurement=meas, switch_on=args.switch_on, start_values=starts,
                       interface=args.interface, rtol=args.rtol, atol=args.atol,
                       controller=None if args.controller is None else load_law(args.controller),
                       output_interval=args.output_interval, stream=args.out if args.stream else None)
@@ -79,6 +124,12 @@ def register(sub) -> None:
     p.add_argument("--fmu", help="plant FMU (default: the reference FMU)")
     p.add_argument("--map", action="append", default=[], metavar="OURS=THEIRS",
                    help="map a variable to the FMU's name, e.g. x=body.s (repeatable)")
+    p.add_argument("--ssp", metavar="FILE.ssp",
+                   help="take the plant FMU, the name mapping (from the connections to a controller "
+                        "component whose connectors are named F_c, x, v, F_e) and the parameter values "
+                        "from an SSP 1.0 archive; checked before the run")
+    p.add_argument("--component", metavar="NAME",
+                   help="the SSP component that is the plant (default: the one named plant)")
     p.add_argument("--interface", choices=["cs", "me"],
                    help="drive the FMU through Co-Simulation or Model Exchange (default: CS when it has it)")
     p.add_argument("--rtol", type=float, help="relative tolerance of the Model Exchange integration "
