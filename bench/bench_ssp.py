@@ -91,7 +91,7 @@ def main():
         ours = fmu_switch.simulate(sc, measurement=MeasurementModel(delay=1))[list(COLUMNS)].to_numpy()[1:]
         print(f"{sc.name} at {sc.rate:g} Hz, {steps:,} steps, controller FMU with one sample of delay")
 
-        print("libcosim (libcosimpy 0.0.6), CosimExecution.from_ssp_file on the archive:")
+        print("libcosim, CosimExecution.from_ssp_file on the archive:")
         report("libcosim", libcosim_rows(path, steps), ours)
 
         def plant_alone():
