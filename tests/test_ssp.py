@@ -215,6 +215,9 @@ def test_simulate_with_the_ssp_plant_is_the_plain_run(loop, tmp_path, capsys):
     assert main(["simulate", "paper-fig2", "--ssp", str(loop), "--component", "plant", "--t-end", "0.12",
                  "--out", str(out)]) == 0
     got = pd.read_csv(out)
+    import json
+    assert json.loads(out.with_suffix(".json").read_text())["ssp"] == {"file": str(loop.resolve()),
+                                                                       "component": "plant"}
     want = _ours(t_end=0.12, delay=0)
     for c in COLUMNS:
         np.testing.assert_array_equal(got[c].to_numpy(), want[c].to_numpy())
@@ -316,6 +319,8 @@ def test_other_bad_inputs_are_refused_by_name(loop, tmp_path, capsys):
     _refused(["simulate", "paper-fig2", "--ssp", str(loop), "--fmu", "fmus/RigidContact.fmu", "--out", str(out)],
              "--fmu", capsys=capsys, out=out)
     _refused(["simulate", "paper-fig2", "--component", "plant", "--out", str(out)], "--component", "--ssp",
+             capsys=capsys, out=out)
+    _refused(["simulate", "planar-press", "--ssp", str(loop), "--out", str(out)], "--ssp", "planar-press is an arm",
              capsys=capsys, out=out)
     # a connection that maps our x onto a connector the FMU lacks: the plant's connector list is checked
     def change(m):

@@ -36,9 +36,13 @@ def _from_ssp(args: argparse.Namespace) -> tuple:
         return args.fmu, mapping, overrides, starts
     if args.fmu is not None:
         raise ParameterError("--fmu", args.fmu, "no --fmu with --ssp (the plant FMU is the SSP component's)")
+    from ..arm.kinds import arm_kind
     from ..interface import plant_start_values
     from ..params import load_scenario
     from ..ssp import plant_from_ssp
+    if arm_kind(args.scenario) is not None:
+        raise ParameterError("--ssp", args.ssp, f"a 1-DOF scenario with it: {args.scenario} is an arm, whose "
+                                                 "plant runs on its own master, not from an SSP")
     fmu, full, values = plant_from_ssp(args.ssp, args.component, mapping=mapping)
     ours_of = {theirs: ours for ours, theirs in full.items()}
     plant_names = set(plant_start_values(load_scenario(args.scenario, overrides=overrides)))
@@ -82,6 +86,9 @@ def _simulate_in(args: argparse.Namespace) -> int:
                       output_interval=args.output_interval, stream=args.out if args.stream else None)
     for w in caught:
         print(f"fmu-switch simulate: warning: {w.message}", file=sys.stderr)
+    if args.ssp is not None and not args.stream:
+        # the FMU ran from a scratch folder removed at the end: the sidecar says where it came from
+        df.attrs["ssp"] = {"file": str(Path(args.ssp).resolve()), "component": args.component or "plant"}
     path = Path(args.out) if args.stream else save_result(df, args.out)
     a = df.attrs
     kind = {"cs": "Co-Simulation", "me": "Model Exchange"}[a["interface"]]
