@@ -146,6 +146,20 @@ def test_libcosim_runs_the_archive_as_our_one_sample_delay_run(loop, ours_delay1
     np.testing.assert_array_equal(_breaks(Y[:, 0]), breaks)
 
 
+def test_libcosim_runs_a_compliant_wrist_loop_too(tmp_path):
+    """paper-fig5: the CompliantContact plant, with x_t, v_t, F_t as unconnected outputs and its wrist parameters."""
+    sc = load_scenario("paper-fig5", overrides={"t_end": 0.15})
+    path = export_ssp(sc, tmp_path / "Wrist.ssp")
+    with zipfile.ZipFile(path) as z:
+        ssd = z.read(SSD_NAME)
+        assert b'name="x_t" kind="output"' in ssd and b'name="k_t" kind="parameter"' in ssd
+    Y = _libcosim(path, round(sc.t_end * sc.rate))
+    ours = _ours(sc)[list(COLUMNS)].to_numpy()[1:]
+    assert np.max(ours[:, 2]) > 1.0                                # it is in contact
+    for i, c in enumerate(COLUMNS):
+        assert np.max(np.abs(Y[:, i] - ours[:, i])) <= 1e-9 * np.max(np.abs(ours[:, i])), c
+
+
 def test_libcosim_with_the_feedthrough_controller_is_still_one_sample_late(tmp_path):
     """A Jacobi master reads F_c before it sets the same sample's inputs: the feedthrough
     controller (delay 0) does not give our run without delay; it too gives the one-sample-delay run."""
