@@ -101,6 +101,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         Dense D;
         int hit = -1;
         double theta = 1.0;
+        bool beyond = false;   /* a stage past the mode's relation: its branch evaluated beyond its event */
         if (dt > h - t) dt = h - t;
         if (++steps > MAX_STEPS) {
             logError(comp, "DoStep: more than %ld integrator steps for one step of %g s at "
@@ -109,21 +110,27 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             return Error;
         }
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * a21 * k1[i];
+        beyond |= contactChange(r.mode, zt);
         f(&r, zt, k2);
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a31 * k1[i] + a32 * k2[i]);
+        beyond |= contactChange(r.mode, zt);
         f(&r, zt, k3);
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
+        beyond |= contactChange(r.mode, zt);
         f(&r, zt, k4);
         for (i = 0; i < NX; i++)
             zt[i] = z[i] + dt * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
+        beyond |= contactChange(r.mode, zt);
         f(&r, zt, k5);
         for (i = 0; i < NX; i++)
             zt[i] = z[i] + dt * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] +
                                  a65 * k5[i]);
+        beyond |= contactChange(r.mode, zt);
         f(&r, zt, k6);
         for (i = 0; i < NX; i++)
             zn[i] = z[i] + dt * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] +
                                  a76 * k6[i]);
+        beyond |= contactChange(r.mode, zn);
         f(&r, zn, k7);
         for (i = 0; i < NX; i++) {
             const double e = dt * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] +
@@ -135,10 +142,32 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (!(err <= 1.0)) {                     /* rejected (or not finite) */
             scale = isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.1;
             dt *= scale;
+            if (dt < tol && !isfinite(err) && beyond) {
+                /* The mode's branch is not a number past its own event (x^1.5 of a
+                   negative x): every step long enough to reach the crossing was refused,
+                   and the crossing is within tol of here. Step just past it along the
+                   derivative (as the bisection below steps just past a located event). */
+                double s = tol;
+                int j;
+                for (j = 0; j < 64; j++, s *= 2.0) {
+                    for (i = 0; i < NX; i++) zt[i] = z[i] + s * k1[i];
+                    if (contactChange(r.mode, zt)) break;
+                }
+                if (j < 64 && s < 1e6 * tol) {
+                    memcpy(z, zt, sizeof(z));
+                    t += s;
+                    goto switch_mode;
+                }
+            }
             if (dt < tol) {
-                logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
-                         "(the state is not finite or the model too stiff).", tol,
-                         comp->s.time + t);
+                if (!isfinite(err))
+                    logError(comp, "DoStep: the derivatives are not finite at t = %.17g s inside the "
+                             "current branch of the model (%s), with no event to end it: a value of "
+                             "the model is not a number there.", comp->s.time + t,
+                             r.mode == MODE_CONTACT ? "contact" : "free");
+                else
+                    logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
+                             "(the model is too stiff).", tol, comp->s.time + t);
                 return Error;
             }
             continue;
@@ -190,6 +219,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         dense(&D, theta, z);                     /* just past the event */
         t += theta * dt;
         if (hit == 1) { limitHit = true; break; }
+    switch_mode:
         r.mode = 1 - r.mode;
         F->nCrossings++;
         logEvent(comp, "t = %.17g s: contact %s inside DoStep (gap %.3g m).",

@@ -1,0 +1,117 @@
+"""Contact written the plain way: a branch that is not a number past its own event.
+
+``force = if pos > 0 then c * pos ^ 1.5 * (1 + lam * vel) else 0`` (tests/modelica_plain):
+the relation ``pos > 0`` is frozen between events, so the adaptive integrator's stages
+evaluate ``pos ^ 1.5`` at ``pos < 0`` while the mass leaves the wall. Every step long
+enough to reach the crossing is refused, the steps close in on it, and the crossing is
+taken where they end (``c/rk_flow.c``). Before, the step shrank to 1e-17 s and the
+export failed in Co-Simulation ("the integrator step fell below ...", fmi2DoStep status 3).
+
+Checked against an independent solution: scipy's DOP853 (rtol 1e-12) with the contact
+as an event, the push held over each communication step, and against the same wall
+written with ``noEvent(max(pos, 0))``, whose branch is defined on both sides.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+from scipy.integrate import solve_ivp
+
+from fmu_switch.modelica.exporter import export_fmu
+
+from modelica_exporter_setup import exporter_venv, needs_exporter  # noqa: F401  (shared set-up)
+
+PKG = Path(__file__).parent / "modelica_plain" / "PlainPkg"
+M, C, LAM = 0.5, 3e7, 0.3           # the models' defaults
+X0 = -1e-4
+
+pytestmark = needs_exporter
+
+
+def push(k: int, h: float) -> float:
+    """The held push: 12 N into the wall, then 3 N out, switching every 15 ms."""
+    return 12.0 if int(k * h / 0.015 + 1e-9) % 2 == 0 else -3.0
+
+
+def co_simulate(fmu: Path, h: float, n: int) -> np.ndarray:
+    """pos, vel, force after each of n communication steps of h, the push set before each."""
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(fmu)),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="plant")
+    s.instantiate()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    rows = []
+    try:
+        for k in range(n):
+            s.setReal([vr["push"]], [push(k, h)])
+            s.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
+            rows.append(s.getReal([vr["pos"], vr["vel"], vr["force"]]))
+    finally:
+        s.terminate()
+        s.freeInstance()
+    return np.array(rows)
+
+
+def reference(h: float, n: int) -> np.ndarray:
+    """scipy: each contact mode integrated on its own, the crossing an event, the push held."""
+    def model(contact, u):
+        def f(t, y):
+            F = C * max(y[0], 0.0) ** 1.5 * (1 + LAM * y[1]) if contact else 0.0
+            return [y[1], (u - F) / M]
+
+        def gap(t, y):
+            return y[0]
+        gap.terminal, gap.direction = True, (-1 if contact else 1)
+        return f, gap
+    y, contact, out = np.array([X0, 0.0]), False, []
+    for k in range(n):
+        t0, t1 = k * h, (k + 1) * h
+        while True:
+            f, gap = model(contact, push(k, h))
+            sol = solve_ivp(f, (t0, t1), y, method="DOP853", rtol=1e-12, atol=1e-16, events=gap)
+            if sol.status == 1:                      # contact made or broken inside the step
+                t0, y, contact = sol.t_events[0][0], sol.y_events[0][0], not contact
+                continue
+            y = sol.y[:, -1]
+            break
+        out.append([y[0], y[1], C * max(y[0], 0.0) ** 1.5 * (1 + LAM * y[1]) if contact else 0.0])
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory):
+    out = tmp_path_factory.mktemp("plain_fmus")
+    return {m: export_fmu(f"PlainPkg.{m}", out / f"{m}.fmu", package=PKG)
+            for m in ("HuntCrossleyPlain", "HuntCrossleyMax")}
+
+
+@pytest.mark.parametrize("h", [1e-4, 1e-3])
+def test_plain_hunt_crossley_runs_through_every_break_and_follows_scipy(fmus, h):
+    """0.2 s, 14 contact changes (at h = 1e-3 inside the steps). Measured, of each signal's
+    peak: plain 1.4e-9 over the first 4 changes at both steps (the max() form 4.8e-8 at
+    h = 1e-4, 5.9e-9 at 1e-3), 3.5e-7 over all 14 (max() 4.9e-6, 1.2e-6): the steps closing
+    in on a break locate it better than the max() form's bisection on its continuous
+    extension, where pos^1.5 is not smooth."""
+    n = int(round(0.2 / h))
+    ref = reference(h, n)
+    plain, smooth = co_simulate(fmus["HuntCrossleyPlain"], h, n), co_simulate(fmus["HuntCrossleyMax"], h, n)
+    contact = ref[:, 0] > 0
+    changes = np.flatnonzero(contact[1:] != contact[:-1])
+    assert len(changes) == 14
+    assert ((plain[:, 0] > 0) == contact).all()              # in the wall at the same samples
+    peak = np.abs(ref).max(axis=0)
+    first4 = changes[3] + 2
+
+    def error(run, rows=slice(None)):
+        return float((np.abs(run[rows] - ref[rows]) / peak).max())
+    assert error(plain, slice(0, first4)) <= 5e-9
+    assert error(plain) <= 1e-6
+    assert error(plain) <= error(smooth)                      # no worse than the form defined on both sides
