@@ -39,7 +39,7 @@ from __future__ import annotations
 import shutil
 import tempfile
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, NamedTuple
 
 from .errors import FmuError
 from .interface import (INPUT, REQUIRED_OUTPUTS, SIGNAL_UNITS, parse_mapping, plant_start_values,
@@ -62,6 +62,72 @@ def _f64(var):
     """
     import attrs
     return attrs.evolve(var, type="Float64") if var.type == "Real" else var
+
+
+class LoopPlant(NamedTuple):
+    """The plant of a loop to export, checked (:func:`loop_plant`).
+
+    Attributes
+    ----------
+    scenario : Scenario
+        The scenario, overrides applied.
+    mapping : dict
+        Our names -> the plant FMU's.
+    path : Path
+        The plant FMU.
+    outputs : list of str
+        The plant's outputs, by our names.
+    has : dict
+        Each scenario plant parameter -> whether the FMU has it.
+    """
+
+    scenario: Scenario
+    mapping: dict
+    path: Path
+    outputs: list
+    has: dict
+
+
+def loop_plant(scenario, overrides, plant_fmu, mapping, refusal: str) -> LoopPlant:
+    """The scenario and its plant FMU opened once and checked, for a loop written to a file.
+
+    Shared by :func:`build_loop` and ``fmu_switch.ssp.export_ssp``.
+
+    Parameters
+    ----------
+    scenario : str, Path or Scenario
+        The scenario.
+    overrides : mapping or None
+        As ``--set``.
+    plant_fmu : str, Path or None
+        The plant FMU; default the scenario's reference FMU.
+    mapping : mapping or None
+        As ``--map``.
+    refusal : str
+        What the message of a plant that is not FMI 2.0 says first (the format joins FMI 2.0 plants).
+
+    Returns
+    -------
+    LoopPlant
+
+    Raises
+    ------
+    ScenarioError, ParameterError
+        Bad scenario, override or mapping.
+    FmuError
+        The plant cannot be opened, lacks a variable, or is not FMI 2.0 Co-Simulation.
+    """
+    from .cosim import step_count
+    from .plant import PlantFMU
+    sc = load_scenario(scenario, overrides=overrides)
+    step_count(sc.t0, sc.t_end, sc.rate)
+    mapping = parse_mapping(mapping)
+    plant_path = Path(plant_fmu) if plant_fmu is not None else reference_fmu_for(sc)
+    with PlantFMU(plant_path, mapping) as plant:          # checks names, causalities, CS
+        if plant.fmi_version != 2:
+            raise FmuError(f"{plant_path}: {refusal}; this one is FMI {plant.fmi_version}")
+        return LoopPlant(sc, mapping, plant_path, list(plant.output_names),
+                         {n: plant.has(n) for n in plant_start_values(sc)})
 
 
 def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *, plant_fmu=None,
@@ -107,8 +173,6 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
     """
     from fmpy import read_model_description
     from .controller_fmu import CONTROLLER_PARAMETERS, build_controller_fmu
-    from .cosim import step_count
-    from .plant import PlantFMU
     try:
         from fmpy.container_fmu.cli import create_container_fmu
         from fmpy.container_fmu.config import Component, Configuration, Connection
@@ -116,16 +180,8 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
         raise FmuError("export-loop needs fmpy >= 0.3.26 (module fmpy.container_fmu)") from None
     from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
 
-    sc = load_scenario(scenario, overrides=overrides)
-    step_count(sc.t0, sc.t_end, sc.rate)
-    mapping = parse_mapping(mapping)
-    plant_path = Path(plant_fmu) if plant_fmu is not None else reference_fmu_for(sc)
-    with PlantFMU(plant_path, mapping) as plant:          # checks names, causalities, CS
-        if plant.fmi_version != 2:
-            raise FmuError(f"{plant_path}: export-loop joins FMI 2.0 plants; this one is FMI "
-                           f"{plant.fmi_version}")
-        outputs = list(plant.output_names)
-        has = {n: plant.has(n) for n in plant_start_values(sc)}
+    sc, mapping, plant_path, outputs, has = loop_plant(scenario, overrides, plant_fmu, mapping,
+                                                       "export-loop joins FMI 2.0 plants")
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="fmu_switch_loop_") as tmp:

@@ -57,10 +57,11 @@ import zipfile
 from pathlib import Path
 from typing import Any, Mapping, NamedTuple
 
+from .container import loop_plant
 from .errors import FmuError, FmuSwitchWarning, ParameterError, SspError
 from .interface import (BASE_UNITS, INPUT, PARAMETER_UNITS, REFERENCES, REQUIRED_OUTPUTS, SIGNAL_UNITS,
-                        WRIST_OUTPUTS, parse_mapping, plant_start_values, reference_fmu_for)
-from .params import Scenario, load_scenario, wall_estimates
+                        WRIST_OUTPUTS, parse_mapping, plant_start_values)
+from .params import Scenario, wall_estimates
 from .results import atomic_write
 
 __all__ = ["export_ssp", "plant_from_ssp", "controller_fmu", "validate_ssp", "ssp_parameter_set",
@@ -273,21 +274,12 @@ def export_ssp(scenario: str | Scenario = "paper-fig2", out="Loop.ssp", *, plant
     from fmpy import read_model_description
 
     from .controller_fmu import CONTROLLER_PARAMETERS
-    from .cosim import step_count
-    from .plant import PlantFMU
 
     if delay not in (0, 1):
         raise ParameterError("delay", delay, "0 or 1 [samples]")
-    sc = load_scenario(scenario, overrides=overrides)
-    step_count(sc.t0, sc.t_end, sc.rate)
-    mapping = parse_mapping(mapping)
-    plant_path = Path(plant_fmu) if plant_fmu is not None else reference_fmu_for(sc)
-    with PlantFMU(plant_path, mapping) as plant:          # checks names, causalities, CS
-        if plant.fmi_version != 2:
-            raise FmuError(f"{plant_path}: export-ssp joins FMI 2.0 plants (libcosim and fmpy.ssp run "
-                           f"FMI 1.0/2.0); this one is FMI {plant.fmi_version}")
-        outputs = list(plant.output_names)
-        has = {n: plant.has(n) for n in plant_start_values(sc)}
+    sc, mapping, plant_path, outputs, has = loop_plant(
+        scenario, overrides, plant_fmu, mapping, "export-ssp joins FMI 2.0 plants (libcosim and fmpy.ssp run "
+        "FMI 1.0/2.0)")
 
     def theirs(name: str) -> str:
         return mapping.get(name, name)
