@@ -1,5 +1,8 @@
 """Contact written the plain way: a branch that is not a number past its own event.
 
+Both adaptive integrators are checked: the one-relation path (``c/rk_flow.c``) and the
+generic event path of a model with a when-clause (``c/event_flow.c``).
+
 ``force = if pos > 0 then c * pos ^ 1.5 * (1 + lam * vel) else 0`` (tests/modelica_plain):
 the relation ``pos > 0`` is frozen between events, so the adaptive integrator's stages
 evaluate ``pos ^ 1.5`` at ``pos < 0`` while the mass leaves the wall. Every step long
@@ -90,19 +93,25 @@ def reference(h: float, n: int) -> np.ndarray:
 def fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("plain_fmus")
     return {m: export_fmu(f"PlainPkg.{m}", out / f"{m}.fmu", package=PKG)
-            for m in ("HuntCrossleyPlain", "HuntCrossleyMax")}
+            for m in ("HuntCrossleyPlain", "HuntCrossleyMax", "HuntCrossleyCounted")}
 
 
+@pytest.mark.parametrize("model", ["HuntCrossleyPlain", "HuntCrossleyCounted"])
 @pytest.mark.parametrize("h", [1e-4, 1e-3])
-def test_plain_hunt_crossley_runs_through_every_break_and_follows_scipy(fmus, h):
+def test_plain_hunt_crossley_runs_through_every_break_and_follows_scipy(fmus, h, model):
     """0.2 s, 14 contact changes (at h = 1e-3 inside the steps). Measured, of each signal's
     peak: plain 1.4e-9 over the first 4 changes at both steps (the max() form 4.8e-8 at
     h = 1e-4, 5.9e-9 at 1e-3), 3.5e-7 over all 14 (max() 4.9e-6, 1.2e-6): the steps closing
     in on a break locate it better than the max() form's bisection on its continuous
-    extension, where pos^1.5 is not smooth."""
+    extension, where pos^1.5 is not smooth. ``HuntCrossleyCounted`` adds a when-clause, so
+    the generic event path (``c/event_flow.c``) integrates it: 1.4e-9 / 2.0e-9 over the
+    first 4 changes, 2.7e-7 / 4.7e-7 over all 14."""
+    import zipfile
+    flow = "event_flow.c" if model == "HuntCrossleyCounted" else "rk_flow.c"
+    assert f"sources/{flow}" in zipfile.ZipFile(fmus[model]).namelist()
     n = int(round(0.2 / h))
     ref = reference(h, n)
-    plain, smooth = co_simulate(fmus["HuntCrossleyPlain"], h, n), co_simulate(fmus["HuntCrossleyMax"], h, n)
+    plain, smooth = co_simulate(fmus[model], h, n), co_simulate(fmus["HuntCrossleyMax"], h, n)
     contact = ref[:, 0] > 0
     changes = np.flatnonzero(contact[1:] != contact[:-1])
     assert len(changes) == 14

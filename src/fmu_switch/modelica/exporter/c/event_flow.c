@@ -94,6 +94,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         double err = 0.0, scale, theta = 1.0, lo = 0.0;
         Dense D;
         int hit = -1, p;
+        bool beyond = false;   /* a stage past a relation: its branch evaluated beyond its event */
         if (dt > h - t) dt = h - t;
         if (++steps > MAX_STEPS) {
             logError(comp, "DoStep: more than %ld integrator steps for one step of %g s at "
@@ -101,21 +102,27 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             return Error;
         }
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * a21 * k1[i];
+        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k2);
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a31 * k1[i] + a32 * k2[i]);
+        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k3);
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
+        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k4);
         for (i = 0; i < NX; i++)
             zt[i] = z[i] + dt * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
+        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k5);
         for (i = 0; i < NX; i++)
             zt[i] = z[i] + dt * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] +
                                  a65 * k5[i]);
+        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k6);
         for (i = 0; i < NX; i++)
             zn[i] = z[i] + dt * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] +
                                  a76 * k6[i]);
+        beyond = beyond || eventsPending(d, t0 + t + dt, zn);
         derivatives(d, MODE_FREE, zn, u, k7);
         for (i = 0; i < NX; i++) {
             const double e = dt * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] +
@@ -127,9 +134,30 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (!(err <= 1.0)) {                     /* rejected (or not finite) */
             scale = isfinite(err) ? fmax(0.2, 0.9 * pow(err, -0.2)) : 0.1;
             dt *= scale;
+            if (dt < tol && !isfinite(err) && beyond) {
+                /* a branch not a number past its own event (as in rk_flow.c): the crossing
+                   is within tol of here; step just past it along the derivative */
+                double sp = tol;
+                int j;
+                for (j = 0; j < 64; j++, sp *= 2.0) {
+                    for (i = 0; i < NX; i++) zt[i] = z[i] + sp * k1[i];
+                    if (eventsPending(d, t0 + t + sp, zt)) break;
+                }
+                if (j < 64 && sp < 1e6 * tol) {
+                    memcpy(z, zt, sizeof(z));
+                    t += sp;
+                    hit = 0;
+                    goto event_here;
+                }
+            }
             if (dt < tol) {
-                logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
-                         "(the state is not finite or the model too stiff).", tol, t0 + t);
+                if (!isfinite(err))
+                    logError(comp, "DoStep: the derivatives are not finite at t = %.17g s inside the "
+                             "model's current branches, with no event to end them: a value of the "
+                             "model is not a number there.", t0 + t);
+                else
+                    logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
+                             "(the model is too stiff).", tol, t0 + t);
                 return Error;
             }
             continue;
@@ -176,6 +204,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         }
         if (theta >= 1.0) memcpy(z, zn, sizeof(z)); else dense(&D, theta, z);
         t += theta * dt;
+    event_here:
         setStates(d, z);
         if (hit == 1) { limitHit = true; break; }
         if (settle(comp, t0 + t, z) != OK) return Error;
