@@ -8,6 +8,7 @@ leaves its parent's plants and folders alone.
 import multiprocessing
 import shutil
 import threading
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -106,3 +107,20 @@ def test_a_forked_child_leaves_its_parents_plants_alone(empty_pool):
     child.join(timeout=120)
     assert child.exitcode == 0 and folder.exists() and parent_plant._fmu is not None
     assert peak == float(simulate("paper-fig2", rate=5_000)["F_e"].max())
+
+
+def test_a_scenario_file_changed_on_disk_is_read_anew(tmp_path):
+    """Scenarios and trajectories are kept by the file's text: an edit is seen at the next call."""
+    from fmu_switch.params import read_scenario_document
+    doc, _ = read_scenario_document("paper-fig2")
+    text = (Path(__file__).parents[1] / "src" / "fmu_switch" / "scenarios" / "paper-fig2.toml").read_text()
+    path = tmp_path / "mine.toml"
+    path.write_text(text)
+    first = simulate(path, rate=5_000)
+    assert text.count("\nb_f = 5.0") == 1
+    path.write_text(text.replace("\nb_f = 5.0", "\nb_f = 9000.0"))
+    second = simulate(path, rate=5_000)
+    assert (first.attrs["parameters"]["b_f"], second.attrs["parameters"]["b_f"]) == (doc["controller"]["b_f"], 9000)
+    assert not np.array_equal(first["F_c"].to_numpy(), second["F_c"].to_numpy())
+    doc["controller"]["b_f"] = -1.0                     # the caller's copy: the cache is not touched
+    assert read_scenario_document("paper-fig2")[0]["controller"]["b_f"] == 5

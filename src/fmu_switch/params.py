@@ -30,6 +30,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+from ._cache import remember
 from .errors import ParameterError, ScenarioError
 
 __all__ = [
@@ -421,10 +422,7 @@ def load_scenario(scenario: str | Path | Scenario, *, overrides: Mapping[str, An
         text, source = _scenario_text(scenario)
         built = _LOADED.get((text, source))           # a Scenario is frozen: one object serves every call
         if built is None:
-            built = scenario_from_dict(_parsed(text, source), source)
-            _LOADED[(text, source)] = built
-            while len(_LOADED) > 64:
-                del _LOADED[next(iter(_LOADED))]
+            built = remember(_LOADED, (text, source), scenario_from_dict(_parsed(text, source), source), 64)
         scenario = built
     if not overrides:
         return scenario
@@ -489,9 +487,7 @@ def _parsed(text: str, source: str) -> dict:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
-        _PARSED[text] = doc
-        while len(_PARSED) > 64:
-            del _PARSED[next(iter(_PARSED))]
+        remember(_PARSED, text, doc, 64)
     return doc
 
 

@@ -60,6 +60,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from ._cache import remember
 from .errors import ParameterError, ScenarioError
 from .params import Scenario, is_finite_number, wall_estimates
 
@@ -772,9 +773,7 @@ def trajectories_for(scenarios: Sequence[Scenario]) -> list[Trajectory | Excepti
         for i, tr in zip(members, built):
             out[i] = tr
             if not isinstance(tr, Exception):
-                _BUILT[(profile, *estimates[i])] = tr
-                while len(_BUILT) > _BUILT_SIZE:
-                    del _BUILT[next(iter(_BUILT))]
+                remember(_BUILT, (profile, *estimates[i]), tr, _BUILT_SIZE)
     return out
 
 
