@@ -225,3 +225,10 @@ def test_an_arm_run_that_does_not_fit_is_refused_and_output_interval_is_refused_
     with pytest.raises(ParameterError) as e:
         simulate_any("planar-press", output_interval=1e-3)
     assert e.value.name == "output_interval" and "arm scenario" in str(e.value)
+
+
+def test_cli_refuses_plot_with_stream_before_running(tmp_path):
+    proc = subprocess.run([str(FMU_SWITCH), "simulate", "paper-fig2", "--stream", "--out", "r.csv", "--plot", "r.png"],
+                          cwd=tmp_path, capture_output=True, text=True)
+    assert proc.returncode == 2 and "no --plot with --stream" in proc.stderr and "Traceback" not in proc.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -73,6 +73,9 @@ def _simulate_in(args: argparse.Namespace) -> int:
     from ..results import save_result
     if args.plot and Path(args.plot).suffix.lower() not in PLOT_SUFFIXES:
         raise ParameterError("--plot", args.plot, "a file name ending in " + ", ".join(PLOT_SUFFIXES))
+    if args.plot and args.stream:
+        raise ParameterError("--plot", args.plot, "no --plot with --stream: the streamed rows are in the file, "
+                             "not in memory (plot a run kept with --output-interval instead)")
     meas = MeasurementModel(encoder_resolution=args.encoder_resolution, force_noise=args.force_noise,
                             delay=args.delay, seed=args.seed)
     with warnings.catch_warnings(record=True) as caught:
