@@ -190,3 +190,20 @@ slave.freeInstance()
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     import fmu_switch
     assert out.stdout.strip().splitlines()[-1] == fmu_switch.__file__
+
+
+def test_the_embedded_modules_are_their_own_import_closure():
+    """Every module the controller FMU's copy imports at its top level travels with it
+    (a new import of params.py or trajectory.py once broke every controller FMU)."""
+    import ast
+    from pathlib import Path
+    import fmu_switch
+    from fmu_switch.controller_fmu import _MODULES
+    root = Path(fmu_switch.__file__).parent
+    missing = set()
+    for name in _MODULES:
+        for node in ast.parse((root / name).read_text(encoding="utf-8")).body:      # top level only
+            if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
+                if f"{node.module.split('.')[0]}.py" not in _MODULES:
+                    missing.add((name, node.module))
+    assert not missing

@@ -6,7 +6,7 @@ FMU: the slave class below calls
 function the co-simulation master calls) and evaluates the reference with
 :func:`fmu_switch.trajectory.build_trajectory` from the scenario's profile,
 which is embedded in the FMU's resources (``scenario.json``) together with a
-copy of the modules it needs (``fmu_switch_embedded/{controller,trajectory,params,_lazy,
+copy of the modules it needs (``fmu_switch_embedded/{controller,trajectory,params,_lazy,_cache,
 errors}.py``). Nothing of the law is rewritten here.
 
 Interface of ``SwitchedController.fmu``:
@@ -67,7 +67,7 @@ CONTROLLER_PARAMETERS = ("M_a", "k_p", "k_d", "k_f", "b_f")
 #: reference signals exposed as outputs
 REFERENCE_OUTPUTS = ("x_d", "dx_d", "ddx_d", "F_d")
 #: package modules copied into the FMU (the controller's import closure)
-_MODULES = ("__init__.py", "_lazy.py", "errors.py", "params.py", "controller.py", "trajectory.py")
+_MODULES = ("__init__.py", "_lazy.py", "_cache.py", "errors.py", "params.py", "controller.py", "trajectory.py")
 
 # The slave script written into the FMU. It holds no control law of its own:
 # the law is SwitchedController.force_function(), the reference is
