@@ -164,11 +164,11 @@ def _run_in_windows(scenario, plant, measurement, switch_on, start_values, nativ
         raise ParameterError("measurement", measurement, "an ideal measurement with output_interval or stream "
                              "(a measurement model's delay line and differences span the windows): "
                              "record every sample, or measure ideally")
+    from .lockstep import run_prepared
     p = prepare_run(scenario, plant, measurement, switch_on, start_values, controller, rows=WINDOW)
     with Recorder(p.h, p.traj.contact_windows, every, stream) as recorder:
         while True:
             if law_in_c:
-                from .lockstep import run_prepared
                 res = run_prepared([p], [plant], controller=controller, frames=False)[0]
             else:
                 res = _loop(p, plant, native)

@@ -37,7 +37,7 @@ from .status import RunStatus, diverged
 from .trajectory import trajectory_for
 
 
-__all__ = ["UNITS", "DIVERGED", "MAX_STEPS", "step_count", "PreparedRun", "sample_times", "reference_key",
+__all__ = ["UNITS", "DIVERGED", "MAX_STEPS", "whole_periods", "step_count", "PreparedRun", "sample_times", "reference_key",
            "prepare_run", "next_window", "result_frame", "RunArrays"]
 
 #: units of the result columns (the plant contract's table)
@@ -46,6 +46,27 @@ UNITS = SIGNAL_UNITS
 DIVERGED = 1e3
 #: most samples of one run (1e8 samples of x, v, F_e, F_c, ... take about 10 GB)
 MAX_STEPS = 100_000_000
+
+
+def whole_periods(periods: float) -> int:
+    """``periods`` as an integer >= 1 when it is one to 1e-9 relative, else 0.
+
+    The one test of "a whole number of controller periods": a run's length
+    (:func:`step_count`), a recording interval (:func:`fmu_switch.recording.record_every`).
+
+    Parameters
+    ----------
+    periods : float
+        A duration times the rate.
+
+    Returns
+    -------
+    int
+    """
+    if not math.isfinite(periods):
+        return 0
+    n = int(round(periods))
+    return n if n >= 1 and abs(periods - n) <= 1e-9 * max(1.0, periods) else 0
 
 
 def step_count(t0: float, t_end: float, rate: float) -> int:
@@ -69,8 +90,8 @@ def step_count(t0: float, t_end: float, rate: float) -> int:
         the run would not end on a sample.
     """
     n_float = (t_end - t0) * rate
-    n = int(round(n_float))
-    if n < 1 or abs(n_float - n) > 1e-9 * max(1.0, n_float):
+    n = whole_periods(n_float)
+    if n == 0:
         raise ParameterError("t_end", t_end, f"t0 + k / rate for an integer k >= 1 (rate = {rate:g} Hz, "
                              f"t0 = {t0:g} s gives {n_float:.6g} periods)")
     if n > MAX_STEPS:
@@ -177,7 +198,7 @@ class PreparedRun:
     final: bool = True
 
 
-def sample_times(scenario: Scenario, rows: int | None = None) -> tuple[float, int, np.ndarray]:
+def sample_times(scenario: Scenario, rows: int | None = None, first: int = 0) -> tuple[float, int, np.ndarray]:
     """``(h, n, t)``: the period, the number of steps and the sample times ``t_k = t0 + k h``.
 
     An integer counter, never an accumulated sum (the sampling convention).
@@ -187,12 +208,14 @@ def sample_times(scenario: Scenario, rows: int | None = None) -> tuple[float, in
     scenario : Scenario
         Its ``rate``, ``t0`` and ``t_end``.
     rows : int, optional
-        The first window of a long run only: steps ``0 .. min(rows, n)``.
+        A window of a long run only: at most ``rows`` steps from sample ``first``.
+    first : int
+        The run's sample the window starts at (``t`` is then ``t_first ..``, ``n`` its steps).
     """
     h = 1.0 / scenario.rate
-    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
+    n = step_count(scenario.t0, scenario.t_end, scenario.rate) - first
     n = n if rows is None else min(n, rows)
-    return h, n, scenario.t0 + np.arange(n + 1) * h
+    return h, n, scenario.t0 + np.arange(first, first + n + 1) * h
 
 
 def reference_key(scenario: Scenario) -> tuple:
@@ -294,11 +317,10 @@ def next_window(p: PreparedRun, rows: int) -> PreparedRun:
     """
     if p.final:
         raise ValueError("the run's last window has no next")
-    n_run = step_count(p.scenario.t0, p.scenario.t_end, p.scenario.rate)
     k0 = p.k0 + p.n
-    n = min(rows, n_run - k0)
-    t = p.scenario.t0 + np.arange(k0, k0 + n + 1) * p.h     # as sample_times: the run's k times h
-    return replace(p, n=n, t=t, refs=tuple(p.traj(t)), k0=k0, final=k0 + n == n_run)
+    _, n, t = sample_times(p.scenario, rows, first=k0)
+    final = k0 + n == step_count(p.scenario.t0, p.scenario.t_end, p.scenario.rate)
+    return replace(p, n=n, t=t, refs=tuple(p.traj(t)), k0=k0, final=final)
 
 
 class _ReadOnlyDict(dict):

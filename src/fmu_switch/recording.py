@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import contextlib
 import json
-import math
 import os
 import resource
 from pathlib import Path
@@ -31,7 +30,7 @@ import numpy as np
 
 from .errors import FmuSwitchError, ParameterError
 from .metrics import OnlineMetrics
-from .pipeline import RunArrays, _read_only, step_count
+from .pipeline import RunArrays, _read_only, step_count, whole_periods
 from .results import _jsonable, atomic_write, sidecar_path, write_rows, write_text
 
 __all__ = ["WINDOW", "record_every", "Recorder", "full_record_bytes", "record_bytes", "available_memory",
@@ -67,11 +66,10 @@ def record_every(scenario, output_interval) -> int:
     if output_interval is None:
         return 1
     try:
-        m_float = float(output_interval) * scenario.rate
+        m = whole_periods(float(output_interval) * scenario.rate)
     except (TypeError, ValueError):
-        m_float = math.nan
-    m = round(m_float) if math.isfinite(m_float) else 0
-    if m < 1 or abs(m_float - m) > 1e-9 * max(1.0, m_float):
+        m = 0
+    if m == 0:
         raise ParameterError("output_interval", output_interval,
                              f"a positive multiple of the controller period 1/rate = {1 / scenario.rate:g} s "
                              f"(rate {scenario.rate:g} Hz)")
