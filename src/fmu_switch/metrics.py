@@ -194,6 +194,11 @@ class RunMetrics:
         return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
+_NAN = float("nan")
+#: the metrics of a run that stopped before its second sample
+_NOTHING_MEASURED = RunMetrics(_NAN, _NAN, 0, 0.0, _NAN, _NAN, _NAN, _NAN, _NAN)
+
+
 def force_tracking_error(df: pd.DataFrame, window, after: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """``F_e - F_d`` over the intended contact window ``[a + after, b)``.
 
@@ -256,8 +261,7 @@ def run_metrics(df: pd.DataFrame, windows=None) -> RunMetrics:
         return RunMetrics(**{k: float(v) if isinstance(v, str) else v for k, v in df.attrs["metrics"].items()})
     windows = windows if windows is not None else df.attrs.get("contact_windows") or []
     if len(df) < 2:       # a run that stopped before its second sample: nothing to measure
-        nan = float("nan")
-        return RunMetrics(nan, nan, 0, 0.0, nan, nan, nan, nan, nan)
+        return _NOTHING_MEASURED
     a, b = windows[0] if windows else (float("nan"), float("nan"))
     cols = [np.asarray(df[c], dtype=float)[:, None] for c in ("F_e", "F_d", "x", "x_d")]
     table = metric_columns(np.asarray(df["time"]), plant_contact(df)[:, None], *cols, np.array([a]),
@@ -365,6 +369,20 @@ def bounce_label(df) -> dict:
     return label_columns(t, plant_contact(df)[:, None], np.array([a]), np.array([b]))[0]
 
 
+def _settled_window(a, first, b, h):
+    """``[lo, hi)`` of :func:`bounce_label`'s settled window, for windows ``[a, b)``, first contacts
+    ``first`` and sample period ``h`` (arrays or scalars): ``[max(a, first) + T, b - T)``, its ends
+    moved in by 1e-6 h, so that a sample at them up to rounding counts as at them."""
+    eps = 1e-6 * h
+    return np.maximum(a, first) + TRANSIENT - eps, b - TRANSIENT - eps
+
+
+def _label(bounces, off, losses, fraction) -> dict:
+    """One run's :func:`bounce_label` from its settled window's counts."""
+    return {"bouncing": bool(bounces > 0 or off), "bounces": int(bounces), "off_wall": bool(off),
+            "settled_losses": int(losses), "settled_contact_fraction": float(fraction)}
+
+
 _NO_LABEL = {"bouncing": None, "bounces": None, "off_wall": None, "settled_losses": None,
              "settled_contact_fraction": None}
 
@@ -390,9 +408,8 @@ def label_columns(t, contact, a, b) -> list[dict]:
     tc = t[:, None]
     h = t[1] - t[0]
     valid = (t[-1] >= b - 0.5 * h) & c.any(axis=0)
-    start = np.maximum(a, t[np.argmax(c, axis=0)]) + TRANSIENT
-    eps = 1e-6 * h  # a sample at the settled window's ends up to rounding counts as at them
-    sel = (tc >= start - eps) & (tc < b - TRANSIENT - eps)
+    lo, hi = _settled_window(a, t[np.argmax(c, axis=0)], b, h)
+    sel = (tc >= lo) & (tc < hi)
     n_sel = np.count_nonzero(sel, axis=0)
     valid &= n_sel > 0
     bounces = np.count_nonzero(~c[:-1] & c[1:] & sel[1:], axis=0)
@@ -400,9 +417,8 @@ def label_columns(t, contact, a, b) -> list[dict]:
     off = ~c[np.argmax(sel, axis=0), np.arange(c.shape[1])]
     with np.errstate(invalid="ignore", divide="ignore"):
         fraction = np.count_nonzero(c & sel, axis=0) / n_sel
-    return [{"bouncing": bool(bounces[r] > 0 or off[r]), "bounces": int(bounces[r]), "off_wall": bool(off[r]),
-             "settled_losses": int(losses[r]), "settled_contact_fraction": float(fraction[r])}
-            if valid[r] else dict(_NO_LABEL) for r in range(c.shape[1])]
+    return [_label(bounces[r], off[r], losses[r], fraction[r]) if valid[r] else dict(_NO_LABEL)
+            for r in range(c.shape[1])]
 
 
 class OnlineMetrics:
@@ -428,7 +444,7 @@ class OnlineMetrics:
         self._has_window = bool(windows)
         self._rows = 0
         self._head = None                    # a first part of a single row, until the next
-        self._t01: list = []                 # the record's first two times (its h)
+        self._h = None                       # the record's t[1] - t[0], from its first two rows
         self._t_last = np.nan
         self._c_prev = None                  # contact at the last row fed
         self._peak = None
@@ -460,8 +476,8 @@ class OnlineMetrics:
 
     def _add(self, t, c, F_e, F_d, x, x_d) -> None:
         a, b = self._a, self._b
-        if not self._t01:
-            self._t01 = t[:2].tolist()
+        if self._h is None:
+            self._h = t[1] - t[0]
         peak = F_e.max()
         self._peak = peak if self._peak is None else np.max([self._peak, peak])
         if np.isnan(self._first) and c.any():
@@ -481,7 +497,7 @@ class OnlineMetrics:
         self._sum("position_rms_free", x, x_d, ~in_w)
         # the lag's interval [a + T, b), with the largest shift's rows before it (a few more
         # for rounding): _force_lags then finds the same first row, shifts and sums
-        h = self._t01[1] - self._t01[0]
+        h = self._h
         keep = (t >= a + TRANSIENT - (round(_MAX_LAG / h) + 3) * h) & (t < b)
         if keep.any():
             self._lag_rows.append((t[keep], F_e[keep], F_d[keep]))
@@ -506,10 +522,7 @@ class OnlineMetrics:
         """The settled window's counts of :func:`label_columns`, once the first contact is known."""
         if np.isnan(self._first):
             return
-        h = self._t01[1] - self._t01[0]
-        start = max(self._a, self._first) + TRANSIENT
-        eps = 1e-6 * h
-        lo, hi = start - eps, self._b - TRANSIENT - eps
+        lo, hi = _settled_window(self._a, self._first, self._b, self._h)
         sel = (t >= lo) & (t < hi)
         if sel.any():
             if self._off is None:
@@ -524,14 +537,14 @@ class OnlineMetrics:
         """The run's :class:`RunMetrics`, as :func:`run_metrics` gives them on the whole record."""
         nan = float("nan")
         if self._rows < 2:
-            return RunMetrics(nan, nan, 0, 0.0, nan, nan, nan, nan, nan)
+            return _NOTHING_MEASURED
         a, b = self._a, self._b
         rms = {k: (float(np.sqrt(v[0] / v[1])) if v[1] else nan) for k, v in self._sums.items()}
         lag = nan
         if self._lag_rows:
             t, F_e, F_d = (np.concatenate(parts) for parts in zip(*self._lag_rows))
             lag = float(_force_lags(t, F_e[:, None], F_d[:, None], np.array([a + TRANSIENT]), np.array([b]),
-                                    h=self._t01[1] - self._t01[0])[0])
+                                    h=self._h)[0])
         return RunMetrics(
             peak_force=float(self._peak), first_contact=float(self._first), contact_losses=self._losses,
             bounce_duration=float(self._last_loss - self._first) if self._losses else 0.0,
@@ -543,10 +556,7 @@ class OnlineMetrics:
         """The run's :func:`bounce_label`, as on the whole record."""
         if not self._has_window or self._rows < 2:
             return dict(_NO_LABEL)
-        h = self._t01[1] - self._t01[0]
-        valid = self._t_last >= self._b - 0.5 * h and not np.isnan(self._first) and self._n_sel > 0
+        valid = self._t_last >= self._b - 0.5 * self._h and not np.isnan(self._first) and self._n_sel > 0
         if not valid:
             return dict(_NO_LABEL)
-        return {"bouncing": bool(self._bounces > 0 or self._off), "bounces": self._bounces,
-                "off_wall": bool(self._off), "settled_losses": self._settled_losses,
-                "settled_contact_fraction": float(self._c_sel / self._n_sel)}
+        return _label(self._bounces, self._off, self._settled_losses, self._c_sel / self._n_sel)
