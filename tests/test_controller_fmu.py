@@ -1,9 +1,10 @@
-"""The controller FMU (pythonfmu) is the package's law (3a)/(3b) and reference (4).
+"""The pythonfmu controller FMU (``native=False``) is the package's law (3a)/(3b) and reference (4).
 
 Driven alone through fmpy's FMI 2 API with arbitrary measurements, its F_c
 equals :meth:`SwitchedController.force` on the trajectory of the scenario
 at every sample, bit for bit; with ``feedthrough=False`` it is the same law
 one sample late. The FMU carries the package's own modules, byte for byte.
+(The native FMU, the default, is compared with this one in test_native_controller.py.)
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "fmu_switch"
 def fmus(tmp_path_factory):
     d = tmp_path_factory.mktemp("ctrl")
     return {ft: build_controller_fmu("paper-fig2", d / f"ft{int(ft)}" / "SwitchedController.fmu",
-                                     feedthrough=ft) for ft in (True, False)}
+                                     feedthrough=ft, native=False) for ft in (True, False)}
 
 
 class Slave:
@@ -172,7 +173,7 @@ import sys, importlib.machinery, fmpy
 from fmpy import fmi2
 from fmpy.model_description import read_model_description
 from fmu_switch.controller_fmu import build_controller_fmu
-fmu = str(build_controller_fmu("paper-fig2", out={str(tmp_path)!r}))
+fmu = str(build_controller_fmu("paper-fig2", out={str(tmp_path)!r}, native=False))
 md = read_model_description(fmu)
 slave = fmi2.FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(fmu),
                        modelIdentifier=md.coSimulation.modelIdentifier)

@@ -212,8 +212,8 @@ def _spec(scenario: Scenario, feedthrough: bool, switch_on: str) -> dict[str, An
 
 def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
                          overrides: Mapping[str, Any] | None = None, feedthrough: bool = True,
-                         switch_on: str = "x") -> Path:
-    """Build ``SwitchedController.fmu`` for a scenario with pythonfmu.
+                         switch_on: str = "x", native: bool = True, law=None, fmi_version: int = 2) -> Path:
+    """Build ``SwitchedController.fmu`` for a scenario: native C (default) or pythonfmu.
 
     Parameters
     ----------
@@ -231,6 +231,17 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
         delay). See the module docstring.
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
+    native : bool
+        ``True`` (default): the FMU in C of :mod:`fmu_switch.native_controller`,
+        no Python where it runs; ``False``: the pythonfmu FMU of this module
+        (same variables and outputs, bit for bit; the host needs Python
+        with numpy and scipy).
+    law : callable, optional
+        A user's law ``law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c`` with a C
+        translation (:func:`fmu_switch.fastpath.user_law_c`) instead of
+        (3a)/(3b); native only.
+    fmi_version : {2, 3}
+        FMI 2.0 (default) or 3.0 Co-Simulation; 3 is native only.
 
     Returns
     -------
@@ -240,9 +251,12 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
     Raises
     ------
     ScenarioError, ParameterError
-        For a bad scenario or override (before anything is built).
+        For a bad scenario, override or option, a user's law with no C
+        translation, or a law or FMI 3.0 asked of the pythonfmu FMU (before
+        anything is built).
     FmuError
-        When pythonfmu is not installed or the build fails.
+        When pythonfmu (``native=False``) or a C compiler (``native=True``)
+        is missing, or the build fails.
     """
     from .controller import SWITCH_SIGNALS
     from .errors import ParameterError
@@ -251,13 +265,27 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
     sc = load_scenario(scenario, overrides=overrides)
     if switch_on not in SWITCH_SIGNALS:
         raise ParameterError("switch_on", switch_on, "one of " + ", ".join(SWITCH_SIGNALS))
+    if fmi_version not in (2, 3):
+        raise ParameterError("fmi_version", fmi_version, "2 or 3")
+    if not native and fmi_version != 2:
+        raise ParameterError("fmi_version", fmi_version, "2 for the pythonfmu controller (native=False); "
+                             "the native one writes FMI 2.0 and 3.0")
+    if not native and law is not None:
+        raise ParameterError("law", getattr(law, "__name__", law), "None for the pythonfmu controller "
+                             "(native=False), which runs the paper's law (3a)/(3b); a law with a C "
+                             "translation goes into the native one (native=True)")
     trajectory_for(sc)                       # a bad profile fails here, with its message
+    out = Path(out) if out is not None else Path.cwd()
+    dest = out if out.suffix == ".fmu" else out / f"{SLAVE_CLASS}.fmu"
+    if native:
+        from .native_controller import build_native_controller_fmu, law_source
+        law_source(law)                      # a law with no C translation fails before anything is built
+        return build_native_controller_fmu(sc, dest, feedthrough=feedthrough, switch_on=switch_on, law=law,
+                                           fmi_version=fmi_version)
     try:
         from pythonfmu.builder import FmuBuilder
     except ImportError:  # pragma: no cover - pythonfmu is a test dependency
         raise FmuError("building the controller FMU needs pythonfmu: pip install pythonfmu") from None
-    out = Path(out) if out is not None else Path.cwd()
-    dest = out if out.suffix == ".fmu" else out / f"{SLAVE_CLASS}.fmu"
     dest.parent.mkdir(parents=True, exist_ok=True)
     package = Path(__file__).resolve().parent
     with tempfile.TemporaryDirectory(prefix="fmu_switch_ctrl_") as tmp:
