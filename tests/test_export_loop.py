@@ -11,7 +11,9 @@ first). With the feedthrough controller the plant therefore holds
 Tolerance: the same arithmetic runs in the same order on the same plant
 binary, so the result is expected bit for bit; the tests allow 1e-12 of
 each signal's peak (measured: 0.0 for every signal of paper-fig2, -fig5 and
-the delayed variant).
+the delayed variant). The loop's controller is the native FMU (C) by
+default; with ``--python`` the pythonfmu one, and the two container runs are
+compared bit for bit.
 """
 
 from __future__ import annotations
@@ -112,3 +114,16 @@ def test_bad_plant_is_reported_before_building(tmp_path, capsys):
     assert rc == 2
     assert "no variable `body.s` (mapped from `x`)" in capsys.readouterr().err
     assert not (tmp_path / "L.fmu").exists()
+
+
+@pytest.mark.parametrize("scenario,extra", [("paper-fig2", ()), ("paper-fig3", ()), ("paper-fig5", ()),
+                                            ("paper-fig2", ("--delay", "1"))])
+def test_native_and_pythonfmu_controllers_give_the_same_container_run(tmp_path, scenario, extra):
+    """export-loop's default controller FMU (native C) and --python's (pythonfmu): the same run, bit for bit."""
+    short = ("--t-end", "0.106", *extra)                      # through the first impact at 0.1 s
+    native = fmpy_simulate(export(tmp_path, scenario, *short), 1e-5)
+    python = fmpy_simulate(export(tmp_path, scenario, *short, "--python"), 1e-5)
+    cols = [c for c in native.columns if c != "time"]
+    assert set(SIGNALS) <= set(cols) and len(native) == 10601
+    assert np.array_equal(native[cols].to_numpy(), python[cols].to_numpy())
+    assert native["F_e"].max() > 1.0                          # in contact

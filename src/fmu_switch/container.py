@@ -5,7 +5,9 @@ a scenario (:mod:`fmu_switch.controller_fmu`), takes the plant FMU (the
 reference FMU, or a user's with a variable mapping), and joins them with
 ``fmpy.container_fmu`` (fmpy >= 0.3.26; older fmpy called it
 ``fmpy.fmucontainer``) into an FMI 2.0 Co-Simulation FMU that any FMI tool
-runs without Python glue besides the controller's own Python::
+runs; with the native controller FMU (the default,
+:mod:`fmu_switch.native_controller`) no Python at all, with ``native=False``
+the pythonfmu controller's own Python::
 
     fmpy simulate ClosedLoop.fmu --output-interval 1e-5
 
@@ -132,7 +134,7 @@ def loop_plant(scenario, overrides, plant_fmu, mapping, refusal: str) -> LoopPla
 
 def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *, plant_fmu=None,
                mapping: Mapping[str, str] | None = None, overrides: Mapping[str, Any] | None = None,
-               feedthrough: bool = True, switch_on: str = "x") -> Path:
+               feedthrough: bool = True, switch_on: str = "x", native: bool = True, law=None) -> Path:
     """Build one container FMU of plant and controller for a scenario.
 
     Parameters
@@ -154,6 +156,11 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
         one sample of measurement delay.
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
+    native : bool
+        The native controller FMU (C, default; the container then runs
+        without Python) or, ``False``, the pythonfmu one (same numbers).
+    law : callable, optional
+        A user's law with a C translation instead of (3a)/(3b) (native only).
 
     Returns
     -------
@@ -187,7 +194,7 @@ def build_loop(scenario: str | Scenario = "paper-fig2", out="ClosedLoop.fmu", *,
     with tempfile.TemporaryDirectory(prefix="fmu_switch_loop_") as tmp:
         tmp = Path(tmp)
         ctrl_path = build_controller_fmu(sc, tmp / "controller.fmu", feedthrough=feedthrough,
-                                         switch_on=switch_on)
+                                         switch_on=switch_on, native=native, law=law)
         plant_copy = tmp / "plant.fmu"
         shutil.copyfile(plant_path, plant_copy)
         md_p = read_model_description(str(plant_copy))

@@ -10,7 +10,8 @@ components, their connectors and the connections), the FMUs (here under
 * component ``plant``: the scenario's reference FMU, or a user's with a
   variable mapping (connectors under the FMU's own names);
 * component ``controller``: the scenario's controller FMU
-  (:func:`controller_fmu`: today the pythonfmu one of
+  (:func:`controller_fmu`: the native one of :mod:`fmu_switch.native_controller`,
+  or with ``native=False`` the pythonfmu one of
   :mod:`fmu_switch.controller_fmu`), inputs ``x, v, F_e``, output ``F_c`` and
   the reference ``x_d, dx_d, ddx_d, F_d``;
 * connections plant -> controller (``x, v, F_e``) and controller -> plant
@@ -93,11 +94,14 @@ def _q(ns: str, tag: str) -> str:
 
 # --------------------------------------------------------------------------- the controller FMU
 
-def controller_fmu(scenario: Scenario, out, *, delay: int = 1, switch_on: str = "x") -> Path:
+def controller_fmu(scenario: Scenario, out, *, delay: int = 1, switch_on: str = "x", native: bool = True,
+                   law=None) -> Path:
     """The controller FMU of a scenario: the one place the SSP export takes it from.
 
-    Today the pythonfmu FMU of :func:`fmu_switch.controller_fmu.build_controller_fmu`;
-    a native one can replace it here without touching the rest.
+    The native FMU in C (:mod:`fmu_switch.native_controller`, FMI 2.0) by
+    default, the pythonfmu one with ``native=False``; both are built by
+    :func:`fmu_switch.controller_fmu.build_controller_fmu` and give the same
+    outputs bit for bit.
 
     Parameters
     ----------
@@ -110,6 +114,10 @@ def controller_fmu(scenario: Scenario, out, *, delay: int = 1, switch_on: str = 
         from the previous sample's inputs.
     switch_on : {"x", "F_e"}
         Contact criterion.
+    native : bool
+        C (default) or pythonfmu.
+    law : callable, optional
+        A user's law with a C translation instead of (3a)/(3b) (native only).
 
     Returns
     -------
@@ -117,7 +125,8 @@ def controller_fmu(scenario: Scenario, out, *, delay: int = 1, switch_on: str = 
         The FMU written.
     """
     from .controller_fmu import build_controller_fmu
-    return build_controller_fmu(scenario, out, feedthrough=(delay == 0), switch_on=switch_on)
+    return build_controller_fmu(scenario, out, feedthrough=(delay == 0), switch_on=switch_on, native=native,
+                                law=law)
 
 
 # --------------------------------------------------------------------------- schema
@@ -231,7 +240,7 @@ def _ssv(name: str, values: list[tuple[str, float, str | None]]) -> bytes:
 
 def export_ssp(scenario: str | Scenario = "paper-fig2", out="Loop.ssp", *, plant_fmu=None,
                mapping: Mapping[str, str] | None = None, overrides: Mapping[str, Any] | None = None,
-               delay: int = 1, switch_on: str = "x") -> Path:
+               delay: int = 1, switch_on: str = "x", native: bool = True, law=None) -> Path:
     """Write the closed loop of a scenario as an SSP 1.0 archive.
 
     Parameters
@@ -255,6 +264,11 @@ def export_ssp(scenario: str | Scenario = "paper-fig2", out="Loop.ssp", *, plant
         is one sample late all the same). See the module docstring.
     switch_on : {"x", "F_e"}
         Contact criterion of the controller.
+    native : bool
+        The native controller FMU (C, default: the archive needs no Python
+        where it runs) or, ``False``, the pythonfmu one.
+    law : callable, optional
+        A user's law with a C translation instead of (3a)/(3b) (native only).
 
     Returns
     -------
@@ -293,7 +307,8 @@ def export_ssp(scenario: str | Scenario = "paper-fig2", out="Loop.ssp", *, plant
 
     with tempfile.TemporaryDirectory(prefix="fmu_switch_ssp_") as tmp:
         tmp = Path(tmp)
-        ctrl_path = controller_fmu(sc, tmp / "controller.fmu", delay=delay, switch_on=switch_on)
+        ctrl_path = controller_fmu(sc, tmp / "controller.fmu", delay=delay, switch_on=switch_on, native=native,
+                                   law=law)
         ctrl_vars = {v.name for v in read_model_description(str(ctrl_path)).modelVariables}
         missing = [n for n, _, _ in ctrl_values if n not in ctrl_vars]
         if missing:  # pragma: no cover - a controller FMU that lost its parameters

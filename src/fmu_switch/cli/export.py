@@ -1,7 +1,8 @@
 """``fmu-switch export-controller`` and ``fmu-switch export-loop``: FMUs for other tools.
 
 ``export-controller`` writes the switched controller of a scenario as a
-Co-Simulation FMU (:mod:`fmu_switch.controller_fmu`); ``export-loop`` joins it
+Co-Simulation FMU (:mod:`fmu_switch.controller_fmu`: native C by default,
+:mod:`fmu_switch.native_controller`; pythonfmu with ``--python``); ``export-loop`` joins it
 with a plant FMU into one container FMU (:mod:`fmu_switch.container`) that
 ``fmpy simulate ClosedLoop.fmu --output-interval 1e-5`` runs as it is;
 ``export-ssp`` writes plant and controller as an SSP 1.0 archive (:mod:`fmu_switch.ssp`)
@@ -27,11 +28,25 @@ def _overrides(args) -> dict:
     return extra
 
 
+def _law(args: argparse.Namespace):
+    """The user's law of ``--controller``, or None for the paper's (3a)/(3b)."""
+    if getattr(args, "controller", None) is None:
+        return None
+    from ..controller import load_law
+    return load_law(args.controller)
+
+
+def _kind(args: argparse.Namespace, fmi_version: int = 2) -> str:
+    return "pythonfmu, FMI 2.0" if args.python else f"native C, FMI {fmi_version}.0"
+
+
 def _export_controller(args: argparse.Namespace) -> int:
     from ..controller_fmu import build_controller_fmu
     path = build_controller_fmu(args.scenario, args.out, overrides=_overrides(args),
-                                feedthrough=args.delay == 0, switch_on=args.switch_on)
-    print(f"wrote {path} (inputs x, v, F_e; output F_c; {_delay_text(args.delay)})")
+                                feedthrough=args.delay == 0, switch_on=args.switch_on, native=not args.python,
+                                law=_law(args), fmi_version=args.fmi_version)
+    print(f"wrote {path} ({_kind(args, args.fmi_version)}; inputs x, v, F_e; output F_c; "
+          f"{_delay_text(args.delay)})")
     return 0
 
 
@@ -44,8 +59,9 @@ def _export_loop(args: argparse.Namespace) -> int:
     from ..params import load_scenario
     sc = load_scenario(args.scenario, overrides=_overrides(args))
     path = build_loop(sc, args.out, plant_fmu=args.fmu, mapping=mapping_from(args),
-                      feedthrough=args.delay == 0, switch_on=args.switch_on)
-    print(f"wrote {path}: {sc.name}, controller at {sc.rate:g} Hz, {sc.t0:g}..{sc.t_end:g} s, "
+                      feedthrough=args.delay == 0, switch_on=args.switch_on, native=not args.python,
+                      law=_law(args))
+    print(f"wrote {path}: {sc.name}, controller ({_kind(args)}) at {sc.rate:g} Hz, {sc.t0:g}..{sc.t_end:g} s, "
           f"{_delay_text(args.delay)}")
     print(f"  run it: fmpy simulate {path} --output-interval {1 / sc.rate:g}")
     return 0
@@ -56,8 +72,8 @@ def _export_ssp(args: argparse.Namespace) -> int:
     from ..ssp import export_ssp
     sc = load_scenario(args.scenario, overrides=_overrides(args))
     path = export_ssp(sc, args.out, plant_fmu=args.fmu, mapping=mapping_from(args), delay=args.delay,
-                      switch_on=args.switch_on)
-    print(f"wrote {path}: {sc.name}, components plant and controller at {sc.rate:g} Hz, "
+                      switch_on=args.switch_on, native=not args.python, law=_law(args))
+    print(f"wrote {path}: {sc.name}, components plant and controller ({_kind(args)}) at {sc.rate:g} Hz, "
           f"{sc.t0:g}..{sc.t_end:g} s, {_delay_text(args.delay)}")
     if args.delay == 0:
         print("  note: a Jacobi master (libcosim, fmpy.ssp) reads F_c before it sets the inputs of the same "
@@ -75,6 +91,13 @@ def _common(p, delay_default: int = 0, delay_help: str | None = None) -> None:
                    help=delay_help or "measurement delay [samples]: 0 = F_c from the same sample (as "
                                       "`fmu-switch simulate`), 1 = from the previous one")
     p.add_argument("--switch-on", choices=["x", "F_e"], default="x", help="contact criterion")
+    p.add_argument("--python", action="store_true",
+                   help="the pythonfmu controller FMU (FMI 2.0; the host needs Python with numpy and scipy) "
+                        "instead of the native one (C, no Python at run time; the default)")
+    p.add_argument("--controller", metavar="MODULE:FUNCTION",
+                   help="your own law(x, v, F_e, x_d, dx_d, ddx_d, F_d) -> F_c instead of (3a)/(3b), as "
+                        "module:function, file.py:function or module:factory(key=value); it must have a C "
+                        "translation (one return of + - * / of its arguments and constants), native only")
 
 
 def _export_modelica(args: argparse.Namespace) -> int:
@@ -118,10 +141,13 @@ def register(sub) -> None:
         The sub-parsers of ``fmu-switch``.
     """
     p = sub.add_parser("export-controller", help="write the switched controller as a CS FMU",
-                       description="Build the controller (3a)/(3b) of a scenario as an FMI 2.0 "
-                                   "Co-Simulation FMU with pythonfmu: inputs x, v, F_e, output F_c, "
-                                   "the gains as parameters, the reference embedded.")
+                       description="Build the controller (3a)/(3b) of a scenario as a Co-Simulation FMU: "
+                                   "native C (FMI 2.0 or 3.0, no Python at run time; the default) or "
+                                   "pythonfmu (--python, FMI 2.0): inputs x, v, F_e, output F_c, "
+                                   "the gains as parameters, the reference (4) embedded.")
     _common(p)
+    p.add_argument("--fmi-version", type=int, choices=[2, 3], default=2, dest="fmi_version",
+                   help="FMI version of the native FMU (default 2; the pythonfmu one is 2)")
     p.add_argument("--out", default="SwitchedController.fmu", help="FMU file or folder")
     p.set_defaults(func=_in_scratch(_export_controller))
 
