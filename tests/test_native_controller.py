@@ -275,23 +275,33 @@ def _fmusim():
     return found if found and os.access(found, os.X_OK) else None
 
 
-@pytest.mark.parametrize("v", [2, 3])
-def test_fmusim_runs_it_if_found(built, tmp_path, v):
-    """The Reference-FMUs' importer (built outside this repository) runs the FMU alone, inputs at their starts."""
+@pytest.mark.parametrize("v,ft", [(2, True), (3, True), (2, False)])
+def test_fmusim_runs_it_if_found(built, tmp_path, v, ft):
+    """The Reference-FMUs' importer (built outside this repository) feeds measurements from a CSV: it sets
+    the inputs of t_(k-1), steps, then records, so its row k is the law of sample k - 1's inputs with the
+    reference at t_k, for both variants; it prints 16 significant digits, compared as text."""
     exe = _fmusim()
     if exe is None:
         pytest.skip("fmusim not found ($FMUSIM or PATH)")
+    import pandas as pd
+    from fmu_switch.controller import SwitchedController
+    sc = load_scenario("paper-fig2")
+    h, n = 1 / sc.rate, 300
+    t = np.arange(n) * h + 0.0995
+    x, vel, F_e = (a.tolist() for a in measurements(n, seed=5))
+    inputs = tmp_path / "in.csv"
+    inputs.write_text('"time","x","v","F_e"\n' + "".join(f"{float(t[k])!r},{x[k]!r},{vel[k]!r},{F_e[k]!r}\n"
+                                                      for k in range(n)))
     csv = tmp_path / "out.csv"
-    proc = subprocess.run([exe, "--interface-type", "cs", "--stop-time", "0.001", "--output-interval", "1e-5",
-                           "--output-file", str(csv), str(built[0]["paper-fig2", v, True])],
+    proc = subprocess.run([exe, "--interface-type", "cs", "--start-time", repr(float(t[0])),
+                           "--stop-time", repr(float(t[-1])), "--output-interval", repr(h), "--input-file",
+                           str(inputs), "--output-file", str(csv), str(built[0]["paper-fig2", v, ft])],
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
-    import pandas as pd
-    got = pd.read_csv(csv)
-    sc = load_scenario("paper-fig2")
-    ref = trajectory_for(sc)(got["time"].to_numpy())
-    from fmu_switch.controller import SwitchedController
+    got = pd.read_csv(csv, dtype=str)["F_c"].tolist()
+    k0 = round(t[0] / h)
+    ref = trajectory_for(sc)((k0 + np.arange(n)) * h)
     law = SwitchedController.from_params(sc.controller).force_function()
-    x0, v0 = sc.initial.x0, sc.initial.v0
-    want = [law(x0, v0, 0.0, *(r[k] for r in ref)) for k in range(len(got))]
-    assert np.array_equal(got["F_c"].to_numpy(), want)
+    want = ["%.16g" % law(x[max(k - 1, 0)], vel[max(k - 1, 0)], F_e[max(k - 1, 0)], *(r[k] for r in ref))
+            for k in range(len(got))]
+    assert len(got) == n and got == want
