@@ -242,13 +242,14 @@ BAD_CASES = {
     "syntax": ("syntax", "Plants.mo", 4),
     "unbalanced": ("unbalanced", "Plants.mo", 3),
     "unknown_class": ("unknown class", "Plants.mo", 4),
-    "sample": ("sample()", "Plants.mo", 8),
+    "sample": ("must be a parameter expression", "Plants.mo", 8),
     "external": ("external function", "Plants.mo", 6),
     "array": ("array", "Plants.mo", 11),
     "time_varying": ("time-varying", "Plants.mo", 3),
-    # when-clauses are exported (tests/test_modelica_events.py); these forms are not
-    "when_and": ("when-condition has to be a relation", "Plants.mo", 9),
-    "time_event": ("time event", "Plants.mo", 7),
+    # when-clauses are exported (tests/test_modelica_events.py, test_modelica_timed.py);
+    # these forms are not
+    "when_and": ("is not a relation, a Boolean variable", "Plants.mo", 9),
+    "sample_interval": ("it must be > 0", "Plants.mo", 7),
     "when_continuous": ("reinit(x, ...) rather than assign it", "Plants.mo", 7),
 }
 

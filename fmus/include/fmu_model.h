@@ -153,6 +153,8 @@ struct ModelInstance {
     bool          newDiscreteStatesNeeded;
     bool          terminateSimulation;
     bool          valuesOfContinuousStatesChanged;
+    bool          nextEventTimeDefined;   /* a time event ahead (exported event models) */
+    double        nextEventTime;
 };
 
 /* ---------- implemented by model.c ---------- */

@@ -334,8 +334,8 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
     info->terminateSimulation = COMP->terminateSimulation;
     info->nominalsOfContinuousStatesChanged = fmi2False;
     info->valuesOfContinuousStatesChanged = COMP->valuesOfContinuousStatesChanged;
-    info->nextEventTimeDefined = fmi2False;
-    info->nextEventTime = 0.0;
+    info->nextEventTimeDefined = COMP->nextEventTimeDefined;
+    info->nextEventTime = COMP->nextEventTime;
     return (fmi2Status)status;
 }
 

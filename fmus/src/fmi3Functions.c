@@ -500,8 +500,8 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance,
     if (nominalsOfContinuousStatesChanged) *nominalsOfContinuousStatesChanged = fmi3False;
     if (valuesOfContinuousStatesChanged)
         *valuesOfContinuousStatesChanged = COMP->valuesOfContinuousStatesChanged;
-    if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
-    if (nextEventTime) *nextEventTime = 0.0;
+    if (nextEventTimeDefined) *nextEventTimeDefined = COMP->nextEventTimeDefined;
+    if (nextEventTime) *nextEventTime = COMP->nextEventTime;
     return (fmi3Status)status;
 }
 

@@ -144,6 +144,8 @@ void resetInstance(ModelInstance *comp) {
     comp->newDiscreteStatesNeeded = false;
     comp->terminateSimulation = false;
     comp->valuesOfContinuousStatesChanged = false;
+    comp->nextEventTimeDefined = false;
+    comp->nextEventTime = 0.0;
 }
 
 Status setDebugLogging(ModelInstance *comp, bool loggingOn, size_t nCategories,

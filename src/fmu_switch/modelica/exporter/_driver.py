@@ -38,6 +38,8 @@ import re
 import sys
 from pathlib import Path
 
+from _when_lowering import SAMPLE_PREFIX, LoweringError, lower
+
 __all__ = ["main"]
 
 WITHIN = re.compile(r"^\s*within\b[^;]*;", re.MULTILINE)
@@ -180,7 +182,6 @@ def _prescan(merged: Merged, program, qualified: str) -> None:
             for full in shorts.get(ident, ()):
                 pending.append(full)
     rules = [
-        (r"\bsample\s*\(", "sample()", "sample() (clocked/sampled when-conditions) is not supported"),
         (r"\bexternal\b", "external function", "external functions are not supported (no C library is linked into the FMU)"),
     ]
     for name in sorted(used):
@@ -301,6 +302,11 @@ def translate(root: Path, model: str) -> dict:
     # when-clauses with reinit()/pre()/discrete assignments stay in the model: the front
     # end emits their indicators and transitions (the event path of the FMU runs them)
     flat = dataclasses.replace(flat, variables=variables, whens=tuple(whens))
+    try:
+        flat, when_tags = lower(flat)
+    except LoweringError as exc:
+        raise Refused(f"{qualified}: {exc}", "when-condition",
+                      _when_line(merged, qualified)) from None
     try:
         system = causalize(flat)
     except CausalizationError as exc:
@@ -423,7 +429,7 @@ def translate(root: Path, model: str) -> dict:
     single = (not whens and len(relations) <= 1
               and not any(set(names(e.indicator)) - set(states) for e in relations))
     event_list = None if single else _event_list(qualified, merged, system, events, emitter, psym,
-                                                 c_of, value, env)
+                                                 c_of, value, env, when_tags)
     gap = None
     if relations and single:
         rel = relations[0]
@@ -452,7 +458,8 @@ def translate(root: Path, model: str) -> dict:
     observed = list(emitter.observed)
     remembered = set(emitter.remembered)
     for v in flat.variables:
-        if "." in v.name or v.variability in ("parameter", "constant") or v.name in inputs:
+        if ("." in v.name or v.variability in ("parameter", "constant") or v.name in inputs
+                or v.name.startswith(SAMPLE_PREFIX)):
             continue
         if v.base_type not in ("Real", "Integer") or (v.base_type == "Integer" and v.name not in remembered):
             continue
@@ -482,7 +489,8 @@ def translate(root: Path, model: str) -> dict:
     }
 
 
-def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, env) -> dict:
+def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, env,
+                when_tags) -> dict:
     """The events of the generic event path: one indicator per when-branch and relation, in
     the front end's order (that of its ``indicators``/``transition`` C functions), and the
     discrete variables the when-clauses assign (their workspace slots and start values)."""
@@ -491,16 +499,42 @@ def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, e
     # the branches of each when-clause come first, in order: its elsewhen branches act only
     # where no earlier branch of the same clause does
     group = [g for g, when in enumerate(system.whens) for _ in when.branches]
+    wsym = {**psym, **{name: f"w[{emitter.slots[name]}]" for name in emitter.remembered}}
     for k, e in enumerate(events):
-        if "time" in set(names(e.indicator)):
-            raise Refused(f"{qualified}: the condition {e.trigger.condition} depends on time "
-                          "explicitly (a time event); the FMU has no time events: make the "
-                          "time-varying signal an input", "time event",
-                          _when_line(merged, qualified, e.trigger.condition, r"\btime\b"))
-        out.append({"index": k, "kind": "relation" if e.trigger.latch is not None else "when",
-                    "latch": e.trigger.latch, "condition": e.trigger.condition,
-                    "group": group[k] if e.trigger.latch is None and k < len(group) else -1,
-                    "reinit": bool(e.trigger.reinitialises)})
+        branch = e.trigger.latch is None
+        tag = when_tags[k] if branch and k < len(when_tags) else {"kind": "state"}
+        entry = {"index": k, "kind": "relation" if not branch else "when",
+                 "latch": e.trigger.latch, "condition": _shown(e.trigger.condition, tag),
+                 "group": group[k] if branch and k < len(group) else -1,
+                 "reinit": bool(e.trigger.reinitialises), "timing": tag["kind"]}
+        if tag["kind"] in ("state", "sample"):
+            at = _time_event(e.indicator, set(wsym))
+            if at is not None:
+                # a time event: the instant itself, exact (not located by bisection)
+                entry["timing"] = "sample" if tag["kind"] == "sample" else "time"
+                entry["at"] = c_of(at[0], wsym, f"the time of {e.trigger.condition}")
+                entry["direction"] = at[1]
+        if tag["kind"] == "sample":
+            for key in ("start", "interval"):
+                if set(names(tag[key])) - set(psym):
+                    raise Refused(f"{qualified}: the {key} of {entry['condition']} must be a "
+                                  "parameter expression", "sample()",
+                                  _when_line(merged, qualified, None, r"\bsample\s*\("))
+            interval = value(tag["interval"], env)
+            if interval is None or not interval > 0:
+                raise Refused(f"{qualified}: the interval of {entry['condition']} is {interval}; "
+                              "it must be > 0", "sample()",
+                              _when_line(merged, qualified, None, r"\bsample\s*\("))
+            entry.update(count=emitter.slots[tag["count"]], next=emitter.slots[tag["next"]],
+                         start=c_of(tag["start"], psym, "sample start"),
+                         interval=c_of(tag["interval"], psym, "sample interval"))
+        if tag["kind"] == "change":
+            if tag["variable"] not in emitter.slots or tag["variable"] not in set(emitter.remembered):
+                raise Refused(f"{qualified}: change({tag['variable']}): only a discrete variable "
+                              "that a when-clause assigns can be watched", "change()",
+                              _when_line(merged, qualified, None, r"\bchange\s*\("))
+            entry["slot"] = emitter.slots[tag["variable"]]
+        out.append(entry)
     discrete = []
     for name in emitter.remembered:
         v = system[name]
@@ -515,6 +549,44 @@ def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, e
             "start_literal": start is None or not set(names(start)),
         })
     return {"list": out, "discrete": discrete}
+
+
+def _time_event(indicator, constant: set):
+    """``(T, direction)`` when ``indicator`` is ``time - T`` (direction +1) or ``T - time``
+    (-1) with ``T`` of parameters and discrete variables alone: a time event at ``T``."""
+    from modelica.ir import nodes as ir  # noqa: PLC0415
+    from modelica.ir.rewrite import names  # noqa: PLC0415
+
+    def fixed(node):
+        return "time" not in set(names(node)) and set(names(node)) <= constant
+
+    time = ir.Ref(("time",))
+    match indicator:
+        case ir.Ref() if indicator == time:
+            return ir.RealLiteral(0.0), 1
+        case ir.Unary(op="-", operand=operand) if operand == time:
+            return ir.RealLiteral(0.0), -1
+        case ir.Binary(op="-", lhs=lhs, rhs=rhs) if lhs == time and fixed(rhs):
+            return rhs, 1
+        case ir.Binary(op="-", lhs=lhs, rhs=rhs) if rhs == time and fixed(lhs):
+            return lhs, -1
+        case ir.Binary(op="+", lhs=lhs, rhs=rhs) if lhs == time and fixed(rhs):
+            return ir.Unary("-", rhs), 1
+        case ir.Binary(op="+", lhs=lhs, rhs=rhs) if rhs == time and fixed(lhs):
+            return ir.Unary("-", lhs), 1
+    return None
+
+
+def _shown(condition: str, tag: dict) -> str:
+    """The condition as the modeller wrote it, for the log and the error messages."""
+    if tag["kind"] == "initial":
+        return "initial()"
+    if tag["kind"] == "change":
+        return f"change({tag['variable']})"
+    if tag["kind"] == "sample":
+        from modelica.lang.unparse import unparse_expr  # noqa: PLC0415
+        return f"sample({unparse_expr(tag['start'])}, {unparse_expr(tag['interval'])})"
+    return condition
 
 
 def _version() -> str:

@@ -291,10 +291,21 @@ def _nz_define(events, nz) -> str:
             f"#define NZ {nz}  /* event indicators: the model's events, then the travel limit margins */")
 
 
+def _c_comment(text: str) -> str:
+    return text.replace("*/", "* /")
+
+
+#: eventTiming of fmu_events.h, by the front end's ``timing``
+_TIMING = {"state": 0, "time": 1, "sample": 2, "initial": 3, "change": 4}
+
+
 def _event_fields(events) -> str:
     if not events:
         return ""
     return ("    double cpre[NE];  /* each when-condition at the last event (1 true, 0 false) */\n"
+            "    double cmem[NE];  /* change(v): the value of v when last looked at */\n"
+            "    double tStart;    /* the start time: sample() instants up to it are initialization's */\n"
+            "    double tLast;     /* the time of the last event pass or step end */\n"
             "    double initialized, passes, moved;  /* event iteration bookkeeping */\n"
             "    double dtLast;    /* the integrator's last step (CS), restored with the FMU state */\n")
 
@@ -307,12 +318,35 @@ def _event_c(doc, events) -> str:
     conds = ", ".join('"' + e["condition"].replace("\\", "\\\\").replace('"', '\\"') + '"' for e in ev)
     starts = "\n".join(f"    d->w[{dv['slot']}] = {dv['start']};  /* {dv['name']} */"
                        for dv in events["discrete"])
+    timing = ", ".join(str(_TIMING[e.get("timing", "state")]) for e in ev)
+    direction = ", ".join(str(e.get("direction", 0)) for e in ev)
+    watched = ", ".join(str(e.get("slot", -1)) for e in ev)
+    at = "\n".join(f"    case {k}: return {e['at']};  /* {_c_comment(e['condition'])} */"
+                   for k, e in enumerate(ev) if "at" in e)
+    samples = "\n".join(
+        f"    firstSample(d, {e['count']}, {e['next']}, {e['start']}, {e['interval']});"
+        f"  /* {_c_comment(e['condition'])} */" for e in ev if e.get("timing") == "sample")
     return f"""
 /* ---- the generic event path (fmu_events.h) ---- */
 
 const int eventLatch[NE] = {{{latch}}};
 const int eventGroup[NE] = {{{group}}};
 const char *const eventCondition[NE] = {{{conds}}};
+const int eventTiming[NE] = {{{timing}}};
+const int eventDirection[NE] = {{{direction}}};
+const int eventWatched[NE] = {{{watched}}};
+
+double modelEventTime(const ModelData *d, int k) {{
+    double p[NP];
+    const double *w = d->w;
+    memcpy(p, d->p, sizeof(p));
+    dependents(p);
+    (void)w;
+    switch (k) {{
+{at}
+    default: return INFINITY;
+    }}
+}}
 
 void modelIndicators(const ModelData *d, double t, const double z[NX], double g[NE]) {{
     double p[NP], w[NW];
@@ -320,6 +354,7 @@ void modelIndicators(const ModelData *d, double t, const double z[NX], double g[
     memcpy(w, d->w, sizeof(w));
     dependents(p);
     indicators(t, z, p, w, g);
+    timedIndicators(d, t, g);
 }}
 
 void modelTransition(const ModelData *d, int k, double t, const double z[NX], double w[NW],
@@ -335,9 +370,12 @@ void initialDiscrete(ModelData *d) {{
     int k, round;
     dependents(p);
 {starts if starts else "    (void)p;"}
+{samples}
+    for (k = 0; k < NE; k++)
+        if (eventWatched[k] >= 0) d->cmem[k] = d->w[eventWatched[k]];
     /* twice: an indicator may read a latched quantity */
     for (round = 0; round < 2; round++) {{
-        modelIndicators(d, 0.0, d->y, g);
+        modelIndicators(d, d->tStart, d->y, g);
         for (k = 0; k < NE; k++) {{
             if (eventLatch[k] >= 0) d->w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
             else d->cpre[k] = g[k] > 0 ? 1.0 : 0.0;
@@ -380,7 +418,7 @@ def _model_c(doc, rows, params, states, inputs, gap, travel, events=None) -> str
     if (!(d->initialized > 0.5)) initialDiscrete(d);   /* until initialization ends */
     rhs(0.0, d->y, d->p, d->w, d->dy);
     observe(0.0, d->y, d->p, d->w, d->obs);
-    modelIndicators(d, 0.0, d->y, d->ind);
+    modelIndicators(d, d->tLast, d->y, d->ind);
     d->ind[NE] = travelLimit(d) - travel(d->y);
     d->ind[NE + 1] = travelLimit(d) + travel(d->y);"""
     else:

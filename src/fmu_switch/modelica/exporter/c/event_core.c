@@ -39,6 +39,57 @@ bool eventsPending(const ModelData *d, double t, const double z[NX]) {
     return false;
 }
 
+bool stateEventsPending(const ModelData *d, double t, const double z[NX]) {
+    double g[NE];
+    int k;
+    modelIndicators(d, t, z, g);
+    for (k = 0; k < NE; k++)
+        if (eventTiming[k] == EVENT_STATE && disagrees(d, k, g[k])) return true;
+    return false;
+}
+
+static bool timed(int k) { return eventTiming[k] == EVENT_TIME || eventTiming[k] == EVENT_SAMPLE; }
+
+void timedIndicators(const ModelData *d, double t, double g[NE]) {
+    int k;
+    for (k = 0; k < NE; k++) {
+        if (timed(k)) {
+            /* the sign from the instant itself: the event is at T, not where a relation
+               evaluated in floating point happens to change sign */
+            const double T = modelEventTime(d, k);
+            const bool after = t >= T - TIME_EVENT_SLACK * fabs(T);
+            g[k] = after == (eventDirection[k] > 0) ? 1.0 : -1.0;
+        } else if (eventTiming[k] == EVENT_INITIAL) {
+            g[k] = -1.0;
+        } else if (eventTiming[k] == EVENT_CHANGE) {
+            g[k] = d->w[eventWatched[k]] != d->cmem[k] ? 1.0 : -1.0;
+        }
+    }
+}
+
+void firstSample(ModelData *d, int count, int next, double start, double interval) {
+    /* (3.7.5) instants start + n interval, n = 0, 1, ...; those up to the start time are
+       the initialization's, where a when-clause does not act (8.6) */
+    const double t = d->tStart, slack = TIME_EVENT_SLACK * fabs(t);
+    double n = 0.0;
+    if (t >= start) n = floor((t - start) / interval);
+    while (n > 0 && start + (n - 1.0) * interval > t - slack) n -= 1.0;
+    while (start + n * interval <= t + slack) n += 1.0;
+    d->w[count] = n;
+    d->w[next] = start + n * interval;
+}
+
+double nextTimeEvent(const ModelData *d, double t) {
+    double next = INFINITY;
+    int k;
+    for (k = 0; k < NE; k++)
+        if (timed(k)) {
+            const double T = modelEventTime(d, k);
+            if (T - TIME_EVENT_SLACK * fabs(T) > t && T < next) next = T;
+        }
+    return next;
+}
+
 int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
     ModelData *d = &comp->s.d;
     double g[NE], y0[NX], y1[NX], yk[NX], w0[NW], wk[NW];
@@ -57,8 +108,8 @@ int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
         derivatives(d, MODE_FREE, y0, u, dz);
         for (i = 0; i < NX; i++) ya[i] = y0[i] + tau * dz[i];
         modelIndicators(d, t + tau, ya, ga);
-        for (k = 0; k < NE; k++)
-            if (fabs(g[k]) <= fabs(ga[k] - g[k])) g[k] = ga[k];
+        for (k = 0; k < NE; k++)   /* a timed event is at its instant: no look-ahead */
+            if (eventTiming[k] == EVENT_STATE && fabs(g[k]) <= fabs(ga[k] - g[k])) g[k] = ga[k];
     }
     for (k = 0; k < NE; k++) {
         const bool on = g[k] > 0;
@@ -73,6 +124,11 @@ int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
             if (earlier) continue;
         }
         actedNow[k] = true;
+        if (eventTiming[k] == EVENT_CHANGE) {
+            /* seen: the next change of v acts again */
+            d->cmem[k] = w0[eventWatched[k]];
+            d->cpre[k] = 0.0;
+        }
         /* every event of this pass from the values before the pass (pre) */
         memcpy(wk, w0, sizeof(wk));
         modelTransition(d, k, t, y0, wk, yk);
@@ -88,7 +144,33 @@ int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
         acted++;
     }
     setStates(d, y1);
+    d->tLast = t;
     return acted;
+}
+
+/* initial(): the branches that act at the end of initialization, once, from the values
+   before (8.6: a when-clause acts at initialization only through initial()) */
+static void initialEvents(ModelInstance *comp) {
+    ModelData *d = &comp->s.d;
+    double y0[NX], y1[NX], yk[NX], w0[NW], wk[NW];
+    int k, i;
+    getStates(d, y0);
+    memcpy(y1, y0, sizeof(y1));
+    memcpy(w0, d->w, sizeof(w0));
+    for (k = 0; k < NE; k++) {
+        if (eventTiming[k] != EVENT_INITIAL) continue;
+        memcpy(wk, w0, sizeof(wk));
+        modelTransition(d, k, d->tStart, y0, wk, yk);
+        for (i = 0; i < NW; i++)
+            if (wk[i] != w0[i]) d->w[i] = wk[i];
+        for (i = 0; i < NX; i++)
+            if (yk[i] != y0[i]) y1[i] = yk[i];
+        logEvent(comp, "t = %.17g s: when initial().", d->tStart);
+    }
+    setStates(d, y1);
+    /* what initial() changed is the start of change(v)'s memory */
+    for (k = 0; k < NE; k++)
+        if (eventWatched[k] >= 0) d->cmem[k] = d->w[eventWatched[k]];
 }
 
 Status eventIteration(ModelInstance *comp, double t, bool *moved) {
@@ -107,8 +189,10 @@ Status exitInitializationMode(ModelInstance *comp) {
     Status status;
     initialStates(&comp->s.d, z);
     setStates(&comp->s.d, z);
+    comp->s.d.tStart = comp->s.d.tLast = comp->s.startTime;
     comp->s.d.initialized = 0.0;
     calculateValues(&comp->s.d, MODE_FREE);   /* discrete starts, latches, memories */
+    initialEvents(comp);
     comp->s.d.initialized = 1.0;
     comp->s.d.passes = comp->s.d.moved = 0.0;
     comp->s.mode = MODE_FREE;
@@ -158,6 +242,11 @@ Status updateDiscreteStates(ModelInstance *comp) {
     comp->s.mode = MODE_FREE;
     comp->s.modeValid = true;
     calculateValues(d, MODE_FREE);
+    {   /* the next time event, for the master to stop at (FMI 2 nextEventTime) */
+        const double next = nextTimeEvent(d, comp->s.time);
+        comp->nextEventTimeDefined = isfinite(next);
+        comp->nextEventTime = isfinite(next) ? next : 0.0;
+    }
     comp->terminateSimulation = travelLimitReached(comp, LIMIT_SLACK);
     if (comp->terminateSimulation) logTravelLimit(comp, OK, "logEvents");
     return OK;

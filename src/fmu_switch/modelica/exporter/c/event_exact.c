@@ -103,14 +103,33 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
     augmented(d, Aug);
 
     while (!limitHit && !*event && h - t > tol) {
-        const double hs = fmin(h / N_SUB, h - t);
+        /* a time event inside the step ends the sub-step there, exactly */
+        const double tn = nextTimeEvent(d, t0 + t);
+        const bool timeEvent = tn - t0 < h - tol && tn - t0 <= t + h / N_SUB;
+        const double hs = timeEvent ? tn - t0 - t : fmin(h / N_SUB, h - t);
         bool ev, lim;
         matvec(NA, subStep(F, Aug, hs), w, wn);
-        ev = eventsPending(d, t0 + t + hs, wn);
+        ev = stateEventsPending(d, t0 + t + hs, wn);
         lim = limitReachedAt(wn, L);
         if (!ev && !lim) {
             memcpy(w, wn, sizeof(w));
             t += hs;
+            if (timeEvent) {
+                bool moved = false;
+                setStates(d, w);
+                if (eventIteration(comp, tn, &moved) != OK) return Error;
+                getStates(d, w);
+                F->nCrossings++;
+                if (++nEvents > MAX_EVENTS) {
+                    logError(comp, "DoStep: more than %d events within one step of %g s at "
+                             "t = %.17g s (chattering, or a Zeno accumulation of events).",
+                             MAX_EVENTS, h, t0);
+                    return Error;
+                }
+                augmented(d, Aug);
+                if (limitReachedAt(w, L)) { limitHit = true; break; }
+                if (stopAtEvent) *event = true;
+            }
             continue;
         }
         {   /* the first instant in (0, hs] where an event is due or the limit reached */
@@ -119,7 +138,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             for (it = 0; it < 200 && hi - lo > tol; it++) {
                 const double mid = 0.5 * (lo + hi);
                 flowTo(F, Aug, mid, w, wm);
-                if (eventsPending(d, t0 + t + mid, wm) || limitReachedAt(wm, L)) {
+                if (stateEventsPending(d, t0 + t + mid, wm) || limitReachedAt(wm, L)) {
                     hi = mid;
                     memcpy(wn, wm, sizeof(wn));
                 } else {
@@ -145,6 +164,18 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         augmented(d, Aug);
         if (limitReachedAt(w, L)) { limitHit = true; break; }
         if (stopAtEvent) *event = true;
+    }
+    /* a time event at the end of the step (within tol of it) acts in this step */
+    if (!limitHit && !*event && h - t <= tol) {
+        const double tn = nextTimeEvent(d, t0 + t - 8.0 * tol);
+        if (tn - t0 <= h + tol && eventsPending(d, tn, w)) {
+            bool moved = false;
+            setStates(d, w);
+            if (eventIteration(comp, tn, &moved) != OK) return Error;
+            getStates(d, w);
+            F->nCrossings++;
+            if (stopAtEvent) *event = true;
+        }
     }
     return finishEventStep(comp, w, t, h, tol, limitHit, t0, advanced);
 }

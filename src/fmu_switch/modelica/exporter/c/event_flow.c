@@ -33,7 +33,7 @@ static bool limitOn(const double z[NX], double L) { return fabs(travel(z)) >= L;
 
 /* which = 0: an event due; 1: the travel limit reached */
 static bool on(const ModelData *d, int which, double t, const double z[NX], double L) {
-    return which == 0 ? eventsPending(d, t, z) : limitOn(z, L);
+    return which == 0 ? stateEventsPending(d, t, z) : limitOn(z, L);
 }
 
 /* first theta in (lo, hi] where the predicate turns on; bisection on the extension */
@@ -95,34 +95,38 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         Dense D;
         int hit = -1, p;
         bool beyond = false;   /* a stage past a relation: its branch evaluated beyond its event */
-        if (dt > h - t) dt = h - t;
+        /* a time event inside the step ends the integration step there, exactly */
+        const double tn = nextTimeEvent(d, t0 + t);
+        const bool timeEvent = tn - t0 < h - tol;
+        const double stop = timeEvent ? tn - t0 : h;
+        if (dt > stop - t) dt = stop - t;
         if (++steps > MAX_STEPS) {
             logError(comp, "DoStep: more than %ld integrator steps for one step of %g s at "
                      "t = %.17g s; use a shorter communication step.", MAX_STEPS, h, t0);
             return Error;
         }
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * a21 * k1[i];
-        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
+        beyond = beyond || stateEventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k2);
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a31 * k1[i] + a32 * k2[i]);
-        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
+        beyond = beyond || stateEventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k3);
         for (i = 0; i < NX; i++) zt[i] = z[i] + dt * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
-        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
+        beyond = beyond || stateEventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k4);
         for (i = 0; i < NX; i++)
             zt[i] = z[i] + dt * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
-        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
+        beyond = beyond || stateEventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k5);
         for (i = 0; i < NX; i++)
             zt[i] = z[i] + dt * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] +
                                  a65 * k5[i]);
-        beyond = beyond || eventsPending(d, t0 + t + dt, zt);
+        beyond = beyond || stateEventsPending(d, t0 + t + dt, zt);
         derivatives(d, MODE_FREE, zt, u, k6);
         for (i = 0; i < NX; i++)
             zn[i] = z[i] + dt * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] +
                                  a76 * k6[i]);
-        beyond = beyond || eventsPending(d, t0 + t + dt, zn);
+        beyond = beyond || stateEventsPending(d, t0 + t + dt, zn);
         derivatives(d, MODE_FREE, zn, u, k7);
         for (i = 0; i < NX; i++) {
             const double e = dt * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] +
@@ -141,7 +145,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                 int j;
                 for (j = 0; j < 64; j++, sp *= 2.0) {
                     for (i = 0; i < NX; i++) zt[i] = z[i] + sp * k1[i];
-                    if (eventsPending(d, t0 + t + sp, zt)) break;
+                    if (stateEventsPending(d, t0 + t + sp, zt)) break;
                 }
                 if (j < 64 && sp < 1e6 * tol) {
                     memcpy(z, zt, sizeof(z));
@@ -178,7 +182,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             double zp[NX];
             bool ev, lim;
             if (p == N_PROBE) memcpy(zp, zn, sizeof(zp)); else dense(&D, th, zp);
-            ev = eventsPending(d, t0 + t + th * dt, zp);
+            ev = stateEventsPending(d, t0 + t + th * dt, zp);
             lim = limitOn(zp, L);
             if (ev && lim) {
                 const double te = locate(d, &D, lo, th, 0, t0 + t, dt, L, tol);
@@ -200,6 +204,21 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             d->dtLast = dt;
             scale = err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0;
             dt *= scale;
+            if (timeEvent && t >= stop - tol) {
+                /* at the time event: its instant exactly, the event iteration there */
+                t = stop;
+                setStates(d, z);
+                if (settle(comp, tn, z) != OK) return Error;
+                if (++nCross > MAX_CROSSINGS) {
+                    logError(comp, "DoStep: more than %d events within one step of %g s at "
+                             "t = %.17g s (chattering, or a Zeno accumulation of events).",
+                             MAX_CROSSINGS, h, t0);
+                    return Error;
+                }
+                derivatives(d, MODE_FREE, z, u, k1);
+                if (limitOn(z, L)) { limitHit = true; break; }
+                if (stopAtEvent) *event = true;
+            }
             continue;
         }
         if (theta >= 1.0) memcpy(z, zn, sizeof(z)); else dense(&D, theta, z);
@@ -216,6 +235,15 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         derivatives(d, MODE_FREE, z, u, k1);
         if (limitOn(z, L)) { limitHit = true; break; }
         if (stopAtEvent) *event = true;
+    }
+    /* a time event at the end of the step (within tol of it) acts in this step */
+    if (!limitHit && !*event && h - t <= tol) {
+        const double tn = nextTimeEvent(d, t0 + t - 8.0 * tol);
+        if (tn - t0 <= h + tol && eventsPending(d, tn, z)) {
+            setStates(d, z);
+            if (settle(comp, tn, z) != OK) return Error;
+            if (stopAtEvent) *event = true;
+        }
     }
     return finishEventStep(comp, z, t, h, tol, limitHit, t0, advanced);
 }

@@ -17,6 +17,7 @@
 #ifndef FMU_EVENTS_H
 #define FMU_EVENTS_H
 
+#include <float.h>
 #include "fmu_model.h"
 
 /* ---------- implemented by model.c ---------- */
@@ -27,6 +28,15 @@ extern const int eventLatch[NE];
 extern const int eventGroup[NE];
 /* per event: the condition in Modelica, for the log */
 extern const char *const eventCondition[NE];
+/* per event: how it is timed (EVENT_STATE ... EVENT_CHANGE below) */
+extern const int eventTiming[NE];
+/* per time event: +1 if its condition holds from the instant on (time >= T), -1 if until it */
+extern const int eventDirection[NE];
+/* per change(v) event: the workspace slot of v, else -1 */
+extern const int eventWatched[NE];
+/* the instant of time event k (EVENT_TIME, EVENT_SAMPLE) from the parameters and the
+   discrete state, else INFINITY */
+double modelEventTime(const ModelData *d, int k);
 /* the indicators of the model's events at (t, z): > 0 exactly while the condition holds */
 void modelIndicators(const ModelData *d, double t, const double z[NX], double g[NE]);
 /* what event k does at (t, z) with the pre-event workspace w: writes the changed discrete
@@ -36,7 +46,28 @@ void modelTransition(const ModelData *d, int k, double t, const double z[NX], do
 /* discrete start values, then latches and when-memories from the current state */
 void initialDiscrete(ModelData *d);
 
+/* how an event is timed (Modelica 3.5, 3.7.5 and 8.5) */
+enum {
+    EVENT_STATE = 0,   /* a relation of the state (and time): located on the motion */
+    EVENT_TIME = 1,    /* time >= T, T of parameters (and discrete variables): at T exactly */
+    EVENT_SAMPLE = 2,  /* sample(start, interval): at start + n interval exactly */
+    EVENT_INITIAL = 3, /* initial(): acts once, at the end of initialization */
+    EVENT_CHANGE = 4   /* change(v): acts in the event iteration where v changed */
+};
+/* a time event's condition holds from T - TIME_EVENT_SLACK |T| on: the instant as the
+   master's time arithmetic reaches it (t0 + (T - t0) may be T less one ulp) */
+#define TIME_EVENT_SLACK (4.0 * DBL_EPSILON)
+
 /* ---------- event_core.c ---------- */
+/* the timed events' indicators at time t, in place of the relation's value: +1/-1 from the
+   instant itself (time events), -1 (initial()), +1 where v changed (change(v)) */
+void   timedIndicators(const ModelData *d, double t, double g[NE]);
+/* a sample's count and next instant: the first instant after the start time */
+void   firstSample(ModelData *d, int count, int next, double start, double interval);
+/* the earliest instant of a time event after t, INFINITY if none */
+double nextTimeEvent(const ModelData *d, double t);
+/* like eventsPending, for the events located on the motion only (EVENT_STATE) */
+bool   stateEventsPending(const ModelData *d, double t, const double z[NX]);
 /* does some indicator disagree with its latch or when-memory at (t, z)? */
 bool   eventsPending(const ModelData *d, double t, const double z[NX]);
 /* one pass of the event iteration at time t (all events with the pre-pass values, as

@@ -1,10 +1,10 @@
 within BadPkg;
 package Plants
-  model Bad "a time event"
+  model Bad "sample() at an interval that is not > 0"
     Real x(start = 1, fixed = true);
   equation
     der(x) = -x;
-    when time > 0.5 then
+    when sample(0, -0.5) then
       reinit(x, 1);
     end when;
   end Bad;
