@@ -134,6 +134,7 @@ def lower(flat):
         # {c1, c2, ...}: one clause per element (see the module's docstring)
         clauses: list[list] = [[]]
         for branch in when.branches:
+            branch = ir.WhenBranch(branch.condition, _simultaneous(branch.body))
             c = branch.condition
             if isinstance(c, ir.Array):
                 if len(when.branches) > 1:
@@ -159,6 +160,44 @@ def lower(flat):
         for v in flat.variables)
     flat = dataclasses.replace(flat, variables=(*variables, *added), whens=tuple(whens))
     return flat, tags
+
+
+def _simultaneous(body):
+    """A when-branch's equations as simultaneous ones (8.3.5): every right-hand side with the
+    branch's own new values put in for the variables it assigns (``pre(v)`` stays the value
+    before the event).  The front end runs the body as statements from the pre-event values,
+    where ``u = k * e`` beside ``e = r - x`` would read the old ``e``."""
+    from modelica.ir import nodes as ir  # noqa: PLC0415
+    values = {s.target.name: s.value for s in body
+              if isinstance(s, ir.Assign) and isinstance(s.target, ir.Ref)}
+    if not values:
+        return body
+
+    def put(node, seen):
+        if isinstance(node, ir.Call) and node.name == "pre":
+            return node
+        if isinstance(node, ir.Ref) and node.name in values:
+            if node.name in seen:
+                raise LoweringError(f"the equations of a when-branch determine {node.name} "
+                                    f"through itself ({' -> '.join((*seen, node.name))})")
+            return put(values[node.name], (*seen, node.name))
+        if isinstance(node, (ir.Binary, ir.Unary, ir.Call, ir.IfExpr)):
+            return dataclasses.replace(node, **{
+                f: (tuple(put(a, seen) for a in getattr(node, f)) if isinstance(getattr(node, f), tuple)
+                    else put(getattr(node, f), seen))
+                for f in node.__slots__ if f in ("lhs", "rhs", "operand", "args", "condition", "then",
+                                                 "otherwise")})
+        return node
+
+    out = []
+    for s in body:
+        if isinstance(s, ir.Assign) and isinstance(s.target, ir.Ref):
+            out.append(dataclasses.replace(s, value=put(s.value, (s.target.name,))))
+        elif isinstance(s, ir.Reinit):
+            out.append(dataclasses.replace(s, value=put(s.value, ())))
+        else:
+            out.append(s)
+    return tuple(out)
 
 
 def _differentiated(equations) -> set:
