@@ -305,3 +305,27 @@ def test_fmusim_runs_it_if_found(built, tmp_path, v, ft):
     want = ["%.16g" % law(x[max(k - 1, 0)], vel[max(k - 1, 0)], F_e[max(k - 1, 0)], *(r[k] for r in ref))
             for k in range(len(got))]
     assert len(got) == n and got == want
+
+
+def test_cli_controller_option_takes_a_users_law_with_a_c_form(tmp_path, capsys):
+    from fmu_switch.cli import main
+    laws = tmp_path / "laws.py"
+    laws.write_text("def impedance(K, D):\n"
+                    "    def law(x, v, F_e, x_d, dx_d, ddx_d, F_d):\n"
+                    "        return K * (x_d - x) + D * (dx_d - v)\n"
+                    "    return law\n\n\n"
+                    "def clipped(x, v, F_e, x_d, dx_d, ddx_d, F_d):\n"
+                    "    return min(1.0, x_d - x)\n")
+    out = tmp_path / "U.fmu"
+    assert main(["export-controller", "paper-fig2", "--t-end", "0.01", "--controller",
+                 f"{laws}:impedance(K=6000.0, D=90.0)", "--out", str(out)]) == 0
+    capsys.readouterr()
+    sc = load_scenario("paper-fig2")
+    x, v, F_e = measurements(50, seed=7)
+    got = drive(out, x, v, F_e, 0.0, 1 / sc.rate, read_after_step=False)[:, 0]
+    ref = trajectory_for(sc)(np.arange(50) / sc.rate)
+    assert np.array_equal(got, [6000.0 * (ref[0][k] - x[k]) + 90.0 * (ref[1][k] - v[k]) for k in range(50)])
+    bad = tmp_path / "B.fmu"
+    assert main(["export-controller", "paper-fig2", "--controller", f"{laws}:clipped", "--out", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "`law` = 'clipped'" in err and "C translation" in err and not bad.exists()

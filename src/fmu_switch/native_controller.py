@@ -76,7 +76,19 @@ _TABLE_MAGIC = b"FMUSWREF"
 
 
 class Variable(NamedTuple):
-    """One variable of the controller FMU, in value-reference order."""
+    """One variable of the controller FMU, in value-reference order.
+
+    Attributes
+    ----------
+    name : str
+        As in the pythonfmu controller FMU.
+    causality : str
+        ``input``, ``output`` or ``parameter``.
+    variability : str
+        ``continuous``, ``discrete`` or ``fixed``.
+    description : str
+        The description in both model descriptions.
+    """
 
     name: str
     causality: str            # input, output, parameter
@@ -223,6 +235,7 @@ def model_description(sc: Scenario, fmi_version: int, token: str, *, feedthrough
     sc : Scenario
         Its start values and default experiment.
     fmi_version : {2, 3}
+        FMI version of the description.
     token : str
         The GUID (FMI 2.0) or instantiation token (FMI 3.0).
     feedthrough : bool
