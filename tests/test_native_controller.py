@@ -329,3 +329,21 @@ def test_cli_controller_option_takes_a_users_law_with_a_c_form(tmp_path, capsys)
     assert main(["export-controller", "paper-fig2", "--controller", f"{laws}:clipped", "--out", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "`law` = 'clipped'" in err and "C translation" in err and not bad.exists()
+
+
+def test_resources_in_a_folder_whose_uri_is_percent_encoded(built, tmp_path):
+    """FMI 2.0 passes the resources as a file URI: a space and a non-ASCII letter arrive %-encoded."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    path = built[0]["paper-fig2", 2, True]
+    folder = extract(str(path), unzipdir=str(tmp_path / "a b é"))
+    md = read_model_description(str(path))
+    s = FMU2Slave(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.coSimulation.modelIdentifier)
+    s.instantiate()                                     # reads resources/reference.bin
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.exitInitializationMode()
+    sc = load_scenario("paper-fig2")
+    assert s.getReal([4, 7]) == [float(r[0]) for r in trajectory_for(sc)(np.array([0.0]))[::3]]
+    s.terminate()
+    s.freeInstance()

@@ -139,6 +139,9 @@ static char *decoded_path(const char *location) {
     }
     while (j > 1 && (out[j - 1] == '/' || out[j - 1] == '\\')) j--;
     out[j] = 0;
+#ifdef _WIN32
+    if (out[0] == '/' && out[1] && out[2] == ':') memmove(out, out + 1, j);   /* file:///C:/dir */
+#endif
     return out;
 }
 
@@ -196,6 +199,7 @@ static Controller *create(const char *name, const char *token, const char *resou
     Controller *c = (Controller *)calloc(1, sizeof(Controller));
     if (!c) return NULL;
     c->name = (char *)malloc(strlen(name ? name : "") + 1);
+    if (!c->name) { free(c); return NULL; }
     strcpy(c->name, name ? name : "");
     c->logger = logger;
     c->env = env;
