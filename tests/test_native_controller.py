@@ -194,6 +194,18 @@ def test_driven_alone_native_equals_pythonfmu_bit_for_bit(built, ft):
         assert np.array_equal(want[:, 0], [law(x[k], v[k], F_e[k], *(r[k] for r in ref)) for k in range(n)])
 
 
+def test_switching_on_the_force_is_bit_for_bit_too(tmp_path):
+    """switch_on="F_e": contact when the measured force is positive, (3b) then."""
+    pytest.importorskip("pythonfmu")
+    native = build_controller_fmu("paper-fig2", tmp_path / "n.fmu", switch_on="F_e")
+    python = build_controller_fmu("paper-fig2", tmp_path / "p.fmu", switch_on="F_e", native=False)
+    x, v, F_e = measurements(600, seed=11)
+    got = drive(native, x, v, F_e, 0.0995, 1e-5, read_after_step=False)
+    assert np.array_equal(got, drive(python, x, v, F_e, 0.0995, 1e-5, read_after_step=False))
+    with_x = drive(build_controller_fmu("paper-fig2", tmp_path / "x.fmu"), x, v, F_e, 0.0995, 1e-5, False)
+    assert not np.array_equal(got[:, 0], with_x[:, 0])            # the criterion matters
+
+
 @pytest.mark.parametrize("scenario", list(SCENARIOS))
 def test_closed_loop_on_the_paper_scenarios_is_bit_for_bit(built, scenario):
     native, python = built
