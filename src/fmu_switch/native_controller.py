@@ -201,10 +201,16 @@ def law_source(law: Callable | None = None) -> str:
     ------
     ParameterError
         A user's law with no C translation (the message says why).
+    FmuError
+        The paper's law's source cannot be translated (``controller.py`` edited since the import).
     """
     from .fastpath import law_c_source, user_law_c
     if law is None:
-        return law_c_source()
+        try:
+            return law_c_source()
+        except (ValueError, OSError, TypeError) as exc:    # controller.py edited since the import, say
+            raise FmuError(f"the paper's law (3a)/(3b) has no C translation here ({exc}); native=False "
+                           "(--python) builds the pythonfmu controller") from None
     try:
         source, values = user_law_c(law)
     except ValueError as exc:
