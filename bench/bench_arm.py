@@ -3,7 +3,7 @@
 On planar-press and paper-fig2 at 100 kHz over the first 0.15 s (15,000
 samples, through the first impact), in one process, interleaved:
 
-* ``arm master``: :func:`fmu_switch.arm.simulate_arm` (the one arm loop, its
+* ``arm master``: :func:`fmu_switch.arm.simulate_planar` (the one arm loop, its
   law and exchange compiled: ``_native/planar_arm.c``);
 * ``arm master, Python``: the same loop with the compiled stretch switched
   off (fmpy calls and the law's 2 x 2 algebra from Python, as before);
@@ -31,7 +31,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from fmu_switch import fastpath
-from fmu_switch.arm import arm_fmu, load_arm_scenario, simulate_arm
+from fmu_switch.arm import planar_arm_fmu, load_arm_scenario, simulate_planar
 from fmu_switch.cosim import simulate
 from fmu_switch.plant import reference_fmu
 from fmu_switch.sweep import Plan, run_batch, sweep_from_dict
@@ -79,12 +79,12 @@ def main():
     compiled = fastpath.load_planar_arm
     for _ in range(args.repeats):
         t0 = time.perf_counter()
-        simulate_arm(s, t_end=T_END)
+        simulate_planar(s, t_end=T_END)
         times["arm master"].append((time.perf_counter() - t0) / N)
         fastpath.load_planar_arm = lambda: None
         try:
             t0 = time.perf_counter()
-            simulate_arm(s, t_end=T_END)
+            simulate_planar(s, t_end=T_END)
             times["arm master, Python"].append((time.perf_counter() - t0) / N)
         finally:
             fastpath.load_planar_arm = compiled
@@ -95,7 +95,7 @@ def main():
         t0 = time.perf_counter()
         simulate("paper-fig2", t_end=T_END)
         times["1-DOF master"].append((time.perf_counter() - t0) / N)
-        times["arm doStep"].append(dostep_only(arm_fmu(), tau_push))
+        times["arm doStep"].append(dostep_only(planar_arm_fmu(), tau_push))
         times["1-DOF doStep"].append(dostep_only(reference_fmu("RigidContact"), {"F_c": 5.0}))
     med = {k: statistics.median(v) for k, v in times.items()}
     for k, v in med.items():

@@ -12,10 +12,10 @@ import argparse
 import statistics
 import time
 
-from fmu_switch.arm.seven_dof.cosim import panda_fmu, run_panda, simulate_panda
-from fmu_switch.arm.seven_dof.mujoco_check import simulate_mujoco
-from fmu_switch.arm.seven_dof.plant import ReferencePanda
-from fmu_switch.arm.seven_dof.scenario import load_panda_scenario
+from fmu_switch.arm.panda.cosim import panda_fmu, run_panda, simulate_panda
+from fmu_switch.arm.panda.mujoco_check import simulate_mujoco
+from fmu_switch.arm.panda.plant import ReferencePanda
+from fmu_switch.arm.panda.scenario import load_panda_scenario
 
 OV = {"t_end": 0.26}
 

@@ -1,6 +1,6 @@
 """planar-press through the package's entry points: simulate, the command line, sweeps, the pytest plugin.
 
-Each gives what the arm's own master gives (fmu_switch.arm.simulate_arm), so
+Each gives what the arm's own master gives (fmu_switch.arm.simulate_planar), so
 the results here are checked against it, and against the 1-DOF contract
 (statuses, columns, attrs) that metrics, sweeps and plots read.
 """
@@ -14,14 +14,14 @@ import pytest
 from sweep_tools import count_rows
 
 from fmu_switch import ParameterError, simulate
-from fmu_switch.arm import simulate_arm
+from fmu_switch.arm import simulate_planar
 from fmu_switch.measurement import MeasurementModel
 from fmu_switch.metrics import bounce_label, run_metrics
 
 
 def test_simulate_runs_an_arm_scenario_on_its_master():
     df = simulate("planar-press", t_end=0.3, overrides={"b_f": 9000.0})
-    own = simulate_arm("planar-press", t_end=0.3, overrides={"b_f": 9000.0})
+    own = simulate_planar("planar-press", t_end=0.3, overrides={"b_f": 9000.0})
     assert df.attrs["status"] == "ok" and df.attrs["model_name"] == "PlanarArm"
     np.testing.assert_array_equal(df[["x", "F_e", "F_c"]].to_numpy(), own[["x", "F_e", "F_c"]].to_numpy())
     assert list(df["mode"].cat.categories) == ["free", "contact"]
@@ -54,7 +54,7 @@ def test_an_arm_sweep_stores_what_its_runs_give(tmp_path):
     from distributed import Client, LocalCluster
 
     from fmu_switch.arm import load_arm_scenario
-    from fmu_switch.arm.analysis import certify_arm
+    from fmu_switch.arm.planar.analysis import certify_arm
     from fmu_switch.sweep import SweepFileError, load_table, run_sweep, sweep_from_dict
     doc = {"name": "press", "scenario": "planar-press", "rate": 20000.0, "t_end": 0.3,
            "grid": {"b_f": [5.0, 20000.0]}}
@@ -82,12 +82,12 @@ def test_an_arm_sweep_stores_what_its_runs_give(tmp_path):
 
 def test_which_arm_a_scenario_is_for(tmp_path):
     from fmu_switch.arm.kinds import arm_kind
-    assert arm_kind("planar-press").name == "planar" and arm_kind("panda-press").name == "seven_dof"
+    assert arm_kind("planar-press").name == "planar" and arm_kind("panda-press").name == "panda"
     assert arm_kind("paper-fig2") is None and arm_kind(tmp_path / "missing.toml") is None
     from importlib import resources
     own = tmp_path / "my-panda.toml"                  # a user's file with a [robot] table
     own.write_text(resources.files("fmu_switch").joinpath("scenarios/panda-press.toml").read_text())
-    assert arm_kind(own).name == "seven_dof"
+    assert arm_kind(own).name == "panda"
 
 
 def test_a_panda_sweep_file_is_read_with_the_panda_parameters():
@@ -133,9 +133,9 @@ def test_a_plant_that_is_not_the_arms_is_refused_by_name_before_any_run(tmp_path
     ("paper-fig2", "arm", "the FMU has no variable `F_c`"),
 ])
 def test_a_sweep_whose_plant_cannot_play_its_scenario_is_refused_before_any_run(tmp_path, scenario, fmu, says):
-    from fmu_switch.arm.plant import arm_fmu
+    from fmu_switch.arm.planar.plant import planar_arm_fmu
     from fmu_switch.interface import reference_fmu
-    fmu = arm_fmu() if fmu == "arm" else reference_fmu(fmu)
+    fmu = planar_arm_fmu() if fmu == "arm" else reference_fmu(fmu)
     path = tmp_path / "bad.toml"
     path.write_text(f'scenario = "{scenario}"\nfmu = "{fmu}"\nt_end = 0.01\n'
                     '[grid]\nb_f = [100.0, 200.0]\n')
@@ -150,7 +150,7 @@ def test_the_python_analysis_takes_an_arm_at_its_contact_point():
     """fs.analyze / design / stability_map of planar-press are Theorem 1 of its 1-DOF model at the
     contact point (M = Lambda_n), overrides applied to the arm, as the command line's."""
     import fmu_switch as fs
-    from fmu_switch.arm.scenario import load_arm_scenario
+    from fmu_switch.arm.planar.scenario import load_arm_scenario
     from fmu_switch.stability import analyze as analyze_one_dof
     point = load_arm_scenario("planar-press", overrides={"b_f": 3000.0}).one_dof()
     a = fs.analyze("planar-press", overrides={"b_f": 3000.0})

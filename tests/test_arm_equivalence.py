@@ -18,7 +18,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from fmu_switch.arm import ArmState, PlanarArm, decoupled_wall, load_arm_scenario, simulate_arm
+from fmu_switch.arm import ArmState, PlanarArm, decoupled_wall, load_arm_scenario, simulate_planar
 from fmu_switch.cosim import simulate
 from fmu_switch.metrics import bounce_label
 
@@ -30,7 +30,7 @@ def point_mass():
 
 def test_point_mass_arm_is_paper_fig2(point_mass):
     one = simulate("paper-fig2")
-    arm = simulate_arm(point_mass)
+    arm = simulate_planar(point_mass)
     assert arm.attrs["status"] == "ok" and len(arm) == len(one)
     np.testing.assert_array_equal(arm["time"], one["time"])
     np.testing.assert_array_equal(arm["mode"], one["mode"])          # same switching samples
@@ -45,7 +45,7 @@ def test_point_mass_difference_is_the_torque_hold(point_mass):
     d = {}
     for rate in (1e5, 2e5):
         one = simulate("paper-fig2", rate=rate, t_end=0.09)
-        arm = simulate_arm(point_mass, rate=rate, t_end=0.09)
+        arm = simulate_planar(point_mass, rate=rate, t_end=0.09)
         d[rate] = np.abs(arm["x"].to_numpy() - one["x"].to_numpy()).max()
     assert 0 < d[2e5] < d[1e5]
     assert d[1e5] / d[2e5] == pytest.approx(2.0, rel=0.02)
@@ -61,7 +61,7 @@ def test_decoupled_real_arm_is_the_1dof_run_up_to_lambda_variation():
     st = s.contact_state()
     assert st.Lambda_n == pytest.approx(1.0, rel=1e-12) and abs(st.coupling) < 1e-12
     one = simulate("paper-fig2")
-    run = simulate_arm(s)
+    run = simulate_planar(s)
     assert bounce_label(run)["bouncing"] == bounce_label(one)["bouncing"] is True
     # a relative mass error delta moves the response by about delta of its size
     delta = np.abs(run["Lambda_n"].to_numpy() - 1.0).max()

@@ -11,8 +11,8 @@ scale: ``|x_n| <= 1e-11 m`` at 0.1 m reach-scale nominal, and ``F_e`` to
 import numpy as np
 import pytest
 
-from fmu_switch.arm import (PlanarArm, PlanarArmFMU, ReferenceArm, Wall, arm_fmu, load_arm_scenario,
-                            simulate_arm)
+from fmu_switch.arm import (PlanarArm, PlanarArmFMU, ReferenceArm, Wall, planar_arm_fmu, load_arm_scenario,
+                            simulate_planar)
 from fmu_switch.errors import FmuError
 
 #: gravity, joint friction, a tilted wall, the exact model (so the arm reaches the wall)
@@ -23,7 +23,7 @@ F_TOL = 1e6 * X_TOL + 10.0 * 1e-9   # N: k_e x_tol + b_e v_tol
 
 @pytest.fixture(scope="module")
 def runs():
-    return {p: simulate_arm("planar-press", overrides=OVERRIDES, plant=p)
+    return {p: simulate_planar("planar-press", overrides=OVERRIDES, plant=p)
             for p in ("fmu", "fmu3", "reference")}
 
 
@@ -57,7 +57,7 @@ def test_model_exchange_matches_scipy(fmi_version):
     tau = arm.jacobian(q0).T @ np.array([3.0, 0.0])          # 3 N towards the wall
     start = {**arm.to_dict(), **wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
              "tau1": tau[0], "tau2": tau[1]}
-    r = simulate_fmu(str(arm_fmu(fmi_version)), fmi_type="ModelExchange", stop_time=0.05, output_interval=1e-3,
+    r = simulate_fmu(str(planar_arm_fmu(fmi_version)), fmi_type="ModelExchange", stop_time=0.05, output_interval=1e-3,
                      start_values=start, relative_tolerance=1e-10,
                      output=["x_n", "v_n", "F_e", "q1", "q2"])
     ref = ReferenceArm(arm, wall, q0)
@@ -99,7 +99,7 @@ def test_arm_leaving_its_reach_is_an_error_not_nan():
     class Push:
         def command(self, *a, **k):
             return ArmCommand(np.array([0.0, -20.0]), 0.0, 0.0, 1.0, False)
-    df = simulate_arm(s, controller=Push())
+    df = simulate_planar(s, controller=Push())
     assert df.attrs["status"] == "fmu-error"
     assert "singularity" in df.attrs["error"]
     assert np.isfinite(df[["x", "v", "q1", "q2"]].to_numpy()).all()
@@ -115,10 +115,10 @@ def test_a_freed_arm_fmu_leaves_no_dangling_logger(tmp_path):
 import gc
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
-from fmu_switch.arm import arm_fmu, simulate_arm
-simulate_arm("planar-press", t_end=0.001)
+from fmu_switch.arm import planar_arm_fmu, simulate_planar
+simulate_planar("planar-press", t_end=0.001)
 gc.collect()
-path = str(arm_fmu())
+path = str(planar_arm_fmu())
 md = read_model_description(path)
 f = FMU2Slave(guid=md.guid, unzipDirectory=extract(path), modelIdentifier="PlanarArm", instanceName="x")
 f.instantiate()

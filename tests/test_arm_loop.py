@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import fmu_switch as fs
-from fmu_switch.arm.cosim import planar_law, run_arm, simulate_arm
+from fmu_switch.arm.planar.cosim import planar_law, run_planar, simulate_planar
 from fmu_switch.arm.loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
-from fmu_switch.arm.scenario import load_arm_scenario
+from fmu_switch.arm.planar.scenario import load_arm_scenario
 from fmu_switch.errors import FmuError
 from fmu_switch.status import RunStatus
 
@@ -104,7 +104,7 @@ def test_an_arm_result_carries_every_key_of_a_one_dof_result():
 
 def test_an_arm_fmu_error_names_the_fmi_call_as_a_one_dof_run_does():
     """k_p = 1e9 flings the planar arm into a singularity: PlanarArm's doStep returns Error."""
-    df = simulate_arm("planar-press", t_end=0.1, overrides={"k_p": 1e9})
+    df = simulate_planar("planar-press", t_end=0.1, overrides={"k_p": 1e9})
     f = df.attrs["fault"]
     assert df.attrs["status"] == RunStatus.FMU_ERROR
     assert (f["function"], f["status"], f["status_name"]) == ("fmi2DoStep", 3, "Error")
@@ -114,9 +114,9 @@ def test_an_arm_fmu_error_names_the_fmi_call_as_a_one_dof_run_does():
 
 def test_run_arm_is_the_loop_with_the_planar_law():
     s = load_arm_scenario("planar-press", overrides={"t_end": 0.05})
-    from fmu_switch.arm.plant import PlanarArmFMU
+    from fmu_switch.arm.planar.plant import PlanarArmFMU
     q0, dq0 = s.initial_joints()
-    a = run_arm(s, PlanarArmFMU(s.arm, s.wall, q0, dq0))
+    a = run_planar(s, PlanarArmFMU(s.arm, s.wall, q0, dq0))
     b = run_arm_loop(s, PlanarArmFMU(s.arm, s.wall, q0, dq0), planar_law(s))
     np.testing.assert_array_equal(a.drop(columns="mode").to_numpy(), b.drop(columns="mode").to_numpy())
 
@@ -127,9 +127,9 @@ def _both(monkeypatch, **kw):
     """The same planar run with the compiled stretch and in Python (the stretch's loader switched off)."""
     import fmu_switch.fastpath as fastpath
     assert fastpath.load_planar_arm() is not None          # a C compiler is there: the stretch runs
-    compiled = simulate_arm("planar-press", **kw)
+    compiled = simulate_planar("planar-press", **kw)
     monkeypatch.setattr(fastpath, "load_planar_arm", lambda: None)
-    python = simulate_arm("planar-press", **kw)
+    python = simulate_planar("planar-press", **kw)
     monkeypatch.undo()
     return compiled, python
 
@@ -147,10 +147,10 @@ def test_the_compiled_planar_law_is_the_python_law_bit_for_bit(monkeypatch, kw):
 
 
 def test_the_compiled_law_without_decoupling_or_compensation_is_the_python_law(monkeypatch):
-    from fmu_switch.arm.cosim import controller_for
+    from fmu_switch.arm.planar.cosim import planar_controller
     s = load_arm_scenario("planar-press", overrides={"t_end": 0.2})
     for options in ({"decouple": False}, {"compensate": False}):
-        compiled, python = _both(monkeypatch, t_end=0.2, controller=controller_for(s, **options))
+        compiled, python = _both(monkeypatch, t_end=0.2, controller=planar_controller(s, **options))
         np.testing.assert_array_equal(compiled.drop(columns="mode").to_numpy(),
                                       python.drop(columns="mode").to_numpy())
 
@@ -172,14 +172,14 @@ def test_an_fmu_file_is_extracted_once_per_version(tmp_path):
     import os
     import shutil
 
-    from fmu_switch.arm.plant import PlanarArmFMU, arm_fmu
+    from fmu_switch.arm.planar.plant import PlanarArmFMU, planar_arm_fmu
     s = load_arm_scenario("planar-press", overrides={"t_end": 0.02})
     q0, dq0 = s.initial_joints()
     path = tmp_path / "PlanarArm.fmu"
-    shutil.copy(arm_fmu(), path)
+    shutil.copy(planar_arm_fmu(), path)
     a, b = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path), PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path)
     assert a._dir == b._dir
-    first, again = run_arm(s, a), run_arm(s, b)
+    first, again = run_planar(s, a), run_planar(s, b)
     np.testing.assert_array_equal(first.drop(columns="mode").to_numpy(), again.drop(columns="mode").to_numpy())
     st = path.stat()
     os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))       # the file is rebuilt

@@ -11,8 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from fmu_switch.arm import ArmController, ArmState, PlanarArm, Wall, load_arm_scenario, wall_force
-from fmu_switch.arm.scenario import decoupled_wall
+from fmu_switch.arm import PlanarController, ArmState, PlanarArm, Wall, load_arm_scenario, wall_force
+from fmu_switch.arm.planar.scenario import decoupled_wall
 from fmu_switch.errors import ParameterError, ScenarioError
 from fmu_switch.params import Controller, load_scenario
 
@@ -173,7 +173,7 @@ def test_controller_normal_branch_is_the_1dof_law():
     # exact model, decoupled: the normal acceleration the torques command is the
     # 1-DOF (3a) force over Lambda_n, and (3b) in contact
     wall = Wall(theta_n=0.2, d_w=0.5)
-    ctrl = ArmController(ARM, wall, Controller(k_p=4000, k_d=80, k_f=1, b_f=5), compensate=True)
+    ctrl = PlanarController(ARM, wall, Controller(k_p=4000, k_d=80, k_f=1, b_f=5), compensate=True)
     q, dq = np.array([-0.9, 1.8]), np.array([0.3, -0.2])
     s = ArmState.at(ARM, wall, q, dq)
     for x_n, F_e, F_ref in ((-1e-3, 0.0, None), (1e-6, 2.0, 3.0 + 1.0 * (3.0 - 2.0) - 5.0 * s.v_n)):
@@ -214,9 +214,9 @@ def test_is_arm_scenario(tmp_path):
 
 
 def test_arm_results_read_by_the_1dof_metrics():
-    from fmu_switch.arm import simulate_arm
+    from fmu_switch.arm import simulate_planar
     from fmu_switch.metrics import bounce_label, run_metrics
-    df = simulate_arm("planar-press", overrides={"b_f": 9000.0}, t_end=0.27)
+    df = simulate_planar("planar-press", overrides={"b_f": 9000.0}, t_end=0.27)
     m = run_metrics(df)
     assert bounce_label(df)["bouncing"] is False
     assert m.peak_force == pytest.approx(df["F_e"].max())

@@ -13,7 +13,7 @@ import pytest
 from fmu_switch import AnalysisError, ParameterError
 from fmu_switch.arm import ArmState, load_arm_scenario
 from fmu_switch.arm.region import _lambda_n_interval, certify_region, lambda_n_range
-from fmu_switch.arm.seven_dof.model import missing_robot_packages
+from fmu_switch.arm.panda.model import missing_robot_packages
 from fmu_switch.cli import main
 from fmu_switch.stability import analyze
 from fmu_switch.stability.intervals import point
@@ -110,7 +110,7 @@ def test_cli_certify_an_arm_region(capsys):
 
 @pytest.mark.skipif(bool(missing_robot_packages()), reason="needs pin and example-robot-data (the test extra)")
 def test_panda_region_is_bounded_by_its_stated_method():
-    from fmu_switch.arm.seven_dof.scenario import load_panda_scenario
+    from fmu_switch.arm.panda.scenario import load_panda_scenario
     s = load_panda_scenario("panda-press")
     qc = s.contact_joints()
     joints = {"q2": (qc[1] - 0.05, qc[1] + 0.05), "q4": (qc[3] - 0.05, qc[3] + 0.05)}
@@ -130,7 +130,7 @@ def test_panda_region_is_bounded_by_its_stated_method():
 
 def test_analyze_design_and_map_take_an_arm_scenario_at_its_contact_point(capsys, tmp_path):
     """The 1-DOF model of the arm at its contact point (M = Lambda_n), as arm.analysis.certify_arm."""
-    from fmu_switch.arm.analysis import certify_arm
+    from fmu_switch.arm.planar.analysis import certify_arm
     from fmu_switch.stability import design
     assert main(["analyze", "planar-press", "--set", "b_f=9000", "--json"]) == 0
     d = json.loads(capsys.readouterr()[0])

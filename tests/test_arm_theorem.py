@@ -3,14 +3,14 @@
 Theorem 1 is sufficient: a certified case must not bounce. The grid spans
 contact points where ``Lambda_n`` is 0.49 .. 1.08 kg and the paper's two
 damping gains; the verdicts come from the 1-DOF code on
-``ArmScenario.one_dof``, with ``Lambda_n`` cross-checked against the FMU's
+``PlanarScenario.one_dof``, with ``Lambda_n`` cross-checked against the FMU's
 own (C) computation.
 """
 
 import pytest
 
-from fmu_switch.arm import load_arm_scenario, simulate_arm
-from fmu_switch.arm.analysis import (certify_arm, configuration_grid, confusion_table,
+from fmu_switch.arm import load_arm_scenario, simulate_planar
+from fmu_switch.arm.planar.analysis import (certify_arm, configuration_grid, confusion_table,
                                      theorem1_along_path)
 from fmu_switch.errors import AnalysisError, ParameterError
 from fmu_switch.params import Controller, Environment, Manipulator, Scenario
@@ -20,7 +20,7 @@ from fmu_switch.stability import analyze
 def test_certificate_uses_the_fmus_lambda_n():
     s = load_arm_scenario("planar-press")
     # the FMU's Lambda_n output at the first sample in contact (C code, not the Python model)
-    run = simulate_arm(s, t_end=0.12)
+    run = simulate_planar(s, t_end=0.12)
     k = int((run["x"] > 0).to_numpy().argmax())
     lam = run["Lambda_n"].iloc[k]
     one = Scenario(manipulator=Manipulator(M=lam, b=0.0), environment=Environment(1e6, 10.0),
@@ -67,7 +67,7 @@ def test_theorem1_along_a_path_sees_lambda_change():
     assert path["Lambda_n"].max() > path["Lambda_n"].min()
     assert not path["guas"].any()
     with pytest.raises(ParameterError, match="every"):
-        theorem1_along_path(s, run=simulate_arm(s), every=0)
+        theorem1_along_path(s, run=simulate_planar(s), every=0)
 
 
 def test_wrong_mass_estimate_moves_the_impact_not_the_certificate():
@@ -76,7 +76,7 @@ def test_wrong_mass_estimate_moves_the_impact_not_the_certificate():
     import numpy as np
 
     from fmu_switch.arm import PlanarArm
-    from fmu_switch.arm.analysis import mass_estimate_effect
+    from fmu_switch.arm.planar.analysis import mass_estimate_effect
     from fmu_switch.cosim import simulate
 
     s = replace(load_arm_scenario("planar-press"), arm=PlanarArm.point_mass(1.0))

@@ -7,18 +7,18 @@ cases. Printed, not asserted: the differences a soft-constraint contact makes.""
 import numpy as np
 import pytest
 
-from fmu_switch.arm.seven_dof.model import missing_robot_packages
+from fmu_switch.arm.panda.model import missing_robot_packages
 
 if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("pythonfmu")
 
-from fmu_switch.arm.seven_dof.analysis import press_metrics  # noqa: E402
-from fmu_switch.arm.seven_dof.cosim import simulate_panda  # noqa: E402
-from fmu_switch.arm.seven_dof.model import Q_READY  # noqa: E402
-from fmu_switch.arm.seven_dof.mujoco_check import comparison_table, mujoco_panda, simulate_mujoco  # noqa: E402
-from fmu_switch.arm.seven_dof.scenario import load_panda_scenario  # noqa: E402
+from fmu_switch.arm.panda.analysis import press_metrics  # noqa: E402
+from fmu_switch.arm.panda.cosim import simulate_panda  # noqa: E402
+from fmu_switch.arm.panda.model import Q_READY  # noqa: E402
+from fmu_switch.arm.panda.mujoco_check import comparison_table, mujoco_panda, simulate_mujoco  # noqa: E402
+from fmu_switch.arm.panda.scenario import load_panda_scenario  # noqa: E402
 from fmu_switch.errors import ParameterError  # noqa: E402
 
 

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmu_switch.arm.seven_dof.model import missing_robot_packages
+from fmu_switch.arm.panda.model import missing_robot_packages
 
 if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 pytest.importorskip("pythonfmu")
 
-from fmu_switch.arm.seven_dof.model import Q_READY, Panda, Surface  # noqa: E402
-from fmu_switch.arm.seven_dof.plant import PandaFMU, ReferencePanda, build_panda_fmu  # noqa: E402
+from fmu_switch.arm.panda.model import Q_READY, Panda, Surface  # noqa: E402
+from fmu_switch.arm.panda.plant import PandaFMU, ReferencePanda, build_panda_fmu  # noqa: E402
 from fmu_switch.errors import FmuError  # noqa: E402
 
 H = 1e-3

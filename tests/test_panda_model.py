@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from fmu_switch.arm.seven_dof.model import missing_robot_packages
+from fmu_switch.arm.panda.model import missing_robot_packages
 
 if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 
-from fmu_switch.arm.seven_dof.model import Q_READY, Panda, Surface  # noqa: E402
+from fmu_switch.arm.panda.model import Q_READY, Panda, Surface  # noqa: E402
 from fmu_switch.errors import ParameterError  # noqa: E402
 
 N_DOWN = np.array([0.0, 0.0, -1.0])

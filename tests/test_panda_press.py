@@ -5,15 +5,15 @@ pose); the closed loop on the FMU against the independent scipy plant; a wrong i
 import numpy as np
 import pytest
 
-from fmu_switch.arm.seven_dof.model import missing_robot_packages
+from fmu_switch.arm.panda.model import missing_robot_packages
 
 if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 pytest.importorskip("pythonfmu")
 
-from fmu_switch.arm.seven_dof.analysis import certify_panda, press_metrics, theorem1_along_path  # noqa: E402
-from fmu_switch.arm.seven_dof.cosim import simulate_panda  # noqa: E402
-from fmu_switch.arm.seven_dof.scenario import load_panda_scenario  # noqa: E402
+from fmu_switch.arm.panda.analysis import certify_panda, press_metrics, theorem1_along_path  # noqa: E402
+from fmu_switch.arm.panda.cosim import simulate_panda  # noqa: E402
+from fmu_switch.arm.panda.scenario import load_panda_scenario  # noqa: E402
 from fmu_switch.cosim import simulate  # noqa: E402
 from fmu_switch.errors import ParameterError, ScenarioError  # noqa: E402
 from fmu_switch.metrics import bounce_label  # noqa: E402
@@ -125,7 +125,7 @@ def test_a_heavier_contact_pose_needs_more_b_f_and_rests_uncertified():
     """At (0.4, 0, 0.2) m Lambda_n = 5.0 kg: the smallest certified b_f (bisection on Theorem 1)
     is larger than at the scenario's pose (4.41 kg); b_f = 20 is not certified there and the arm
     rests, as its 1-DOF model does (the certificate is sufficient, not necessary)."""
-    from fmu_switch.arm.seven_dof.analysis import configuration_grid
+    from fmu_switch.arm.panda.analysis import configuration_grid
     from fmu_switch.stability import analyze
     g = configuration_grid(points=[(0.4, 0.0, 0.2)], b_f=(20.0,))
     r = g.iloc[0]

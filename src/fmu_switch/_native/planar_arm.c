@@ -1,11 +1,11 @@
 /* The planar arm's operational-space law and the exchange, sample after
- * sample (fmu_switch.arm.cosim.planar_law's C stretch on the one arm loop,
+ * sample (fmu_switch.arm.planar.cosim.planar_law's C stretch on the one arm loop,
  * fmu_switch.arm.loop). Compiled after advance.c (its fmu_switch_ctx and
  * fmu_switch_advance with n_in = 2 torques) and after the paper's law as
  * generated from Python (fmu_switch_motion (3a), fmu_switch_force (3b)).
  *
- * Written by hand from fmu_switch.arm.model.PlanarArm.terms and
- * fmu_switch.arm.controller.ArmController.command, operation for operation
+ * Written by hand from fmu_switch.arm.planar.model.PlanarArm.terms and
+ * fmu_switch.arm.planar.controller.PlanarController.command, operation for operation
  * and in the same order (compiled with -ffp-contract=off: no fused
  * multiply-add; sin, cos and pow are the C library's, which Python's math
  * module calls), so every torque is the Python law's bit for bit
@@ -21,7 +21,7 @@ typedef struct {
     int compensate, decouple;
 } fmu_switch_planar_law;
 
-/* outputs of a row, in fmu_switch.arm.plant.OUTPUTS order */
+/* outputs of a row, in fmu_switch.arm.planar.plant.OUTPUTS order */
 enum { Q1, Q2, DQ1, DQ2, X_N, V_N, X_TAN, V_TAN, F_E, LAMBDA_N };
 /* what the law gives beside the torques, per sample (the arm's result columns) */
 enum { L_F_N, L_F_T, L_M_A, L_CONTACT, L_XT_D, L_SIZE };
@@ -46,7 +46,7 @@ static void fmu_switch_planar_command(const fmu_switch_planar_law *p, const doub
     const double g1 = (p->m1 * p->lc1 + p->m2 * p->l1) * p->g * c1_ + gg, g2 = gg;
     const double a1 = -p->l1 * c1_ * dq1 * dq1 - p->l2 * c12 * w12 * w12;
     const double a2 = -p->l1 * s1 * dq1 * dq1 - p->l2 * s12 * w12 * w12;
-    /* ArmController.command */
+    /* PlanarController.command */
     const double nx = p->nx, ny = p->ny, tx = p->tx, ty = p->ty;
     const double dM = M11 * M22 - M12 * M12;
     const double i11 = M22 / dM, i12 = -M12 / dM, i22 = M11 / dM;

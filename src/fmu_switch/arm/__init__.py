@@ -1,29 +1,29 @@
-"""The paper's law on a 2-link planar arm: the switched law along the wall normal in operational space.
+"""The paper's law on arms: the switched law along a contact plane's normal, in operational space.
 
-Modules: :mod:`~fmu_switch.arm.model` (kinematics, dynamics, ``Lambda_n``),
-:mod:`~fmu_switch.arm.controller` (operational-space decomposition with
-(3a)/(3b) along the normal), :mod:`~fmu_switch.arm.plant` (the PlanarArm FMU
-and an independent scipy integration), :mod:`~fmu_switch.arm.scenario`
-(arm scenario files), :mod:`~fmu_switch.arm.cosim` (its law on the one arm loop, :mod:`~fmu_switch.arm.loop`),
-:mod:`~fmu_switch.arm.analysis` (Theorem 1 with ``M = Lambda_n(q)``).
+Shared by every arm: :mod:`~fmu_switch.arm.loop` (the one fixed-rate loop of
+every arm), :mod:`~fmu_switch.arm.kinds` (which arm a scenario is for),
+:mod:`~fmu_switch.arm.region` (Theorem 1 over a region of joint space). One
+package per arm, each with the same modules (``model``, ``plant``,
+``controller``, ``scenario``, ``cosim``, ``analysis``, ``figures``):
+:mod:`~fmu_switch.arm.planar` (2 links, closed forms, the PlanarArm FMU) and
+:mod:`~fmu_switch.arm.panda` (the 7-joint Franka Panda by pinocchio, a
+pythonfmu plant, a MuJoCo cross-check).
 """
 
 from .._lazy import lazy_exports
 
 # Loaded on first use: the entry points ask which arm a scenario is for (arm.kinds) without
-# importing the arms' models, plants and masters (pandas, fmpy, scipy).
+# importing the arms' models, plants and masters (pandas, fmpy, scipy; pinocchio for the Panda).
 _LAZY = {
-    "controller": ("ArmController",),
-    "loop": ("ArmCommand",),
-    "cosim": ("ARM_COLUMNS", "run_arm", "simulate_arm"),
-    "model": ("ArmState", "PlanarArm", "Wall", "effective_damping", "wall_force"),
-    "plant": ("PlanarArmFMU", "ReferenceArm", "arm_fmu"),
-    "scenario": ("ArmScenario", "arm_scenario_names", "decoupled_wall", "is_arm_scenario", "load_arm_scenario"),
+    "loop": ("ArmCommand", "run_arm_loop"),
+    "planar.controller": ("PlanarController",),
+    "planar.cosim": ("PLANAR_COLUMNS", "run_planar", "simulate_planar"),
+    "planar.model": ("ArmState", "PlanarArm", "Wall", "effective_damping", "wall_force"),
+    "planar.plant": ("PlanarArmFMU", "ReferenceArm", "planar_arm_fmu"),
+    "planar.scenario": ("PlanarScenario", "arm_scenario_names", "decoupled_wall", "is_arm_scenario",
+                        "load_arm_scenario"),
 }
 
-__all__ = ["ArmCommand", "ArmController", "ARM_COLUMNS", "run_arm", "simulate_arm", "ArmState",
-           "PlanarArm", "Wall", "effective_damping", "wall_force", "PlanarArmFMU", "ReferenceArm",
-           "arm_fmu", "ArmScenario", "arm_scenario_names", "decoupled_wall", "is_arm_scenario",
-           "load_arm_scenario"]
+__all__ = [name for names in _LAZY.values() for name in names]
 
 __getattr__, __dir__ = lazy_exports(__name__, _LAZY, globals())

@@ -26,25 +26,25 @@ class ArmKind:
     Attributes
     ----------
     name : str
-        ``"planar"`` (2 links, :mod:`fmu_switch.arm`) or ``"seven_dof"``
-        (the Panda, :mod:`fmu_switch.arm.seven_dof`).
+        ``"planar"`` (2 links, :mod:`fmu_switch.arm.planar`) or ``"panda"``
+        (the Panda, :mod:`fmu_switch.arm.panda`).
     """
 
     name: str
 
     def _module(self, what: str):
         if self.name == "planar":
-            from .. import arm
-            return arm
+            from .planar import cosim, plant, scenario
+            return {"cosim": cosim, "scenario": scenario, "plant": plant}
         try:
-            from .seven_dof import cosim, scenario
+            from .panda import cosim, scenario
         except ImportError as exc:
             raise ParameterError("scenario", what, "a 7-joint arm scenario needs pinocchio and "
                                  f"example-robot-data (pip install pin example-robot-data): {exc}") from None
         return {"cosim": cosim, "scenario": scenario}
 
     def load(self, scenario, overrides: Mapping[str, Any] | None = None):
-        """The scenario object (``ArmScenario`` or ``PandaScenario``).
+        """The scenario object (``PlanarScenario`` or ``PandaScenario``).
 
         Parameters
         ----------
@@ -54,7 +54,7 @@ class ArmKind:
             Flat parameter overrides.
         """
         if self.name == "planar":
-            return self._module(str(scenario)).load_arm_scenario(scenario, overrides=overrides)
+            return self._module(str(scenario))["scenario"].load_arm_scenario(scenario, overrides=overrides)
         return self._module(str(scenario))["scenario"].load_panda_scenario(scenario, overrides=overrides)
 
     def simulate(self, scenario, *, overrides=None, rate=None, t_end=None, fmu=None):
@@ -72,7 +72,7 @@ class ArmKind:
             Another FMU with the arm FMU's variables.
         """
         if self.name == "planar":
-            return self._module(str(scenario)).simulate_arm(scenario, overrides=overrides, rate=rate,
+            return self._module(str(scenario))["cosim"].simulate_planar(scenario, overrides=overrides, rate=rate,
                                                             t_end=t_end, fmu=fmu)
         return self._module(str(scenario))["cosim"].simulate_panda(scenario, overrides=overrides, rate=rate,
                                                                    t_end=t_end, fmu=fmu)
@@ -80,15 +80,15 @@ class ArmKind:
     def fmu(self) -> Path:
         """The arm's reference FMU (the Panda's is built once per process)."""
         if self.name == "planar":
-            return self._module("planar").arm_fmu()
+            return self._module("planar")["plant"].planar_arm_fmu()
         return self._module("panda")["cosim"].panda_fmu()
 
     def plant_variables(self) -> tuple[str, ...]:
         """The variables the arm's plant FMU must have (its outputs, then its torque inputs)."""
         if self.name == "planar":
-            from .plant import PLANT_VARIABLES
+            from .planar.plant import PLANT_VARIABLES
             return PLANT_VARIABLES
-        from .seven_dof.plant import PLANT_VARIABLES as PANDA_VARIABLES
+        from .panda.plant import PLANT_VARIABLES as PANDA_VARIABLES
         return PANDA_VARIABLES
 
     def check_plant(self, path) -> None:
@@ -117,12 +117,12 @@ class ArmKind:
     def parameters(self) -> tuple[str, ...]:
         """The flat parameter names a sweep may vary (beside ``rate``, ``t_end``, ``t0``)."""
         if self.name == "planar":
-            from .scenario import ARM_PARAMETERS
-            return tuple(ARM_PARAMETERS)
+            from .planar.scenario import PLANAR_PARAMETERS
+            return tuple(PLANAR_PARAMETERS)
         return tuple(self._module("panda")["scenario"].PANDA_PARAMETERS)
 
 
-_PLANAR, _SEVEN_DOF = ArmKind("planar"), ArmKind("seven_dof")
+_PLANAR, _PANDA = ArmKind("planar"), ArmKind("panda")
 
 
 def _has_table(scenario, table: str) -> bool:
@@ -163,9 +163,9 @@ def arm_kind(scenario) -> ArmKind | None:
     -------
     ArmKind or None
     """
-    from .scenario import is_arm_scenario
+    from .planar.scenario import is_arm_scenario
     if is_arm_scenario(scenario):
         return _PLANAR
     if type(scenario).__name__ == "PandaScenario" or _has_table(scenario, "robot"):
-        return _SEVEN_DOF
+        return _PANDA
     return None

@@ -10,7 +10,7 @@ the measurement at t_end (its command is computed but not applied).
 What differs between arms is behind two small interfaces, so that the loop,
 its divergence rule, its fault report and its result are written once:
 
-* the **plant** (:class:`~fmu_switch.arm.plant.PlanarArmFMU`, the Panda's
+* the **plant** (:class:`~fmu_switch.arm.planar.plant.PlanarArmFMU`, the Panda's
   FMU, the scipy references, MuJoCo): ``start(t0)``, ``outputs()`` (a dict
   with ``x_n``, ``v_n``, ``F_e`` and the arm's own), ``step(tau, h)``,
   ``close()``, ``describe()`` (model name, FMI version, GUID, path) and
@@ -137,7 +137,7 @@ def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
 
     Parameters
     ----------
-    scenario : ArmScenario or PandaScenario
+    scenario : PlanarScenario or PandaScenario
         Its ``one_dof()`` model gives the profile's references; ``rate``,
         ``t0``, ``t_end``, ``name``, ``parameters()``.
     plant : object

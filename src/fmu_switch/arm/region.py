@@ -1,7 +1,7 @@
 """Theorem 1 for every contact configuration in a region of an arm's joint space.
 
 Along the normal an arm is the paper's 1-DOF with ``M = Lambda_n(q)``
-(:mod:`fmu_switch.arm.analysis`). For a region of joint angles (a box, each
+(:mod:`fmu_switch.arm.planar.analysis`). For a region of joint angles (a box, each
 joint in a range) :func:`certify_region` encloses the range of ``Lambda_n``
 over it and certifies the 1-DOF box with ``M`` in that range (and any other
 ranges the user gives) with :func:`fmu_switch.stability.certify`:
@@ -38,8 +38,8 @@ import numpy as np
 from ..errors import AnalysisError, ParameterError
 from ..stability import BoxCertificate, certify, check_box
 from ..stability.intervals import Interval, cos_bounds, point, sin_bounds
-from .model import ArmState, PlanarArm, Wall
-from .scenario import ArmScenario, is_arm_scenario, load_arm_scenario
+from .planar.model import ArmState, PlanarArm, Wall
+from .planar.scenario import PlanarScenario, is_arm_scenario, load_arm_scenario
 
 __all__ = ["LambdaRange", "RegionCertificate", "lambda_n_range", "certify_region"]
 
@@ -274,7 +274,7 @@ def lambda_n_range(scenario, joints: Mapping[str, Any], *, rtol: float = 1e-4, m
 
     Parameters
     ----------
-    scenario : ArmScenario, PandaScenario or str
+    scenario : PlanarScenario, PandaScenario or str
         ``"planar-press"``, ``"panda-press"`` or a scenario object.
     joints : mapping
         ``{"q1": (lo, hi), "q2": (lo, hi)}`` [rad]; joints not given stay at the
@@ -300,7 +300,7 @@ def lambda_n_range(scenario, joints: Mapping[str, Any], *, rtol: float = 1e-4, m
         The region reaches a singular configuration, or the bound cannot be made.
     """
     s = _load(scenario)
-    if isinstance(s, ArmScenario):
+    if isinstance(s, PlanarScenario):
         j = _check_joints(joints, 2)
         if "q1" not in j or "q2" not in j:
             q = s.contact_state().q
@@ -314,9 +314,9 @@ def lambda_n_range(scenario, joints: Mapping[str, Any], *, rtol: float = 1e-4, m
 
 
 def _load(scenario):
-    if isinstance(scenario, ArmScenario) or is_arm_scenario(scenario):
+    if isinstance(scenario, PlanarScenario) or is_arm_scenario(scenario):
         return load_arm_scenario(scenario)
-    from .seven_dof.scenario import PandaScenario, load_panda_scenario   # pinocchio: only when used
+    from .panda.scenario import PandaScenario, load_panda_scenario   # pinocchio: only when used
     return scenario if isinstance(scenario, PandaScenario) else load_panda_scenario(scenario)
 
 
@@ -327,7 +327,7 @@ def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] |
 
     Parameters
     ----------
-    scenario : ArmScenario, PandaScenario or str
+    scenario : PlanarScenario, PandaScenario or str
         An arm scenario (``"planar-press"``, ``"panda-press"``, a TOML path).
     joints : mapping
         Joint ranges [rad] (:func:`lambda_n_range`).
@@ -357,7 +357,7 @@ def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] |
     s = _load(scenario)
     if overrides:
         s = s.with_overrides(overrides)
-    joints = _check_joints(joints, 2 if isinstance(s, ArmScenario) else 7)
+    joints = _check_joints(joints, 2 if isinstance(s, PlanarScenario) else 7)
     box = dict(check_box(box)) if box else {}
     if "M" in box:
         raise ParameterError("M", box["M"], "no range: M is Lambda_n over the region")
@@ -365,7 +365,7 @@ def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] |
     if "range_max_boxes" in opts:
         opts["max_boxes"] = opts.pop("range_max_boxes")
     lam = lambda_n_range(s, joints, **opts)
-    q_c = s.contact_state().q if isinstance(s, ArmScenario) else s.contact_joints()
+    q_c = s.contact_state().q if isinstance(s, PlanarScenario) else s.contact_joints()
     one = s.one_dof(q_c)
     if one.manipulator.b != 0.0 and "b" not in box:
         raise AnalysisError(f"the arm has joint friction (b = {one.manipulator.b:.4g} N s/m along the "

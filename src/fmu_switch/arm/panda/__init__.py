@@ -1,15 +1,15 @@
-"""The paper's law on a 7-joint arm (Franka Panda): pinocchio dynamics, a plant FMU, a MuJoCo cross-check.
+"""The 7-joint Franka Panda: pinocchio dynamics, a plant FMU, a MuJoCo cross-check.
 
 Needs PyPI ``pin`` (pinocchio 4) and ``example-robot-data`` (the test extra);
 the MuJoCo cross-check also ``mujoco``. Modules:
-:mod:`~fmu_switch.arm.seven_dof.model` (kinematics, dynamics, ``Lambda_n``),
-:mod:`~fmu_switch.arm.seven_dof.plant` (the PandaPlant FMU and an independent
-scipy plant), :mod:`~fmu_switch.arm.seven_dof.controller` (operational space
-with (3a)/(3b) along the normal), :mod:`~fmu_switch.arm.seven_dof.scenario`
-(``panda-press``), :mod:`~fmu_switch.arm.seven_dof.cosim` (its law on
-the one arm loop), :mod:`~fmu_switch.arm.seven_dof.analysis` (Theorem 1 with
-``M = Lambda_n``), :mod:`~fmu_switch.arm.seven_dof.mujoco_check`,
-:mod:`~fmu_switch.arm.seven_dof.figures`. Nothing is imported here, so that
+:mod:`~fmu_switch.arm.panda.model` (kinematics, dynamics, ``Lambda_n``),
+:mod:`~fmu_switch.arm.panda.plant` (the PandaPlant FMU and an independent
+scipy plant), :mod:`~fmu_switch.arm.panda.controller` (operational space
+with (3a)/(3b) along the normal), :mod:`~fmu_switch.arm.panda.scenario`
+(``panda-press``), :mod:`~fmu_switch.arm.panda.cosim` (its law on
+the one arm loop), :mod:`~fmu_switch.arm.panda.analysis` (Theorem 1 with
+``M = Lambda_n``), :mod:`~fmu_switch.arm.panda.mujoco_check`,
+:mod:`~fmu_switch.arm.panda.figures`. Nothing is imported here, so that
 ``fmu_switch.arm`` loads without pinocchio.
 """
 

@@ -1,10 +1,10 @@
 """Theorem 1 for the 7-joint arm: the 1-DOF certificate with ``M = Lambda_n(q)``.
 
-As for the planar arm (:mod:`fmu_switch.arm.analysis`): along the normal the
-closed loop of :class:`~fmu_switch.arm.seven_dof.controller.PandaController`
+As for the planar arm (:mod:`fmu_switch.arm.planar.analysis`): along the normal the
+closed loop of :class:`~fmu_switch.arm.panda.controller.PandaController`
 is the paper's (1)-(3) with ``M = Lambda_n(q)``, so Theorem 1 is the 1-DOF
 code, :func:`fmu_switch.stability.analyze`, on
-:meth:`PandaScenario.one_dof(q) <fmu_switch.arm.seven_dof.scenario.PandaScenario.one_dof>`.
+:meth:`PandaScenario.one_dof(q) <fmu_switch.arm.panda.scenario.PandaScenario.one_dof>`.
 
 A wrong inertia model ``M_hat = s M`` changes ``M_a = s Lambda_n`` in (3a),
 which Theorem 1 does not see (``M_a`` only shapes the free motion's
@@ -53,7 +53,7 @@ def theorem1_along_path(scenario: PandaScenario | str, run: pd.DataFrame, every:
     ----------
     scenario : PandaScenario or str
     run : pandas.DataFrame
-        A :func:`~fmu_switch.arm.seven_dof.cosim.simulate_panda` result.
+        A :func:`~fmu_switch.arm.panda.cosim.simulate_panda` result.
     every : int
         Every ``every``-th sample (>= 1).
 
@@ -121,7 +121,7 @@ def gain_table(scenario: PandaScenario | str = "panda-press", *, b_f: Iterable[f
     mass_scale : iterable of float
         The controller's inertia model relative to the arm's.
     simulate : bool
-        Run the arm (:func:`~fmu_switch.arm.seven_dof.cosim.simulate_panda`).
+        Run the arm (:func:`~fmu_switch.arm.panda.cosim.simulate_panda`).
     one_dof : bool
         Run the 1-DOF model with ``M = Lambda_n`` (:func:`fmu_switch.cosim.simulate`).
     plant : {"fmu", "reference"}
@@ -186,7 +186,7 @@ def configuration_grid(scenario: PandaScenario | str = "panda-press", *, points,
         :func:`press_metrics` of the arm's run, ``bouncing_1dof``.
     """
     from ...cosim import simulate as simulate_1dof
-    from ..figures import certified_b_f
+    from ..planar.figures import certified_b_f
     s0 = load_panda_scenario(scenario)
     rows = []
     for p in points:

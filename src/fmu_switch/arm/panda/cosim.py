@@ -123,7 +123,7 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
     plant : {"fmu", "reference"}
         The pythonfmu FMU (:func:`panda_fmu`, or ``fmu``) or :class:`ReferencePanda`.
     overrides : mapping, optional
-        Flat parameter overrides (:data:`~fmu_switch.arm.seven_dof.scenario.PANDA_PARAMETERS`).
+        Flat parameter overrides (:data:`~fmu_switch.arm.panda.scenario.PANDA_PARAMETERS`).
     rate, t_end : float, optional
     tol : float
         Relative tolerance of the plant's integrator.

@@ -6,8 +6,8 @@ fingers into link 7, as pinocchio's reduced model does), adds a site and a
 frictionless sphere of radius ``r`` at the tool point and a table plane
 ``r`` below the scenario's contact point, so that MuJoCo's contact distance
 is ``-x_n``. :class:`MujocoPanda` is a plant with the interface of
-:mod:`~fmu_switch.arm.seven_dof.plant` (``start/outputs/step/close``), so
-the same master and controller (:func:`~fmu_switch.arm.seven_dof.cosim.run_panda`)
+:mod:`~fmu_switch.arm.panda.plant` (``start/outputs/step/close``), so
+the same master and controller (:func:`~fmu_switch.arm.panda.cosim.run_panda`)
 drive it; it takes ``substeps`` MuJoCo steps per control period with the
 torque held.
 
@@ -117,7 +117,7 @@ def mujoco_panda(scenario: PandaScenario, *, impedance: str = "default", timeste
 
 
 class MujocoPanda:
-    """The MuJoCo Panda as a plant of :func:`~fmu_switch.arm.seven_dof.cosim.run_panda`.
+    """The MuJoCo Panda as a plant of :func:`~fmu_switch.arm.panda.cosim.run_panda`.
 
     Parameters
     ----------
@@ -176,7 +176,7 @@ class MujocoPanda:
         return total
 
     def outputs(self) -> dict[str, float]:
-        """The plant's outputs (:data:`~fmu_switch.arm.seven_dof.plant.OUTPUTS`); ``Lambda_n`` from MuJoCo's M.
+        """The plant's outputs (:data:`~fmu_switch.arm.panda.plant.OUTPUTS`); ``Lambda_n`` from MuJoCo's M.
 
         ``F_e`` is the contact force at the current state with the torque
         last held (MuJoCo's force depends on the applied forces).
@@ -228,7 +228,7 @@ def simulate_mujoco(scenario: str | PandaScenario = "panda-press", *, overrides=
     Returns
     -------
     pandas.DataFrame
-        As :func:`~fmu_switch.arm.seven_dof.cosim.run_panda` (``F_e`` MuJoCo's contact force).
+        As :func:`~fmu_switch.arm.panda.cosim.run_panda` (``F_e`` MuJoCo's contact force).
     """
     from .cosim import run_panda
     s = load_panda_scenario(scenario, overrides=overrides)
@@ -255,7 +255,7 @@ def comparison_table(scenario: str | PandaScenario = "panda-press", b_f=(20.0, 3
     Returns
     -------
     pandas.DataFrame
-        One row per ``(b_f, plant)`` with :func:`~fmu_switch.arm.seven_dof.analysis.press_metrics`
+        One row per ``(b_f, plant)`` with :func:`~fmu_switch.arm.panda.analysis.press_metrics`
         and ``guas`` (Theorem 1 with ``M = Lambda_n``).
     """
     import pandas as pd

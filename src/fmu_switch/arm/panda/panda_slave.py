@@ -1,7 +1,7 @@
 """PandaPlant: the 7-joint Franka Panda against a Kelvin-Voigt surface (2), a pythonfmu slave.
 
 This file is the script pythonfmu builds into ``PandaPlant.fmu``
-(:func:`fmu_switch.arm.seven_dof.plant.build_panda_fmu`); it is not imported by
+(:func:`fmu_switch.arm.panda.plant.build_panda_fmu`); it is not imported by
 the package. It needs numpy, scipy and pinocchio in the Python that runs the
 FMU, and reads the URDF from the FMU's resources (``panda.urdf``, copied from
 example-robot-data at build time).

@@ -1,11 +1,11 @@
 """Plants of the 7-joint arm behind one small interface: the PandaPlant FMU and a scipy reference.
 
 * :func:`build_panda_fmu` builds ``PandaPlant.fmu`` (FMI 2.0 Co-Simulation)
-  with pythonfmu from :mod:`~fmu_switch.arm.seven_dof.panda_slave` and the
+  with pythonfmu from :mod:`~fmu_switch.arm.panda.panda_slave` and the
   installed URDF; :class:`PandaFMU` drives it with fmpy.
 * :class:`ReferencePanda` integrates the same arm independently of the FMU's
   code path: ``M(q)`` by CRBA and ``h(q, dq)`` by RNEA through
-  :class:`~fmu_switch.arm.seven_dof.model.Panda`, the surface force through
+  :class:`~fmu_switch.arm.panda.model.Panda`, the surface force through
   ``J_n^T`` (the FMU uses ABA with an external force), DOP853 with the gap as
   a located terminal event.
 
@@ -23,7 +23,7 @@ import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
 from ...plant import fmi2_callbacks, fmpy_object
-from ..plant import hold_through_contact
+from ..planar.plant import hold_through_contact
 from .model import Panda, Surface, panda_urdf
 
 __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]

@@ -11,11 +11,11 @@ mean what they mean for the 1-DOF scenarios and are read by the same code
     [initial]      x0, v0 (along the normal)
 
 The tool starts at ``point + x0 n`` with the hand pointing down (the
-orientation of :data:`~fmu_switch.arm.seven_dof.model.Q_READY`), joints by
+orientation of :data:`~fmu_switch.arm.panda.model.Q_READY`), joints by
 IK from the ready pose; the profile is the normal's (4)/(5); tangentially
 and in orientation the tool holds ``point`` and the start orientation.
 (The table is ``[robot]``, not the planar arm's ``[arm]``, so that
-:func:`fmu_switch.arm.scenario.arm_scenario_names` does not list this file.)
+:func:`fmu_switch.arm.planar.scenario.arm_scenario_names` does not list this file.)
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import numpy as np
 from ...errors import ParameterError, ScenarioError
 from ...params import (Controller, Environment, InitialState, Manipulator, Scenario, check_number,
                        read_scenario_document, scenario_from_dict)
-from ..scenario import _table, replace_flat
+from ..planar.scenario import _table, replace_flat
 from .model import Q_READY, Panda, Surface
 
 __all__ = ["PandaScenario", "load_panda_scenario", "panda_scenario_names", "PANDA_PARAMETERS"]
@@ -55,7 +55,7 @@ class PandaScenario:
         The surface (2).
     controller : fmu_switch.params.Controller
     mass_scale, omega_t, zeta_t, k_null, d_null : float
-        As for :class:`~fmu_switch.arm.seven_dof.controller.PandaController`.
+        As for :class:`~fmu_switch.arm.panda.controller.PandaController`.
     x0, v0 : float
         Initial tool point along the normal [m] and its velocity [m/s].
     rate, t0, t_end : float

@@ -1,12 +1,12 @@
 """Theorem 1 for the arm: the 1-DOF certificate with ``M = Lambda_n(q)``, along a path and over configurations.
 
-Along the normal the closed loop of :class:`~fmu_switch.arm.controller.ArmController`
+Along the normal the closed loop of :class:`~fmu_switch.arm.planar.controller.PlanarController`
 is the paper's (1)-(3) with ``M = Lambda_n(q) = 1 / (J_n M(q)^-1 J_n^T)``
 (the mass an impact meets: over its microseconds the tangential force does
 not change), ``b`` the joint friction seen along the normal and
 ``M_a = mass_scale * Lambda_n``. So Theorem 1 is evaluated by the 1-DOF
 code, :func:`fmu_switch.stability.analyze`, on
-:meth:`ArmScenario.one_dof(q) <fmu_switch.arm.scenario.ArmScenario.one_dof>`.
+:meth:`PlanarScenario.one_dof(q) <fmu_switch.arm.planar.scenario.PlanarScenario.one_dof>`.
 What it leaves out, and the simulation keeps: ``Lambda_n`` changes along the
 path, the tangential loop couples into the normal (``coupling`` != 0),
 and the torques (not the forces) are held over a sample.
@@ -19,23 +19,23 @@ from typing import Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from ..errors import AnalysisError, ParameterError
-from ..metrics import bounce_label
-from ..stability import analyze
-from .cosim import controller_for, simulate_arm
+from ...errors import AnalysisError, ParameterError
+from ...metrics import bounce_label
+from ...stability import analyze
+from .cosim import planar_controller, simulate_planar
 from .model import ArmState
-from .scenario import ArmScenario, load_arm_scenario
+from .scenario import PlanarScenario, load_arm_scenario
 
 __all__ = ["certify_arm", "theorem1_along_path", "configuration_grid", "confusion_table",
            "mass_estimate_effect"]
 
 
-def certify_arm(scenario: ArmScenario | str, q=None):
+def certify_arm(scenario: PlanarScenario | str, q=None):
     """Theorem 1 with ``M = Lambda_n(q)`` (default: where the profile meets the wall).
 
     Parameters
     ----------
-    scenario : ArmScenario or str
+    scenario : PlanarScenario or str
     q : array_like, optional
         Configuration [rad].
 
@@ -48,15 +48,15 @@ def certify_arm(scenario: ArmScenario | str, q=None):
     return analyze(s.one_dof(q), check=False)
 
 
-def theorem1_along_path(scenario: ArmScenario | str, run: pd.DataFrame | None = None,
+def theorem1_along_path(scenario: PlanarScenario | str, run: pd.DataFrame | None = None,
                         every: int = 100) -> pd.DataFrame:
     """Theorem 1 at the configurations a run passes through.
 
     Parameters
     ----------
-    scenario : ArmScenario or str
+    scenario : PlanarScenario or str
     run : pandas.DataFrame, optional
-        An arm result (:func:`~fmu_switch.arm.cosim.simulate_arm`); default: simulate one.
+        An arm result (:func:`~fmu_switch.arm.planar.cosim.simulate_planar`); default: simulate one.
     every : int
         Evaluate at every ``every``-th sample (> 0).
 
@@ -68,7 +68,7 @@ def theorem1_along_path(scenario: ArmScenario | str, run: pd.DataFrame | None = 
     s = load_arm_scenario(scenario)
     if int(every) < 1:
         raise ParameterError("every", every, "an integer >= 1")
-    df = run if run is not None else simulate_arm(s)
+    df = run if run is not None else simulate_planar(s)
     rows = []
     for _, r in df.iloc[:: int(every)].iterrows():
         q = (r["q1"], r["q2"])
@@ -80,7 +80,7 @@ def theorem1_along_path(scenario: ArmScenario | str, run: pd.DataFrame | None = 
     return pd.DataFrame(rows)
 
 
-def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
+def configuration_grid(scenario: PlanarScenario | str, *, x_tan: Sequence[float],
                        d_w: Sequence[float] | None = None,
                        gains: Iterable[dict] = ({},), simulate: bool = True,
                        t_end: float | None = None, plant: str = "fmu",
@@ -93,7 +93,7 @@ def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
 
     Parameters
     ----------
-    scenario : ArmScenario or str
+    scenario : PlanarScenario or str
     x_tan : sequence of float
         Tangential positions of the contact point [m].
     d_w : sequence of float, optional
@@ -105,13 +105,13 @@ def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
     t_end : float, optional
         Shorter runs (must still cover the first contact window).
     plant : str
-        As for :func:`~fmu_switch.arm.cosim.simulate_arm`.
+        As for :func:`~fmu_switch.arm.planar.cosim.simulate_planar`.
     controller_options : dict, optional
-        Keyword arguments of :class:`~fmu_switch.arm.controller.ArmController`
+        Keyword arguments of :class:`~fmu_switch.arm.planar.controller.PlanarController`
         (``{"decouple": False}``) for the simulated runs.
     one_dof : bool
         Also run the 1-DOF model of each case (:func:`fmu_switch.cosim.simulate`
-        on :meth:`~fmu_switch.arm.scenario.ArmScenario.one_dof`): ``bouncing_1dof``.
+        on :meth:`~fmu_switch.arm.planar.scenario.PlanarScenario.one_dof`): ``bouncing_1dof``.
 
     Returns
     -------
@@ -135,13 +135,13 @@ def configuration_grid(scenario: ArmScenario | str, *, x_tan: Sequence[float],
                            coupling=st.coupling, **ov, K1=res.K1, B1=res.B1, K2=res.K2,
                            B2=res.B2, guas=res.guas, Lambda=res.Lambda, condition=res.condition)
                 if simulate:
-                    ctrl = controller_for(s, **controller_options) if controller_options else None
-                    run = simulate_arm(s, t_end=t_end, plant=plant, controller=ctrl)
+                    ctrl = planar_controller(s, **controller_options) if controller_options else None
+                    run = simulate_planar(s, t_end=t_end, plant=plant, controller=ctrl)
                     lab = bounce_label(run)
                     row.update(bouncing=lab["bouncing"], bounces=lab["bounces"],
                                status=run.attrs["status"])
                 if one_dof:
-                    from ..cosim import simulate as simulate_1dof
+                    from ...cosim import simulate as simulate_1dof
                     one = simulate_1dof(s.one_dof(), t_end=t_end)
                     row.update(bouncing_1dof=bounce_label(one)["bouncing"])
                 rows.append(row)
@@ -177,7 +177,7 @@ def confusion_table(grid: pd.DataFrame) -> pd.DataFrame:
 
 
 
-def mass_estimate_effect(scenario: ArmScenario | str, scales: Sequence[float] = (0.6, 0.8, 1.0, 1.2),
+def mass_estimate_effect(scenario: PlanarScenario | str, scales: Sequence[float] = (0.6, 0.8, 1.0, 1.2),
                          t_end: float | None = None, plant: str = "fmu") -> pd.DataFrame:
     """A wrong ``M_a``: the same arm with the controller's model scaled, side by side.
 
@@ -187,13 +187,13 @@ def mass_estimate_effect(scenario: ArmScenario | str, scales: Sequence[float] = 
 
     Parameters
     ----------
-    scenario : ArmScenario or str
+    scenario : PlanarScenario or str
     scales : sequence of float
         ``mass_scale`` values (``M_a = scale * Lambda_n``), > 0.
     t_end : float, optional
         Shorter runs.
     plant : str
-        As for :func:`~fmu_switch.arm.cosim.simulate_arm`.
+        As for :func:`~fmu_switch.arm.planar.cosim.simulate_planar`.
 
     Returns
     -------
@@ -207,7 +207,7 @@ def mass_estimate_effect(scenario: ArmScenario | str, scales: Sequence[float] = 
     for sc in scales:
         s = s0.with_overrides(mass_scale=sc)
         res = analyze(s.one_dof(), check=False)
-        run = simulate_arm(s, t_end=t_end, plant=plant)
+        run = simulate_planar(s, t_end=t_end, plant=plant)
         c = run["x"].to_numpy() > 0.0
         k = int(np.argmax(c)) if c.any() else -1
         rows.append(dict(mass_scale=sc, guas=res.guas, Lambda=res.Lambda,

@@ -31,7 +31,7 @@ whatever the tangential loop does. What stays outside the 1-DOF model:
 over a sample, joint friction couples the directions. ``decouple=False``
 applies ``F = n F_n + t F_t`` instead: the tangential force then reaches
 the normal through ``J_n M^-1 J_t^T`` (``coupling`` of
-:class:`~fmu_switch.arm.model.ArmState`).
+:class:`~fmu_switch.arm.planar.model.ArmState`).
 """
 
 from __future__ import annotations
@@ -39,15 +39,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..controller import SwitchedController, force_control, motion_control
-from ..params import Controller, check_number
-from .loop import ArmCommand
+from ...controller import SwitchedController, force_control, motion_control
+from ...params import Controller, check_number
+from ..loop import ArmCommand
 from .model import PlanarArm, Wall
 
-__all__ = ["ArmController", "ArmCommand"]   # ArmCommand: defined in .loop, for both arms
+__all__ = ["PlanarController", "ArmCommand"]   # ArmCommand: defined in .loop, for both arms
 
 
-class ArmController:
+class PlanarController:
     """Operational-space controller of a planar arm with (3a)/(3b) along the normal.
 
     Parameters

@@ -11,63 +11,63 @@ import functools
 
 import pandas as pd
 
-from ..errors import FmuError
-from ..interface import SIGNAL_UNITS
-from .controller import ArmController
-from .loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
+from ...errors import FmuError
+from ...interface import SIGNAL_UNITS
+from .controller import PlanarController
+from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
 from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import PlanarArmFMU, ReferenceArm
-from .scenario import ArmScenario, load_arm_scenario
+from .scenario import PlanarScenario, load_arm_scenario
 
-__all__ = ["simulate_arm", "run_arm", "planar_law", "controller_for", "ARM_COLUMNS", "ARM_UNITS", "PLANTS"]
+__all__ = ["simulate_planar", "run_planar", "planar_law", "planar_controller", "PLANAR_COLUMNS", "PLANAR_UNITS", "PLANTS"]
 
 #: result columns, in order
-ARM_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
+PLANAR_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
                "x_tan", "v_tan", "x_tan_d", "F_t", "q1", "q2", "dq1", "dq2", "tau1", "tau2",
                "M_a", "Lambda_n")
-#: units of :data:`ARM_COLUMNS` (the normal's columns are the 1-DOF ones)
-ARM_UNITS = {**{c: SIGNAL_UNITS.get(c, "") for c in ARM_COLUMNS[:10]}, "mode": "",
+#: units of :data:`PLANAR_COLUMNS` (the normal's columns are the 1-DOF ones)
+PLANAR_UNITS = {**{c: SIGNAL_UNITS.get(c, "") for c in PLANAR_COLUMNS[:10]}, "mode": "",
              "x_tan": "m", "v_tan": "m/s", "x_tan_d": "m", "F_t": "N", "q1": "rad", "q2": "rad",
              "dq1": "rad/s", "dq2": "rad/s", "tau1": "N m", "tau2": "N m", "M_a": "kg", "Lambda_n": "kg"}
-#: plant choices of :func:`simulate_arm`
+#: plant choices of :func:`simulate_planar`
 PLANTS = ("fmu", "fmu3", "reference")
 #: the law as a result's ``attrs["controller"]`` names it
 LAW_NAME = "operational space: paper (3a)/(3b) along the normal, tangent tracking (planar arm)"
 
 
-def controller_for(scenario: ArmScenario, **kw) -> ArmController:
-    """The scenario's :class:`ArmController` (its model: the arm with ``mass_scale``).
+def planar_controller(scenario: PlanarScenario, **kw) -> PlanarController:
+    """The scenario's :class:`PlanarController` (its model: the arm with ``mass_scale``).
 
     Parameters
     ----------
-    scenario : ArmScenario
+    scenario : PlanarScenario
     **kw
-        ``decouple``, ``compensate``: passed to :class:`ArmController`.
+        ``decouple``, ``compensate``: passed to :class:`PlanarController`.
 
     Returns
     -------
-    ArmController
+    PlanarController
     """
-    return ArmController(scenario.arm, scenario.wall, scenario.controller, scenario.k_p_t,
+    return PlanarController(scenario.arm, scenario.wall, scenario.controller, scenario.k_p_t,
                          scenario.k_d_t, scenario.mass_scale, **kw)
 
 
-def planar_law(scenario: ArmScenario, controller: ArmController | None = None) -> ArmLaw:
+def planar_law(scenario: PlanarScenario, controller: PlanarController | None = None) -> ArmLaw:
     """The planar arm's operational-space law as the arm loop calls it (:class:`~fmu_switch.arm.loop.ArmLaw`).
 
     The normal tracks (3a)/(3b); the tangent tracks ``x_tan0 + v_tan_d (t - t0)``.
 
     Parameters
     ----------
-    scenario : ArmScenario
-    controller : ArmController, optional
-        Default :func:`controller_for`.
+    scenario : PlanarScenario
+    controller : PlanarController, optional
+        Default :func:`planar_controller`.
 
     Returns
     -------
     ArmLaw
     """
-    ctrl = controller if controller is not None else controller_for(scenario)
+    ctrl = controller if controller is not None else planar_controller(scenario)
     x_tan0, v_tan_d, t0 = scenario.x_tan0, scenario.v_tan_d, scenario.t0
 
     def command(t_k, y, x_d, dx_d, ddx_d, F_d) -> ArmStep:
@@ -77,25 +77,25 @@ def planar_law(scenario: ArmScenario, controller: ArmController | None = None) -
                          xt_d, v_tan_d)
         return ArmStep(c.F_n, c.contact, c.tau, (y["x_tan"], y["v_tan"], xt_d, c.F_t, q[0], q[1], dq[0], dq[1],
                                                  c.tau[0], c.tau[1], c.M_a, y["Lambda_n"]))
-    own = ARM_COLUMNS[len(ONE_DOF_COLUMNS):]
-    return ArmLaw(own, {c: ARM_UNITS[c] for c in own}, command, LAW_NAME,
+    own = PLANAR_COLUMNS[len(ONE_DOF_COLUMNS):]
+    return ArmLaw(own, {c: PLANAR_UNITS[c] for c in own}, command, LAW_NAME,
                   native=functools.partial(_compiled_stretch, scenario, ctrl))
 
 
-def _compiled_stretch(scenario: ArmScenario, ctrl: ArmController, plant, n: int, t, refs, rows, bound: float):
+def _compiled_stretch(scenario: PlanarScenario, ctrl: PlanarController, plant, n: int, t, refs, rows, bound: float):
     """The law and the exchange in C (``_native/planar_arm.c``) for a started PlanarArm FMU; None otherwise.
 
     Bit for bit :func:`planar_law`'s ``command`` (tests/test_arm_loop.py);
     ``None`` (the loop stays in Python) for another plant, a controller that
-    is not :class:`ArmController`, or without a C compiler.
+    is not :class:`PlanarController`, or without a C compiler.
     """
     import ctypes
 
     import numpy as np
 
-    from ..fastpath import PlanarLawParameters, address, load_planar_arm
+    from ...fastpath import PlanarLawParameters, address, load_planar_arm
     run = load_planar_arm()
-    if run is None or not isinstance(plant, PlanarArmFMU) or type(ctrl) is not ArmController \
+    if run is None or not isinstance(plant, PlanarArmFMU) or type(ctrl) is not PlanarController \
             or ctrl._switch.switch_on != "x":
         return None
     m, g, h = ctrl.model, ctrl.gains, 1.0 / scenario.rate       # h as the loop's sample_times
@@ -137,57 +137,57 @@ def _compiled_stretch(scenario: ArmScenario, ctrl: ArmController, plant, n: int,
     return stretch
 
 
-def run_arm(scenario: ArmScenario, plant, controller: ArmController | None = None) -> pd.DataFrame:
-    """Run one planar-arm scenario on a plant (:mod:`fmu_switch.arm.plant`): the arm loop with its law.
+def run_planar(scenario: PlanarScenario, plant, controller: PlanarController | None = None) -> pd.DataFrame:
+    """Run one planar-arm scenario on a plant (:mod:`fmu_switch.arm.planar.plant`): the arm loop with its law.
 
     Parameters
     ----------
-    scenario : ArmScenario
+    scenario : PlanarScenario
     plant : PlanarArmFMU or ReferenceArm
         Started here at ``scenario.t0`` and closed at the end.
-    controller : ArmController, optional
-        Default :func:`controller_for`.
+    controller : PlanarController, optional
+        Default :func:`planar_controller`.
 
     Returns
     -------
     pandas.DataFrame
-        :data:`ARM_COLUMNS`, ``attrs`` as a 1-DOF result's
+        :data:`PLANAR_COLUMNS`, ``attrs`` as a 1-DOF result's
         (:func:`fmu_switch.arm.loop.run_arm_loop`).
     """
     return run_arm_loop(scenario, plant, planar_law(scenario, controller))
 
 
-def simulate_arm(scenario: str | ArmScenario = "planar-press", *, plant: str = "fmu",
+def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: str = "fmu",
                  overrides=None, rate: float | None = None, t_end: float | None = None,
-                 tol: float = 1e-10, controller: ArmController | None = None,
+                 tol: float = 1e-10, controller: PlanarController | None = None,
                  fmu=None) -> pd.DataFrame:
-    """Co-simulate an arm scenario: the reference FMU (or scipy) under :class:`ArmController`.
+    """Co-simulate an arm scenario: the reference FMU (or scipy) under :class:`PlanarController`.
 
     Parameters
     ----------
-    scenario : str or ArmScenario
+    scenario : str or PlanarScenario
         ``"planar-press"``, a path to an arm TOML file, or a scenario.
     plant : {"fmu", "fmu3", "reference"}
         The PlanarArm FMU (FMI 2 or 3 Co-Simulation) or the scipy integration
-        in joint coordinates (:class:`~fmu_switch.arm.plant.ReferenceArm`).
+        in joint coordinates (:class:`~fmu_switch.arm.planar.plant.ReferenceArm`).
     overrides : mapping, optional
-        Flat parameter overrides (:data:`~fmu_switch.arm.scenario.ARM_PARAMETERS`).
+        Flat parameter overrides (:data:`~fmu_switch.arm.planar.scenario.PLANAR_PARAMETERS`).
     rate, t_end : float, optional
         Override the scenario's.
     tol : float
         Relative tolerance of the plant's integrator.
-    controller : ArmController, optional
+    controller : PlanarController, optional
     fmu : path-like, optional
         Another FMU with PlanarArm's variables.
 
     Returns
     -------
     pandas.DataFrame
-        As :func:`run_arm`.
+        As :func:`run_planar`.
 
     Examples
     --------
-    >>> df = simulate_arm("planar-press", t_end=0.02)          # doctest: +SKIP
+    >>> df = simulate_planar("planar-press", t_end=0.02)          # doctest: +SKIP
     """
     ov = dict(overrides or {})
     if rate is not None:
@@ -203,4 +203,4 @@ def simulate_arm(scenario: str | ArmScenario = "planar-press", *, plant: str = "
         p = ReferenceArm(s.arm, s.wall, q0, dq0, rtol=tol)
     else:
         raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
-    return run_arm(s, p, controller)
+    return run_planar(s, p, controller)

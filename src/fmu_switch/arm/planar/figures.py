@@ -16,11 +16,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import AnalysisError
-from ..params import Controller, Environment, Manipulator, Scenario
-from ..plots._figure import finish, new_figure
-from ..plots.runs import shade_contact
-from ..stability import design
+from ...errors import AnalysisError
+from ...params import Controller, Environment, Manipulator, Scenario
+from ...plots._figure import finish, new_figure
+from ...plots.runs import shade_contact
+from ...stability import design
 from .model import PlanarArm, Wall
 
 __all__ = ["plot_press", "plot_arm_pose", "plot_certificate_grid", "certified_b_f"]
@@ -167,7 +167,7 @@ def plot_certificate_grid(grid, controller: Controller | None = None,
     Parameters
     ----------
     grid : pandas.DataFrame
-        :func:`fmu_switch.arm.analysis.configuration_grid` with ``simulate=True``.
+        :func:`fmu_switch.arm.planar.analysis.configuration_grid` with ``simulate=True``.
     controller, environment : optional
         The other gains and the wall, for the boundary line.
     path : str or Path, optional

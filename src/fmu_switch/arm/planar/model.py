@@ -30,8 +30,8 @@ from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..params import check_number
+from ...errors import ParameterError
+from ...params import check_number
 
 __all__ = ["PlanarArm", "Wall", "ArmState", "wall_force", "effective_damping"]
 

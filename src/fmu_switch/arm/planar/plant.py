@@ -22,12 +22,12 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..errors import FMI_STATUS, FmuError
-from ..plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
-from ..resources import candidates, shipped
+from ...errors import FMI_STATUS, FmuError
+from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
+from ...resources import candidates, shipped
 from .model import PlanarArm, Wall
 
-__all__ = ["arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
+__all__ = ["planar_arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
 
 #: what a plant reports each sample
 OUTPUTS = ("q1", "q2", "dq1", "dq2", "x_n", "v_n", "x_tan", "v_tan", "F_e", "Lambda_n")
@@ -35,7 +35,7 @@ OUTPUTS = ("q1", "q2", "dq1", "dq2", "x_n", "v_n", "x_tan", "v_tan", "F_e", "Lam
 PLANT_VARIABLES = (*OUTPUTS, "tau1", "tau2")
 
 
-def arm_fmu(fmi_version: int = 2) -> Path:
+def planar_arm_fmu(fmi_version: int = 2) -> Path:
     """Path of the shipped PlanarArm FMU (``make fmus`` builds it).
 
     Parameters
@@ -161,7 +161,7 @@ class PlanarArmFMU:
     q0, dq0 : array_like
         Initial joint angles and rates.
     path : path-like, optional
-        The FMU (default: :func:`arm_fmu`).
+        The FMU (default: :func:`planar_arm_fmu`).
     tol : float
         Relative tolerance of the FMU's integrator (its parameter ``tol``).
     fmi_version : {2, 3}
@@ -173,7 +173,7 @@ class PlanarArmFMU:
 
     def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,
                  tol: float = 1e-10, fmi_version: int = 2):
-        self.path = Path(path) if path is not None else arm_fmu(fmi_version)
+        self.path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
         if not self.path.is_file():
             raise FmuError(f"FMU {self.path} not found")
         self._md, self._dir = _extracted(self.path)
@@ -303,7 +303,7 @@ class PlanarArmFMU:
         -------
         fmu_switch.fastpath.AdvanceContext
         """
-        from ..fastpath import AdvanceContext, address
+        from ...fastpath import AdvanceContext, address
         set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), 2 if self._v2 else 3)
         self._vr_in_c = (ctypes.c_uint32 * 2)(*self._in)        # kept alive with the instance
         self._vr_out_c = (ctypes.c_uint32 * len(self._out))(*self._out)

@@ -28,8 +28,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from ..errors import ParameterError, ScenarioError
-from ..params import Controller, Environment, InitialState, Manipulator, Scenario, check_number, \
+from ...errors import ParameterError, ScenarioError
+from ...params import Controller, Environment, InitialState, Manipulator, Scenario, check_number, \
     read_scenario_document, scenario_from_dict
 from .model import ArmState, PlanarArm, Wall, effective_damping
 
@@ -38,12 +38,12 @@ try:
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["ArmScenario", "load_arm_scenario", "arm_scenario_names", "arm_scenario_from_dict",
-           "decoupled_wall", "is_arm_scenario", "replace_flat", "ARM_PARAMETERS"]
+__all__ = ["PlanarScenario", "load_arm_scenario", "arm_scenario_names", "arm_scenario_from_dict",
+           "decoupled_wall", "is_arm_scenario", "replace_flat", "PLANAR_PARAMETERS"]
 
 
 @dataclass(frozen=True)
-class ArmScenario:
+class PlanarScenario:
     """A planar-arm study: arm, wall, normal law and tangential tracking, run settings.
 
     Attributes
@@ -152,7 +152,7 @@ class ArmScenario:
             out[n] = getattr(self, n)
         return out
 
-    def with_overrides(self, overrides: Mapping[str, Any] | None = None, **kw) -> "ArmScenario":
+    def with_overrides(self, overrides: Mapping[str, Any] | None = None, **kw) -> "PlanarScenario":
         """A copy with parameters replaced by flat name (``{"b_f": 9000, "q2": ...}``).
 
         Raises
@@ -160,7 +160,7 @@ class ArmScenario:
         ParameterError
             For an unknown name (the message lists the allowed ones) or a value out of range.
         """
-        return replace_flat(self, {**(overrides or {}), **kw}, ARM_PARAMETERS)
+        return replace_flat(self, {**(overrides or {}), **kw}, PLANAR_PARAMETERS)
 
 
 def replace_flat(obj, overrides: Mapping[str, Any], owners: Mapping[str, str]):
@@ -194,8 +194,8 @@ def replace_flat(obj, overrides: Mapping[str, Any], owners: Mapping[str, str]):
 
 
 _OWN = ("mass_scale", "k_p_t", "k_d_t", "v_tan_d", "x0", "v0", "x_tan0", "elbow", "rate", "t0", "t_end")
-#: flat parameter name -> the part of an ArmScenario that owns it
-ARM_PARAMETERS: dict[str, str] = {
+#: flat parameter name -> the part of an PlanarScenario that owns it
+PLANAR_PARAMETERS: dict[str, str] = {
     **{f.name: "arm" for f in fields(PlanarArm)}, **{f.name: "wall" for f in fields(Wall)},
     **{f.name: "controller" for f in fields(Controller) if f.name != "M_a"},
     **{n: "own" for n in _OWN},
@@ -214,8 +214,8 @@ def _table(doc, key, allowed, source) -> dict:
     return dict(t)
 
 
-def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>") -> ArmScenario:
-    """Build an :class:`ArmScenario` from a parsed TOML document.
+def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>") -> PlanarScenario:
+    """Build an :class:`PlanarScenario` from a parsed TOML document.
 
     Parameters
     ----------
@@ -226,7 +226,7 @@ def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>
 
     Returns
     -------
-    ArmScenario
+    PlanarScenario
 
     Raises
     ------
@@ -250,7 +250,7 @@ def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>
     wall = Wall(k_e=one.environment.k_e, b_e=one.environment.b_e, **w)
     op = _table(doc, "operational", {"mass_scale", "k_p_t", "k_d_t", "v_tan_d"}, source)
     ini = _table(doc, "initial", {"x0", "v0", "x_tan0", "elbow"}, source)
-    return ArmScenario(name=str(doc.get("name", Path(source).stem)),
+    return PlanarScenario(name=str(doc.get("name", Path(source).stem)),
                        description=str(doc.get("description", "")), arm=arm, wall=wall,
                        controller=one.controller, rate=one.rate, t0=one.t0, t_end=one.t_end,
                        profile=one.profile, **op, **ini)
@@ -274,17 +274,17 @@ def is_arm_scenario(scenario) -> bool:
 
     Parameters
     ----------
-    scenario : str, Path, ArmScenario or other
-        An :class:`ArmScenario`, a shipped name, or a path to a TOML file.
+    scenario : str, Path, PlanarScenario or other
+        An :class:`PlanarScenario`, a shipped name, or a path to a TOML file.
 
     Returns
     -------
     bool
-        True for an :class:`ArmScenario`, a shipped arm scenario's name, or a
+        True for an :class:`PlanarScenario`, a shipped arm scenario's name, or a
         readable TOML file with an ``[arm]`` table; False otherwise (also for
         a file that does not parse: the 1-DOF loader then says why).
     """
-    if isinstance(scenario, ArmScenario):
+    if isinstance(scenario, PlanarScenario):
         return True
     if not isinstance(scenario, (str, Path)):
         return False
@@ -299,20 +299,20 @@ def is_arm_scenario(scenario) -> bool:
         return False
 
 
-def load_arm_scenario(scenario: str | Path | ArmScenario, *,
-                      overrides: Mapping[str, Any] | None = None) -> ArmScenario:
+def load_arm_scenario(scenario: str | Path | PlanarScenario, *,
+                      overrides: Mapping[str, Any] | None = None) -> PlanarScenario:
     """Load a shipped arm scenario by name (``"planar-press"``) or a TOML file by path.
 
     Parameters
     ----------
-    scenario : str, Path or ArmScenario
+    scenario : str, Path or PlanarScenario
         A name, a path, or a scenario (passed through).
     overrides : mapping, optional
-        Flat parameter overrides (:data:`ARM_PARAMETERS`).
+        Flat parameter overrides (:data:`PLANAR_PARAMETERS`).
 
     Returns
     -------
-    ArmScenario
+    PlanarScenario
 
     Raises
     ------
@@ -321,7 +321,7 @@ def load_arm_scenario(scenario: str | Path | ArmScenario, *,
     ParameterError
         Unknown parameter or value out of range.
     """
-    if not isinstance(scenario, ArmScenario):
+    if not isinstance(scenario, PlanarScenario):
         doc, source = read_scenario_document(scenario, arm_scenario_names(), "arm scenario")
         scenario = arm_scenario_from_dict(doc, source)
     return scenario.with_overrides(overrides) if overrides else scenario
