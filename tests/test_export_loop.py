@@ -121,9 +121,15 @@ def test_bad_plant_is_reported_before_building(tmp_path, capsys):
 def test_native_and_pythonfmu_controllers_give_the_same_container_run(tmp_path, scenario, extra):
     """export-loop's default controller FMU (native C) and --python's (pythonfmu): the same run, bit for bit."""
     short = ("--t-end", "0.106", *extra)                      # through the first impact at 0.1 s
-    native = fmpy_simulate(export(tmp_path, scenario, *short), 1e-5)
+    native_fmu = export(tmp_path, scenario, *short)
+    native = fmpy_simulate(native_fmu, 1e-5)
     python = fmpy_simulate(export(tmp_path, scenario, *short, "--python"), 1e-5)
     cols = [c for c in native.columns if c != "time"]
     assert set(SIGNALS) <= set(cols) and len(native) == 10601
     assert np.array_equal(native[cols].to_numpy(), python[cols].to_numpy())
     assert native["F_e"].max() > 1.0                          # in contact
+    import zipfile
+    with zipfile.ZipFile(native_fmu) as z:                    # no Python in the container (its FMUs unpacked in it)
+        names = z.namelist()
+    assert "resources/controller/resources/reference.bin" in names
+    assert not [n for n in names if n.endswith(".py") or "pythonfmu" in n]
