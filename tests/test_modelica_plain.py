@@ -124,3 +124,50 @@ def test_plain_hunt_crossley_runs_through_every_break_and_follows_scipy(fmus, h,
     assert error(plain, slice(0, first4)) <= 5e-9
     assert error(plain) <= 1e-6
     assert error(plain) <= error(smooth)                      # no worse than the form defined on both sides
+
+
+def pushes(stop: float) -> np.ndarray:
+    """push() as an fmpy input signal: held values, a jump every 15 ms (repeated times)."""
+    edges = np.arange(0.0, stop + 0.015, 0.015)
+    values = [push(int(round(t / 1e-4)), 1e-4) for t in edges]
+    t = np.repeat(edges, 2)[1:]
+    u = np.repeat(values, 2)[:-1]
+    return np.array(list(zip(t, u)), dtype=[("time", float), ("push", float)])
+
+
+def model_exchange(fmu: Path, h: float, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """fmpy's CVode (rtol 1e-10): pos, vel, force at the grid rows k h, and their k."""
+    from fmpy import simulate_fmu
+    r = simulate_fmu(str(fmu), stop_time=n * h, output_interval=h, input=pushes(n * h),
+                     fmi_type="ModelExchange", relative_tolerance=1e-10,
+                     output=["pos", "vel", "force"])
+    # after an event fmpy's output times are the event's plus the interval: the rows on the
+    # grid are compared (nearly all of them)
+    grid = np.round(r["time"] / h)
+    first = np.r_[True, grid[1:] != grid[:-1]] & np.isclose(r["time"], grid * h, rtol=0, atol=1e-12)
+    run = np.column_stack([r["pos"], r["vel"], r["force"]])[first]
+    k = grid[first].astype(int)
+    return run[k >= 1], k[k >= 1]
+
+
+def test_plain_hunt_crossley_in_model_exchange_follows_scipy(fmus):
+    """fmpy's CVode evaluates the derivatives at trial states past a break, where the
+    latched contact branch is pos^1.5 of pos < 0: the FMU gives them the branch that holds
+    there (getDerivatives; the outputs likewise), and the run goes through all 14 changes.
+    Before, CVode stopped at the first break ("the right-hand side routine failed in an
+    unrecoverable manner"). Measured, of each signal's peak: 9.3e-7 over the first 4
+    changes, 7.9e-5 over all 14: CVode's error, the max() form's to all digits (the max()
+    form ran before). The plain wall with a when-clause (the generic event path) likewise."""
+    h, n = 1e-4, 2000
+    ref = reference(h, n)
+    peak = np.abs(ref).max(axis=0)
+    smooth, ks = model_exchange(fmus["HuntCrossleyMax"], h, n)
+    for model in ("HuntCrossleyPlain", "HuntCrossleyCounted"):
+        run, k = model_exchange(fmus[model], h, n)
+        assert np.isfinite(run).all() and len(k) >= 0.95 * n and k[-1] == n, model
+        error = np.abs(run - ref[k - 1]) / peak
+        assert float(error[k < 560].max()) <= 5e-6, model         # the first 4 changes
+        assert float(error.max()) <= 3e-4, model
+        if model == "HuntCrossleyPlain":   # the same solver steps as the max() form
+            _, a, b = np.intersect1d(k, ks, return_indices=True)
+            assert float((np.abs(run[a] - smooth[b]) / peak).max()) <= 1e-9

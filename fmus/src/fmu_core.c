@@ -432,6 +432,17 @@ Status getDerivatives(ModelInstance *comp, double dx[], size_t nx) {
     getStates(&comp->s.d, z);
     getInputs(&comp->s.d, u);
     derivatives(&comp->s.d, comp->s.mode, z, u, dx);
+    {   /* A master's solver evaluates f at trial states past the crossing before it
+           locates the event (CVODE's corrector, its difference-quotient Jacobian); the
+           latched mode's branch is then evaluated beyond its own event.  Those values are
+           dropped once the event is located; where they are not a number (a wall written
+           c*x^1.5 for x > 0), the mode that holds at the trial state gives finite ones. */
+        size_t i;
+        const int there = contactGap(z) > 0 ? MODE_CONTACT : MODE_FREE;
+        for (i = 0; i < NX; i++)
+            if (!isfinite(dx[i])) break;
+        if (i < NX && there != comp->s.mode) derivatives(&comp->s.d, there, z, u, dx);
+    }
     return OK;
 }
 

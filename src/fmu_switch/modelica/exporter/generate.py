@@ -291,6 +291,18 @@ def _nz_define(events, nz) -> str:
             f"#define NZ {nz}  /* event indicators: the model's events, then the travel limit margins */")
 
 
+def _past_event_values(gap) -> str:
+    """calculateValues of a one-relation model: a state past the crossing (a Model
+    Exchange master's trial), where the latched branch is not a number, is given the
+    values of the mode that holds there, as fmu_core.c's getDerivatives does."""
+    if not gap:
+        return "    (void)allFinite;"
+    return f"""    if (!allFinite(d->obs, NOBS) && (contactGap(d->y) > 0) != (mode == MODE_CONTACT)) {{
+        d->w[{gap['latch']}] = mode == MODE_CONTACT ? 0.0 : 1.0;
+        observe(0.0, d->y, d->p, d->w, d->obs);
+    }}"""
+
+
 def _c_comment(text: str) -> str:
     return text.replace("*/", "* /")
 
@@ -418,6 +430,19 @@ def _model_c(doc, rows, params, states, inputs, gap, travel, events=None) -> str
     if (!(d->initialized > 0.5)) initialDiscrete(d);   /* until initialization ends */
     rhs(0.0, d->y, d->p, d->w, d->dy);
     observe(0.0, d->y, d->p, d->w, d->obs);
+    if (!allFinite(d->obs, NOBS)) {
+        /* as getDerivatives (event_core.c): a state past a relation's crossing (a Model
+           Exchange master's, before it locates the event), where the latched branch is
+           not a number: the values of the branches that hold there */
+        double w[NW], g[NE];
+        int k;
+        memcpy(w, d->w, sizeof(w));
+        modelIndicators(d, d->tLast, d->y, g);
+        for (k = 0; k < NE; k++)
+            if (eventLatch[k] >= 0 && eventTiming[k] == EVENT_STATE)
+                w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
+        observe(0.0, d->y, d->p, w, d->obs);
+    }
     modelIndicators(d, d->tLast, d->y, d->ind);
     d->ind[NE] = travelLimit(d) - travel(d->y);
     d->ind[NE + 1] = travelLimit(d) + travel(d->y);"""
@@ -426,6 +451,7 @@ def _model_c(doc, rows, params, states, inputs, gap, travel, events=None) -> str
 {dlatch}
     rhs(0.0, d->y, d->p, d->w, d->dy);
     observe(0.0, d->y, d->p, d->w, d->obs);
+{_past_event_values(gap)}
     d->ind[0] = contactGap(d->y);
     d->ind[1] = travelLimit(d) - travel(d->y);
     d->ind[2] = travelLimit(d) + travel(d->y);"""
@@ -450,6 +476,13 @@ const VariableInfo modelVariables[] = {{
 {chr(10).join(table)}
 }};
 const size_t nModelVariables = {n};
+
+static int allFinite(const double *a, int n) {{
+    int i;
+    for (i = 0; i < n; i++)
+        if (!isfinite(a[i])) return 0;
+    return 1;
+}}
 
 /* dependent parameters from the independent ones, in dependency order */
 static void dependents(double *p) {{

@@ -203,6 +203,41 @@ Status exitInitializationMode(ModelInstance *comp) {
     return OK;
 }
 
+Status getDerivatives(ModelInstance *comp, double dx[], size_t nx) {
+    ModelData *d = &comp->s.d;
+    double z[NX], u[NU];
+    size_t i;
+    if (nx != NX) {
+        logError(comp, "GetDerivatives: nx = %zu, but the model has %d.", nx, NX);
+        return Error;
+    }
+    if (nullPointer(comp, "GetDerivatives", "derivatives[]", dx)) return Error;
+    ensureMode(comp);
+    getStates(d, z);
+    getInputs(d, u);
+    derivatives(d, MODE_FREE, z, u, dx);
+    for (i = 0; i < NX; i++)
+        if (!isfinite(dx[i])) break;
+    if (i < NX) {
+        /* as fmu_core.c: a master's trial state past a relation's crossing, where the
+           latched branch is not a number: the branches that hold there give finite
+           values, which the solver drops once it has located the event */
+        ModelData trial = *d;
+        double g[NE];
+        int k;
+        bool flipped = false;
+        modelIndicators(&trial, comp->s.time, z, g);
+        for (k = 0; k < NE; k++)
+            if (eventLatch[k] >= 0 && eventTiming[k] == EVENT_STATE &&
+                (g[k] > 0) != (trial.w[eventLatch[k]] > 0.5)) {
+                trial.w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
+                flipped = true;
+            }
+        if (flipped) derivatives(&trial, MODE_FREE, z, u, dx);
+    }
+    return OK;
+}
+
 Status getEventIndicators(ModelInstance *comp, double ind[], size_t nz) {
     double z[NX];
     if (nz != NZ) {
