@@ -11,7 +11,8 @@ scale: ``|x_n| <= 1e-11 m`` at 0.1 m reach-scale nominal, and ``F_e`` to
 import numpy as np
 import pytest
 
-from fmu_switch.arm import (PlanarArm, PlanarArmFMU, ReferenceArm, Wall, planar_arm_fmu, load_arm_scenario,
+from fmu_switch.arm.model import ContactPlane
+from fmu_switch.arm import (PlanarArm, PlanarArmFMU, ReferenceArm, planar_arm_fmu, load_arm_scenario,
                             simulate_planar)
 from fmu_switch.errors import FmuError
 
@@ -52,7 +53,7 @@ def test_model_exchange_matches_scipy(fmi_version):
     # open loop: a constant torque pushing the end effector into the wall; CVode
     # on the FMU's derivatives and event indicators against the reference
     from fmpy import simulate_fmu
-    arm, wall = PlanarArm(), Wall(d_w=0.8)
+    arm, wall = PlanarArm(), ContactPlane(theta_n=0.0, d_w=0.8)
     q0 = arm.inverse_kinematics((0.798, -0.2))
     tau = arm.jacobian(q0).T @ np.array([3.0, 0.0])          # 3 N towards the wall
     start = {**arm.to_dict(), **wall.to_dict(), "q1_0": q0[0], "q2_0": q0[1],
@@ -77,7 +78,7 @@ def test_model_exchange_matches_scipy(fmi_version):
 
 @pytest.mark.parametrize("fmi_version", [2, 3])
 def test_fmu_refuses_bad_parameters_and_singular_start(fmi_version):
-    arm, wall = PlanarArm(), Wall()
+    arm, wall = PlanarArm(), ContactPlane(theta_n=0.0, d_w=0.6)
     # m2 = 0 passes no Python check here: PlanarArm would refuse it, so bypass it
     p = PlanarArmFMU(arm, wall, (-0.9, 1.8), fmi_version=fmi_version)
     p._values["m2"] = 0.0
@@ -139,7 +140,7 @@ def test_contact_events_inside_long_steps(h):
     # open loop: approaching at 0.05 m/s under a constant 20 N push, the end effector
     # bounces on the wall, several makes and breaks inside one communication step of
     # 10 ms; each is located inside doStep
-    arm, wall = PlanarArm(b1=0.05), Wall(d_w=0.8)
+    arm, wall = PlanarArm(b1=0.05), ContactPlane(theta_n=0.0, d_w=0.8)
     q0 = arm.inverse_kinematics((0.7995, 0.0))
     dq0 = np.linalg.solve(arm.jacobian(q0), [0.05, 0.0])
     tau = arm.jacobian(q0).T @ np.array([20.0, 0.0])
@@ -164,7 +165,7 @@ def test_contact_events_inside_long_steps(h):
 
 
 def test_non_finite_torque_is_refused():
-    arm, wall = PlanarArm(), Wall()
+    arm, wall = PlanarArm(), ContactPlane(theta_n=0.0, d_w=0.6)
     p = PlanarArmFMU(arm, wall, (-0.9, 1.8))
     p.start()
     try:
@@ -178,7 +179,7 @@ def test_non_finite_torque_is_refused():
 def test_fmu_state_restores_the_integrator(fmi_version):
     # the integrator's step size is part of the FMU state: a restored (or
     # deserialized) state repeats the same steps bit for bit
-    arm, wall = PlanarArm(), Wall(d_w=0.8)
+    arm, wall = PlanarArm(), ContactPlane(theta_n=0.0, d_w=0.8)
     q0 = arm.inverse_kinematics((0.7995, 0.0))
     dq0 = np.linalg.solve(arm.jacobian(q0), [0.05, 0.0])
     tau = arm.jacobian(q0).T @ np.array([20.0, 0.0])

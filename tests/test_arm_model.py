@@ -11,7 +11,8 @@ import math
 import numpy as np
 import pytest
 
-from fmu_switch.arm import PlanarController, ArmState, PlanarArm, Wall, load_arm_scenario, wall_force
+from fmu_switch.arm.model import ContactPlane
+from fmu_switch.arm import PlanarController, ArmState, PlanarArm, load_arm_scenario
 from fmu_switch.arm.planar.scenario import decoupled_wall
 from fmu_switch.errors import ParameterError, ScenarioError
 from fmu_switch.params import Controller, load_scenario
@@ -91,9 +92,9 @@ def test_jacobian_and_its_rate(q):
 @pytest.mark.parametrize("q", CONFIGS)
 def test_lambda_n_is_the_inertia_an_impulse_meets(q):
     # an impulse P along n changes dq by M^-1 J_n^T P, the normal velocity by P / Lambda_n
-    wall = Wall(theta_n=0.4)
+    wall = ContactPlane(theta_n=0.4, d_w=0.6)
     s = ArmState.at(ARM, wall, q)
-    n = wall.normal
+    n = wall.n
     ddq = np.linalg.solve(ARM.mass_matrix(q), ARM.jacobian(q).T @ n)
     assert n @ ARM.jacobian(q) @ ddq == pytest.approx(1.0 / s.Lambda_n, rel=1e-12)
 
@@ -128,10 +129,10 @@ def test_out_of_reach_is_named():
 
 
 def test_wall_force_is_2_unclipped():
-    w = Wall(k_e=1e6, b_e=10.0)
-    assert wall_force(w, -1e-3, -5.0) == 0.0
-    assert wall_force(w, 1e-6, 0.5) == pytest.approx(1e6 * 1e-6 + 10 * 0.5)
-    assert wall_force(w, 1e-7, -1.0) < 0.0          # (2) as printed: not clipped at zero
+    w = ContactPlane(k_e=1e6, b_e=10.0, theta_n=0.0, d_w=0.6)
+    assert w.force(-1e-3, -5.0) == 0.0
+    assert w.force(1e-6, 0.5) == pytest.approx(1e6 * 1e-6 + 10 * 0.5)
+    assert w.force(1e-7, -1.0) < 0.0          # (2) as printed: not clipped at zero
 
 
 @pytest.mark.parametrize("kw, name", [({"m2": 0.0}, "m2"), ({"l1": -1.0}, "l1"),
@@ -172,7 +173,7 @@ def test_arm_scenario_errors(tmp_path):
 def test_controller_normal_branch_is_the_1dof_law():
     # exact model, decoupled: the normal acceleration the torques command is the
     # 1-DOF (3a) force over Lambda_n, and (3b) in contact
-    wall = Wall(theta_n=0.2, d_w=0.5)
+    wall = ContactPlane(theta_n=0.2, d_w=0.5)
     ctrl = PlanarController(ARM, wall, Controller(k_p=4000, k_d=80, k_f=1, b_f=5), compensate=True)
     q, dq = np.array([-0.9, 1.8]), np.array([0.3, -0.2])
     s = ArmState.at(ARM, wall, q, dq)
@@ -185,8 +186,8 @@ def test_controller_normal_branch_is_the_1dof_law():
         # the plant's normal acceleration with these torques (no wall force applied)
         r = cmd.tau - ARM.coriolis(q, dq) - ARM.friction(dq) - ARM.gravity(q)
         a = ARM.jacobian(q) @ np.linalg.solve(ARM.mass_matrix(q), r) + ARM.jacobian_rate(q, dq)
-        fric = wall.normal @ ARM.jacobian(q) @ np.linalg.solve(ARM.mass_matrix(q), -ARM.friction(dq))
-        assert wall.normal @ a == pytest.approx(F_ref / s.Lambda_n + fric, rel=1e-10)
+        fric = wall.n @ ARM.jacobian(q) @ np.linalg.solve(ARM.mass_matrix(q), -ARM.friction(dq))
+        assert wall.n @ a == pytest.approx(F_ref / s.Lambda_n + fric, rel=1e-10)
 
 
 @pytest.mark.parametrize("q", CONFIGS)

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fmu_switch.arm import PlanarArm, ReferenceArm, Wall
+from fmu_switch.arm import PlanarArm, ReferenceArm
+from fmu_switch.arm.model import ContactPlane
 
 rumoca = pytest.importorskip("rumoca")
 PACKAGE = Path(__file__).resolve().parents[1] / "modelica" / "FmuSwitch" / "package.mo"
@@ -35,7 +36,7 @@ def test_push_matches_the_reference_integration():
     x = np.asarray(r["arm.x_n"])[on]
     F = np.asarray(r["arm.F_e"])[on]
     q0 = (np.asarray(r["arm.q1"])[0], np.asarray(r["arm.q2"])[0])
-    ref = ReferenceArm(PlanarArm(), Wall(d_w=0.8), q0)
+    ref = ReferenceArm(PlanarArm(), ContactPlane(theta_n=0.0, d_w=0.8), q0)
     xr, Fr = [ref.outputs()["x_n"]], [ref.outputs()["F_e"]]
     for _ in range(len(x) - 1):
         ref.step((0.0, -0.904), 1e-4)

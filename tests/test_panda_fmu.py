@@ -13,7 +13,8 @@ if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 pytest.importorskip("pythonfmu")
 
-from fmu_switch.arm.panda.model import Q_READY, Panda, Surface  # noqa: E402
+from fmu_switch.arm.model import ContactPlane  # noqa: E402
+from fmu_switch.arm.panda.model import Q_READY, Panda  # noqa: E402
 from fmu_switch.arm.panda.plant import PandaFMU, ReferencePanda, build_panda_fmu  # noqa: E402
 from fmu_switch.errors import FmuError  # noqa: E402
 
@@ -66,7 +67,7 @@ def test_fmu_matches_an_independent_integration_through_make_and_break(fmu, norm
     asserted within 1e-11 rad, 1e-6 N and 1e-11 s."""
     arm = Panda(g=g, b=b)
     n = np.asarray(normal) / np.linalg.norm(normal)
-    surface = Surface(normal=normal, d_w=float(n @ arm.position(Q_READY)) + 0.004)   # 4 mm away
+    surface = ContactPlane(normal=normal, d_w=float(n @ arm.position(Q_READY)) + 0.004)   # 4 mm away
     a = run(PandaFMU(fmu, surface, Q_READY, g=g, b=b, tol=1e-10), arm, surface)
     r = run(ReferencePanda(arm, surface, Q_READY, rtol=1e-10, atol=1e-13), arm, surface)
     assert a[-1]["events"] >= 2 and a[-1]["events"] == r[-1]["events"]      # made and broke
@@ -100,7 +101,7 @@ def test_contact_change_is_located_where_a_bisection_of_the_gap_puts_it(fmu, pha
     integrates the branch of (2) it starts in from the step's start to t (DOP853, rtol 1e-12,
     no events) and bisects x_n(t) = 0."""
     arm = Panda()
-    s = Surface(d_w=-0.45)
+    s = ContactPlane(normal=(0.0, 0.0, -1.0), d_w=-0.45)
     p0 = arm.position(Q_READY)
     if phase == "make":
         q0 = arm.inverse_kinematics(p0 * [1, 1, 0] + [0, 0, 0.45005])    # 0.05 mm above
@@ -139,7 +140,7 @@ def test_contact_change_is_located_where_a_bisection_of_the_gap_puts_it(fmu, pha
 
 
 def test_refused_parameter_and_torque_end_with_the_fmus_message(fmu):
-    s = Surface()
+    s = ContactPlane(normal=(0.0, 0.0, -1.0), d_w=-0.30)
     p = PandaFMU(fmu, s, Q_READY)
     p._values["k_e"] = -1.0
     with pytest.raises(FmuError, match="k_e = -1.0 is not allowed"):

@@ -15,7 +15,8 @@ from fmu_switch.arm.panda.model import missing_robot_packages
 if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 
-from fmu_switch.arm.panda.model import Q_READY, Panda, Surface  # noqa: E402
+from fmu_switch.arm.model import ContactPlane  # noqa: E402
+from fmu_switch.arm.panda.model import Q_READY, Panda  # noqa: E402
 from fmu_switch.errors import ParameterError  # noqa: E402
 
 N_DOWN = np.array([0.0, 0.0, -1.0])
@@ -169,9 +170,9 @@ def test_inverse_kinematics_round_trip(arm):
 
 def test_bad_input_named():
     with pytest.raises(ParameterError, match="`normal`"):
-        Surface(normal=(0.0, 0.0, 0.0))
+        ContactPlane(normal=(0.0, 0.0, 0.0))
     with pytest.raises(ParameterError, match="`k_e`"):
-        Surface(k_e=-1.0)
+        ContactPlane(k_e=-1.0, normal=(0.0, 0.0, -1.0))
     arm = Panda()
     with pytest.raises(ParameterError, match="`q`"):
         arm.position(np.zeros(6))

@@ -38,7 +38,8 @@ import numpy as np
 from ..errors import AnalysisError, ParameterError
 from ..stability import BoxCertificate, certify, check_box
 from ..stability.intervals import Interval, cos_bounds, point, sin_bounds
-from .planar.model import ArmState, PlanarArm, Wall
+from .model import ContactPlane
+from .planar.model import ArmState, PlanarArm
 from .planar.scenario import PlanarScenario, is_arm_scenario, load_arm_scenario
 
 __all__ = ["LambdaRange", "RegionCertificate", "lambda_n_range", "certify_region"]
@@ -132,7 +133,7 @@ def _planar_constants(arm: PlanarArm) -> tuple[Interval, Interval, Interval]:
     return A, B, C
 
 
-def _lambda_n_interval(arm: PlanarArm, wall: Wall, q1: Interval, q2: Interval) -> Interval | None:
+def _lambda_n_interval(arm: PlanarArm, wall: ContactPlane, q1: Interval, q2: Interval) -> Interval | None:
     """Enclosure of ``Lambda_n`` over ``[q1] x [q2]`` (None: the box reaches a singularity)."""
     A, B, C = _planar_constants(arm)
     phi = q1 - wall.theta_n
@@ -147,7 +148,7 @@ def _lambda_n_interval(arm: PlanarArm, wall: Wall, q1: Interval, q2: Interval) -
     return det / den
 
 
-def _planar_range(arm: PlanarArm, wall: Wall, joints: dict, rtol: float, max_boxes: int) -> LambdaRange:
+def _planar_range(arm: PlanarArm, wall: ContactPlane, joints: dict, rtol: float, max_boxes: int) -> LambdaRange:
     full = {"q1": joints["q1"], "q2": joints["q2"]}
     seen = [math.inf, -math.inf]        # the smallest and largest Lambda_n at points
 

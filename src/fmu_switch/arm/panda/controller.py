@@ -37,7 +37,8 @@ import numpy as np
 from ...controller import SwitchedController, force_control, motion_control
 from ...params import Controller, check_number
 from ..loop import ArmCommand
-from .model import Panda, Surface
+from ..model import ContactPlane
+from .model import Panda
 
 __all__ = ["PandaController", "orientation_error"]
 
@@ -66,7 +67,7 @@ class PandaController:
     ----------
     arm : Panda
         The arm (its geometry, gravity and Coriolis model are the controller's).
-    surface : Surface
+    surface : ContactPlane
         Normal and plane (``k_e, b_e`` are not used here).
     gains : fmu_switch.params.Controller
         ``k_p, k_d, k_f, b_f`` of (3a)/(3b); its ``M_a`` is not used.
@@ -82,7 +83,7 @@ class PandaController:
         Rest posture of the null space (default: the start).
     """
 
-    def __init__(self, arm: Panda, surface: Surface, gains: Controller, *, mass_scale: float = 1.0,
+    def __init__(self, arm: Panda, surface: ContactPlane, gains: Controller, *, mass_scale: float = 1.0,
                  omega_t: float = 60.0, zeta_t: float = 1.0, k_null: float = 10.0,
                  d_null: float = 2.0, q_rest=None):
         self.arm = arm

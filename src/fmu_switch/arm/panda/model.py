@@ -33,15 +33,15 @@ as the paper's ``b = 0`` (the URDF's 0.003 N m s/rad is not used).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
 
 from ...errors import FmuSwitchError, ParameterError
 from ...params import check_number
+from ..model import ArmModel
 
-__all__ = ["Panda", "Surface", "panda_urdf", "Q_READY", "TOOL_FRAME", "JOINTS", "missing_robot_packages"]
+__all__ = ["Panda", "panda_urdf", "Q_READY", "TOOL_FRAME", "JOINTS", "missing_robot_packages"]
 
 #: the 7 arm joints, in order
 JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
@@ -100,47 +100,7 @@ def panda_urdf() -> str:
     raise RobotPackageError(f"example-robot-data is installed but has no {_URDF}")  # pragma: no cover
 
 
-@dataclass(frozen=True)
-class Surface:
-    """A flat Kelvin-Voigt surface (2) with unit normal ``n`` into it (base frame).
-
-    Contact for ``x_n = n . p - d_w > 0``. The default is a table top at
-    ``z = 0.30 m`` pressed from above: ``n = (0, 0, -1)``, ``d_w = -0.30``.
-    """
-
-    #: stiffness [N/m], > 0
-    k_e: float = 1e6
-    #: damping [N s/m], > 0
-    b_e: float = 10.0
-    #: unit normal into the surface (normalised here)
-    normal: tuple = (0.0, 0.0, -1.0)
-    #: plane offset along n [m]: the plane is n . p = d_w
-    d_w: float = -0.30
-
-    def __post_init__(self):
-        for name in ("k_e", "b_e"):
-            object.__setattr__(self, name, check_number(name, getattr(self, name), lo=0.0))
-        object.__setattr__(self, "d_w", check_number("d_w", self.d_w))
-        n = np.asarray(self.normal, dtype=float).ravel()
-        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-12:
-            raise ParameterError("normal", self.normal, "a finite, non-zero 3-vector")
-        object.__setattr__(self, "normal", tuple(float(a) for a in n / np.linalg.norm(n)))
-
-    @property
-    def n(self) -> np.ndarray:
-        """The unit normal as an array."""
-        return np.array(self.normal)
-
-    def gap(self, p) -> float:
-        """``x_n = n . p - d_w`` [m] (> 0: penetration)."""
-        return float(self.n @ np.asarray(p, dtype=float) - self.d_w)
-
-    def force(self, x_n: float, v_n: float) -> float:
-        """Contact force (2) [N]: 0 for ``x_n <= 0``, ``k_e x_n + b_e v_n`` else (not clipped)."""
-        return self.k_e * x_n + self.b_e * v_n if x_n > 0.0 else 0.0         # (2)
-
-
-class Panda:
+class Panda(ArmModel):
     """The 7-joint Franka Panda, kinematics and dynamics by pinocchio.
 
     Parameters
@@ -156,6 +116,9 @@ class Panda:
     finger : float
         Finger opening at which the fingers are locked [m], in [0, 0.04].
     """
+
+    #: joints, and the dimension the tool point moves in (ArmModel)
+    n_joints, task_dim = 7, 3
 
     def __init__(self, urdf: str | None = None, *, g: float = 9.81, b=0.0, mass_scale: float = 1.0,
                  finger: float = 0.0):
@@ -290,15 +253,7 @@ class Panda:
         return float(T), float(V)
 
     # ---------------------------------------------------- along the normal
-    def normal_jacobian(self, q, n) -> np.ndarray:
-        """``J_n = n^T J_v`` (7,) for the unit normal ``n``."""
-        return np.asarray(n, dtype=float) @ self.jacobian(q)[:3]
-
-    def normal_inertia(self, q, n) -> float:
-        """``Lambda_n(q) = 1 / (J_n M^-1 J_n^T)`` [kg] along the unit normal ``n``."""
-        Jn = self.normal_jacobian(q, n)
-        return 1.0 / float(Jn @ np.linalg.solve(self.mass_matrix(q), Jn))
-
+    # normal_jacobian, normal_inertia: ArmModel's
     def task_inertia(self, q) -> np.ndarray:
         """The 6 x 6 operational-space inertia ``(J M^-1 J^T)^-1`` of the tool frame."""
         J = self.jacobian(q)

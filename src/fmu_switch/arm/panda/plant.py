@@ -24,7 +24,8 @@ import numpy as np
 from ...errors import FMI_STATUS, FmuError
 from ...plant import fmi2_callbacks, fmpy_object
 from ..planar.plant import hold_through_contact
-from .model import Panda, Surface, panda_urdf
+from ..model import ContactPlane
+from .model import Panda, panda_urdf
 
 __all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
 
@@ -78,13 +79,13 @@ def build_panda_fmu(out=None) -> Path:
     return dest
 
 
-def panda_start_values(surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+def panda_start_values(surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                        tol: float = 1e-10) -> dict[str, float]:
     """The FMU's parameter values for a surface, an initial state and the arm's ``g``, ``b``.
 
     Parameters
     ----------
-    surface : Surface
+    surface : ContactPlane
     q0, dq0 : array_like
         Initial joint angles [rad] and rates [rad/s] (default at rest).
     g, b, tol : float
@@ -112,7 +113,7 @@ class PandaFMU:
     ----------
     path : path-like
         The FMU (:func:`build_panda_fmu`).
-    surface : Surface
+    surface : ContactPlane
     q0, dq0 : array_like
         Initial joint angles and rates.
     g, b : float
@@ -124,7 +125,7 @@ class PandaFMU:
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
 
-    def __init__(self, path, surface: Surface, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+    def __init__(self, path, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                  tol: float = 1e-10):
         from fmpy import read_model_description
         self.path = Path(path)
@@ -225,7 +226,7 @@ class ReferencePanda:
     ----------
     arm : Panda
         Its ``g`` and ``b`` are the plant's.
-    surface : Surface
+    surface : ContactPlane
     q0, dq0 : array_like
     rtol, atol : float
         Tolerances of ``solve_ivp`` (DOP853).
@@ -234,7 +235,7 @@ class ReferencePanda:
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
 
-    def __init__(self, arm: Panda, surface: Surface, q0, dq0=None, *, rtol: float = 1e-10,
+    def __init__(self, arm: Panda, surface: ContactPlane, q0, dq0=None, *, rtol: float = 1e-10,
                  atol: float = 1e-13):
         self.arm, self.surface = arm, surface
         self.y = np.r_[np.asarray(q0, float), np.zeros(7) if dq0 is None else np.asarray(dq0, float)]

@@ -32,7 +32,8 @@ from ...errors import ParameterError, ScenarioError
 from ...params import (Controller, Environment, InitialState, Manipulator, Scenario, check_number,
                        read_scenario_document, scenario_from_dict)
 from ..planar.scenario import _table, replace_flat
-from .model import Q_READY, Panda, Surface
+from ..model import ContactPlane
+from .model import Q_READY, Panda
 
 __all__ = ["PandaScenario", "load_panda_scenario", "panda_scenario_names", "PANDA_PARAMETERS"]
 
@@ -99,11 +100,11 @@ class PandaScenario:
         object.__setattr__(self, "normal", self.surface().normal)
 
     # ----------------------------------------------------------- pieces
-    def surface(self) -> Surface:
+    def surface(self) -> ContactPlane:
         """The Kelvin-Voigt surface through ``point``."""
         n = np.asarray(self.normal, dtype=float)
         n = n / np.linalg.norm(n) if np.linalg.norm(n) > 0 else n
-        return Surface(k_e=self.k_e, b_e=self.b_e, normal=self.normal,
+        return ContactPlane(k_e=self.k_e, b_e=self.b_e, normal=self.normal,
                        d_w=float(n @ np.asarray(self.point)))
 
     def arm(self, mass_scale: float = 1.0) -> Panda:

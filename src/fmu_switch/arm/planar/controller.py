@@ -42,7 +42,8 @@ import numpy as np
 from ...controller import SwitchedController, force_control, motion_control
 from ...params import Controller, check_number
 from ..loop import ArmCommand
-from .model import PlanarArm, Wall
+from ..model import ContactPlane
+from .model import PlanarArm
 
 __all__ = ["PlanarController", "ArmCommand"]   # ArmCommand: defined in .loop, for both arms
 
@@ -54,7 +55,7 @@ class PlanarController:
     ----------
     model : PlanarArm
         The controller's model of the arm (its estimate; geometry taken as exact).
-    wall : Wall
+    wall : ContactPlane
         Wall direction and plane (``k_e, b_e`` are not used: the controller
         only needs the estimates of (4), which shape the reference).
     gains : fmu_switch.params.Controller
@@ -71,7 +72,7 @@ class PlanarController:
         Dynamic decoupling of normal and tangent (default True).
     """
 
-    def __init__(self, model: PlanarArm, wall: Wall, gains: Controller, k_p_t: float = 4000.0,
+    def __init__(self, model: PlanarArm, wall: ContactPlane, gains: Controller, k_p_t: float = 4000.0,
                  k_d_t: float = 120.0, mass_scale: float = 1.0, compensate: bool = True,
                  decouple: bool = True):
         self.model = model.scaled(mass_scale)
@@ -83,7 +84,7 @@ class PlanarController:
         self.compensate = bool(compensate)
         self.decouple = bool(decouple)
         self._switch = SwitchedController.from_params(gains, switch_on="x")
-        self._n, self._t = wall.normal, wall.tangent
+        self._n, self._t = wall.n, wall.tangent
 
     def normal_inertia(self, q) -> float:
         """The estimate ``Lambda_hat_n(q)`` used as ``M_a`` in (3a) [kg]."""

@@ -21,7 +21,8 @@ from ...params import Controller, Environment, Manipulator, Scenario
 from ...plots._figure import finish, new_figure
 from ...plots.runs import shade_contact
 from ...stability import design
-from .model import PlanarArm, Wall
+from ..model import ContactPlane
+from .model import PlanarArm
 
 __all__ = ["plot_press", "plot_arm_pose", "plot_certificate_grid", "certified_b_f"]
 
@@ -72,12 +73,12 @@ def plot_press(runs, path=None, title=None):
     return finish(fig, path)
 
 
-def plot_arm_pose(arm: PlanarArm, wall: Wall, run, times=(0.0, 0.1, 0.2), path=None):
+def plot_arm_pose(arm: PlanarArm, wall: ContactPlane, run, times=(0.0, 0.1, 0.2), path=None):
     """The arm and the wall at a few instants of a run.
 
     Parameters
     ----------
-    arm, wall : PlanarArm, Wall
+    arm, wall : PlanarArm, ContactPlane
     run : pandas.DataFrame
         An arm result (``q1``, ``q2``).
     times : sequence of float
@@ -98,7 +99,7 @@ def plot_arm_pose(arm: PlanarArm, wall: Wall, run, times=(0.0, 0.1, 0.2), path=N
         tip = arm.position((q1, q2))
         ax.plot([0, elbow[0], tip[0]], [0, elbow[1], tip[1]], "-o", color=f"C{i}", lw=2, ms=4,
                 label=f"t = {t[k]:.3g} s")
-    n, tg = wall.normal, wall.tangent
+    n, tg = wall.n, wall.tangent
     c = wall.d_w * n
     reach = arm.l1 + arm.l2
     ends = np.array([c - reach * tg, c + reach * tg])

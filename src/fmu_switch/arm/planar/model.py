@@ -19,25 +19,26 @@ Along the normal the arm has the operational-space inertia
 impact, where the tangential force does not change over the impact's
 microseconds.
 
-Written by hand with numpy (2 x 2 closed forms); the 7-DOF arm would use
-pinocchio instead.
+Written by hand with numpy (2 x 2 closed forms); one of the two
+:class:`~fmu_switch.arm.model.ArmModel` implementations (the Panda's uses pinocchio).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, fields, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
 from ...errors import ParameterError
 from ...params import check_number
+from ..model import ArmModel, ContactPlane
 
-__all__ = ["PlanarArm", "Wall", "ArmState", "wall_force", "effective_damping"]
+__all__ = ["PlanarArm", "ArmState", "effective_damping"]
 
 
 @dataclass(frozen=True, slots=True)
-class PlanarArm:
+class PlanarArm(ArmModel):
     """Inertial and geometric parameters of the 2-link planar arm (SI units).
 
     Defaults: a light desktop arm (two 0.5 m links of 2 kg and 1 kg) moving
@@ -78,6 +79,8 @@ class PlanarArm:
     b2: float = 0.0
     #: gravity along the base's -y axis [m/s^2] (0: horizontal plane)
     g: float = 0.0
+    #: joints, and the dimension the end effector moves in (ArmModel)
+    n_joints = task_dim = 2
 
     def __post_init__(self):
         for n, lo, lo_open in (("m1", 0.0, False), ("m2", 0.0, True), ("l1", 0.0, True),
@@ -206,66 +209,13 @@ class PlanarArm:
                 -l1 * c1_ * dq1 * dq1 - l2 * c12 * w12 * w12,
                 -l1 * s1 * dq1 * dq1 - l2 * s12 * w12 * w12)
 
+    def bias(self, q, dq) -> np.ndarray:
+        """``h(q, dq) = C(q, dq) dq + G(q)`` [N m] (:meth:`coriolis` plus :meth:`gravity`)."""
+        return self.coriolis(q, dq) + self.gravity(q)
+
     def friction(self, dq) -> np.ndarray:
         """Viscous joint friction torques ``B dq`` [N m]."""
         return np.array([self.b1 * float(dq[0]), self.b2 * float(dq[1])])
-
-
-@dataclass(frozen=True, slots=True)
-class Wall:
-    """A Kelvin-Voigt wall (2) along one Cartesian direction of the arm's plane.
-
-    The normal ``n = (cos theta_n, sin theta_n)`` points into the wall; the
-    wall plane is ``n . p = d_w``, contact for ``x_n = n . p - d_w > 0``.
-    """
-
-    #: wall stiffness [N/m], > 0
-    k_e: float = 1e6
-    #: wall damping [N s/m], > 0
-    b_e: float = 10.0
-    #: direction of the wall normal from the base x axis [rad]
-    theta_n: float = 0.0
-    #: distance of the wall plane from the base along n [m]
-    d_w: float = 0.6
-
-    def __post_init__(self):
-        for n in ("k_e", "b_e"):
-            object.__setattr__(self, n, check_number(n, getattr(self, n), lo=0.0))
-        for n in ("theta_n", "d_w"):
-            object.__setattr__(self, n, check_number(n, getattr(self, n)))
-
-    @property
-    def normal(self) -> np.ndarray:
-        """Unit normal ``n`` (into the wall)."""
-        return np.array([math.cos(self.theta_n), math.sin(self.theta_n)])
-
-    @property
-    def tangent(self) -> np.ndarray:
-        """Unit tangent ``t``, ``n`` turned by +90 degrees."""
-        return np.array([-math.sin(self.theta_n), math.cos(self.theta_n)])
-
-    def to_dict(self) -> dict[str, float]:
-        """Parameters by name (the FMU's names)."""
-        return asdict(self)
-
-
-def wall_force(wall: Wall, x_n: float, v_n: float) -> float:
-    """Contact force (2) along the normal [N]: 0 for ``x_n <= 0``, ``k_e x_n + b_e v_n`` else.
-
-    As in the paper, the force is not clipped at zero: a fast pull-off can
-    make it negative (adhesion) while ``x_n > 0``.
-
-    Parameters
-    ----------
-    wall : Wall
-    x_n, v_n : float
-        End effector along the normal [m] and its velocity [m/s].
-
-    Returns
-    -------
-    float
-    """
-    return wall.k_e * x_n + wall.b_e * v_n if x_n > 0.0 else 0.0       # (2)
 
 
 @dataclass(frozen=True)
@@ -308,11 +258,11 @@ class ArmState:
     coupling: float
 
     @classmethod
-    def at(cls, arm: PlanarArm, wall: Wall, q, dq=(0.0, 0.0)) -> "ArmState":
+    def at(cls, arm: PlanarArm, wall: ContactPlane, q, dq=(0.0, 0.0)) -> "ArmState":
         """Evaluate the kinematics and inertias at ``(q, dq)``."""
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
-        n, t = wall.normal, wall.tangent
+        n, t = wall.n, wall.tangent
         p = arm.position(q)
         J = arm.jacobian(q)
         dp = J @ dq
@@ -325,7 +275,7 @@ class ArmState:
                    Li[0, 1] / Li[0, 0])
 
 
-def effective_damping(arm: PlanarArm, wall: Wall, q) -> float:
+def effective_damping(arm: PlanarArm, wall: ContactPlane, q) -> float:
     """Joint friction seen along the normal [N s/m]: ``Lambda_n (J M^-1 B J^-1)_nn``.
 
     The normal acceleration a normal velocity ``v_n`` causes through the joint
@@ -335,7 +285,7 @@ def effective_damping(arm: PlanarArm, wall: Wall, q) -> float:
     Parameters
     ----------
     arm : PlanarArm
-    wall : Wall
+    wall : ContactPlane
     q : array_like
         Configuration [rad].
 
@@ -348,6 +298,3 @@ def effective_damping(arm: PlanarArm, wall: Wall, q) -> float:
     D = s.J_wall @ s.Minv @ B @ np.linalg.inv(s.J_wall)
     return float(s.Lambda_n * D[0, 0])
 
-
-_ARM_FIELDS = tuple(f.name for f in fields(PlanarArm))
-_WALL_FIELDS = tuple(f.name for f in fields(Wall))

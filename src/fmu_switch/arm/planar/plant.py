@@ -25,7 +25,8 @@ from scipy.integrate import solve_ivp
 from ...errors import FMI_STATUS, FmuError
 from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
 from ...resources import candidates, shipped
-from .model import PlanarArm, Wall
+from ..model import ContactPlane
+from .model import PlanarArm
 
 __all__ = ["planar_arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
 
@@ -116,7 +117,7 @@ def hold_through_contact(rhs_for, gap, y, contact: bool, t: float, t_end: float,
     return y, contact, events
 
 
-def _start_values(arm: PlanarArm, wall: Wall, q0, dq0) -> dict[str, float]:
+def _start_values(arm: PlanarArm, wall: ContactPlane, q0, dq0) -> dict[str, float]:
     out = {**arm.to_dict(), **wall.to_dict()}
     out.update(q1_0=float(q0[0]), q2_0=float(q0[1]), dq1_0=float(dq0[0]), dq2_0=float(dq0[1]))
     return out
@@ -156,7 +157,7 @@ class PlanarArmFMU:
 
     Parameters
     ----------
-    arm, wall : PlanarArm, Wall
+    arm, wall : PlanarArm, ContactPlane
         Parameters set on the FMU.
     q0, dq0 : array_like
         Initial joint angles and rates.
@@ -171,7 +172,7 @@ class PlanarArmFMU:
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm loop reads it)
     DIVERGED = 1e3
 
-    def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, path=None,
+    def __init__(self, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, path=None,
                  tol: float = 1e-10, fmi_version: int = 2):
         self.path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
         if not self.path.is_file():
@@ -373,7 +374,7 @@ class ReferenceArm:
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm loop reads it)
     DIVERGED = 1e3
 
-    def __init__(self, arm: PlanarArm, wall: Wall, q0, dq0=(0.0, 0.0), *, rtol: float = 1e-10,
+    def __init__(self, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, rtol: float = 1e-10,
                  atol: float = 1e-13):
         self.arm, self.wall = arm, wall
         self.y = np.r_[np.asarray(q0, float), np.asarray(dq0, float)]
@@ -383,10 +384,10 @@ class ReferenceArm:
         self.events = 0
 
     def _gap(self, y) -> float:
-        return float(self.wall.normal @ self.arm.position(y[:2]) - self.wall.d_w)
+        return float(self.wall.n @ self.arm.position(y[:2]) - self.wall.d_w)
 
     def _rhs(self, tau, contact):
-        arm, n = self.arm, self.wall.normal
+        arm, n = self.arm, self.wall.n
 
         def f(t, y):
             q, dq = y[:2], y[2:]
@@ -411,7 +412,7 @@ class ReferenceArm:
         """The plant's outputs (:data:`OUTPUTS`) now."""
         q, dq = self.y[:2], self.y[2:]
         J = self.arm.jacobian(q)
-        n, t = self.wall.normal, self.wall.tangent
+        n, t = self.wall.n, self.wall.tangent
         p, v = self.arm.position(q), J @ dq
         x_n, v_n = float(n @ p - self.wall.d_w), float(n @ v)
         Jn = n @ J

@@ -8,7 +8,7 @@ what they mean for the 1-DOF scenarios and are read by the same code; the
 arm adds::
 
     [arm]          m1, m2, l1, l2, lc1, lc2, I1, I2, b1, b2, g  (PlanarArm)
-    [wall]         theta_n, d_w                                  (Wall)
+    [wall]         theta_n, d_w                                  (ContactPlane)
     [operational]  mass_scale, k_p_t, k_d_t, v_tan_d
     [initial]      x0, v0 (along the normal), x_tan0, elbow (+1 or -1)
 
@@ -31,7 +31,8 @@ import numpy as np
 from ...errors import ParameterError, ScenarioError
 from ...params import Controller, Environment, InitialState, Manipulator, Scenario, check_number, \
     read_scenario_document, scenario_from_dict
-from .model import ArmState, PlanarArm, Wall, effective_damping
+from ..model import PLANE_PARAMETERS_2D, ContactPlane
+from .model import ArmState, PlanarArm, effective_damping
 
 try:
     import tomllib
@@ -50,7 +51,7 @@ class PlanarScenario:
     ----------
     name, description : str
     arm : PlanarArm
-    wall : Wall
+    wall : ContactPlane
         Direction, plane, and ``k_e, b_e`` of (2).
     controller : fmu_switch.params.Controller
         ``k_p, k_d, k_f, b_f`` (and ``ke_hat, be_hat``) of (3a)/(3b) along the
@@ -72,7 +73,7 @@ class PlanarScenario:
     name: str = "custom-arm"
     description: str = ""
     arm: PlanarArm = field(default_factory=PlanarArm)
-    wall: Wall = field(default_factory=Wall)
+    wall: ContactPlane = field(default_factory=lambda: ContactPlane(theta_n=0.0, d_w=0.6))
     controller: Controller = field(default_factory=Controller)
     mass_scale: float = 1.0
     k_p_t: float = 4000.0
@@ -102,7 +103,7 @@ class PlanarScenario:
     # ------------------------------------------------------------ geometry
     def point(self, x_n: float, x_tan: float) -> np.ndarray:
         """Base-frame position of the wall-frame point ``(x_n, x_tan)``."""
-        return (x_n + self.wall.d_w) * self.wall.normal + x_tan * self.wall.tangent
+        return (x_n + self.wall.d_w) * self.wall.n + x_tan * self.wall.tangent
 
     def joints_at(self, x_n: float, x_tan: float) -> np.ndarray:
         """Joint angles with the end effector at ``(x_n, x_tan)`` on the scenario's elbow branch."""
@@ -111,7 +112,7 @@ class PlanarScenario:
     def initial_joints(self) -> tuple[np.ndarray, np.ndarray]:
         """``(q0, dq0)``: at ``(x0, x_tan0)`` with normal velocity ``v0`` and tangential ``v_tan_d``."""
         q0 = self.joints_at(self.x0, self.x_tan0)
-        v = self.v0 * self.wall.normal + self.v_tan_d * self.wall.tangent
+        v = self.v0 * self.wall.n + self.v_tan_d * self.wall.tangent
         return q0, np.linalg.solve(self.arm.jacobian(q0), v)
 
     def contact_state(self) -> ArmState:
@@ -196,7 +197,7 @@ def replace_flat(obj, overrides: Mapping[str, Any], owners: Mapping[str, str]):
 _OWN = ("mass_scale", "k_p_t", "k_d_t", "v_tan_d", "x0", "v0", "x_tan0", "elbow", "rate", "t0", "t_end")
 #: flat parameter name -> the part of an PlanarScenario that owns it
 PLANAR_PARAMETERS: dict[str, str] = {
-    **{f.name: "arm" for f in fields(PlanarArm)}, **{f.name: "wall" for f in fields(Wall)},
+    **{f.name: "arm" for f in fields(PlanarArm)}, **{n: "wall" for n in PLANE_PARAMETERS_2D},
     **{f.name: "controller" for f in fields(Controller) if f.name != "M_a"},
     **{n: "own" for n in _OWN},
 }
@@ -247,7 +248,7 @@ def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>
                               if k in doc}, source)
     arm = PlanarArm(**_table(doc, "arm", {f.name for f in fields(PlanarArm)}, source))
     w = _table(doc, "wall", {"theta_n", "d_w"}, source)
-    wall = Wall(k_e=one.environment.k_e, b_e=one.environment.b_e, **w)
+    wall = ContactPlane(k_e=one.environment.k_e, b_e=one.environment.b_e, **{"theta_n": 0.0, "d_w": 0.6, **w})
     op = _table(doc, "operational", {"mass_scale", "k_p_t", "k_d_t", "v_tan_d"}, source)
     ini = _table(doc, "initial", {"x0", "v0", "x_tan0", "elbow"}, source)
     return PlanarScenario(name=str(doc.get("name", Path(source).stem)),
@@ -327,7 +328,7 @@ def load_arm_scenario(scenario: str | Path | PlanarScenario, *,
     return scenario.with_overrides(overrides) if overrides else scenario
 
 
-def decoupled_wall(arm: PlanarArm, q, d_offset: float = 0.0) -> Wall:
+def decoupled_wall(arm: PlanarArm, q, d_offset: float = 0.0) -> ContactPlane:
     """A wall through ``p(q)`` whose normal decouples from its tangent at ``q``.
 
     The direction ``n`` with ``n^T Lambda^-1 t = 0``: an eigenvector of
@@ -344,11 +345,11 @@ def decoupled_wall(arm: PlanarArm, q, d_offset: float = 0.0) -> Wall:
 
     Returns
     -------
-    Wall
+    ContactPlane
     """
     J = arm.jacobian(q)
     Li = J @ np.linalg.solve(arm.mass_matrix(q), J.T)
     w, V = np.linalg.eigh(Li)
     n = V[:, int(np.argmax(w))]
     theta = math.atan2(n[1], n[0])
-    return Wall(theta_n=theta, d_w=float(n @ arm.position(q)) + d_offset)
+    return ContactPlane(theta_n=theta, d_w=float(n @ arm.position(q)) + d_offset)
