@@ -93,7 +93,7 @@ def reference(h: float, n: int) -> np.ndarray:
 def fmus(tmp_path_factory):
     out = tmp_path_factory.mktemp("plain_fmus")
     return {m: export_fmu(f"PlainPkg.{m}", out / f"{m}.fmu", package=PKG)
-            for m in ("HuntCrossleyPlain", "HuntCrossleyMax", "HuntCrossleyCounted")}
+            for m in ("HuntCrossleyPlain", "HuntCrossleyMax", "HuntCrossleyCounted", "Drain")}
 
 
 @pytest.mark.parametrize("model", ["HuntCrossleyPlain", "HuntCrossleyCounted"])
@@ -171,3 +171,25 @@ def test_plain_hunt_crossley_in_model_exchange_follows_scipy(fmus):
         if model == "HuntCrossleyPlain":   # the same solver steps as the max() form
             _, a, b = np.intersect1d(k, ks, return_indices=True)
             assert float((np.abs(run[a] - smooth[b]) / peak).max()) <= 1e-9
+
+
+def test_a_value_not_a_number_inside_its_branch_is_named_with_its_equation(fmus):
+    """Torricelli's tank, der(level) = -k sqrt(level), empties at t = 2 s; past it sqrt is
+    not a number with no event to end the branch. The error names the value, the file and
+    line of its equation, the equation, and the values it reads (was: "the integrator step
+    fell below 7e-18 s ... too stiff")."""
+    from fmpy import simulate_fmu
+    from fmpy.fmi1 import FMICallException
+    messages = []
+
+    def logger(component, instance, status, category, message):
+        messages.append(message.decode() if isinstance(message, bytes) else message)
+    with pytest.raises(FMICallException, match="fmi2DoStep"):
+        simulate_fmu(str(fmus["Drain"]), stop_time=3.0, output_interval=0.01, logger=logger)
+    line = next(k for k, text in enumerate((PKG / "package.mo").read_text().splitlines(), 1)
+                if "outflow = k * sqrt(level)" in text)
+    error = next(m for m in messages if "not a number" in m)
+    assert f"package.mo:{line}: " in error and "der(level) = nan" in error, error
+    assert "k * sqrt(level)" in error and "where k = 1, level = -" in error, error
+    t = float(error.split(" at t = ")[1].split(" s ")[0])
+    assert abs(t - 2.0) <= 1e-6, error                      # where the tank is empty

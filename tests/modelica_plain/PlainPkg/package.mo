@@ -44,4 +44,12 @@ package PlainPkg "Contact models written the plain way, for the exporter's tests
       deep = pre(deep) + 1;
     end when;
   end HuntCrossleyCounted;
+  model Drain "A tank emptying through an orifice (Torricelli): sqrt(level) is not a number once it is empty"
+    parameter Real k = 1 "outflow coefficient [m^0.5/s]";
+    output Real level(unit="m", start=1, fixed=true);
+    output Real outflow(unit="m/s") "outflow per unit area";
+  equation
+    outflow = k * sqrt(level);
+    der(level) = -outflow;
+  end Drain;
 end PlainPkg;

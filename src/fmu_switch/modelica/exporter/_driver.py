@@ -38,7 +38,10 @@ import re
 import sys
 from pathlib import Path
 
-from _when_lowering import SAMPLE_PREFIX, LoweringError, lower
+try:       # run as a script, beside its lowering module (how the front end runs it)
+    from _when_lowering import SAMPLE_PREFIX, LoweringError, lower
+except ImportError:   # imported as a module of the package (the docs' checks)
+    from ._when_lowering import SAMPLE_PREFIX, LoweringError, lower
 
 __all__ = ["main"]
 
@@ -486,6 +489,7 @@ def translate(root: Path, model: str) -> dict:
         "gap": gap, "travel": travel, "code": code, "events": event_list,
         "affine": _affinity(system, params, env, gap, inputs, _configurations(event_list, emitter)),
         "frontend": "modelica " + _version(),
+        "origins": _origins(system, observed, merged),
     }
 
 
@@ -549,6 +553,37 @@ def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, e
             "start_literal": start is None or not set(names(start)),
         })
     return {"list": out, "discrete": discrete}
+
+
+def _origins(system, observed, merged) -> dict:
+    """Where each computed value comes from, in the order the model computes them (the
+    observed slot, the equation's file, line and text, the observed slots it reads), and
+    the observed variables' names as the modeller writes them.  For the error of a value
+    that is not a number inside its branch (``c/not_finite.h``)."""
+    from modelica.ir.rewrite import names  # noqa: PLC0415
+    from modelica.lang.unparse import unparse_expr  # noqa: PLC0415
+    slot = {name: k for k, name in enumerate(observed)}
+    states = {system.derivative[name]: name for name in system.states}
+
+    def shown(name):   # the front end's der_x is der(x) to the modeller
+        return f"der({states[name]})" if name in states else name
+    out = []
+    for block in system.modes[0].blocks:
+        for unknown in block.unknowns:
+            if unknown not in slot or not block.equations:
+                continue
+            eq = block.equations[0]
+            span = getattr(eq, "span", None)
+            file, line = merged.where(span.line if span is not None else None)
+            try:
+                text = f"{unparse_expr(eq.lhs)} = {unparse_expr(eq.rhs)}"
+            except Exception:  # noqa: BLE001 - an equation unparse cannot print is named by its line
+                text = ""
+            reads = sorted({slot[n] for n in (*names(eq.lhs), *names(eq.rhs)) if n in slot} - {slot[unknown]})
+            out.append({"obs": slot[unknown], "name": shown(unknown), "file": Path(file).name if file else "",
+                        "line": line, "equation": re.sub(r"[A-Za-z_][\w.]*", lambda m: shown(m.group(0)), text),
+                        "reads": reads})
+    return {"values": out, "names": [shown(n) for n in observed]}
 
 
 def _time_event(indicator, constant: set):

@@ -33,4 +33,29 @@ static void dense(const Dense *D, double theta, double z[NX]) {
         z[i] = D->r1[i] + theta * (D->r2[i] + t1 * (D->r3[i] + theta * (D->r4[i] + t1 * D->r5[i])));
 }
 
+#ifdef NOT_FINITE_H
+/* the error of a step that shrank to nothing on values that are not finite: the stages
+   of a step of dt from z (k1 = f(z)), in order, until one has a value that is not a number
+   (describeNotFinite, not_finite.h); else a plain note */
+static void notFiniteAlong(const ModelData *d, int mode, const double z[NX], const double k1[NX],
+                           const double u[NU], double dt, char *msg, size_t size) {
+    static const double a[6][6] = {
+        {a21}, {a31, a32}, {a41, a42, a43}, {a51, a52, a53, a54},
+        {a61, a62, a63, a64, a65}, {a71, 0.0, a73, a74, a75, a76}};
+    double k[7][NX], zt[NX];
+    int s, j, i;
+    for (i = 0; i < NX; i++) k[0][i] = k1[i];
+    if (describeNotFinite(d, mode, z, u, msg, size)) return;
+    for (s = 0; s < 6; s++) {
+        for (i = 0; i < NX; i++) {
+            zt[i] = z[i];
+            for (j = 0; j <= s; j++) zt[i] += dt * a[s][j] * k[j][i];
+        }
+        if (describeNotFinite(d, mode, zt, u, msg, size)) return;
+        derivatives(d, mode, zt, u, k[s + 1]);
+    }
+    snprintf(msg, size, "no single value found (the stages of the last step are not finite)");
+}
+#endif
+
 #endif

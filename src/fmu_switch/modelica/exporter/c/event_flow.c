@@ -18,6 +18,7 @@
 #include <string.h>
 #include "fmu_model.h"
 #include "fmu_events.h"
+#include "not_finite.h"
 #include "dopri5.h"
 
 #define RTOL          1e-10
@@ -155,10 +156,13 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                 }
             }
             if (dt < tol) {
-                if (!isfinite(err))
-                    logError(comp, "DoStep: the derivatives are not finite at t = %.17g s inside the "
-                             "model's current branches, with no event to end them: a value of the "
-                             "model is not a number there.", t0 + t);
+                if (!isfinite(err)) {
+                    char what[1024];
+                    notFiniteAlong(d, MODE_FREE, z, k1, u, dt / scale, what, sizeof(what));
+                    logError(comp, "DoStep: a value of the model is not a number at t = %.17g s "
+                             "inside its current branches, with no event to end them: %s.",
+                             t0 + t, what);
+                }
                 else
                     logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
                              "(the model is too stiff).", tol, t0 + t);

@@ -21,6 +21,7 @@
 #include <math.h>
 #include <string.h>
 #include "fmu_model.h"
+#include "not_finite.h"
 #include "dopri5.h"
 
 #define RTOL          1e-10
@@ -160,11 +161,13 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                 }
             }
             if (dt < tol) {
-                if (!isfinite(err))
-                    logError(comp, "DoStep: the derivatives are not finite at t = %.17g s inside the "
-                             "current branch of the model (%s), with no event to end it: a value of "
-                             "the model is not a number there.", comp->s.time + t,
-                             r.mode == MODE_CONTACT ? "contact" : "free");
+                if (!isfinite(err)) {
+                    char what[1024];
+                    notFiniteAlong(r.d, r.mode, z, k1, r.u, dt / scale, what, sizeof(what));
+                    logError(comp, "DoStep: a value of the model is not a number at t = %.17g s "
+                             "inside its current branch (%s), with no event to end it: %s.",
+                             comp->s.time + t, r.mode == MODE_CONTACT ? "contact" : "free", what);
+                }
                 else
                     logError(comp, "DoStep: the integrator step fell below %g s at t = %.17g s "
                              "(the model is too stiff).", tol, comp->s.time + t);
