@@ -12,6 +12,8 @@ Model Exchange under fmpy's CVode, each against a closed form or scipy with even
   (a zero-order hold); the exact discretization of the first-order plant, sample by sample.
 - ``Relay``: ``when x > 1 or x < -1`` and ``when change(up)``; a triangle wave.
 - ``StepResponse``: ``if time >= t_step`` in an equation; the first-order step response.
+- ``CoulombSlide``: a block sliding to rest under Coulomb friction (``when v < 0 then
+  stuck = true; reinit(v, 0)``); uniform deceleration, then rest.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from fmu_switch.modelica.exporter import export_fmu
 from modelica_exporter_setup import exporter_venv, needs_exporter  # noqa: F401  (shared set-up)
 
 PKG = Path(__file__).parent / "modelica_timed" / "TimedPkg"
-MODELS = ("Kick", "KickedBall", "SampledPI", "Relay", "StepResponse")
+MODELS = ("Kick", "KickedBall", "SampledPI", "Relay", "StepResponse", "CoulombSlide")
 G = 9.81
 
 pytestmark = needs_exporter
@@ -219,3 +221,17 @@ def test_step_response_switches_at_its_instant(fmus, h):
     assert np.count_nonzero(m["time"] == 0.0125) == 2
     xm = np.where(m["time"] > 0.0125, 2.0 * (1 - np.exp(-(m["time"] - 0.0125) / 0.01)), 0.0)
     assert np.max(np.abs(m["x"] - xm)) <= 1e-7
+
+
+@pytest.mark.parametrize("h", [1e-3, 0.07])
+def test_coulomb_slide_stops_and_stays(fmus, h):
+    r = cs(fmus["CoulombSlide"], 1.5, h, ["x", "v"])
+    t = r["time"]
+    stop = 2.0 / (0.3 * G)
+    s = np.minimum(t, stop)
+    assert np.max(np.abs(r["v"] - np.where(t < stop, 2.0 - 0.3 * G * t, 0.0))) <= 1e-12
+    assert np.max(np.abs(r["x"] - (2.0 * s - 0.3 * G * s ** 2 / 2))) <= 1e-12
+    m = me(fmus["CoulombSlide"], 1.5, 0.01, ["x", "v"])
+    s = np.minimum(m["time"], stop)
+    assert np.max(np.abs(m["x"] - (2.0 * s - 0.3 * G * s ** 2 / 2))) <= 1e-7
+    assert np.all(m["v"][m["time"] > stop + 1e-6] == 0.0)

@@ -75,4 +75,20 @@ package TimedPkg "Models written the way Modelica users write them: time events,
     y = if time >= t_step then height else 0;
     tau * der(x) = y - x;
   end StepResponse;
+
+  model CoulombSlide "A block sliding to rest under Coulomb friction, then stuck"
+    parameter Real mu = 0.3 "friction coefficient";
+    parameter Real g(unit = "m/s2") = 9.81;
+    parameter Real v0(unit = "m/s") = 2.0;
+    Real x(unit = "m", start = 0, fixed = true);
+    Real v(unit = "m/s", start = v0, fixed = true);
+    Boolean stuck(start = false, fixed = true);
+  equation
+    der(x) = v;
+    der(v) = if stuck then 0 else -mu * g;
+    when v < 0 then
+      stuck = true;
+      reinit(v, 0);
+    end when;
+  end CoulombSlide;
 end TimedPkg;
