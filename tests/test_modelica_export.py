@@ -250,6 +250,8 @@ BAD_CASES = {
     # these forms are not
     "when_and": ("is not a relation, a Boolean variable", "Plants.mo", 9),
     "sample_interval": ("it must be > 0", "Plants.mo", 7),
+    "sample_clocked": ("sample takes (start, interval)", "Plants.mo", 9),
+    "change_continuous": ("only a discrete variable that a when-clause assigns", "Plants.mo", 8),
     "when_continuous": ("reinit(x, ...) rather than assign it", "Plants.mo", 7),
 }
 

@@ -1,0 +1,3 @@
+within ;
+package BadPkg "bad input for the exporter tests: change_continuous"
+end BadPkg;

@@ -1,0 +1,3 @@
+within ;
+package BadPkg "bad input for the exporter tests: sample_clocked"
+end BadPkg;
