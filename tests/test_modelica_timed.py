@@ -10,7 +10,8 @@ Model Exchange under fmpy's CVode, each against a closed form or scipy with even
   with the bounce as an event, integrated up to the kick and restarted after it.
 - ``SampledPI``: ``when {sample(0, Ts), initial()}``, a PI controller held between samples
   (a zero-order hold); the exact discretization of the first-order plant, sample by sample.
-- ``Relay``: ``when x > 1 or x < -1`` and ``when change(up)``; a triangle wave.
+- ``Relay``: ``when x > 1 or x < -1``, ``when change(up)``, ``when edge(up)``; a
+  triangle wave.
 - ``StepResponse``: ``if time >= t_step`` in an equation; the first-order step response.
 - ``CoulombSlide``: a block sliding to rest under Coulomb friction (``when v < 0 then
   stuck = true; reinit(v, 0)``); uniform deceleration, then rest.
@@ -201,11 +202,12 @@ def triangle(t):
 
 @pytest.mark.parametrize("h", [1e-3, 0.0333])
 def test_relay_is_a_triangle_wave(fmus, h):
-    r = cs(fmus["Relay"], 6.0, h, ["x", "switches"])
+    r = cs(fmus["Relay"], 6.0, h, ["x", "switches", "rises"])
     assert np.max(np.abs(r["x"] - triangle(r["time"]))) <= 1e-12
-    away = np.abs(np.mod(r["time"] - 1.0 + 1.0, 2.0) - 1.0) > 1e-9   # not at a switch
+    away = np.abs(np.mod(r["time"], 2.0) - 1.0) > 1e-9      # not at a switch (t = 1, 3, 5)
     switches = np.where(r["time"] < 1.0, 0, np.floor((r["time"] - 1.0) / 2.0) + 1)
     assert np.array_equal(r["switches"][away], switches[away])
+    assert np.array_equal(r["rises"][away], np.floor(switches[away] / 2))   # up again at 3, 7, ...
     m = me(fmus["Relay"], 6.0, 0.01, ["x"])
     assert np.max(np.abs(m["x"] - triangle(m["time"]))) <= 1e-7
 

@@ -55,6 +55,7 @@ package TimedPkg "Models written the way Modelica users write them: time events,
     Real x(start = 0, fixed = true);
     Boolean up(start = true, fixed = true);
     Integer switches(start = 0, fixed = true);
+    Integer rises(start = 0, fixed = true) "times up became true";
   equation
     der(x) = if up then 1.0 else -1.0;
     when x > 1 or x < -1 then
@@ -62,6 +63,9 @@ package TimedPkg "Models written the way Modelica users write them: time events,
     end when;
     when change(up) then
       switches = pre(switches) + 1;
+    end when;
+    when edge(up) then
+      rises = pre(rises) + 1;
     end when;
   end Relay;
 
