@@ -15,7 +15,7 @@ import time
 from fmu_switch.arm.panda.cosim import panda_fmu, run_panda, simulate_panda
 from fmu_switch.arm.panda.mujoco_check import simulate_mujoco
 from fmu_switch.arm.panda.plant import ReferencePanda
-from fmu_switch.arm.panda.scenario import load_panda_scenario
+from fmu_switch.arm.scenario import load_arm_scenario
 
 OV = {"t_end": 0.26}
 
@@ -25,7 +25,7 @@ class Frozen:
 
     def __init__(self, scenario):
         q0, dq0 = scenario.initial_joints()
-        r = ReferencePanda(scenario.arm(), scenario.surface(), q0, dq0)
+        r = ReferencePanda(scenario.arm(), scenario.plane(), q0, dq0)
         self._y = r.outputs()
 
     def start(self, t0):
@@ -45,7 +45,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
-    s = load_panda_scenario("panda-press", overrides=OV)
+    s = load_arm_scenario("panda-press", overrides=OV)
     panda_fmu()                                    # build once, outside the timing
     cases = {"PandaPlant FMU": lambda: simulate_panda(s),
              "scipy reference": lambda: simulate_panda(s, plant="reference"),

@@ -54,7 +54,7 @@ def test_an_arm_sweep_stores_what_its_runs_give(tmp_path):
     from distributed import Client, LocalCluster
 
     from fmu_switch.arm import load_arm_scenario
-    from fmu_switch.arm.planar.analysis import certify_arm
+    from fmu_switch.arm.analysis import certify_arm
     from fmu_switch.sweep import SweepFileError, load_table, run_sweep, sweep_from_dict
     doc = {"name": "press", "scenario": "planar-press", "rate": 20000.0, "t_end": 0.3,
            "grid": {"b_f": [5.0, 20000.0]}}
@@ -150,7 +150,7 @@ def test_the_python_analysis_takes_an_arm_at_its_contact_point():
     """fs.analyze / design / stability_map of planar-press are Theorem 1 of its 1-DOF model at the
     contact point (M = Lambda_n), overrides applied to the arm, as the command line's."""
     import fmu_switch as fs
-    from fmu_switch.arm.planar.scenario import load_arm_scenario
+    from fmu_switch.arm.scenario import load_arm_scenario
     from fmu_switch.stability import analyze as analyze_one_dof
     point = load_arm_scenario("planar-press", overrides={"b_f": 3000.0}).one_dof()
     a = fs.analyze("planar-press", overrides={"b_f": 3000.0})

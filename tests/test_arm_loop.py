@@ -12,7 +12,7 @@ import pytest
 import fmu_switch as fs
 from fmu_switch.arm.planar.cosim import planar_law, run_planar, simulate_planar
 from fmu_switch.arm.loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
-from fmu_switch.arm.planar.scenario import load_arm_scenario
+from fmu_switch.arm.scenario import load_arm_scenario
 from fmu_switch.errors import FmuError
 from fmu_switch.status import RunStatus
 

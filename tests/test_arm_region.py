@@ -110,8 +110,8 @@ def test_cli_certify_an_arm_region(capsys):
 
 @pytest.mark.skipif(bool(missing_robot_packages()), reason="needs pin and example-robot-data (the test extra)")
 def test_panda_region_is_bounded_by_its_stated_method():
-    from fmu_switch.arm.panda.scenario import load_panda_scenario
-    s = load_panda_scenario("panda-press")
+    from fmu_switch.arm.scenario import load_arm_scenario
+    s = load_arm_scenario("panda-press")
     qc = s.contact_joints()
     joints = {"q2": (qc[1] - 0.05, qc[1] + 0.05), "q4": (qc[3] - 0.05, qc[3] + 0.05)}
     c = certify_region(s, joints, overrides={"b_f": 36000})
@@ -130,7 +130,7 @@ def test_panda_region_is_bounded_by_its_stated_method():
 
 def test_analyze_design_and_map_take_an_arm_scenario_at_its_contact_point(capsys, tmp_path):
     """The 1-DOF model of the arm at its contact point (M = Lambda_n), as arm.analysis.certify_arm."""
-    from fmu_switch.arm.planar.analysis import certify_arm
+    from fmu_switch.arm.analysis import certify_arm
     from fmu_switch.stability import design
     assert main(["analyze", "planar-press", "--set", "b_f=9000", "--json"]) == 0
     d = json.loads(capsys.readouterr()[0])

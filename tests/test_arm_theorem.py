@@ -10,8 +10,8 @@ own (C) computation.
 import pytest
 
 from fmu_switch.arm import load_arm_scenario, simulate_planar
-from fmu_switch.arm.planar.analysis import (certify_arm, configuration_grid, confusion_table,
-                                     theorem1_along_path)
+from fmu_switch.arm.analysis import certify_arm, confusion_table, theorem1_along_path
+from fmu_switch.arm.planar.analysis import configuration_grid
 from fmu_switch.errors import AnalysisError, ParameterError
 from fmu_switch.params import Controller, Environment, Manipulator, Scenario
 from fmu_switch.stability import analyze

@@ -14,18 +14,18 @@ if missing_robot_packages():
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("pythonfmu")
 
-from fmu_switch.arm.panda.analysis import press_metrics  # noqa: E402
+from fmu_switch.arm.analysis import press_metrics  # noqa: E402
 from fmu_switch.arm.panda.cosim import simulate_panda  # noqa: E402
 from fmu_switch.arm.panda.model import Q_READY  # noqa: E402
 from fmu_switch.arm.panda.mujoco_check import comparison_table, mujoco_panda, simulate_mujoco  # noqa: E402
-from fmu_switch.arm.panda.scenario import load_panda_scenario  # noqa: E402
+from fmu_switch.arm.scenario import load_arm_scenario  # noqa: E402
 from fmu_switch.errors import ParameterError  # noqa: E402
 
 
 def test_mujoco_compiles_the_same_panda():
     """Joint-space inertia, bias forces and tool point from MuJoCo's URDF import equal
     pinocchio's to rounding at three configurations."""
-    s = load_panda_scenario("panda-press")
+    s = load_arm_scenario("panda-press")
     m = mujoco_panda(s)
     d = mujoco.MjData(m)
     arm = s.arm()
@@ -75,7 +75,7 @@ def test_clear_cases_get_the_same_verdict_and_the_differences_are_printed():
 
 
 def test_mujoco_plant_bad_input_is_named():
-    s = load_panda_scenario("panda-press")
+    s = load_arm_scenario("panda-press")
     with pytest.raises(ParameterError, match="`impedance`"):
         mujoco_panda(s, impedance="stiff")
     with pytest.raises(ParameterError, match="`normal`"):

@@ -11,9 +11,9 @@ if missing_robot_packages():
     pytest.skip(f"needs {', '.join(missing_robot_packages())} (the test extra)", allow_module_level=True)
 pytest.importorskip("pythonfmu")
 
-from fmu_switch.arm.panda.analysis import certify_panda, press_metrics, theorem1_along_path  # noqa: E402
+from fmu_switch.arm.analysis import certify_arm, press_metrics, theorem1_along_path  # noqa: E402
 from fmu_switch.arm.panda.cosim import simulate_panda  # noqa: E402
-from fmu_switch.arm.panda.scenario import load_panda_scenario  # noqa: E402
+from fmu_switch.arm.scenario import load_arm_scenario  # noqa: E402
 from fmu_switch.cosim import simulate  # noqa: E402
 from fmu_switch.errors import ParameterError, ScenarioError  # noqa: E402
 from fmu_switch.metrics import bounce_label  # noqa: E402
@@ -26,17 +26,17 @@ CASES = [(20.0, 0.8), (36000.0, 0.8), (36000.0, 0.5), (36000.0, 2.0)]
 def runs():
     out = {}
     for b_f, ms in CASES:
-        s = load_panda_scenario("panda-press", overrides={"b_f": b_f, "mass_scale": ms, "t_end": T_END})
+        s = load_arm_scenario("panda-press", overrides={"b_f": b_f, "mass_scale": ms, "t_end": T_END})
         out[(b_f, ms)] = (s, simulate_panda(s), simulate(s.one_dof()))
     return out
 
 
 def test_contact_pose_and_its_lambda_n():
-    s = load_panda_scenario("panda-press")
+    s = load_arm_scenario("panda-press")
     q = s.contact_joints()
     arm = s.arm()
     assert np.max(np.abs(arm.position(q) - [0.5, 0.0, 0.3])) < 1e-10
-    assert abs(s.surface().gap(arm.position(q))) < 1e-10
+    assert abs(s.plane().gap(arm.position(q))) < 1e-10
     lam = s.lambda_n()
     M = arm.mass_matrix(q)
     Jn = arm.normal_jacobian(q, [0, 0, -1])
@@ -67,12 +67,12 @@ def test_theorem1_against_the_simulation_for_small_and_large_b_f(runs):
     along each run's path (Lambda_n(q) at every 10 ms) the verdict does not change."""
     for (b_f, ms), want in (((20.0, 0.8), False), ((36000.0, 0.8), True)):
         s, arm, _ = runs[(b_f, ms)]
-        res = certify_panda(s)
+        res = certify_arm(s)
         assert res.guas is want
         assert press_metrics(arm)["bouncing"] is (not want)
         path = theorem1_along_path(s, arm, every=100)
         assert (path["guas"] == want).all()
-    assert certify_panda(runs[(20.0, 0.8)][0]).Lambda > 1.0 > certify_panda(runs[(36000.0, 0.8)][0]).Lambda
+    assert certify_arm(runs[(20.0, 0.8)][0]).Lambda > 1.0 > certify_arm(runs[(36000.0, 0.8)][0]).Lambda
 
 
 def test_a_wrong_inertia_model_moves_the_impact_not_the_certificate(runs):
@@ -80,7 +80,7 @@ def test_a_wrong_inertia_model_moves_the_impact_not_the_certificate(runs):
     the free-motion error at the intended impact time is not: with 0.5 M the tool arrives early,
     while (4) still pulls (F_d < 0), is pushed off and re-impacts -- labelled bouncing although
     certified, in the arm and in its 1-DOF model alike; with 2 M it arrives late."""
-    lam = [certify_panda(runs[(36000.0, ms)][0]).Lambda for ms in (0.5, 0.8, 2.0)]
+    lam = [certify_arm(runs[(36000.0, ms)][0]).Lambda for ms in (0.5, 0.8, 2.0)]
     assert lam[0] == lam[1] == lam[2]
     t = {ms: press_metrics(runs[(36000.0, ms)][1])["t_impact"] for ms in (0.5, 0.8, 2.0)}
     assert t[0.5] < 0.1 - 1e-3 and t[2.0] > 0.1 + 1e-2 and abs(t[0.8] - 0.1) < 2e-3
@@ -105,20 +105,20 @@ def test_closed_loop_on_the_fmu_matches_the_scipy_plant():
 
 def test_bad_scenario_input_is_named(tmp_path):
     with pytest.raises(ParameterError, match="`b_ff`"):
-        load_panda_scenario("panda-press", overrides={"b_ff": 1.0})
+        load_arm_scenario("panda-press", overrides={"b_ff": 1.0})
     with pytest.raises(ParameterError, match="`mass_scale`"):
-        load_panda_scenario("panda-press", overrides={"mass_scale": -1.0})
-    with pytest.raises(ScenarioError, match="unknown 7-DOF scenario"):
-        load_panda_scenario("panda-squash")
+        load_arm_scenario("panda-press", overrides={"mass_scale": -1.0})
+    with pytest.raises(ScenarioError, match="unknown arm scenario"):
+        load_arm_scenario("panda-squash")
     p = tmp_path / "p.toml"
     p.write_text('[robot]\nmodel = "ur5"\n', encoding="utf-8")
     with pytest.raises(ScenarioError, match="'ur5' is not available"):
-        load_panda_scenario(p)
+        load_arm_scenario(p)
     p.write_text('[controller]\nM_a = 1.0\n', encoding="utf-8")
     with pytest.raises(ScenarioError, match="mass_scale"):
-        load_panda_scenario(p)
+        load_arm_scenario(p)
     with pytest.raises(ParameterError, match="tool pose"):
-        load_panda_scenario("panda-press", overrides={"point": (1.5, 0.0, 0.3)}).initial_joints()
+        load_arm_scenario("panda-press", overrides={"point": (1.5, 0.0, 0.3)}).initial_joints()
 
 
 def test_a_heavier_contact_pose_needs_more_b_f_and_rests_uncertified():
@@ -132,11 +132,11 @@ def test_a_heavier_contact_pose_needs_more_b_f_and_rests_uncertified():
     assert 4.95 < r["Lambda_n"] < 5.05
     assert r["bouncing"] is not None and r["bouncing_1dof"] is not None
     assert not r["guas"] and not r["bouncing"] and not r["bouncing_1dof"]
-    s = load_panda_scenario("panda-press", overrides={"point": (0.4, 0.0, 0.2)})
+    s = load_arm_scenario("panda-press", overrides={"point": (0.4, 0.0, 0.2)})
     bound = r["b_f_certified"]
     assert analyze(s.with_overrides(b_f=bound * 1.001).one_dof(), check=False).guas
     assert not analyze(s.with_overrides(b_f=bound * 0.999).one_dof(), check=False).guas
-    here = certify_panda("panda-press")
+    here = certify_arm("panda-press")
     assert bound > 9.7e3 and here.guas is False
 
 

@@ -152,7 +152,7 @@ def test_bad_options_are_usage_errors(pytester, user_fmu):
 
 def test_an_arm_scenario_through_the_fixtures(cosim):
     """cosim("planar-press") runs the arm on its own FMU; the assertions read it as a 1-DOF run."""
-    from fmu_switch.arm.planar.analysis import certify_arm
+    from fmu_switch.arm.analysis import certify_arm
     stiff = cosim("planar-press", t_end=0.3, overrides={"b_f": 20000.0})
     assert stiff.attrs["run"] == "planar-press [b_f=20000] @ 100000 Hz on PlanarArm.fmu"
     r = assert_certified(stiff)

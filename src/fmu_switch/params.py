@@ -361,7 +361,7 @@ def scenario_from_dict(doc: Mapping[str, Any], source: str = "<scenario>") -> Sc
             f"{source}: an arm scenario (its [{arm}] table) where a 1-DOF scenario is needed; "
             "fmu_switch.simulate, analyze, design, stability_map and the commands simulate, analyze, "
             "design, map, certify and sweep take it; the arm's 1-DOF model at its contact point "
-            "(M = Lambda_n) is load_arm_scenario(...).one_dof() (load_panda_scenario for [robot]); "
+            "(M = Lambda_n) is load_arm_scenario(...).one_dof() (fmu_switch.arm, for [arm] and [robot] alike); "
             "an arm's controller has no FMU export (export-controller, export-loop, export-modelica)")
     for key in doc:
         if key not in allowed_top:

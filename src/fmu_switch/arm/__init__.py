@@ -21,8 +21,8 @@ _LAZY = {
     "model": ("ArmModel", "ContactPlane"),
     "planar.model": ("ArmState", "PlanarArm", "effective_damping"),
     "planar.plant": ("PlanarArmFMU", "ReferenceArm", "planar_arm_fmu"),
-    "planar.scenario": ("PlanarScenario", "arm_scenario_names", "decoupled_wall", "is_arm_scenario",
-                        "load_arm_scenario"),
+    "scenario": ("ArmScenario", "arm_scenario_names", "is_arm_scenario", "load_arm_scenario"),
+    "planar.scenario": ("PlanarScenario", "decoupled_wall"),
 }
 
 __all__ = [name for names in _LAZY.values() for name in names]

@@ -9,6 +9,7 @@ recognised without being imported (a shipped name or a TOML file with a
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -21,30 +22,36 @@ __all__ = ["ArmKind", "arm_kind", "names_an_arm"]
 
 @dataclass(frozen=True)
 class ArmKind:
-    """One kind of arm as the entry points see it.
+    """One kind of arm as the entry points see it: the package under :mod:`fmu_switch.arm` that is it.
+
+    Every arm's package has the same modules and names: ``scenario``
+    (its scenario class, whose ``PARAMETERS`` a sweep may vary), ``plant``
+    (``PLANT_VARIABLES``: what its plant FMU must have), ``cosim``
+    (``simulate``, ``plant_fmu``).
 
     Attributes
     ----------
     name : str
-        ``"planar"`` (2 links, :mod:`fmu_switch.arm.planar`) or ``"panda"``
-        (the Panda, :mod:`fmu_switch.arm.panda`).
+        ``"planar"`` (:mod:`fmu_switch.arm.planar`) or ``"panda"`` (:mod:`fmu_switch.arm.panda`).
+    label : str
+        What messages call its plant (``"planar-arm"``).
+    table : str
+        The table of a scenario file that names it (``"arm"``, ``"robot"``).
     """
 
     name: str
+    label: str
+    table: str
 
-    def _module(self, what: str):
-        if self.name == "planar":
-            from .planar import cosim, plant, scenario
-            return {"cosim": cosim, "scenario": scenario, "plant": plant}
+    def _import(self, module: str, what: str):
         try:
-            from .panda import cosim, scenario
+            return importlib.import_module(f".{self.name}.{module}", __package__)
         except ImportError as exc:
-            raise ParameterError("scenario", what, "a 7-joint arm scenario needs pinocchio and "
+            raise ParameterError("scenario", what, f"a {self.label} scenario needs pinocchio and "
                                  f"example-robot-data (pip install pin example-robot-data): {exc}") from None
-        return {"cosim": cosim, "scenario": scenario}
 
     def load(self, scenario, overrides: Mapping[str, Any] | None = None):
-        """The scenario object (``PlanarScenario`` or ``PandaScenario``).
+        """The scenario object (:func:`fmu_switch.arm.scenario.load_arm_scenario`).
 
         Parameters
         ----------
@@ -53,9 +60,8 @@ class ArmKind:
         overrides : mapping, optional
             Flat parameter overrides.
         """
-        if self.name == "planar":
-            return self._module(str(scenario))["scenario"].load_arm_scenario(scenario, overrides=overrides)
-        return self._module(str(scenario))["scenario"].load_panda_scenario(scenario, overrides=overrides)
+        from .scenario import load_arm_scenario
+        return load_arm_scenario(scenario, overrides=overrides)
 
     def simulate(self, scenario, *, overrides=None, rate=None, t_end=None, fmu=None):
         """Run the arm's master on its FMU (or ``fmu``): a result with the 1-DOF columns along the normal.
@@ -71,25 +77,16 @@ class ArmKind:
         fmu : path-like, optional
             Another FMU with the arm FMU's variables.
         """
-        if self.name == "planar":
-            return self._module(str(scenario))["cosim"].simulate_planar(scenario, overrides=overrides, rate=rate,
-                                                            t_end=t_end, fmu=fmu)
-        return self._module(str(scenario))["cosim"].simulate_panda(scenario, overrides=overrides, rate=rate,
-                                                                   t_end=t_end, fmu=fmu)
+        return self._import("cosim", str(scenario)).simulate(scenario, overrides=overrides, rate=rate,
+                                                             t_end=t_end, fmu=fmu)
 
     def fmu(self) -> Path:
         """The arm's reference FMU (the Panda's is built once per process)."""
-        if self.name == "planar":
-            return self._module("planar")["plant"].planar_arm_fmu()
-        return self._module("panda")["cosim"].panda_fmu()
+        return self._import("cosim", self.name).plant_fmu()
 
     def plant_variables(self) -> tuple[str, ...]:
         """The variables the arm's plant FMU must have (its outputs, then its torque inputs)."""
-        if self.name == "planar":
-            from .planar.plant import PLANT_VARIABLES
-            return PLANT_VARIABLES
-        from .panda.plant import PLANT_VARIABLES as PANDA_VARIABLES
-        return PANDA_VARIABLES
+        return self._import("plant", self.name).PLANT_VARIABLES
 
     def check_plant(self, path) -> None:
         """Refuse, naming what is missing, an FMU that is not this arm's plant (before any run).
@@ -111,18 +108,16 @@ class ArmKind:
             raise FmuError(f"{path}: cannot read modelDescription.xml: {exc}") from None
         missing = [n for n in self.plant_variables() if n not in names]
         if missing:
-            arm = "planar-arm" if self.name == "planar" else "7-joint-arm"
-            raise FmuError(f"{Path(path).name} is not a {arm} plant: it lacks the variables {', '.join(missing)}")
+            raise FmuError(f"{Path(path).name} is not a {self.label} plant: it lacks the variables "
+                           f"{', '.join(missing)}")
 
     def parameters(self) -> tuple[str, ...]:
         """The flat parameter names a sweep may vary (beside ``rate``, ``t_end``, ``t0``)."""
-        if self.name == "planar":
-            from .planar.scenario import PLANAR_PARAMETERS
-            return tuple(PLANAR_PARAMETERS)
-        return tuple(self._module("panda")["scenario"].PANDA_PARAMETERS)
+        return tuple(self._import("scenario", self.name).SCENARIO.PARAMETERS)
 
 
-_PLANAR, _PANDA = ArmKind("planar"), ArmKind("panda")
+#: every arm, by the table of a scenario file that names it
+_KINDS = {k.table: k for k in (ArmKind("planar", "planar-arm", "arm"), ArmKind("panda", "7-joint-arm", "robot"))}
 
 
 def _has_table(scenario, table: str) -> bool:
@@ -147,7 +142,7 @@ def names_an_arm(scenario: str | Path) -> bool:
     ----------
     scenario : str or Path
     """
-    return _has_table(scenario, "arm") or _has_table(scenario, "robot")
+    return any(_has_table(scenario, table) for table in _KINDS)
 
 
 def arm_kind(scenario) -> ArmKind | None:
@@ -163,9 +158,5 @@ def arm_kind(scenario) -> ArmKind | None:
     -------
     ArmKind or None
     """
-    from .planar.scenario import is_arm_scenario
-    if is_arm_scenario(scenario):
-        return _PLANAR
-    if type(scenario).__name__ == "PandaScenario" or _has_table(scenario, "robot"):
-        return _PANDA
-    return None
+    from .scenario import arm_table
+    return _KINDS.get(arm_table(scenario))

@@ -1,7 +1,7 @@
 """Theorem 1 for every contact configuration in a region of an arm's joint space.
 
 Along the normal an arm is the paper's 1-DOF with ``M = Lambda_n(q)``
-(:mod:`fmu_switch.arm.planar.analysis`). For a region of joint angles (a box, each
+(:mod:`fmu_switch.arm.analysis`). For a region of joint angles (a box, each
 joint in a range) :func:`certify_region` encloses the range of ``Lambda_n``
 over it and certifies the 1-DOF box with ``M`` in that range (and any other
 ranges the user gives) with :func:`fmu_switch.stability.certify`:
@@ -40,7 +40,8 @@ from ..stability import BoxCertificate, certify, check_box
 from ..stability.intervals import Interval, cos_bounds, point, sin_bounds
 from .model import ContactPlane
 from .planar.model import ArmState, PlanarArm
-from .planar.scenario import PlanarScenario, is_arm_scenario, load_arm_scenario
+from .planar.scenario import PlanarScenario
+from .scenario import load_arm_scenario
 
 __all__ = ["LambdaRange", "RegionCertificate", "lambda_n_range", "certify_region"]
 
@@ -300,7 +301,7 @@ def lambda_n_range(scenario, joints: Mapping[str, Any], *, rtol: float = 1e-4, m
     AnalysisError
         The region reaches a singular configuration, or the bound cannot be made.
     """
-    s = _load(scenario)
+    s = load_arm_scenario(scenario)
     if isinstance(s, PlanarScenario):
         j = _check_joints(joints, 2)
         if "q1" not in j or "q2" not in j:
@@ -312,13 +313,6 @@ def lambda_n_range(scenario, joints: Mapping[str, Any], *, rtol: float = 1e-4, m
     if not (isinstance(safety, (int, float)) and math.isfinite(safety) and safety >= 1.0):
         raise ParameterError("safety", safety, "a finite number >= 1")
     return _panda_range(s, _check_joints(joints, 7), points, float(safety))
-
-
-def _load(scenario):
-    if isinstance(scenario, PlanarScenario) or is_arm_scenario(scenario):
-        return load_arm_scenario(scenario)
-    from .panda.scenario import PandaScenario, load_panda_scenario   # pinocchio: only when used
-    return scenario if isinstance(scenario, PandaScenario) else load_panda_scenario(scenario)
 
 
 def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] | None = None, *,
@@ -355,7 +349,7 @@ def certify_region(scenario, joints: Mapping[str, Any], box: Mapping[str, Any] |
     AnalysisError
         A singular region, or joint friction whose ``b`` over the region is not enclosed.
     """
-    s = _load(scenario)
+    s = load_arm_scenario(scenario)
     if overrides:
         s = s.with_overrides(overrides)
     joints = _check_joints(joints, 2 if isinstance(s, PlanarScenario) else 7)

@@ -1,13 +1,8 @@
-"""Theorem 1 for the 7-joint arm: the 1-DOF certificate with ``M = Lambda_n(q)``.
+"""The Panda's Theorem 1 tables: over ``b_f`` and the inertia model, and over contact points.
 
-As for the planar arm (:mod:`fmu_switch.arm.planar.analysis`): along the normal the
-closed loop of :class:`~fmu_switch.arm.panda.controller.PandaController`
-is the paper's (1)-(3) with ``M = Lambda_n(q)``, so Theorem 1 is the 1-DOF
-code, :func:`fmu_switch.stability.analyze`, on
-:meth:`PandaScenario.one_dof(q) <fmu_switch.arm.panda.scenario.PandaScenario.one_dof>`.
-
-A wrong inertia model ``M_hat = s M`` changes ``M_a = s Lambda_n`` in (3a),
-which Theorem 1 does not see (``M_a`` only shapes the free motion's
+Theorem 1 with ``M = Lambda_n`` is :func:`fmu_switch.arm.analysis.certify_arm`
+(every arm's). A wrong inertia model ``M_hat = s M`` changes ``M_a = s Lambda_n``
+in (3a), which Theorem 1 does not see (``M_a`` only shapes the free motion's
 feed-forward, not ``K1, B1, K2, B2``); what it changes is the certificate a
 user computes from the model: Theorem 1 with ``M = M_a``
 (:func:`gain_table`'s ``guas_model``).
@@ -17,95 +12,16 @@ from __future__ import annotations
 
 from typing import Iterable
 
-import numpy as np
 import pandas as pd
 
-from ...errors import ParameterError
-from ...metrics import bounce_label, contact_losses, plant_contact
+from ...metrics import bounce_label
 from ...stability import analyze
 from .cosim import simulate_panda
-from .scenario import PandaScenario, load_panda_scenario
+from ..analysis import certified_b_f, press_metrics
+from ..scenario import load_arm_scenario
+from .scenario import PandaScenario
 
-__all__ = ["certify_panda", "theorem1_along_path", "gain_table", "press_metrics", "configuration_grid"]
-
-
-def certify_panda(scenario: PandaScenario | str, q=None):
-    """Theorem 1 with ``M = Lambda_n(q)`` (default: at the contact configuration).
-
-    Parameters
-    ----------
-    scenario : PandaScenario or str
-    q : array_like, optional
-        Joint angles [rad] (7).
-
-    Returns
-    -------
-    fmu_switch.stability.analysis.StabilityResult
-    """
-    s = load_panda_scenario(scenario)
-    return analyze(s.one_dof(q), check=False)
-
-
-def theorem1_along_path(scenario: PandaScenario | str, run: pd.DataFrame, every: int = 100) -> pd.DataFrame:
-    """Theorem 1 at the configurations a run passes through.
-
-    Parameters
-    ----------
-    scenario : PandaScenario or str
-    run : pandas.DataFrame
-        A :func:`~fmu_switch.arm.panda.cosim.simulate_panda` result.
-    every : int
-        Every ``every``-th sample (>= 1).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``time, Lambda_n, guas, Lambda``.
-    """
-    s = load_panda_scenario(scenario)
-    if int(every) < 1:
-        raise ParameterError("every", every, "an integer >= 1")
-    rows = []
-    for _, r in run.iloc[:: int(every)].iterrows():
-        q = np.array([r[f"q{i}"] for i in range(1, 8)])
-        res = analyze(s.one_dof(q), check=False)
-        rows.append(dict(time=r["time"], Lambda_n=s.lambda_n(q), guas=res.guas, Lambda=res.Lambda))
-    return pd.DataFrame(rows)
-
-
-def press_metrics(run: pd.DataFrame) -> dict:
-    """Peak force, contact losses in the intended window, settle time, bounce label of one run.
-
-    ``settle`` [s] is the time from the first impact until ``|F_e - F_d|``
-    stays within 10 % of the largest ``F_d`` up to ``2 TRANSIENT`` (40 ms)
-    before the window's end, where the paper's profile starts its release;
-    ``nan`` when it does not settle by then.
-
-    Parameters
-    ----------
-    run : pandas.DataFrame
-        A 7-DOF (or 1-DOF) result with ``attrs["contact_windows"]``.
-
-    Returns
-    -------
-    dict
-        ``peak_F, losses, t_impact, settle, bouncing, bounces``.
-    """
-    from ...metrics import TRANSIENT
-    t = run["time"].to_numpy()
-    c = plant_contact(run)
-    a, b = run.attrs["contact_windows"][0]
-    lab = bounce_label(run)
-    F, Fd = run["F_e"].to_numpy(), run["F_d"].to_numpy()
-    t_imp = float(t[np.argmax(c)]) if c.any() else float("nan")
-    end = b - 2 * TRANSIENT
-    inside = (t >= a) & (t < end)
-    bad = np.flatnonzero(inside & (np.abs(F - Fd) > 0.1 * np.max(Fd[inside], initial=0.0)))
-    settle = 0.0 if bad.size == 0 else float(t[bad[-1] + 1] - t_imp)
-    if bad.size and t[bad[-1]] >= end - 1.5 * (t[1] - t[0]):
-        settle = float("nan")
-    return dict(peak_F=float(np.nanmax(F)), losses=int(np.size(contact_losses(t, c, a, b))),
-                t_impact=t_imp, settle=settle, bouncing=lab["bouncing"], bounces=lab["bounces"])
+__all__ = ["gain_table", "configuration_grid"]
 
 
 def gain_table(scenario: PandaScenario | str = "panda-press", *, b_f: Iterable[float] = (20.0, 36000.0),
@@ -136,7 +52,7 @@ def gain_table(scenario: PandaScenario | str = "panda-press", *, b_f: Iterable[f
         model certifies); with ``simulate``: :func:`press_metrics` of the
         arm's run; with ``one_dof``: ``bouncing_1dof``, ``peak_F_1dof``.
     """
-    s0 = load_panda_scenario(scenario)
+    s0 = load_arm_scenario(scenario)
     rows = []
     for bf in b_f:
         for ms in mass_scale:
@@ -186,8 +102,7 @@ def configuration_grid(scenario: PandaScenario | str = "panda-press", *, points,
         :func:`press_metrics` of the arm's run, ``bouncing_1dof``.
     """
     from ...cosim import simulate as simulate_1dof
-    from ..planar.figures import certified_b_f
-    s0 = load_panda_scenario(scenario)
+    s0 = load_arm_scenario(scenario)
     rows = []
     for p in points:
         sp = s0.with_overrides(point=tuple(float(a) for a in p), **({"t_end": t_end} if t_end else {}))

@@ -18,7 +18,8 @@ from ...interface import SIGNAL_UNITS
 from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
 from .controller import PandaController
 from .plant import PandaFMU, ReferencePanda, build_panda_fmu
-from .scenario import PandaScenario, load_panda_scenario
+from ..scenario import load_arm_scenario
+from .scenario import PandaScenario
 
 __all__ = ["simulate_panda", "run_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
 
@@ -58,7 +59,7 @@ def panda_controller(scenario: PandaScenario) -> PandaController:
     PandaController
     """
     s = scenario
-    return PandaController(s.arm(), s.surface(), s.controller, mass_scale=s.mass_scale,
+    return PandaController(s.arm(), s.plane(), s.controller, mass_scale=s.mass_scale,
                            omega_t=s.omega_t, zeta_t=s.zeta_t, k_null=s.k_null, d_null=s.d_null,
                            q_rest=s.initial_joints()[0])
 
@@ -134,17 +135,16 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
     pandas.DataFrame
         As :func:`run_panda`.
     """
-    ov = dict(overrides or {})
-    if rate is not None:
-        ov["rate"] = rate
-    if t_end is not None:
-        ov["t_end"] = t_end
-    s = load_panda_scenario(scenario, overrides=ov or None)
+    s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
     q0, dq0 = s.initial_joints()
     if plant == "fmu":
-        p = PandaFMU(fmu if fmu is not None else panda_fmu(), s.surface(), q0, dq0, g=s.g, b=s.b, tol=tol)
+        p = PandaFMU(fmu if fmu is not None else panda_fmu(), s.plane(), q0, dq0, g=s.g, b=s.b, tol=tol)
     elif plant == "reference":
-        p = ReferencePanda(s.arm(), s.surface(), q0, dq0, rtol=tol)
+        p = ReferencePanda(s.arm(), s.plane(), q0, dq0, rtol=tol)
     else:
         raise FmuError(f"plant = {plant!r} is not allowed; expected one of fmu, reference")
     return run_panda(s, p)
+
+
+#: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
+simulate, plant_fmu = simulate_panda, panda_fmu

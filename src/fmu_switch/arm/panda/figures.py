@@ -106,8 +106,8 @@ def plot_panda_certificate(grid, path=None, scenario: str = "panda-press"):
     """
     from ...plots._figure import finish
     from ..planar.figures import plot_certificate_grid
-    from .scenario import load_panda_scenario
-    one = load_panda_scenario(scenario).one_dof()
+    from ..scenario import load_arm_scenario
+    one = load_arm_scenario(scenario).one_dof()
     fig = plot_certificate_grid(grid, one.controller, one.environment)
     ax = fig.axes[0]
     fig.set_size_inches(7.6, 4.2)

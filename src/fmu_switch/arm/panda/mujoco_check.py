@@ -37,7 +37,8 @@ import numpy as np
 
 from ...errors import FmuSwitchError, ParameterError
 from .model import panda_urdf
-from .scenario import PandaScenario, load_panda_scenario
+from ..scenario import load_arm_scenario
+from .scenario import PandaScenario
 
 __all__ = ["mujoco_panda", "MujocoPanda", "simulate_mujoco", "comparison_table", "IMPEDANCES"]
 
@@ -146,7 +147,7 @@ class MujocoPanda:
         self._site = self.model.site("tool").id
         self._tool = self.model.geom("tool").id
         self._table = self.model.geom("table").id
-        self._d_w = scenario.surface().d_w
+        self._d_w = scenario.plane().d_w
         self.time = 0.0
 
     def describe(self) -> dict:
@@ -231,7 +232,7 @@ def simulate_mujoco(scenario: str | PandaScenario = "panda-press", *, overrides=
         As :func:`~fmu_switch.arm.panda.cosim.run_panda` (``F_e`` MuJoCo's contact force).
     """
     from .cosim import run_panda
-    s = load_panda_scenario(scenario, overrides=overrides)
+    s = load_arm_scenario(scenario, overrides=overrides)
     q0, dq0 = s.initial_joints()
     return run_panda(s, MujocoPanda(s, q0, dq0, impedance=impedance, timestep=timestep))
 
@@ -255,18 +256,18 @@ def comparison_table(scenario: str | PandaScenario = "panda-press", b_f=(20.0, 3
     Returns
     -------
     pandas.DataFrame
-        One row per ``(b_f, plant)`` with :func:`~fmu_switch.arm.panda.analysis.press_metrics`
+        One row per ``(b_f, plant)`` with :func:`~fmu_switch.arm.analysis.press_metrics`
         and ``guas`` (Theorem 1 with ``M = Lambda_n``).
     """
     import pandas as pd
 
-    from .analysis import certify_panda, press_metrics
+    from ..analysis import certify_arm, press_metrics
     from .cosim import simulate_panda
     rows = []
     for bf in b_f:
         ov = {"b_f": bf, **({"t_end": t_end} if t_end is not None else {})}
-        s = load_panda_scenario(scenario, overrides=ov)
-        guas = certify_panda(s).guas
+        s = load_arm_scenario(scenario, overrides=ov)
+        guas = certify_arm(s).guas
         for plant in ("ours",) + tuple(impedances):
             run = simulate_panda(s) if plant == "ours" else simulate_mujoco(s, impedance=plant)
             if runs is not None:

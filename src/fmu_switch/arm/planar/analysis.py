@@ -1,15 +1,9 @@
-"""Theorem 1 for the arm: the 1-DOF certificate with ``M = Lambda_n(q)``, along a path and over configurations.
+"""The planar arm's Theorem 1 grids: over contact points and gains, and a wrong ``M_a`` side by side.
 
-Along the normal the closed loop of :class:`~fmu_switch.arm.planar.controller.PlanarController`
-is the paper's (1)-(3) with ``M = Lambda_n(q) = 1 / (J_n M(q)^-1 J_n^T)``
-(the mass an impact meets: over its microseconds the tangential force does
-not change), ``b`` the joint friction seen along the normal and
-``M_a = mass_scale * Lambda_n``. So Theorem 1 is evaluated by the 1-DOF
-code, :func:`fmu_switch.stability.analyze`, on
-:meth:`PlanarScenario.one_dof(q) <fmu_switch.arm.planar.scenario.PlanarScenario.one_dof>`.
-What it leaves out, and the simulation keeps: ``Lambda_n`` changes along the
-path, the tangential loop couples into the normal (``coupling`` != 0),
-and the torques (not the forces) are held over a sample.
+Theorem 1 with ``M = Lambda_n`` is :func:`fmu_switch.arm.analysis.certify_arm`
+(every arm's); here it is evaluated over the planar arm's contact points
+(wall planes and tangential positions) and set against its simulated runs,
+counted by :func:`fmu_switch.arm.analysis.confusion_table`.
 """
 
 from __future__ import annotations
@@ -19,65 +13,14 @@ from typing import Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from ...errors import AnalysisError, ParameterError
+from ...errors import AnalysisError
 from ...metrics import bounce_label
 from ...stability import analyze
 from .cosim import planar_controller, simulate_planar
-from .model import ArmState
-from .scenario import PlanarScenario, load_arm_scenario
+from ..scenario import load_arm_scenario
+from .scenario import PlanarScenario
 
-__all__ = ["certify_arm", "theorem1_along_path", "configuration_grid", "confusion_table",
-           "mass_estimate_effect"]
-
-
-def certify_arm(scenario: PlanarScenario | str, q=None):
-    """Theorem 1 with ``M = Lambda_n(q)`` (default: where the profile meets the wall).
-
-    Parameters
-    ----------
-    scenario : PlanarScenario or str
-    q : array_like, optional
-        Configuration [rad].
-
-    Returns
-    -------
-    fmu_switch.stability.analysis.StabilityResult
-        The 1-DOF result (``guas``, ``Lambda``, ``condition``, ``K1`` ... ``B2``).
-    """
-    s = load_arm_scenario(scenario)
-    return analyze(s.one_dof(q), check=False)
-
-
-def theorem1_along_path(scenario: PlanarScenario | str, run: pd.DataFrame | None = None,
-                        every: int = 100) -> pd.DataFrame:
-    """Theorem 1 at the configurations a run passes through.
-
-    Parameters
-    ----------
-    scenario : PlanarScenario or str
-    run : pandas.DataFrame, optional
-        An arm result (:func:`~fmu_switch.arm.planar.cosim.simulate_planar`); default: simulate one.
-    every : int
-        Evaluate at every ``every``-th sample (> 0).
-
-    Returns
-    -------
-    pandas.DataFrame
-        ``time, q1, q2, Lambda_n, coupling, guas, Lambda, condition``.
-    """
-    s = load_arm_scenario(scenario)
-    if int(every) < 1:
-        raise ParameterError("every", every, "an integer >= 1")
-    df = run if run is not None else simulate_planar(s)
-    rows = []
-    for _, r in df.iloc[:: int(every)].iterrows():
-        q = (r["q1"], r["q2"])
-        st = ArmState.at(s.arm, s.wall, q)
-        res = analyze(s.one_dof(q), check=False)
-        rows.append(dict(time=r["time"], q1=q[0], q2=q[1], Lambda_n=st.Lambda_n,
-                         coupling=st.coupling, guas=res.guas, Lambda=res.Lambda,
-                         condition=res.condition))
-    return pd.DataFrame(rows)
+__all__ = ["configuration_grid", "mass_estimate_effect"]
 
 
 def configuration_grid(scenario: PlanarScenario | str, *, x_tan: Sequence[float],
@@ -146,35 +89,6 @@ def configuration_grid(scenario: PlanarScenario | str, *, x_tan: Sequence[float]
                     row.update(bouncing_1dof=bounce_label(one)["bouncing"])
                 rows.append(row)
     return pd.DataFrame(rows)
-
-
-def confusion_table(grid: pd.DataFrame) -> pd.DataFrame:
-    """Certified-or-not against bouncing-or-not, counted over a grid.
-
-    Parameters
-    ----------
-    grid : pandas.DataFrame
-        :func:`configuration_grid` with ``simulate=True``.
-
-    Returns
-    -------
-    pandas.DataFrame
-        Rows ``certified`` / ``not certified``, columns ``bouncing`` / ``no bouncing``
-        / ``undecided`` (no settled window, or a run that did not complete).
-    """
-    if "bouncing" not in grid:
-        raise AnalysisError("the grid has no simulated runs (configuration_grid(simulate=True))")
-    out = pd.DataFrame(0, index=["certified", "not certified"],
-                       columns=["bouncing", "no bouncing", "undecided"])
-    for _, r in grid.iterrows():
-        row = "certified" if r["guas"] else "not certified"
-        b = r["bouncing"]
-        col = "undecided" if b is None or (isinstance(b, float) and np.isnan(b)) else (
-            "bouncing" if b else "no bouncing")
-        out.loc[row, col] += 1
-    return out
-
-
 
 
 def mass_estimate_effect(scenario: PlanarScenario | str, scales: Sequence[float] = (0.6, 0.8, 1.0, 1.2),

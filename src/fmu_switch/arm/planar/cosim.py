@@ -17,7 +17,9 @@ from .controller import PlanarController
 from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
 from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import PlanarArmFMU, ReferenceArm
-from .scenario import PlanarScenario, load_arm_scenario
+from ..scenario import load_arm_scenario
+from .plant import planar_arm_fmu
+from .scenario import PlanarScenario
 
 __all__ = ["simulate_planar", "run_planar", "planar_law", "planar_controller", "PLANAR_COLUMNS", "PLANAR_UNITS", "PLANTS"]
 
@@ -189,12 +191,7 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     --------
     >>> df = simulate_planar("planar-press", t_end=0.02)          # doctest: +SKIP
     """
-    ov = dict(overrides or {})
-    if rate is not None:
-        ov["rate"] = rate
-    if t_end is not None:
-        ov["t_end"] = t_end
-    s = load_arm_scenario(scenario, overrides=ov or None)
+    s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
     q0, dq0 = s.initial_joints()
     if plant in ("fmu", "fmu3"):
         p = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=fmu, tol=tol,
@@ -204,3 +201,7 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     else:
         raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
     return run_planar(s, p, controller)
+
+
+#: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
+simulate, plant_fmu = simulate_planar, planar_arm_fmu

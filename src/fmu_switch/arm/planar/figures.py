@@ -16,15 +16,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...errors import AnalysisError
-from ...params import Controller, Environment, Manipulator, Scenario
+from ...params import Controller, Environment
 from ...plots._figure import finish, new_figure
 from ...plots.runs import shade_contact
-from ...stability import design
+from ..analysis import certified_b_f
 from ..model import ContactPlane
 from .model import PlanarArm
 
-__all__ = ["plot_press", "plot_arm_pose", "plot_certificate_grid", "certified_b_f"]
+__all__ = ["plot_press", "plot_arm_pose", "plot_certificate_grid"]
 
 
 def plot_press(runs, path=None, title=None):
@@ -115,47 +114,6 @@ def plot_arm_pose(arm: PlanarArm, wall: ContactPlane, run, times=(0.0, 0.1, 0.2)
     return finish(fig, path)
 
 
-def certified_b_f(M: float, controller: Controller, environment: Environment, b: float = 0.0,
-                  lo: float = 1.0, hi: float = 1e6) -> float:
-    """The smallest ``b_f`` for which Theorem 1 certifies a 1-DOF plant of mass ``M``: :func:`fmu_switch.stability.design`.
-
-    The design's bound (``Λ = 1`` located on Theorem 1's closed forms, or the
-    edge where an eigenvector becomes visible), for a plant whose controller
-    estimates its mass exactly (``M_a = M``): along an arm's path, ``M = Λ_n``.
-
-    Parameters
-    ----------
-    M : float
-        Mass [kg] (and ``M_a``).
-    controller : fmu_switch.params.Controller
-        The other gains.
-    environment : fmu_switch.params.Environment
-    b : float
-        Friction [N s/m].
-    lo, hi : float
-        The range of ``b_f`` searched [N s/m].
-
-    Returns
-    -------
-    float
-        ``nan`` when no ``b_f`` in ``[lo, hi]`` is certified, or the certified
-        ones lie below a bound (not the shape of this family: more damping in
-        contact only helps); ``lo`` when all of them are.
-    """
-    s = Scenario(manipulator=Manipulator(M=M, b=b), environment=environment,
-                 controller=Controller(**{**_fields(controller), "M_a": M}))
-    try:
-        r = design(s, "b_f", lo=lo, hi=hi)
-    except AnalysisError:          # nothing in [lo, hi] is certified
-        return float("nan")
-    return float(r.value) if r.side == "above" else float("nan")
-
-
-def _fields(c: Controller) -> dict:
-    return dict(M_a=c.M_a, k_p=c.k_p, k_d=c.k_d, k_f=c.k_f, b_f=c.b_f, ke_hat=c.ke_hat,
-                be_hat=c.be_hat)
-
-
 def plot_certificate_grid(grid, controller: Controller | None = None,
                           environment: Environment | None = None, path=None):
     """Certified-or-not against simulated bouncing over contact points and gains.
@@ -163,7 +121,7 @@ def plot_certificate_grid(grid, controller: Controller | None = None,
     x axis: ``Lambda_n`` at the contact point; y axis: ``b_f`` (log). Filled
     markers are certified by Theorem 1, hollow ones are not; red ones bounced
     in the arm's simulation, blue ones did not. With ``controller`` and
-    ``environment`` the line is :func:`certified_b_f` over ``M = Lambda_n``.
+    ``environment`` the line is :func:`~fmu_switch.arm.analysis.certified_b_f` over ``M = Lambda_n``.
 
     Parameters
     ----------
