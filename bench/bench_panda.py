@@ -12,7 +12,8 @@ import argparse
 import statistics
 import time
 
-from fmu_switch.arm.panda.cosim import panda_fmu, run_panda, simulate_panda
+from fmu_switch.arm.loop import run_arm
+from fmu_switch.arm.panda.cosim import panda_fmu, simulate_panda
 from fmu_switch.arm.panda.mujoco_check import simulate_mujoco
 from fmu_switch.arm.panda.plant import ReferencePanda
 from fmu_switch.arm.scenario import load_arm_scenario
@@ -50,7 +51,7 @@ def main():
     cases = {"PandaPlant FMU": lambda: simulate_panda(s),
              "scipy reference": lambda: simulate_panda(s, plant="reference"),
              "MuJoCo": lambda: simulate_mujoco(s),
-             "controller only": lambda: run_panda(s, Frozen(s))}
+             "controller only": lambda: run_arm(s, Frozen(s))}
     times = {k: [] for k in cases}
     for _ in range(args.repeats):
         for k, f in cases.items():

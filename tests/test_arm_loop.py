@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import fmu_switch as fs
-from fmu_switch.arm.planar.cosim import planar_law, run_planar, simulate_planar
+from fmu_switch.arm.loop import run_arm
+from fmu_switch.arm.planar.cosim import planar_law, simulate_planar
 from fmu_switch.arm.loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
 from fmu_switch.arm.scenario import load_arm_scenario
 from fmu_switch.errors import FmuError
@@ -116,7 +117,7 @@ def test_run_arm_is_the_loop_with_the_planar_law():
     s = load_arm_scenario("planar-press", overrides={"t_end": 0.05})
     from fmu_switch.arm.planar.plant import PlanarArmFMU
     q0, dq0 = s.initial_joints()
-    a = run_planar(s, PlanarArmFMU(s.arm, s.wall, q0, dq0))
+    a = run_arm(s, PlanarArmFMU(s.arm, s.wall, q0, dq0))
     b = run_arm_loop(s, PlanarArmFMU(s.arm, s.wall, q0, dq0), planar_law(s))
     np.testing.assert_array_equal(a.drop(columns="mode").to_numpy(), b.drop(columns="mode").to_numpy())
 
@@ -179,7 +180,7 @@ def test_an_fmu_file_is_extracted_once_per_version(tmp_path):
     shutil.copy(planar_arm_fmu(), path)
     a, b = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path), PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path)
     assert a._dir == b._dir
-    first, again = run_planar(s, a), run_planar(s, b)
+    first, again = run_arm(s, a), run_arm(s, b)
     np.testing.assert_array_equal(first.drop(columns="mode").to_numpy(), again.drop(columns="mode").to_numpy())
     st = path.stat()
     os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000_000))       # the file is rebuilt

@@ -47,7 +47,7 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
     Returns
     -------
     pandas.DataFrame
-        As :func:`fmu_switch.cosim.simulate` (an arm's: see :func:`fmu_switch.arm.run_planar`).
+        As :func:`fmu_switch.cosim.simulate` (an arm's: see :func:`fmu_switch.arm.run_arm`).
 
     Raises
     ------

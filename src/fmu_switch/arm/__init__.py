@@ -15,10 +15,11 @@ from .._lazy import lazy_exports
 # Loaded on first use: the entry points ask which arm a scenario is for (arm.kinds) without
 # importing the arms' models, plants and masters (pandas, fmpy, scipy; pinocchio for the Panda).
 _LAZY = {
-    "loop": ("ArmCommand", "run_arm_loop"),
+    "loop": ("ArmCommand", "run_arm", "run_arm_loop"),
     "planar.controller": ("PlanarController",),
-    "planar.cosim": ("PLANAR_COLUMNS", "run_planar", "simulate_planar"),
+    "planar.cosim": ("PLANAR_COLUMNS", "simulate_planar"),
     "model": ("ArmModel", "ContactPlane"),
+    "analysis": ("certify_arm", "theorem1_along_path", "confusion_table"),
     "planar.model": ("ArmState", "PlanarArm", "effective_damping"),
     "planar.plant": ("PlanarArmFMU", "ReferenceArm", "planar_arm_fmu"),
     "scenario": ("ArmScenario", "arm_scenario_names", "is_arm_scenario", "load_arm_scenario"),

@@ -80,6 +80,17 @@ class ArmKind:
         return self._import("cosim", str(scenario)).simulate(scenario, overrides=overrides, rate=rate,
                                                              t_end=t_end, fmu=fmu)
 
+    def law(self, scenario, controller=None):
+        """The arm's law for the loop (:class:`~fmu_switch.arm.loop.ArmLaw`).
+
+        Parameters
+        ----------
+        scenario : ArmScenario
+        controller : optional
+            The arm's controller (default: the scenario's own).
+        """
+        return self._import("cosim", str(scenario.name)).law(scenario, controller)
+
     def fmu(self) -> Path:
         """The arm's reference FMU (the Panda's is built once per process)."""
         return self._import("cosim", self.name).plant_fmu()

@@ -46,7 +46,7 @@ from ..provenance import fmu_provenance, package_version
 from ..status import Fault, RunStatus, diverged
 from ..trajectory import trajectory_for
 
-__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "run_arm_loop"]
+__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "run_arm_loop", "run_arm"]
 
 #: the 1-DOF result's columns, first in every arm result (the normal in the 1-DOF coordinate's place)
 ONE_DOF_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode")
@@ -214,6 +214,28 @@ def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
                     measurement={"encoder_resolution": 0.0, "force_noise": 0.0, "delay": 0, "seed": 0},
                     switch_on="x", skipped_parameters=[], provenance=provenance, **info)
     return df
+
+
+def run_arm(scenario, plant, controller=None) -> pd.DataFrame:
+    """Run an arm scenario on a plant under its arm's law (the arm's ``cosim.law``) with :func:`run_arm_loop`.
+
+    Parameters
+    ----------
+    scenario : ArmScenario
+        A planar arm's or a Panda's scenario.
+    plant : object
+        A plant of that arm (its FMU, the scipy reference, MuJoCo's), started
+        here at ``scenario.t0`` and closed at the end.
+    controller : optional
+        The arm's controller (default: the scenario's own).
+
+    Returns
+    -------
+    pandas.DataFrame
+        The arm's columns, ``attrs`` as a 1-DOF result's.
+    """
+    from .kinds import arm_kind
+    return run_arm_loop(scenario, plant, arm_kind(scenario).law(scenario, controller))
 
 
 def _fault_of(exc: BaseException, status: RunStatus, t_k: float, plant) -> Fault:

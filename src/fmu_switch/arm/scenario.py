@@ -5,7 +5,7 @@ An arm scenario file has the 1-DOF tables ``[environment]``, ``[controller]``
 ``[simulation]`` and ``[profile]``, read by the 1-DOF reader
 (:func:`fmu_switch.params.scenario_from_dict`, the same checks and
 messages), ``[operational]`` and ``[initial]``, and one table that names
-the arm:
+the arm (:data:`ARM_TABLES`):
 
 ==========  ===================================================  ==================
 table       arm, and its other table                             scenario
@@ -14,9 +14,9 @@ table       arm, and its other table                             scenario
 ``[robot]`` the 7-joint Panda; ``[surface]`` (normal, point)     :class:`~fmu_switch.arm.panda.scenario.PandaScenario`
 ==========  ===================================================  ==================
 
-:data:`ARM_TABLES` maps each such table to the module that reads the arm's
-own tables (its ``TABLES`` and ``from_tables``); the Panda's is imported only
-for a ``[robot]`` file (pinocchio is needed only to build the robot).
+Each arm's scenario class reads its own tables (``OWN_TABLES``,
+:meth:`ArmScenario.from_tables`); the Panda's module is imported only for a
+``[robot]`` file (pinocchio is needed only to build the robot).
 Along the normal every arm is the paper's 1-DOF with ``M = Lambda_n(q)``:
 :meth:`ArmScenario.one_dof`.
 """
@@ -88,6 +88,8 @@ class ArmScenario:
     TABLE: ClassVar[str] = ""
     #: the arm's joints (its results' columns ``q1`` .. ``qn``)
     JOINTS: ClassVar[int] = 0
+    #: the arm's own tables of a scenario file, beside :data:`COMMON_TABLES`
+    OWN_TABLES: ClassVar[frozenset] = frozenset()
     #: flat parameter name -> the part of the scenario that owns it (``"own"``: a field of its own)
     PARAMETERS: ClassVar[Mapping[str, str]] = {}
 
@@ -101,6 +103,31 @@ class ArmScenario:
 
     def check(self) -> None:
         """The arm's own checks (after the common ones); raises ParameterError."""
+
+    @classmethod
+    def from_tables(cls, doc: Mapping[str, Any], one: Scenario, source: str, *, name: str,
+                    description: str) -> "ArmScenario":
+        """The arm's scenario from a parsed file whose common tables are read (by :func:`arm_scenario_from_dict`).
+
+        Parameters
+        ----------
+        doc : mapping
+            The parsed file.
+        one : fmu_switch.params.Scenario
+            Its 1-DOF tables, read.
+        source : str
+            The file, for messages.
+        name, description : str
+            The scenario's.
+
+        Raises
+        ------
+        ScenarioError
+            For an unknown key.
+        ParameterError
+            For a value out of range.
+        """
+        raise NotImplementedError
 
     # ------------------------------------------------------ what the arm gives
     def plane(self):
@@ -241,8 +268,8 @@ def arm_table_of(doc, key: str, allowed, source: str) -> dict:
     return dict(t)
 
 
-def _reader(table: str):
-    return importlib.import_module(f".{ARM_TABLES[table]}.scenario", __package__)
+def _scenario_class(table: str):
+    return importlib.import_module(f".{ARM_TABLES[table]}.scenario", __package__).SCENARIO
 
 
 def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>") -> ArmScenario:
@@ -272,8 +299,8 @@ def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>
     named = [t for t in ARM_TABLES if t in doc]
     if len(named) > 1:
         raise ScenarioError(f"{source}: one arm per scenario: [{named[0]}] or [{named[1]}], not both")
-    reader = _reader(named[0] if named else "arm")
-    allowed = COMMON_TABLES | reader.TABLES
+    cls = _scenario_class(named[0] if named else "arm")
+    allowed = COMMON_TABLES | cls.OWN_TABLES
     for k in doc:
         if k not in allowed:
             raise ScenarioError(f"{source}: unknown key `{k}`; allowed: {', '.join(sorted(allowed))}")
@@ -284,7 +311,7 @@ def arm_scenario_from_dict(doc: Mapping[str, Any], source: str = "<arm scenario>
     # the 1-DOF tables through the 1-DOF reader (same checks, same messages)
     one = scenario_from_dict({k: doc[k] for k in ("environment", "controller", "simulation", "profile")
                               if k in doc}, source)
-    return reader.from_tables(doc, one, source, name=str(doc.get("name", Path(source).stem)),
+    return cls.from_tables(doc, one, source, name=str(doc.get("name", Path(source).stem)),
                               description=str(doc.get("description", "")))
 
 

@@ -34,8 +34,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...controller import SwitchedController, force_control, motion_control
 from ...params import Controller, check_number
+from ..controller import OperationalSpaceController
 from ..loop import ArmCommand
 from ..model import ContactPlane
 from .model import Panda
@@ -60,7 +60,7 @@ def orientation_error(R_d, R) -> np.ndarray:
     return np.array(pin.log3(np.asarray(R_d) @ np.asarray(R).T))
 
 
-class PandaController:
+class PandaController(OperationalSpaceController):
     """Operational-space controller of the Panda with (3a)/(3b) along the surface normal.
 
     Parameters
@@ -86,16 +86,15 @@ class PandaController:
     def __init__(self, arm: Panda, surface: ContactPlane, gains: Controller, *, mass_scale: float = 1.0,
                  omega_t: float = 60.0, zeta_t: float = 1.0, k_null: float = 10.0,
                  d_null: float = 2.0, q_rest=None):
+        super().__init__(gains)
         self.arm = arm
         self.surface = surface
-        self.gains = gains
         self.mass_scale = check_number("mass_scale", mass_scale, lo=0.0)
         self.omega_t = check_number("omega_t", omega_t, lo=0.0)
         self.zeta_t = check_number("zeta_t", zeta_t, lo=0.0)
         self.k_null = check_number("k_null", k_null, lo=0.0, lo_open=False)
         self.d_null = check_number("d_null", d_null, lo=0.0, lo_open=False)
         self.q_rest = None if q_rest is None else np.asarray(q_rest, dtype=float)
-        self._switch = SwitchedController.from_params(gains, switch_on="x")
         self._n = surface.n
         self._P = np.eye(3) - np.outer(self._n, self._n)      # onto the tangent plane
 
@@ -121,7 +120,7 @@ class PandaController:
         ArmCommand
             ``F_t`` is None: this law has no tangential force of its own.
         """
-        arm, n, g = self.arm, self._n, self.gains
+        arm, n = self.arm, self._n
         q = np.asarray(q, dtype=float)
         dq = np.asarray(dq, dtype=float)
         if self.q_rest is None:
@@ -132,11 +131,7 @@ class PandaController:
         Lam = np.linalg.inv(J @ MiJT)                        # Lambda_hat (6 x 6)
         Jn = n @ J[:3]
         M_a = 1.0 / float(Jn @ np.linalg.solve(M_hat, Jn))    # Lambda_hat_n
-        contact = self._switch.in_contact(x_n, F_e)
-        if contact:
-            F_n = force_control(v_n, F_e, F_d, g.k_f, g.b_f)                          # (3b)
-        else:
-            F_n = motion_control(x_n, v_n, x_d, dx_d, ddx_d, M_a, g.k_p, g.k_d)       # (3a)
+        F_n, contact = self.normal_force(x_n, v_n, F_e, x_d, dx_d, ddx_d, F_d, M_a)       # (3a)/(3b)
         P = arm.placement(q)
         v = J @ dq
         w2, dz = self.omega_t ** 2, 2.0 * self.zeta_t * self.omega_t

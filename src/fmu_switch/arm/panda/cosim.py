@@ -21,7 +21,7 @@ from .plant import PandaFMU, ReferencePanda, build_panda_fmu
 from ..scenario import load_arm_scenario
 from .scenario import PandaScenario
 
-__all__ = ["simulate_panda", "run_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
+__all__ = ["simulate_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
 
 #: result columns, in order
 PANDA_COLUMNS = (("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
@@ -92,26 +92,6 @@ def panda_law(scenario: PandaScenario, controller: PandaController | None = None
     return ArmLaw(own, {c: PANDA_UNITS[c] for c in own}, command, LAW_NAME)
 
 
-def run_panda(scenario: PandaScenario, plant, controller: PandaController | None = None) -> pd.DataFrame:
-    """Run a 7-DOF scenario on a plant (the FMU, scipy or MuJoCo): the arm loop with its law.
-
-    Parameters
-    ----------
-    scenario : PandaScenario
-    plant : PandaFMU, ReferencePanda or MujocoPanda
-        Started here at ``scenario.t0`` and closed at the end.
-    controller : PandaController, optional
-        Default :func:`panda_controller`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        :data:`PANDA_COLUMNS`, ``attrs`` as a 1-DOF result's
-        (:func:`fmu_switch.arm.loop.run_arm_loop`).
-    """
-    return run_arm_loop(scenario, plant, panda_law(scenario, controller))
-
-
 def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "fmu",
                    overrides=None, rate: float | None = None, t_end: float | None = None,
                    tol: float = 1e-9, fmu=None) -> pd.DataFrame:
@@ -133,7 +113,8 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
     Returns
     -------
     pandas.DataFrame
-        As :func:`run_panda`.
+        :data:`PANDA_COLUMNS`, ``attrs`` as a 1-DOF result's
+        (:func:`fmu_switch.arm.loop.run_arm_loop`).
     """
     s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
     q0, dq0 = s.initial_joints()
@@ -143,8 +124,8 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
         p = ReferencePanda(s.arm(), s.plane(), q0, dq0, rtol=tol)
     else:
         raise FmuError(f"plant = {plant!r} is not allowed; expected one of fmu, reference")
-    return run_panda(s, p)
+    return run_arm_loop(s, p, panda_law(s))
 
 
 #: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
-simulate, plant_fmu = simulate_panda, panda_fmu
+simulate, plant_fmu, law = simulate_panda, panda_fmu, panda_law

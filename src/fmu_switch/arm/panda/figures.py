@@ -1,6 +1,6 @@
 """Figures of the 7-DOF press, as Figure objects (no pyplot; see :mod:`fmu_switch.plots`).
 
-:func:`plot_panda_press` is the planar arm's :func:`fmu_switch.arm.planar.figures.plot_press`
+:func:`plot_panda_press` is every arm's :func:`fmu_switch.arm.figures.plot_press`
 (the 7-joint result has the same normal columns): the paper's Figs. 2/3 layout
 with ``Lambda_n`` and ``M_a`` along the run below.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..planar.figures import plot_press
+from ..figures import plot_press
 from .cosim import simulate_panda
 
 __all__ = ["plot_panda_press", "plot_mujoco_comparison", "plot_panda_certificate"]
@@ -89,7 +89,7 @@ def plot_mujoco_comparison(runs: dict, path=None):
 def plot_panda_certificate(grid, path=None, scenario: str = "panda-press"):
     """Theorem 1 with ``M = Lambda_n`` against the arm's bouncing over contact points and ``b_f``.
 
-    The planar arm's :func:`fmu_switch.arm.planar.figures.plot_certificate_grid` with
+    Every arm's :func:`fmu_switch.arm.figures.plot_certificate_grid` with
     the scenario's gains and surface for the boundary line, its legend moved
     clear of the Panda's points.
 
@@ -105,7 +105,7 @@ def plot_panda_certificate(grid, path=None, scenario: str = "panda-press"):
     matplotlib.figure.Figure
     """
     from ...plots._figure import finish
-    from ..planar.figures import plot_certificate_grid
+    from ..figures import plot_certificate_grid
     from ..scenario import load_arm_scenario
     one = load_arm_scenario(scenario).one_dof()
     fig = plot_certificate_grid(grid, one.controller, one.environment)

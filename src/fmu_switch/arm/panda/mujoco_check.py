@@ -7,7 +7,7 @@ frictionless sphere of radius ``r`` at the tool point and a table plane
 ``r`` below the scenario's contact point, so that MuJoCo's contact distance
 is ``-x_n``. :class:`MujocoPanda` is a plant with the interface of
 :mod:`~fmu_switch.arm.panda.plant` (``start/outputs/step/close``), so
-the same master and controller (:func:`~fmu_switch.arm.panda.cosim.run_panda`)
+the same master and controller (:func:`~fmu_switch.arm.loop.run_arm`)
 drive it; it takes ``substeps`` MuJoCo steps per control period with the
 torque held.
 
@@ -118,7 +118,7 @@ def mujoco_panda(scenario: PandaScenario, *, impedance: str = "default", timeste
 
 
 class MujocoPanda:
-    """The MuJoCo Panda as a plant of :func:`~fmu_switch.arm.panda.cosim.run_panda`.
+    """The MuJoCo Panda as a plant of :func:`~fmu_switch.arm.loop.run_arm`.
 
     Parameters
     ----------
@@ -229,12 +229,12 @@ def simulate_mujoco(scenario: str | PandaScenario = "panda-press", *, overrides=
     Returns
     -------
     pandas.DataFrame
-        As :func:`~fmu_switch.arm.panda.cosim.run_panda` (``F_e`` MuJoCo's contact force).
+        As :func:`~fmu_switch.arm.loop.run_arm` (``F_e`` MuJoCo's contact force).
     """
-    from .cosim import run_panda
+    from ..loop import run_arm
     s = load_arm_scenario(scenario, overrides=overrides)
     q0, dq0 = s.initial_joints()
-    return run_panda(s, MujocoPanda(s, q0, dq0, impedance=impedance, timestep=timestep))
+    return run_arm(s, MujocoPanda(s, q0, dq0, impedance=impedance, timestep=timestep))
 
 
 def comparison_table(scenario: str | PandaScenario = "panda-press", b_f=(20.0, 36000.0),

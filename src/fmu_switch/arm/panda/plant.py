@@ -23,7 +23,7 @@ import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
 from ...plant import fmi2_callbacks, fmpy_object
-from ..planar.plant import hold_through_contact
+from ..plant import ReferencePlant, hold_through_contact
 from ..model import ContactPlane
 from .model import Panda, panda_urdf
 
@@ -124,6 +124,7 @@ class PandaFMU:
 
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
+    MODEL_NAME = "ReferencePanda (scipy)"
 
     def __init__(self, path, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                  tol: float = 1e-10):
@@ -219,7 +220,7 @@ class PandaFMU:
             self._dir = None
 
 
-class ReferencePanda:
+class ReferencePanda(ReferencePlant):
     """The same arm integrated by scipy from CRBA/RNEA (the tests' independent reference).
 
     Parameters
@@ -234,6 +235,7 @@ class ReferencePanda:
 
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
+    MODEL_NAME = "ReferencePanda (scipy)"
 
     def __init__(self, arm: Panda, surface: ContactPlane, q0, dq0=None, *, rtol: float = 1e-10,
                  atol: float = 1e-13):
@@ -260,14 +262,6 @@ class ReferencePanda:
             return np.r_[dq, np.linalg.solve(arm.mass_matrix(q), r)]
         return f
 
-    def describe(self) -> dict:
-        """Model name (no FMU behind it), for a result's attrs."""
-        return {"model_name": "ReferencePanda (scipy)", "fmi_version": None, "guid": None, "fmu": None}
-
-    def start(self, t0: float = 0.0) -> None:
-        """Set the clock to ``t0``."""
-        self.time = t0
-
     def outputs(self) -> dict[str, float]:
         """The plant's outputs (:data:`OUTPUTS`) now."""
         q, dq = self.y[:7], self.y[7:]
@@ -292,6 +286,3 @@ class ReferencePanda:
             self.events += len(events)
             self.t_event = events[-1]
         self.time = t_end
-
-    def close(self) -> None:
-        """Nothing to release."""

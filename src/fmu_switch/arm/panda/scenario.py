@@ -29,7 +29,7 @@ from ..model import ContactPlane
 from ..scenario import ArmScenario, arm_table_of
 from .model import Q_READY, Panda
 
-__all__ = ["PandaScenario", "SCENARIO", "PANDA_PARAMETERS", "TABLES", "from_tables"]
+__all__ = ["PandaScenario", "SCENARIO", "PANDA_PARAMETERS"]
 
 
 @dataclass(frozen=True)
@@ -68,7 +68,22 @@ class PandaScenario(ArmScenario):
     d_null: float = 2.0
 
     TABLE: ClassVar[str] = "robot"
+    OWN_TABLES: ClassVar[frozenset] = frozenset({"robot", "surface"})
     JOINTS: ClassVar[int] = 7
+
+    @classmethod
+    def from_tables(cls, doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> "PandaScenario":
+        """The one reader's call for this arm (:meth:`ArmScenario.from_tables`)."""
+        robot = arm_table_of(doc, "robot", {"model", "g", "b", "finger"}, source)
+        model = robot.pop("model", "panda")
+        if model != "panda":
+            raise ScenarioError(f"{source}: [robot] model = {model!r} is not available; expected 'panda'")
+        surf = arm_table_of(doc, "surface", {"normal", "point"}, source)
+        op = arm_table_of(doc, "operational", {"mass_scale", "omega_t", "zeta_t", "k_null", "d_null"}, source)
+        ini = arm_table_of(doc, "initial", {"x0", "v0"}, source)
+        return cls(name=name, description=description, k_e=one.environment.k_e, b_e=one.environment.b_e,
+                   controller=one.controller, rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile,
+                   **robot, **{k: tuple(v) for k, v in surf.items()}, **op, **ini)
 
     def check(self) -> None:
         """The tracking and null-space gains, the robot's ``g`` and ``b``, the point; the normal normalised."""
@@ -183,38 +198,3 @@ def _panda(g, b, finger, mass_scale):
 _CACHE: dict = {}
 
 
-#: the Panda's own tables (beside :data:`fmu_switch.arm.scenario.COMMON_TABLES`)
-TABLES = frozenset({"robot", "surface"})
-
-
-def from_tables(doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> PandaScenario:
-    """The Panda's scenario from a parsed file (the one reader's :func:`~fmu_switch.arm.scenario.arm_scenario_from_dict`).
-
-    Parameters
-    ----------
-    doc : mapping
-        The parsed file.
-    one : fmu_switch.params.Scenario
-        Its 1-DOF tables, read.
-    source : str
-        The file, for messages.
-    name, description : str
-        The scenario's.
-
-    Raises
-    ------
-    ScenarioError
-        For an unknown key or another robot than the Panda.
-    ParameterError
-        For a value out of range.
-    """
-    robot = arm_table_of(doc, "robot", {"model", "g", "b", "finger"}, source)
-    model = robot.pop("model", "panda")
-    if model != "panda":
-        raise ScenarioError(f"{source}: [robot] model = {model!r} is not available; expected 'panda'")
-    surf = arm_table_of(doc, "surface", {"normal", "point"}, source)
-    op = arm_table_of(doc, "operational", {"mass_scale", "omega_t", "zeta_t", "k_null", "d_null"}, source)
-    ini = arm_table_of(doc, "initial", {"x0", "v0"}, source)
-    return PandaScenario(name=name, description=description, k_e=one.environment.k_e, b_e=one.environment.b_e,
-                         controller=one.controller, rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile,
-                         **robot, **{k: tuple(v) for k, v in surf.items()}, **op, **ini)

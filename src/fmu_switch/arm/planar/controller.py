@@ -39,8 +39,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...controller import SwitchedController, force_control, motion_control
 from ...params import Controller, check_number
+from ..controller import OperationalSpaceController
 from ..loop import ArmCommand
 from ..model import ContactPlane
 from .model import PlanarArm
@@ -48,7 +48,7 @@ from .model import PlanarArm
 __all__ = ["PlanarController", "ArmCommand"]   # ArmCommand: defined in .loop, for both arms
 
 
-class PlanarController:
+class PlanarController(OperationalSpaceController):
     """Operational-space controller of a planar arm with (3a)/(3b) along the normal.
 
     Parameters
@@ -75,15 +75,14 @@ class PlanarController:
     def __init__(self, model: PlanarArm, wall: ContactPlane, gains: Controller, k_p_t: float = 4000.0,
                  k_d_t: float = 120.0, mass_scale: float = 1.0, compensate: bool = True,
                  decouple: bool = True):
+        super().__init__(gains)
         self.model = model.scaled(mass_scale)
         self.wall = wall
-        self.gains = gains
         self.k_p_t = check_number("k_p_t", k_p_t, lo=0.0)
         self.k_d_t = check_number("k_d_t", k_d_t, lo=0.0)
         self.mass_scale = float(mass_scale)
         self.compensate = bool(compensate)
         self.decouple = bool(decouple)
-        self._switch = SwitchedController.from_params(gains, switch_on="x")
         self._n, self._t = wall.n, wall.tangent
 
     def normal_inertia(self, q) -> float:
@@ -130,12 +129,7 @@ class PlanarController:
         Ltt = t1 * (i11 * t1 + i12 * t2) + t2 * (i12 * t1 + i22 * t2)
         Lnt = n1 * (i11 * t1 + i12 * t2) + n2 * (i12 * t1 + i22 * t2)
         M_a = 1.0 / Lnn
-        g = self.gains
-        contact = self._switch.in_contact(x_n, F_e)
-        if contact:
-            F_n = force_control(v_n, F_e, F_d, g.k_f, g.b_f)                          # (3b)
-        else:
-            F_n = motion_control(x_n, v_n, x_d, dx_d, ddx_d, M_a, g.k_p, g.k_d)       # (3a)
+        F_n, contact = self.normal_force(x_n, v_n, F_e, x_d, dx_d, ddx_d, F_d, M_a)       # (3a)/(3b)
         F_t = (ddx_tan_d / Ltt + self.k_d_t * (dx_tan_d - v_tan)
                + self.k_p_t * (x_tan_d - x_tan))
         # forces in the wall frame (n, t); Lambda in the wall frame is the inverse of Lambda^-1

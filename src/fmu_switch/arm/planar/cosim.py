@@ -21,7 +21,7 @@ from ..scenario import load_arm_scenario
 from .plant import planar_arm_fmu
 from .scenario import PlanarScenario
 
-__all__ = ["simulate_planar", "run_planar", "planar_law", "planar_controller", "PLANAR_COLUMNS", "PLANAR_UNITS", "PLANTS"]
+__all__ = ["simulate_planar", "planar_law", "planar_controller", "PLANAR_COLUMNS", "PLANAR_UNITS", "PLANTS"]
 
 #: result columns, in order
 PLANAR_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
@@ -139,26 +139,6 @@ def _compiled_stretch(scenario: PlanarScenario, ctrl: PlanarController, plant, n
     return stretch
 
 
-def run_planar(scenario: PlanarScenario, plant, controller: PlanarController | None = None) -> pd.DataFrame:
-    """Run one planar-arm scenario on a plant (:mod:`fmu_switch.arm.planar.plant`): the arm loop with its law.
-
-    Parameters
-    ----------
-    scenario : PlanarScenario
-    plant : PlanarArmFMU or ReferenceArm
-        Started here at ``scenario.t0`` and closed at the end.
-    controller : PlanarController, optional
-        Default :func:`planar_controller`.
-
-    Returns
-    -------
-    pandas.DataFrame
-        :data:`PLANAR_COLUMNS`, ``attrs`` as a 1-DOF result's
-        (:func:`fmu_switch.arm.loop.run_arm_loop`).
-    """
-    return run_arm_loop(scenario, plant, planar_law(scenario, controller))
-
-
 def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: str = "fmu",
                  overrides=None, rate: float | None = None, t_end: float | None = None,
                  tol: float = 1e-10, controller: PlanarController | None = None,
@@ -185,7 +165,8 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     Returns
     -------
     pandas.DataFrame
-        As :func:`run_planar`.
+        :data:`PLANAR_COLUMNS`, ``attrs`` as a 1-DOF result's
+        (:func:`fmu_switch.arm.loop.run_arm_loop`).
 
     Examples
     --------
@@ -200,8 +181,8 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
         p = ReferenceArm(s.arm, s.wall, q0, dq0, rtol=tol)
     else:
         raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
-    return run_planar(s, p, controller)
+    return run_arm_loop(s, p, planar_law(s, controller))
 
 
 #: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
-simulate, plant_fmu = simulate_planar, planar_arm_fmu
+simulate, plant_fmu, law = simulate_planar, planar_arm_fmu, planar_law

@@ -20,12 +20,12 @@ import threading
 from pathlib import Path
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ...errors import FMI_STATUS, FmuError
 from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
 from ...resources import candidates, shipped
 from ..model import ContactPlane
+from ..plant import ReferencePlant, hold_through_contact
 from .model import PlanarArm
 
 __all__ = ["planar_arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -60,61 +60,6 @@ def planar_arm_fmu(fmi_version: int = 2) -> Path:
         return path
     raise FmuError(f"PlanarArm FMU {sub} not found (looked in {', '.join(map(str, candidates(Path('fmus', sub))))}); "
                    "build it with `make fmus`")
-
-
-def hold_through_contact(rhs_for, gap, y, contact: bool, t: float, t_end: float, rtol: float,
-                         atol: float, t_offset: float = 0.0):
-    """Integrate an arm with its torque held over ``[t, t_end]``, locating each contact change.
-
-    The independent reference of the arms' FMUs (scipy's DOP853 with the gap
-    as a terminal event, restarted in the other mode at each crossing), shared
-    by the planar arm and the Panda.
-
-    Parameters
-    ----------
-    rhs_for : callable
-        ``rhs_for(contact) -> f(t, y)``, the right-hand side in that mode.
-    gap : callable
-        ``gap(y)``: x_n, positive in contact.
-    y : numpy.ndarray
-        The state at ``t``.
-    contact : bool
-        The mode at ``t``.
-    t, t_end : float
-        The interval [s].
-    rtol, atol : float
-        Tolerances of the integration.
-    t_offset : float
-        Added to times in messages (a caller integrating in local time).
-
-    Returns
-    -------
-    (numpy.ndarray, bool, list of float)
-        The state and mode at ``t_end`` and the times of the contact changes.
-
-    Raises
-    ------
-    FmuError
-        When the integration fails.
-    """
-    events = []
-    while t_end - t > 1e-15 * max(1.0, abs(t_end)):
-        def event(_t, state):
-            return gap(state)
-        event.terminal = True
-        event.direction = -1.0 if contact else 1.0
-        sol = solve_ivp(rhs_for(contact), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol, events=event)
-        if sol.status == -1:
-            raise FmuError(f"reference integration failed at t = {t_offset + t}: {sol.message}")
-        if sol.status == 1 and sol.t_events[0].size:
-            t = float(sol.t_events[0][0])
-            y = sol.y_events[0][0]
-            contact = not contact
-            events.append(t_offset + t)
-        else:
-            y = sol.y[:, -1]
-            t = t_end
-    return y, contact, events
 
 
 def _start_values(arm: PlanarArm, wall: ContactPlane, q0, dq0) -> dict[str, float]:
@@ -356,7 +301,7 @@ class PlanarArmFMU:
             self._fmu = None
 
 
-class ReferenceArm:
+class ReferenceArm(ReferencePlant):
     """The same arm integrated in joint coordinates by scipy (the tests' reference).
 
     ``solve_ivp`` with DOP853 over each held-torque interval, the gap
@@ -373,6 +318,7 @@ class ReferenceArm:
 
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm loop reads it)
     DIVERGED = 1e3
+    MODEL_NAME = "ReferenceArm (scipy)"
 
     def __init__(self, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, rtol: float = 1e-10,
                  atol: float = 1e-13):
@@ -400,14 +346,6 @@ class ReferenceArm:
             return np.r_[dq, np.linalg.solve(arm.mass_matrix(q), r)]
         return f
 
-    def describe(self) -> dict:
-        """Model name (no FMU behind it), for a result's attrs."""
-        return {"model_name": "ReferenceArm (scipy)", "fmi_version": None, "guid": None, "fmu": None}
-
-    def start(self, t0: float = 0.0) -> None:
-        """Set the clock to ``t0``."""
-        self.time = t0
-
     def outputs(self) -> dict[str, float]:
         """The plant's outputs (:data:`OUTPUTS`) now."""
         q, dq = self.y[:2], self.y[2:]
@@ -429,6 +367,3 @@ class ReferenceArm:
             self.rtol, self.atol, t_offset=self.time)
         self.events += len(events)
         self.time += h
-
-    def close(self) -> None:
-        """Nothing to release."""

@@ -28,7 +28,7 @@ from ..model import PLANE_PARAMETERS_2D, ContactPlane
 from ..scenario import ArmScenario, arm_table_of
 from .model import ArmState, PlanarArm, effective_damping
 
-__all__ = ["PlanarScenario", "SCENARIO", "decoupled_wall", "PLANAR_PARAMETERS", "TABLES", "from_tables"]
+__all__ = ["PlanarScenario", "SCENARIO", "decoupled_wall", "PLANAR_PARAMETERS"]
 
 
 @dataclass(frozen=True)
@@ -63,7 +63,20 @@ class PlanarScenario(ArmScenario):
     elbow: float = 1.0
 
     TABLE: ClassVar[str] = "arm"
+    OWN_TABLES: ClassVar[frozenset] = frozenset({"arm", "wall"})
     JOINTS: ClassVar[int] = 2
+
+    @classmethod
+    def from_tables(cls, doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> "PlanarScenario":
+        """The one reader's call for this arm (:meth:`ArmScenario.from_tables`)."""
+        arm = PlanarArm(**arm_table_of(doc, "arm", {f.name for f in fields(PlanarArm)}, source))
+        w = arm_table_of(doc, "wall", {"theta_n", "d_w"}, source)
+        wall = ContactPlane(k_e=one.environment.k_e, b_e=one.environment.b_e, **{"theta_n": 0.0, "d_w": 0.6, **w})
+        op = arm_table_of(doc, "operational", {"mass_scale", "k_p_t", "k_d_t", "v_tan_d"}, source)
+        ini = arm_table_of(doc, "initial", {"x0", "v0", "x_tan0", "elbow"}, source)
+        return cls(name=name, description=description, arm=arm, wall=wall, controller=one.controller,
+                   rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile, **op, **ini)
+
 
     def check(self) -> None:
         """The tangential gains, the elbow, and an initial point within reach."""
@@ -144,38 +157,6 @@ PLANAR_PARAMETERS: dict[str, str] = {
 PlanarScenario.PARAMETERS = PLANAR_PARAMETERS
 #: this arm's scenario class (fmu_switch.arm.kinds reads it)
 SCENARIO = PlanarScenario
-#: the planar arm's own tables (beside :data:`fmu_switch.arm.scenario.COMMON_TABLES`)
-TABLES = frozenset({"arm", "wall"})
-
-
-def from_tables(doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> PlanarScenario:
-    """The planar arm's scenario from a parsed file (the one reader's :func:`~fmu_switch.arm.scenario.arm_scenario_from_dict`).
-
-    Parameters
-    ----------
-    doc : mapping
-        The parsed file.
-    one : fmu_switch.params.Scenario
-        Its 1-DOF tables, read.
-    source : str
-        The file, for messages.
-    name, description : str
-        The scenario's.
-
-    Raises
-    ------
-    ScenarioError
-        For an unknown key.
-    ParameterError
-        For a value out of range.
-    """
-    arm = PlanarArm(**arm_table_of(doc, "arm", {f.name for f in fields(PlanarArm)}, source))
-    w = arm_table_of(doc, "wall", {"theta_n", "d_w"}, source)
-    wall = ContactPlane(k_e=one.environment.k_e, b_e=one.environment.b_e, **{"theta_n": 0.0, "d_w": 0.6, **w})
-    op = arm_table_of(doc, "operational", {"mass_scale", "k_p_t", "k_d_t", "v_tan_d"}, source)
-    ini = arm_table_of(doc, "initial", {"x0", "v0", "x_tan0", "elbow"}, source)
-    return PlanarScenario(name=name, description=description, arm=arm, wall=wall, controller=one.controller,
-                          rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile, **op, **ini)
 
 
 def decoupled_wall(arm: PlanarArm, q, d_offset: float = 0.0) -> ContactPlane:

@@ -1,0 +1,104 @@
+"""What every arm's plants share: the independent reference integration and its loop interface.
+
+Each arm has its FMU and a scipy integration of the same arm, independent of
+the FMU's code path (the tests' cross-check):
+:class:`~fmu_switch.arm.planar.plant.ReferenceArm` and
+:class:`~fmu_switch.arm.panda.plant.ReferencePanda`. Both hold the torque
+over each period with :func:`hold_through_contact` and are
+:class:`ReferencePlant` s to the arm loop (:mod:`fmu_switch.arm.loop`:
+``start``, ``outputs``, ``step``, ``close``, ``describe``, ``DIVERGED``).
+"""
+
+from __future__ import annotations
+
+from scipy.integrate import solve_ivp
+
+from ..errors import FmuError
+
+__all__ = ["ReferencePlant", "hold_through_contact"]
+
+
+class ReferencePlant:
+    """The part of the loop's plant interface a scipy reference integration writes once.
+
+    A subclass sets ``MODEL_NAME`` and ``DIVERGED`` and gives ``outputs()``
+    and ``step(tau, h)``; its clock is ``time``.
+    """
+
+    #: the plant's name in a result's attrs
+    MODEL_NAME = "reference (scipy)"
+    #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged
+    DIVERGED = 1e3
+    time = 0.0
+
+    def describe(self) -> dict:
+        """Model name (no FMU behind it), for a result's attrs."""
+        return {"model_name": self.MODEL_NAME, "fmi_version": None, "guid": None, "fmu": None}
+
+    def start(self, t0: float = 0.0) -> None:
+        """Set the clock to ``t0``.
+
+        Parameters
+        ----------
+        t0 : float
+            Start time [s].
+        """
+        self.time = t0
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+def hold_through_contact(rhs_for, gap, y, contact: bool, t: float, t_end: float, rtol: float,
+                         atol: float, t_offset: float = 0.0):
+    """Integrate an arm with its torque held over ``[t, t_end]``, locating each contact change.
+
+    The independent reference of the arms' FMUs (scipy's DOP853 with the gap
+    as a terminal event, restarted in the other mode at each crossing), shared
+    by the planar arm and the Panda.
+
+    Parameters
+    ----------
+    rhs_for : callable
+        ``rhs_for(contact) -> f(t, y)``, the right-hand side in that mode.
+    gap : callable
+        ``gap(y)``: x_n, positive in contact.
+    y : numpy.ndarray
+        The state at ``t``.
+    contact : bool
+        The mode at ``t``.
+    t, t_end : float
+        The interval [s].
+    rtol, atol : float
+        Tolerances of the integration.
+    t_offset : float
+        Added to times in messages (a caller integrating in local time).
+
+    Returns
+    -------
+    (numpy.ndarray, bool, list of float)
+        The state and mode at ``t_end`` and the times of the contact changes.
+
+    Raises
+    ------
+    FmuError
+        When the integration fails.
+    """
+    events = []
+    while t_end - t > 1e-15 * max(1.0, abs(t_end)):
+        def event(_t, state):
+            return gap(state)
+        event.terminal = True
+        event.direction = -1.0 if contact else 1.0
+        sol = solve_ivp(rhs_for(contact), (t, t_end), y, method="DOP853", rtol=rtol, atol=atol, events=event)
+        if sol.status == -1:
+            raise FmuError(f"reference integration failed at t = {t_offset + t}: {sol.message}")
+        if sol.status == 1 and sol.t_events[0].size:
+            t = float(sol.t_events[0][0])
+            y = sol.y_events[0][0]
+            contact = not contact
+            events.append(t_offset + t)
+        else:
+            y = sol.y[:, -1]
+            t = t_end
+    return y, contact, events
