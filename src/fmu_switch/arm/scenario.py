@@ -93,6 +93,10 @@ class ArmScenario:
     #: flat parameter name -> the part of the scenario that owns it (``"own"``: a field of its own)
     PARAMETERS: ClassVar[Mapping[str, str]] = {}
 
+    def __init_subclass__(cls, *, table: str = "", own_tables=(), joints: int = 0, **kw):
+        super().__init_subclass__(**kw)
+        cls.TABLE, cls.OWN_TABLES, cls.JOINTS = table, frozenset(own_tables), int(joints)
+
     def __post_init__(self):
         object.__setattr__(self, "mass_scale", check_number("mass_scale", self.mass_scale, lo=0.0))
         for n in ("x0", "v0", "t0"):

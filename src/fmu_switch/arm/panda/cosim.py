@@ -67,17 +67,14 @@ def panda_controller(scenario: PandaScenario) -> PandaController:
 def panda_law(scenario: PandaScenario, controller: PandaController | None = None) -> ArmLaw:
     """The 7-joint arm's operational-space law as the arm loop calls it (:class:`~fmu_switch.arm.loop.ArmLaw`).
 
-    The normal tracks (3a)/(3b); the tool holds the scenario's point and orientation.
+    The normal tracks (3a)/(3b); the tool holds the scenario's point and
+    orientation. In Python each sample (pinocchio's calls); no compiled form.
 
     Parameters
     ----------
     scenario : PandaScenario
+        Its point and orientation are the held pose (``controller`` default: :func:`panda_controller`).
     controller : PandaController, optional
-        Default :func:`panda_controller`.
-
-    Returns
-    -------
-    ArmLaw
     """
     ctrl = controller if controller is not None else panda_controller(scenario)
     p_d, R_d = np.asarray(scenario.point), scenario.orientation()

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, ClassVar, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -33,14 +33,13 @@ __all__ = ["PandaScenario", "SCENARIO", "PANDA_PARAMETERS"]
 
 
 @dataclass(frozen=True)
-class PandaScenario(ArmScenario):
+class PandaScenario(ArmScenario, table="robot", own_tables=("robot", "surface"), joints=7):
     """A 7-DOF press: robot, surface, the normal's law and the other directions' tracking.
-
-    The fields of :class:`~fmu_switch.arm.scenario.ArmScenario` (name,
-    description, controller, mass_scale, x0, v0, rate, t0, t_end, profile), and:
 
     Attributes
     ----------
+    name, description, controller, mass_scale, x0, v0, rate, t0, t_end, profile
+        As every arm's (:class:`~fmu_switch.arm.scenario.ArmScenario`).
     g, b, finger : float
         Gravity [m/s^2], viscous joint friction [N m s/rad], finger opening [m].
     normal : tuple
@@ -59,38 +58,19 @@ class PandaScenario(ArmScenario):
     b: float = 0.0
     finger: float = 0.0
     normal: tuple = (0.0, 0.0, -1.0)
-    point: tuple = (0.5, 0.0, 0.3)
     k_e: float = 1e6
     b_e: float = 10.0
+    point: tuple = (0.5, 0.0, 0.3)
     omega_t: float = 60.0
     zeta_t: float = 1.0
     k_null: float = 10.0
     d_null: float = 2.0
 
-    TABLE: ClassVar[str] = "robot"
-    OWN_TABLES: ClassVar[frozenset] = frozenset({"robot", "surface"})
-    JOINTS: ClassVar[int] = 7
-
-    @classmethod
-    def from_tables(cls, doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> "PandaScenario":
-        """The one reader's call for this arm (:meth:`ArmScenario.from_tables`)."""
-        robot = arm_table_of(doc, "robot", {"model", "g", "b", "finger"}, source)
-        model = robot.pop("model", "panda")
-        if model != "panda":
-            raise ScenarioError(f"{source}: [robot] model = {model!r} is not available; expected 'panda'")
-        surf = arm_table_of(doc, "surface", {"normal", "point"}, source)
-        op = arm_table_of(doc, "operational", {"mass_scale", "omega_t", "zeta_t", "k_null", "d_null"}, source)
-        ini = arm_table_of(doc, "initial", {"x0", "v0"}, source)
-        return cls(name=name, description=description, k_e=one.environment.k_e, b_e=one.environment.b_e,
-                   controller=one.controller, rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile,
-                   **robot, **{k: tuple(v) for k, v in surf.items()}, **op, **ini)
-
     def check(self) -> None:
         """The tracking and null-space gains, the robot's ``g`` and ``b``, the point; the normal normalised."""
-        for n_ in ("omega_t", "zeta_t"):
-            object.__setattr__(self, n_, check_number(n_, getattr(self, n_), lo=0.0))
-        for n_ in ("k_null", "d_null", "b"):
-            object.__setattr__(self, n_, check_number(n_, getattr(self, n_), lo=0.0, lo_open=False))
+        # (name, lower bound excluded): the tracking's > 0, the null space's and the friction >= 0
+        for n_, above in (("omega_t", True), ("zeta_t", True), ("k_null", False), ("d_null", False), ("b", False)):
+            object.__setattr__(self, n_, check_number(n_, getattr(self, n_), lo=0.0, lo_open=above))
         object.__setattr__(self, "g", check_number("g", self.g))
         p = np.asarray(self.point, dtype=float).ravel()
         if p.shape != (3,) or not np.all(np.isfinite(p)):
@@ -174,6 +154,20 @@ class PandaScenario(ArmScenario):
         out.update({f.name: getattr(self.controller, f.name) for f in dataclasses.fields(Controller)
                     if f.name != "M_a"})
         return out
+
+    @classmethod
+    def from_tables(cls, doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> "PandaScenario":
+        """The one reader's call for this arm (:meth:`ArmScenario.from_tables`)."""
+        robot = arm_table_of(doc, "robot", {"model", "g", "b", "finger"}, source)
+        model = robot.pop("model", "panda")
+        if model != "panda":
+            raise ScenarioError(f"{source}: [robot] model = {model!r} is not available; expected 'panda'")
+        surf = arm_table_of(doc, "surface", {"normal", "point"}, source)
+        op = arm_table_of(doc, "operational", {"mass_scale", "omega_t", "zeta_t", "k_null", "d_null"}, source)
+        ini = arm_table_of(doc, "initial", {"x0", "v0"}, source)
+        return cls(name=name, description=description, k_e=one.environment.k_e, b_e=one.environment.b_e,
+                   controller=one.controller, rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile,
+                   **robot, **{k: tuple(v) for k, v in surf.items()}, **op, **ini)
 
 
 _OWN = ("g", "b", "finger", "normal", "point", "k_e", "b_e", "mass_scale", "omega_t", "zeta_t",

@@ -58,16 +58,15 @@ def planar_law(scenario: PlanarScenario, controller: PlanarController | None = N
     """The planar arm's operational-space law as the arm loop calls it (:class:`~fmu_switch.arm.loop.ArmLaw`).
 
     The normal tracks (3a)/(3b); the tangent tracks ``x_tan0 + v_tan_d (t - t0)``.
+    With a :class:`PlanarController` the law and the exchange also run in C
+    between checked rows (``native``: ``_native/planar_arm.c``), bit for bit.
 
     Parameters
     ----------
     scenario : PlanarScenario
+        Its tangential reference, rate and start time.
     controller : PlanarController, optional
         Default :func:`planar_controller`.
-
-    Returns
-    -------
-    ArmLaw
     """
     ctrl = controller if controller is not None else planar_controller(scenario)
     x_tan0, v_tan_d, t0 = scenario.x_tan0, scenario.v_tan_d, scenario.t0

@@ -18,7 +18,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any, ClassVar, Mapping
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -32,7 +32,7 @@ __all__ = ["PlanarScenario", "SCENARIO", "decoupled_wall", "PLANAR_PARAMETERS"]
 
 
 @dataclass(frozen=True)
-class PlanarScenario(ArmScenario):
+class PlanarScenario(ArmScenario, table="arm", own_tables=("arm", "wall"), joints=2):
     """A planar-arm study: arm, wall, normal law and tangential tracking, run settings.
 
     The fields of :class:`~fmu_switch.arm.scenario.ArmScenario` (name,
@@ -61,22 +61,6 @@ class PlanarScenario(ArmScenario):
     v_tan_d: float = 0.0
     x_tan0: float = 0.0
     elbow: float = 1.0
-
-    TABLE: ClassVar[str] = "arm"
-    OWN_TABLES: ClassVar[frozenset] = frozenset({"arm", "wall"})
-    JOINTS: ClassVar[int] = 2
-
-    @classmethod
-    def from_tables(cls, doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> "PlanarScenario":
-        """The one reader's call for this arm (:meth:`ArmScenario.from_tables`)."""
-        arm = PlanarArm(**arm_table_of(doc, "arm", {f.name for f in fields(PlanarArm)}, source))
-        w = arm_table_of(doc, "wall", {"theta_n", "d_w"}, source)
-        wall = ContactPlane(k_e=one.environment.k_e, b_e=one.environment.b_e, **{"theta_n": 0.0, "d_w": 0.6, **w})
-        op = arm_table_of(doc, "operational", {"mass_scale", "k_p_t", "k_d_t", "v_tan_d"}, source)
-        ini = arm_table_of(doc, "initial", {"x0", "v0", "x_tan0", "elbow"}, source)
-        return cls(name=name, description=description, arm=arm, wall=wall, controller=one.controller,
-                   rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile, **op, **ini)
-
 
     def check(self) -> None:
         """The tangential gains, the elbow, and an initial point within reach."""
@@ -145,6 +129,17 @@ class PlanarScenario(ArmScenario):
         for n in _OWN:
             out[n] = getattr(self, n)
         return out
+
+    @classmethod
+    def from_tables(cls, doc: Mapping[str, Any], one, source: str, *, name: str, description: str) -> "PlanarScenario":
+        """The one reader's call for this arm (:meth:`ArmScenario.from_tables`)."""
+        arm = PlanarArm(**arm_table_of(doc, "arm", {f.name for f in fields(PlanarArm)}, source))
+        w = arm_table_of(doc, "wall", {"theta_n", "d_w"}, source)
+        wall = ContactPlane(k_e=one.environment.k_e, b_e=one.environment.b_e, **{"theta_n": 0.0, "d_w": 0.6, **w})
+        op = arm_table_of(doc, "operational", {"mass_scale", "k_p_t", "k_d_t", "v_tan_d"}, source)
+        ini = arm_table_of(doc, "initial", {"x0", "v0", "x_tan0", "elbow"}, source)
+        return cls(name=name, description=description, arm=arm, wall=wall, controller=one.controller,
+                   rate=one.rate, t0=one.t0, t_end=one.t_end, profile=one.profile, **op, **ini)
 
 
 _OWN = ("mass_scale", "k_p_t", "k_d_t", "v_tan_d", "x0", "v0", "x_tan0", "elbow", "rate", "t0", "t_end")
