@@ -28,13 +28,16 @@ project(fmu_switch_fmus C)
 option(FMUS_SANITIZE "Build with -fsanitize=address,undefined (tests)" OFF)
 set(MODELS RigidContact CompliantContact PlanarArm)
 # A model whose dynamics are not affine in the state (PlanarArm) brings its
-# own Co-Simulation integrator, <Model>/integrator.c, in place of src/flow.c.
+# own Co-Simulation integrator, <Model>/integrator.c, in place of src/flow.c
+# and its matrix exponential (src/expm.c).  Every model here has one contact
+# relation: its event hooks are src/contact_events.c.
 function(model_sources MODEL OUT)
   set(MDIR ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL})
+  set(CORE ${CMAKE_CURRENT_SOURCE_DIR}/src/fmu_core.c ${CMAKE_CURRENT_SOURCE_DIR}/src/contact_events.c)
   if (EXISTS ${MDIR}/integrator.c)
-    set(${OUT} ${CMAKE_CURRENT_SOURCE_DIR}/src/fmu_core.c ${MDIR}/integrator.c PARENT_SCOPE)
+    set(${OUT} ${CORE} ${MDIR}/integrator.c PARENT_SCOPE)
   else ()
-    set(${OUT} ${CMAKE_CURRENT_SOURCE_DIR}/src/fmu_core.c ${CMAKE_CURRENT_SOURCE_DIR}/src/flow.c PARENT_SCOPE)
+    set(${OUT} ${CORE} ${CMAKE_CURRENT_SOURCE_DIR}/src/flow.c ${CMAKE_CURRENT_SOURCE_DIR}/src/expm.c PARENT_SCOPE)
   endif ()
 endfunction()
 set(FMI_VERSIONS 2)
@@ -73,9 +76,9 @@ endif ()
 set(INC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set(SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set(HEADERS2 ${INC}/fmi2Functions.h ${INC}/fmi2FunctionTypes.h
-             ${INC}/fmi2TypesPlatform.h ${INC}/fmu_model.h)
+             ${INC}/fmi2TypesPlatform.h ${INC}/fmu_model.h ${INC}/dense.h)
 set(HEADERS3 ${INC}/fmi3Functions.h ${INC}/fmi3FunctionTypes.h
-             ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h)
+             ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h ${INC}/dense.h)
 
 set(PACKED_FMUS)      # pairs: packed FMU in the build dir, its committed copy
 foreach (MODEL ${MODELS})
@@ -117,6 +120,11 @@ foreach (MODEL ${MODELS})
     set(COPY_SOURCES ${SOURCES} ${HEADERS} ${MDIR}/config.h)
     set(EXTRA_DEPS)
     if (V EQUAL 3)
+      set(CORE_SOURCE_FILES "")
+      foreach (F ${CORE_SOURCES})
+        get_filename_component(N ${F} NAME)
+        string(APPEND CORE_SOURCE_FILES "      <SourceFile name=\"${N}\"/>\n")
+      endforeach ()
       configure_file(${SRC}/buildDescription.xml.in
                      ${STAGE}/sources/buildDescription.xml @ONLY)
       list(APPEND EXTRA_DEPS ${STAGE}/sources/buildDescription.xml)

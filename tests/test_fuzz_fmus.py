@@ -45,7 +45,8 @@ def _compile_command(model, version):
            "-Wall", "-Wextra", "-Wno-unused-parameter", "-Werror",
            f"-I{FMUS / 'include'}", f"-I{FMUS / model}",
            str(FMUS / "test" / f"fuzz_fmi{version}.c"), str(src / "fmu_core.c"),
-           str(src / "flow.c"), str(src / f"fmi{version}Functions.c"), str(FMUS / model / "model.c")]
+           str(src / "contact_events.c"), str(src / "flow.c"), str(src / "expm.c"),
+           str(src / f"fmi{version}Functions.c"), str(FMUS / model / "model.c")]
     if version == 3:     # count the FMI 3 layer's calloc/free for the leak oracle
         cmd += ["-DFUZZ_WRAP_ALLOC", "-Wl,--wrap=calloc,--wrap=free"]
     return cmd + ["-lm", "-o", str(BUILD / _name(model, version))]

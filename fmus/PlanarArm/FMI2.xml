@@ -16,6 +16,7 @@
     canSerializeFMUstate="true">
     <SourceFiles>
       <File name="fmu_core.c"/>
+      <File name="contact_events.c"/>
       <File name="integrator.c"/>
       <File name="fmi2Functions.c"/>
       <File name="model.c"/>
@@ -31,6 +32,7 @@
     canSerializeFMUstate="true">
     <SourceFiles>
       <File name="fmu_core.c"/>
+      <File name="contact_events.c"/>
       <File name="integrator.c"/>
       <File name="fmi2Functions.c"/>
       <File name="model.c"/>

@@ -16,7 +16,9 @@
     canSerializeFMUstate="true">
     <SourceFiles>
       <File name="fmu_core.c"/>
+      <File name="contact_events.c"/>
       <File name="flow.c"/>
+      <File name="expm.c"/>
       <File name="fmi2Functions.c"/>
       <File name="model.c"/>
     </SourceFiles>
@@ -31,7 +33,9 @@
     canSerializeFMUstate="true">
     <SourceFiles>
       <File name="fmu_core.c"/>
+      <File name="contact_events.c"/>
       <File name="flow.c"/>
+      <File name="expm.c"/>
       <File name="fmi2Functions.c"/>
       <File name="model.c"/>
     </SourceFiles>

@@ -213,7 +213,11 @@ Status setDebugLogging(ModelInstance *comp, bool loggingOn, size_t nCategories,
 
 Status enterInitializationMode(ModelInstance *comp, double startTime,
                                bool stopTimeDefined, double stopTime);
-Status exitInitializationMode(ModelInstance *comp);
+/* while initializing, the state follows its start parameters (x0, v0, ...) */
+void   applyInitialStates(ModelInstance *comp);
+/* n == expected, else logs "<function>: <what> = n, but the model has expected." */
+Status checkCount(ModelInstance *comp, const char *function, const char *what, size_t n,
+                  size_t expected);
 
 Status getFloat64(ModelInstance *comp, const unsigned int vr[], size_t nvr,
                   double value[]);
@@ -235,9 +239,15 @@ void   ensureMode(ModelInstance *comp);
 /* Model Exchange */
 Status getContinuousStates(ModelInstance *comp, double x[], size_t nx);
 Status setContinuousStates(ModelInstance *comp, const double x[], size_t nx);
+Status getNominals(ModelInstance *comp, double x[], size_t nx);
+
+/* ---------- event hooks: what a model's events are and how they act ----------
+   Provided by exactly one unit per FMU: fmus/src/contact_events.c (one contact
+   relation: the reference FMUs, exported models with one switching relation) or the
+   exporter's event_core.c (any number of relations, when-clauses, time events). */
+Status exitInitializationMode(ModelInstance *comp);
 Status getDerivatives(ModelInstance *comp, double dx[], size_t nx);
 Status getEventIndicators(ModelInstance *comp, double z[], size_t nz);
-Status getNominals(ModelInstance *comp, double x[], size_t nx);
 Status updateDiscreteStates(ModelInstance *comp);
 
 /* FMU state */
@@ -260,6 +270,10 @@ Status deserializeFMUState(ModelInstance *comp, const unsigned char bytes[],
 Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                     double *advanced, bool *event);
 Status buildFlow(ModelInstance *comp);
+/* ---------- small dense algebra (expm.c), row-major n x n ---------- */
+/* matvec and dot: inline, in dense.h */
+void   matmul(int n, const double *A, const double *B, double *C);
+double norm1(int n, const double *A);
 /* exp(A*tau) for the NA x NA row-major augmented matrix (dim must be NA;
    Pade 13 with scaling and squaring) */
 void   expmTimes(int dim, const double *A, double tau, double *E);

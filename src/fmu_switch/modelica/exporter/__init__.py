@@ -39,8 +39,8 @@ __all__ = ["export_fmu", "translate", "generate", "missing", "find_python", "com
 #: wheel's copy, else the checkout's ``fmus/``
 FMUS = shipped("fmus")
 OWN_C = Path(__file__).with_name("c")
-HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h"),
-           3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h", "fmu_model.h")}
+HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmu_model.h", "dense.h"),
+           3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h", "fmu_model.h", "dense.h")}
 
 
 def platform_folder(fmi_version: int = 2) -> tuple[str, str]:
@@ -125,7 +125,7 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         src.mkdir()
         (src / "config.h").write_text(files["config.h"], encoding="utf-8")
         (src / "model.c").write_text(files["model.c"], encoding="utf-8")
-        # compiled sources, and files they include (fmu_core_events.c includes fmu_core.c)
+        # the compiled sources and the exporter's own headers
         for name in (*files["sources"], *files.get("headers", ())):
             shutil.copy((FMUS / "src" / name) if (FMUS / "src" / name).is_file() else OWN_C / name,
                         src / name)

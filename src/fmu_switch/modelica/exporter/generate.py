@@ -258,13 +258,13 @@ typedef struct {{
 """
     if fmi_version not in (2, 3):
         raise ValueError(f"fmi_version = {fmi_version!r}; expected 2 or 3")
-    if events:
-        # fmu_core.c unchanged, its contact-specific functions replaced (c/fmu_core_events.c)
-        sources = ("fmu_core_events.c", "event_core.c", flow_source, f"fmi{fmi_version}Functions.c")
-        headers = ("fmu_core.c", "fmu_events.h", "not_finite.h") + (("flow.c",) if use == "events-exact" else ())
-    else:
-        sources = ("fmu_core.c", flow_source, f"fmi{fmi_version}Functions.c")
-        headers = ("not_finite.h",)
+    # the shared FMI layer with the model's event hooks (fmu_model.h): one contact
+    # relation (fmus/src/contact_events.c) or the generic event path (c/event_core.c); the
+    # exact flows' matrix exponential (fmus/src/expm.c)
+    hooks = "event_core.c" if events else "contact_events.c"
+    expm = ("expm.c",) if use in ("exact", "events-exact") else ()
+    sources = ("fmu_core.c", hooks, flow_source, *expm, f"fmi{fmi_version}Functions.c")
+    headers = ("not_finite.h",) + (("fmu_events.h",) if events else ())
     if use in ("rk", "events-rk"):
         headers += ("dopri5.h",)          # the adaptive integrators' tableau
     out = {"config.h": config, "model.c": body, "identifier": name, "variables": rows,
@@ -352,7 +352,7 @@ int describeNotFinite(const ModelData *d, int mode, const double z[NX], const do
 def _past_event_values(gap) -> str:
     """calculateValues of a one-relation model: a state past the crossing (a Model
     Exchange master's trial), where the latched branch is not a number, is given the
-    values of the mode that holds there, as fmu_core.c's getDerivatives does."""
+    values of the mode that holds there, as contact_events.c's getDerivatives does."""
     if not gap:
         return "    (void)allFinite;"
     return f"""    if (!allFinite(d->obs, NOBS) && (contactGap(d->y) > 0) != (mode == MODE_CONTACT)) {{

@@ -1,6 +1,7 @@
 /*
  * event_core.c -- event iteration of exported models on the generic event path
- * (fmu_events.h), and the three functions of fmu_model.h it replaces in fmu_core.c.
+ * (fmu_events.h), and the event hooks of fmu_model.h for it (in place of
+ * fmus/src/contact_events.c, which serves models with one contact relation).
  *
  * Semantics (Modelica 3, 8.5): a relation in an equation is latched between events and
  * re-evaluated at each event (its latch flips when its indicator changes sign); a
@@ -17,7 +18,7 @@
 #include "fmu_model.h"
 #include "fmu_events.h"
 
-#define LIMIT_SLACK 1e-10   /* as fmu_core.c: the travel limit at the event update */
+#define LIMIT_SLACK 1e-10   /* as contact_events.c: the travel limit at the event update */
 /* Model Exchange: the look-ahead of the event update, relative to max(1, |t|) s.  CVODE
    locates a root to 100 ulp of (|t| + |step|); the master may stop just before it, where
    the indicator has not changed sign yet.  An indicator that changes sign within this time
@@ -182,7 +183,7 @@ Status eventIteration(ModelInstance *comp, double t, bool *moved) {
     return Error;
 }
 
-/* ------------------------------------------- replacing fmu_core.c's versions */
+/* ---------------------------------------------- the event hooks of fmu_model.h */
 
 Status exitInitializationMode(ModelInstance *comp) {
     double z[NX];
@@ -219,7 +220,7 @@ Status getDerivatives(ModelInstance *comp, double dx[], size_t nx) {
     for (i = 0; i < NX; i++)
         if (!isfinite(dx[i])) break;
     if (i < NX) {
-        /* as fmu_core.c: a master's trial state past a relation's crossing, where the
+        /* as contact_events.c: a master's trial state past a relation's crossing, where the
            latched branch is not a number: the branches that hold there give finite
            values, which the solver drops once it has located the event */
         ModelData trial = *d;

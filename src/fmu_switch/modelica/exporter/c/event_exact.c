@@ -3,9 +3,9 @@
  * (fmu_events.h) that are affine in (state, input) for every discrete configuration
  * (latches and discrete variables held): the two-sided wall, the bouncing ball.
  *
- * Behind buildFlow/advanceExact of fmu_model.h.  fmus/src/flow.c is included for its
- * matrix exponential (expmTimes: Pade 13 with scaling and squaring) and matvec, its own
- * buildFlow/advanceExact (one contact relation) renamed out of the way.  Between events
+ * Behind buildFlow/advanceExact of fmu_model.h, in place of fmus/src/flow.c (one contact
+ * relation), with its matrix exponential (fmus/src/expm.c: Pade 13 with scaling and
+ * squaring) and matvec (fmus/include/dense.h).  Between events
  * the state follows w(t) = exp(Aug t) w(0), w = [z; u; 1], Aug extracted from the
  * generated derivatives at unit vectors for the current discrete configuration.  Each
  * communication step is covered in N_SUB equal sub-steps (one cached exponential); where
@@ -16,16 +16,12 @@
  * flow.c, which bounds the gap's motion with its derivatives, the indicators here are any
  * functions of the state.
  */
-#define buildFlow    fmuFlowContact_buildFlow
-#define advanceExact fmuFlowContact_advanceExact
-#include "flow.c"
-#undef buildFlow
-#undef advanceExact
+#include <float.h>
+#include <math.h>
+#include <string.h>
+#include "fmu_model.h"
+#include "dense.h"
 #include "fmu_events.h"
-
-Status buildFlow(ModelInstance *comp);
-Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent, double *advanced,
-                    bool *event);
 
 #define N_SUB         4         /* sub-steps per communication step, watched for events */
 #define MAX_EVENTS    100000    /* per doStep: guards against chattering (Zeno) */

@@ -4,10 +4,10 @@
  * state (latched relations, discrete variables, the memory of each when-condition) in
  * ModelData, and the event iteration on the front end's transition code.
  *
- * The FMI layer (fmus/src/fmi2Functions.c, fmi3Functions.c) and fmus/src/fmu_core.c are
- * used unchanged: fmu_core_events.c compiles fmu_core.c with the three functions that know
- * about the single contact relation renamed out of the way, and event_core.c provides them
- * for any number of events.  The shared layer's contact mode stays MODE_FREE.
+ * The FMI layer (fmus/src/fmi2Functions.c, fmi3Functions.c, fmu_core.c) is used
+ * unchanged; event_core.c provides the event hooks of fmu_model.h for any number of events,
+ * in place of fmus/src/contact_events.c (one contact relation).  The shared layer's
+ * contact mode stays MODE_FREE.
  *
  * config.h of such a model defines NE (model events), NZ = NE + 2 (then the travel limit
  * margins) and ModelData with w[NW] (workspace of the generated code: observed slots, the
