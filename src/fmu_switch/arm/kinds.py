@@ -63,7 +63,7 @@ class ArmKind:
         from .scenario import load_arm_scenario
         return load_arm_scenario(scenario, overrides=overrides)
 
-    def simulate(self, scenario, *, overrides=None, rate=None, t_end=None, fmu=None):
+    def simulate(self, scenario, *, overrides=None, rate=None, t_end=None, fmu=None, pooled: bool = False):
         """Run the arm's master on its FMU (or ``fmu``): a result with the 1-DOF columns along the normal.
 
         Parameters
@@ -76,9 +76,11 @@ class ArmKind:
             Override the scenario's.
         fmu : path-like, optional
             Another FMU with the arm FMU's variables.
+        pooled : bool
+            Reuse an instance of the FMU from the process's pool, reset between runs (a sweep's).
         """
         return self._import("cosim", str(scenario)).simulate(scenario, overrides=overrides, rate=rate,
-                                                             t_end=t_end, fmu=fmu)
+                                                             t_end=t_end, fmu=fmu, pooled=pooled)
 
     def law(self, scenario, controller=None):
         """The arm's law for the loop (:class:`~fmu_switch.arm.loop.ArmLaw`).

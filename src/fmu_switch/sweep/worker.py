@@ -378,7 +378,12 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
 
 
 def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
-    """The runs of an arm sweep, one by one on the arm's master (:mod:`fmu_switch.arm.kinds`)."""
+    """The runs of an arm sweep, one by one on the arm's master (:mod:`fmu_switch.arm.kinds`).
+
+    The FMU's instance comes from the process's pool and is reset between runs
+    (``pooled``; the planar arm's :meth:`~fmu_switch.arm.planar.plant.PlanarArmFMU.borrowed`):
+    each run's rows are its single run's bit for bit.
+    """
     from ..arm.kinds import arm_kind
     kind = arm_kind(base)
     path = _fmu_file(fmu["digest"], fmu["name"], fmu["data"])
@@ -387,7 +392,7 @@ def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
             continue
         t0 = time.perf_counter()
         try:
-            out[rid] = {"result": evaluate(scenarios[rid], kind.simulate(scenarios[rid], fmu=path)),
+            out[rid] = {"result": evaluate(scenarios[rid], kind.simulate(scenarios[rid], fmu=path, pooled=True)),
                         "elapsed": time.perf_counter() - t0}
         except Exception as exc:  # a failing run is data; the sweep goes on
             out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)

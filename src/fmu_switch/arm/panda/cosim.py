@@ -91,7 +91,7 @@ def panda_law(scenario: PandaScenario, controller: PandaController | None = None
 
 def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "fmu",
                    overrides=None, rate: float | None = None, t_end: float | None = None,
-                   tol: float = 1e-9, fmu=None) -> pd.DataFrame:
+                   tol: float = 1e-9, fmu=None, pooled: bool = False) -> pd.DataFrame:
     """Co-simulate a 7-DOF scenario: the PandaPlant FMU (or scipy) under :class:`PandaController`.
 
     Parameters
@@ -106,6 +106,9 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
     tol : float
         Relative tolerance of the plant's integrator.
     fmu : path-like, optional
+    pooled : bool
+        Accepted as every arm's ``simulate`` takes it; the pythonfmu plant is
+        opened and freed each run (no pool yet).
 
     Returns
     -------

@@ -141,7 +141,7 @@ def _compiled_stretch(scenario: PlanarScenario, ctrl: PlanarController, plant, n
 def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: str = "fmu",
                  overrides=None, rate: float | None = None, t_end: float | None = None,
                  tol: float = 1e-10, controller: PlanarController | None = None,
-                 fmu=None) -> pd.DataFrame:
+                 fmu=None, pooled: bool = False) -> pd.DataFrame:
     """Co-simulate an arm scenario: the reference FMU (or scipy) under :class:`PlanarController`.
 
     Parameters
@@ -160,6 +160,10 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     controller : PlanarController, optional
     fmu : path-like, optional
         Another FMU with PlanarArm's variables.
+    pooled : bool
+        Take the FMU's instance from the process's pool and reset it for the
+        next run (:meth:`PlanarArmFMU.borrowed`; a sweep's runs), instead of
+        instantiating and freeing it; the rows are the same bit for bit.
 
     Returns
     -------
@@ -174,8 +178,11 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
     q0, dq0 = s.initial_joints()
     if plant in ("fmu", "fmu3"):
-        p = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=fmu, tol=tol,
-                         fmi_version=3 if plant == "fmu3" else 2)
+        fmu_options = dict(path=fmu, tol=tol, fmi_version=3 if plant == "fmu3" else 2)
+        if pooled:
+            with PlanarArmFMU.borrowed(s.arm, s.wall, q0, dq0, **fmu_options) as p:
+                return run_arm_loop(s, p, planar_law(s, controller))
+        p = PlanarArmFMU(s.arm, s.wall, q0, dq0, **fmu_options)
     elif plant == "reference":
         p = ReferenceArm(s.arm, s.wall, q0, dq0, rtol=tol)
     else:

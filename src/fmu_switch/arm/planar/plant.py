@@ -13,7 +13,9 @@ Both have ``start(t0)``, ``outputs() -> dict``, ``step(tau, h)``, ``close()``.
 from __future__ import annotations
 
 import atexit
+import contextlib
 import ctypes
+import os
 
 import shutil
 import threading
@@ -97,6 +99,31 @@ def _extracted(path: Path):
     return hit
 
 
+#: idle instances of :meth:`PlanarArmFMU.borrowed`, by file version
+_POOL: dict = {}
+_POOL_LOCK = threading.Lock()
+#: most idle instances the pool keeps
+POOL_SIZE = 8
+
+
+def _close_pool() -> None:
+    with _POOL_LOCK:
+        plants = [p for v in _POOL.values() for p in v]
+        _POOL.clear()
+    for p in plants:
+        p._free()
+
+
+def _forget_pool_in_child() -> None:
+    """A forked child must not free (or reuse) its parent's instances."""
+    _POOL.clear()
+
+
+atexit.register(_close_pool)
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool_in_child)
+
+
 class PlanarArmFMU:
     """The PlanarArm reference FMU in Co-Simulation, stepped by fmpy.
 
@@ -140,6 +167,73 @@ class PlanarArmFMU:
         self._v2 = self._md.fmiVersion.startswith("2")
         self.log: list[str] = []
         self.time = 0.0
+        self._keep = False          # close() resets the instance for the next run (borrowed)
+        self._idle = False          # reset by close(), ready for the next start
+        self._failed = False        # an FMI call failed in this run: the instance is freed, not reset
+
+    def configure(self, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, tol: float = 1e-10) -> None:
+        """The parameters and initial state of the next run (a reused instance's, before :meth:`start`).
+
+        Parameters
+        ----------
+        arm, wall, q0, dq0, tol
+            As for the constructor.
+        """
+        self._values = _start_values(arm, wall, q0, dq0)
+        self._values["tol"] = float(tol)
+
+    @classmethod
+    @contextlib.contextmanager
+    def borrowed(cls, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, path=None,
+                 tol: float = 1e-10, fmi_version: int = 2):
+        """A plant of the FMU file from the process's pool, configured for one run; handed back after the block.
+
+        The pool keeps the instance, its loaded library and bound calls
+        between runs: :meth:`close` (the arm loop's, at the run's end)
+        terminates and resets it (``fmi2Reset`` / ``fmi3Reset``) instead of
+        freeing it, and the next run of the same file sets its parameters
+        anew. An instance whose run saw a failed FMI call is freed, not kept;
+        a file changed on disk (size, mtime, inode) is opened anew; at most
+        :data:`POOL_SIZE` idle instances are kept.
+
+        Parameters
+        ----------
+        arm, wall, q0, dq0, path, tol, fmi_version
+            As for the constructor.
+
+        Yields
+        ------
+        PlanarArmFMU
+            To be started by the run.
+        """
+        path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
+        try:
+            st = path.stat()
+        except OSError:
+            st = None                               # the constructor names the missing file
+        key = None if st is None else (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
+        plant = None
+        with _POOL_LOCK:
+            idle = _POOL.get(key)
+            if idle:
+                plant = idle.pop()
+        if plant is None:
+            plant = cls(arm, wall, q0, dq0, path=path, tol=tol, fmi_version=fmi_version)
+        else:
+            plant.configure(arm, wall, q0, dq0, tol=tol)
+        plant._keep = key is not None
+        try:
+            yield plant
+        finally:
+            if plant._fmu is not None and not (plant._keep and plant._idle):
+                plant._free()                       # not reset by close(): not for another run
+            elif plant._fmu is not None:
+                with _POOL_LOCK:
+                    kept = _POOL.setdefault(key, [])
+                    spare = kept.pop(0) if sum(len(v) for v in _POOL.values()) >= POOL_SIZE and kept else None
+                    kept.append(plant)
+                if spare is not None:
+                    spare._free()
 
     def _logger(self, *args):
         # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
@@ -167,6 +261,7 @@ class PlanarArmFMU:
             raise FmuError(self._failure(exc)) from None
 
     def _failure(self, exc) -> str:
+        self._failed = True
         last = next((m for m in reversed(self.log) if m.startswith(("[Error]", "[Fatal]"))), None)
         return f"{self.path.name}: {exc}" + (f": {last}" if last else "")
 
@@ -175,18 +270,22 @@ class PlanarArmFMU:
         from fmpy import fmi2
         from fmpy.fmi3 import FMU3Slave
         md = self._md
-        cls = fmi2.FMU2Slave if self._v2 else FMU3Slave
-        # fmpy names the instantiation token of FMI 3 `guid` as well
-        self._fmu = fmpy_object(cls, guid=md.guid, unzipDirectory=self._dir,
-                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
+        self.log.clear()
+        self._failed = self._idle = False
+        if self._fmu is None:
+            cls = fmi2.FMU2Slave if self._v2 else FMU3Slave
+            # fmpy names the instantiation token of FMI 3 `guid` as well
+            self._fmu = fmpy_object(cls, guid=md.guid, unzipDirectory=self._dir,
+                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
+            if self._v2:
+                # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
+                cb = fmi2_callbacks(self)
+                self._callbacks = cb
+                self._fmu.instantiate(callbacks=cb, loggingOn=True)
+            else:
+                self._fmu.instantiate(loggingOn=True, logMessage=self._logger)
+        # else: an instance kept by borrowed(), reset by close(): instantiated, its start values back
         f = self._fmu
-        if self._v2:
-            # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
-            cb = fmi2_callbacks(self)
-            self._callbacks = cb
-            f.instantiate(callbacks=cb, loggingOn=True)
-        else:
-            f.instantiate(loggingOn=True, logMessage=self._logger)
         names = list(self._values)
         if self._v2:
             f.setupExperiment(startTime=t0)
@@ -288,17 +387,32 @@ class PlanarArmFMU:
             return error
 
     def close(self) -> None:
-        """Terminate and free the instance (the extraction stays for the next instance: :func:`_extracted`)."""
-        if self._fmu is not None:
+        """Terminate and free the instance, or reset it for the next run when :meth:`borrowed` keeps it.
+
+        The extraction stays for the next instance (:func:`_extracted`).
+        """
+        if self._fmu is None:
+            return
+        if self._keep and not self._failed:
             try:
                 self._fmu.terminate()
-            except Exception:      # an instance in the error state refuses terminate: free it anyway
+                self._fmu.reset()
+                self._idle = True
+                return
+            except Exception:      # an instance that does not reset is freed
                 pass
-            try:
-                self._fmu.freeInstance()
-            except Exception:      # not instantiated
-                pass
-            self._fmu = None
+        self._free()
+
+    def _free(self) -> None:
+        try:
+            self._fmu.terminate()
+        except Exception:          # an instance in the error state (or terminated) refuses terminate: free it anyway
+            pass
+        try:
+            self._fmu.freeInstance()
+        except Exception:          # not instantiated
+            pass
+        self._fmu = None
 
 
 class ReferenceArm(ReferencePlant):
