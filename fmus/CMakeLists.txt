@@ -76,9 +76,9 @@ endif ()
 set(INC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 set(SRC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 set(HEADERS2 ${INC}/fmi2Functions.h ${INC}/fmi2FunctionTypes.h
-             ${INC}/fmi2TypesPlatform.h ${INC}/fmu_model.h ${INC}/dense.h)
+             ${INC}/fmi2TypesPlatform.h ${INC}/fmu_model.h ${INC}/dense.h ${INC}/dopri5.h)
 set(HEADERS3 ${INC}/fmi3Functions.h ${INC}/fmi3FunctionTypes.h
-             ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h ${INC}/dense.h)
+             ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h ${INC}/dense.h ${INC}/dopri5.h)
 
 set(PACKED_FMUS)      # pairs: packed FMU in the build dir, its committed copy
 foreach (MODEL ${MODELS})

@@ -23,6 +23,7 @@
 #include <math.h>
 #include <string.h>
 #include "fmu_model.h"
+#include "dopri5.h"
 
 #define MAX_STEPS      2000000L  /* per doStep */
 #define MAX_CROSSINGS  100000
@@ -30,20 +31,8 @@
 
 static const double nominal[NX] = STATE_NOMINALS;
 
-/* Dormand-Prince 5(4) */
-static const double C2 = 1.0 / 5, C3 = 3.0 / 10, C4 = 4.0 / 5, C5 = 8.0 / 9;
-static const double A21 = 1.0 / 5;
-static const double A31 = 3.0 / 40, A32 = 9.0 / 40;
-static const double A41 = 44.0 / 45, A42 = -56.0 / 15, A43 = 32.0 / 9;
-static const double A51 = 19372.0 / 6561, A52 = -25360.0 / 2187, A53 = 64448.0 / 6561,
-                    A54 = -212.0 / 729;
-static const double A61 = 9017.0 / 3168, A62 = -355.0 / 33, A63 = 46732.0 / 5247,
-                    A64 = 49.0 / 176, A65 = -5103.0 / 18656;
-static const double B1 = 35.0 / 384, B3 = 500.0 / 1113, B4 = 125.0 / 192,
-                    B5 = -2187.0 / 6784, B6 = 11.0 / 84;
-/* 5th minus 4th order weights */
-static const double E1 = 71.0 / 57600, E3 = -71.0 / 16695, E4 = 71.0 / 1920,
-                    E5 = -17253.0 / 339200, E6 = 22.0 / 525, E7 = -1.0 / 40;
+/* Dormand-Prince 5(4): the tableau of fmus/include/dopri5.h, shared with the exporter's
+   adaptive integrators */
 
 /* one step of length h from z (k1 = f(z)); zn, k7 = f(zn), err */
 static void dpStep(const ModelData *d, int m, const double z[NX], const double u[NU],
@@ -51,24 +40,23 @@ static void dpStep(const ModelData *d, int m, const double z[NX], const double u
                    double err[NX]) {
     double k2[NX], k3[NX], k4[NX], k5[NX], k6[NX], y[NX];
     int i;
-    (void)C2; (void)C3; (void)C4; (void)C5;   /* autonomous within a step */
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * A21 * k1[i];
+    for (i = 0; i < NX; i++) y[i] = z[i] + h * a21 * k1[i];
     derivatives(d, m, y, u, k2);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (A31 * k1[i] + A32 * k2[i]);
+    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a31 * k1[i] + a32 * k2[i]);
     derivatives(d, m, y, u, k3);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
     derivatives(d, m, y, u, k4);
     for (i = 0; i < NX; i++)
-        y[i] = z[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        y[i] = z[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
     derivatives(d, m, y, u, k5);
     for (i = 0; i < NX; i++)
-        y[i] = z[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        y[i] = z[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
     derivatives(d, m, y, u, k6);
     for (i = 0; i < NX; i++)
-        zn[i] = z[i] + h * (B1 * k1[i] + B3 * k3[i] + B4 * k4[i] + B5 * k5[i] + B6 * k6[i]);
+        zn[i] = z[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
     derivatives(d, m, zn, u, k7);
     for (i = 0; i < NX; i++)
-        err[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+        err[i] = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i]);
 }
 
 static double errorNorm(const ModelData *d, const double z[NX], const double zn[NX],

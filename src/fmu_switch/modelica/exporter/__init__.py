@@ -127,8 +127,8 @@ def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = 
         (src / "model.c").write_text(files["model.c"], encoding="utf-8")
         # the compiled sources and the exporter's own headers
         for name in (*files["sources"], *files.get("headers", ())):
-            shutil.copy((FMUS / "src" / name) if (FMUS / "src" / name).is_file() else OWN_C / name,
-                        src / name)
+            found = next(d / name for d in (FMUS / "src", FMUS / "include", OWN_C) if (d / name).is_file())
+            shutil.copy(found, src / name)
         for name in HEADERS[fmi_version]:
             shutil.copy(FMUS / "include" / name, src / name)
         lib = tmp / "binaries" / plat / f"{ident}{suffix}"

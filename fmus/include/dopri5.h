@@ -1,8 +1,8 @@
 /* dopri5.h -- the Dormand-Prince 5(4) tableau and its continuous extension.
  *
- * Shared by the exporter's adaptive integrators (rk_flow.c for contact
- * models, event_flow.c for the generic event path); include after config.h
- * (NX). a_ij: the stages (the last row is the 5th-order solution), e_i: the
+ * Shared by PlanarArm's integrator (fmus/PlanarArm/integrator.c) and the
+ * exporter's adaptive integrators (rk_flow.c for contact models, event_flow.c for
+ * the generic event path); include after config.h (NX). a_ij: the stages (the last row is the 5th-order solution), e_i: the
  * error estimate, d_i: the dense-output coefficients (Hairer, Norsett, Wanner).
  */
 #ifndef FMU_SWITCH_DOPRI5_H
@@ -26,7 +26,7 @@ static const double
 /* the continuous extension of one step: z(t0 + theta dt) */
 typedef struct { double r1[NX], r2[NX], r3[NX], r4[NX], r5[NX]; } Dense;
 
-static void dense(const Dense *D, double theta, double z[NX]) {
+static inline void dense(const Dense *D, double theta, double z[NX]) {
     const double t1 = 1.0 - theta;
     int i;
     for (i = 0; i < NX; i++)
@@ -37,7 +37,7 @@ static void dense(const Dense *D, double theta, double z[NX]) {
 /* the error of a step that shrank to nothing on values that are not finite: the stages
    of a step of dt from z (k1 = f(z)), in order, until one has a value that is not a number
    (describeNotFinite, not_finite.h); else a plain note */
-static void notFiniteAlong(const ModelData *d, int mode, const double z[NX], const double k1[NX],
+static inline void notFiniteAlong(const ModelData *d, int mode, const double z[NX], const double k1[NX],
                            const double u[NU], double dt, char *msg, size_t size) {
     static const double a[6][6] = {
         {a21}, {a31, a32}, {a41, a42, a43}, {a51, a52, a53, a54},
