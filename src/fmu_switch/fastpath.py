@@ -26,7 +26,6 @@ import hashlib
 import inspect
 import math
 import os
-import shutil
 import subprocess
 import sys
 import sysconfig
@@ -36,6 +35,7 @@ from importlib import resources
 from pathlib import Path
 
 from .resources import cache_dir
+from .toolchain import c_compiler
 
 __all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "AdvanceContext",
            "fallback_reason", "make_context", "address", "c_expression", "law_c_source", "user_law_c"]
@@ -419,7 +419,7 @@ def load_user_law(law):
 
 
 def _compile(source: bytes, lib: Path) -> None:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    cc = c_compiler()
     if cc is None:
         raise RuntimeError("no C compiler found (cc, gcc, clang)")
     lib.parent.mkdir(parents=True, exist_ok=True)

@@ -44,11 +44,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import platform
-import shutil
 import subprocess
-import sys
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
@@ -60,6 +56,7 @@ import numpy as np
 
 from .errors import FmuError, ParameterError
 from .params import Scenario, wall_estimates
+from .toolchain import c_compiler, fmu_binary_folder
 
 __all__ = ["build_native_controller_fmu", "reference_table", "model_description", "VARIABLES",
            "MODEL_IDENTIFIER", "CFLAGS", "MAX_REFERENCE_ROWS", "law_source"]
@@ -325,21 +322,14 @@ def model_description(sc: Scenario, fmi_version: int, token: str, *, feedthrough
 
 def _binary_folder(fmi_version: int) -> tuple[str, str]:
     """The folder under ``binaries/`` and the library suffix of this platform."""
-    machine = platform.machine().lower()
-    arch = {"amd64": "x86_64", "x86_64": "x86_64", "arm64": "aarch64", "aarch64": "aarch64"}.get(machine, machine)
-    if sys.platform.startswith("linux"):
-        system, suffix, v2 = "linux", ".so", "linux64" if sys.maxsize > 2**32 else "linux32"
-    elif sys.platform == "darwin":
-        system, suffix, v2 = "darwin", ".dylib", "darwin64"
-    elif sys.platform == "win32":
-        system, suffix, v2 = "windows", ".dll", "win64" if sys.maxsize > 2**32 else "win32"
-    else:  # pragma: no cover - other systems
-        raise FmuError(f"the native controller FMU is built for Linux, macOS or Windows, not {sys.platform}")
-    return (v2 if fmi_version == 2 else f"{arch}-{system}"), suffix
+    try:
+        return fmu_binary_folder(fmi_version)
+    except ValueError as exc:  # pragma: no cover - other systems
+        raise FmuError(f"the native controller FMU: {exc}") from None
 
 
 def _compiler() -> str:
-    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+    cc = c_compiler()
     if cc is None:
         raise FmuError("the native controller FMU needs a C compiler (cc, gcc or clang; or $CC); "
                        "native=False (--python) builds the pythonfmu controller instead")

@@ -18,10 +18,8 @@ Example
 
 from __future__ import annotations
 
-import os
 import shutil
 import subprocess
-import sys
 import tempfile
 import zipfile
 from pathlib import Path
@@ -29,6 +27,7 @@ from pathlib import Path
 from ...errors import ExporterUnavailableError
 from ...results import atomic_write
 from ...resources import shipped
+from ...toolchain import c_compiler, fmu_binary_folder
 from .frontend import PACKAGE, find_python, missing, translate
 from .generate import generate
 
@@ -44,7 +43,7 @@ HEADERS = {2: ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", 
 
 
 def platform_folder(fmi_version: int = 2) -> tuple[str, str]:
-    """Platform folder and shared-library suffix of this machine.
+    """Platform folder and shared-library suffix of this machine (:func:`fmu_switch.toolchain.fmu_binary_folder`).
 
     Parameters
     ----------
@@ -55,27 +54,21 @@ def platform_folder(fmi_version: int = 2) -> tuple[str, str]:
     -------
     tuple of str
     """
-    if sys.platform.startswith("win"):
-        return ("win64" if fmi_version == 2 else "x86_64-windows"), ".dll"
-    if sys.platform == "darwin":
-        arch = "aarch64" if os.uname().machine == "arm64" else "x86_64"
-        return ("darwin64" if fmi_version == 2 else f"{arch}-darwin"), ".dylib"
-    arch = os.uname().machine
-    return ("linux64" if fmi_version == 2 else f"{arch}-linux"), ".so"
+    return fmu_binary_folder(fmi_version)
 
 
 def compiler() -> str:
-    """The C compiler: ``$CC``, else gcc, cc or clang on the PATH.
+    """The C compiler (:func:`fmu_switch.toolchain.c_compiler`).
 
     Raises
     ------
     ExporterUnavailableError
         None found.
     """
-    for name in (os.environ.get("CC"), "gcc", "cc", "clang"):
-        if name and shutil.which(name):
-            return shutil.which(name)
-    raise ExporterUnavailableError("no C compiler found (set $CC, or install gcc or clang)")
+    cc = c_compiler()
+    if cc is None:
+        raise ExporterUnavailableError("no C compiler found (set $CC, or install gcc or clang)")
+    return cc
 
 
 def export_fmu(model: str, out, package=None, python=None, keep_sources: bool = True,
