@@ -237,3 +237,29 @@ def test_coulomb_slide_stops_and_stays(fmus, h):
     s = np.minimum(m["time"], stop)
     assert np.max(np.abs(m["x"] - (2.0 * s - 0.3 * G * s ** 2 / 2))) <= 1e-7
     assert np.all(m["v"][m["time"] > stop + 1e-6] == 0.0)
+
+
+def test_fmi2_and_fmi3_descriptions_come_from_one_variable_list(fmus):
+    """The two modelDescription.xml of one model (Kick) differ only where the versions do:
+    the same variables with the same attributes (the derivative by index in FMI 2, by value
+    reference in FMI 3: compared as the variable it names), FMI 3's event indicators
+    declared, and the model structures name the same variables."""
+    from fmpy import read_model_description
+    two = read_model_description(str(fmus["Kick"]))
+    three = read_model_description(str(fmus["Kick3"]))
+    keys = ("name", "valueReference", "causality", "variability", "initial", "unit", "start",
+            "min", "max", "nominal", "description")
+
+    def table(md):
+        return {v.name: tuple(str(getattr(v, k, None)) for k in keys)
+                + ((v.derivative.name if v.derivative is not None else None),) for v in md.modelVariables}
+    a, b = table(two), table(three)
+    assert a == b and len(a) >= 7
+    # FMI 3 declares the event indicators (locals in both) as such
+    assert ({u.variable.name for u in three.eventIndicators}
+            == {n for n in a if n.startswith(("_event_", "_limit_margin"))})
+
+    def structure(md):
+        return ([u.variable.name for u in md.outputs], [u.variable.name for u in md.derivatives],
+                sorted(u.variable.name for u in md.initialUnknowns))
+    assert structure(two) == structure(three)

@@ -614,51 +614,75 @@ _LOG_CATEGORIES = """  <LogCategories>
     <Category name="logStatusError" description="Errors: refused calls and arguments, with the offending value"/>
   </LogCategories>"""
 
-def _xml(doc, rows, token, name, shared, nz=3) -> str:
-    units = sorted({r["unit"] for r in rows if r.get("unit")})
-    unit_xml = []
-    for u in units:
+def _unit_definitions(rows) -> str:
+    """<UnitDefinitions> entries, each unit with its SI base-unit exponents where known."""
+    out = []
+    for u in sorted({r["unit"] for r in rows if r.get("unit")}):
         b = base_units(u)
         if b is None:
-            unit_xml.append(f'    <Unit name="{escape(u)}"/>')
-        else:
-            attrs = " ".join(f'{k}="{b["exps"][k]}"' for k in _ORDER if k in b["exps"])
-            if b["factor"] != 1.0:
-                attrs += f' factor="{b["factor"]!r}"'
-            unit_xml.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
+            out.append(f'    <Unit name="{escape(u)}"/>')
+            continue
+        attrs = " ".join(f'{k}="{b["exps"][k]}"' for k in _ORDER if k in b["exps"])
+        if b["factor"] != 1.0:
+            attrs += f' factor="{b["factor"]!r}"'
+        out.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
+    return "\n".join(out)
+
+
+_Q = {chr(34): "&quot;"}
+
+
+def _attributes(vr: int, r: dict) -> tuple[list, list]:
+    """One variable's attributes, for both FMI versions: those of the variable element and
+    those of its type (FMI 2 puts them on <Real>, FMI 3 on <Float64> itself).  The
+    derivative is left out: FMI 2 names it by index, FMI 3 by value reference."""
+    own = [f'name="{escape(r["name"], _Q)}"', f'valueReference="{vr}"',
+           f'causality="{r["causality"]}"', f'variability="{r["variability"]}"']
+    if r.get("initial"):
+        own.append(f'initial="{r["initial"]}"')
+    typed = []
+    if r.get("unit"):
+        typed.append(f'unit="{escape(r["unit"])}"')
+    if r.get("start") is not None and (r["causality"] in ("parameter", "input")
+                                       or r.get("initial") == "exact"):
+        typed.append(f'start="{_xml_number(r["start"])}"')
+    if r.get("min") is not None and r["causality"] != "independent":
+        typed.append(f'min="{_xml_number(r["min"])}"')
+    if r.get("max") is not None and r["causality"] != "independent":
+        typed.append(f'max="{_xml_number(r["max"])}"')
+    if r.get("nominal"):
+        typed.append(f'nominal="{_xml_number(r["nominal"])}"')
+    return own, typed
+
+
+def _structure(rows, fmi_version: int) -> tuple[list, list, list]:
+    """Value references (0-based) of the outputs, the state derivatives and the initial
+    unknowns; the event indicators (FMI 3 variables) are not initial unknowns."""
+    outputs = [vr for vr, r in enumerate(rows) if r["causality"] == "output"]
+    ders = [vr for vr, r in enumerate(rows) if r.get("derivative")]
+    states = {r["derivative"] - 1 for r in rows if r.get("derivative")}
+    initial = sorted(vr for vr, r in enumerate(rows)
+                     if r.get("initial") in ("calculated", "approx") and not r.get("indicator")
+                     and (r["causality"] in ("output", "calculatedParameter") or r.get("derivative")
+                          or vr in states
+                          or (fmi_version == 2 and r["offset"].startswith("offsetof(ModelData, y["))))
+    return outputs, ders, initial
+
+
+def _xml(doc, rows, token, name, shared, nz=3) -> str:
+    """FMI 2.0 modelDescription.xml: <ScalarVariable> with <Real>, 1-based indices."""
     sources = "\n".join(f'      <File name="{f}"/>' for f in (*shared, "model.c"))
     var_xml = []
     for vr, r in enumerate(rows):
-        attrs = [f'name="{escape(r["name"], {chr(34): "&quot;"})}"', f'valueReference="{vr}"',
-                 f'causality="{r["causality"]}"', f'variability="{r["variability"]}"']
-        if r.get("initial"):
-            attrs.append(f'initial="{r["initial"]}"')
+        own, typed = _attributes(vr, r)
         if r.get("description"):
-            attrs.append(f'description="{escape(r["description"], {chr(34): "&quot;"})}"')
-        real = []
-        if r.get("unit"):
-            real.append(f'unit="{escape(r["unit"])}"')
-        if r.get("start") is not None and (r["causality"] in ("parameter", "input")
-                                           or r.get("initial") == "exact"):
-            real.append(f'start="{_xml_number(r["start"])}"')
-        if r.get("min") is not None and r["causality"] != "independent":
-            real.append(f'min="{_xml_number(r["min"])}"')
-        if r.get("max") is not None and r["causality"] != "independent":
-            real.append(f'max="{_xml_number(r["max"])}"')
-        if r.get("nominal"):
-            real.append(f'nominal="{_xml_number(r["nominal"])}"')
+            own.append(f'description="{escape(r["description"], _Q)}"')
         if r.get("derivative"):
-            real.append(f'derivative="{r["derivative"]}"')
-        var_xml.append(f'    <!-- index {vr + 1} -->\n    <ScalarVariable {" ".join(attrs)}>\n'
-                       f'      <Real {" ".join(real)}/>\n    </ScalarVariable>')
-    outputs = [vr + 1 for vr, r in enumerate(rows) if r["causality"] == "output"]
-    state_index = {r["derivative"] - 1 for r in rows if r.get("derivative")}
-    ders = [vr + 1 for vr, r in enumerate(rows) if r.get("derivative")]
-    initial = sorted(vr + 1 for vr, r in enumerate(rows)
-                     if r.get("initial") in ("calculated", "approx")
-                     and (r["causality"] in ("output", "calculatedParameter") or r.get("derivative")
-                          or r["offset"].startswith("offsetof(ModelData, y[")
-                          or vr in state_index))
+            typed.append(f'derivative="{r["derivative"]}"')
+        var_xml.append(f'    <!-- index {vr + 1} -->\n    <ScalarVariable {" ".join(own)}>\n'
+                       f'      <Real {" ".join(typed)}/>\n    </ScalarVariable>')
+    outputs, ders, initial = (
+        [vr + 1 for vr in part] for part in _structure(rows, 2))
 
     def unknowns(idx):
         return "\n".join(f'      <Unknown index="{i}"/>' for i in idx)
@@ -669,7 +693,7 @@ def _xml(doc, rows, token, name, shared, nz=3) -> str:
   fmiVersion="2.0"
   modelName="{escape(doc['qualified'])}"
   guid="{token}"
-  description="{escape(doc['description'], {chr(34): '&quot;'})}"
+  description="{escape(doc['description'], _Q)}"
   generationTool="fmu_switch.modelica.exporter ({escape(doc['frontend'])})"
   variableNamingConvention="structured"
   numberOfEventIndicators="{nz}">
@@ -689,7 +713,7 @@ def _xml(doc, rows, token, name, shared, nz=3) -> str:
   </CoSimulation>
 
   <UnitDefinitions>
-{chr(10).join(unit_xml)}
+{_unit_definitions(rows)}
   </UnitDefinitions>
 
 {_LOG_CATEGORIES}
@@ -726,47 +750,18 @@ def _build3(name, sources) -> str:
 
 
 def _xml3(doc, rows, token, name) -> str:
-    units = sorted({r["unit"] for r in rows if r.get("unit")})
-    unit_xml = []
-    for u in units:
-        b = base_units(u)
-        if b is None:
-            unit_xml.append(f'    <Unit name="{escape(u)}"/>')
-        else:
-            attrs = " ".join(f'{k}="{b["exps"][k]}"' for k in _ORDER if k in b["exps"])
-            if b["factor"] != 1.0:
-                attrs += f' factor="{b["factor"]!r}"'
-            unit_xml.append(f'    <Unit name="{escape(u)}"><BaseUnit {attrs}/></Unit>')
-    q = {chr(34): "&quot;"}
+    """FMI 3.0 modelDescription.xml: <Float64> variables, value references, event
+    indicators among the variables."""
     var_xml = []
     for vr, r in enumerate(rows):
-        attrs = [f'name="{escape(r["name"], q)}"', f'valueReference="{vr}"',
-                 f'causality="{r["causality"]}"', f'variability="{r["variability"]}"']
-        if r.get("initial"):
-            attrs.append(f'initial="{r["initial"]}"')
-        if r.get("unit"):
-            attrs.append(f'unit="{escape(r["unit"])}"')
-        if r.get("start") is not None and (r["causality"] in ("parameter", "input")
-                                           or r.get("initial") == "exact"):
-            attrs.append(f'start="{_xml_number(r["start"])}"')
-        if r.get("min") is not None and r["causality"] != "independent":
-            attrs.append(f'min="{_xml_number(r["min"])}"')
-        if r.get("max") is not None and r["causality"] != "independent":
-            attrs.append(f'max="{_xml_number(r["max"])}"')
-        if r.get("nominal"):
-            attrs.append(f'nominal="{_xml_number(r["nominal"])}"')
+        own, typed = _attributes(vr, r)
+        attrs = own + typed
         if r.get("derivative"):
             attrs.append(f'derivative="{r["derivative"] - 1}"')     # FMI 3: a value reference
         if r.get("description"):
-            attrs.append(f'description="{escape(r["description"], q)}"')
+            attrs.append(f'description="{escape(r["description"], _Q)}"')
         var_xml.append(f'    <Float64 {" ".join(attrs)}/>')
-    outputs = [vr for vr, r in enumerate(rows) if r["causality"] == "output"]
-    ders = [vr for vr, r in enumerate(rows) if r.get("derivative")]
-    states = {r["derivative"] - 1 for r in rows if r.get("derivative")}
-    initial = sorted(vr for vr, r in enumerate(rows)
-                     if r.get("initial") in ("calculated", "approx") and not r.get("indicator")
-                     and (r["causality"] in ("output", "calculatedParameter") or r.get("derivative")
-                          or vr in states))
+    outputs, ders, initial = _structure(rows, 3)
     indicators = [vr for vr, r in enumerate(rows) if r.get("indicator")]
     structure = "\n".join(
         [f'    <Output valueReference="{v}"/>' for v in outputs]
@@ -779,7 +774,7 @@ def _xml3(doc, rows, token, name) -> str:
   fmiVersion="3.0"
   modelName="{escape(doc['qualified'])}"
   instantiationToken="{token}"
-  description="{escape(doc['description'], q)}"
+  description="{escape(doc['description'], _Q)}"
   generationTool="fmu_switch.modelica.exporter ({escape(doc['frontend'])})"
   variableNamingConvention="structured">
   <ModelExchange modelIdentifier="{name}" canGetAndSetFMUState="true" canSerializeFMUState="true"/>
@@ -788,7 +783,7 @@ def _xml3(doc, rows, token, name) -> str:
     providesIntermediateUpdate="true" maxOutputDerivativeOrder="0"
     canGetAndSetFMUState="true" canSerializeFMUState="true"/>
   <UnitDefinitions>
-{chr(10).join(unit_xml)}
+{_unit_definitions(rows)}
   </UnitDefinitions>
 {_LOG_CATEGORIES}
   <DefaultExperiment startTime="0" stopTime="0.1" stepSize="1e-5"/>
