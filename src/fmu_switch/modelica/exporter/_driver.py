@@ -231,22 +231,83 @@ def _code_only(text: str) -> str:
     return re.sub(r'"(?:[^"\\]|\\.)*"|//[^\n]*|/\*.*?\*/', blank, text, flags=re.S)
 
 
+class _Job:
+    """One translation: the merged package, the model's qualified name, and the two helpers
+    every step uses (an expression in C, a parameter expression's value)."""
+
+    def __init__(self, root: Path, model: str):
+        self.merged = Merged(root)
+        package = root.name
+        self.qualified = model if model.startswith(package + ".") else f"{package}.{model}"
+
+    def line(self) -> int | None:
+        return _class_line(self.merged, self.qualified)
+
+    def c_of(self, node, symbols, what):
+        from modelica.sim.dialect import C  # noqa: PLC0415
+        from modelica.sim.emit import emit_expr  # noqa: PLC0415
+        try:
+            return emit_expr(node, symbols, dialect=C)
+        except Exception as exc:  # noqa: BLE001
+            raise Refused(f"{self.qualified}: {what} has no C translation: {exc}", what,
+                          self.line()) from None
+
+    @staticmethod
+    def value(node, env):
+        from modelica.ir.evaluate import evaluate  # noqa: PLC0415
+        try:
+            return float(evaluate(node, env))
+        except Exception:  # noqa: BLE001
+            return None
+
+
 def translate(root: Path, model: str) -> dict:
-    from modelica.ir import nodes as ir  # noqa: PLC0415
-    from modelica.ir.causalize import CausalizationError, causalize  # noqa: PLC0415
-    from modelica.ir.evaluate import evaluate  # noqa: PLC0415
+    """The JSON description of ``model`` (see the module's docstring), step by step."""
+    job = _Job(root, model)
+    flat = _flat_model(job)
+    flat, inputs, stops = _interface(flat)
+    system, code, emitter, events, when_tags = _system(job, flat)
+    params = list(system.parameters)
+    psym = {v.name: f"p[{k}]" for k, v in enumerate(params)}
+    zsym = {name: f"z[{k}]" for k, name in enumerate(system.states)}
+    env, plist = _parameters(job, system, params, inputs)
+    svars = _state_list(job, system, psym, env)
+    single = _one_relation(job, system, events, has_whens=bool(flat.whens))
+    event_list = None if single else _event_list(job.qualified, job.merged, system, events, emitter,
+                                                 psym, job.c_of, job.value, env, when_tags)
+    gap = _gap(job, system, events, zsym) if single else None
+    travel = _travel(job, system, stops, psym, zsym)
+    observed = list(emitter.observed)
+    top = _top_variables(flat, inputs, emitter, env)
+    for sv in svars:
+        sv["obs"] = observed.index(sv["name"])
+    line = job.line()
+    cls_comment = ""
+    if line:
+        m = re.search(r'\b(?:model|block|class)\s+\w+\s+"((?:[^"\\]|\\.)*)"',
+                      job.merged.text.split("\n")[line - 1])
+        cls_comment = m.group(1) if m else ""
+    file, fline = job.merged.where(line)
+    return {
+        "name": job.qualified.rsplit(".", 1)[-1], "qualified": job.qualified,
+        "description": cls_comment, "file": file, "line": fline,
+        "params": plist, "states": svars, "variables": top,
+        "nobs": len(observed),
+        "nw": len(observed) + len(emitter.watched) + (1 if emitter.switching is not None else 0),
+        "gap": gap, "travel": travel, "code": code, "events": event_list,
+        "affine": _affinity(system, params, env, gap, inputs, _configurations(event_list, emitter)),
+        "frontend": "modelica " + _version(),
+        "origins": _origins(system, observed, job.merged),
+    }
+
+
+def _flat_model(job: _Job):
+    """Parse, refuse what the front end cannot translate, flatten (errors with their line)."""
     from modelica.ir.flatten import FlattenError  # noqa: PLC0415
-    from modelica.ir.rewrite import names  # noqa: PLC0415
     from modelica.ir.source import flatten  # noqa: PLC0415
     from modelica.lang.lexer import ModelicaSyntaxError  # noqa: PLC0415
     from modelica.lang.parse import parse  # noqa: PLC0415
-    from modelica.sim import cgen  # noqa: PLC0415
-    from modelica.sim.dialect import C  # noqa: PLC0415
-    from modelica.sim.emit import EmitError, Emitter, emit_expr, is_terminate  # noqa: PLC0415
-
-    merged = Merged(root)
-    package = root.name
-    qualified = model if model.startswith(package + ".") else f"{package}.{model}"
+    merged, qualified = job.merged, job.qualified
     try:
         program = parse(merged.text, MERGED)
     except ModelicaSyntaxError as exc:
@@ -255,41 +316,50 @@ def translate(root: Path, model: str) -> dict:
     try:
         flat = flatten(program, qualified)
     except FlattenError as exc:
-        text = str(exc)
-        line = _span_line(text)
-        quoted = re.findall(r"'([A-Za-z_][\w.]*)'", text)
-        if line is None:
-            quoted = re.findall(r"'([A-Za-z_][\w.]*)'", text)
-            for q in quoted:
-                line = merged.line_of(rf"\b{re.escape(q.rsplit('.', 1)[-1])}\b")
-                if line:
-                    break
-        if line is None:
-            line = _class_line(merged, qualified)
-        unknown = re.search(r"unknown|not found|nothing named|no nested class", text)
-        construct = "unknown class" if unknown else "flattening"
-        named = f" {quoted[0]}" if unknown and quoted else ""
-        head = f"unknown class or name{named} in {qualified}" if unknown else f"cannot flatten {qualified}"
-        raise Refused(f"{head}: {_clean(text)}", construct, line) from None
+        raise _flatten_refusal(job, str(exc)) from None
     except (ValueError, TypeError, KeyError, IndexError) as exc:
         raise Refused(f"cannot flatten {qualified}: {_clean(str(exc))}", "flattening",
-                      _span_line(str(exc)) or _class_line(merged, qualified)) from None
-
+                      _span_line(str(exc)) or job.line()) from None
     # arrays left unflattened
     for v in flat.variables:
         if "[" in v.name and v.variability == "parameter" and v.binding is None and v.start is None:
             raise Refused(f"array parameter {v.name} has no value after flattening", "array",
-                          _class_line(merged, qualified))
+                          job.line())
+    return flat
 
-    # top-level inputs -> parameters (the generated C drops inputs); terminate() out of whens
+
+def _flatten_refusal(job: _Job, text: str) -> Refused:
+    """The front end's flattening error as a refusal naming the class or name and its line."""
+    line = _span_line(text)
+    quoted = re.findall(r"'([A-Za-z_][\w.]*)'", text)
+    if line is None:
+        for q in quoted:
+            line = job.merged.line_of(rf"\b{re.escape(q.rsplit('.', 1)[-1])}\b")
+            if line:
+                break
+    if line is None:
+        line = job.line()
+    unknown = re.search(r"unknown|not found|nothing named|no nested class", text)
+    construct = "unknown class" if unknown else "flattening"
+    named = f" {quoted[0]}" if unknown and quoted else ""
+    head = (f"unknown class or name{named} in {job.qualified}" if unknown
+            else f"cannot flatten {job.qualified}")
+    return Refused(f"{head}: {_clean(text)}", construct, line)
+
+
+def _interface(flat):
+    """Top-level inputs as parameters (the generated C drops inputs; the FMU writes them into
+    the parameter array) and terminate() out of the when-clauses (the FMU's travel limit
+    does the stop): the flat model, the inputs' names, the terminate conditions."""
+    from modelica.ir import nodes as ir  # noqa: PLC0415
+    from modelica.sim.emit import is_terminate  # noqa: PLC0415
     inputs = [v.name for v in flat.variables if v.causality == "input" and "." not in v.name]
     variables = tuple(
         dataclasses.replace(v, variability="parameter",
                             binding=v.start if v.start is not None else ir.RealLiteral(0.0))
         if v.name in inputs else v
         for v in flat.variables)
-    stops = []
-    whens = []
+    stops, whens = [], []
     for when in flat.whens:
         branches = []
         for branch in when.branches:
@@ -304,18 +374,27 @@ def translate(root: Path, model: str) -> dict:
             whens.append(dataclasses.replace(when, branches=tuple(branches)))
     # when-clauses with reinit()/pre()/discrete assignments stay in the model: the front
     # end emits their indicators and transitions (the event path of the FMU runs them)
-    flat = dataclasses.replace(flat, variables=variables, whens=tuple(whens))
+    return dataclasses.replace(flat, variables=variables, whens=tuple(whens)), inputs, stops
+
+
+def _system(job: _Job, flat):
+    """When-conditions lowered, the model causalized, its C unit and its events emitted."""
+    from modelica.ir.causalize import CausalizationError, causalize  # noqa: PLC0415
+    from modelica.sim import cgen  # noqa: PLC0415
+    from modelica.sim.dialect import C  # noqa: PLC0415
+    from modelica.sim.emit import EmitError, Emitter  # noqa: PLC0415
+    merged, qualified = job.merged, job.qualified
     try:
         flat, when_tags = lower(flat)
     except LoweringError as exc:
-        raise Refused(f"{qualified}: {exc}", "when-condition",
-                      _when_line(merged, qualified)) from None
+        raise Refused(f"{qualified}: {exc}", "when-condition", _when_line(merged, qualified)) from None
     try:
         system = causalize(flat)
     except CausalizationError as exc:
         text = _clean(str(exc))
-        construct = "unbalanced model" if re.search(r"equation|variable|unknown|balanc|singular|match", text, re.I) else "causalization"
-        raise Refused(f"{construct} {qualified}: {text}", construct, _class_line(merged, qualified)) from None
+        construct = ("unbalanced model" if re.search(r"equation|variable|unknown|balanc|singular|match",
+                                                     text, re.I) else "causalization")
+        raise Refused(f"{construct} {qualified}: {text}", construct, job.line()) from None
     try:
         code = cgen.unit(system)
         emitter = Emitter(system, dialect=C)
@@ -325,34 +404,17 @@ def translate(root: Path, model: str) -> dict:
         quoted = re.findall(r"'([^']+)'", text)
         line = _span_line(text) or (
             _when_line(merged, qualified, quoted[0] if quoted else None)
-            if re.search(r"when|reinit", text) else None) or _class_line(merged, qualified)
+            if re.search(r"when|reinit", text) else None) or job.line()
         raise Refused(f"{qualified}: no C translation: {_clean(text)}", "code generation",
                       line) from None
+    return system, code, emitter, events, when_tags
 
-    params = list(system.parameters)
-    pslot = {v.name: k for k, v in enumerate(params)}
-    psym = {v.name: f"p[{k}]" for k, v in enumerate(params)}
-    states = list(system.states)
-    zsym = {name: f"z[{k}]" for k, name in enumerate(states)}
 
-    def c_of(node, symbols, what):
-        try:
-            return emit_expr(node, symbols, dialect=C)
-        except Exception as exc:  # noqa: BLE001
-            raise Refused(f"{qualified}: {what} has no C translation: {exc}", what,
-                          _class_line(merged, qualified)) from None
-
-    def value(node, env):
-        try:
-            return float(evaluate(node, env))
-        except Exception:  # noqa: BLE001
-            return None
-
-    # parameters: independent (a literal value) or dependent (C expression of others)
+def _parameter_order(job: _Job, params):
+    """Parameters in dependency order with their values: ``(env, [(v, node, dependent)])``."""
+    from modelica.ir.rewrite import names  # noqa: PLC0415
     env: dict[str, float] = {}
-    plist = []
-    pending = list(params)
-    order = []
+    pending, order = list(params), []
     for _ in range(len(params) + 1):
         rest = []
         for v in pending:
@@ -361,7 +423,7 @@ def translate(root: Path, model: str) -> dict:
             if refs - set(env):
                 rest.append(v)
                 continue
-            env[v.name] = value(node, env) if node is not None else 0.0
+            env[v.name] = job.value(node, env) if node is not None else 0.0
             order.append((v, node, bool(refs)))
         pending = rest
         if not pending:
@@ -372,27 +434,36 @@ def translate(root: Path, model: str) -> dict:
         refs = sorted(set(names(v.binding if v.binding is not None else v.start)) - set(env))
         owner, _, attr = v.name.rpartition(".")
         attr = attr.split("[", 1)[0]
-        line = (merged.line_of(rf"\b{re.escape(owner.rsplit('.', 1)[-1])}\s*\(.*\b{re.escape(attr)}\s*=")
-                if owner else None) or _class_line(merged, qualified)
+        line = (job.merged.line_of(rf"\b{re.escape(owner.rsplit('.', 1)[-1])}\s*\(.*\b{re.escape(attr)}\s*=")
+                if owner else None) or job.line()
         raise Refused(f"array parameter {v.name.split('[', 1)[0]} is modified from outside "
-                      f"({owner or qualified}({attr} = {', '.join(refs)})) and the front end leaves "
+                      f"({owner or job.qualified}({attr} = {', '.join(refs)})) and the front end leaves "
                       "the array unflattened; give the elements instead, e.g. "
                       f"{attr} = {{{refs[0] if refs else 'k'}[1], ...}} or move the value into the component",
                       "array", line)
     if pending:
-        raise Refused(f"{qualified}: parameters {', '.join(v.name for v in pending)} depend on "
-                      "each other in a cycle or on non-parameters", "parameter",
-                      _class_line(merged, qualified))
+        raise Refused(f"{job.qualified}: parameters {', '.join(v.name for v in pending)} depend on "
+                      "each other in a cycle or on non-parameters", "parameter", job.line())
+    return env, order
+
+
+def _parameters(job: _Job, system, params, inputs):
+    """The parameters (independent: a value; dependent: a C expression of others; inputs),
+    with their ranges (min/max, and assert() bounds)."""
+    env, order = _parameter_order(job, params)
+    pslot = {v.name: k for k, v in enumerate(params)}
+    psym = {v.name: f"p[{k}]" for k, v in enumerate(params)}
     ranges = _assert_ranges(system, env, params)
+    plist = []
     for v, node, dependent in order:
-        lo = value(v.minimum, env) if v.minimum is not None else None
-        hi = value(v.maximum, env) if v.maximum is not None else None
+        lo = job.value(v.minimum, env) if v.minimum is not None else None
+        hi = job.value(v.maximum, env) if v.maximum is not None else None
         strict = ranges.get(v.name, {})
         plist.append({
             "name": v.name, "slot": pslot[v.name],
             "kind": "input" if v.name in inputs else ("dependent" if dependent else "parameter"),
             "value": env[v.name],
-            "expr": c_of(node, psym, f"binding of {v.name}") if dependent else None,
+            "expr": job.c_of(node, psym, f"binding of {v.name}") if dependent else None,
             "unit": v.unit or "", "description": v.comment or "",
             "min": lo, "max": hi,
             "min_exclusive": bool(strict.get("min_exclusive")) and lo is not None and strict.get("min") == lo,
@@ -405,58 +476,77 @@ def translate(root: Path, model: str) -> dict:
         if strict.get("max") is not None and (hi is None or strict["max"] < hi):
             plist[-1]["max"] = strict["max"]
             plist[-1]["max_exclusive"] = strict.get("max_exclusive", False)
+    return env, plist
 
+
+def _state_list(job: _Job, system, psym, env):
+    """The states: derivative name, start value (a parameter expression in C), nominal."""
+    from modelica.ir import nodes as ir  # noqa: PLC0415
+    from modelica.ir.rewrite import names  # noqa: PLC0415
     svars = []
-    for k, name in enumerate(states):
+    for name in system.states:
         v = system[name]
         start = v.start if v.start is not None else ir.RealLiteral(0.0)
         if set(names(start)) - set(psym):
-            raise Refused(f"{qualified}: start value of state {name} is not a parameter expression",
-                          "start value", _class_line(merged, qualified))
+            raise Refused(f"{job.qualified}: start value of state {name} is not a parameter expression",
+                          "start value", job.line())
         svars.append({
             "name": name, "der": system.derivative[name],
-            "start": c_of(start, psym, f"start of {name}"),
-            "nominal": value(v.nominal, env) if v.nominal is not None else None,
+            "start": job.c_of(start, psym, f"start of {name}"),
+            "nominal": job.value(v.nominal, env) if v.nominal is not None else None,
             "unit": v.unit or "", "description": v.comment or "",
         })
+    return svars
 
-    # the switching relations (latched) and the terminate-whens
-    relations = [e for e in events if e.trigger.latch is not None]
+
+def _one_relation(job: _Job, system, events, has_whens: bool) -> bool:
+    """One relation of the states and no when-clause: the shared layer's contact mode (and
+    its exact flow); anything else takes the generic event path (every relation and
+    when-condition an event indicator, event iteration on the front end's transitions)."""
+    from modelica.ir.rewrite import names  # noqa: PLC0415
     if any(e.trigger.switch is not None for e in events):
-        raise Refused(f"{qualified}: the front end switches between state sets (dynamic state "
+        raise Refused(f"{job.qualified}: the front end switches between state sets (dynamic state "
                       "selection); the FMU has one fixed set of states", "state selection",
-                      _class_line(merged, qualified))
-    # one relation of the states and no when-clause: the shared layer's contact mode (and
-    # its exact flow); anything else: the generic event path (every relation and
-    # when-condition an event indicator, event iteration on the front end's transitions)
-    single = (not whens and len(relations) <= 1
-              and not any(set(names(e.indicator)) - set(states) for e in relations))
-    event_list = None if single else _event_list(qualified, merged, system, events, emitter, psym,
-                                                 c_of, value, env, when_tags)
-    gap = None
-    if relations and single:
-        rel = relations[0]
-        if set(names(rel.indicator)) - set(states):
-            raise Refused(f"{qualified}: the switching relation {rel.trigger.condition} must be a "
-                          "relation of the states alone", "relation", _class_line(merged, qualified))
-        gap = {"latch": rel.trigger.latch, "expr": c_of(rel.indicator, zsym, "relation"),
-               "condition": rel.trigger.condition}
-    travel = None
+                      job.line())
+    relations = [e for e in events if e.trigger.latch is not None]
+    return (not has_whens and len(relations) <= 1
+            and not any(set(names(e.indicator)) - set(system.states) for e in relations))
+
+
+def _gap(job: _Job, system, events, zsym):
+    """The contact gap of a one-relation model: its latch slot and its indicator in C."""
+    relations = [e for e in events if e.trigger.latch is not None]
+    if not relations:
+        return None
+    rel = relations[0]
+    return {"latch": rel.trigger.latch, "expr": job.c_of(rel.indicator, zsym, "relation"),
+            "condition": rel.trigger.condition}
+
+
+def _travel(job: _Job, system, stops, psym, zsym):
+    """``when abs(<state>) >= <parameter> then terminate(...)``: the FMU's travel limit."""
+    from modelica.ir import nodes as ir  # noqa: PLC0415
+    from modelica.ir.rewrite import names  # noqa: PLC0415
     if len(stops) > 1:
-        raise Refused(f"{qualified}: more than one terminate() when-clause", "terminate",
-                      _class_line(merged, qualified))
+        raise Refused(f"{job.qualified}: more than one terminate() when-clause", "terminate", job.line())
+    travel = None
     for cond in stops:
         ok = (isinstance(cond, ir.Binary) and cond.op in (">=", ">")
               and isinstance(cond.lhs, ir.Call) and cond.lhs.name == "abs" and len(cond.lhs.args) == 1)
         if ok:
-            arg = system.aliases.get(cond.lhs.args[0].name, cond.lhs.args[0]) if isinstance(cond.lhs.args[0], ir.Ref) else cond.lhs.args[0]
-            ok = not (set(names(arg)) - set(states)) and not (set(names(cond.rhs)) - set(psym))
+            arg = cond.lhs.args[0]
+            arg = system.aliases.get(arg.name, arg) if isinstance(arg, ir.Ref) else arg
+            ok = not (set(names(arg)) - set(system.states)) and not (set(names(cond.rhs)) - set(psym))
         if not ok:
-            raise Refused(f"{qualified}: terminate() is supported as a travel limit "
+            raise Refused(f"{job.qualified}: terminate() is supported as a travel limit "
                           "`when abs(<state>) >= <parameter> then terminate(...)` only",
-                          "terminate", merged.line_of(r"\bterminate\s*\(", (_class_line(merged, qualified) or 1) - 1))
-        travel = {"expr": c_of(arg, zsym, "travel"), "limit": c_of(cond.rhs, psym, "travel limit")}
+                          "terminate", job.merged.line_of(r"\bterminate\s*\(", (job.line() or 1) - 1))
+        travel = {"expr": job.c_of(arg, zsym, "travel"), "limit": job.c_of(cond.rhs, psym, "travel limit")}
+    return travel
 
+
+def _top_variables(flat, inputs, emitter, env):
+    """The model's own Real and Integer variables that become FMU variables."""
     top = []
     observed = list(emitter.observed)
     remembered = set(emitter.remembered)
@@ -470,28 +560,9 @@ def translate(root: Path, model: str) -> dict:
                     "variability": "discrete" if v.name in remembered else "continuous",
                     "obs": observed.index(v.name), "unit": v.unit or "",
                     "description": v.comment or "",
-                    "min": value(v.minimum, env) if v.minimum is not None else None,
-                    "max": value(v.maximum, env) if v.maximum is not None else None})
-    for s in svars:
-        s["obs"] = observed.index(s["name"])
-
-    cls_comment = ""
-    line = _class_line(merged, qualified)
-    if line:
-        m = re.search(r'\b(?:model|block|class)\s+\w+\s+"((?:[^"\\]|\\.)*)"', merged.text.split("\n")[line - 1])
-        cls_comment = m.group(1) if m else ""
-    file, fline = merged.where(line)
-    return {
-        "name": qualified.rsplit(".", 1)[-1], "qualified": qualified, "description": cls_comment,
-        "file": file, "line": fline,
-        "params": plist, "states": svars, "variables": top,
-        "nobs": len(observed), "nw": len(observed) + len(emitter.watched) + (1 if emitter.switching is not None else 0),
-        "gap": gap, "travel": travel, "code": code, "events": event_list,
-        "affine": _affinity(system, params, env, gap, inputs, _configurations(event_list, emitter)),
-        "frontend": "modelica " + _version(),
-        "origins": _origins(system, observed, merged),
-    }
-
+                    "min": _Job.value(v.minimum, env) if v.minimum is not None else None,
+                    "max": _Job.value(v.maximum, env) if v.maximum is not None else None})
+    return top
 
 def _event_list(qualified, merged, system, events, emitter, psym, c_of, value, env,
                 when_tags) -> dict:

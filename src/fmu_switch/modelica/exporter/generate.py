@@ -119,47 +119,98 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
         ``integrator="exact"`` on a model that is not piecewise affine in (state, input);
         a model that depends on time explicitly, or has no state.
     """
+    if fmi_version not in (2, 3):
+        raise ValueError(f"fmi_version = {fmi_version!r}; expected 2 or 3")
+    use = _integrator(doc, integrator)
+    name, events = doc["name"], doc.get("events")
+    params, states = doc["params"], doc["states"]
+    inputs = [p for p in params if p["kind"] == "input"]
+    rows, nz = _rows(doc)
+    body = _model_c(doc, rows, params, states, inputs, doc["gap"], doc["travel"], events)
+    token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "fmu_switch:" + name + body)) + "}"
+    sources, headers = _sources(use, events, fmi_version)
+    out = {"config.h": _config_h(doc, token, nz, len(inputs)), "model.c": body, "identifier": name,
+           "variables": rows, "sources": sources, "headers": headers, "integrator": use,
+           "fmi_version": fmi_version}
+    if fmi_version == 2:
+        out["modelDescription.xml"] = _xml(doc, rows, token, name, sources, nz)
+    else:
+        out["modelDescription.xml"] = _xml3(doc, rows, token, name)
+        out["buildDescription.xml"] = _build3(name, sources)
+    return out
+
+
+def _integrator(doc: dict, integrator: str) -> str:
+    """The Co-Simulation integrator a model gets (see :func:`generate`), or a refusal."""
     name = doc["name"]
+    where = {"file": doc.get("file", ""), "line": doc.get("line", 0)}
     if not re.fullmatch(r"[A-Za-z_]\w*", name):
         raise ModelicaExportError(f"model name {name!r} is not a C identifier", construct="name")
     if not doc["states"]:
         raise ModelicaExportError(f"{doc['qualified']} has no continuous state; the exact-flow "
-                                  "back end needs at least one", construct="states",
-                                  file=doc.get("file", ""), line=doc.get("line", 0))
+                                  "back end needs at least one", construct="states", **where)
     aff = doc["affine"]
     if not aff["affine"] and integrator == "exact":
         raise ModelicaExportError(
             f"{doc['qualified']} is not piecewise affine in (state, input) (relative defect "
             f"{aff['defect']:.3g} of f(a z1 + (1-a) z2) against a f(z1) + (1-a) f(z2)); the "
             "exact-flow Co-Simulation back end needs an affine right-hand side per mode",
-            construct="nonlinear right-hand side", file=doc.get("file", ""), line=doc.get("line", 0))
+            construct="nonlinear right-hand side", **where)
     if integrator not in ("auto", "exact", "rk"):
         raise ValueError(f"integrator = {integrator!r}; expected 'auto', 'exact' or 'rk'")
-    events = doc.get("events")
-    use = "exact" if (integrator == "exact" or (integrator == "auto" and aff["affine"])) else "rk"
-    if events:
-        # the generic event path: exact flow per discrete configuration, or adaptive
-        use = "events-exact" if use == "exact" else "events-rk"
-    flow_source = {"exact": "flow.c", "rk": "rk_flow.c", "events-exact": "event_exact.c",
-                   "events-rk": "event_flow.c"}[use]
     if not aff.get("time_invariant", True):
         raise ModelicaExportError(
             f"{doc['qualified']} depends on time explicitly (its right-hand side changes by "
             f"{aff['drift']:.3g} relative between t = 0 and a later t at the same state); the "
             "exact-flow back end needs a time-invariant plant: make the time-varying signal an input",
-            construct="time-varying right-hand side", file=doc.get("file", ""), line=doc.get("line", 0))
-    params = doc["params"]
-    states = doc["states"]
-    inputs = [p for p in params if p["kind"] == "input"]
-    np_, nx, nu = len(params), len(states), len(inputs)
-    nobs, nw = doc["nobs"], doc["nw"]
-    gap, travel = doc["gap"], doc["travel"]
+            construct="time-varying right-hand side", **where)
+    use = "exact" if (integrator == "exact" or (integrator == "auto" and aff["affine"])) else "rk"
+    # the generic event path: exact flow per discrete configuration, or adaptive
+    return ("events-" + use) if doc.get("events") else use
 
-    # the FMU variables: (name, causality, variability, kind, offset expr, info)
+
+def _sources(use: str, events, fmi_version: int) -> tuple[tuple, tuple]:
+    """The shared C an FMU compiles, and the headers it needs beside fmus/include's: the FMI
+    layer with the model's event hooks (fmu_model.h): one contact relation
+    (fmus/src/contact_events.c) or the generic event path (c/event_core.c); the integrator;
+    the exact flows' matrix exponential (fmus/src/expm.c)."""
+    flow_source = {"exact": "flow.c", "rk": "rk_flow.c", "events-exact": "event_exact.c",
+                   "events-rk": "event_flow.c"}[use]
+    hooks = "event_core.c" if events else "contact_events.c"
+    expm = ("expm.c",) if use in ("exact", "events-exact") else ()
+    sources = ("fmu_core.c", hooks, flow_source, *expm, f"fmi{fmi_version}Functions.c")
+    headers = ("not_finite.h",) + (("fmu_events.h",) if events else ())
+    if use in ("rk", "events-rk"):
+        headers += ("dopri5.h",)          # the adaptive integrators' tableau
+    return sources, headers
+
+
+def _rows(doc: dict) -> tuple[list, int]:
+    """The FMU variables (name, causality, variability, kind, ModelData offset, ...) in
+    value-reference order, and the number of event indicators."""
+    events = doc.get("events")
     rows: list[dict] = [{"name": "time", "causality": "independent", "variability": "continuous",
                          "kind": "VarIndependent", "offset": "0", "unit": "s",
                          "description": "Simulation time"}]
-    discrete = {dv["name"]: dv for dv in (events or {}).get("discrete", ())}
+    rows += _model_rows(doc)
+    rows += _state_rows(doc, rows)
+    indicators = _indicator_names(doc)
+    for k, (iname, text) in enumerate(indicators):
+        rows.append({"name": iname, "causality": "local", "variability": "continuous",
+                     "kind": "VarLocal", "offset": f"offsetof(ModelData, ind[{k}])", "unit": "",
+                     "description": text, "indicator": True})
+    names = [r["name"] for r in rows]
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise ModelicaExportError(f"{doc['qualified']}: variable names {dup} occur twice",
+                                  construct="names")
+    return rows, (len(events["list"]) + 2 if events else 3)
+
+
+def _model_rows(doc: dict) -> list:
+    """The model's variables, then its inputs and parameters."""
+    rows = []
+    discrete = {dv["name"]: dv for dv in (doc.get("events") or {}).get("discrete", ())}
     for v in doc["variables"]:
         row = {**v, "variability": v.get("variability", "continuous"),
                "kind": "VarOutput" if v["causality"] == "output" else "VarLocal",
@@ -172,7 +223,7 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
             if dv["start_literal"]:
                 row["initial"], row["start"] = "exact", dv["start_value"]
         rows.append(row)
-    for p in params:
+    for p in doc["params"]:
         if p["kind"] == "input":
             rows.append({**p, "causality": "input", "variability": "continuous", "kind": "VarInput",
                          "offset": f"offsetof(ModelData, p[{p['slot']}])", "start": p["value"]})
@@ -183,13 +234,21 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
             rows.append({**p, "causality": "calculatedParameter", "variability": "fixed",
                          "kind": "VarLocal", "offset": f"offsetof(ModelData, p[{p['slot']}])",
                          "initial": "calculated"})
+    return rows
+
+
+def _state_rows(doc: dict, before: list) -> list:
+    """The states that are not top-level variables already, then every state's derivative
+    (with the index of its state: FMI 2's ``derivative`` attribute)."""
+    rows = []
+    states = doc["states"]
     state_rows = {}
-    top_rows = {r["name"]: i for i, r in enumerate(rows)}
+    top_rows = {r["name"]: i for i, r in enumerate(before)}
     for k, s in enumerate(states):
         if s["name"] in top_rows:       # a top-level state: its own row (read via observe)
             state_rows[s["name"]] = top_rows[s["name"]]
             continue
-        state_rows[s["name"]] = len(rows)
+        state_rows[s["name"]] = len(before) + len(rows)
         rows.append({**s, "causality": "local", "variability": "continuous", "kind": "VarLocal",
                      "offset": f"offsetof(ModelData, y[{k}])", "initial": "calculated"})
     for k, s in enumerate(states):
@@ -197,35 +256,31 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
                      "kind": "VarLocal", "offset": f"offsetof(ModelData, dy[{k}])",
                      "unit": "", "description": f"time derivative of {s['name']}",
                      "derivative": state_rows[s["name"]] + 1, "initial": "calculated"})
-    cond = gap["condition"] if gap else "none"
-    if events:
-        ev = events["list"]
-        nz = len(ev) + 2
-        indicators = [(f"_event_{k}", f"event indicator {k + 1} of {nz}: the "
-                       f"{'relation' if e['kind'] == 'relation' else 'when-condition'} "
-                       f"{e['condition']}, > 0 while true") for k, e in enumerate(ev)]
-        indicators += [("_limit_margin_up", f"event indicator {nz - 1} of {nz}: travel limit minus travel"),
-                       ("_limit_margin_down", f"event indicator {nz} of {nz}: travel limit plus travel")]
-    else:
-        nz = 3
-        indicators = (
-            ("_event_gap", f"event indicator 1 of 3: the switching relation {cond}, > 0 while true"),
-            ("_limit_margin_up", "event indicator 2 of 3: travel limit minus travel"),
-            ("_limit_margin_down", "event indicator 3 of 3: travel limit plus travel"))
-    for k, (iname, text) in enumerate(indicators):
-        rows.append({"name": iname, "causality": "local", "variability": "continuous",
-                     "kind": "VarLocal", "offset": f"offsetof(ModelData, ind[{k}])", "unit": "",
-                     "description": text, "indicator": True})
-    names = [r["name"] for r in rows]
-    if len(set(names)) != len(names):
-        dup = sorted({n for n in names if names.count(n) > 1})
-        raise ModelicaExportError(f"{doc['qualified']}: variable names {dup} occur twice",
-                                  construct="names")
+    return rows
 
-    body = _model_c(doc, rows, params, states, inputs, gap, travel, events)
-    token = "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "fmu_switch:" + name + body)) + "}"
+
+def _indicator_names(doc: dict) -> list:
+    """The event indicators as (variable name, description)."""
+    events, gap = doc.get("events"), doc["gap"]
+    if not events:
+        cond = gap["condition"] if gap else "none"
+        return [("_event_gap", f"event indicator 1 of 3: the switching relation {cond}, > 0 while true"),
+                ("_limit_margin_up", "event indicator 2 of 3: travel limit minus travel"),
+                ("_limit_margin_down", "event indicator 3 of 3: travel limit plus travel")]
+    ev = events["list"]
+    nz = len(ev) + 2
+    return ([(f"_event_{k}", f"event indicator {k + 1} of {nz}: the "
+              f"{'relation' if e['kind'] == 'relation' else 'when-condition'} "
+              f"{e['condition']}, > 0 while true") for k, e in enumerate(ev)]
+            + [("_limit_margin_up", f"event indicator {nz - 1} of {nz}: travel limit minus travel"),
+               ("_limit_margin_down", f"event indicator {nz} of {nz}: travel limit plus travel")])
+
+
+def _config_h(doc: dict, token: str, nz: int, nu: int) -> str:
+    """config.h: the sizes, the state nominals and ModelData of fmu_model.h."""
+    name, events, states = doc["name"], doc.get("events"), doc["states"]
     nominals = ", ".join(_c_double(s["nominal"] or 1.0) for s in states)
-    config = f"""/* {name}: generated by fmu_switch.modelica.exporter from {doc['qualified']}
+    return f"""/* {name}: generated by fmu_switch.modelica.exporter from {doc['qualified']}
  * ({doc['frontend']}).  Do not edit: re-export the Modelica model. */
 #ifndef CONFIG_H
 #define CONFIG_H
@@ -233,12 +288,12 @@ def generate(doc: dict, integrator: str = "auto", fmi_version: int = 2) -> dict:
 #define MODEL_IDENTIFIER_STRING "{name}"
 #define INSTANTIATION_TOKEN "{token}"
 
-#define NX {nx}  /* continuous states */
+#define NX {len(states)}  /* continuous states */
 {_nz_define(events, nz)}
 #define NU {max(nu, 1)}  /* inputs{' (none: one dummy)' if nu == 0 else ''} */
-#define NP {np_}  /* parameters of the generated code (inputs among them) */
-#define NOBS {nobs}  /* observed variables */
-#define NW {nw}  /* workspace: observed slots, latches */
+#define NP {len(doc["params"])}  /* parameters of the generated code (inputs among them) */
+#define NOBS {doc["nobs"]}  /* observed variables */
+#define NW {doc["nw"]}  /* workspace: observed slots, latches */
 
 #define STATE_NOMINALS {{{nominals}}}
 
@@ -256,25 +311,6 @@ typedef struct {{
 
 #endif
 """
-    if fmi_version not in (2, 3):
-        raise ValueError(f"fmi_version = {fmi_version!r}; expected 2 or 3")
-    # the shared FMI layer with the model's event hooks (fmu_model.h): one contact
-    # relation (fmus/src/contact_events.c) or the generic event path (c/event_core.c); the
-    # exact flows' matrix exponential (fmus/src/expm.c)
-    hooks = "event_core.c" if events else "contact_events.c"
-    expm = ("expm.c",) if use in ("exact", "events-exact") else ()
-    sources = ("fmu_core.c", hooks, flow_source, *expm, f"fmi{fmi_version}Functions.c")
-    headers = ("not_finite.h",) + (("fmu_events.h",) if events else ())
-    if use in ("rk", "events-rk"):
-        headers += ("dopri5.h",)          # the adaptive integrators' tableau
-    out = {"config.h": config, "model.c": body, "identifier": name, "variables": rows,
-           "sources": sources, "headers": headers, "integrator": use, "fmi_version": fmi_version}
-    if fmi_version == 2:
-        out["modelDescription.xml"] = _xml(doc, rows, token, name, sources, nz)
-    else:
-        out["modelDescription.xml"] = _xml3(doc, rows, token, name)
-        out["buildDescription.xml"] = _build3(name, sources)
-    return out
 
 
 def _event_summary(events) -> str:
