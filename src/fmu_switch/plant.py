@@ -81,6 +81,53 @@ if hasattr(os, "register_at_fork"):
     os.register_at_fork(after_in_child=_forget_pool_in_child)
 
 
+def pool_take(key):
+    """An idle plant of ``key`` from the process's pool (the most recently used), or None.
+
+    ``key`` is ``(path, version, ...)``: the plants of the same path at
+    another version (the file changed) are closed. Shared by
+    :meth:`PlantFMU.borrowed` and the arms' FMUs (``PlanarArmFMU.borrowed``).
+
+    Parameters
+    ----------
+    key : tuple
+        The resolved path, the file's version, then the plant's options.
+    """
+    plant, stale = None, []
+    with _POOL_LOCK:
+        for k in [k for k in _POOL if k[0] == key[0] and k[1] != key[1]]:
+            stale += _POOL.pop(k)               # the file changed: its old plants go
+        idle = _POOL.get(key)
+        if idle:
+            plant = idle.pop()
+            _POOL[key] = _POOL.pop(key)         # most recently used last
+    for old in stale:
+        old.close()
+    return plant
+
+
+def pool_give(key, plant) -> None:
+    """Hand an open plant back to the pool under ``key``; beyond :data:`POOL_SIZE` the least recently used are closed.
+
+    Parameters
+    ----------
+    key : tuple
+        As for :func:`pool_take`.
+    plant : object
+        An open plant, ready for its next run; ``close()`` frees it.
+    """
+    evicted = []
+    with _POOL_LOCK:
+        _POOL.setdefault(key, []).append(plant)
+        while sum(len(v) for v in _POOL.values()) > POOL_SIZE:
+            first = next(iter(_POOL))
+            evicted.append(_POOL[first].pop(0))
+            if not _POOL[first]:
+                del _POOL[first]
+    for old in evicted:
+        old.close()
+
+
 def fmpy_object(cls, **kwargs):
     """``cls(**kwargs)`` for one of fmpy's FMU classes, one thread at a time (see :data:`_FMPY_LOAD_LOCK`).
 
@@ -866,16 +913,7 @@ class PlantFMU:
             version = None                          # PlantFMU names the missing file
         key = (str(path.resolve()), version, tuple(sorted(parse_mapping(mapping).items())),
                tuple(sorted(kwargs.items())))
-        plant, stale = None, []
-        with _POOL_LOCK:
-            for k in [k for k in _POOL if k[0] == key[0] and k[1] != version]:
-                stale += _POOL.pop(k)               # the file changed: its old plants go
-            idle = _POOL.get(key)
-            if idle:
-                plant = idle.pop()
-                _POOL[key] = _POOL.pop(key)         # most recently used last
-        for old in stale:
-            old.close()
+        plant = pool_take(key)
         if plant is None:
             plant = cls(path, mapping, **kwargs)
         try:
@@ -885,16 +923,7 @@ class PlantFMU:
             raise
         if plant._fmu is None or version is None:
             return
-        evicted = []
-        with _POOL_LOCK:
-            _POOL.setdefault(key, []).append(plant)
-            while sum(len(v) for v in _POOL.values()) > POOL_SIZE:
-                first = next(iter(_POOL))
-                evicted.append(_POOL[first].pop(0))
-                if not _POOL[first]:
-                    del _POOL[first]
-        for old in evicted:
-            old.close()
+        pool_give(key, plant)
 
     def __enter__(self):
         return self

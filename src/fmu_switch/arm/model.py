@@ -33,7 +33,7 @@ from ..params import check_number
 __all__ = ["ArmModel", "ContactPlane", "PLANE_PARAMETERS_2D"]
 
 
-class ArmModel(abc.ABC):
+class ArmModel(metaclass=abc.ABCMeta):
     """The interface of an arm's rigid-body model (joint space, SI units).
 
     A subclass gives ``n_joints`` and ``task_dim`` (the dimension of the
@@ -89,27 +89,11 @@ class ArmModel(abc.ABC):
         return np.asarray(n, dtype=float) @ self.jacobian(q)[: self.task_dim]
 
     def tangent_jacobian(self, q, t) -> np.ndarray:
-        """``J_t = t^T J_v`` along a tangential unit direction ``t`` (as :meth:`normal_jacobian`).
-
-        Parameters
-        ----------
-        q : array_like
-            Joint angles [rad].
-        t : array_like
-            Unit direction, ``task_dim`` components.
-        """
+        """``J_t = t^T J_v``: :meth:`normal_jacobian` along a tangential unit direction ``t``."""
         return self.normal_jacobian(q, t)
 
     def normal_inertia(self, q, n) -> float:
-        """``Lambda_n(q) = 1 / (J_n M^-1 J_n^T)`` [kg] along the unit direction ``n``.
-
-        Parameters
-        ----------
-        q : array_like
-            Joint angles [rad].
-        n : array_like
-            Unit direction, ``task_dim`` components.
-        """
+        """``Lambda_n(q) = 1 / (J_n M^-1 J_n^T)`` [kg]: the mass an impulse along ``n`` meets (``q``, ``n`` as :meth:`normal_jacobian`)."""
         Jn = self.normal_jacobian(q, n)
         return 1.0 / float(Jn @ np.linalg.solve(self.mass_matrix(q), Jn))
 

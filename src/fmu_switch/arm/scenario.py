@@ -3,16 +3,14 @@
 An arm scenario file has the 1-DOF tables ``[environment]``, ``[controller]``
 (without ``M_a``: the estimate is ``mass_scale * Lambda_hat_n(q)``),
 ``[simulation]`` and ``[profile]``, read by the 1-DOF reader
-(:func:`fmu_switch.params.scenario_from_dict`, the same checks and
+(``fmu_switch.params.scenario_from_dict``, the same checks and
 messages), ``[operational]`` and ``[initial]``, and one table that names
 the arm (:data:`ARM_TABLES`):
 
-==========  ===================================================  ==================
-table       arm, and its other table                             scenario
-==========  ===================================================  ==================
-``[arm]``   the 2-link planar arm; ``[wall]`` (theta_n, d_w)     :class:`~fmu_switch.arm.planar.scenario.PlanarScenario`
-``[robot]`` the 7-joint Panda; ``[surface]`` (normal, point)     :class:`~fmu_switch.arm.panda.scenario.PandaScenario`
-==========  ===================================================  ==================
+* ``[arm]``: the 2-link planar arm, with ``[wall]`` (theta_n, d_w):
+  :class:`~fmu_switch.arm.planar.scenario.PlanarScenario`;
+* ``[robot]``: the 7-joint Panda, with ``[surface]`` (normal, point):
+  :class:`~fmu_switch.arm.panda.scenario.PandaScenario`.
 
 Each arm's scenario class reads its own tables (``OWN_TABLES``,
 :meth:`ArmScenario.from_tables`); the Panda's module is imported only for a
@@ -41,7 +39,7 @@ try:
 except ModuleNotFoundError:  # pragma: no cover - Python 3.10
     import tomli as tomllib
 
-__all__ = ["ArmScenario", "ARM_TABLES", "load_arm_scenario", "arm_scenario_from_dict", "arm_scenario_names",
+__all__ = ["ArmScenario", "ARM_TABLES", "COMMON_TABLES", "load_arm_scenario", "arm_scenario_from_dict", "arm_scenario_names",
            "arm_table", "is_arm_scenario", "replace_flat", "arm_table_of"]
 
 #: the table that names an arm -> the module that reads that arm's own tables
@@ -88,7 +86,7 @@ class ArmScenario:
     TABLE: ClassVar[str] = ""
     #: the arm's joints (its results' columns ``q1`` .. ``qn``)
     JOINTS: ClassVar[int] = 0
-    #: the arm's own tables of a scenario file, beside :data:`COMMON_TABLES`
+    #: the arm's own tables of a scenario file, beside ``COMMON_TABLES``
     OWN_TABLES: ClassVar[frozenset] = frozenset()
     #: flat parameter name -> the part of the scenario that owns it (``"own"``: a field of its own)
     PARAMETERS: ClassVar[Mapping[str, str]] = {}
@@ -369,17 +367,12 @@ def arm_table(scenario) -> str | None:
 
 
 def is_arm_scenario(scenario) -> bool:
-    """Whether ``scenario`` is an arm scenario, of any arm (for a master that dispatches).
+    """Whether :func:`arm_table` finds an arm (of any kind) for ``scenario``: for a master that dispatches.
 
     Parameters
     ----------
-    scenario : str, Path, ArmScenario or other
-        A scenario, a shipped name, or a path to a TOML file.
-
-    Returns
-    -------
-    bool
-        :func:`arm_table` is not None.
+    scenario : object
+        As :func:`arm_table` takes it.
     """
     return arm_table(scenario) is not None
 

@@ -15,7 +15,6 @@ from __future__ import annotations
 import atexit
 import contextlib
 import ctypes
-import os
 
 import shutil
 import threading
@@ -24,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
+from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object, pool_give, pool_take
 from ...resources import candidates, shipped
 from ..model import ContactPlane
 from ..plant import ReferencePlant, hold_through_contact
@@ -99,31 +98,6 @@ def _extracted(path: Path):
     return hit
 
 
-#: idle instances of :meth:`PlanarArmFMU.borrowed`, by file version
-_POOL: dict = {}
-_POOL_LOCK = threading.Lock()
-#: most idle instances the pool keeps
-POOL_SIZE = 8
-
-
-def _close_pool() -> None:
-    with _POOL_LOCK:
-        plants = [p for v in _POOL.values() for p in v]
-        _POOL.clear()
-    for p in plants:
-        p._free()
-
-
-def _forget_pool_in_child() -> None:
-    """A forked child must not free (or reuse) its parent's instances."""
-    _POOL.clear()
-
-
-atexit.register(_close_pool)
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(after_in_child=_forget_pool_in_child)
-
-
 class PlanarArmFMU:
     """The PlanarArm reference FMU in Co-Simulation, stepped by fmpy.
 
@@ -193,8 +167,9 @@ class PlanarArmFMU:
         terminates and resets it (``fmi2Reset`` / ``fmi3Reset``) instead of
         freeing it, and the next run of the same file sets its parameters
         anew. An instance whose run saw a failed FMI call is freed, not kept;
-        a file changed on disk (size, mtime, inode) is opened anew; at most
-        :data:`POOL_SIZE` idle instances are kept.
+        a file changed on disk (size, mtime, inode) is opened anew. The pool
+        is the 1-DOF plants' (``fmu_switch.plant.pool_take``), with its
+        bound on idle instances.
 
         Parameters
         ----------
@@ -209,14 +184,10 @@ class PlanarArmFMU:
         path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
         try:
             st = path.stat()
+            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), "planar-arm")
         except OSError:
-            st = None                               # the constructor names the missing file
-        key = None if st is None else (str(path.resolve()), st.st_size, st.st_mtime_ns, st.st_ino)
-        plant = None
-        with _POOL_LOCK:
-            idle = _POOL.get(key)
-            if idle:
-                plant = idle.pop()
+            key = None                              # the constructor names the missing file
+        plant = None if key is None else pool_take(key)
         if plant is None:
             plant = cls(arm, wall, q0, dq0, path=path, tol=tol, fmi_version=fmi_version)
         else:
@@ -225,15 +196,10 @@ class PlanarArmFMU:
         try:
             yield plant
         finally:
-            if plant._fmu is not None and not (plant._keep and plant._idle):
-                plant._free()                       # not reset by close(): not for another run
+            if plant._fmu is not None and plant._keep and plant._idle:
+                pool_give(key, plant)               # reset by close(): ready for the next run
             elif plant._fmu is not None:
-                with _POOL_LOCK:
-                    kept = _POOL.setdefault(key, [])
-                    spare = kept.pop(0) if sum(len(v) for v in _POOL.values()) >= POOL_SIZE and kept else None
-                    kept.append(plant)
-                if spare is not None:
-                    spare._free()
+                plant._free()
 
     def _logger(self, *args):
         # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
@@ -393,6 +359,9 @@ class PlanarArmFMU:
         """
         if self._fmu is None:
             return
+        if self._idle:             # an idle instance leaving the pool (evicted, or at exit)
+            self._free()
+            return
         if self._keep and not self._failed:
             try:
                 self._fmu.terminate()
@@ -404,6 +373,7 @@ class PlanarArmFMU:
         self._free()
 
     def _free(self) -> None:
+        self._idle = False
         try:
             self._fmu.terminate()
         except Exception:          # an instance in the error state (or terminated) refuses terminate: free it anyway
