@@ -331,7 +331,7 @@ def _c_string(text: str) -> str:
     return '"' + text.replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ") + '"'
 
 
-def _not_finite_c(doc, set_u, latch) -> str:
+def _not_finite_c(doc) -> str:
     """describeNotFinite of c/not_finite.h: the front end's origins of each value, in the
     order the model computes them."""
     found = doc.get("origins") or {}
@@ -365,11 +365,7 @@ int describeNotFinite(const ModelData *d, int mode, const double z[NX], const do
                       char *msg, size_t size) {{
     double p[NP], w[NW], obs[NOBS];
     int k, j;
-    memcpy(p, d->p, sizeof(p));
-    memcpy(w, d->w, sizeof(w));
-{set_u if set_u else "    (void)u;"}
-    dependents(p);
-{latch}
+    operatingPoint(d, mode, u, p, w);
     observe(0.0, z, p, w, obs);
     for (k = 0; k < NORIGIN; k++) {{
         size_t n;
@@ -623,21 +619,27 @@ double travelLimit(const ModelData *d) {{
     return {limit_expr};
 }}
 
-void derivatives(const ModelData *d, int mode, const double z[NX], const double u[NU],
-                 double dz[NX]) {{
-    double p[NP], w[NW];
-    memcpy(p, d->p, sizeof(p));
-    memcpy(w, d->w, sizeof(w));
+/* the parameter array with the inputs u in it, and the workspace in the given mode */
+static void operatingPoint(const ModelData *d, int mode, const double u[NU], double p[NP],
+                           double w[NW]) {{
+    memcpy(p, d->p, sizeof(double) * NP);
+    memcpy(w, d->w, sizeof(double) * NW);
 {set_u if set_u else "    (void)u;"}
     dependents(p);
 {latch}
+}}
+
+void derivatives(const ModelData *d, int mode, const double z[NX], const double u[NU],
+                 double dz[NX]) {{
+    double p[NP], w[NW];
+    operatingPoint(d, mode, u, p, w);
     rhs(0.0, z, p, w, dz);
 }}
 
 void calculateValues(ModelData *d, int mode) {{
 {calc}
 }}
-{_not_finite_c(doc, set_u, latch)}
+{_not_finite_c(doc)}
 {_event_c(doc, events) if events else ""}"""
 
 
