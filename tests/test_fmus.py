@@ -13,18 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
-from fmpy.fmi2 import FMU2Model, FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
+from fmpy.fmi2 import FMU2Model, FMU2Slave
 from fmpy.fmi1 import FMICallException
-from fmpy.logging import addLoggerProxy
 from fmpy.fmi2 import fmi2Terminated, fmi2LastSuccessfulTime, fmi2DoStepStatus
-from ctypes import byref
 from scipy.linalg import expm
 from scipy.optimize import brentq
-from fmpy import calloc, free
 
 sys.path.insert(0, str(Path(__file__).parent))
 import fmu_exact as fe  # noqa: E402
+from fmu_log import Log  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 FMUS = {"RigidContact": ROOT / "fmus" / "RigidContact.fmu",
@@ -82,28 +79,6 @@ def signals(name):
 def vrs(name):
     md = read_model_description(str(FMUS[name]))
     return {v.name: v.valueReference for v in md.modelVariables}
-
-
-class Log:
-    """Collects the FMU's log messages (fmi2CallbackLogger)."""
-
-    def __init__(self):
-        self.messages = []
-
-    def callbacks(self):
-        def logger(env, instance, status, category, message):
-            self.messages.append((status, category.decode(), message.decode()))
-        self._logger = fmi2CallbackLoggerTYPE(logger)
-        cb = fmi2CallbackFunctions()
-        cb.logger = self._logger
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(cb))     # formats the C varargs before Python sees them
-        self._cb = cb
-        return cb
-
-    def text(self):
-        return "\n".join(m for _, _, m in self.messages)
 
 
 def slave(name, sv=None, log=None, cls=FMU2Slave):

@@ -53,7 +53,7 @@ def built(tmp_path_factory):
 class Slave:
     """A Co-Simulation FMU opened with fmpy (FMI 2.0 or 3.0), variables by name."""
 
-    def __init__(self, path, start=None, t0=0.0, name="c"):
+    def __init__(self, path, start=None, t0=0.0, name="c", log=None):
         from fmpy import extract, read_model_description
         from fmpy.fmi2 import FMU2Slave
         from fmpy.fmi3 import FMU3Slave
@@ -63,7 +63,7 @@ class Slave:
         cls, token = (FMU3Slave, md.instantiationToken) if self.v3 else (FMU2Slave, md.guid)
         self.fmu = cls(guid=token, unzipDirectory=extract(str(path)),
                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
+        self.fmu.instantiate(**({"callbacks": log.callbacks()} if log is not None else {}))
         if self.v3:
             for name_, value in (start or {}).items():
                 self.set(name_, value)
@@ -258,13 +258,15 @@ def test_bad_options_are_refused_by_name(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def test_another_wall_estimate_than_the_table_is_refused_at_initialisation(built, capfd):
+def test_another_wall_estimate_than_the_table_is_refused_at_initialisation(built):
     from fmpy.fmi1 import FMICallException
-    c = Slave(built[0]["paper-fig2", 2, True], start={"ke_hat": 2e6, "k_p": 5000.0})
+    from fmu_log import Log
+    log = Log()
+    c = Slave(built[0]["paper-fig2", 2, True], start={"ke_hat": 2e6, "k_p": 5000.0}, log=log)
     with pytest.raises(FMICallException):
         c.fmu.exitInitializationMode()
     c.fmu.freeInstance()
-    out = capfd.readouterr().out
+    out = log.text()
     assert "parameter ke_hat = 2000000 is not allowed; expected 1000000" in out, out
 
 
