@@ -151,3 +151,16 @@ def test_fmu_switch_simulate_runs_panda_press(tmp_path, capsys):
     df = simulate_panda("panda-press", t_end=0.01)
     assert df.attrs["h"] == 1e-4 and df.attrs["interface"] == "cs" and df.attrs["fmi_version"] == 2
     assert str(df["mode"].dtype) == "category" and df.attrs["units"]["tau1"] == "N m"
+
+
+def test_gain_table_rows_agree_with_theorem_1_and_the_one_dof_model():
+    """docs/panda.md's gain table on its two clear gains (its Reproduce block, ~2 minutes,
+    is not run by the docs tests): M_a = mass_scale * Lambda_n, the run bounces exactly
+    where Theorem 1 does not certify, and as its one-DOF model does, at its peak force."""
+    from fmu_switch.arm.panda.analysis import gain_table
+    t = gain_table(b_f=(20, 36000), mass_scale=(0.8,))
+    assert len(t) == 2 and t["Lambda_n"].nunique() == 1
+    assert np.allclose(t["M_a"], 0.8 * t["Lambda_n"], rtol=1e-12)
+    assert list(t["guas"]) == [False, True] and list(t["bouncing"]) == [True, False]
+    assert list(t["bouncing_1dof"]) == list(t["bouncing"])
+    assert np.allclose(t["peak_F"], t["peak_F_1dof"], rtol=1e-2)
