@@ -524,13 +524,8 @@ def _model_c(doc, rows, params, states, inputs, gap, travel, events=None) -> str
         /* as getDerivatives (event_core.c): a state past a relation's crossing (a Model
            Exchange master's, before it locates the event), where the latched branch is
            not a number: the values of the branches that hold there */
-        double w[NW], g[NE];
-        int k;
-        memcpy(w, d->w, sizeof(w));
-        modelIndicators(d, d->tLast, d->y, g);
-        for (k = 0; k < NE; k++)
-            if (eventLatch[k] >= 0 && eventTiming[k] == EVENT_STATE)
-                w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
+        double w[NW];
+        latchesAt(d, d->tLast, d->y, w);
         observe(0.0, d->y, d->p, w, d->obs);
     }
     modelIndicators(d, d->tLast, d->y, d->ind);

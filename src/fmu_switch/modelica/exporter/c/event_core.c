@@ -91,9 +91,28 @@ double nextTimeEvent(const ModelData *d, double t) {
     return next;
 }
 
+/* what event k does, from the values before the pass (y0, w0: pre()), merged into the
+   instance's workspace and into the state y1 of the pass; true when it moved the state */
+static bool actFrom(ModelData *d, int k, double t, const double y0[NX], const double w0[NW],
+                    double y1[NX]) {
+    double yk[NX], wk[NW];
+    bool moved = false;
+    int i;
+    memcpy(wk, w0, sizeof(wk));
+    modelTransition(d, k, t, y0, wk, yk);
+    for (i = 0; i < NW; i++)
+        if (wk[i] != w0[i]) d->w[i] = wk[i];
+    for (i = 0; i < NX; i++)
+        if (yk[i] != y0[i]) {
+            y1[i] = yk[i];
+            moved = true;
+        }
+    return moved;
+}
+
 int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
     ModelData *d = &comp->s.d;
-    double g[NE], y0[NX], y1[NX], yk[NX], w0[NW], wk[NW];
+    double g[NE], y0[NX], y1[NX], w0[NW];
     bool actedNow[NE];
     int k, i, acted = 0;
     for (k = 0; k < NE; k++) actedNow[k] = false;
@@ -131,15 +150,7 @@ int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
             d->cpre[k] = 0.0;
         }
         /* every event of this pass from the values before the pass (pre) */
-        memcpy(wk, w0, sizeof(wk));
-        modelTransition(d, k, t, y0, wk, yk);
-        for (i = 0; i < NW; i++)
-            if (wk[i] != w0[i]) d->w[i] = wk[i];
-        for (i = 0; i < NX; i++)
-            if (yk[i] != y0[i]) {
-                y1[i] = yk[i];
-                *moved = true;
-            }
+        if (actFrom(d, k, t, y0, w0, y1)) *moved = true;
         logEvent(comp, "t = %.17g s: %s %s (indicator %.3g).", t,
                  eventLatch[k] >= 0 ? "relation" : "when", eventCondition[k], g[k]);
         acted++;
@@ -153,25 +164,54 @@ int eventPass(ModelInstance *comp, double t, bool *moved, double tau) {
    before (8.6: a when-clause acts at initialization only through initial()) */
 static void initialEvents(ModelInstance *comp) {
     ModelData *d = &comp->s.d;
-    double y0[NX], y1[NX], yk[NX], w0[NW], wk[NW];
-    int k, i;
+    double y0[NX], y1[NX], w0[NW];
+    int k;
     getStates(d, y0);
     memcpy(y1, y0, sizeof(y1));
     memcpy(w0, d->w, sizeof(w0));
     for (k = 0; k < NE; k++) {
         if (eventTiming[k] != EVENT_INITIAL) continue;
-        memcpy(wk, w0, sizeof(wk));
-        modelTransition(d, k, d->tStart, y0, wk, yk);
-        for (i = 0; i < NW; i++)
-            if (wk[i] != w0[i]) d->w[i] = wk[i];
-        for (i = 0; i < NX; i++)
-            if (yk[i] != y0[i]) y1[i] = yk[i];
+        actFrom(d, k, d->tStart, y0, w0, y1);
         logEvent(comp, "t = %.17g s: when initial().", d->tStart);
     }
     setStates(d, y1);
     /* what initial() changed is the start of change(v)'s memory */
     for (k = 0; k < NE; k++)
         if (eventWatched[k] >= 0) d->cmem[k] = d->w[eventWatched[k]];
+}
+
+Status settleEvents(ModelInstance *comp, double t, double z[]) {
+    bool moved = false;
+    const Status status = eventIteration(comp, t, &moved);
+    getStates(&comp->s.d, z);
+    comp->flow.nCrossings++;
+    return status;
+}
+
+/* a time event due at the end of a step of h from t0, covered up to t (within tol of h):
+   true, its instant in *at */
+static bool timeEventAtEnd(const ModelData *d, double t0, double t, double h, double tol,
+                    const double z[], double *at) {
+    /* from a little before the end: the end itself may be the instant, by a few ulp */
+    const double tn = nextTimeEvent(d, t0 + t - 8.0 * tol);
+    if (!(tn - t0 <= h + tol) || !eventsPending(d, tn, z)) return false;
+    *at = tn;
+    return true;
+}
+
+bool latchesAt(const ModelData *d, double t, const double z[NX], double w[NW]) {
+    double g[NE];
+    bool changed = false;
+    int k;
+    memcpy(w, d->w, sizeof(double) * NW);
+    modelIndicators(d, t, z, g);
+    for (k = 0; k < NE; k++)
+        if (eventLatch[k] >= 0 && eventTiming[k] == EVENT_STATE &&
+            (g[k] > 0) != (w[eventLatch[k]] > 0.5)) {
+            w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
+            changed = true;
+        }
+    return changed;
 }
 
 Status eventIteration(ModelInstance *comp, double t, bool *moved) {
@@ -208,11 +248,9 @@ Status getDerivatives(ModelInstance *comp, double dx[], size_t nx) {
     ModelData *d = &comp->s.d;
     double z[NX], u[NU];
     size_t i;
-    if (nx != NX) {
-        logError(comp, "GetDerivatives: nx = %zu, but the model has %d.", nx, NX);
+    if (checkCount(comp, "GetDerivatives", "nx", nx, NX) != OK ||
+        nullPointer(comp, "GetDerivatives", "derivatives[]", dx))
         return Error;
-    }
-    if (nullPointer(comp, "GetDerivatives", "derivatives[]", dx)) return Error;
     ensureMode(comp);
     getStates(d, z);
     getInputs(d, u);
@@ -224,28 +262,16 @@ Status getDerivatives(ModelInstance *comp, double dx[], size_t nx) {
            latched branch is not a number: the branches that hold there give finite
            values, which the solver drops once it has located the event */
         ModelData trial = *d;
-        double g[NE];
-        int k;
-        bool flipped = false;
-        modelIndicators(&trial, comp->s.time, z, g);
-        for (k = 0; k < NE; k++)
-            if (eventLatch[k] >= 0 && eventTiming[k] == EVENT_STATE &&
-                (g[k] > 0) != (trial.w[eventLatch[k]] > 0.5)) {
-                trial.w[eventLatch[k]] = g[k] > 0 ? 1.0 : 0.0;
-                flipped = true;
-            }
-        if (flipped) derivatives(&trial, MODE_FREE, z, u, dx);
+        if (latchesAt(d, comp->s.time, z, trial.w)) derivatives(&trial, MODE_FREE, z, u, dx);
     }
     return OK;
 }
 
 Status getEventIndicators(ModelInstance *comp, double ind[], size_t nz) {
     double z[NX];
-    if (nz != NZ) {
-        logError(comp, "GetEventIndicators: ni = %zu, but the model has %d.", nz, NZ);
+    if (checkCount(comp, "GetEventIndicators", "ni", nz, NZ) != OK ||
+        nullPointer(comp, "GetEventIndicators", "eventIndicators[]", ind))
         return Error;
-    }
-    if (nullPointer(comp, "GetEventIndicators", "eventIndicators[]", ind)) return Error;
     ensureMode(comp);
     getStates(&comp->s.d, z);
     modelIndicators(&comp->s.d, comp->s.time, z, ind);
@@ -289,12 +315,19 @@ Status updateDiscreteStates(ModelInstance *comp) {
 }
 
 
-/* The end of an event-path doStep, for either integrator: the states (z, the
- * first NX values) and the time advanced (h when within tol of it), the
- * travel limit counted and flagged, a non-finite state refused. */
-Status finishEventStep(ModelInstance *comp, const double z[], double t, double h, double tol,
-                       bool limitHit, double t0, double *advanced) {
+/* The end of an event-path doStep, for either integrator: a time event at the end
+ * acted on, the states (z, the first NX values) and the time advanced (h when within
+ * tol of it), the travel limit counted and flagged, a non-finite state refused. */
+Status finishEventStep(ModelInstance *comp, double z[], double t, double h, double tol,
+                       bool limitHit, double t0, double *advanced, bool stopAtEvent, bool *event) {
     int i;
+    double at;
+    /* a time event at the end of the step (within tol of it) acts in this step */
+    if (!limitHit && !*event && h - t <= tol && timeEventAtEnd(&comp->s.d, t0, t, h, tol, z, &at)) {
+        setStates(&comp->s.d, z);
+        if (settleEvents(comp, at, z) != OK) return Error;
+        if (stopAtEvent) *event = true;
+    }
     if (t > h) t = h;
     setStates(&comp->s.d, z);
     comp->s.mode = MODE_FREE;

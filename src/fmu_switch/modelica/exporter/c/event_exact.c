@@ -88,10 +88,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
     getStates(d, w);
     if (limitReachedAt(w, L)) limitHit = true;
     if (!limitHit && eventsPending(d, t0, w)) {
-        bool moved = false;
-        if (eventIteration(comp, t0, &moved) != OK) return Error;
-        getStates(d, w);
-        F->nCrossings++;
+        if (settleEvents(comp, t0, w) != OK) return Error;
         if (stopAtEvent) *event = true;
     }
     for (i = 0; i < NU; i++) w[NX + i] = u[i];
@@ -103,6 +100,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         const double tn = nextTimeEvent(d, t0 + t);
         const bool timeEvent = tn - t0 < h - tol && tn - t0 <= t + h / N_SUB;
         const double hs = timeEvent ? tn - t0 - t : fmin(h / N_SUB, h - t);
+        double at;
         bool ev, lim;
         matvec(NA, subStep(F, Aug, hs), w, wn);
         ev = stateEventsPending(d, t0 + t + hs, wn);
@@ -110,25 +108,9 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (!ev && !lim) {
             memcpy(w, wn, sizeof(w));
             t += hs;
-            if (timeEvent) {
-                bool moved = false;
-                setStates(d, w);
-                if (eventIteration(comp, tn, &moved) != OK) return Error;
-                getStates(d, w);
-                F->nCrossings++;
-                if (++nEvents > MAX_EVENTS) {
-                    logError(comp, "DoStep: more than %d events within one step of %g s at "
-                             "t = %.17g s (chattering, or a Zeno accumulation of events).",
-                             MAX_EVENTS, h, t0);
-                    return Error;
-                }
-                augmented(d, Aug);
-                if (limitReachedAt(w, L)) { limitHit = true; break; }
-                if (stopAtEvent) *event = true;
-            }
-            continue;
-        }
-        {   /* the first instant in (0, hs] where an event is due or the limit reached */
+            if (!timeEvent) continue;
+            at = tn;                             /* at the time event: its instant exactly */
+        } else {   /* the first instant in (0, hs] where an event is due or the limit reached */
             double lo = 0.0, hi = hs, wm[NA];
             int it;
             for (it = 0; it < 200 && hi - lo > tol; it++) {
@@ -143,15 +125,11 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             }
             memcpy(w, wn, sizeof(w));
             t += hi;
+            at = t0 + t;
         }
         setStates(d, w);
         if (limitReachedAt(w, L)) { limitHit = true; break; }
-        {
-            bool moved = false;
-            if (eventIteration(comp, t0 + t, &moved) != OK) return Error;
-            getStates(d, w);
-            F->nCrossings++;
-        }
+        if (settleEvents(comp, at, w) != OK) return Error;
         if (++nEvents > MAX_EVENTS) {
             logError(comp, "DoStep: more than %d events within one step of %g s at t = %.17g s "
                      "(chattering, or a Zeno accumulation of events).", MAX_EVENTS, h, t0);
@@ -161,17 +139,5 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (limitReachedAt(w, L)) { limitHit = true; break; }
         if (stopAtEvent) *event = true;
     }
-    /* a time event at the end of the step (within tol of it) acts in this step */
-    if (!limitHit && !*event && h - t <= tol) {
-        const double tn = nextTimeEvent(d, t0 + t - 8.0 * tol);
-        if (tn - t0 <= h + tol && eventsPending(d, tn, w)) {
-            bool moved = false;
-            setStates(d, w);
-            if (eventIteration(comp, tn, &moved) != OK) return Error;
-            getStates(d, w);
-            F->nCrossings++;
-            if (stopAtEvent) *event = true;
-        }
-    }
-    return finishEventStep(comp, w, t, h, tol, limitHit, t0, advanced);
+    return finishEventStep(comp, w, t, h, tol, limitHit, t0, advanced, stopAtEvent, event);
 }

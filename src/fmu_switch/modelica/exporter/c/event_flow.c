@@ -56,14 +56,6 @@ Status buildFlow(ModelInstance *comp) {
     return OK;
 }
 
-static Status settle(ModelInstance *comp, double t, double z[NX]) {
-    bool moved = false;
-    Status status = eventIteration(comp, t, &moved);
-    getStates(&comp->s.d, z);
-    comp->flow.nCrossings++;
-    return status;
-}
-
 Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                     double *advanced, bool *event) {
     Flow *F = &comp->flow;
@@ -86,13 +78,13 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
     if (limitOn(z, L)) limitHit = true;
     /* an input, parameter or state set since the last step may have moved a relation */
     if (!limitHit && eventsPending(d, t0, z)) {
-        if (settle(comp, t0, z) != OK) return Error;
+        if (settleEvents(comp, t0, z) != OK) return Error;
         if (stopAtEvent) *event = true;
     }
     derivatives(d, MODE_FREE, z, u, k1);
 
     while (!limitHit && !*event && h - t > tol) {
-        double err = 0.0, scale, theta = 1.0, lo = 0.0;
+        double err = 0.0, scale, theta = 1.0, lo = 0.0, at;
         Dense D;
         int hit = -1, p;
         bool beyond = false;   /* a stage past a relation: its branch evaluated beyond its event */
@@ -151,6 +143,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                 if (j < 64 && sp < 1e6 * tol) {
                     memcpy(z, zt, sizeof(z));
                     t += sp;
+                    at = t0 + t;
                     hit = 0;
                     goto event_here;
                 }
@@ -208,29 +201,18 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             d->dtLast = dt;
             scale = err > 0 ? fmin(5.0, fmax(0.2, 0.9 * pow(err, -0.2))) : 5.0;
             dt *= scale;
-            if (timeEvent && t >= stop - tol) {
-                /* at the time event: its instant exactly, the event iteration there */
-                t = stop;
-                setStates(d, z);
-                if (settle(comp, tn, z) != OK) return Error;
-                if (++nCross > MAX_CROSSINGS) {
-                    logError(comp, "DoStep: more than %d events within one step of %g s at "
-                             "t = %.17g s (chattering, or a Zeno accumulation of events).",
-                             MAX_CROSSINGS, h, t0);
-                    return Error;
-                }
-                derivatives(d, MODE_FREE, z, u, k1);
-                if (limitOn(z, L)) { limitHit = true; break; }
-                if (stopAtEvent) *event = true;
-            }
-            continue;
+            if (!timeEvent || t < stop - tol) continue;
+            t = stop;                            /* at the time event: its instant exactly */
+            at = tn;
+        } else {
+            if (theta >= 1.0) memcpy(z, zn, sizeof(z)); else dense(&D, theta, z);
+            t += theta * dt;
+            at = t0 + t;
         }
-        if (theta >= 1.0) memcpy(z, zn, sizeof(z)); else dense(&D, theta, z);
-        t += theta * dt;
     event_here:
         setStates(d, z);
         if (hit == 1) { limitHit = true; break; }
-        if (settle(comp, t0 + t, z) != OK) return Error;
+        if (settleEvents(comp, at, z) != OK) return Error;
         if (++nCross > MAX_CROSSINGS) {
             logError(comp, "DoStep: more than %d events within one step of %g s at t = %.17g s "
                      "(chattering, or a Zeno accumulation of events).", MAX_CROSSINGS, h, t0);
@@ -240,14 +222,5 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
         if (limitOn(z, L)) { limitHit = true; break; }
         if (stopAtEvent) *event = true;
     }
-    /* a time event at the end of the step (within tol of it) acts in this step */
-    if (!limitHit && !*event && h - t <= tol) {
-        const double tn = nextTimeEvent(d, t0 + t - 8.0 * tol);
-        if (tn - t0 <= h + tol && eventsPending(d, tn, z)) {
-            setStates(d, z);
-            if (settle(comp, tn, z) != OK) return Error;
-            if (stopAtEvent) *event = true;
-        }
-    }
-    return finishEventStep(comp, z, t, h, tol, limitHit, t0, advanced);
+    return finishEventStep(comp, z, t, h, tol, limitHit, t0, advanced, stopAtEvent, event);
 }

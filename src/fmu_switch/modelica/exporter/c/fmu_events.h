@@ -77,9 +77,16 @@ bool   eventsPending(const ModelData *d, double t, const double z[NX]);
 int    eventPass(ModelInstance *comp, double t, bool *moved, double tau);
 /* passes until none acts (at most MAX_EVENT_PASSES, else Error, logged) */
 Status eventIteration(ModelInstance *comp, double t, bool *moved);
-/* the end of an event-path doStep (event_exact.c, event_flow.c) */
-Status finishEventStep(ModelInstance *comp, const double z[], double t, double h, double tol,
-                       bool limitHit, double t0, double *advanced);
+/* the event iteration of a Co-Simulation step at time t, counted; z: the state after it */
+Status settleEvents(ModelInstance *comp, double t, double z[]);
+/* the workspace with each relation's latch as its indicator says at (t, z): a master's trial
+   state past a crossing (Model Exchange); true when some latch differs from the model's */
+bool   latchesAt(const ModelData *d, double t, const double z[NX], double w[NW]);
+/* the end of an event-path doStep (event_exact.c, event_flow.c), a time event due at its
+   end included */
+Status finishEventStep(ModelInstance *comp, double z[], double t, double h, double tol,
+                       bool limitHit, double t0, double *advanced, bool stopAtEvent,
+                       bool *event);
 
 #define MAX_EVENT_PASSES 100
 
