@@ -212,31 +212,38 @@ def test_relay_is_a_triangle_wave(fmus, h):
     assert np.max(np.abs(m["x"] - triangle(m["time"]))) <= 1e-7
 
 
+def step_response_closed_form(t, t_step=0.0125, height=2.0, tau=0.01):
+    return np.where(t >= t_step, height * (1 - np.exp(-(t - t_step) / tau)), 0.0)
+
+
+def coulomb_slide_closed_form(t, mu=0.3, v0=2.0):
+    """x and v of the block: uniform deceleration mu g until it stops, then at rest."""
+    stop = v0 / (mu * G)
+    s = np.minimum(t, stop)
+    return v0 * s - mu * G * s ** 2 / 2, np.where(t < stop, v0 - mu * G * t, 0.0)
+
+
 @pytest.mark.parametrize("h", [1e-3, 1e-4])
 def test_step_response_switches_at_its_instant(fmus, h):
     r = cs(fmus["StepResponse"], 0.06, h, ["x", "y"])
     t = r["time"]
-    x = np.where(t >= 0.0125, 2.0 * (1 - np.exp(-(t - 0.0125) / 0.01)), 0.0)
-    assert np.max(np.abs(r["x"] - x)) <= 1e-10
+    assert np.max(np.abs(r["x"] - step_response_closed_form(t))) <= 1e-10
     assert np.array_equal(r["y"], np.where(t >= 0.0125, 2.0, 0.0))
     m = me(fmus["StepResponse"], 0.06, 1e-3, ["x"])
     assert np.count_nonzero(m["time"] == 0.0125) == 2
-    xm = np.where(m["time"] > 0.0125, 2.0 * (1 - np.exp(-(m["time"] - 0.0125) / 0.01)), 0.0)
-    assert np.max(np.abs(m["x"] - xm)) <= 1e-7
+    assert np.max(np.abs(m["x"] - step_response_closed_form(m["time"]))) <= 1e-7
 
 
 @pytest.mark.parametrize("h", [1e-3, 0.07])
 def test_coulomb_slide_stops_and_stays(fmus, h):
     r = cs(fmus["CoulombSlide"], 1.5, h, ["x", "v"])
-    t = r["time"]
-    stop = 2.0 / (0.3 * G)
-    s = np.minimum(t, stop)
-    assert np.max(np.abs(r["v"] - np.where(t < stop, 2.0 - 0.3 * G * t, 0.0))) <= 1e-12
-    assert np.max(np.abs(r["x"] - (2.0 * s - 0.3 * G * s ** 2 / 2))) <= 1e-12
+    x, v = coulomb_slide_closed_form(r["time"])
+    assert np.max(np.abs(r["v"] - v)) <= 1e-12
+    assert np.max(np.abs(r["x"] - x)) <= 1e-12
     m = me(fmus["CoulombSlide"], 1.5, 0.01, ["x", "v"])
-    s = np.minimum(m["time"], stop)
-    assert np.max(np.abs(m["x"] - (2.0 * s - 0.3 * G * s ** 2 / 2))) <= 1e-7
-    assert np.all(m["v"][m["time"] > stop + 1e-6] == 0.0)
+    x, v = coulomb_slide_closed_form(m["time"])
+    assert np.max(np.abs(m["x"] - x)) <= 1e-7
+    assert np.all(m["v"][m["time"] > 2.0 / (0.3 * G) + 1e-6] == 0.0)
 
 
 def test_fmi2_and_fmi3_descriptions_come_from_one_variable_list(fmus):

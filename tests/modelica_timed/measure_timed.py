@@ -45,13 +45,11 @@ def main():
         rows.append(("Relay", f"CS {h:g}", f"x {worst(r['x'], T.triangle(r['time'])):.2g}"))
     for h in (1e-3, 1e-4):
         r = T.cs(fmu["StepResponse"], 0.06, h, ["x"])
-        t = r["time"]
-        x = np.where(t >= 0.0125, 2.0 * (1 - np.exp(-(t - 0.0125) / 0.01)), 0.0)
-        rows.append(("StepResponse", f"CS {h:g}", f"x {worst(r['x'], x):.2g}"))
+        rows.append(("StepResponse", f"CS {h:g}", f"x {worst(r['x'], T.step_response_closed_form(r['time'])):.2g}"))
     for h in (1e-3, 0.07):
         r = T.cs(fmu["CoulombSlide"], 1.5, h, ["x", "v"])
-        s = np.minimum(r["time"], 2.0 / (0.3 * T.G))
-        rows.append(("CoulombSlide", f"CS {h:g}", f"x {worst(r['x'], 2.0 * s - 0.3 * T.G * s ** 2 / 2):.2g}"))
+        x, _ = T.coulomb_slide_closed_form(r["time"])
+        rows.append(("CoulombSlide", f"CS {h:g}", f"x {worst(r['x'], x):.2g}"))
     for row in rows:
         print(" | ".join(row))
     print(f"{time.perf_counter() - start:.0f} s")
