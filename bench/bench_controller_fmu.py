@@ -37,7 +37,6 @@ import statistics
 import subprocess
 import sys
 import tempfile
-import time
 import warnings
 from pathlib import Path
 
@@ -45,6 +44,9 @@ import fmu_switch
 from fmu_switch.controller_fmu import build_controller_fmu
 from fmu_switch.interface import plant_start_values, reference_fmu_for
 from fmu_switch.ssp import PLANT, export_ssp
+
+sys.path.insert(0, str(Path(__file__).parent))
+from bench_ssp import libcosim_per_step  # noqa: E402  (the libcosim timing of the SSP bench)
 
 TIMER_C = r"""
 #include <stddef.h>
@@ -124,13 +126,6 @@ def per_step_c(timer, opened: Opened, ins, outs, n, t0, h, exchange: bool, a: fl
     if status.value:
         raise RuntimeError(f"doStep failed with status {status.value}")
     return s / n
-
-
-def libcosim_per_step(make, steps, step_ns) -> float:
-    ex = make()
-    t = time.perf_counter()
-    ex.simulate_until(steps * step_ns)
-    return (time.perf_counter() - t) / steps
 
 
 def main():
