@@ -423,8 +423,8 @@ def _event_c(doc, events) -> str:
     timing = ", ".join(str(_TIMING[e.get("timing", "state")]) for e in ev)
     direction = ", ".join(str(e.get("direction", 0)) for e in ev)
     watched = ", ".join(str(e.get("slot", -1)) for e in ev)
-    at = "\n".join(f"    case {k}: return {e['at']};  /* {_c_comment(e['condition'])} */"
-                   for k, e in enumerate(ev) if "at" in e)
+    at = "\n".join(f"    T[{k}] = {e['at']};  /* {_c_comment(e['condition'])} */" if "at" in e
+                   else f"    T[{k}] = INFINITY;" for k, e in enumerate(ev))
     samples = "\n".join(
         f"    firstSample(d, {e['count']}, {e['next']}, {e['start']}, {e['interval']});"
         f"  /* {_c_comment(e['condition'])} */" for e in ev if e.get("timing") == "sample")
@@ -438,25 +438,28 @@ const int eventTiming[NE] = {{{timing}}};
 const int eventDirection[NE] = {{{direction}}};
 const int eventWatched[NE] = {{{watched}}};
 
-double modelEventTime(const ModelData *d, int k) {{
+/* the instants of the time events from the parameters p (dependents computed) and the
+   workspace w, INFINITY for the other events */
+static void eventTimes(const double *p, const double *w, double T[NE]) {{
+    (void)p; (void)w;
+{at}
+}}
+
+void modelEventTimes(const ModelData *d, double T[NE]) {{
     double p[NP];
-    const double *w = d->w;
     memcpy(p, d->p, sizeof(p));
     dependents(p);
-    (void)w;
-    switch (k) {{
-{at}
-    default: return INFINITY;
-    }}
+    eventTimes(p, d->w, T);
 }}
 
 void modelIndicators(const ModelData *d, double t, const double z[NX], double g[NE]) {{
-    double p[NP], w[NW];
+    double p[NP], w[NW], T[NE];
     memcpy(p, d->p, sizeof(p));
     memcpy(w, d->w, sizeof(w));
     dependents(p);
     indicators(t, z, p, w, g);
-    timedIndicators(d, t, g);
+    eventTimes(p, w, T);
+    timedIndicators(d, t, T, g);
 }}
 
 void modelTransition(const ModelData *d, int k, double t, const double z[NX], double w[NW],

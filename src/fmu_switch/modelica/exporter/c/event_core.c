@@ -51,14 +51,13 @@ bool stateEventsPending(const ModelData *d, double t, const double z[NX]) {
 
 static bool timed(int k) { return eventTiming[k] == EVENT_TIME || eventTiming[k] == EVENT_SAMPLE; }
 
-void timedIndicators(const ModelData *d, double t, double g[NE]) {
+void timedIndicators(const ModelData *d, double t, const double T[NE], double g[NE]) {
     int k;
     for (k = 0; k < NE; k++) {
         if (timed(k)) {
             /* the sign from the instant itself: the event is at T, not where a relation
                evaluated in floating point happens to change sign */
-            const double T = modelEventTime(d, k);
-            const bool after = t >= T - TIME_EVENT_SLACK * fabs(T);
+            const bool after = t >= T[k] - TIME_EVENT_SLACK * fabs(T[k]);
             g[k] = after == (eventDirection[k] > 0) ? 1.0 : -1.0;
         } else if (eventTiming[k] == EVENT_INITIAL) {
             g[k] = -1.0;
@@ -81,13 +80,11 @@ void firstSample(ModelData *d, int count, int next, double start, double interva
 }
 
 double nextTimeEvent(const ModelData *d, double t) {
-    double next = INFINITY;
+    double next = INFINITY, T[NE];
     int k;
+    modelEventTimes(d, T);
     for (k = 0; k < NE; k++)
-        if (timed(k)) {
-            const double T = modelEventTime(d, k);
-            if (T - TIME_EVENT_SLACK * fabs(T) > t && T < next) next = T;
-        }
+        if (timed(k) && T[k] - TIME_EVENT_SLACK * fabs(T[k]) > t && T[k] < next) next = T[k];
     return next;
 }
 

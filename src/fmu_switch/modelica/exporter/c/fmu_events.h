@@ -34,9 +34,9 @@ extern const int eventTiming[NE];
 extern const int eventDirection[NE];
 /* per change(v) event: the workspace slot of v, else -1 */
 extern const int eventWatched[NE];
-/* the instant of time event k (EVENT_TIME, EVENT_SAMPLE) from the parameters and the
-   discrete state, else INFINITY */
-double modelEventTime(const ModelData *d, int k);
+/* the instant of each time event (EVENT_TIME, EVENT_SAMPLE) from the parameters and the
+   discrete state, INFINITY for the other events */
+void   modelEventTimes(const ModelData *d, double T[NE]);
 /* the indicators of the model's events at (t, z): > 0 exactly while the condition holds */
 void modelIndicators(const ModelData *d, double t, const double z[NX], double g[NE]);
 /* what event k does at (t, z) with the pre-event workspace w: writes the changed discrete
@@ -60,8 +60,8 @@ enum {
 
 /* ---------- event_core.c ---------- */
 /* the timed events' indicators at time t, in place of the relation's value: +1/-1 from the
-   instant itself (time events), -1 (initial()), +1 where v changed (change(v)) */
-void   timedIndicators(const ModelData *d, double t, double g[NE]);
+   instant T[k] itself (time events), -1 (initial()), +1 where v changed (change(v)) */
+void   timedIndicators(const ModelData *d, double t, const double T[NE], double g[NE]);
 /* a sample's count and next instant: the first instant after the start time */
 void   firstSample(ModelData *d, int count, int next, double start, double interval);
 /* the earliest instant of a time event after t, INFINITY if none */
