@@ -3,10 +3,20 @@
 The arm's law adapter (:func:`panda_law`), its FMU and plant choice on the one
 arm loop (:func:`fmu_switch.arm.loop.run_arm_loop`, shared with the planar
 arm): its sampling, divergence rule, fault report and result are written there.
+
+By default both halves are compiled: the plant is the PandaPlant FMU compiled
+from C generated from the model (:func:`~fmu_switch.arm.panda.compiled.compiled_panda_fmu`),
+the law is the C translation of :class:`PandaController` (``_native/panda_law.c``),
+called from Python at the rows the loop checks and run with the exchange in C
+between them (the arm loop's ``native`` stretch), bit for bit the same rows
+either way. The pythonfmu plant and the pinocchio law stay as cross-checks
+(``plant="fmu"``, ``law="python"``).
 """
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import tempfile
 from pathlib import Path
 
@@ -17,11 +27,13 @@ from ...errors import FmuError
 from ...interface import SIGNAL_UNITS
 from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
 from .controller import PandaController
-from .plant import PandaFMU, ReferencePanda, build_panda_fmu
+from .plant import OUTPUTS as PLANT_OUTPUTS
+from .plant import CompiledPandaFMU, PandaFMU, ReferencePanda, build_panda_fmu
 from ..scenario import load_arm_scenario
 from .scenario import PandaScenario
 
-__all__ = ["simulate_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu"]
+__all__ = ["simulate_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu",
+           "PLANTS", "LAWS", "compiled_law"]
 
 #: result columns, in order
 PANDA_COLUMNS = (("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
@@ -33,11 +45,15 @@ PANDA_UNITS = {**{c: SIGNAL_UNITS.get(c, "") for c in PANDA_COLUMNS[:10]}, "mode
                **{f"q{i}": "rad" for i in range(1, 8)}, **{f"tau{i}": "N m" for i in range(1, 8)}}
 #: the law as a result's ``attrs["controller"]`` names it
 LAW_NAME = "operational space: paper (3a)/(3b) along the normal, pose hold (7-joint arm)"
+#: plant choices of :func:`simulate_panda`: the compiled FMU, the pythonfmu FMU, the scipy reference
+PLANTS = ("compiled", "fmu", "reference")
+#: law choices of :func:`panda_law`: the C translation (when a C compiler is there), pinocchio's Python
+LAWS = ("compiled", "python")
 _FMU: dict = {}
 
 
 def panda_fmu() -> Path:
-    """``PandaPlant.fmu`` built once per process into a temporary folder."""
+    """The pythonfmu ``PandaPlant.fmu`` built once per process into a temporary folder (the cross-check)."""
     if "path" not in _FMU or not _FMU["path"].is_file():
         import atexit
         import shutil
@@ -64,68 +80,224 @@ def panda_controller(scenario: PandaScenario) -> PandaController:
                            q_rest=s.initial_joints()[0])
 
 
-def panda_law(scenario: PandaScenario, controller: PandaController | None = None) -> ArmLaw:
+class _CompiledLaw:
+    """The C law of one controller and scenario: its parameters and its library (:func:`compiled_law`)."""
+
+    def __init__(self, lib, ctrl: PandaController, scenario: PandaScenario):
+        from .compiled import PandaLawParameters
+        g = ctrl.gains
+        p = PandaLawParameters()
+        p.n[:] = [float(a) for a in ctrl._n]
+        p.k_p, p.k_d, p.k_f, p.b_f = g.k_p, g.k_d, g.k_f, g.b_f
+        p.mass_scale, p.omega_t, p.zeta_t = ctrl.mass_scale, ctrl.omega_t, ctrl.zeta_t
+        p.k_null, p.d_null, p.g = ctrl.k_null, ctrl.d_null, ctrl.arm.g
+        if ctrl.q_rest is not None:
+            p.q_rest[:] = [float(a) for a in ctrl.q_rest]
+        p.p_d[:] = [float(a) for a in scenario.point]
+        p.R_d[:] = [float(a) for a in np.asarray(scenario.orientation(), dtype=float).ravel()]
+        p.dp_d[:] = [0.0, 0.0, 0.0]
+        self.lib, self.params, self.ctrl = lib, p, ctrl
+        self._y = np.zeros(len(PLANT_OUTPUTS))
+        self._r = np.zeros(4)
+        self._tau = np.zeros(7)
+        self._out = np.zeros(3)
+        self._ptr = [a.ctypes.data_as(ctypes.c_void_p) for a in (self._y, self._r, self._tau, self._out)]
+
+    def command(self, y, x_d, dx_d, ddx_d, F_d):
+        """``(tau, F_n, M_a, contact)`` for one row of plant outputs (a dict), by ``fmu_switch_panda_command``."""
+        self._y[:] = [y[c] for c in PLANT_OUTPUTS]
+        if self.ctrl.q_rest is None:              # the controller's own default: the first posture
+            self.ctrl.q_rest = self._y[:7].copy()
+            self.params.q_rest[:] = [float(a) for a in self.ctrl.q_rest]
+        self._r[:] = (x_d, dx_d, ddx_d, F_d)
+        self.lib.fmu_switch_panda_command(ctypes.byref(self.params), *self._ptr)
+        return self._tau.copy(), float(self._out[0]), float(self._out[1]), bool(self._out[2] > 0.5)
+
+
+def compiled_law(scenario: PandaScenario, controller: PandaController | None = None) -> _CompiledLaw | None:
+    """The C law (``_native/panda_law.c``) of a :class:`PandaController`, or None where it has none.
+
+    Parameters
+    ----------
+    scenario : PandaScenario
+        The held pose (its ``point`` and :meth:`~PandaScenario.orientation`).
+    controller : PandaController, optional
+        Default :func:`panda_controller`.
+
+    Returns
+    -------
+    object or None
+        With ``command(y, x_d, dx_d, ddx_d, F_d) -> (tau, F_n, M_a, contact)``; None for a
+        controller that is not a :class:`PandaController` (a subclass may change the law),
+        one that does not switch on ``x``, or without a C compiler.
+    """
+    from .compiled import law_library
+    ctrl = controller if controller is not None else panda_controller(scenario)
+    if type(ctrl) is not PandaController or ctrl._switch.switch_on != "x":
+        return None
+    lib = law_library(ctrl.arm)
+    return None if lib is None else _CompiledLaw(lib, ctrl, scenario)
+
+
+def panda_law(scenario: PandaScenario, controller: PandaController | None = None, *,
+              law: str = "compiled") -> ArmLaw:
     """The 7-joint arm's operational-space law as the arm loop calls it (:class:`~fmu_switch.arm.loop.ArmLaw`).
 
     The normal tracks (3a)/(3b); the tool holds the scenario's point and
-    orientation. In Python each sample (pinocchio's calls); no compiled form.
+    orientation (:class:`PandaController`).
 
     Parameters
     ----------
     scenario : PandaScenario
         Its point and orientation are the held pose (``controller`` default: :func:`panda_controller`).
     controller : PandaController, optional
+    law : {"compiled", "python"}
+        ``"compiled"``: the C translation (:func:`compiled_law`), at the rows the
+        loop computes in Python and, on the compiled PandaPlant FMU, with the
+        exchange in C between them (``native``), the same rows bit for bit; where
+        there is no C law, pinocchio's Python. ``"python"``: pinocchio's
+        :meth:`PandaController.command` every sample (their torques differ by
+        ~1e-12 relative: tests/test_panda_compiled.py).
+
+    Raises
+    ------
+    FmuError
+        For another ``law``.
     """
+    if law not in LAWS:
+        raise FmuError(f"law = {law!r} is not allowed; expected one of {', '.join(LAWS)}")
     ctrl = controller if controller is not None else panda_controller(scenario)
     p_d, R_d = np.asarray(scenario.point), scenario.orientation()
     joints = range(1, 8)
+    own = PANDA_COLUMNS[len(ONE_DOF_COLUMNS):]
+    c_law = compiled_law(scenario, ctrl) if law == "compiled" else None
+    if c_law is not None:
+        def command(t_k, y, x_d, dx_d, ddx_d, F_d) -> ArmStep:
+            tau, F_n, M_a, contact = c_law.command(y, x_d, dx_d, ddx_d, F_d)
+            return ArmStep(F_n, contact, tau, (M_a, y["Lambda_n"], y["p_x"], y["p_y"], y["p_z"],
+                                               *(y[f"q{i}"] for i in joints), *tau))
+        return ArmLaw(own, {c: PANDA_UNITS[c] for c in own}, command, LAW_NAME,
+                      native=functools.partial(_compiled_stretch, scenario, c_law))
 
     def command(t_k, y, x_d, dx_d, ddx_d, F_d) -> ArmStep:
         q = np.array([y[f"q{i}"] for i in joints])
         dq = np.array([y[f"dq{i}"] for i in joints])
         c = ctrl.command(q, dq, y["x_n"], y["v_n"], y["F_e"], x_d, dx_d, ddx_d, F_d, p_d, R_d)
         return ArmStep(c.F_n, c.contact, c.tau, (c.M_a, y["Lambda_n"], y["p_x"], y["p_y"], y["p_z"], *q, *c.tau))
-    own = PANDA_COLUMNS[len(ONE_DOF_COLUMNS):]
     return ArmLaw(own, {c: PANDA_UNITS[c] for c in own}, command, LAW_NAME)
 
 
-def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "fmu",
+def _compiled_stretch(scenario: PandaScenario, c_law: _CompiledLaw, plant, n: int, t, refs, rows, bound: float):
+    """The law and the exchange in C (``fmu_switch_panda_run``) for a started CompiledPandaFMU; None otherwise.
+
+    Bit for bit the rows of :func:`panda_law`'s compiled ``command`` (one C
+    function computes both); ``None`` (the loop stays in Python) for another plant.
+    """
+    if not isinstance(plant, CompiledPandaFMU) or plant._fmu is None:
+        return None
+    from ...fastpath import address
+    if c_law.ctrl.q_rest is None:                  # the controller's default rest posture: the start
+        y0 = plant.outputs()
+        c_law.ctrl.q_rest = np.array([y0[f"q{i}"] for i in range(1, 8)])
+        c_law.params.q_rest[:] = [float(a) for a in c_law.ctrl.q_rest]
+    run = c_law.lib.fmu_switch_panda_run
+    h = 1.0 / scenario.rate                        # h as the loop's sample_times
+    Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
+    U = np.zeros((n + 1, 7))
+    L = np.zeros((n + 1, 3))
+    ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
+    ref_ptrs = (ctypes.c_void_p * 4)(*(address(r) for r in ref))
+    ctx = plant.native_context(U, Y, h)
+    k_out = ctypes.c_int(0)
+    law_out = ctypes.c_void_p(address(L))
+    col = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
+    pick = [col[c] for c in ("Lambda_n", "p_x", "p_y", "p_z")] + list(range(7))
+
+    def stretch(k: int):
+        status = run(ctypes.byref(ctx), ctypes.byref(c_law.params), k, n, ref_ptrs, law_out, ctypes.c_double(bound),
+                     ctypes.byref(k_out))
+        done = k_out.value + 1 if status > 1 else k_out.value      # rows k .. done - 1 are complete
+        plant.advanced_to(k_out.value + (1 if status > 1 and ctx.failed == 0 else 0), h)
+        if done > k:
+            a, b = k, done
+            y = Y[a:b]
+            rows[a:b, 0] = t[a:b]
+            rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
+            rows[a:b, 4] = L[a:b, 0]
+            for j, r in enumerate(ref):
+                rows[a:b, 5 + j] = r[a:b]
+            rows[a:b, 9] = L[a:b, 2]
+            rows[a:b, 10] = L[a:b, 1]
+            rows[a:b, 11:22] = y[:, pick]
+            rows[a:b, 22:29] = U[a:b]
+        if status > 1:
+            return k_out.value, plant.call_failed(ctx.failed, status)
+        return k_out.value, None
+    return stretch
+
+
+def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "compiled",
                    overrides=None, rate: float | None = None, t_end: float | None = None,
-                   tol: float = 1e-9, fmu=None, pooled: bool = False) -> pd.DataFrame:
+                   tol: float | None = None, fmu=None, pooled: bool = False, law: str = "compiled",
+                   controller: PandaController | None = None) -> pd.DataFrame:
     """Co-simulate a 7-DOF scenario: the PandaPlant FMU (or scipy) under :class:`PandaController`.
 
     Parameters
     ----------
     scenario : str or PandaScenario
         ``"panda-press"``, a TOML path, or a scenario.
-    plant : {"fmu", "reference"}
-        The pythonfmu FMU (:func:`panda_fmu`, or ``fmu``) or :class:`ReferencePanda`.
+    plant : {"compiled", "fmu", "reference"}
+        The compiled FMU (:class:`~fmu_switch.arm.panda.plant.CompiledPandaFMU`, or the
+        FMU ``fmu`` driven the same way), the pythonfmu FMU (:func:`panda_fmu`, or
+        ``fmu``) or :class:`ReferencePanda`.
     overrides : mapping, optional
         Flat parameter overrides (:data:`~fmu_switch.arm.panda.scenario.PANDA_PARAMETERS`).
     rate, t_end : float, optional
-    tol : float
-        Relative tolerance of the plant's integrator.
+    tol : float, optional
+        Relative tolerance of the plant's integrator: default 1e-9 for the DOP853 of
+        the pythonfmu and scipy plants, 1e-11 for the compiled FMU's Dormand-Prince
+        5(4) (a lower order: at 1e-11 it is as close to a tight integration as DOP853
+        at 1e-9, docs/panda.md).
     fmu : path-like, optional
     pooled : bool
-        Accepted as every arm's ``simulate`` takes it; the pythonfmu plant is
-        opened and freed each run (no pool yet).
+        Accepted as every arm's ``simulate`` takes it; the plant is opened and
+        freed each run (no pool yet).
+    law : {"compiled", "python"}
+        :func:`panda_law`'s.
+    controller : PandaController, optional
 
     Returns
     -------
     pandas.DataFrame
         :data:`PANDA_COLUMNS`, ``attrs`` as a 1-DOF result's
         (:func:`fmu_switch.arm.loop.run_arm_loop`).
+
+    Raises
+    ------
+    FmuError
+        For another ``plant``, a compiled plant without a C compiler, or an FMU
+        that is not a Panda plant.
     """
     s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
     q0, dq0 = s.initial_joints()
-    if plant == "fmu":
-        p = PandaFMU(fmu if fmu is not None else panda_fmu(), s.plane(), q0, dq0, g=s.g, b=s.b, tol=tol)
+    if plant == "compiled":
+        p = CompiledPandaFMU(s.plane(), q0, dq0, g=s.g, b=s.b, tol=1e-11 if tol is None else tol,
+                             arm=s.arm(), path=fmu)
+    elif plant == "fmu":
+        p = PandaFMU(fmu if fmu is not None else panda_fmu(), s.plane(), q0, dq0, g=s.g, b=s.b,
+                     tol=1e-9 if tol is None else tol)
     elif plant == "reference":
-        p = ReferencePanda(s.arm(), s.plane(), q0, dq0, rtol=tol)
+        p = ReferencePanda(s.arm(), s.plane(), q0, dq0, rtol=1e-9 if tol is None else tol)
     else:
-        raise FmuError(f"plant = {plant!r} is not allowed; expected one of fmu, reference")
-    return run_arm_loop(s, p, panda_law(s))
+        raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
+    return run_arm_loop(s, p, panda_law(s, controller, law=law))
+
+
+def compiled_fmu() -> Path:
+    """The compiled PandaPlant FMU of the URDF's arm (:func:`~fmu_switch.arm.panda.compiled.compiled_panda_fmu`)."""
+    from .compiled import compiled_panda_fmu
+    return compiled_panda_fmu()
 
 
 #: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
-simulate, plant_fmu, law = simulate_panda, panda_fmu, panda_law
+simulate, plant_fmu, law = simulate_panda, compiled_fmu, panda_law

@@ -1,8 +1,12 @@
-"""Plants of the 7-joint arm behind one small interface: the PandaPlant FMU and a scipy reference.
+"""Plants of the 7-joint arm behind one small interface: the PandaPlant FMUs and a scipy reference.
 
-* :func:`build_panda_fmu` builds ``PandaPlant.fmu`` (FMI 2.0 Co-Simulation)
-  with pythonfmu from :mod:`~fmu_switch.arm.panda.panda_slave` and the
-  installed URDF; :class:`PandaFMU` drives it with fmpy.
+* :class:`CompiledPandaFMU` drives the compiled ``PandaPlant.fmu`` (C generated
+  from the model, :func:`fmu_switch.arm.panda.compiled.compiled_panda_fmu`;
+  the default plant), with the hooks of the arm loop's C stretch.
+* :func:`build_panda_fmu` builds the pythonfmu ``PandaPlant.fmu`` (FMI 2.0
+  Co-Simulation) from :mod:`~fmu_switch.arm.panda.panda_slave` and the
+  installed URDF (pinocchio's ABA, scipy's DOP853: the cross-check);
+  :class:`PandaFMU` drives either with fmpy.
 * :class:`ReferencePanda` integrates the same arm independently of the FMU's
   code path: ``M(q)`` by CRBA and ``h(q, dq)`` by RNEA through
   :class:`~fmu_switch.arm.panda.model.Panda`, the surface force through
@@ -15,6 +19,7 @@ Both have ``start(t0)``, ``outputs() -> dict`` (:data:`OUTPUTS`),
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 import tempfile
 from pathlib import Path
@@ -22,12 +27,12 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import fmi2_callbacks, fmpy_object
+from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
 from ..plant import ReferencePlant, hold_through_contact
 from ..model import ContactPlane
 from .model import Panda, panda_urdf
 
-__all__ = ["build_panda_fmu", "PandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
+__all__ = ["build_panda_fmu", "PandaFMU", "CompiledPandaFMU", "ReferencePanda", "OUTPUTS", "panda_start_values"]
 
 #: what a 7-DOF plant reports each sample
 OUTPUTS = tuple(f"q{i}" for i in range(1, 8)) + tuple(f"dq{i}" for i in range(1, 8)) + (
@@ -124,7 +129,7 @@ class PandaFMU:
 
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm reaches about 0.85 m)
     DIVERGED = 1.0
-    MODEL_NAME = "ReferencePanda (scipy)"
+    MODEL_NAME = "PandaPlant"
 
     def __init__(self, path, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                  tol: float = 1e-10):
@@ -165,11 +170,11 @@ class PandaFMU:
         FmuError
             With the FMU's message when it refuses a parameter.
         """
-        from fmpy import extract, fmi2
-        self._dir = extract(str(self.path))
+        from fmpy import fmi2
+        unzipped = self._extract()
         md = self._md
         try:
-            self._fmu = fmpy_object(fmi2.FMU2Slave, guid=md.guid, unzipDirectory=self._dir,
+            self._fmu = fmpy_object(fmi2.FMU2Slave, guid=md.guid, unzipDirectory=unzipped,
                                     modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
             # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
             cb = fmi2_callbacks(self)
@@ -186,6 +191,12 @@ class PandaFMU:
         if any(m.startswith("[Error]") for m in self.log):
             raise FmuError(self._failure("initialisation refused"))
         self.time = t0
+
+    def _extract(self) -> str:
+        """The FMU extracted into a temporary folder (removed by :meth:`close`)."""
+        from fmpy import extract
+        self._dir = extract(str(self.path))
+        return self._dir
 
     def outputs(self) -> dict[str, float]:
         """The plant's outputs (:data:`OUTPUTS`) now."""
@@ -218,6 +229,123 @@ class PandaFMU:
         if self._dir is not None:
             shutil.rmtree(self._dir, ignore_errors=True)
             self._dir = None
+
+
+class CompiledPandaFMU(PandaFMU):
+    """The compiled ``PandaPlant.fmu`` (C generated from the model), stepped by fmpy or the arm loop's C stretch.
+
+    Loaded from its extracted folder in the user's cache (no unzip per run);
+    time from a step count, ``t_k = t0 + k h``, as the loop's time column.
+
+    Parameters
+    ----------
+    surface, q0, dq0, g, b, tol
+        As for :class:`PandaFMU`.
+    arm : Panda, optional
+        The model it is generated from (default ``Panda()``).
+    path : path-like, optional
+        A compiled PandaPlant FMU (default :func:`~fmu_switch.arm.panda.compiled.compiled_panda_fmu`).
+    """
+
+    def __init__(self, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+                 tol: float = 1e-10, arm: Panda | None = None, path=None):
+        from .compiled import compiled_panda_fmu
+        path = Path(path) if path is not None else compiled_panda_fmu(arm)
+        super().__init__(path, surface, q0, dq0, g=g, b=b, tol=tol)
+        folder = self.path.with_suffix("")
+        self._unzipped = folder if (folder / "modelDescription.xml").is_file() else None
+        self._t0, self._k = 0.0, 0
+
+    def describe(self) -> dict:
+        """Model name, FMI version, GUID and path, for a result's attrs."""
+        return {**super().describe(), "model_name": "PandaPlant (compiled)"}
+
+    def start(self, t0: float = 0.0) -> None:
+        """Instantiate, set the parameters, initialise at ``t0`` (from the cache's extracted folder).
+
+        Raises
+        ------
+        FmuError
+            With the FMU's message when it refuses a parameter.
+        """
+        super().start(t0)
+        self._t0, self._k = float(t0), 0
+
+    def _extract(self) -> str:
+        """The cache's extracted folder (kept), else a temporary extraction."""
+        return str(self._unzipped) if self._unzipped is not None else super()._extract()
+
+    def step(self, tau, h: float) -> None:
+        """Hold ``tau`` (7) over ``[t_k, t_k + h)``, ``t_k = t0 + k h`` from the step count.
+
+        Raises
+        ------
+        FmuError
+            With the FMU's message.
+        """
+        if self.time != self._t0 + self._k * h:    # set from outside: count from there
+            self._t0, self._k = self.time, 0
+        try:
+            self._fmu.setReal(self._in, [float(a) for a in tau])
+            self._fmu.doStep(currentCommunicationPoint=self._t0 + self._k * h, communicationStepSize=h)
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
+        self.advanced_to(self._k + 1, h)
+
+    # ------------------------------------------------ the compiled stretch
+    def native_context(self, U, Y, h: float):
+        """The exchange's C context of this started instance: torques from ``U``, outputs into ``Y``.
+
+        Parameters
+        ----------
+        U : numpy.ndarray
+            ``(n + 1, 7)`` C-contiguous: the torques of each sample.
+        Y : numpy.ndarray
+            ``(n + 1, len(OUTPUTS))`` C-contiguous: the outputs of each row.
+        h : float
+            Sample period [s]; sample k is stepped from ``t0 + k h``.
+
+        Returns
+        -------
+        fmu_switch.fastpath.AdvanceContext
+        """
+        from ...fastpath import AdvanceContext, address
+        set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), 2)
+        self._vr_in_c = (ctypes.c_uint32 * 7)(*self._in)          # kept alive with the instance
+        self._vr_out_c = (ctypes.c_uint32 * len(self._out))(*self._out)
+        return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
+                              ctypes.addressof(self._vr_out_c), len(self._out), address(U), address(Y),
+                              self._t0, float(h), 2, -1, len(self._out), 7, 7, 0)
+
+    def advanced_to(self, k: int, h: float) -> None:
+        """The instance has been stepped ``k`` times from ``t0`` (by :meth:`step` or the compiled stretch)."""
+        self._k = int(k)
+        self.time = self._t0 + self._k * h
+
+    def call_failed(self, which: int, status: int) -> FmuError:
+        """The error of a failed FMI call of the compiled stretch, worded as :meth:`step`'s.
+
+        Parameters
+        ----------
+        which : int
+            The context's ``failed``: 0 get, 1 set, 2 step.
+        status : int
+            The call's FMI status.
+
+        Returns
+        -------
+        FmuError
+            Its context is fmpy's exception for the call, as from :meth:`step`.
+        """
+        from fmpy.fmi1 import FMICallException
+        set_name, step_name, get_name = EXCHANGE_CALLS[2]
+        names = (get_name, set_name, step_name, step_name)
+        try:
+            raise FMICallException(names[which if 0 <= which < 4 else 2], int(status))
+        except FMICallException as exc:
+            error = FmuError(self._failure(exc))
+            error.__context__ = exc
+            return error
 
 
 class ReferencePanda(ReferencePlant):
