@@ -9,15 +9,18 @@ samples, through the first impact), in one process, interleaved:
   off (fmpy calls and the law's 2 x 2 algebra from Python, as before);
 * ``arm sweep batch, N = 64``: a sweep task of 64 planar-press runs (b_f
   varied, :func:`fmu_switch.sweep.worker.run_batch`: each run's set-up,
-  metrics and Theorem 1 verdict included), per run-step; the runs go one
-  after the other on one extraction of the FMU (not yet in lockstep);
+  metrics and Theorem 1 verdict included), per run-step; the family's 64
+  runs advance in lockstep, one compiled call for all of them
+  (:func:`fmu_switch.arm.loop.run_arm_batch`), on instances of one
+  extraction of the FMU;
 * ``1-DOF master``: :func:`fmu_switch.cosim.simulate` (the compiled exchange);
 * ``arm doStep``: the PlanarArm FMU's fmi2DoStep alone, torques fixed
   (Dormand-Prince 5(4) with event location);
 * ``1-DOF doStep``: RigidContact's fmi2DoStep alone (exact flow).
 
 Prints the median time per sample of each and the ratios; the target of
-issue 21 is the arm master within 3x its FMU's doStep alone.
+issue 21 is the arm master within 3x its FMU's doStep alone and the batch
+within 2x per run-step.
 Run: ``.venv/bin/python bench/bench_arm.py [--repeats 3]``.
 """
 

@@ -187,3 +187,35 @@ def test_an_fmu_file_is_extracted_once_per_version(tmp_path):
     c = PlanarArmFMU(s.arm, s.wall, q0, dq0, path=path)
     assert c._dir != a._dir and os.path.isdir(c._dir)
     c.close()
+
+
+def test_a_lockstep_family_is_its_single_runs_bit_for_bit_and_a_failing_run_stops_alone(monkeypatch):
+    """Three planar runs in one compiled lockstep call (run_arm_batch), one of them flung into a
+    singularity (k_p = 1e9: doStep returns Error at its own time): each frame, attrs included,
+    is its simulate_planar's, and the failure ends that run only."""
+    from fmu_switch.arm.planar.cosim import PlanarStretch, simulate_planar_batch
+    calls = []
+    run_together = PlanarStretch.run_together
+    monkeypatch.setattr(PlanarStretch, "run_together",
+                        staticmethod(lambda st, k: (calls.append(len(st)), run_together(st, k))[1]))
+    overrides = [{"b_f": 20.0}, {"k_p": 1e9}, {"b_f": 60.0, "v_tan_d": 0.05}]
+    runs = [load_arm_scenario("planar-press", overrides={**o, "t_end": 0.1}) for o in overrides]
+    batch = simulate_planar_batch(runs, pooled=True)
+    assert calls[0] == 3
+    monkeypatch.undo()
+    for s, got in zip(runs, batch):
+        single = simulate_planar(s)
+        assert list(got.columns) == list(single.columns) and len(got) == len(single)
+        for c in single.columns:
+            assert np.array_equal(got[c].to_numpy(), single[c].to_numpy()), c
+        assert got.attrs == single.attrs
+    assert [b.attrs["status"] for b in batch] == [RunStatus.OK, RunStatus.FMU_ERROR, RunStatus.OK]
+    assert len(batch[1]) < len(batch[0]) == len(batch[2]) == 10_001
+
+
+def test_a_batch_of_runs_on_different_grids_is_refused():
+    from fmu_switch.arm.loop import run_arm_batch
+    from fmu_switch.errors import ParameterError
+    runs = [load_arm_scenario("planar-press", overrides={"t_end": t}) for t in (0.1, 0.2)]
+    with pytest.raises(ParameterError, match="the same rate, t0 and t_end"):
+        run_arm_batch(runs, [_Mass(), _Mass()], [_push(0.0), _push(0.0)])

@@ -113,7 +113,7 @@ class PlanarLawParameters(ctypes.Structure):
 
 
 def load_planar_arm():
-    """The compiled ``fmu_switch_planar_run`` (the planar arm's law and exchange, sample after sample), or ``None``.
+    """The compiled ``fmu_switch_planar_run_many`` (the planar arm's law and exchange, N runs sample after sample), or ``None``.
 
     Returns
     -------
@@ -123,7 +123,7 @@ def load_planar_arm():
         with the same numbers).
     """
     lib = _library(None, "planar_arm.c")
-    return getattr(lib, "fmu_switch_planar_run", None) if lib is not None else None
+    return getattr(lib, "fmu_switch_planar_run_many", None) if lib is not None else None
 
 
 def load_format_rows():
@@ -170,7 +170,7 @@ def _compiled(law: str | None, tail: str | None = None):
         except OSError as exc:
             return None, f"cannot load {lib}: {exc}"
         for fn in (dll.fmu_switch_advance, dll.fmu_switch_advance_many,
-                   *(getattr(dll, name) for name in ("fmu_switch_run_law", "fmu_switch_planar_run")
+                   *(getattr(dll, name) for name in ("fmu_switch_run_law", "fmu_switch_planar_run_many")
                      if hasattr(dll, name))):
             fn.argtypes, fn.restype = None, ctypes.c_int
         return dll, ""

@@ -82,6 +82,29 @@ class ArmKind:
         return self._import("cosim", str(scenario)).simulate(scenario, overrides=overrides, rate=rate,
                                                              t_end=t_end, fmu=fmu, pooled=pooled)
 
+    def simulate_batch(self, scenarios, *, fmu=None, pooled: bool = False) -> list:
+        """Runs of one family (the same rate, t0, t_end) in lockstep where the arm has a batch master, else one by one.
+
+        Parameters
+        ----------
+        scenarios : sequence of scenario
+            This arm's scenarios.
+        fmu : path-like, optional
+            Another FMU with the arm FMU's variables.
+        pooled : bool
+            Reuse instances of the FMU from the process's pool, reset between runs.
+
+        Returns
+        -------
+        list of pandas.DataFrame
+            Each its single run's (:meth:`simulate`) bit for bit.
+        """
+        cosim = self._import("cosim", self.name)
+        batch = getattr(cosim, "simulate_batch", None)
+        if batch is not None and len(scenarios) > 1:
+            return batch(scenarios, fmu=fmu, pooled=pooled)
+        return [cosim.simulate(s, fmu=fmu, pooled=pooled) for s in scenarios]
+
     def law(self, scenario, controller=None):
         """The arm's law for the loop (:class:`~fmu_switch.arm.loop.ArmLaw`).
 

@@ -46,7 +46,7 @@ from ..provenance import fmu_provenance, package_version
 from ..status import Fault, RunStatus, diverged
 from ..trajectory import trajectory_for
 
-__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "run_arm_loop", "run_arm"]
+__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "run_arm_loop", "run_arm_batch", "run_arm"]
 
 #: the 1-DOF result's columns, first in every arm result (the normal in the 1-DOF coordinate's place)
 ONE_DOF_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode")
@@ -135,6 +135,8 @@ class ArmLaw:
 def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
     """Run an arm scenario: the plant started at ``scenario.t0``, stepped at the rate, closed at the end.
 
+    A lockstep batch of one (:func:`run_arm_batch`).
+
     Parameters
     ----------
     scenario : PlanarScenario or PandaScenario
@@ -157,63 +159,155 @@ def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:
         ``model_name``, ``fmi_version``, ``guid``, ``fmu``, and ``controller``,
         ``measurement`` (ideal), ``switch_on`` (``"x"``), ``provenance``.
     """
-    columns = ONE_DOF_COLUMNS + tuple(law.columns)
-    n = step_count(scenario.t0, scenario.t_end, scenario.rate)
-    # before anything is allocated: the rows, the time and the references, and the frame's copy
-    check_memory(record_bytes(n, len(columns) + 5), scenario)
-    traj = trajectory_for(scenario.one_dof())
-    h, n, t = sample_times(scenario)
-    x_d, dx_d, ddx_d, F_d = traj(t)
-    rows = np.full((n + 1, len(columns)), np.nan)
-    bound = float(plant.DIVERGED)
-    status, error, fault, last = RunStatus.OK, None, None, -1
-    plant.start(scenario.t0)
+    return run_arm_batch([scenario], [plant], [law])[0]
+
+
+def run_arm_batch(scenarios: Sequence, plants: Sequence, laws: Sequence[ArmLaw]) -> list[pd.DataFrame]:
+    """N arm runs of one family (the same rate, t0 and t_end) in lockstep; each result its single run's bit for bit.
+
+    Every plant is started, then the runs whose laws have compiled stretches
+    of one kind (``ArmLaw.native`` with a ``run_together``, the planar arm's)
+    advance together sample by sample in one C call, time-major; whatever is
+    left of each run (its last row, a row to check in full, a run without a
+    compiled law) goes on in Python, run by run. A run that fails or diverges
+    stops alone. Every plant is closed at the end.
+
+    Parameters
+    ----------
+    scenarios : sequence of ArmScenario
+    plants : sequence
+        One plant per run (instances of one FMU: one library), not started.
+    laws : sequence of ArmLaw
+        One law per run.
+
+    Returns
+    -------
+    list of pandas.DataFrame
+        As :func:`run_arm_loop` returns each.
+
+    Raises
+    ------
+    ParameterError
+        Sequences of different lengths, or runs on different grids.
+    """
+    from ..errors import ParameterError
+    N = len(scenarios)
+    if len(plants) != N or len(laws) != N:
+        raise ParameterError("plants", len(plants), f"one plant and one law per run: {N}")
+    grids = {(s.rate, s.t0, s.t_end) for s in scenarios}
+    if len(grids) > 1:
+        raise ParameterError("scenarios", sorted(grids)[:3], "runs of one family: the same rate, t0 and t_end")
+    if N == 0:
+        return []
+    s0 = scenarios[0]
+    # before anything is allocated: every run's rows, time and references, and the frames' copies
+    check_memory(record_bytes(step_count(s0.t0, s0.t_end, s0.rate),
+                              max(len(ONE_DOF_COLUMNS) + len(law.columns) for law in laws) + 5, runs=N), s0)
+    runs, results = [], []
     try:
-        stretch = None if law.native is None else law.native(plant, n, t, (x_d, dx_d, ddx_d, F_d), rows, bound)
+        for s, p, law in zip(scenarios, plants, laws):
+            runs.append(_ArmRun(s, p, law))
+        together: dict = {}
+        for r in runs:
+            group = getattr(r.stretch, "run_together", None)
+            if group is not None and r.n > 0:
+                together.setdefault(group, []).append(r.stretch)
+        for group, stretches in together.items():
+            if len(stretches) > 1:       # a run alone computes its stretch when its loop asks
+                for st, ready in zip(stretches, group(stretches, 0)):
+                    st._ready[0] = ready
+        for r in runs:
+            results.append(r.finish())         # closes its plant
+        return results
+    finally:
+        for p in plants[len(results):]:        # the runs that did not finish (a plant that did not start)
+            p.close()
+
+
+class _ArmRun:
+    """One arm run of the loop: prepared (rows, references, plant started), then looped and made a frame."""
+
+    def __init__(self, scenario, plant, law: ArmLaw):
+        self.scenario, self.plant, self.law = scenario, plant, law
+        self.columns = ONE_DOF_COLUMNS + tuple(law.columns)
+        self.traj = trajectory_for(scenario.one_dof())
+        self.h, self.n, self.t = sample_times(scenario)
+        self.refs = self.traj(self.t)
+        self.rows = np.full((self.n + 1, len(self.columns)), np.nan)
+        self.bound = float(plant.DIVERGED)
+        self.status, self.error, self.fault, self.last = RunStatus.OK, None, None, -1
+        self.stretch = None
+        plant.start(scenario.t0)
+        try:
+            if law.native is not None:
+                self.stretch = law.native(plant, self.n, self.t, self.refs, self.rows, self.bound)
+        except Exception as exc:
+            self._failed(exc)
+
+    def _failed(self, exc: Exception) -> None:
+        """An FMU error or a failed reference integration ends the run."""
+        self.status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
+        self.error = f"{type(exc).__name__}: {exc}"
+        last = self.last
+        self.fault = _fault_of(exc, self.status, float(self.t[last]) if last >= 0 else float(self.scenario.t0),
+                               self.plant)
+
+    def finish(self) -> pd.DataFrame:
+        """The loop from row 0 (after any stretch computed in lockstep), the plant closed, the frame."""
+        if self.status == RunStatus.OK:
+            try:
+                self._loop()
+            except Exception as exc:       # an FMU error or a failed reference integration ends the run
+                self._failed(exc)
+        self.plant.close()
+        return self._frame()
+
+    def _loop(self) -> None:
+        plant, law, stretch, rows, bound = self.plant, self.law, self.stretch, self.rows, self.bound
+        t, n, h = self.t, self.n, self.h
+        x_d, dx_d, ddx_d, F_d = self.refs
         k = 0
         while k <= n:
             if stretch is not None and k < n:       # rows k .. in C; the loop checks the row it stops at
                 k, failure = stretch(k)
-                last = max(last, k - 1)
+                self.last = max(self.last, k - 1)
                 if failure is not None:
-                    last = k
+                    self.last = k
                     raise failure
             y = plant.outputs()
             x_n, v_n = y["x_n"], y["v_n"]
             if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > bound:   # the plant's own bound
                 name, value = ("v_n", v_n) if math.isfinite(x_n) and abs(x_n) <= bound else ("x_n", x_n)
-                status = RunStatus.DIVERGED
-                error, fault = diverged(name, value, float(t[k]), " m" if name == "x_n" else " m/s")
-                break
+                self.status = RunStatus.DIVERGED
+                self.error, self.fault = diverged(name, value, float(t[k]), " m" if name == "x_n" else " m/s")
+                return
             c = law.command(t[k], y, x_d[k], dx_d[k], ddx_d[k], F_d[k])
             rows[k, :10] = (t[k], x_n, v_n, y["F_e"], c.F_n, x_d[k], dx_d[k], ddx_d[k], F_d[k],
                             1.0 if c.contact else 0.0)
             rows[k, 10:] = c.extra
-            last = k
+            self.last = k
             if k < n:
                 plant.step(c.tau, h)
             k += 1
-    except Exception as exc:       # an FMU error or a failed reference integration ends the run
-        status = RunStatus.FMU_ERROR if isinstance(exc, FmuError) else RunStatus.ERROR
-        error = f"{type(exc).__name__}: {exc}"
-        fault = _fault_of(exc, status, float(t[last]) if last >= 0 else float(scenario.t0), plant)
-    finally:
-        plant.close()
-    df = pd.DataFrame(rows[: last + 1], columns=list(columns))
-    df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8), categories=list(MODES))
-    info = plant.describe()
-    units = {**{c: SIGNAL_UNITS.get(c, "") for c in ONE_DOF_COLUMNS}, "mode": "", **law.units}
-    provenance = {"controller": {"law": law.name}, "package": package_version()}
-    if info.get("fmu"):
-        provenance["fmu"] = fmu_provenance(info["fmu"], info.get("guid"))
-    df.attrs.update(scenario=scenario.name, parameters=scenario.parameters(),
-                    units={c: units[c] for c in columns}, contact_windows=[list(w) for w in traj.contact_windows],
-                    status=status, error=error, fault=None if fault is None else fault.to_dict(),
-                    stopped_at=None if status == RunStatus.OK else (float(t[last]) if last >= 0 else None),
-                    rate=scenario.rate, h=h, interface="cs", controller=law.name,
-                    measurement={"encoder_resolution": 0.0, "force_noise": 0.0, "delay": 0, "seed": 0},
-                    switch_on="x", skipped_parameters=[], provenance=provenance, **info)
-    return df
+
+    def _frame(self) -> pd.DataFrame:
+        scenario, law, columns, status, last, t = self.scenario, self.law, self.columns, self.status, self.last, self.t
+        df = pd.DataFrame(self.rows[: last + 1], columns=list(columns))
+        df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8), categories=list(MODES))
+        info = self.plant.describe()
+        units = {**{c: SIGNAL_UNITS.get(c, "") for c in ONE_DOF_COLUMNS}, "mode": "", **law.units}
+        provenance = {"controller": {"law": law.name}, "package": package_version()}
+        if info.get("fmu"):
+            provenance["fmu"] = fmu_provenance(info["fmu"], info.get("guid"))
+        df.attrs.update(scenario=scenario.name, parameters=scenario.parameters(),
+                        units={c: units[c] for c in columns},
+                        contact_windows=[list(w) for w in self.traj.contact_windows],
+                        status=status, error=self.error, fault=None if self.fault is None else self.fault.to_dict(),
+                        stopped_at=None if status == RunStatus.OK else (float(t[last]) if last >= 0 else None),
+                        rate=scenario.rate, h=self.h, interface="cs", controller=law.name,
+                        measurement={"encoder_resolution": 0.0, "force_noise": 0.0, "delay": 0, "seed": 0},
+                        switch_on="x", skipped_parameters=[], provenance=provenance, **info)
+        return df
 
 
 def run_arm(scenario, plant, controller=None) -> pd.DataFrame:

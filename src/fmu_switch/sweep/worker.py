@@ -378,24 +378,41 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
 
 
 def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
-    """The runs of an arm sweep, one by one on the arm's master (:mod:`fmu_switch.arm.kinds`).
+    """The runs of an arm sweep: each family (the same rate, t0, t_end) in lockstep on the arm's master.
 
-    The FMU's instance comes from the process's pool and is reset between runs
-    (``pooled``; the planar arm's :meth:`~fmu_switch.arm.planar.plant.PlanarArmFMU.borrowed`):
-    each run's rows are its single run's bit for bit.
+    :meth:`fmu_switch.arm.kinds.ArmKind.simulate_batch`: the FMU's instances
+    come from the process's pool and are reset between runs (``pooled``), and
+    each run's rows are its single run's bit for bit, so the store's records
+    do not depend on the batching. A batch that raises is run again one by
+    one, to record the run that breaks it.
     """
     from ..arm.kinds import arm_kind
     kind = arm_kind(base)
     path = _fmu_file(fmu["digest"], fmu["name"], fmu["data"])
+    families: dict = {}
     for rid, params in items:
-        if rid not in scenarios:
-            continue
-        t0 = time.perf_counter()
-        try:
-            out[rid] = {"result": evaluate(scenarios[rid], kind.simulate(scenarios[rid], fmu=path, pooled=True)),
-                        "elapsed": time.perf_counter() - t0}
-        except Exception as exc:  # a failing run is data; the sweep goes on
-            out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
+        if rid in scenarios:
+            s = scenarios[rid]
+            families.setdefault((s.rate, s.t0, s.t_end), []).append((rid, params))
+    for group in families.values():
+        if len(group) > 1:
+            t0 = time.perf_counter()
+            try:
+                results = kind.simulate_batch([scenarios[rid] for rid, _ in group], fmu=path, pooled=True)
+                records = [evaluate(scenarios[rid], df) for (rid, _), df in zip(group, results)]
+                each = (time.perf_counter() - t0) / len(group)
+                for (rid, _), record in zip(group, records):
+                    out[rid] = {"result": record, "elapsed": each}
+                continue
+            except Exception:                       # find the run that breaks the batch: one by one
+                pass
+        for rid, params in group:
+            t0 = time.perf_counter()
+            try:
+                out[rid] = {"result": evaluate(scenarios[rid], kind.simulate(scenarios[rid], fmu=path, pooled=True)),
+                            "elapsed": time.perf_counter() - t0}
+            except Exception as exc:  # a failing run is data; the sweep goes on
+                out[rid] = _failed_record(base, params, exc, time.perf_counter() - t0)
     return [{"run_id": rid, "params": params, "result": out[rid]["result"], "elapsed": out[rid]["elapsed"],
              "worker": worker} for rid, params in items]
 

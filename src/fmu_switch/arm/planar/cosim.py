@@ -14,14 +14,14 @@ import pandas as pd
 from ...errors import FmuError
 from ...interface import SIGNAL_UNITS
 from .controller import PlanarController
-from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
+from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_batch, run_arm_loop
 from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import PlanarArmFMU, ReferenceArm
 from ..scenario import load_arm_scenario
 from .plant import planar_arm_fmu
 from .scenario import PlanarScenario
 
-__all__ = ["simulate_planar", "planar_law", "planar_controller", "PLANAR_COLUMNS", "PLANAR_UNITS", "PLANTS"]
+__all__ = ["simulate_planar", "simulate_planar_batch", "planar_law", "planar_controller", "PLANAR_COLUMNS", "PLANAR_UNITS", "PLANTS"]
 
 #: result columns, in order
 PLANAR_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode",
@@ -90,52 +90,107 @@ def _compiled_stretch(scenario: PlanarScenario, ctrl: PlanarController, plant, n
     ``None`` (the loop stays in Python) for another plant, a controller that
     is not :class:`PlanarController`, or without a C compiler.
     """
-    import ctypes
-
-    import numpy as np
-
-    from ...fastpath import PlanarLawParameters, address, load_planar_arm
+    from ...fastpath import load_planar_arm
     run = load_planar_arm()
     if run is None or not isinstance(plant, PlanarArmFMU) or type(ctrl) is not PlanarController \
             or ctrl._switch.switch_on != "x":
         return None
-    m, g, h = ctrl.model, ctrl.gains, 1.0 / scenario.rate       # h as the loop's sample_times
-    (nx, ny), (tx, ty) = (float(v) for v in ctrl._n), (float(v) for v in ctrl._t)
-    params = PlanarLawParameters(m.m1, m.m2, m.l1, m.l2, m.lc1, m.lc2, m.I1, m.I2, m.g, nx, ny, tx, ty,
-                                 g.k_p, g.k_d, g.k_f, g.b_f, ctrl.k_p_t, ctrl.k_d_t, scenario.x_tan0,
-                                 scenario.v_tan_d, scenario.t0, h, int(ctrl.compensate), int(ctrl.decouple))
-    Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
-    U = np.zeros((n + 1, 2))
-    L = np.zeros((n + 1, 5))
-    ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
-    ref_ptrs = (ctypes.c_void_p * 4)(*(address(r) for r in ref))
-    ctx = plant.native_context(U, Y, h)
-    k_out = ctypes.c_int(0)
-    law_out = ctypes.c_void_p(address(L))          # a pointer, not a (32-bit) int: no argtypes are set
-    col = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
+    return PlanarStretch(run, scenario, ctrl, plant, n, t, refs, rows, bound)
 
-    def stretch(k: int):
-        status = run(ctypes.byref(ctx), ctypes.byref(params), k, n, ref_ptrs, law_out, ctypes.c_double(bound),
-                     ctypes.byref(k_out))
-        done = k_out.value + 1 if status > 1 else k_out.value      # rows k .. done - 1 are complete
+
+class PlanarStretch:
+    """One planar-arm run's compiled stretch: ``stretch(k) -> (k_next, failure)`` as :class:`~fmu_switch.arm.loop.ArmLaw` says.
+
+    :meth:`run_together` runs the stretches of N runs in lockstep (one C call,
+    time-major, ``fmu_switch_planar_run_many``); each run's rows are its
+    single run's bit for bit, since the runs share nothing but the call.
+    """
+
+    def __init__(self, run, scenario, ctrl, plant, n, t, refs, rows, bound):
+        import ctypes
+
+        import numpy as np
+
+        from ...fastpath import PlanarLawParameters, address
+        m, g, h = ctrl.model, ctrl.gains, 1.0 / scenario.rate       # h as the loop's sample_times
+        (nx, ny), (tx, ty) = (float(v) for v in ctrl._n), (float(v) for v in ctrl._t)
+        self.params = PlanarLawParameters(m.m1, m.m2, m.l1, m.l2, m.lc1, m.lc2, m.I1, m.I2, m.g, nx, ny, tx, ty,
+                                          g.k_p, g.k_d, g.k_f, g.b_f, ctrl.k_p_t, ctrl.k_d_t, scenario.x_tan0,
+                                          scenario.v_tan_d, scenario.t0, h, int(ctrl.compensate),
+                                          int(ctrl.decouple))
+        self._run, self._plant, self._n, self._t, self._rows, self._h = run, plant, n, t, rows, h
+        self._bound = float(bound)
+        self.Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
+        self.U = np.zeros((n + 1, 2))
+        self.L = np.zeros((n + 1, 5))
+        self._ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
+        self.ref_ptrs = [address(r) for r in self._ref]
+        self.ctx = plant.native_context(self.U, self.Y, h)
+        self._ready: dict = {}              # k -> (k_next, failure) computed by run_together
+
+    def __call__(self, k: int):
+        ready = self._ready.pop(k, None)
+        return ready if ready is not None else self.run_together([self], k)[0]
+
+    @staticmethod
+    def run_together(stretches, k: int) -> list:
+        """Run every stretch from row ``k`` in one compiled lockstep call; each one's ``(k_next, failure)``.
+
+        Parameters
+        ----------
+        stretches : sequence of PlanarStretch
+            Of runs on the same grid (the loop's family).
+        k : int
+            The row each starts from.
+
+        Returns
+        -------
+        list of (int, FmuError or None)
+        """
+        import ctypes
+
+        from ...fastpath import AdvanceContext, PlanarLawParameters
+        N = len(stretches)
+        first = stretches[0]
+        ctxs = (AdvanceContext * N)(*[s.ctx for s in stretches])
+        params = (PlanarLawParameters * N)(*[s.params for s in stretches])
+        refs = (ctypes.c_void_p * (4 * N))(*[a for s in stretches for a in s.ref_ptrs])
+        law_out = (ctypes.c_void_p * N)(*[s.L.ctypes.data for s in stretches])
+        k_out, status = (ctypes.c_int * N)(), (ctypes.c_int * N)()
+        first._run(ctxs, params, N, k, first._n, refs, law_out, ctypes.c_double(first._bound), k_out, status)
+        done = []
+        for i, s in enumerate(stretches):
+            s.ctx = ctxs[i]                        # its `failed` field, as the C call left it
+            done.append(s._collect(k, k_out[i], status[i]))
+        return done
+
+    def _collect(self, k: int, k_out: int, status: int):
+        """Rows ``k ..`` that the C call completed into the loop's rows; ``(k_next, failure)``."""
+        import numpy as np
+        plant, h, rows, t, L, Y, U = self._plant, self._h, self._rows, self._t, self.L, self.Y, self.U
+        done = k_out + 1 if status > 1 else k_out      # rows k .. done - 1 are complete
         # steps taken from t0: one per row reached, and the step before a failed get of the next row
-        plant.advanced_to(k_out.value + (1 if status > 1 and ctx.failed == 0 else 0), h)
+        plant.advanced_to(k_out + (1 if status > 1 and self.ctx.failed == 0 else 0), h)
         if done > k:
             a, b = k, done
             y = Y[a:b]
+            col = _OUTPUT_COLUMN
             rows[a:b, 0] = t[a:b]
             rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
             rows[a:b, 4] = L[a:b, 0]
-            for j, r in enumerate(ref):
+            for j, r in enumerate(self._ref):
                 rows[a:b, 5 + j] = r[a:b]
             rows[a:b, 9] = L[a:b, 3]
             rows[a:b, 10:] = np.column_stack([y[:, col["x_tan"]], y[:, col["v_tan"]], L[a:b, 4], L[a:b, 1],
                                               y[:, col["q1"]], y[:, col["q2"]], y[:, col["dq1"]], y[:, col["dq2"]],
                                               U[a:b, 0], U[a:b, 1], L[a:b, 2], y[:, col["Lambda_n"]]])
         if status > 1:
-            return k_out.value, plant.call_failed(ctx.failed, status)
-        return k_out.value, None
-    return stretch
+            return k_out, plant.call_failed(self.ctx.failed, status)
+        return k_out, None
+
+
+#: the column of each plant output in the stretch's rows
+_OUTPUT_COLUMN = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
 
 
 def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: str = "fmu",
@@ -190,5 +245,43 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     return run_arm_loop(s, p, planar_law(s, controller))
 
 
-#: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
-simulate, plant_fmu, law = simulate_planar, planar_arm_fmu, planar_law
+def simulate_planar_batch(scenarios, *, fmu=None, tol: float = 1e-10, pooled: bool = False,
+                          fmi_version: int = 2) -> list[pd.DataFrame]:
+    """Co-simulate planar-arm runs of one family (the same rate, t0, t_end) in lockstep on instances of one FMU.
+
+    Every run's law and exchange advance together in one compiled call
+    (:func:`fmu_switch.arm.loop.run_arm_batch`); each result is its
+    :func:`simulate_planar` bit for bit.
+
+    Parameters
+    ----------
+    scenarios : sequence of PlanarScenario
+        The runs (:func:`~fmu_switch.arm.scenario.load_arm_scenario` each).
+    fmu : path-like, optional
+        Another FMU with PlanarArm's variables; default the shipped one.
+    tol : float
+        Relative tolerance of the plant's integrator.
+    pooled : bool
+        Take the instances from the process's pool (:meth:`PlanarArmFMU.borrowed`).
+    fmi_version : {2, 3}
+        Which shipped archive, without ``fmu``.
+
+    Returns
+    -------
+    list of pandas.DataFrame
+    """
+    import contextlib
+    runs = [load_arm_scenario(s) for s in scenarios]
+    options = dict(path=fmu, tol=tol, fmi_version=fmi_version)
+    with contextlib.ExitStack() as stack:
+        plants = []
+        for s in runs:
+            q0, dq0 = s.initial_joints()
+            plants.append(stack.enter_context(PlanarArmFMU.borrowed(s.arm, s.wall, q0, dq0, **options)) if pooled
+                          else PlanarArmFMU(s.arm, s.wall, q0, dq0, **options))
+        return run_arm_batch(runs, plants, [planar_law(s) for s in runs])
+
+
+#: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them; ``simulate_batch``
+#: where the arm has one)
+simulate, simulate_batch, plant_fmu, law = simulate_planar, simulate_planar_batch, planar_arm_fmu, planar_law
