@@ -256,10 +256,6 @@ class CompiledPandaFMU(PandaFMU):
         self._unzipped = folder if (folder / "modelDescription.xml").is_file() else None
         self._t0, self._k = 0.0, 0
 
-    def describe(self) -> dict:
-        """Model name, FMI version, GUID and path, for a result's attrs."""
-        return {**super().describe(), "model_name": "PandaPlant (compiled)"}
-
     def start(self, t0: float = 0.0) -> None:
         """Instantiate, set the parameters, initialise at ``t0`` (from the cache's extracted folder).
 
