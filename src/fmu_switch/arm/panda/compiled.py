@@ -30,6 +30,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -263,26 +264,43 @@ def compiled_panda_fmu(arm: Panda | None = None) -> Path:
     folder = cache_dir() / "panda" / f"PandaPlant-{key}"
     fmu = folder.with_suffix(".fmu")
     with _LOCK:
-        if fmu.is_file() and (folder / "modelDescription.xml").is_file():
+        if fmu.is_file():
             return fmu
-        platform, suffix = fmu_binary_folder(2)
-        binary = folder / "binaries" / platform / f"PandaPlant{suffix}"
-        binary.parent.mkdir(parents=True, exist_ok=True)
-        full = f'#define PANDA_GUID "{guid}"\n' + source
-        _compile(full, binary, [include])
-        (folder / "sources").mkdir(exist_ok=True)
-        # the FMU's sources: one file with the headers it includes beside it (`fmpy compile` rebuilds it)
-        (folder / "sources" / "PandaPlant.c").write_text(full)
-        for h in ("dopri5.h", "fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
-            (folder / "sources" / h).write_bytes((include / h).read_bytes())
-        (folder / "modelDescription.xml").write_text(model_description(guid), encoding="utf-8")
+        if not (folder / "modelDescription.xml").is_file():
+            _stage(folder, source, guid, include)
         tmp = fmu.with_suffix(f".{os.getpid()}.tmp")
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             for f in sorted(folder.rglob("*")):
                 if f.is_file():
                     z.write(f, f.relative_to(folder).as_posix())
-        os.replace(tmp, fmu)
+        os.replace(tmp, fmu)           # last: an .fmu in the cache is always a complete one
     return fmu
+
+
+def _stage(folder: Path, source: str, guid: str, include: Path) -> None:
+    """The extracted FMU built in a folder of this process, then renamed into place (atomic:
+    another process building the same FMU at the same time keeps its own or ours, whole)."""
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    stage = folder.parent / f"{folder.name}.{os.getpid()}.{threading.get_ident()}.tmp"
+    shutil.rmtree(stage, ignore_errors=True)
+    platform, suffix = fmu_binary_folder(2)
+    binary = stage / "binaries" / platform / f"PandaPlant{suffix}"
+    binary.parent.mkdir(parents=True)
+    full = f'#define PANDA_GUID "{guid}"\n' + source
+    try:
+        _compile(full, binary, [include])
+        # the FMU's sources: one file and the headers it includes (`fmpy compile` rebuilds it)
+        (stage / "sources").mkdir()
+        (stage / "sources" / "PandaPlant.c").write_text(full)
+        for h in ("dopri5.h", "fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+            (stage / "sources" / h).write_bytes((include / h).read_bytes())
+        (stage / "modelDescription.xml").write_text(model_description(guid), encoding="utf-8")
+        os.rename(stage, folder)
+    except OSError:
+        if not (folder / "modelDescription.xml").is_file():     # not another process's, whole
+            raise
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 class PandaLawParameters(ctypes.Structure):
