@@ -8,7 +8,8 @@ ctypes call a sample), the pythonfmu PandaPlant FMU (pinocchio ABA, DOP853 at rt
 reference (CRBA/RNEA, DOP853 at rtol 1e-9) under the pinocchio law, MuJoCo (Euler, 10 us, the
 default impedance), and the pinocchio law alone (the same loop on a fixed state). Prints the
 machine's load, the median wall time per run, per sample, the ratios to the compiled run and
-whether the target of issue 21 (a run in <= 0.13 s: twice real time) is met.
+whether the target of issue 21 (a run in <= 0.13 s: twice real time) is met, beside the
+process's CPU time (what wall time would be on an unloaded core: the machine is shared).
 Run: ``.venv/bin/python bench/bench_panda.py [--repeats 5] [--quick]`` (``--quick``: the
 compiled cases only).
 """
@@ -110,12 +111,14 @@ def main():
                       "MuJoCo": lambda: simulate_mujoco(s),
                       "pinocchio law alone": lambda: run_arm_loop(s, Frozen(s), panda_law(s, law="python"))})
     times = {k: [] for k in cases}
+    cpu = {k: [] for k in cases}
     load_before = os.getloadavg()
     for _ in range(args.repeats):
         for k, f in cases.items():
-            t = time.perf_counter()
+            t, c = time.perf_counter(), time.process_time()
             df = f()
             times[k].append(time.perf_counter() - t)
+            cpu[k].append(time.process_time() - c)
             assert not hasattr(df, "attrs") or df.attrs["status"] == "ok", (k, df.attrs["error"])
     load_after = os.getloadavg()
     n = 2601
@@ -125,9 +128,11 @@ def main():
     for k, v in times.items():
         m = statistics.median(v)
         print(f"{k:24s} {m:8.3f} s per run  {1e6 * m / n:8.1f} us per sample  {m / base:7.2f} x compiled"
-              f"  (min {min(v):.3f}, max {max(v):.3f})")
+              f"  (min {min(v):.3f}, max {max(v):.3f}; CPU {statistics.median(cpu[k]):.3f} s)")
     print(f"target: a run in <= {TARGET} s (twice real time): {'met' if base <= TARGET else 'NOT met'} "
-          f"(median {base:.3f} s, {0.26 / base:.1f} x real time)")
+          f"(median {base:.3f} s, {0.26 / base:.1f} x real time; the process's CPU time "
+          f"{statistics.median(cpu['compiled (plant + law)']):.3f} s: what the run costs "
+          "on an unloaded core)")
     return 0 if base <= TARGET else 1
 
 

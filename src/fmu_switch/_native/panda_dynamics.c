@@ -11,7 +11,7 @@
  * so that the plant and the law compute one model with one code.
  *
  * Everything is in base axes (world frame), O(n^2) for n = 7:
- *   forward kinematics   joint frames R_i, origins o_i, axes z_i, body COMs c_i
+ *   forward kinematics   joint frames R_i, origins o_i, axes z_i, body COMs c_i (and inertias R_i Ic_i R_i^T)
  *   Jacobian             J_v col j = z_j x (p - o_j), J_w col j = z_j (base axes at the tool point)
  *   M(q)                 CRBA: composite bodies from the tip, M_ij = z_i . n_i(unit ddq_j)
  *   h(q, dq)             RNEA at ddq = 0 with the base accelerated by +g (gravity): C dq + G
@@ -25,6 +25,7 @@ typedef struct {
     double o[PANDA_NJ][3];    /* joint origins */
     double z[PANDA_NJ][3];    /* joint axes */
     double c[PANDA_NJ][3];    /* body centres of mass */
+    double I[PANDA_NJ][9];    /* body rotational inertias about their COMs, base axes (R Ic R^T) */
     double Rt[9], p[3];       /* tool frame orientation and point */
 } PandaKin;
 
@@ -110,6 +111,13 @@ static void pd_world_inertia(const PandaKin *K, int i, double *Iw)
             Iw[3 * r + c] = A[3 * r] * K->R[i][3 * c] + A[3 * r + 1] * K->R[i][3 * c + 1] + A[3 * r + 2] * K->R[i][3 * c + 2];
 }
 
+/* the bodies' inertias in base axes, once per state for CRBA and RNEA (after panda_kinematics) */
+static void panda_inertias(PandaKin *K)
+{
+    int i;
+    for (i = 0; i < PANDA_NJ; i++) pd_world_inertia(K, i, K->I[i]);
+}
+
 /* I += m (|d|^2 E - d d^T): the parallel-axis term */
 static void pd_add_parallel(double *I, double m, const double *d)
 {
@@ -120,7 +128,7 @@ static void pd_add_parallel(double *I, double m, const double *d)
             I[3 * r + c] += m * ((r == c ? dd : 0.0) - d[r] * d[c]);
 }
 
-/* M(q) (PANDA_NJ x PANDA_NJ, both triangles) by the composite-rigid-body algorithm */
+/* M(q) (PANDA_NJ x PANDA_NJ, both triangles) by the composite-rigid-body algorithm (after panda_inertias) */
 static void panda_mass_matrix(const PandaKin *K, double *M)
 {
     double mc = 0.0, cc[3] = {0.0, 0.0, 0.0}, Ic[9] = {0};
@@ -130,7 +138,7 @@ static void panda_mass_matrix(const PandaKin *K, double *M)
         double Iw[9], m = panda_mass[j], mn = mc + m, cn[3], d[3], f[3], w[3];
         int k;
         for (k = 0; k < 3; k++) cn[k] = (m * K->c[j][k] + mc * cc[k]) / mn;
-        pd_world_inertia(K, j, Iw);
+        memcpy(Iw, K->I[j], sizeof Iw);
         for (k = 0; k < 3; k++) d[k] = K->c[j][k] - cn[k];
         pd_add_parallel(Iw, m, d);
         if (mc > 0.0) {
@@ -156,7 +164,7 @@ static void panda_mass_matrix(const PandaKin *K, double *M)
 }
 
 /* h(q, dq) = C(q, dq) dq + G(q) by the recursive Newton-Euler algorithm at ddq = 0, gravity g
-   along -z as the base accelerated upwards by g */
+   along -z as the base accelerated upwards by g (after panda_inertias) */
 static void panda_bias(const PandaKin *K, const double *dq, double g, double *h)
 {
     double w[PANDA_NJ][3], dw[PANDA_NJ][3], ao[PANDA_NJ][3], F[PANDA_NJ][3], N[PANDA_NJ][3];
@@ -164,7 +172,8 @@ static void panda_bias(const PandaKin *K, const double *dq, double g, double *h)
     double fn[3] = {0, 0, 0}, nn[3] = {0, 0, 0};
     int i, k;
     for (i = 0; i < PANDA_NJ; i++) {
-        double r[3], t1[3], t2[3], Iw[9], Iwv[3], ac[3];
+        const double *Iw = K->I[i];
+        double r[3], t1[3], t2[3], Iwv[3], ac[3];
         for (k = 0; k < 3; k++) r[k] = K->o[i][k] - op[k];
         /* the origin's acceleration, carried by the parent body */
         pd_cross(dwp, r, t1);
@@ -182,7 +191,6 @@ static void panda_bias(const PandaKin *K, const double *dq, double g, double *h)
         pd_cross(w[i], t2, r);
         for (k = 0; k < 3; k++) ac[k] = ao[i][k] + t1[k] + r[k];
         for (k = 0; k < 3; k++) F[i][k] = panda_mass[i] * ac[k];
-        pd_world_inertia(K, i, Iw);
         pd_matvec3(Iw, dw[i], t1);
         pd_matvec3(Iw, w[i], Iwv);
         pd_cross(w[i], Iwv, t2);

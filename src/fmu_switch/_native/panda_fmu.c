@@ -121,6 +121,7 @@ static int derivatives(const PandaState *s, int mode, const double *z, const dou
     const double *dq = z + PANDA_NJ;
     int j;
     panda_kinematics(z, &K);
+    panda_inertias(&K);
     panda_mass_matrix(&K, M);
     panda_bias(&K, dq, s->v[V_g], h);
     for (j = 0; j < PANDA_NJ; j++) r[j] = tau[j] - h[j] - s->v[V_b] * dq[j];
@@ -159,6 +160,7 @@ static void outputsOf(PandaState *s)
     s->v[V_x_n] = pd_dot3(s->n, K.p) - s->v[V_d_w];
     s->v[V_v_n] = v_n;
     s->v[V_F_e] = s->mode ? s->v[V_k_e] * s->v[V_x_n] + s->v[V_b_e] * v_n : 0.0;      /* (2) */
+    panda_inertias(&K);
     panda_mass_matrix(&K, M);
     s->v[V_Lambda_n] = pd_cholesky(PANDA_NJ, M, L) == 0 ? panda_normal_inertia(L, Jn) : NAN;
     s->v[V_contact] = s->mode ? 1.0 : 0.0;

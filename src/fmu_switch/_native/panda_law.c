@@ -34,6 +34,7 @@ void fmu_switch_panda_terms(const double *q, const double *dq, double g, double 
 {
     PandaKin K;
     panda_kinematics(q, &K);
+    panda_inertias(&K);
     panda_mass_matrix(&K, M);
     panda_bias(&K, dq, g, h);
     panda_jacobian(&K, J);
@@ -57,6 +58,7 @@ void fmu_switch_panda_command(const fmu_switch_panda_law *p, const double *y, co
     int i, j, k, contact;
     panda_kinematics(q, &K);
     panda_jacobian(&K, J);
+    panda_inertias(&K);
     panda_mass_matrix(&K, M);
     for (i = 0; i < N * N; i++) M[i] *= p->mass_scale;          /* M_hat = mass_scale M */
     pd_cholesky(N, M, L);
