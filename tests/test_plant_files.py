@@ -73,9 +73,12 @@ CASES = {
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_bad_fmu_files(case, fmu, tmp_path):
+def test_bad_fmu_files(case, fmu, tmp_path, monkeypatch):
     make, message, *kw = CASES[case]
     path = make(fmu, tmp_path)
+    # the extraction folders of this test alone (other workers' come and go in the system's)
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
     before = _temp_dirs()
     with pytest.raises(FmuError) as err:
         PlantFMU(path, **(kw[0] if kw else {}))
