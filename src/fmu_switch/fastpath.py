@@ -37,7 +37,7 @@ from pathlib import Path
 from .resources import cache_dir
 from .toolchain import c_compiler
 
-__all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "AdvanceContext",
+__all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "load_native", "AdvanceContext",
            "fallback_reason", "make_context", "address", "c_expression", "law_c_source", "user_law_c"]
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
@@ -89,6 +89,29 @@ def load_advance_many():
     return None if lib is None else lib.fmu_switch_advance_many
 
 
+def load_native(prefix: str | None, tail: str):
+    """``advance.c`` compiled after ``prefix`` and before ``_native/<tail>``, loaded; or None.
+
+    For an arm's law and loop in C (``planar_arm.c``, ``panda_law.c``): they
+    build on the exchange (``fmu_switch_ctx``, ``fmu_switch_advance``) and on
+    the paper's law as generated from Python (``prefix``, default
+    :func:`law_c_source`). Compiled once per source into the user's cache.
+
+    Parameters
+    ----------
+    prefix : str or None
+        C placed before ``advance.c`` (an arm's model constants, the law); None: the paper's law.
+    tail : str
+        A file of the package's ``_native`` folder.
+
+    Returns
+    -------
+    ctypes.CDLL or None
+        None when nothing compiles or ``FMU_SWITCH_PURE_PYTHON`` is set.
+    """
+    return _library(prefix, tail)
+
+
 @functools.lru_cache(maxsize=None)
 def _library(law: str | None = None, tail: str | None = None):
     """advance.c compiled with the paper's law, or with the C of a user's law (:func:`user_law_c`),
@@ -122,7 +145,7 @@ def load_planar_arm():
         ``FMU_SWITCH_PURE_PYTHON`` is set (the arm loop then runs in Python,
         with the same numbers).
     """
-    lib = _library(None, "planar_arm.c")
+    lib = load_native(None, "planar_arm.c")
     return getattr(lib, "fmu_switch_planar_run_many", None) if lib is not None else None
 
 
