@@ -1,6 +1,7 @@
 /* The 7-joint arm's operational-space law and the exchange, sample after
- * sample (fmu_switch.arm.panda.cosim.panda_law's C stretch on the one arm
- * loop, fmu_switch.arm.loop). Compiled after advance.c (fmu_switch_ctx,
+ * sample, for N runs in lockstep (fmu_switch.arm.panda.cosim.panda_law's C
+ * stretch on the one arm loop, fmu_switch.arm.loop; a single run is a batch
+ * of one). Compiled after advance.c (fmu_switch_ctx,
  * fmu_switch_advance with n_in = 7 torques), after the paper's law as
  * generated from Python (fmu_switch_motion (3a), fmu_switch_force (3b)) and
  * after the arm's generated constants and panda_dynamics.c: the law's model
@@ -141,29 +142,60 @@ void fmu_switch_panda_command(const fmu_switch_panda_law *p, const double *y, co
     out[PL_CONTACT] = contact ? 1.0 : 0.0;
 }
 
-/* From row k0: get its outputs, then law and exchange sample after sample.
- * Returns 0 at the last row (*k_out = n: the loop computes it), -1 when a
- * row's outputs leave the bound (|x_n| > bound, or x_n, v_n not finite:
- * *k_out = that row, not computed: the loop checks and ends it), or the FMI
- * status of a failed call (c->failed says which; *k_out = the last row that
- * is complete, or k0 - 1 when the first get failed). As fmu_switch_planar_run. */
-int fmu_switch_panda_run(fmu_switch_ctx *c, const fmu_switch_panda_law *p, int k, int n,
-                         const double *const *refs, double *law_out, double bound, int *k_out)
+/* N runs in lockstep, sample after sample (time-major), each from row k:
+ * get its outputs, then law and exchange. Run i ends alone with status[i]:
+ * 0 at the last row (k_out[i] = n: the loop computes it), -1 when a row's
+ * outputs leave the bound (|x_n| > bound, or x_n, v_n not finite: k_out[i] =
+ * that row, not computed: the loop checks and ends it), or the FMI status of
+ * a failed call (c[i].failed says which; k_out[i] = the last row that is
+ * complete, or k - 1 when the first get failed; an instance that is not
+ * FMI 2 fails there with status 3). The others go on: every run's numbers are
+ * its own run's alone (the runs share nothing but the call), so a run of a
+ * batch is its single run (N = 1) bit for bit. refs: 4 pointers per run
+ * (x_d, dx_d, ddx_d, F_d, a value per sample); law_out: a pointer per run,
+ * PL_SIZE values per sample. Returns the worst status (the largest). As
+ * fmu_switch_planar_run_many (planar_arm.c). */
+int fmu_switch_panda_run_many(fmu_switch_ctx *c, const fmu_switch_panda_law *p, int N, int k, int n,
+                              const double *const *refs, double *const *law_out, double bound,
+                              int *k_out, int *status)
 {
-    int s;
-    const double *y = c->Y + (size_t)k * c->row_stride;
-    if (c->fmi_version != 2) { c->failed = 0; *k_out = k - 1; return 3; }
-    s = ((rw2_t)c->get)(c->component, c->vr_out, c->n_out, (double *)y);
-    if (s > 1) { c->failed = 0; *k_out = k - 1; return s; }
-    for (;;) {
-        double r[4];
-        if (!(isfinite(y[PY_X_N]) && isfinite(y[PY_V_N])) || fabs(y[PY_X_N]) > bound) { *k_out = k; return -1; }
-        if (k >= n) { *k_out = n; return 0; }
-        r[0] = refs[0][k]; r[1] = refs[1][k]; r[2] = refs[2][k]; r[3] = refs[3][k];
-        fmu_switch_panda_command(p, y, r, c->F_c + (size_t)k * c->fc_stride, law_out + (size_t)k * PL_SIZE);
-        s = fmu_switch_advance(c, k);
-        if (s > 1) { *k_out = k; return s; }
-        k++;
-        y = c->Y + (size_t)k * c->row_stride;
+    enum { GOING = 1 };                     /* never a final status: Warning does not stop a run */
+    int going = 0, worst = 0, i;
+    for (i = 0; i < N; i++) {
+        int s = 3;
+        double *y = c[i].Y + (size_t)k * c[i].row_stride;
+        if (c[i].fmi_version == 2)
+            s = ((rw2_t)c[i].get)(c[i].component, c[i].vr_out, c[i].n_out, y);
+        if (s > 1) { c[i].failed = 0; k_out[i] = k - 1; status[i] = s; continue; }
+        status[i] = GOING;
+        going++;
     }
+    for (; going > 0; k++) {
+        for (i = 0; i < N; i++) {
+            const double *y, *const *ri;
+            double r[4];
+            int s;
+            if (status[i] != GOING)
+                continue;
+            y = c[i].Y + (size_t)k * c[i].row_stride;
+            if (!(isfinite(y[PY_X_N]) && isfinite(y[PY_V_N])) || fabs(y[PY_X_N]) > bound) s = -1;
+            else if (k >= n) s = 0;
+            else {
+                ri = refs + 4 * (size_t)i;
+                r[0] = ri[0][k]; r[1] = ri[1][k]; r[2] = ri[2][k]; r[3] = ri[3][k];
+                fmu_switch_panda_command(p + i, y, r, c[i].F_c + (size_t)k * c[i].fc_stride,
+                                         law_out[i] + (size_t)k * PL_SIZE);
+                s = fmu_switch_advance(c + i, k);
+                if (s <= 1)
+                    continue;                   /* stepped: row k + 1 next sample */
+            }
+            k_out[i] = k;
+            status[i] = s;
+            going--;
+        }
+    }
+    for (i = 0; i < N; i++)
+        if (status[i] > worst)
+            worst = status[i];
+    return worst;
 }

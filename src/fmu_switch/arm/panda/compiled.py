@@ -327,7 +327,7 @@ def law_library(arm: Panda | None = None):
     Returns
     -------
     ctypes.CDLL or None
-        With ``fmu_switch_panda_command``, ``fmu_switch_panda_run``,
+        With ``fmu_switch_panda_command``, ``fmu_switch_panda_run_many``,
         ``fmu_switch_panda_terms``, ``fmu_switch_panda_log3``; None without a C
         compiler or with ``FMU_SWITCH_PURE_PYTHON`` set (the law then runs in Python,
         pinocchio's).
@@ -341,7 +341,7 @@ def law_library(arm: Panda | None = None):
         if lib is not None:
             for name in ("fmu_switch_panda_command", "fmu_switch_panda_terms", "fmu_switch_panda_log3"):
                 getattr(lib, name).restype = None
-            lib.fmu_switch_panda_run.restype = ctypes.c_int
+            lib.fmu_switch_panda_run_many.restype = ctypes.c_int
         _LIBRARIES[prefix] = lib
     return _LIBRARIES[prefix]
 

@@ -15,6 +15,7 @@ either way. The pythonfmu plant and the pinocchio law stay as cross-checks
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 import tempfile
@@ -25,14 +26,14 @@ import pandas as pd
 
 from ...errors import FmuError
 from ...interface import SIGNAL_UNITS
-from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_loop
+from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_batch, run_arm_loop
 from .controller import PandaController
 from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import CompiledPandaFMU, PandaFMU, ReferencePanda, build_panda_fmu
 from ..scenario import load_arm_scenario
 from .scenario import PandaScenario
 
-__all__ = ["simulate_panda", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu",
+__all__ = ["simulate_panda", "simulate_panda_batch", "PandaStretch", "panda_law", "panda_controller", "PANDA_COLUMNS", "PANDA_UNITS", "panda_fmu",
            "PLANTS", "LAWS", "compiled_law"]
 
 #: result columns, in order
@@ -188,52 +189,138 @@ def panda_law(scenario: PandaScenario, controller: PandaController | None = None
 
 
 def _compiled_stretch(scenario: PandaScenario, c_law: _CompiledLaw, plant, n: int, t, refs, rows, bound: float):
-    """The law and the exchange in C (``fmu_switch_panda_run``) for a started CompiledPandaFMU; None otherwise.
+    """The law and the exchange in C (:class:`PandaStretch`) for a started CompiledPandaFMU; None otherwise.
 
     Bit for bit the rows of :func:`panda_law`'s compiled ``command`` (one C
     function computes both); ``None`` (the loop stays in Python) for another plant.
     """
     if not isinstance(plant, CompiledPandaFMU) or plant._fmu is None:
         return None
-    from ...fastpath import address
     if c_law.ctrl.q_rest is None:                  # the controller's default rest posture: the start
         y0 = plant.outputs()
         c_law.ctrl.q_rest = np.array([y0[f"q{i}"] for i in range(1, 8)])
         c_law.params.q_rest[:] = [float(a) for a in c_law.ctrl.q_rest]
-    run = c_law.lib.fmu_switch_panda_run
-    h = 1.0 / scenario.rate                        # h as the loop's sample_times
-    Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
-    U = np.zeros((n + 1, 7))
-    L = np.zeros((n + 1, 3))
-    ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
-    ref_ptrs = (ctypes.c_void_p * 4)(*(address(r) for r in ref))
-    ctx = plant.native_context(U, Y, h)
-    k_out = ctypes.c_int(0)
-    law_out = ctypes.c_void_p(address(L))
-    col = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
-    pick = [col[c] for c in ("Lambda_n", "p_x", "p_y", "p_z")] + list(range(7))
+    return PandaStretch(c_law, scenario, plant, n, t, refs, rows, bound)
 
-    def stretch(k: int):
-        status = run(ctypes.byref(ctx), ctypes.byref(c_law.params), k, n, ref_ptrs, law_out, ctypes.c_double(bound),
-                     ctypes.byref(k_out))
-        done = k_out.value + 1 if status > 1 else k_out.value      # rows k .. done - 1 are complete
-        plant.advanced_to(k_out.value + (1 if status > 1 and ctx.failed == 0 else 0), h)
+
+#: the column of each plant output in the stretch's rows
+_OUTPUT_COLUMN = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
+#: the plant outputs of the result's columns Lambda_n, p_x, p_y, p_z, q1 .. q7, in order
+_PICK = [_OUTPUT_COLUMN[c] for c in ("Lambda_n", "p_x", "p_y", "p_z")] + list(range(7))
+
+
+class PandaStretch:
+    """One Panda run's compiled stretch: ``stretch(k) -> (k_next, failure)`` as :class:`~fmu_switch.arm.loop.ArmLaw` says.
+
+    Per sample, the law (:class:`PandaController` in C: (3a) in free motion,
+    (3b) in contact, along the normal; the pose held in the other directions)
+    and the exchange with the started CompiledPandaFMU instance. :meth:`run_together`
+    runs the stretches of N runs in lockstep (one C call, time-major,
+    ``fmu_switch_panda_run_many``); a single run is a lockstep call of one, so
+    each run's rows are its single run's bit for bit (the runs share nothing
+    but the call).
+
+    Parameters
+    ----------
+    c_law : object
+        The run's C law (:func:`compiled_law`): its library and parameters.
+    scenario : PandaScenario
+        Its rate (``h = 1 / rate``, as the loop's sample times).
+    plant : CompiledPandaFMU
+        Started.
+    n, t, refs, rows, bound
+        The loop's: the last row, the time column, the normal's references
+        (4)/(5) (``x_d``, ``dx_d``, ``ddx_d``, ``F_d``), the rows to fill, the
+        plant's divergence bound [m].
+    """
+
+    def __init__(self, c_law, scenario: PandaScenario, plant, n: int, t, refs, rows, bound: float):
+        from ...fastpath import address
+        h = 1.0 / scenario.rate                    # h as the loop's sample_times
+        self._lib, self.params = c_law.lib, c_law.params
+        self._plant, self._n, self._t, self._rows, self._h = plant, n, t, rows, h
+        self._bound = float(bound)
+        self.Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
+        self.U = np.zeros((n + 1, 7))
+        self.L = np.zeros((n + 1, 3))
+        self._ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
+        self.ref_ptrs = [address(r) for r in self._ref]
+        self.ctx = plant.native_context(self.U, self.Y, h)
+        self._ready: dict = {}              # k -> (k_next, failure) computed by run_together
+
+    def __call__(self, k: int):
+        ready = self._ready.pop(k, None)
+        return ready if ready is not None else self.run_together([self], k)[0]
+
+    @staticmethod
+    def run_together(stretches, k: int) -> list:
+        """Run every stretch from row ``k`` in compiled lockstep calls; each one's ``(k_next, failure)``.
+
+        One ``fmu_switch_panda_run_many`` call per law library, grid and bound
+        (a family's runs share all three, unless their arms differ, e.g. in
+        the finger opening: another model, another library).
+
+        Parameters
+        ----------
+        stretches : sequence of PandaStretch
+            Of runs on the same grid (the loop's family).
+        k : int
+            The row each starts from.
+
+        Returns
+        -------
+        list of (int, FmuError or None)
+            In the order of ``stretches``.
+        """
+        groups: dict = {}
+        for i, st in enumerate(stretches):
+            groups.setdefault((id(st._lib), st._n, st._bound), []).append(i)
+        done: list = [None] * len(stretches)
+        for members in groups.values():
+            for i, result in zip(members, PandaStretch._run_many([stretches[i] for i in members], k)):
+                done[i] = result
+        return done
+
+    @staticmethod
+    def _run_many(stretches, k: int) -> list:
+        """One lockstep call for stretches of one library, grid and bound."""
+        from ...fastpath import AdvanceContext
+        from .compiled import PandaLawParameters
+        N, first = len(stretches), stretches[0]
+        ctxs = (AdvanceContext * N)(*[s.ctx for s in stretches])
+        params = (PandaLawParameters * N)(*[s.params for s in stretches])
+        refs = (ctypes.c_void_p * (4 * N))(*[a for s in stretches for a in s.ref_ptrs])
+        law_out = (ctypes.c_void_p * N)(*[s.L.ctypes.data for s in stretches])
+        k_out, status = (ctypes.c_int * N)(), (ctypes.c_int * N)()
+        first._lib.fmu_switch_panda_run_many(ctxs, params, N, k, first._n, refs, law_out,
+                                             ctypes.c_double(first._bound), k_out, status)
+        done = []
+        for i, s in enumerate(stretches):
+            s.ctx = ctxs[i]                        # its `failed` field, as the C call left it
+            done.append(s._collect(k, k_out[i], status[i]))
+        return done
+
+    def _collect(self, k: int, k_out: int, status: int):
+        """Rows ``k ..`` that the C call completed into the loop's rows; ``(k_next, failure)``."""
+        plant, h, rows, t, L, Y, U = self._plant, self._h, self._rows, self._t, self.L, self.Y, self.U
+        done = k_out + 1 if status > 1 else k_out      # rows k .. done - 1 are complete
+        # steps taken from t0: one per row reached, and the step before a failed get of the next row
+        plant.advanced_to(k_out + (1 if status > 1 and self.ctx.failed == 0 else 0), h)
         if done > k:
             a, b = k, done
-            y = Y[a:b]
+            y, col = Y[a:b], _OUTPUT_COLUMN
             rows[a:b, 0] = t[a:b]
             rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
             rows[a:b, 4] = L[a:b, 0]
-            for j, r in enumerate(ref):
+            for j, r in enumerate(self._ref):
                 rows[a:b, 5 + j] = r[a:b]
             rows[a:b, 9] = L[a:b, 2]
             rows[a:b, 10] = L[a:b, 1]
-            rows[a:b, 11:22] = y[:, pick]
+            rows[a:b, 11:22] = y[:, _PICK]
             rows[a:b, 22:29] = U[a:b]
         if status > 1:
-            return k_out.value, plant.call_failed(ctx.failed, status)
-        return k_out.value, None
-    return stretch
+            return k_out, plant.call_failed(self.ctx.failed, status)
+        return k_out, None
 
 
 def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "compiled",
@@ -260,8 +347,10 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
         at 1e-9, docs/panda.md).
     fmu : path-like, optional
     pooled : bool
-        Accepted as every arm's ``simulate`` takes it; the plant is opened and
-        freed each run (no pool yet).
+        For the compiled plant: take the FMU's instance from the process's pool
+        and reset it for the next run (:meth:`CompiledPandaFMU.borrowed`; a
+        sweep's runs), instead of instantiating and freeing it; the rows are the
+        same bit for bit. The other plants are opened and freed each run.
     law : {"compiled", "python"}
         :func:`panda_law`'s.
     controller : PandaController, optional
@@ -279,18 +368,67 @@ def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str 
         that is not a Panda plant.
     """
     s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
+    with contextlib.ExitStack() as stack:
+        if plant == "compiled":
+            p = _compiled_plant(s, tol, fmu, pooled, stack)
+        elif plant == "fmu":
+            q0, dq0 = s.initial_joints()
+            p = PandaFMU(fmu if fmu is not None else panda_fmu(), s.plane(), q0, dq0, g=s.g, b=s.b,
+                         tol=1e-9 if tol is None else tol)
+        elif plant == "reference":
+            q0, dq0 = s.initial_joints()
+            p = ReferencePanda(s.arm(), s.plane(), q0, dq0, rtol=1e-9 if tol is None else tol)
+        else:
+            raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
+        return run_arm_loop(s, p, panda_law(s, controller, law=law))
+
+
+def simulate_panda_batch(scenarios, *, fmu=None, tol: float | None = None, pooled: bool = False,
+                         law: str = "compiled") -> list[pd.DataFrame]:
+    """Co-simulate Panda runs of one family (the same rate, t0, t_end) in lockstep on instances of one compiled FMU.
+
+    Every run's law and exchange advance together, sample by sample, in one
+    compiled call (:meth:`PandaStretch.run_together` on
+    :func:`fmu_switch.arm.loop.run_arm_batch`); a run that diverges or whose
+    FMU fails stops alone. Each result is its :func:`simulate_panda` bit for bit.
+
+    Parameters
+    ----------
+    scenarios : sequence of PandaScenario or str
+        The runs (:func:`~fmu_switch.arm.scenario.load_arm_scenario` each).
+    fmu : path-like, optional
+        A compiled PandaPlant FMU; default each run's arm's
+        (:func:`~fmu_switch.arm.panda.compiled.compiled_panda_fmu`).
+    tol : float, optional
+        Relative tolerance of the FMU's Dormand-Prince 5(4) (default 1e-11).
+    pooled : bool
+        Take the instances from the process's pool (:meth:`CompiledPandaFMU.borrowed`).
+    law : {"compiled", "python"}
+        :func:`panda_law`'s (``"python"``: no compiled stretch, the runs one by one in Python).
+
+    Returns
+    -------
+    list of pandas.DataFrame
+        :data:`PANDA_COLUMNS`, ``attrs`` as :func:`simulate_panda`'s.
+
+    Raises
+    ------
+    ParameterError
+        For runs on different grids.
+    """
+    runs = [load_arm_scenario(s) for s in scenarios]
+    with contextlib.ExitStack() as stack:
+        plants = [_compiled_plant(s, tol, fmu, pooled, stack) for s in runs]
+        return run_arm_batch(runs, plants, [panda_law(s, law=law) for s in runs])
+
+
+def _compiled_plant(s: PandaScenario, tol, fmu, pooled: bool, stack) -> CompiledPandaFMU:
+    """The run's compiled plant, not started: its own instance, or one from the pool held open by ``stack``."""
     q0, dq0 = s.initial_joints()
-    if plant == "compiled":
-        p = CompiledPandaFMU(s.plane(), q0, dq0, g=s.g, b=s.b, tol=1e-11 if tol is None else tol,
-                             arm=s.arm(), path=fmu)
-    elif plant == "fmu":
-        p = PandaFMU(fmu if fmu is not None else panda_fmu(), s.plane(), q0, dq0, g=s.g, b=s.b,
-                     tol=1e-9 if tol is None else tol)
-    elif plant == "reference":
-        p = ReferencePanda(s.arm(), s.plane(), q0, dq0, rtol=1e-9 if tol is None else tol)
-    else:
-        raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
-    return run_arm_loop(s, p, panda_law(s, controller, law=law))
+    options = dict(g=s.g, b=s.b, tol=1e-11 if tol is None else tol, arm=s.arm(), path=fmu)
+    if pooled:
+        return stack.enter_context(CompiledPandaFMU.borrowed(s.plane(), q0, dq0, **options))
+    return CompiledPandaFMU(s.plane(), q0, dq0, **options)
 
 
 def compiled_fmu() -> Path:
@@ -300,4 +438,4 @@ def compiled_fmu() -> Path:
 
 
 #: the names every arm's cosim has (:class:`fmu_switch.arm.kinds.ArmKind` calls them)
-simulate, plant_fmu, law = simulate_panda, compiled_fmu, panda_law
+simulate, simulate_batch, plant_fmu, law = simulate_panda, simulate_panda_batch, compiled_fmu, panda_law

@@ -19,6 +19,7 @@ Both have ``start(t0)``, ``outputs() -> dict`` (:data:`OUTPUTS`),
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import shutil
 import tempfile
@@ -27,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
+from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object, pool_give, pool_take
 from ..plant import ReferencePlant, hold_through_contact
 from ..model import ContactPlane
 from .model import Panda, panda_urdf
@@ -171,16 +172,17 @@ class PandaFMU:
             With the FMU's message when it refuses a parameter.
         """
         from fmpy import fmi2
-        unzipped = self._extract()
         md = self._md
         try:
-            self._fmu = fmpy_object(fmi2.FMU2Slave, guid=md.guid, unzipDirectory=unzipped,
-                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
-            # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
-            cb = fmi2_callbacks(self)
-            self._callbacks = cb
+            if self._fmu is None:          # else an instance kept by CompiledPandaFMU.borrowed, reset by close()
+                unzipped = self._extract()
+                self._fmu = fmpy_object(fmi2.FMU2Slave, guid=md.guid, unzipDirectory=unzipped,
+                                        modelIdentifier=md.coSimulation.modelIdentifier, instanceName="panda")
+                # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
+                cb = fmi2_callbacks(self)
+                self._callbacks = cb
+                self._fmu.instantiate(callbacks=cb, loggingOn=True)
             f = self._fmu
-            f.instantiate(callbacks=cb, loggingOn=True)
             f.setupExperiment(startTime=t0)
             f.enterInitializationMode()
             names = list(self._values)
@@ -255,17 +257,108 @@ class CompiledPandaFMU(PandaFMU):
         folder = self.path.with_suffix("")
         self._unzipped = folder if (folder / "modelDescription.xml").is_file() else None
         self._t0, self._k = 0.0, 0
+        self._keep = False          # close() resets the instance for the next run (borrowed)
+        self._idle = False          # reset by close(), ready for the next start
+        self._failed = False        # an FMI call failed in this run: the instance is freed, not reset
+
+    def configure(self, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+                  tol: float = 1e-10) -> None:
+        """The parameters and initial state of the next run (a reused instance's, before :meth:`start`).
+
+        Parameters
+        ----------
+        surface, q0, dq0, g, b, tol
+            As for the constructor.
+        """
+        self._values = panda_start_values(surface, q0, dq0, g=g, b=b, tol=tol)
+
+    @classmethod
+    @contextlib.contextmanager
+    def borrowed(cls, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
+                 tol: float = 1e-10, arm: Panda | None = None, path=None):
+        """A plant of the FMU file from the process's pool, configured for one run; handed back after the block.
+
+        The pool (``fmu_switch.plant.pool_take`` / ``pool_give``, the 1-DOF
+        plants' and the planar arm's, with its bound on idle instances) keeps
+        the instance, its loaded library and bound calls between runs:
+        :meth:`close` (the arm loop's, at the run's end) terminates and resets
+        it (``fmi2Reset``: every variable back to its start value) instead of
+        freeing it, and the next run of the same file sets its parameters anew
+        (:meth:`configure`). An instance whose run saw a failed FMI call is
+        freed, not kept; a file changed on disk (size, mtime, inode) is opened
+        anew. The rows are an unpooled run's bit for bit.
+
+        Parameters
+        ----------
+        surface, q0, dq0, g, b, tol, arm, path
+            As for the constructor.
+
+        Yields
+        ------
+        CompiledPandaFMU
+            To be started by the run.
+        """
+        if path is None:
+            from .compiled import compiled_panda_fmu
+            path = compiled_panda_fmu(arm)
+        path = Path(path)
+        try:
+            st = path.stat()
+            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), "panda-compiled")
+        except OSError:
+            key = None                              # the constructor names the missing file
+        plant = None if key is None else pool_take(key)
+        if plant is None:
+            plant = cls(surface, q0, dq0, g=g, b=b, tol=tol, arm=arm, path=path)
+        else:
+            plant.configure(surface, q0, dq0, g=g, b=b, tol=tol)
+        plant._keep = key is not None
+        try:
+            yield plant
+        finally:
+            if plant._fmu is not None and plant._keep and plant._idle:
+                pool_give(key, plant)               # reset by close(): ready for the next run
+            elif plant._fmu is not None:
+                plant._free()
 
     def start(self, t0: float = 0.0) -> None:
-        """Instantiate, set the parameters, initialise at ``t0`` (from the cache's extracted folder).
+        """Instantiate (or take the reset instance kept by :meth:`borrowed`), set the parameters,
+        initialise at ``t0`` (from the cache's extracted folder).
 
         Raises
         ------
         FmuError
             With the FMU's message when it refuses a parameter.
         """
+        self.log.clear()
+        self._failed = self._idle = False
         super().start(t0)
         self._t0, self._k = float(t0), 0
+
+    def _failure(self, exc) -> str:
+        self._failed = True
+        return super()._failure(exc)
+
+    def close(self) -> None:
+        """Terminate and free the instance, or reset it for the next run when :meth:`borrowed` keeps it."""
+        if self._fmu is None:
+            return
+        if self._idle:             # an idle instance leaving the pool (evicted, or at exit)
+            self._free()
+            return
+        if self._keep and not self._failed:
+            try:
+                self._fmu.terminate()
+                self._fmu.reset()
+                self._idle = True
+                return
+            except Exception:      # an instance that does not reset is freed
+                pass
+        self._free()
+
+    def _free(self) -> None:
+        self._idle = False
+        super().close()
 
     def _extract(self) -> str:
         """The cache's extracted folder (kept), else a temporary extraction."""
