@@ -9,6 +9,8 @@ scale: ``|x_n| <= 1e-11 m`` at 0.1 m reach-scale nominal, and ``F_e`` to
 """
 
 import numpy as np
+
+import fmu_switch as fs
 import pytest
 
 from fmu_switch.arm.model import ContactPlane
@@ -210,3 +212,25 @@ def test_fmu_state_restores_the_integrator(fmi_version):
             np.testing.assert_array_equal(np.array(again), np.array(first))
     finally:
         p.close()
+
+
+def test_the_planar_arm_fmu_through_model_exchange_meets_the_scipy_integration():
+    """interface="me": the master integrates PlanarArm's Model Exchange interface (CVode at
+    rtol 1e-12, the gap as event indicator) at 20 kHz through the impact; against the
+    independent scipy integration in joint coordinates (DOP853, the gap a located event)."""
+    from fmu_switch.arm.planar.cosim import simulate_planar
+    ref = simulate_planar("planar-press", t_end=0.11, rate=2e4, plant="reference")
+    me = simulate_planar("planar-press", t_end=0.11, rate=2e4, interface="me", tol=1e-12)
+    assert me.attrs["status"] == "ok" and me.attrs["interface"] == "me" and len(me) == len(ref) == 2201
+    rel = {c: np.abs(me[c].to_numpy() - ref[c].to_numpy()).max() / np.abs(ref[c].to_numpy()).max()
+           for c in ("x", "v", "F_e", "q1", "q2")}
+    # measured 1.3e-8 (x), 8.5e-7 (F_e), 1.2e-10 (q1), 1.7e-10 (q2) at rtol 1e-12
+    assert rel["x"] < 1e-7 and rel["F_e"] < 5e-6 and rel["q1"] < 1e-9 and rel["q2"] < 1e-9, rel
+    assert ((me["x"] > 0) == (ref["x"] > 0)).all() and (ref["x"] > 0).any()   # the same samples in contact
+
+
+def test_fmu_switch_simulate_takes_the_interface_of_an_arm_and_refuses_it_by_name_where_there_is_none():
+    from fmu_switch.errors import ParameterError
+    assert fs.simulate("planar-press", t_end=0.002, interface="me").attrs["interface"] == "me"
+    with pytest.raises(ParameterError, match="interface.*Co-Simulation only"):
+        fs.simulate("panda-press", t_end=0.01, interface="me")

@@ -37,7 +37,11 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
         Controller rate [Hz] and end time [s]; default the scenario's.
     overrides : mapping, optional
         Flat parameter overrides, as ``--set``.
-    mapping, measurement, switch_on, start_values, native, interface, rtol, atol, controller
+    interface : {"cs", "me"}, optional
+        Co-Simulation or Model Exchange (integrated by the master, events
+        located); 1-DOF scenarios and the planar arm (the 7-joint arm's FMU is
+        Co-Simulation only: refused by name).
+    mapping, measurement, switch_on, start_values, native, rtol, atol, controller
         1-DOF scenarios only, as in :func:`fmu_switch.cosim.simulate`; given
         for an arm scenario they are refused by name.
     output_interval, stream
@@ -68,7 +72,7 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
                                 output_interval=output_interval, stream=stream)
     # what the arm's master does not take, as given (None: left at its default; the command
     # line always builds an ideal measurement and empty mappings)
-    given = {"mapping": mapping or None, "start_values": start_values or None, "interface": interface,
+    given = {"mapping": mapping or None, "start_values": start_values or None,
              "measurement": None if measurement is None or measurement.ideal else measurement,
              "rtol": rtol, "atol": atol, "controller": controller,
              "switch_on": None if switch_on == "x" else switch_on, "native": None if native else native,
@@ -76,5 +80,5 @@ def simulate(scenario="paper-fig2", *, fmu=None, rate: float | None = None, t_en
     for name, value in given.items():
         if value is not None:
             raise ParameterError(name, value, "left at its default for an arm scenario (its master takes "
-                                 "fmu, rate, t_end and overrides; see fmu_switch.arm)")
-    return arm.simulate(scenario, overrides=overrides, rate=rate, t_end=t_end, fmu=fmu)
+                                 "fmu, rate, t_end, overrides and, for the planar arm, interface; see fmu_switch.arm)")
+    return arm.simulate(scenario, overrides=overrides, rate=rate, t_end=t_end, fmu=fmu, interface=interface)

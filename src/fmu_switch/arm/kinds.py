@@ -63,7 +63,8 @@ class ArmKind:
         from .scenario import load_arm_scenario
         return load_arm_scenario(scenario, overrides=overrides)
 
-    def simulate(self, scenario, *, overrides=None, rate=None, t_end=None, fmu=None, pooled: bool = False):
+    def simulate(self, scenario, *, overrides=None, rate=None, t_end=None, fmu=None, pooled: bool = False,
+                 interface: str | None = None):
         """Run the arm's master on its FMU (or ``fmu``): a result with the 1-DOF columns along the normal.
 
         Parameters
@@ -78,9 +79,24 @@ class ArmKind:
             Another FMU with the arm FMU's variables.
         pooled : bool
             Reuse an instance of the FMU from the process's pool, reset between runs (a sweep's).
+        interface : {"cs", "me"}, optional
+            The FMU interface, where the arm's master drives both (the planar
+            arm's); refused by name for an arm whose FMU has Co-Simulation only.
+
+        Raises
+        ------
+        ParameterError
+            ``interface`` given for an arm whose master does not take it.
         """
-        return self._import("cosim", str(scenario)).simulate(scenario, overrides=overrides, rate=rate,
-                                                             t_end=t_end, fmu=fmu, pooled=pooled)
+        import inspect
+        run = self._import("cosim", str(scenario)).simulate
+        extra = {}
+        if interface is not None:
+            if "interface" not in inspect.signature(run).parameters:
+                raise ParameterError("interface", interface, f"left at its default for a {self.label} scenario "
+                                     "(its FMU is driven through Co-Simulation only)")
+            extra["interface"] = interface
+        return run(scenario, overrides=overrides, rate=rate, t_end=t_end, fmu=fmu, pooled=pooled, **extra)
 
     def simulate_batch(self, scenarios, *, fmu=None, pooled: bool = False) -> list:
         """Runs of one family (the same rate, t0, t_end) in lockstep where the arm has a batch master, else one by one.

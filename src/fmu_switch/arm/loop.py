@@ -294,7 +294,8 @@ class _ArmRun:
         scenario, law, columns, status, last, t = self.scenario, self.law, self.columns, self.status, self.last, self.t
         df = pd.DataFrame(self.rows[: last + 1], columns=list(columns))
         df["mode"] = pd.Categorical.from_codes((df["mode"].to_numpy() > 0.5).astype(np.int8), categories=list(MODES))
-        info = self.plant.describe()
+        info = dict(self.plant.describe())
+        interface = info.pop("interface", "cs")
         units = {**{c: SIGNAL_UNITS.get(c, "") for c in ONE_DOF_COLUMNS}, "mode": "", **law.units}
         provenance = {"controller": {"law": law.name}, "package": package_version()}
         if info.get("fmu"):
@@ -304,7 +305,7 @@ class _ArmRun:
                         contact_windows=[list(w) for w in self.traj.contact_windows],
                         status=status, error=self.error, fault=None if self.fault is None else self.fault.to_dict(),
                         stopped_at=None if status == RunStatus.OK else (float(t[last]) if last >= 0 else None),
-                        rate=scenario.rate, h=self.h, interface="cs", controller=law.name,
+                        rate=scenario.rate, h=self.h, interface=interface, controller=law.name,
                         measurement={"encoder_resolution": 0.0, "force_noise": 0.0, "delay": 0, "seed": 0},
                         switch_on="x", skipped_parameters=[], provenance=provenance, **info)
         return df

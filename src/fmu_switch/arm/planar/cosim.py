@@ -92,8 +92,8 @@ def _compiled_stretch(scenario: PlanarScenario, ctrl: PlanarController, plant, n
     """
     from ...fastpath import load_planar_arm
     run = load_planar_arm()
-    if run is None or not isinstance(plant, PlanarArmFMU) or type(ctrl) is not PlanarController \
-            or ctrl._switch.switch_on != "x":
+    if run is None or not isinstance(plant, PlanarArmFMU) or plant.interface != "cs" \
+            or type(ctrl) is not PlanarController or ctrl._switch.switch_on != "x":
         return None
     return PlanarStretch(run, scenario, ctrl, plant, n, t, refs, rows, bound)
 
@@ -196,7 +196,7 @@ _OUTPUT_COLUMN = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
 def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: str = "fmu",
                  overrides=None, rate: float | None = None, t_end: float | None = None,
                  tol: float = 1e-10, controller: PlanarController | None = None,
-                 fmu=None, pooled: bool = False) -> pd.DataFrame:
+                 fmu=None, pooled: bool = False, interface: str = "cs") -> pd.DataFrame:
     """Co-simulate an arm scenario: the reference FMU (or scipy) under :class:`PlanarController`.
 
     Parameters
@@ -219,6 +219,10 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
         Take the FMU's instance from the process's pool and reset it for the
         next run (:meth:`PlanarArmFMU.borrowed`; a sweep's runs), instead of
         instantiating and freeing it; the rows are the same bit for bit.
+    interface : {"cs", "me"}
+        Drive the FMU through Co-Simulation, or through Model Exchange
+        integrated by the master (CVode at ``tol``, events located), as a
+        1-DOF plant's ``interface``; the law then runs from Python.
 
     Returns
     -------
@@ -233,20 +237,22 @@ def simulate_planar(scenario: str | PlanarScenario = "planar-press", *, plant: s
     s = load_arm_scenario(scenario, overrides=overrides, rate=rate, t_end=t_end)
     q0, dq0 = s.initial_joints()
     if plant in ("fmu", "fmu3"):
-        fmu_options = dict(path=fmu, tol=tol, fmi_version=3 if plant == "fmu3" else 2)
+        fmu_options = dict(path=fmu, tol=tol, fmi_version=3 if plant == "fmu3" else 2, interface=interface)
         if pooled:
             with PlanarArmFMU.borrowed(s.arm, s.wall, q0, dq0, **fmu_options) as p:
                 return run_arm_loop(s, p, planar_law(s, controller))
         p = PlanarArmFMU(s.arm, s.wall, q0, dq0, **fmu_options)
-    elif plant == "reference":
+    elif plant == "reference" and interface == "cs":
         p = ReferenceArm(s.arm, s.wall, q0, dq0, rtol=tol)
+    elif plant == "reference":
+        raise FmuError(f"interface = {interface!r} is for an FMU plant; plant = 'reference' is the scipy integration")
     else:
         raise FmuError(f"plant = {plant!r} is not allowed; expected one of {', '.join(PLANTS)}")
     return run_arm_loop(s, p, planar_law(s, controller))
 
 
 def simulate_planar_batch(scenarios, *, fmu=None, tol: float = 1e-10, pooled: bool = False,
-                          fmi_version: int = 2) -> list[pd.DataFrame]:
+                          fmi_version: int = 2, interface: str = "cs") -> list[pd.DataFrame]:
     """Co-simulate planar-arm runs of one family (the same rate, t0, t_end) in lockstep on instances of one FMU.
 
     Every run's law and exchange advance together in one compiled call
@@ -265,6 +271,8 @@ def simulate_planar_batch(scenarios, *, fmu=None, tol: float = 1e-10, pooled: bo
         Take the instances from the process's pool (:meth:`PlanarArmFMU.borrowed`).
     fmi_version : {2, 3}
         Which shipped archive, without ``fmu``.
+    interface : {"cs", "me"}
+        As for :func:`simulate_planar` (Model Exchange runs go one by one in Python).
 
     Returns
     -------
@@ -272,7 +280,7 @@ def simulate_planar_batch(scenarios, *, fmu=None, tol: float = 1e-10, pooled: bo
     """
     import contextlib
     runs = [load_arm_scenario(s) for s in scenarios]
-    options = dict(path=fmu, tol=tol, fmi_version=fmi_version)
+    options = dict(path=fmu, tol=tol, fmi_version=fmi_version, interface=interface)
     with contextlib.ExitStack() as stack:
         plants = []
         for s in runs:

@@ -69,6 +69,9 @@ def _start_values(arm: PlanarArm, wall: ContactPlane, q0, dq0) -> dict[str, floa
     return out
 
 
+#: the FMU interfaces :class:`PlanarArmFMU` drives
+INTERFACES = ("cs", "me")
+
 #: FMU files extracted in this process: (path, size, mtime) -> (model description, folder), the newest few
 _EXTRACTED: dict = {}
 _EXTRACTED_KEPT = 4
@@ -113,17 +116,30 @@ class PlanarArmFMU:
         Relative tolerance of the FMU's integrator (its parameter ``tol``).
     fmi_version : {2, 3}
         Which of the shipped archives (when ``path`` is not given).
+    interface : {"cs", "me"}
+        Co-Simulation (the FMU's own Dormand-Prince, events located), or Model
+        Exchange integrated by the master over each period
+        (:class:`~fmu_switch.model_exchange.ModelExchangeStepper`: CVode at
+        relative tolerance ``tol``, the FMU's event indicators as roots), as a
+        1-DOF plant's ``interface="me"``.
     """
 
     #: a distance ``abs(x_n)`` beyond this [m] ends a run as diverged (the arm loop reads it)
     DIVERGED = 1e3
 
     def __init__(self, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, path=None,
-                 tol: float = 1e-10, fmi_version: int = 2):
+                 tol: float = 1e-10, fmi_version: int = 2, interface: str = "cs"):
         self.path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
         if not self.path.is_file():
             raise FmuError(f"FMU {self.path} not found")
+        if interface not in INTERFACES:
+            raise FmuError(f"interface = {interface!r} is not allowed; expected one of {', '.join(INTERFACES)}")
         self._md, self._dir = _extracted(self.path)
+        self.interface = interface
+        if getattr(self._md, "modelExchange" if interface == "me" else "coSimulation") is None:
+            raise FmuError(f"{self.path.name}: interface = {interface!r} asked for, but the FMU has no "
+                           f"{'Model Exchange' if interface == 'me' else 'Co-Simulation'} interface")
+        self._stepper = None
         self._vr = {v.name: v.valueReference for v in self._md.modelVariables}
         self._values = _start_values(arm, wall, q0, dq0)
         self._values["tol"] = float(tol)
@@ -159,7 +175,7 @@ class PlanarArmFMU:
     @classmethod
     @contextlib.contextmanager
     def borrowed(cls, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, path=None,
-                 tol: float = 1e-10, fmi_version: int = 2):
+                 tol: float = 1e-10, fmi_version: int = 2, interface: str = "cs"):
         """A plant of the FMU file from the process's pool, configured for one run; handed back after the block.
 
         The pool keeps the instance, its loaded library and bound calls
@@ -173,7 +189,7 @@ class PlanarArmFMU:
 
         Parameters
         ----------
-        arm, wall, q0, dq0, path, tol, fmi_version
+        arm, wall, q0, dq0, path, tol, fmi_version, interface
             As for the constructor.
 
         Yields
@@ -184,12 +200,12 @@ class PlanarArmFMU:
         path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
         try:
             st = path.stat()
-            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), "planar-arm")
+            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), "planar-arm", interface)
         except OSError:
             key = None                              # the constructor names the missing file
         plant = None if key is None else pool_take(key)
         if plant is None:
-            plant = cls(arm, wall, q0, dq0, path=path, tol=tol, fmi_version=fmi_version)
+            plant = cls(arm, wall, q0, dq0, path=path, tol=tol, fmi_version=fmi_version, interface=interface)
         else:
             plant.configure(arm, wall, q0, dq0, tol=tol)
         plant._keep = key is not None
@@ -209,7 +225,8 @@ class PlanarArmFMU:
 
     def describe(self) -> dict:
         """Model name, FMI version, GUID and path, for a result's attrs."""
-        return {"model_name": "PlanarArm", "fmi_version": 2 if self._v2 else 3, "guid": self._md.guid, "fmu": str(self.path)}
+        return {"model_name": "PlanarArm", "fmi_version": 2 if self._v2 else 3, "guid": self._md.guid,
+                "fmu": str(self.path), "interface": self.interface}
 
     def start(self, t0: float = 0.0) -> None:
         """Instantiate, set the parameters, initialise at ``t0``.
@@ -233,16 +250,18 @@ class PlanarArmFMU:
 
     def _start(self, t0: float) -> None:
 
-        from fmpy import fmi2
-        from fmpy.fmi3 import FMU3Slave
+        from fmpy import fmi2, fmi3
         md = self._md
+        me = self.interface == "me"
         self.log.clear()
         self._failed = self._idle = False
+        self._stepper = None
         if self._fmu is None:
-            cls = fmi2.FMU2Slave if self._v2 else FMU3Slave
+            cls = (fmi2.FMU2Model if me else fmi2.FMU2Slave) if self._v2 else (fmi3.FMU3Model if me else fmi3.FMU3Slave)
             # fmpy names the instantiation token of FMI 3 `guid` as well
             self._fmu = fmpy_object(cls, guid=md.guid, unzipDirectory=self._dir,
-                                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="arm")
+                                    modelIdentifier=(md.modelExchange if me else md.coSimulation).modelIdentifier,
+                                    instanceName="arm")
             if self._v2:
                 # the process's one logger behind fmpy's proxy, routed to this instance (plant.fmi2_callbacks)
                 cb = fmi2_callbacks(self)
@@ -264,6 +283,10 @@ class PlanarArmFMU:
             f.setFloat64([self._vr[n] for n in names], [self._values[n] for n in names])
             f.exitInitializationMode()
             self._get, self._set = f.getFloat64, f.setFloat64
+        if me:
+            from ...model_exchange import ModelExchangeStepper
+            self._stepper = ModelExchangeStepper(f, 2 if self._v2 else 3, md.numberOfContinuousStates,
+                                                 md.numberOfEventIndicators, t0, self._values["tol"], self.log)
         self._t0, self._k = float(t0), 0
         self.time = float(t0)
 
@@ -290,9 +313,17 @@ class PlanarArmFMU:
         """
         if self.time != self._t0 + self._k * h:    # set from outside (an FMU state restored): count from there
             self._t0, self._k = self.time, 0
+        t_k = self._t0 + self._k * h
         try:
             self._set(self._in, [float(tau[0]), float(tau[1])])
-            self._fmu.doStep(currentCommunicationPoint=self._t0 + self._k * h, communicationStepSize=h)
+            if self._stepper is None:
+                self._fmu.doStep(currentCommunicationPoint=t_k, communicationStepSize=h)
+            elif self._stepper.step(None, t_k, h) > 1 or self._stepper.terminated:
+                self._failed = True
+                raise FmuError(f"{self.path.name}: {self._stepper.error or 'the FMU asked to stop'} "
+                               f"(Model Exchange, the period from t = {t_k:.9g} s)")
+        except FmuError:
+            raise
         except Exception as exc:
             raise FmuError(self._failure(exc)) from None
         self.advanced_to(self._k + 1, h)
