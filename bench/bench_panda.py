@@ -10,20 +10,27 @@ default impedance), and the pinocchio law alone (the same loop on a fixed state)
 machine's load, the median wall time per run, per sample, the ratios to the compiled run and
 whether the target of issue 21 (a run in <= 0.13 s: twice real time) is met, beside the
 process's CPU time (what wall time would be on an unloaded core: the machine is shared).
-Run: ``.venv/bin/python bench/bench_panda.py [--repeats 5] [--quick]`` (``--quick``: the
-compiled cases only).
+
+Then a panda-press family of N runs (``--family``, default 16; b_f from 20 to 36000 N s/m
+geometrically) in lockstep (``simulate_panda_batch``: one compiled call advances every run
+sample by sample), unpooled and on pooled instances (as a sweep task runs it), per run, against
+the same N runs one by one (unpooled and pooled), interleaved; medians, the ratios and ``uptime`` before
+and after.
+Run: ``.venv/bin/python bench/bench_panda.py [--repeats 5] [--quick] [--family 16]``
+(``--quick``: the compiled cases only).
 """
 
 import argparse
 import ctypes
 import os
 import statistics
+import subprocess
 import time
 
 import numpy as np
 
 from fmu_switch.arm.loop import run_arm_loop
-from fmu_switch.arm.panda.cosim import panda_fmu, panda_law, simulate_panda
+from fmu_switch.arm.panda.cosim import panda_fmu, panda_law, simulate_panda, simulate_panda_batch
 from fmu_switch.arm.panda.plant import CompiledPandaFMU, ReferencePanda
 from fmu_switch.arm.scenario import load_arm_scenario
 
@@ -93,6 +100,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="the compiled cases only")
+    ap.add_argument("--family", type=int, default=16, help="runs of the lockstep family")
     args = ap.parse_args()
     s = load_arm_scenario("panda-press", overrides=OV)
     q0, dq0 = s.initial_joints()
@@ -133,7 +141,56 @@ def main():
           f"(median {base:.3f} s, {0.26 / base:.1f} x real time; the process's CPU time "
           f"{statistics.median(cpu['compiled (plant + law)']):.3f} s: what the run costs "
           "on an unloaded core)")
-    return 0 if base <= TARGET else 1
+    family_ok = lockstep(args.family, args.repeats)
+    return 0 if base <= TARGET and family_ok else 1
+
+
+def uptime() -> str:
+    """``uptime``'s line (the load averages), or ``os.getloadavg``'s where there is no ``uptime``."""
+    try:
+        return subprocess.run(["uptime"], capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "load average: " + ", ".join(f"{v:.2f}" for v in os.getloadavg())
+
+
+def lockstep(N: int, repeats: int) -> bool:
+    """A panda-press family of ``N`` runs in lockstep, per run, against the same runs one by one; printed.
+
+    Returns
+    -------
+    bool
+        Whether every run of the family is its single run bit for bit (checked once, untimed).
+    """
+    b_f = np.geomspace(20.0, 36000.0, N)
+    runs = [load_arm_scenario("panda-press", overrides={**OV, "b_f": float(b)}) for b in b_f]
+    single = [simulate_panda(r) for r in runs]
+    batch = simulate_panda_batch(runs, pooled=True)      # loads, pool filled: outside the timing
+    same = all(a.drop(columns="mode").equals(b.drop(columns="mode")) and (a["mode"] == b["mode"]).all()
+               and a.attrs["status"] == "ok" for a, b in zip(batch, single))
+    cases = {"single runs": (lambda: [simulate_panda(r) for r in runs], N),
+             "single runs, pooled": (lambda: [simulate_panda(r, pooled=True) for r in runs], N),
+             f"lockstep family of {N}": (lambda: simulate_panda_batch(runs), N),
+             f"lockstep family of {N}, pooled": (lambda: simulate_panda_batch(runs, pooled=True), N)}
+    wall = {k: [] for k in cases}
+    cpu = {k: [] for k in cases}
+    before = uptime()
+    for _ in range(repeats):
+        for k, (f, runs_of) in cases.items():
+            t, c = time.perf_counter(), time.process_time()
+            f()
+            wall[k].append((time.perf_counter() - t) / runs_of)
+            cpu[k].append((time.process_time() - c) / runs_of)
+    after = uptime()
+    print(f"\npanda-press family of N = {N} (b_f {b_f[0]:g} .. {b_f[-1]:g} N s/m, 0.26 s at 10 kHz), per run, "
+          f"{repeats} repeats interleaved; every run of the family its single run bit for bit: {same}")
+    print(f"uptime before: {before}\nuptime after:  {after}")
+    base = statistics.median(wall["single runs"])
+    base_cpu = statistics.median(cpu["single runs"])
+    for k, v in wall.items():
+        m, c = statistics.median(v), statistics.median(cpu[k])
+        print(f"{k:30s} {m:8.4f} s per run  {m / base:6.2f} x single  (min {min(v):.4f}, max {max(v):.4f}; "
+              f"CPU {c:.4f} s per run, {c / base_cpu:.2f} x)")
+    return same
 
 
 if __name__ == "__main__":
