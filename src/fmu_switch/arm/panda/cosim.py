@@ -11,6 +11,13 @@ called from Python at the rows the loop checks and run with the exchange in C
 between them (the arm loop's ``native`` stretch), bit for bit the same rows
 either way. The pythonfmu plant and the pinocchio law stay as cross-checks
 (``plant="fmu"``, ``law="python"``).
+
+A family of runs (the same rate, t0 and t_end: a sweep's) runs in lockstep
+(:func:`simulate_panda_batch`, the arm's ``simulate_batch``): one compiled call
+advances every run sample by sample (:meth:`PandaStretch.run_together`,
+``fmu_switch_panda_run_many``), each run stopping alone, each run's rows its
+single run's bit for bit; with ``pooled`` the compiled FMU's instances come
+from the process's pool, reset between runs (:meth:`CompiledPandaFMU.borrowed`).
 """
 
 from __future__ import annotations

@@ -2,7 +2,8 @@
 
 * :class:`CompiledPandaFMU` drives the compiled ``PandaPlant.fmu`` (C generated
   from the model, :func:`fmu_switch.arm.panda.compiled.compiled_panda_fmu`;
-  the default plant), with the hooks of the arm loop's C stretch.
+  the default plant), with the hooks of the arm loop's C stretch; its instances
+  can be pooled between runs (:meth:`CompiledPandaFMU.borrowed`).
 * :func:`build_panda_fmu` builds the pythonfmu ``PandaPlant.fmu`` (FMI 2.0
   Co-Simulation) from :mod:`~fmu_switch.arm.panda.panda_slave` and the
   installed URDF (pinocchio's ABA, scipy's DOP853: the cross-check);
