@@ -37,7 +37,7 @@ from pathlib import Path
 from .resources import cache_dir
 from .toolchain import c_compiler
 
-__all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "load_native", "AdvanceContext",
+__all__ = ["load_advance", "load_advance_many", "load_run_law", "load_user_law", "load_native", "load_log_proxy", "AdvanceContext",
            "fallback_reason", "make_context", "address", "c_expression", "law_c_source", "user_law_c"]
 
 #: why the pure-Python exchange is used ("" while the compiled one is)
@@ -87,6 +87,24 @@ def load_advance_many():
     """
     lib = _library()
     return None if lib is None else lib.fmu_switch_advance_many
+
+
+def load_log_proxy():
+    """The FMI 2 logger of ``advance.c`` (``fmu_switch_log_proxy``) and its target's setter, or None.
+
+    Returns
+    -------
+    (int, ctypes function) or None
+        The proxy's address, to put in an ``fmi2CallbackFunctions.logger``,
+        and ``fmu_switch_set_logger(callback)``; None when nothing compiles or
+        ``FMU_SWITCH_PURE_PYTHON`` is set.
+    """
+    lib = _library()
+    if lib is None:
+        return None
+    setter = lib.fmu_switch_set_logger
+    setter.argtypes, setter.restype = [ctypes.c_void_p], None
+    return ctypes.cast(lib.fmu_switch_log_proxy, ctypes.c_void_p).value, setter
 
 
 def load_native(prefix: str | None, tail: str):

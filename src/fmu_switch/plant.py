@@ -39,7 +39,7 @@ from typing import Mapping
 from .errors import FMI_STATUS, FmuCallError, FmuError, FmuSwitchWarning, ParameterError
 from .interface import INPUT, REQUIRED_OUTPUTS, WRIST_OUTPUTS, parse_mapping, reference_fmu
 
-__all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu", "settable_before_init",
+__all__ = ["PlantFMU", "StepFunctions", "FmuCallError", "reference_fmu", "settable_before_init", "claim_fmi2_logging",
            "INTERFACES"]
 
 #: the FMI interfaces a plant can be driven through
@@ -303,16 +303,57 @@ def fmi2_callbacks(owner):
     """
     from fmpy import fmi2
     cb = fmi2.fmi2CallbackFunctions()
-    cb.logger = _fmi2_logger()
     cb.componentEnvironment = _register_logging(owner)
     cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
     cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
-    try:
-        from fmpy.logging import addLoggerProxy
-        addLoggerProxy(ctypes.byref(cb))  # formats the variadic message in C
-    except Exception:  # pragma: no cover - proxy missing on exotic platforms
-        pass
+    proxy = _log_proxy()
+    if proxy is not None:                 # ours: formats the variadic message in C, target never replaced
+        cb.logger = fmi2.fmi2CallbackLoggerTYPE(proxy)
+    else:
+        cb.logger = _fmi2_logger()
+        try:
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(ctypes.byref(cb))  # fmpy's proxy formats the message (see claim_fmi2_logging)
+        except Exception:  # pragma: no cover - proxy missing on exotic platforms
+            pass
     return cb
+
+
+_PROXY: list = []
+
+
+def _log_proxy() -> "int | None":
+    """The address of the package's FMI 2 logger proxy (``_native/advance.c``), its target set; None without a C compiler."""
+    if not _PROXY:
+        from .fastpath import load_log_proxy
+        found = load_log_proxy()
+        if found is not None:
+            address, set_target = found
+            set_target(ctypes.cast(_fmi2_logger(), ctypes.c_void_p))
+        _PROXY.append(None if found is None else found[0])
+    return _PROXY[0]
+
+
+def claim_fmi2_logging() -> None:
+    """Point fmpy's logger proxy at the process's one logger again, where the package's own proxy is missing.
+
+    fmpy's proxy keeps one target for the process, which every later fmpy
+    instantiation with its own callbacks (``fmpy.simulate_fmu``, a user's
+    ``FMU2Slave.instantiate()``) replaces with a callback freed with that FMU
+    object; a plant started after such a call claims it back. Without a C
+    compiler only (with one, the plants' logger is the package's own,
+    :func:`fmi2_callbacks`).
+    """
+    if _log_proxy() is not None:
+        return
+    try:
+        from fmpy import fmi2
+        from fmpy.logging import addLoggerProxy
+    except Exception:  # pragma: no cover - proxy missing on exotic platforms
+        return
+    claim = fmi2.fmi2CallbackFunctions()
+    claim.logger = _fmi2_logger()
+    addLoggerProxy(ctypes.byref(claim))
 
 
 class PlantFMU:
@@ -760,6 +801,8 @@ class PlantFMU:
         fmu = self._fmu
         me = self.interface == "me"
         set_real = fmu.setReal if self.fmi_version == 2 else fmu.setFloat64
+        if self.fmi_version == 2:
+            claim_fmi2_logging()
         try:
             if self._initialized:          # any earlier start(), finished or failed half-way
                 fmu.reset()

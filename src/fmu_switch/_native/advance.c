@@ -14,9 +14,39 @@
  * library (no FMI header needed: the signatures are spelled out below).
  */
 #include <math.h>
+#include <stdarg.h>
 #include <stddef.h>
 #include <stdbool.h>
 #include <stdint.h>
+#include <stdio.h>
+
+/* The FMI 2 logger every plant of the process is given (fmu_switch.plant.fmi2_callbacks):
+ * it formats the variadic message, which ctypes cannot pass to Python, and hands it to the
+ * process's one Python logger, set once by fmu_switch_set_logger. fmpy's own proxy keeps
+ * its target in one static that any later fmpy instantiation in the process overwrites with
+ * a callback of its own, freed with that FMU object: a plant's next message then jumped
+ * into freed memory (an illegal instruction). This target is ours alone. */
+typedef void (*fmu_switch_logger_t)(void *env, const char *instance, int status, const char *category,
+                                    const char *message);
+static fmu_switch_logger_t fmu_switch_logger_target = NULL;
+
+void fmu_switch_set_logger(fmu_switch_logger_t target)
+{
+    fmu_switch_logger_target = target;
+}
+
+void fmu_switch_log_proxy(void *env, const char *instance, int status, const char *category,
+                          const char *message, ...)
+{
+    char buffer[2048];
+    va_list args;
+    if (!fmu_switch_logger_target || !message)
+        return;
+    va_start(args, message);
+    vsnprintf(buffer, sizeof buffer, message, args);
+    va_end(args);
+    fmu_switch_logger_target(env, instance, status, category, buffer);
+}
 
 typedef int (*rw2_t)(void *, const unsigned int *, size_t, double *);
 typedef int (*step2_t)(void *, double, double, int);

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object, pool_give, pool_take
+from ...plant import (EXCHANGE_CALLS, claim_fmi2_logging, exchange_addresses, fmi2_callbacks, fmpy_object,
+                      pool_give, pool_take)
 from ...resources import candidates, shipped
 from ..model import ContactPlane
 from ..plant import ReferencePlant, hold_through_contact
@@ -273,6 +274,7 @@ class PlanarArmFMU:
         f = self._fmu
         names = list(self._values)
         if self._v2:
+            claim_fmi2_logging()
             f.setupExperiment(startTime=t0)
             f.enterInitializationMode()
             f.setReal([self._vr[n] for n in names], [self._values[n] for n in names])
