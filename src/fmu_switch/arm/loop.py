@@ -46,7 +46,8 @@ from ..provenance import fmu_provenance, package_version
 from ..status import Fault, RunStatus, diverged
 from ..trajectory import trajectory_for
 
-__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "run_arm_loop", "run_arm_batch", "run_arm"]
+__all__ = ["ONE_DOF_COLUMNS", "ArmCommand", "ArmStep", "ArmLaw", "CompiledStretch", "run_arm_loop", "run_arm_batch",
+           "run_arm"]
 
 #: the 1-DOF result's columns, first in every arm result (the normal in the 1-DOF coordinate's place)
 ONE_DOF_COLUMNS = ("time", "x", "v", "F_e", "F_c", "x_d", "dx_d", "ddx_d", "F_d", "mode")
@@ -130,6 +131,128 @@ class ArmLaw:
     command: Callable[..., ArmStep]
     name: str
     native: Callable | None = None
+
+
+class CompiledStretch:
+    """One run's stretch of an arm's law and exchange in C, which runs in lockstep with its family's.
+
+    The loop calls ``stretch(k) -> (k_next, failure)`` (:class:`ArmLaw`'s
+    ``native``); :meth:`run_together` runs the stretches of N runs in one
+    compiled call, time-major, per sample every run still going, each
+    stopping alone. The C function of an arm (``fmu_switch_planar_run_many``,
+    ``fmu_switch_panda_run_many``) is called as
+    ``run_many(ctxs, params, N, k, n, refs, law_out, bound, k_out, status)``:
+    the runs' exchange contexts and law parameters, four reference pointers
+    per run (``x_d``, ``dx_d``, ``ddx_d``, ``F_d`` of (4)/(5)), a pointer per
+    run to its law's outputs (``n_law`` values per sample); ``status[i]`` is 0
+    at the last row, -1 at a row past the bound, or the FMI status of a
+    failed call, ``k_out[i]`` the row it stopped at. A single run is a call
+    of one, so each run's rows are its single run's bit for bit (the runs
+    share nothing but the call).
+
+    A subclass gives ``_fill(a, b)``: the loop's rows ``a .. b - 1`` from
+    ``Y`` (the plant's outputs), ``U`` (the torques) and ``L`` (the law's outputs).
+
+    Parameters
+    ----------
+    run_many : ctypes function
+        The arm's C loop.
+    params : ctypes.Structure
+        Its law's parameters for this run.
+    plant : object
+        The started plant: ``native_context(U, Y, h)``, ``advanced_to(k, h)``,
+        ``call_failed(which, status)``.
+    n, t, refs, rows, bound
+        The loop's: the last row, the time column, the normal's references,
+        the rows to fill, the plant's divergence bound [m].
+    h : float
+        Sample period [s] (``1 / rate``, as the loop's sample times).
+    n_out, n_in, n_law : int
+        The plant's outputs, its torque inputs, the law's outputs per sample.
+    """
+
+    def __init__(self, run_many, params, plant, n: int, t, refs, rows, bound: float, h: float,
+                 n_out: int, n_in: int, n_law: int):
+        from ..fastpath import address
+        self._run_many, self.params = run_many, params
+        self._plant, self._n, self._t, self._rows, self._h = plant, n, t, rows, h
+        self._bound = float(bound)
+        self.Y = np.zeros((n + 1, n_out))
+        self.U = np.zeros((n + 1, n_in))
+        self.L = np.zeros((n + 1, n_law))
+        self._ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
+        self.ref_ptrs = [address(r) for r in self._ref]
+        self.ctx = plant.native_context(self.U, self.Y, h)
+        self._ready: dict = {}              # k -> (k_next, failure) computed by run_together
+
+    def __call__(self, k: int):
+        ready = self._ready.pop(k, None)
+        return ready if ready is not None else self.run_together([self], k)[0]
+
+    @staticmethod
+    def run_together(stretches, k: int) -> list:
+        """Run every stretch from row ``k`` in compiled lockstep calls; each one's ``(k_next, failure)``.
+
+        One call per C function, grid and bound (a family's runs share all
+        three, unless their models compile to other libraries).
+
+        Parameters
+        ----------
+        stretches : sequence of CompiledStretch
+            Of runs on the same grid (the loop's family).
+        k : int
+            The row each starts from.
+
+        Returns
+        -------
+        list of (int, FmuError or None)
+            In the order of ``stretches``.
+        """
+        groups: dict = {}
+        for i, st in enumerate(stretches):
+            groups.setdefault((id(st._run_many), st._n, st._bound, type(st.params)), []).append(i)
+        done: list = [None] * len(stretches)
+        for members in groups.values():
+            for i, result in zip(members, CompiledStretch._call([stretches[i] for i in members], k)):
+                done[i] = result
+        return done
+
+    @staticmethod
+    def _call(stretches, k: int) -> list:
+        """One lockstep call for stretches of one C function, grid and bound."""
+        import ctypes
+
+        from ..fastpath import AdvanceContext
+        N, first = len(stretches), stretches[0]
+        ctxs = (AdvanceContext * N)(*[s.ctx for s in stretches])
+        params = (type(first.params) * N)(*[s.params for s in stretches])
+        refs = (ctypes.c_void_p * (4 * N))(*[a for s in stretches for a in s.ref_ptrs])
+        law_out = (ctypes.c_void_p * N)(*[s.L.ctypes.data for s in stretches])
+        k_out, status = (ctypes.c_int * N)(), (ctypes.c_int * N)()
+        first._run_many(ctxs, params, N, k, first._n, refs, law_out, ctypes.c_double(first._bound), k_out, status)
+        done = []
+        for i, s in enumerate(stretches):
+            s.ctx = ctxs[i]                        # its `failed` field, as the C call left it
+            done.append(s._collect(k, k_out[i], status[i]))
+        return done
+
+    def _collect(self, k: int, k_out: int, status: int):
+        """Rows ``k ..`` that the C call completed into the loop's rows; ``(k_next, failure)``."""
+        done = k_out + 1 if status > 1 else k_out      # rows k .. done - 1 are complete
+        # steps taken from t0: one per row reached, and the step before a failed get of the next row
+        self._plant.advanced_to(k_out + (1 if status > 1 and self.ctx.failed == 0 else 0), self._h)
+        if done > k:
+            rows = self._rows
+            rows[k:done, 0] = self._t[k:done]
+            for j, r in enumerate(self._ref):
+                rows[k:done, 5 + j] = r[k:done]
+            self._fill(k, done)
+        if status > 1:
+            return k_out, self._plant.call_failed(self.ctx.failed, status)
+        return k_out, None
+
+    def _fill(self, a: int, b: int) -> None:      # pragma: no cover - every arm gives its own
+        raise NotImplementedError
 
 
 def run_arm_loop(scenario, plant, law: ArmLaw) -> pd.DataFrame:

@@ -1,4 +1,4 @@
-"""What every arm's plants share: the independent reference integration and its loop interface.
+"""What every arm's plants share: the independent reference integration, its loop interface, and the pool.
 
 Each arm has its FMU and a scipy integration of the same arm, independent of
 the FMU's code path (the tests' cross-check):
@@ -11,11 +11,90 @@ over each period with :func:`hold_through_contact` and are
 
 from __future__ import annotations
 
+import contextlib
+from pathlib import Path
+
 from scipy.integrate import solve_ivp
 
 from ..errors import FmuError
+from ..plant import pool_give, pool_take
 
-__all__ = ["ReferencePlant", "hold_through_contact"]
+__all__ = ["ReferencePlant", "PooledInstance", "hold_through_contact"]
+
+
+class PooledInstance:
+    """The pool life of an arm's FMU instance (the planar arm's and the Panda's ``borrowed``).
+
+    Between runs the process's pool (:func:`fmu_switch.plant.pool_take` /
+    ``pool_give``, shared with the 1-DOF plants, with its bound on idle
+    instances) keeps the instance, its loaded library and bound calls:
+    :meth:`close` (the arm loop's, at the run's end) terminates and resets it
+    (``fmi2Reset`` / ``fmi3Reset``: every variable back to its start value)
+    instead of freeing it. An instance whose run saw a failed FMI call is
+    freed, not kept; a file changed on disk (size, mtime, inode) is opened
+    anew. A subclass has ``_fmu`` (fmpy's object, None once freed), sets
+    ``_failed`` when an FMI call fails, and gives ``_free()``.
+    """
+
+    _keep = False          # close() resets the instance for the next run (borrowed)
+    _idle = False          # reset by close(), ready for the next start
+    _failed = False        # an FMI call failed in this run: the instance is freed, not reset
+
+    @staticmethod
+    @contextlib.contextmanager
+    def pooled(path: Path, tag: tuple, make, configure):
+        """An instance of the FMU file ``path`` from the pool (``configure(plant)``) or new (``make()``), handed back after the block.
+
+        Parameters
+        ----------
+        path : Path
+            The FMU file.
+        tag : tuple
+            What else tells its instances apart (the arm, the interface).
+        make : callable
+            ``make() -> plant``: a new instance (it names a missing file).
+        configure : callable
+            ``configure(plant)``: a pooled instance set for this run.
+
+        Yields
+        ------
+        PooledInstance
+        """
+        try:
+            st = path.stat()
+            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), *tag)
+        except OSError:
+            key = None                              # make() names the missing file
+        plant = None if key is None else pool_take(key)
+        if plant is None:
+            plant = make()
+        else:
+            configure(plant)
+        plant._keep = key is not None
+        try:
+            yield plant
+        finally:
+            if plant._fmu is not None and plant._keep and plant._idle:
+                pool_give(key, plant)               # reset by close(): ready for the next run
+            elif plant._fmu is not None:
+                plant._free()
+
+    def close(self) -> None:
+        """Terminate and free the instance, or reset it for the next run when it is borrowed."""
+        if self._fmu is None:
+            return
+        if self._idle:             # an idle instance leaving the pool (evicted, or at exit)
+            self._free()
+            return
+        if self._keep and not self._failed:
+            try:
+                self._fmu.terminate()
+                self._fmu.reset()
+                self._idle = True
+                return
+            except Exception:      # an instance that does not reset is freed
+                pass
+        self._free()
 
 
 class ReferencePlant:

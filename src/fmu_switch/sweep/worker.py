@@ -334,13 +334,9 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
             scenarios[rid] = base.with_overrides(params)
         except Exception as exc:
             out[rid] = _failed_record(base, params, exc, 0.0)
-    if hasattr(base, "one_dof"):                     # an arm scenario: its own master, run by run
+    if hasattr(base, "one_dof"):                     # an arm scenario: its arm's master
         return _arm_batch(base, items, scenarios, out, fmu, worker)
-    families: dict = {}
-    for rid, params in items:
-        if rid in scenarios:
-            s = scenarios[rid]
-            families.setdefault((s.rate, s.t0, s.t_end), []).append((rid, params))
+    families = _families(items, scenarios)
     for group in families.values():
         if len(group) > 1:
             t0 = time.perf_counter()
@@ -377,6 +373,16 @@ def run_batch(base: Scenario, items: Sequence[tuple[str, dict]], fmu: Mapping[st
              "worker": worker} for rid, params in items]
 
 
+def _families(items, scenarios) -> dict:
+    """The runs (``(run_id, params)``) grouped by family: the same rate, t0 and t_end (a lockstep batch each)."""
+    families: dict = {}
+    for rid, params in items:
+        if rid in scenarios:
+            s = scenarios[rid]
+            families.setdefault((s.rate, s.t0, s.t_end), []).append((rid, params))
+    return families
+
+
 def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
     """The runs of an arm sweep: each family (the same rate, t0, t_end) in lockstep on the arm's master.
 
@@ -389,11 +395,7 @@ def _arm_batch(base, items, scenarios, out, fmu, worker) -> list[dict]:
     from ..arm.kinds import arm_kind
     kind = arm_kind(base)
     path = _fmu_file(fmu["digest"], fmu["name"], fmu["data"])
-    families: dict = {}
-    for rid, params in items:
-        if rid in scenarios:
-            s = scenarios[rid]
-            families.setdefault((s.rate, s.t0, s.t_end), []).append((rid, params))
+    families = _families(items, scenarios)
     for group in families.values():
         if len(group) > 1:
             t0 = time.perf_counter()

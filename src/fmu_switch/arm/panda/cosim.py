@@ -33,7 +33,7 @@ import pandas as pd
 
 from ...errors import FmuError
 from ...interface import SIGNAL_UNITS
-from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_batch, run_arm_loop
+from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, CompiledStretch, run_arm_batch, run_arm_loop
 from .controller import PandaController
 from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import CompiledPandaFMU, PandaFMU, ReferencePanda, build_panda_fmu
@@ -216,16 +216,14 @@ _OUTPUT_COLUMN = {name: i for i, name in enumerate(PLANT_OUTPUTS)}
 _PICK = [_OUTPUT_COLUMN[c] for c in ("Lambda_n", "p_x", "p_y", "p_z")] + list(range(7))
 
 
-class PandaStretch:
-    """One Panda run's compiled stretch: ``stretch(k) -> (k_next, failure)`` as :class:`~fmu_switch.arm.loop.ArmLaw` says.
+class PandaStretch(CompiledStretch):
+    """One Panda run's compiled stretch (``fmu_switch_panda_run_many``), in lockstep with its family's.
 
     Per sample, the law (:class:`PandaController` in C: (3a) in free motion,
     (3b) in contact, along the normal; the pose held in the other directions)
-    and the exchange with the started CompiledPandaFMU instance. :meth:`run_together`
-    runs the stretches of N runs in lockstep (one C call, time-major,
-    ``fmu_switch_panda_run_many``); a single run is a lockstep call of one, so
-    each run's rows are its single run's bit for bit (the runs share nothing
-    but the call).
+    and the exchange with the started CompiledPandaFMU instance
+    (:class:`~fmu_switch.arm.loop.CompiledStretch`: a family's runs whose arms
+    compile to one library share a call).
 
     Parameters
     ----------
@@ -242,92 +240,17 @@ class PandaStretch:
     """
 
     def __init__(self, c_law, scenario: PandaScenario, plant, n: int, t, refs, rows, bound: float):
-        from ...fastpath import address
-        h = 1.0 / scenario.rate                    # h as the loop's sample_times
-        self._lib, self.params = c_law.lib, c_law.params
-        self._plant, self._n, self._t, self._rows, self._h = plant, n, t, rows, h
-        self._bound = float(bound)
-        self.Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
-        self.U = np.zeros((n + 1, 7))
-        self.L = np.zeros((n + 1, 3))
-        self._ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
-        self.ref_ptrs = [address(r) for r in self._ref]
-        self.ctx = plant.native_context(self.U, self.Y, h)
-        self._ready: dict = {}              # k -> (k_next, failure) computed by run_together
+        super().__init__(c_law.lib.fmu_switch_panda_run_many, c_law.params, plant, n, t, refs, rows, bound,
+                         1.0 / scenario.rate, len(PLANT_OUTPUTS), 7, 3)
 
-    def __call__(self, k: int):
-        ready = self._ready.pop(k, None)
-        return ready if ready is not None else self.run_together([self], k)[0]
-
-    @staticmethod
-    def run_together(stretches, k: int) -> list:
-        """Run every stretch from row ``k`` in compiled lockstep calls; each one's ``(k_next, failure)``.
-
-        One ``fmu_switch_panda_run_many`` call per law library, grid and bound
-        (a family's runs share all three, unless their arms differ, e.g. in
-        the finger opening: another model, another library).
-
-        Parameters
-        ----------
-        stretches : sequence of PandaStretch
-            Of runs on the same grid (the loop's family).
-        k : int
-            The row each starts from.
-
-        Returns
-        -------
-        list of (int, FmuError or None)
-            In the order of ``stretches``.
-        """
-        groups: dict = {}
-        for i, st in enumerate(stretches):
-            groups.setdefault((id(st._lib), st._n, st._bound), []).append(i)
-        done: list = [None] * len(stretches)
-        for members in groups.values():
-            for i, result in zip(members, PandaStretch._run_many([stretches[i] for i in members], k)):
-                done[i] = result
-        return done
-
-    @staticmethod
-    def _run_many(stretches, k: int) -> list:
-        """One lockstep call for stretches of one library, grid and bound."""
-        from ...fastpath import AdvanceContext
-        from .compiled import PandaLawParameters
-        N, first = len(stretches), stretches[0]
-        ctxs = (AdvanceContext * N)(*[s.ctx for s in stretches])
-        params = (PandaLawParameters * N)(*[s.params for s in stretches])
-        refs = (ctypes.c_void_p * (4 * N))(*[a for s in stretches for a in s.ref_ptrs])
-        law_out = (ctypes.c_void_p * N)(*[s.L.ctypes.data for s in stretches])
-        k_out, status = (ctypes.c_int * N)(), (ctypes.c_int * N)()
-        first._lib.fmu_switch_panda_run_many(ctxs, params, N, k, first._n, refs, law_out,
-                                             ctypes.c_double(first._bound), k_out, status)
-        done = []
-        for i, s in enumerate(stretches):
-            s.ctx = ctxs[i]                        # its `failed` field, as the C call left it
-            done.append(s._collect(k, k_out[i], status[i]))
-        return done
-
-    def _collect(self, k: int, k_out: int, status: int):
-        """Rows ``k ..`` that the C call completed into the loop's rows; ``(k_next, failure)``."""
-        plant, h, rows, t, L, Y, U = self._plant, self._h, self._rows, self._t, self.L, self.Y, self.U
-        done = k_out + 1 if status > 1 else k_out      # rows k .. done - 1 are complete
-        # steps taken from t0: one per row reached, and the step before a failed get of the next row
-        plant.advanced_to(k_out + (1 if status > 1 and self.ctx.failed == 0 else 0), h)
-        if done > k:
-            a, b = k, done
-            y, col = Y[a:b], _OUTPUT_COLUMN
-            rows[a:b, 0] = t[a:b]
-            rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
-            rows[a:b, 4] = L[a:b, 0]
-            for j, r in enumerate(self._ref):
-                rows[a:b, 5 + j] = r[a:b]
-            rows[a:b, 9] = L[a:b, 2]
-            rows[a:b, 10] = L[a:b, 1]
-            rows[a:b, 11:22] = y[:, _PICK]
-            rows[a:b, 22:29] = U[a:b]
-        if status > 1:
-            return k_out, plant.call_failed(self.ctx.failed, status)
-        return k_out, None
+    def _fill(self, a: int, b: int) -> None:
+        rows, y, L, U, col = self._rows, self.Y[a:b], self.L, self.U, _OUTPUT_COLUMN
+        rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
+        rows[a:b, 4] = L[a:b, 0]
+        rows[a:b, 9] = L[a:b, 2]
+        rows[a:b, 10] = L[a:b, 1]
+        rows[a:b, 11:22] = y[:, _PICK]
+        rows[a:b, 22:29] = U[a:b]
 
 
 def simulate_panda(scenario: str | PandaScenario = "panda-press", *, plant: str = "compiled",

@@ -20,7 +20,6 @@ Both have ``start(t0)``, ``outputs() -> dict`` (:data:`OUTPUTS`),
 
 from __future__ import annotations
 
-import contextlib
 import ctypes
 import shutil
 import tempfile
@@ -29,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object, pool_give, pool_take
-from ..plant import ReferencePlant, hold_through_contact
+from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
+from ..plant import PooledInstance, ReferencePlant, hold_through_contact
 from ..model import ContactPlane
 from .model import Panda, panda_urdf
 
@@ -234,7 +233,7 @@ class PandaFMU:
             self._dir = None
 
 
-class CompiledPandaFMU(PandaFMU):
+class CompiledPandaFMU(PooledInstance, PandaFMU):
     """The compiled ``PandaPlant.fmu`` (C generated from the model), stepped by fmpy or the arm loop's C stretch.
 
     Loaded from its extracted folder in the user's cache (no unzip per run);
@@ -258,9 +257,6 @@ class CompiledPandaFMU(PandaFMU):
         folder = self.path.with_suffix("")
         self._unzipped = folder if (folder / "modelDescription.xml").is_file() else None
         self._t0, self._k = 0.0, 0
-        self._keep = False          # close() resets the instance for the next run (borrowed)
-        self._idle = False          # reset by close(), ready for the next start
-        self._failed = False        # an FMI call failed in this run: the instance is freed, not reset
 
     def configure(self, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                   tol: float = 1e-10) -> None:
@@ -274,7 +270,6 @@ class CompiledPandaFMU(PandaFMU):
         self._values = panda_start_values(surface, q0, dq0, g=g, b=b, tol=tol)
 
     @classmethod
-    @contextlib.contextmanager
     def borrowed(cls, surface: ContactPlane, q0, dq0=None, *, g: float = 9.81, b: float = 0.0,
                  tol: float = 1e-10, arm: Panda | None = None, path=None):
         """A plant of the FMU file from the process's pool, configured for one run; handed back after the block.
@@ -303,24 +298,9 @@ class CompiledPandaFMU(PandaFMU):
             from .compiled import compiled_panda_fmu
             path = compiled_panda_fmu(arm)
         path = Path(path)
-        try:
-            st = path.stat()
-            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), "panda-compiled")
-        except OSError:
-            key = None                              # the constructor names the missing file
-        plant = None if key is None else pool_take(key)
-        if plant is None:
-            plant = cls(surface, q0, dq0, g=g, b=b, tol=tol, arm=arm, path=path)
-        else:
-            plant.configure(surface, q0, dq0, g=g, b=b, tol=tol)
-        plant._keep = key is not None
-        try:
-            yield plant
-        finally:
-            if plant._fmu is not None and plant._keep and plant._idle:
-                pool_give(key, plant)               # reset by close(): ready for the next run
-            elif plant._fmu is not None:
-                plant._free()
+        return cls.pooled(path, ("panda-compiled",),
+                          lambda: cls(surface, q0, dq0, g=g, b=b, tol=tol, arm=arm, path=path),
+                          lambda p: p.configure(surface, q0, dq0, g=g, b=b, tol=tol))
 
     def start(self, t0: float = 0.0) -> None:
         """Instantiate (or take the reset instance kept by :meth:`borrowed`), set the parameters,
@@ -340,26 +320,9 @@ class CompiledPandaFMU(PandaFMU):
         self._failed = True
         return super()._failure(exc)
 
-    def close(self) -> None:
-        """Terminate and free the instance, or reset it for the next run when :meth:`borrowed` keeps it."""
-        if self._fmu is None:
-            return
-        if self._idle:             # an idle instance leaving the pool (evicted, or at exit)
-            self._free()
-            return
-        if self._keep and not self._failed:
-            try:
-                self._fmu.terminate()
-                self._fmu.reset()
-                self._idle = True
-                return
-            except Exception:      # an instance that does not reset is freed
-                pass
-        self._free()
-
     def _free(self) -> None:
         self._idle = False
-        super().close()
+        PandaFMU.close(self)                 # terminate and free (PooledInstance.close resets instead)
 
     def _extract(self) -> str:
         """The cache's extracted folder (kept), else a temporary extraction."""

@@ -14,7 +14,7 @@ import pandas as pd
 from ...errors import FmuError
 from ...interface import SIGNAL_UNITS
 from .controller import PlanarController
-from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, run_arm_batch, run_arm_loop
+from ..loop import ONE_DOF_COLUMNS, ArmLaw, ArmStep, CompiledStretch, run_arm_batch, run_arm_loop
 from .plant import OUTPUTS as PLANT_OUTPUTS
 from .plant import PlanarArmFMU, ReferenceArm
 from ..scenario import load_arm_scenario
@@ -98,95 +98,28 @@ def _compiled_stretch(scenario: PlanarScenario, ctrl: PlanarController, plant, n
     return PlanarStretch(run, scenario, ctrl, plant, n, t, refs, rows, bound)
 
 
-class PlanarStretch:
-    """One planar-arm run's compiled stretch: ``stretch(k) -> (k_next, failure)`` as :class:`~fmu_switch.arm.loop.ArmLaw` says.
-
-    :meth:`run_together` runs the stretches of N runs in lockstep (one C call,
-    time-major, ``fmu_switch_planar_run_many``); each run's rows are its
-    single run's bit for bit, since the runs share nothing but the call.
-    """
+class PlanarStretch(CompiledStretch):
+    """One planar-arm run's compiled stretch (``fmu_switch_planar_run_many``): the law's 2 x 2
+    algebra and the exchange in C, in lockstep with its family's (:class:`~fmu_switch.arm.loop.CompiledStretch`)."""
 
     def __init__(self, run, scenario, ctrl, plant, n, t, refs, rows, bound):
-        import ctypes
-
-        import numpy as np
-
-        from ...fastpath import PlanarLawParameters, address
+        from ...fastpath import PlanarLawParameters
         m, g, h = ctrl.model, ctrl.gains, 1.0 / scenario.rate       # h as the loop's sample_times
         (nx, ny), (tx, ty) = (float(v) for v in ctrl._n), (float(v) for v in ctrl._t)
-        self.params = PlanarLawParameters(m.m1, m.m2, m.l1, m.l2, m.lc1, m.lc2, m.I1, m.I2, m.g, nx, ny, tx, ty,
-                                          g.k_p, g.k_d, g.k_f, g.b_f, ctrl.k_p_t, ctrl.k_d_t, scenario.x_tan0,
-                                          scenario.v_tan_d, scenario.t0, h, int(ctrl.compensate),
-                                          int(ctrl.decouple))
-        self._run, self._plant, self._n, self._t, self._rows, self._h = run, plant, n, t, rows, h
-        self._bound = float(bound)
-        self.Y = np.zeros((n + 1, len(PLANT_OUTPUTS)))
-        self.U = np.zeros((n + 1, 2))
-        self.L = np.zeros((n + 1, 5))
-        self._ref = [np.ascontiguousarray(r, dtype=float) for r in refs]
-        self.ref_ptrs = [address(r) for r in self._ref]
-        self.ctx = plant.native_context(self.U, self.Y, h)
-        self._ready: dict = {}              # k -> (k_next, failure) computed by run_together
+        params = PlanarLawParameters(m.m1, m.m2, m.l1, m.l2, m.lc1, m.lc2, m.I1, m.I2, m.g, nx, ny, tx, ty,
+                                     g.k_p, g.k_d, g.k_f, g.b_f, ctrl.k_p_t, ctrl.k_d_t, scenario.x_tan0,
+                                     scenario.v_tan_d, scenario.t0, h, int(ctrl.compensate), int(ctrl.decouple))
+        super().__init__(run, params, plant, n, t, refs, rows, bound, h, len(PLANT_OUTPUTS), 2, 5)
 
-    def __call__(self, k: int):
-        ready = self._ready.pop(k, None)
-        return ready if ready is not None else self.run_together([self], k)[0]
-
-    @staticmethod
-    def run_together(stretches, k: int) -> list:
-        """Run every stretch from row ``k`` in one compiled lockstep call; each one's ``(k_next, failure)``.
-
-        Parameters
-        ----------
-        stretches : sequence of PlanarStretch
-            Of runs on the same grid (the loop's family).
-        k : int
-            The row each starts from.
-
-        Returns
-        -------
-        list of (int, FmuError or None)
-        """
-        import ctypes
-
-        from ...fastpath import AdvanceContext, PlanarLawParameters
-        N = len(stretches)
-        first = stretches[0]
-        ctxs = (AdvanceContext * N)(*[s.ctx for s in stretches])
-        params = (PlanarLawParameters * N)(*[s.params for s in stretches])
-        refs = (ctypes.c_void_p * (4 * N))(*[a for s in stretches for a in s.ref_ptrs])
-        law_out = (ctypes.c_void_p * N)(*[s.L.ctypes.data for s in stretches])
-        k_out, status = (ctypes.c_int * N)(), (ctypes.c_int * N)()
-        first._run(ctxs, params, N, k, first._n, refs, law_out, ctypes.c_double(first._bound), k_out, status)
-        done = []
-        for i, s in enumerate(stretches):
-            s.ctx = ctxs[i]                        # its `failed` field, as the C call left it
-            done.append(s._collect(k, k_out[i], status[i]))
-        return done
-
-    def _collect(self, k: int, k_out: int, status: int):
-        """Rows ``k ..`` that the C call completed into the loop's rows; ``(k_next, failure)``."""
+    def _fill(self, a: int, b: int) -> None:
         import numpy as np
-        plant, h, rows, t, L, Y, U = self._plant, self._h, self._rows, self._t, self.L, self.Y, self.U
-        done = k_out + 1 if status > 1 else k_out      # rows k .. done - 1 are complete
-        # steps taken from t0: one per row reached, and the step before a failed get of the next row
-        plant.advanced_to(k_out + (1 if status > 1 and self.ctx.failed == 0 else 0), h)
-        if done > k:
-            a, b = k, done
-            y = Y[a:b]
-            col = _OUTPUT_COLUMN
-            rows[a:b, 0] = t[a:b]
-            rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
-            rows[a:b, 4] = L[a:b, 0]
-            for j, r in enumerate(self._ref):
-                rows[a:b, 5 + j] = r[a:b]
-            rows[a:b, 9] = L[a:b, 3]
-            rows[a:b, 10:] = np.column_stack([y[:, col["x_tan"]], y[:, col["v_tan"]], L[a:b, 4], L[a:b, 1],
-                                              y[:, col["q1"]], y[:, col["q2"]], y[:, col["dq1"]], y[:, col["dq2"]],
-                                              U[a:b, 0], U[a:b, 1], L[a:b, 2], y[:, col["Lambda_n"]]])
-        if status > 1:
-            return k_out, plant.call_failed(self.ctx.failed, status)
-        return k_out, None
+        rows, y, L, U, col = self._rows, self.Y[a:b], self.L, self.U, _OUTPUT_COLUMN
+        rows[a:b, 1], rows[a:b, 2], rows[a:b, 3] = y[:, col["x_n"]], y[:, col["v_n"]], y[:, col["F_e"]]
+        rows[a:b, 4] = L[a:b, 0]
+        rows[a:b, 9] = L[a:b, 3]
+        rows[a:b, 10:] = np.column_stack([y[:, col["x_tan"]], y[:, col["v_tan"]], L[a:b, 4], L[a:b, 1],
+                                          y[:, col["q1"]], y[:, col["q2"]], y[:, col["dq1"]], y[:, col["dq2"]],
+                                          U[a:b, 0], U[a:b, 1], L[a:b, 2], y[:, col["Lambda_n"]]])
 
 
 #: the column of each plant output in the stretch's rows

@@ -13,7 +13,6 @@ Both have ``start(t0)``, ``outputs() -> dict``, ``step(tau, h)``, ``close()``.
 from __future__ import annotations
 
 import atexit
-import contextlib
 import ctypes
 
 import shutil
@@ -23,11 +22,10 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import (EXCHANGE_CALLS, claim_fmi2_logging, exchange_addresses, fmi2_callbacks, fmpy_object,
-                      pool_give, pool_take)
+from ...plant import EXCHANGE_CALLS, claim_fmi2_logging, exchange_addresses, fmi2_callbacks, fmpy_object
 from ...resources import candidates, shipped
 from ..model import ContactPlane
-from ..plant import ReferencePlant, hold_through_contact
+from ..plant import PooledInstance, ReferencePlant, hold_through_contact
 from .model import PlanarArm
 
 __all__ = ["planar_arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -102,7 +100,7 @@ def _extracted(path: Path):
     return hit
 
 
-class PlanarArmFMU:
+class PlanarArmFMU(PooledInstance):
     """The PlanarArm reference FMU in Co-Simulation, stepped by fmpy.
 
     Parameters
@@ -158,9 +156,6 @@ class PlanarArmFMU:
         self._v2 = self._md.fmiVersion.startswith("2")
         self.log: list[str] = []
         self.time = 0.0
-        self._keep = False          # close() resets the instance for the next run (borrowed)
-        self._idle = False          # reset by close(), ready for the next start
-        self._failed = False        # an FMI call failed in this run: the instance is freed, not reset
 
     def configure(self, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, tol: float = 1e-10) -> None:
         """The parameters and initial state of the next run (a reused instance's, before :meth:`start`).
@@ -174,7 +169,6 @@ class PlanarArmFMU:
         self._values["tol"] = float(tol)
 
     @classmethod
-    @contextlib.contextmanager
     def borrowed(cls, arm: PlanarArm, wall: ContactPlane, q0, dq0=(0.0, 0.0), *, path=None,
                  tol: float = 1e-10, fmi_version: int = 2, interface: str = "cs"):
         """A plant of the FMU file from the process's pool, configured for one run; handed back after the block.
@@ -199,24 +193,10 @@ class PlanarArmFMU:
             To be started by the run.
         """
         path = Path(path) if path is not None else planar_arm_fmu(fmi_version)
-        try:
-            st = path.stat()
-            key = (str(path.resolve()), (st.st_size, st.st_mtime_ns, st.st_ino), "planar-arm", interface)
-        except OSError:
-            key = None                              # the constructor names the missing file
-        plant = None if key is None else pool_take(key)
-        if plant is None:
-            plant = cls(arm, wall, q0, dq0, path=path, tol=tol, fmi_version=fmi_version, interface=interface)
-        else:
-            plant.configure(arm, wall, q0, dq0, tol=tol)
-        plant._keep = key is not None
-        try:
-            yield plant
-        finally:
-            if plant._fmu is not None and plant._keep and plant._idle:
-                pool_give(key, plant)               # reset by close(): ready for the next run
-            elif plant._fmu is not None:
-                plant._free()
+        return cls.pooled(path, ("planar-arm", interface),
+                          lambda: cls(arm, wall, q0, dq0, path=path, tol=tol, fmi_version=fmi_version,
+                                      interface=interface),
+                          lambda p: p.configure(arm, wall, q0, dq0, tol=tol))
 
     def _logger(self, *args):
         # FMI 2: (env, instanceName, status, category, message); FMI 3: (env, status, category, message)
@@ -384,26 +364,6 @@ class PlanarArmFMU:
             error = FmuError(self._failure(exc))
             error.__context__ = exc
             return error
-
-    def close(self) -> None:
-        """Terminate and free the instance, or reset it for the next run when :meth:`borrowed` keeps it.
-
-        The extraction stays for the next instance (:func:`_extracted`).
-        """
-        if self._fmu is None:
-            return
-        if self._idle:             # an idle instance leaving the pool (evicted, or at exit)
-            self._free()
-            return
-        if self._keep and not self._failed:
-            try:
-                self._fmu.terminate()
-                self._fmu.reset()
-                self._idle = True
-                return
-            except Exception:      # an instance that does not reset is freed
-                pass
-        self._free()
 
     def _free(self) -> None:
         self._idle = False
