@@ -17,13 +17,18 @@ from pathlib import Path
 from scipy.integrate import solve_ivp
 
 from ..errors import FmuError
-from ..plant import pool_give, pool_take
+from ..plant import EXCHANGE_CALLS, exchange_addresses, pool_give, pool_take
 
-__all__ = ["ReferencePlant", "PooledInstance", "hold_through_contact"]
+__all__ = ["ReferencePlant", "ArmFMUInstance", "hold_through_contact"]
 
 
-class PooledInstance:
-    """The pool life of an arm's FMU instance (the planar arm's and the Panda's ``borrowed``).
+class ArmFMUInstance:
+    """An arm's FMU instance as the arm loop and its compiled stretch see it, and its pool life.
+
+    The compiled stretch (:class:`~fmu_switch.arm.loop.CompiledStretch`)
+    steps the instance through :meth:`native_context` and reports back with
+    :meth:`advanced_to` and :meth:`call_failed`; ``borrowed`` (the planar arm's
+    and the Panda's) is :meth:`pooled`.
 
     Between runs the process's pool (:func:`fmu_switch.plant.pool_take` /
     ``pool_give``, shared with the 1-DOF plants, with its bound on idle
@@ -32,10 +37,12 @@ class PooledInstance:
     (``fmi2Reset`` / ``fmi3Reset``: every variable back to its start value)
     instead of freeing it. An instance whose run saw a failed FMI call is
     freed, not kept; a file changed on disk (size, mtime, inode) is opened
-    anew. A subclass has ``_fmu`` (fmpy's object, None once freed), sets
-    ``_failed`` when an FMI call fails, and gives ``_free()``.
+    anew. A subclass has ``_fmu`` (fmpy's object, None once freed), ``_in``
+    and ``_out`` (the value references of its torques and outputs), ``_t0``,
+    sets ``_failed`` when an FMI call fails (``_failure(exc)``), and gives ``_free()``.
     """
 
+    _v2 = True             # FMI 2 (else 3)
     _keep = False          # close() resets the instance for the next run (borrowed)
     _idle = False          # reset by close(), ready for the next start
     _failed = False        # an FMI call failed in this run: the instance is freed, not reset
@@ -58,7 +65,7 @@ class PooledInstance:
 
         Yields
         ------
-        PooledInstance
+        ArmFMUInstance
         """
         try:
             st = path.stat()
@@ -78,6 +85,64 @@ class PooledInstance:
                 pool_give(key, plant)               # reset by close(): ready for the next run
             elif plant._fmu is not None:
                 plant._free()
+
+    def native_context(self, U, Y, h: float):
+        """The exchange's C context of this started instance: torques from ``U``, outputs into ``Y``.
+
+        Parameters
+        ----------
+        U : numpy.ndarray
+            ``(n + 1, joints)`` C-contiguous: the torques of each sample (written by the law).
+        Y : numpy.ndarray
+            ``(n + 1, outputs)`` C-contiguous: the outputs of each row.
+        h : float
+            Sample period [s]; sample k is stepped from ``t0 + k h``.
+
+        Returns
+        -------
+        fmu_switch.fastpath.AdvanceContext
+        """
+        import ctypes
+
+        from ..fastpath import AdvanceContext, address
+        version = 2 if self._v2 else 3
+        set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), version)
+        n_in, n_out = len(self._in), len(self._out)
+        self._vr_in_c = (ctypes.c_uint32 * n_in)(*self._in)        # kept alive with the instance
+        self._vr_out_c = (ctypes.c_uint32 * n_out)(*self._out)
+        return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
+                              ctypes.addressof(self._vr_out_c), n_out, address(U), address(Y),
+                              self._t0, float(h), version, -1, n_out, n_in, n_in)
+
+    def advanced_to(self, k: int, h: float) -> None:
+        """The instance has been stepped ``k`` times from ``t0`` (by its ``step`` or the compiled stretch)."""
+        self._k = int(k)
+        self.time = self._t0 + self._k * h
+
+    def call_failed(self, which: int, status: int) -> FmuError:
+        """The error of a failed FMI call of the compiled stretch, worded as the plant's ``step``'s.
+
+        Parameters
+        ----------
+        which : int
+            The context's ``failed``: 0 get, 1 set, 2 step, 3 the step asked to terminate.
+        status : int
+            The call's FMI status.
+
+        Returns
+        -------
+        FmuError
+            Raised by the caller; its context is fmpy's exception for the call, as from ``step``.
+        """
+        from fmpy.fmi1 import FMICallException
+        set_name, step_name, get_name = EXCHANGE_CALLS[2 if self._v2 else 3]
+        names = (get_name, set_name, step_name, step_name)
+        try:
+            raise FMICallException(names[which if 0 <= which < 4 else 2], int(status))
+        except FMICallException as exc:
+            error = FmuError(self._failure(exc))
+            error.__context__ = exc
+            return error
 
     def close(self) -> None:
         """Terminate and free the instance, or reset it for the next run when it is borrowed."""

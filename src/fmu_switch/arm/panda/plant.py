@@ -20,7 +20,6 @@ Both have ``start(t0)``, ``outputs() -> dict`` (:data:`OUTPUTS`),
 
 from __future__ import annotations
 
-import ctypes
 import shutil
 import tempfile
 from pathlib import Path
@@ -28,8 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import EXCHANGE_CALLS, exchange_addresses, fmi2_callbacks, fmpy_object
-from ..plant import PooledInstance, ReferencePlant, hold_through_contact
+from ...plant import fmi2_callbacks, fmpy_object
+from ..plant import ArmFMUInstance, ReferencePlant, hold_through_contact
 from ..model import ContactPlane
 from .model import Panda, panda_urdf
 
@@ -233,7 +232,7 @@ class PandaFMU:
             self._dir = None
 
 
-class CompiledPandaFMU(PooledInstance, PandaFMU):
+class CompiledPandaFMU(ArmFMUInstance, PandaFMU):
     """The compiled ``PandaPlant.fmu`` (C generated from the model), stepped by fmpy or the arm loop's C stretch.
 
     Loaded from its extracted folder in the user's cache (no unzip per run);
@@ -322,7 +321,7 @@ class CompiledPandaFMU(PooledInstance, PandaFMU):
 
     def _free(self) -> None:
         self._idle = False
-        PandaFMU.close(self)                 # terminate and free (PooledInstance.close resets instead)
+        PandaFMU.close(self)                 # terminate and free (ArmFMUInstance.close resets instead)
 
     def _extract(self) -> str:
         """The cache's extracted folder (kept), else a temporary extraction."""
@@ -344,61 +343,6 @@ class CompiledPandaFMU(PooledInstance, PandaFMU):
         except Exception as exc:
             raise FmuError(self._failure(exc)) from None
         self.advanced_to(self._k + 1, h)
-
-    # ------------------------------------------------ the compiled stretch
-    def native_context(self, U, Y, h: float):
-        """The exchange's C context of this started instance: torques from ``U``, outputs into ``Y``.
-
-        Parameters
-        ----------
-        U : numpy.ndarray
-            ``(n + 1, 7)`` C-contiguous: the torques of each sample.
-        Y : numpy.ndarray
-            ``(n + 1, len(OUTPUTS))`` C-contiguous: the outputs of each row.
-        h : float
-            Sample period [s]; sample k is stepped from ``t0 + k h``.
-
-        Returns
-        -------
-        fmu_switch.fastpath.AdvanceContext
-        """
-        from ...fastpath import AdvanceContext, address
-        set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), 2)
-        self._vr_in_c = (ctypes.c_uint32 * 7)(*self._in)          # kept alive with the instance
-        self._vr_out_c = (ctypes.c_uint32 * len(self._out))(*self._out)
-        return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
-                              ctypes.addressof(self._vr_out_c), len(self._out), address(U), address(Y),
-                              self._t0, float(h), 2, -1, len(self._out), 7, 7, 0)
-
-    def advanced_to(self, k: int, h: float) -> None:
-        """The instance has been stepped ``k`` times from ``t0`` (by :meth:`step` or the compiled stretch)."""
-        self._k = int(k)
-        self.time = self._t0 + self._k * h
-
-    def call_failed(self, which: int, status: int) -> FmuError:
-        """The error of a failed FMI call of the compiled stretch, worded as :meth:`step`'s.
-
-        Parameters
-        ----------
-        which : int
-            The context's ``failed``: 0 get, 1 set, 2 step.
-        status : int
-            The call's FMI status.
-
-        Returns
-        -------
-        FmuError
-            Its context is fmpy's exception for the call, as from :meth:`step`.
-        """
-        from fmpy.fmi1 import FMICallException
-        set_name, step_name, get_name = EXCHANGE_CALLS[2]
-        names = (get_name, set_name, step_name, step_name)
-        try:
-            raise FMICallException(names[which if 0 <= which < 4 else 2], int(status))
-        except FMICallException as exc:
-            error = FmuError(self._failure(exc))
-            error.__context__ = exc
-            return error
 
 
 class ReferencePanda(ReferencePlant):

@@ -13,7 +13,6 @@ Both have ``start(t0)``, ``outputs() -> dict``, ``step(tau, h)``, ``close()``.
 from __future__ import annotations
 
 import atexit
-import ctypes
 
 import shutil
 import threading
@@ -22,10 +21,10 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import EXCHANGE_CALLS, claim_fmi2_logging, exchange_addresses, fmi2_callbacks, fmpy_object
+from ...plant import claim_fmi2_logging, fmi2_callbacks, fmpy_object
 from ...resources import candidates, shipped
 from ..model import ContactPlane
-from ..plant import PooledInstance, ReferencePlant, hold_through_contact
+from ..plant import ArmFMUInstance, ReferencePlant, hold_through_contact
 from .model import PlanarArm
 
 __all__ = ["planar_arm_fmu", "PlanarArmFMU", "ReferenceArm", "OUTPUTS"]
@@ -100,7 +99,7 @@ def _extracted(path: Path):
     return hit
 
 
-class PlanarArmFMU(PooledInstance):
+class PlanarArmFMU(ArmFMUInstance):
     """The PlanarArm reference FMU in Co-Simulation, stepped by fmpy.
 
     Parameters
@@ -309,61 +308,6 @@ class PlanarArmFMU(PooledInstance):
         except Exception as exc:
             raise FmuError(self._failure(exc)) from None
         self.advanced_to(self._k + 1, h)
-
-    # ------------------------------------------------ the compiled stretch (fastpath)
-    def native_context(self, U, Y, h: float):
-        """The exchange's C context of this started instance: torques from ``U``, outputs into ``Y``.
-
-        Parameters
-        ----------
-        U : numpy.ndarray
-            ``(n + 1, 2)`` C-contiguous: the torques of each sample (written by the law).
-        Y : numpy.ndarray
-            ``(n + 1, len(OUTPUTS))`` C-contiguous: the outputs of each row.
-        h : float
-            Sample period [s]; sample k is stepped from ``t0 + k h``.
-
-        Returns
-        -------
-        fmu_switch.fastpath.AdvanceContext
-        """
-        from ...fastpath import AdvanceContext, address
-        set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), 2 if self._v2 else 3)
-        self._vr_in_c = (ctypes.c_uint32 * 2)(*self._in)        # kept alive with the instance
-        self._vr_out_c = (ctypes.c_uint32 * len(self._out))(*self._out)
-        return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
-                              ctypes.addressof(self._vr_out_c), len(self._out), address(U), address(Y),
-                              self._t0, float(h), 2 if self._v2 else 3, -1, len(self._out), 2, 2)
-
-    def advanced_to(self, k: int, h: float) -> None:
-        """The instance has been stepped ``k`` times from ``t0`` (by :meth:`step` or the compiled stretch)."""
-        self._k = int(k)
-        self.time = self._t0 + self._k * h
-
-    def call_failed(self, which: int, status: int) -> FmuError:
-        """The error of a failed FMI call of the compiled stretch, worded as :meth:`step`'s.
-
-        Parameters
-        ----------
-        which : int
-            The context's ``failed``: 0 get, 1 set, 2 step, 3 the step asked to terminate.
-        status : int
-            The call's FMI status.
-
-        Returns
-        -------
-        FmuError
-            Raised by the caller; its context is fmpy's exception for the call, as from :meth:`step`.
-        """
-        from fmpy.fmi1 import FMICallException
-        set_name, step_name, get_name = EXCHANGE_CALLS[2 if self._v2 else 3]
-        names = (get_name, set_name, step_name, step_name)
-        try:
-            raise FMICallException(names[which if 0 <= which < 4 else 2], int(status))
-        except FMICallException as exc:
-            error = FmuError(self._failure(exc))
-            error.__context__ = exc
-            return error
 
     def _free(self) -> None:
         self._idle = False
