@@ -145,6 +145,73 @@ int fmu_switch_advance_many(fmu_switch_ctx *c, int n, int k, const unsigned char
  * (FMU_SWITCH_USER_LAW): fmu_switch_user from its function, gains holding
  * the constants it reads. refs[j][k * ref_row[j] + i * ref_col[j]] is
  * reference j (x_d, dx_d, ddx_d, F_d) of run i at sample k. */
+/* An arm's law: from a row of the plant's outputs y and the normal's references r
+ * (x_d, dx_d, ddx_d, F_d) at sample k, the joint torques (tau) and the law's own
+ * outputs of the sample (out); p is the arm's parameter structure of the run. */
+typedef void (*fmu_switch_arm_command)(const void *p, const double *y, const double *r, int k, double *tau,
+                                       double *out);
+
+/* N arm runs in lockstep, sample after sample (time-major), from row k of each:
+ * get its outputs, then law and exchange. Run i ends alone with status[i]:
+ * 0 at the last row (k_out[i] = n: the loop computes it), -1 when a row's
+ * outputs leave the bound (|y[x_n]| > bound, or y[x_n], y[v_n] not finite:
+ * k_out[i] = that row, not computed: the loop checks and ends it), or the FMI
+ * status of a failed call (c[i].failed says which; k_out[i] = the last row
+ * that is complete, or k - 1 when the first get failed). The others go on;
+ * every run's numbers are its own run's alone (the runs share nothing), so a
+ * run of a batch is its single run (N = 1) bit for bit. params: N structures
+ * of param_size bytes; refs: 4 pointers per run (a value per sample);
+ * law_out: a pointer per run, law_size values per sample. Returns the worst
+ * status (the largest). Each arm's C (planar_arm.c, panda_law.c) calls it
+ * with its law and the columns of x_n and v_n in its outputs. */
+int fmu_switch_arm_run_many(fmu_switch_ctx *c, const void *params, size_t param_size, int N, int k, int n,
+                            const double *const *refs, double *const *law_out, size_t law_size,
+                            fmu_switch_arm_command command, int x_n, int v_n, double bound,
+                            int *k_out, int *status)
+{
+    enum { GOING = 1 };                     /* never a final status: Warning does not stop a run */
+    int going = 0, worst = 0, i;
+    for (i = 0; i < N; i++) {
+        int s;
+        double *y = c[i].Y + (size_t)k * c[i].row_stride;
+        if (c[i].fmi_version == 2)
+            s = ((rw2_t)c[i].get)(c[i].component, c[i].vr_out, c[i].n_out, y);
+        else
+            s = ((rw3_t)c[i].get)(c[i].component, c[i].vr_out, c[i].n_out, y, c[i].n_out);
+        if (s > 1) { c[i].failed = 0; k_out[i] = k - 1; status[i] = s; continue; }
+        status[i] = GOING;
+        going++;
+    }
+    for (; going > 0; k++) {
+        for (i = 0; i < N; i++) {
+            const double *y, *const *ri;
+            double r[4];
+            int s;
+            if (status[i] != GOING)
+                continue;
+            y = c[i].Y + (size_t)k * c[i].row_stride;
+            if (!(isfinite(y[x_n]) && isfinite(y[v_n])) || fabs(y[x_n]) > bound) s = -1;
+            else if (k >= n) s = 0;
+            else {
+                ri = refs + 4 * (size_t)i;
+                r[0] = ri[0][k]; r[1] = ri[1][k]; r[2] = ri[2][k]; r[3] = ri[3][k];
+                command((const char *)params + (size_t)i * param_size, y, r, k,
+                        c[i].F_c + (size_t)k * c[i].fc_stride, law_out[i] + (size_t)k * law_size);
+                s = fmu_switch_advance(c + i, k);
+                if (s <= 1)
+                    continue;                   /* stepped: row k + 1 next sample */
+            }
+            k_out[i] = k;
+            status[i] = s;
+            going--;
+        }
+    }
+    for (i = 0; i < N; i++)
+        if (status[i] > worst)
+            worst = status[i];
+    return worst;
+}
+
 #ifndef FMU_SWITCH_NO_LAW
 #ifdef FMU_SWITCH_USER_LAW
 static double fmu_switch_law(const double *gains, int n_runs, int i, int on_x, double x, double v, double F_e,

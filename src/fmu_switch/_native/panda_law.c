@@ -142,60 +142,21 @@ void fmu_switch_panda_command(const fmu_switch_panda_law *p, const double *y, co
     out[PL_CONTACT] = contact ? 1.0 : 0.0;
 }
 
-/* N runs in lockstep, sample after sample (time-major), each from row k:
- * get its outputs, then law and exchange. Run i ends alone with status[i]:
- * 0 at the last row (k_out[i] = n: the loop computes it), -1 when a row's
- * outputs leave the bound (|x_n| > bound, or x_n, v_n not finite: k_out[i] =
- * that row, not computed: the loop checks and ends it), or the FMI status of
- * a failed call (c[i].failed says which; k_out[i] = the last row that is
- * complete, or k - 1 when the first get failed; an instance that is not
- * FMI 2 fails there with status 3). The others go on: every run's numbers are
- * its own run's alone (the runs share nothing but the call), so a run of a
- * batch is its single run (N = 1) bit for bit. refs: 4 pointers per run
- * (x_d, dx_d, ddx_d, F_d, a value per sample); law_out: a pointer per run,
- * PL_SIZE values per sample. Returns the worst status (the largest). As
- * fmu_switch_planar_run_many (planar_arm.c). */
+static void fmu_switch_panda_law_of(const void *p, const double *y, const double *r, int k, double *tau,
+                                    double *out)
+{
+    (void)k;
+    fmu_switch_panda_command((const fmu_switch_panda_law *)p, y, r, tau, out);
+}
+
+/* N runs in lockstep, sample after sample (time-major), each stopping alone:
+ * fmu_switch_arm_run_many (advance.c) with this law; a single run is a call of
+ * one, bit for bit a run of a batch. refs: 4 pointers per run (x_d, dx_d,
+ * ddx_d, F_d); law_out: a pointer per run, PL_SIZE values per sample. */
 int fmu_switch_panda_run_many(fmu_switch_ctx *c, const fmu_switch_panda_law *p, int N, int k, int n,
                               const double *const *refs, double *const *law_out, double bound,
                               int *k_out, int *status)
 {
-    enum { GOING = 1 };                     /* never a final status: Warning does not stop a run */
-    int going = 0, worst = 0, i;
-    for (i = 0; i < N; i++) {
-        int s = 3;
-        double *y = c[i].Y + (size_t)k * c[i].row_stride;
-        if (c[i].fmi_version == 2)
-            s = ((rw2_t)c[i].get)(c[i].component, c[i].vr_out, c[i].n_out, y);
-        if (s > 1) { c[i].failed = 0; k_out[i] = k - 1; status[i] = s; continue; }
-        status[i] = GOING;
-        going++;
-    }
-    for (; going > 0; k++) {
-        for (i = 0; i < N; i++) {
-            const double *y, *const *ri;
-            double r[4];
-            int s;
-            if (status[i] != GOING)
-                continue;
-            y = c[i].Y + (size_t)k * c[i].row_stride;
-            if (!(isfinite(y[PY_X_N]) && isfinite(y[PY_V_N])) || fabs(y[PY_X_N]) > bound) s = -1;
-            else if (k >= n) s = 0;
-            else {
-                ri = refs + 4 * (size_t)i;
-                r[0] = ri[0][k]; r[1] = ri[1][k]; r[2] = ri[2][k]; r[3] = ri[3][k];
-                fmu_switch_panda_command(p + i, y, r, c[i].F_c + (size_t)k * c[i].fc_stride,
-                                         law_out[i] + (size_t)k * PL_SIZE);
-                s = fmu_switch_advance(c + i, k);
-                if (s <= 1)
-                    continue;                   /* stepped: row k + 1 next sample */
-            }
-            k_out[i] = k;
-            status[i] = s;
-            going--;
-        }
-    }
-    for (i = 0; i < N; i++)
-        if (status[i] > worst)
-            worst = status[i];
-    return worst;
+    return fmu_switch_arm_run_many(c, p, sizeof *p, N, k, n, refs, law_out, PL_SIZE, fmu_switch_panda_law_of,
+                                   PY_X_N, PY_V_N, bound, k_out, status);
 }

@@ -94,60 +94,17 @@ static void fmu_switch_planar_command(const fmu_switch_planar_law *p, const doub
     out[L_XT_D] = xt_d;
 }
 
-/* N runs in lockstep, sample after sample (time-major), from row k of each:
- * get its outputs, then law and exchange. Run i ends alone with status[i]:
- * 0 at the last row (k_out[i] = n: the loop computes it), -1 when a row's
- * outputs leave the bound (|x_n| > bound, or x_n, v_n not finite: k_out[i] =
- * that row, not computed: the loop checks and ends it), or the FMI status of
- * a failed call (c[i].failed says which; k_out[i] = the last row that is
- * complete, or k - 1 when the first get failed). The others go on; every
- * run's numbers are its own run's alone (the runs share nothing).
- * refs: 4 pointers per run (x_d, dx_d, ddx_d, F_d, a value per sample);
- * law_out: a pointer per run, L_SIZE values per sample. Returns the worst
- * status (the largest). */
+static void fmu_switch_planar_law_of(const void *p, const double *y, const double *r, int k, double *tau,
+                                     double *out)
+{
+    fmu_switch_planar_command((const fmu_switch_planar_law *)p, y, r, k, tau, out);
+}
+
+/* N runs in lockstep, sample after sample: fmu_switch_arm_run_many (advance.c) with this law. */
 int fmu_switch_planar_run_many(fmu_switch_ctx *c, const fmu_switch_planar_law *p, int N, int k, int n,
                                const double *const *refs, double *const *law_out, double bound,
                                int *k_out, int *status)
 {
-    enum { GOING = 1 };                     /* never a final status: Warning does not stop a run */
-    int going = 0, worst = 0;
-    for (int i = 0; i < N; i++) {
-        int s;
-        double *y = c[i].Y + (size_t)k * c[i].row_stride;
-        if (c[i].fmi_version == 2)
-            s = ((rw2_t)c[i].get)(c[i].component, c[i].vr_out, c[i].n_out, y);
-        else
-            s = ((rw3_t)c[i].get)(c[i].component, c[i].vr_out, c[i].n_out, y, c[i].n_out);
-        if (s > 1) { c[i].failed = 0; k_out[i] = k - 1; status[i] = s; continue; }
-        status[i] = GOING;
-        going++;
-    }
-    for (; going > 0; k++) {
-        for (int i = 0; i < N; i++) {
-            const double *y, *const *ri;
-            double r[4];
-            int s;
-            if (status[i] != GOING)
-                continue;
-            y = c[i].Y + (size_t)k * c[i].row_stride;
-            if (!(isfinite(y[X_N]) && isfinite(y[V_N])) || fabs(y[X_N]) > bound) s = -1;
-            else if (k >= n) s = 0;
-            else {
-                ri = refs + 4 * (size_t)i;
-                r[0] = ri[0][k]; r[1] = ri[1][k]; r[2] = ri[2][k]; r[3] = ri[3][k];
-                fmu_switch_planar_command(p + i, y, r, k, c[i].F_c + (size_t)k * c[i].fc_stride,
-                                          law_out[i] + (size_t)k * L_SIZE);
-                s = fmu_switch_advance(c + i, k);
-                if (s <= 1)
-                    continue;                   /* stepped: row k + 1 next sample */
-            }
-            k_out[i] = k;
-            status[i] = s;
-            going--;
-        }
-    }
-    for (int i = 0; i < N; i++)
-        if (status[i] > worst)
-            worst = status[i];
-    return worst;
+    return fmu_switch_arm_run_many(c, p, sizeof *p, N, k, n, refs, law_out, L_SIZE, fmu_switch_planar_law_of,
+                                   X_N, V_N, bound, k_out, status);
 }
