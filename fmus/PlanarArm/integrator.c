@@ -17,17 +17,18 @@
  * absolute time; the integration restarts in the new mode from the end of
  * the bracket just past the crossing (the state always lies on the side of
  * its mode, as in (2)).  The travel limit |x_n| = x_limit is located the
- * same way and stops the step, as in flow.c.
+ * same way and stops the step, as in flow.c.  The locator and the grazing
+ * check are fmus/include/contact_locate.h, shared with the Panda's FMU.
  */
 #include <float.h>
 #include <math.h>
 #include <string.h>
 #include "fmu_model.h"
 #include "dopri5.h"
+#include "contact_locate.h"
 
 #define MAX_STEPS      2000000L  /* per doStep */
 #define MAX_CROSSINGS  100000
-#define MAX_ITER       200
 
 static const double nominal[NX] = STATE_NOMINALS;
 
@@ -84,69 +85,30 @@ static double beyond(const ModelData *d, int kind, int m, const double z[NX]) {
     return m == MODE_FREE ? contactGap(z) : -contactGap(z);
 }
 
-/* Smallest tau in (a, b] (to tol) where the step from z crosses, given it
-   has not crossed at a and has at b (values fa <= 0 < fb... in the sense
-   of crossedAt).  zb: the state at the returned tau. */
-static double locate(const ModelData *d, int kind, int m, const double z[NX],
-                     const double u[NU], const double k1[NX], double a, double b,
-                     double tol, double zb[NX]) {
-    double fa = beyond(d, kind, m, z), fb, zt[NX], k7[NX], err[NX];
-    int side = 0, it;
-    if (a > 0.0) {
-        dpStep(d, m, z, u, k1, a, zt, k7, err);
-        fa = beyond(d, kind, m, zt);
-    }
-    dpStep(d, m, z, u, k1, b, zb, k7, err);
-    fb = beyond(d, kind, m, zb);
-    for (it = 0; it < MAX_ITER && b - a > tol; it++) {
-        double tau = (fb - fa) > 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b);
-        double ft;
-        if (!(tau > a && tau < b)) tau = 0.5 * (a + b);
-        dpStep(d, m, z, u, k1, tau, zt, k7, err);
-        ft = beyond(d, kind, m, zt);
-        if (crossedAt(d, kind, m, zt)) {
-            b = tau;
-            fb = ft;
-            memcpy(zb, zt, sizeof(zt));
-            if (side == 1) fa *= 0.5;     /* Illinois */
-            side = 1;
-        } else {
-            a = tau;
-            fa = ft;
-            if (side == -1) fb *= 0.5;
-            side = -1;
-        }
-    }
-    return b;
+/* a step from z in mode m (k1 = f(z)) against one boundary, for contact_locate.h */
+typedef struct { const ModelData *d; int kind, m; const double *z, *u, *k1; } StepFrom;
+
+static void stepTo(const void *p, double tau, double *zt) {
+    const StepFrom *f = (const StepFrom *)p;
+    double k7[NX], err[NX];
+    dpStep(f->d, f->m, f->z, f->u, f->k1, tau, zt, k7, err);
 }
 
-/* An extremum of the gap inside the step (cubic Hermite through x_n, v_n at
-   both ends) that lies beyond the boundary: its time, or -1. */
-static double graze(const ModelData *d, int m, const double z[NX], const double zn[NX],
-                    double h) {
-    const double g0 = z[0], g1 = zn[0], s0 = z[2] * h, s1 = zn[2] * h;
-    double c1, c2, c3, disc, r, best = -1.0, ext = 0.0;
-    int k;
-    /* p(s) = g0 + c1 s + c2 s^2 + c3 s^3 on s in [0, 1] */
-    c1 = s0;
-    c2 = 3.0 * (g1 - g0) - 2.0 * s0 - s1;
-    c3 = 2.0 * (g0 - g1) + s0 + s1;
-    if ((m == MODE_FREE) ? !(s0 > 0.0 && s1 < 0.0) : !(s0 < 0.0 && s1 > 0.0)) return -1.0;
-    disc = c2 * c2 - 3.0 * c1 * c3;
-    if (disc < 0.0) return -1.0;
-    for (k = -1; k <= 1; k += 2) {
-        double s = fabs(c3) > 1e-300 ? (-c2 + k * sqrt(disc)) / (3.0 * c3) : -c1 / (2.0 * c2);
-        if (s > 0.0 && s < 1.0) {
-            const double p = g0 + s * (c1 + s * (c2 + s * c3));
-            if (m == MODE_FREE ? (best < 0.0 || p > ext) : (best < 0.0 || p < ext)) {
-                best = s;
-                ext = p;
-            }
-        }
-    }
-    if (best < 0.0) return -1.0;
-    r = (m == MODE_FREE) ? ext : -ext;
-    return r > 0.0 ? best * h : -1.0;
+static double beyondOf(const void *p, const double *z) {
+    const StepFrom *f = (const StepFrom *)p;
+    return beyond(f->d, f->kind, f->m, z);
+}
+
+static int crossedOf(const void *p, const double *z) {
+    const StepFrom *f = (const StepFrom *)p;
+    return crossedAt(f->d, f->kind, f->m, z);
+}
+
+/* the contact gap x_n and its rate v_n are states */
+static void gapOf(const void *p, const double *z, double *g, double *rate) {
+    (void)p;
+    *g = z[0];
+    *rate = z[2];
 }
 
 Status buildFlow(ModelInstance *comp) {
@@ -193,8 +155,10 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
     hs = d->h_int > 0.0 ? d->h_int : h;
 
     while (!limitHit && h - tloc > tol) {
-        double en, fac, rem = h - tloc, tg;
-        int kind = -1;
+        double en, fac, rem = h - tloc, tg, zt[NX];
+        int kind;
+        StepFrom sc, sl;
+        ContactCrossing cc, cl;
         if (hs >= rem || rem - hs <= tol) hs = rem;
         if (++steps > MAX_STEPS) {
             logError(comp, "DoStep: more than %ld integration steps for one step of %g s at "
@@ -227,17 +191,16 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             continue;
         }
         /* accepted: a contact change or the travel limit inside? */
-        tg = -1.0;
-        if (crossedAt(d, 0, m, zn)) { kind = 0; tg = hs; }
-        else if ((tg = graze(d, m, z, zn, hs)) > 0.0) {
-            double zt[NX], kt[NX], et[NX];
-            dpStep(d, m, z, u, k1, tg, zt, kt, et);
-            kind = crossedAt(d, 0, m, zt) ? 0 : -1;
-        }
+        sc = (StepFrom){d, 0, m, z, u, k1};
+        sl = (StepFrom){d, 1, m, z, u, k1};
+        cc = (ContactCrossing){&sc, NX, m == MODE_FREE, stepTo, beyondOf, crossedOf, gapOf};
+        cl = (ContactCrossing){&sl, NX, m == MODE_FREE, stepTo, beyondOf, crossedOf, NULL};  /* no graze */
+        tg = contactInStep(&cc, z, zn, hs, zt);
+        kind = tg > 0.0 ? 0 : -1;
         if (crossedAt(d, 1, m, zn)) {
             double zl[NX];
-            double tl = locate(d, 1, m, z, u, k1, 0.0, hs, tol, zl);
-            double tc = kind == 0 ? locate(d, 0, m, z, u, k1, 0.0, tg, tol, zb) : 2.0 * hs;
+            double tl = contactLocate(&cl, z, 0.0, hs, tol, zl, zt);
+            double tc = kind == 0 ? contactLocate(&cc, z, 0.0, tg, tol, zb, zt) : 2.0 * hs;
             if (tl <= tc) {
                 tloc += tl;
                 memcpy(z, zl, sizeof(z));
@@ -246,7 +209,7 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             }
             tg = tc;
         } else if (kind == 0) {
-            tg = locate(d, 0, m, z, u, k1, 0.0, tg, tol, zb);
+            tg = contactLocate(&cc, z, 0.0, tg, tol, zb, zt);
         }
         if (kind == 0) {
             tloc += tg;

@@ -18,8 +18,9 @@
  * max(|z_i|, |z_i'|)) <= 1 (scipy's rtol = tol, atol = tol 1e-3, as the
  * pythonfmu plant); contact make and break located by Illinois regula falsi
  * on tau -> x_n(one step of length tau) to 4 ulp of the time, a graze inside
- * an accepted step found from the cubic Hermite of (x_n, v_n); the
- * integration restarts in the other branch of (2) from just past the crossing.
+ * an accepted step found from the cubic Hermite of (x_n, v_n) (both PlanarArm's,
+ * fmus/include/contact_locate.h); the integration restarts in the other branch
+ * of (2) from just past the crossing.
  */
 #include <float.h>
 #include <stdarg.h>
@@ -29,10 +30,10 @@
 
 #define NX (2 * PANDA_NJ)
 #include "dopri5.h"
+#include "contact_locate.h"
 
 #define MAX_STEPS 2000000L          /* per doStep */
 #define MAX_CROSSINGS 100000
-#define MAX_ITER 200
 
 enum { ST_INSTANTIATED = 1, ST_INIT = 2, ST_STEP = 4, ST_TERMINATED = 8, ST_ERROR = 16 };
 #define ANY (ST_INSTANTIATED | ST_INIT | ST_STEP | ST_TERMINATED | ST_ERROR)
@@ -202,78 +203,36 @@ static double errorNorm(const PandaState *s, const double *z, const double *zn, 
     return e;
 }
 
+/* a step from z in mode m (k1 = f(z)) against the surface, for contact_locate.h */
+typedef struct { const PandaState *s; int m; const double *z, *u, *k1; } StepFrom;
+
+static void stepTo(const void *p, double tau, double *zt)
+{
+    const StepFrom *f = (const StepFrom *)p;
+    double k7[NX], err[NX];
+    dpStep(f->s, f->m, f->z, f->u, f->k1, tau, zt, k7, err);
+}
+
 /* > 0 on the other side of the surface than the mode's */
-static double beyond(const PandaState *s, int m, const double *z)
+static double beyond(const void *p, const double *z)
 {
+    const StepFrom *f = (const StepFrom *)p;
     double g;
-    gapOf(s, z, &g, NULL);
-    return m ? -g : g;
+    gapOf(f->s, z, &g, NULL);
+    return f->m ? -g : g;
 }
 
-static int crossed(const PandaState *s, int m, const double *z)
+static int crossed(const void *p, const double *z)
 {
+    const StepFrom *f = (const StepFrom *)p;
     double g;
-    gapOf(s, z, &g, NULL);
-    return m ? !(g > 0.0) : g > 0.0;
+    gapOf(f->s, z, &g, NULL);
+    return f->m ? !(g > 0.0) : g > 0.0;
 }
 
-/* the smallest tau in (a, b] (to tol) at which the step from z has crossed; zb its state */
-static double locate(const PandaState *s, int m, const double *z, const double *u, const double *k1,
-                     double a, double b, double tol, double *zb)
+static void gapRate(const void *p, const double *z, double *g, double *rate)
 {
-    double fa = beyond(s, m, z), fb, zt[NX], k7[NX], err[NX];
-    int side = 0, it;
-    if (a > 0.0) {
-        dpStep(s, m, z, u, k1, a, zt, k7, err);
-        fa = beyond(s, m, zt);
-    }
-    dpStep(s, m, z, u, k1, b, zb, k7, err);
-    fb = beyond(s, m, zb);
-    for (it = 0; it < MAX_ITER && b - a > tol; it++) {
-        double tau = (fb - fa) > 0.0 ? b - fb * (b - a) / (fb - fa) : 0.5 * (a + b), ft;
-        if (!(tau > a && tau < b)) tau = 0.5 * (a + b);
-        dpStep(s, m, z, u, k1, tau, zt, k7, err);
-        ft = beyond(s, m, zt);
-        if (crossed(s, m, zt)) {
-            b = tau;
-            fb = ft;
-            memcpy(zb, zt, sizeof zt);
-            if (side == 1) fa *= 0.5;     /* Illinois */
-            side = 1;
-        } else {
-            a = tau;
-            fa = ft;
-            if (side == -1) fb *= 0.5;
-            side = -1;
-        }
-    }
-    return b;
-}
-
-/* an extremum of the gap inside the step beyond the surface (cubic Hermite of x_n, v_n): its time, or -1 */
-static double graze(const PandaState *s, int m, const double *z, const double *zn, double h)
-{
-    double g0, g1, s0, s1, c1, c2, c3, disc, best = -1.0, ext = 0.0;
-    int k;
-    gapOf(s, z, &g0, &s0);
-    gapOf(s, zn, &g1, &s1);
-    s0 *= h;
-    s1 *= h;
-    if (m == 0 ? !(s0 > 0.0 && s1 < 0.0) : !(s0 < 0.0 && s1 > 0.0)) return -1.0;
-    c1 = s0;
-    c2 = 3.0 * (g1 - g0) - 2.0 * s0 - s1;
-    c3 = 2.0 * (g0 - g1) + s0 + s1;
-    disc = c2 * c2 - 3.0 * c1 * c3;
-    if (disc < 0.0) return -1.0;
-    for (k = -1; k <= 1; k += 2) {
-        const double x = fabs(c3) > 1e-300 ? (-c2 + k * sqrt(disc)) / (3.0 * c3) : -c1 / (2.0 * c2);
-        if (x > 0.0 && x < 1.0) {
-            const double p = g0 + x * (c1 + x * (c2 + x * c3));
-            if (best < 0.0 || (m == 0 ? p > ext : p < ext)) { best = x; ext = p; }
-        }
-    }
-    if (best < 0.0) return -1.0;
-    return (m == 0 ? ext : -ext) > 0.0 ? best * h : -1.0;
+    gapOf(((const StepFrom *)p)->s, z, g, rate);
 }
 
 /* hold tau over [time, time + h) */
@@ -290,8 +249,9 @@ static fmi2Status advance(Panda *c, double h)
     derivatives(s, m, z, u, k1);
     hs = s->h_int > 0.0 ? s->h_int : h;
     while (h - tloc > tol) {
-        double en, fac, rem = h - tloc, tg;
-        int kind = -1;
+        double en, fac, rem = h - tloc, tg, zt[NX];
+        StepFrom sf;
+        ContactCrossing cc;
         if (hmax > 0.0 && hs > hmax) hs = hmax;
         if (hs >= rem || rem - hs <= tol) hs = rem;
         if (++steps > MAX_STEPS) {
@@ -311,15 +271,11 @@ static fmi2Status advance(Panda *c, double h)
             }
             continue;
         }
-        tg = -1.0;
-        if (crossed(s, m, zn)) { kind = 0; tg = hs; }
-        else if ((tg = graze(s, m, z, zn, hs)) > 0.0) {
-            double zt[NX], kt[NX], et[NX];
-            dpStep(s, m, z, u, k1, tg, zt, kt, et);
-            kind = crossed(s, m, zt) ? 0 : -1;
-        }
-        if (kind == 0) {
-            tg = locate(s, m, z, u, k1, 0.0, tg, tol, zb);
+        sf = (StepFrom){s, m, z, u, k1};
+        cc = (ContactCrossing){&sf, NX, m == 0, stepTo, beyond, crossed, gapRate};
+        tg = contactInStep(&cc, z, zn, hs, zt);
+        if (tg > 0.0) {
+            tg = contactLocate(&cc, z, 0.0, tg, tol, zb, zt);
             tloc += tg;
             memcpy(z, zb, sizeof z);
             m = 1 - m;

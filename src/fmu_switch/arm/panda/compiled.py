@@ -54,6 +54,8 @@ __all__ = ["model_constants", "fmu_variables", "model_description", "compiled_pa
 #: no fused multiply-add (the law's rows must round alike in every build), position-independent
 CFLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 _NATIVE = resources.files("fmu_switch") / "_native"
+#: the headers of fmus/include that _native/panda_fmu.c shares with PlanarArm (part of the cache key)
+_SHARED_HEADERS = ("dopri5.h", "contact_locate.h")
 _LOCK = threading.Lock()
 
 #: joint axes of pinocchio's revolute joint models
@@ -259,7 +261,7 @@ def compiled_panda_fmu(arm: Panda | None = None) -> Path:
     source = _fmu_source(arm)
     include = shipped(Path("fmus", "include"))
     key = hashlib.sha256((source + " ".join(CFLAGS) + sys.platform).encode()
-                         + (include / "dopri5.h").read_bytes()).hexdigest()[:16]
+                         + b"".join((include / h).read_bytes() for h in _SHARED_HEADERS)).hexdigest()[:16]
     guid = "{" + str(uuid.UUID(key * 2)) + "}"
     folder = cache_dir() / "panda" / f"PandaPlant-{key}"
     fmu = folder.with_suffix(".fmu")
@@ -292,7 +294,7 @@ def _stage(folder: Path, source: str, guid: str, include: Path) -> None:
         # the FMU's sources: one file and the headers it includes (`fmpy compile` rebuilds it)
         (stage / "sources").mkdir()
         (stage / "sources" / "PandaPlant.c").write_text(full)
-        for h in ("dopri5.h", "fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
+        for h in _SHARED_HEADERS + ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"):
             (stage / "sources" / h).write_bytes((include / h).read_bytes())
         (stage / "modelDescription.xml").write_text(model_description(guid), encoding="utf-8")
         os.rename(stage, folder)
