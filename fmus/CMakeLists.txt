@@ -29,8 +29,8 @@ option(FMUS_SANITIZE "Build with -fsanitize=address,undefined (tests)" OFF)
 set(MODELS RigidContact CompliantContact PlanarArm)
 # A model whose dynamics are not affine in the state (PlanarArm) brings its
 # own Co-Simulation integrator, <Model>/integrator.c, in place of src/flow.c
-# and its matrix exponential (src/expm.c), on include/dopri5.h and
-# include/contact_locate.h.  Every model here has one contact
+# and its matrix exponential (src/expm.c), on include/dopri5.h,
+# include/dopri5_step.h and include/contact_locate.h.  Every model here has one contact
 # relation: its event hooks are src/contact_events.c.
 function(model_sources MODEL OUT)
   set(MDIR ${CMAKE_CURRENT_SOURCE_DIR}/${MODEL})
@@ -80,8 +80,8 @@ set(HEADERS2 ${INC}/fmi2Functions.h ${INC}/fmi2FunctionTypes.h
              ${INC}/fmi2TypesPlatform.h ${INC}/fmu_model.h ${INC}/dense.h ${INC}/dopri5.h)
 set(HEADERS3 ${INC}/fmi3Functions.h ${INC}/fmi3FunctionTypes.h
              ${INC}/fmi3PlatformTypes.h ${INC}/fmu_model.h ${INC}/dense.h ${INC}/dopri5.h)
-# and the contact locator of the models with their own integrator (PlanarArm)
-set(HEADERS_INTEGRATOR ${INC}/contact_locate.h)
+# and the step and the contact locator of the models with their own integrator (PlanarArm)
+set(HEADERS_INTEGRATOR ${INC}/dopri5_step.h ${INC}/contact_locate.h)
 
 set(PACKED_FMUS)      # pairs: packed FMU in the build dir, its committed copy
 foreach (MODEL ${MODELS})

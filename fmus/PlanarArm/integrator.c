@@ -25,6 +25,7 @@
 #include <string.h>
 #include "fmu_model.h"
 #include "dopri5.h"
+#include "dopri5_step.h"
 #include "contact_locate.h"
 
 #define MAX_STEPS      2000000L  /* per doStep */
@@ -32,32 +33,18 @@
 
 static const double nominal[NX] = STATE_NOMINALS;
 
-/* Dormand-Prince 5(4): the tableau of fmus/include/dopri5.h, shared with the exporter's
-   adaptive integrators */
+/* a step from z in mode m (k1 = f(z)), against one boundary: the contact gap
+   (kind 0) or the travel limit (kind 1) */
+typedef struct { const ModelData *d; int kind, m; const double *z, *u, *k1; } StepFrom;
 
-/* one step of length h from z (k1 = f(z)); zn, k7 = f(zn), err */
-static void dpStep(const ModelData *d, int m, const double z[NX], const double u[NU],
-                   const double k1[NX], double h, double zn[NX], double k7[NX],
-                   double err[NX]) {
-    double k2[NX], k3[NX], k4[NX], k5[NX], k6[NX], y[NX];
-    int i;
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * a21 * k1[i];
-    derivatives(d, m, y, u, k2);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a31 * k1[i] + a32 * k2[i]);
-    derivatives(d, m, y, u, k3);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
-    derivatives(d, m, y, u, k4);
-    for (i = 0; i < NX; i++)
-        y[i] = z[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
-    derivatives(d, m, y, u, k5);
-    for (i = 0; i < NX; i++)
-        y[i] = z[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
-    derivatives(d, m, y, u, k6);
-    for (i = 0; i < NX; i++)
-        zn[i] = z[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
-    derivatives(d, m, zn, u, k7);
-    for (i = 0; i < NX; i++)
-        err[i] = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i]);
+static void rhs(const void *p, const double *y, double *dy) {
+    const StepFrom *f = (const StepFrom *)p;
+    derivatives(f->d, f->m, y, f->u, dy);
+}
+
+/* one Dormand-Prince step of length h (dopri5_step.h): zn, k7 = f(zn), err */
+static void dpStep(const StepFrom *f, double h, double zn[NX], double k7[NX], double err[NX]) {
+    dopri5Step(rhs, f, f->z, f->k1, h, zn, k7, err);
 }
 
 static double errorNorm(const ModelData *d, const double z[NX], const double zn[NX],
@@ -85,13 +72,10 @@ static double beyond(const ModelData *d, int kind, int m, const double z[NX]) {
     return m == MODE_FREE ? contactGap(z) : -contactGap(z);
 }
 
-/* a step from z in mode m (k1 = f(z)) against one boundary, for contact_locate.h */
-typedef struct { const ModelData *d; int kind, m; const double *z, *u, *k1; } StepFrom;
-
+/* for contact_locate.h: the state tau into the step */
 static void stepTo(const void *p, double tau, double *zt) {
-    const StepFrom *f = (const StepFrom *)p;
     double k7[NX], err[NX];
-    dpStep(f->d, f->m, f->z, f->u, f->k1, tau, zt, k7, err);
+    dpStep((const StepFrom *)p, tau, zt, k7, err);
 }
 
 static double beyondOf(const void *p, const double *z) {
@@ -166,7 +150,9 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
                      MAX_STEPS, h, comp->s.time);
             return Error;
         }
-        dpStep(d, m, z, u, k1, hs, zn, k7, err);
+        sc = (StepFrom){d, 0, m, z, u, k1};
+        sl = (StepFrom){d, 1, m, z, u, k1};
+        dpStep(&sc, hs, zn, k7, err);
         en = errorNorm(d, z, zn, err);
         if (!(en <= 1.0)) {                       /* rejected (or not finite) */
             if (!isfinite(en)) {
@@ -191,8 +177,6 @@ Status advanceExact(ModelInstance *comp, double h, bool stopAtEvent,
             continue;
         }
         /* accepted: a contact change or the travel limit inside? */
-        sc = (StepFrom){d, 0, m, z, u, k1};
-        sl = (StepFrom){d, 1, m, z, u, k1};
         cc = (ContactCrossing){&sc, NX, m == MODE_FREE, stepTo, beyondOf, crossedOf, gapOf};
         cl = (ContactCrossing){&sl, NX, m == MODE_FREE, stepTo, beyondOf, crossedOf, NULL};  /* no graze */
         tg = contactInStep(&cc, z, zn, hs, zt);

@@ -30,6 +30,7 @@
 
 #define NX (2 * PANDA_NJ)
 #include "dopri5.h"
+#include "dopri5_step.h"
 #include "contact_locate.h"
 
 #define MAX_STEPS 2000000L          /* per doStep */
@@ -168,27 +169,19 @@ static void outputsOf(PandaState *s)
 }
 
 /* ------------------------------------------------------------- the integrator */
-static void dpStep(const PandaState *s, int m, const double *z, const double *u, const double *k1,
-                   double h, double *zn, double *k7, double *err)
+/* a step from z in mode m (k1 = f(z)) */
+typedef struct { const PandaState *s; int m; const double *z, *u, *k1; } StepFrom;
+
+static void rhs(const void *p, const double *y, double *dy)
 {
-    double k2[NX], k3[NX], k4[NX], k5[NX], k6[NX], y[NX];
-    int i;
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * a21 * k1[i];
-    derivatives(s, m, y, u, k2);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a31 * k1[i] + a32 * k2[i]);
-    derivatives(s, m, y, u, k3);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a41 * k1[i] + a42 * k2[i] + a43 * k3[i]);
-    derivatives(s, m, y, u, k4);
-    for (i = 0; i < NX; i++) y[i] = z[i] + h * (a51 * k1[i] + a52 * k2[i] + a53 * k3[i] + a54 * k4[i]);
-    derivatives(s, m, y, u, k5);
-    for (i = 0; i < NX; i++)
-        y[i] = z[i] + h * (a61 * k1[i] + a62 * k2[i] + a63 * k3[i] + a64 * k4[i] + a65 * k5[i]);
-    derivatives(s, m, y, u, k6);
-    for (i = 0; i < NX; i++)
-        zn[i] = z[i] + h * (a71 * k1[i] + a73 * k3[i] + a74 * k4[i] + a75 * k5[i] + a76 * k6[i]);
-    derivatives(s, m, zn, u, k7);
-    for (i = 0; i < NX; i++)
-        err[i] = h * (e1 * k1[i] + e3 * k3[i] + e4 * k4[i] + e5 * k5[i] + e6 * k6[i] + e7 * k7[i]);
+    const StepFrom *f = (const StepFrom *)p;
+    derivatives(f->s, f->m, y, f->u, dy);
+}
+
+/* one Dormand-Prince step of length h (dopri5_step.h): zn, k7 = f(zn), err */
+static void dpStep(const StepFrom *f, double h, double *zn, double *k7, double *err)
+{
+    dopri5Step(rhs, f, f->z, f->k1, h, zn, k7, err);
 }
 
 static double errorNorm(const PandaState *s, const double *z, const double *zn, const double *err)
@@ -203,14 +196,11 @@ static double errorNorm(const PandaState *s, const double *z, const double *zn, 
     return e;
 }
 
-/* a step from z in mode m (k1 = f(z)) against the surface, for contact_locate.h */
-typedef struct { const PandaState *s; int m; const double *z, *u, *k1; } StepFrom;
-
+/* for contact_locate.h: the state tau into the step */
 static void stepTo(const void *p, double tau, double *zt)
 {
-    const StepFrom *f = (const StepFrom *)p;
     double k7[NX], err[NX];
-    dpStep(f->s, f->m, f->z, f->u, f->k1, tau, zt, k7, err);
+    dpStep((const StepFrom *)p, tau, zt, k7, err);
 }
 
 /* > 0 on the other side of the surface than the mode's */
@@ -259,7 +249,8 @@ static fmi2Status advance(Panda *c, double h)
                      MAX_STEPS, h, s->time);
             return fmi2Error;
         }
-        dpStep(s, m, z, u, k1, hs, zn, k7, err);
+        sf = (StepFrom){s, m, z, u, k1};
+        dpStep(&sf, hs, zn, k7, err);
         en = errorNorm(s, z, zn, err);
         if (!(en <= 1.0)) {
             fac = isfinite(en) ? fmax(0.2, 0.9 * pow(en, -0.2)) : 0.2;
@@ -271,7 +262,6 @@ static fmi2Status advance(Panda *c, double h)
             }
             continue;
         }
-        sf = (StepFrom){s, m, z, u, k1};
         cc = (ContactCrossing){&sf, NX, m == 0, stepTo, beyond, crossed, gapRate};
         tg = contactInStep(&cc, z, zn, hs, zt);
         if (tg > 0.0) {

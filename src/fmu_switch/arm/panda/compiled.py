@@ -55,7 +55,7 @@ __all__ = ["model_constants", "fmu_variables", "model_description", "compiled_pa
 CFLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared")
 _NATIVE = resources.files("fmu_switch") / "_native"
 #: the headers of fmus/include that _native/panda_fmu.c shares with PlanarArm (part of the cache key)
-_SHARED_HEADERS = ("dopri5.h", "contact_locate.h")
+_SHARED_HEADERS = ("dopri5.h", "dopri5_step.h", "contact_locate.h")
 _LOCK = threading.Lock()
 
 #: joint axes of pinocchio's revolute joint models
