@@ -10,10 +10,11 @@
  * cubic Hermite interpolant of the gap (its values and rates at both ends)
  * has an extremum beyond it, is a graze the end points miss: it is cut back.
  * The crossing time is found by Illinois regula falsi on tau -> beyond(one
- * step of length tau): regula falsi converges on one side only for a convex
- * or concave function; halving the value kept twice on the same side
- * (Illinois) restores superlinear convergence.  The bracket's crossed end is
- * returned, so the state always lies on the side of its new mode.
+ * step of length tau): on a convex or concave stretch plain regula falsi
+ * keeps moving the same end and converges only linearly; halving the value
+ * at the end kept twice (Illinois) restores superlinear convergence.  The
+ * bracket's crossed end is returned, so the state always lies on the side of
+ * its new mode.
  */
 #ifndef FMU_SWITCH_CONTACT_LOCATE_H
 #define FMU_SWITCH_CONTACT_LOCATE_H
