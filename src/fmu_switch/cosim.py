@@ -61,6 +61,7 @@ from .pipeline import (DIVERGED, UNITS, RunArrays, _read_only, next_window, prep
 from .plant import PlantFMU
 from .provenance import scenario_provenance
 from .recording import WINDOW, Recorder, check_memory, full_record_bytes, record_every
+from .sample_loop import run_samples
 from .status import RunStatus, diverged, first_non_finite, fmu_stopped, law_failed
 
 # re-exported: the names users and the arms import from here (defined in fmu_switch.pipeline)
@@ -179,7 +180,8 @@ def _run_in_windows(scenario, plant, measurement, switch_on, start_values, nativ
 
 
 def _loop(p, plant: PlantFMU, native: bool) -> RunArrays:
-    """The fixed-rate loop of one prepared run (or window) from Python, the exchange compiled when it can be."""
+    """One prepared run (or window) on the package's sample loop (:func:`fmu_switch.sample_loop.run_samples`),
+    the law from Python, the exchange compiled when it can be."""
     scenario = p.scenario
     meas, h, n, t, force = p.meas, p.h, p.n, p.t, p.force
     x_d, dx_d, ddx_d, F_d = p.refs
@@ -187,9 +189,8 @@ def _loop(p, plant: PlantFMU, native: bool) -> RunArrays:
     n_out = len(plant.output_names)
     Y = np.zeros((n + 1, n_out))                       # plant outputs at t_k
     F_c = np.zeros(n + 1)
-    status, error, last = RunStatus.OK, None, n if p.final else n - 1
     fns = plant.step_functions                         # locals: no attribute look-up per step
-    get, put, step, comp = fns.get, fns.set, fns.step, fns.component
+    get, put, step_fn, comp = fns.get, fns.set, fns.step, fns.component
     vr_out, vr_in, inp = fns.vr_out, fns.vr_in, fns.inp
     # The FMU writes its outputs straight into row k of Y through a reused
     # pointer object; ctypes views give scalar access without numpy overhead.
@@ -204,7 +205,7 @@ def _loop(p, plant: PlantFMU, native: bool) -> RunArrays:
         xm_arr, vm_arr, Fm_arr = np.zeros(n + 1), np.zeros(n + 1), np.zeros(n + 1)
         noise = p.noise.tolist()
         q, delay = meas.encoder_resolution, meas.delay
-        xm_prev = None
+    xm_prev = None
     fname = plant.function_names
     lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
     terminate_requested = plant.terminate_requested
@@ -214,73 +215,74 @@ def _loop(p, plant: PlantFMU, native: bool) -> RunArrays:
     if advance is not None:
         ctx = make_context(plant, F_c, Y, scenario.t0, h, k0=p.k0)
         ctx_ref = ctypes.byref(ctx)
-    k = -1                                              # no row yet
-    fault = None
+    status, error, fault = RunStatus.OK, None, None
+    cur = -1                                            # the row commanded last (none yet)
+
+    def command(k):
+        """Measure row k, check it, (3a)/(3b) or the user's law: None, or how the run stops here."""
+        nonlocal cur, xm_prev
+        cur = k
+        b = k * n_out
+        x, v, Fe = y[b], y[b + 1], y[b + 2]
+        if not lo < x < hi:
+            fc[k] = math.nan                            # not computed: the run stops here
+            return (RunStatus.DIVERGED, *diverged("x", x, tl[k], " m"))
+        if not ideal:
+            xm = q * round(x / q) if q > 0.0 else x
+            vm = v if (q == 0.0 or xm_prev is None) else (xm - xm_prev) / h
+            xm_prev = xm
+            xm_arr[k], vm_arr[k], Fm_arr[k] = xm, vm, Fe + noise[k]
+            j = k - delay if k >= delay else 0
+            x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
+        try:
+            f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])   # (3a)/(3b), or the user's law
+            if f.__class__ is not float:    # a user's law may return an int, a numpy scalar, ...
+                f = float(f)
+        except Exception as exc:            # the user's law raised (or returned no number): ends at t_k
+            fc[k] = math.nan
+            return (RunStatus.ERROR, *law_failed(exc, tl[k]))
+        fc[k] = f                                               # held over [t_k, t_k + h)
+        if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
+            stopped = first_non_finite(y[b + 1], y[b + 2], f, tl[k])
+            if stopped is not None:
+                return (RunStatus.DIVERGED, *stopped)
+        return None
+
+    def step(k):
+        """Hold F_c[k] over [t_k, t_k + h): set it, step, get the outputs of t_(k+1) into row k + 1."""
+        if advance is not None:
+            st = advance(ctx_ref, k)
+            if st > 1:
+                raise plant.exchange_error(ctx.failed, st, tl[k], tl[k + 1])
+            return
+        inp[0] = fc[k]
+        st = put(comp, vr_in, 1, inp)
+        if st > 1:
+            raise FmuCallError(fname[1], st, tl[k], plant.log)
+        t_k.value = tl[k]
+        st = step_fn(comp, t_k, hh, 1)
+        if terminate_requested(st):
+            raise plant.stop_request(tl[k])
+        if st > 1:
+            raise FmuCallError(fname[2], st, tl[k], plant.log)
+        row_ptr.value = y_addr + (k + 1) * row
+        st = get(comp, vr_out, n_out, row_ptr)
+        if st > 1:
+            raise FmuCallError(fname[0], st, tl[k + 1], plant.log)
+
     try:
         row_ptr.value = y_addr
         st = get(comp, vr_out, n_out, row_ptr)          # outputs of t_0
         if st > 1:
             raise FmuCallError(fname[0], st, tl[0], plant.log)
-        final = p.final
-        for k in range(n + 1):
-            if k == n and not final:
-                break                                   # a window's last row: the next window's first
-            b = k * n_out
-            x, v, Fe = y[b], y[b + 1], y[b + 2]
-            if not lo < x < hi:
-                fc[k] = math.nan                        # not computed: the run stops here
-                status, last = RunStatus.DIVERGED, k
-                error, fault = diverged("x", x, tl[k], " m")
-                break
-            if not ideal:
-                xm = q * round(x / q) if q > 0.0 else x
-                vm = v if (q == 0.0 or xm_prev is None) else (xm - xm_prev) / h
-                xm_prev = xm
-                xm_arr[k], vm_arr[k], Fm_arr[k] = xm, vm, Fe + noise[k]
-                j = k - delay if k >= delay else 0
-                x, v, Fe = xm_arr[j], vm_arr[j], Fm_arr[j]
-            try:
-                f = force(x, v, Fe, xd[k], dxd[k], ddxd[k], Fd[k])   # (3a)/(3b), or the user's law
-                if f.__class__ is not float:    # a user's law may return an int, a numpy scalar, ...
-                    f = float(f)
-            except Exception as exc:            # the user's law raised (or returned no number): ends at t_k
-                fc[k] = math.nan
-                status, last = RunStatus.ERROR, k
-                error, fault = law_failed(exc, tl[k])
-                break
-            fc[k] = f                                               # held over [t_k, t_k + h)
-            if (v + Fe + f) * 0.0 != 0.0:       # one test: nan or inf in v, F_e or F_c
-                stopped = first_non_finite(y[b + 1], y[b + 2], f, tl[k])
-                if stopped is not None:
-                    status, last = RunStatus.DIVERGED, k
-                    error, fault = stopped
-                    break
-            if k == n:
-                break
-            if advance is not None:
-                st = advance(ctx_ref, k)
-                if st > 1:
-                    raise plant.exchange_error(ctx.failed, st, tl[k], tl[k + 1])
-                continue
-            inp[0] = f
-            st = put(comp, vr_in, 1, inp)
-            if st > 1:
-                raise FmuCallError(fname[1], st, tl[k], plant.log)
-            t_k.value = tl[k]
-            st = step(comp, t_k, hh, 1)
-            if terminate_requested(st):
-                raise plant.stop_request(tl[k])
-            if st > 1:
-                raise FmuCallError(fname[2], st, tl[k], plant.log)
-            row_ptr.value = y_addr + (k + 1) * row
-            st = get(comp, vr_out, n_out, row_ptr)
-            if st > 1:
-                raise FmuCallError(fname[0], st, tl[k + 1], plant.log)
+        last, stop = run_samples(n, command, step, final=p.final)
+        if stop is not None:
+            status, error, fault = stop
     except FmuCallError as exc:
         # row k is whole: a failed set/step is at t_k, a failed get is of row k + 1
         # (or of row 0, before any row exists)
-        last = k
-        status, error, fault = fmu_stopped(exc, fname[3], tl[max(k, 0)])
+        last = cur
+        status, error, fault = fmu_stopped(exc, fname[3], tl[max(cur, 0)])
     if ideal:
         xm_arr = vm_arr = Fm_arr = None
     return result_frame(p, plant, Y, F_c, status, error, last, fault, (xm_arr, vm_arr, Fm_arr), frame=False)

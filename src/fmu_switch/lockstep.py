@@ -33,6 +33,7 @@ import pandas as pd
 from .controller import batch_law
 from .pipeline import DIVERGED, prepare_run, reference_key, result_frame, sample_times, step_count
 from .recording import check_memory, full_record_bytes
+from .sample_loop import run_samples
 from .errors import FmuCallError, ParameterError
 from .fastpath import AdvanceContext, address, load_advance_many, load_run_law, load_user_law, make_context
 from .measurement import MeasurementModel
@@ -253,24 +254,32 @@ def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Call
     # wherever the compiled screen flagged a row; elsewhere the screen has
     # done them (fastpath)
     full_checks = True
-    k = -1
-    while k < n:
-        k += 1
-        if run_law is not None and not full_checks and k < n and active.any():
+    idx = sel = mm = None
+    some_measured = False
+    ALL_STOPPED = "every run stopped"               # command's stop: the batch has no run going
+
+    def stretch(k):
+        """Rows k .. with law and exchange in C (run_law) until a row to check in full, or the last."""
+        nonlocal full_checks
+        while run_law is not None and not full_checks and k < n and active.any():
             flagged.value = 0
             worst = run_law(ctxs, N, k, n, act_ptr, st_ptr, flag_ptr, bound, flagged_ref, *law_args)
             k = k_out.value
-            if k < n:                                   # its exchange stopped or flagged a run at sample k
-                full_checks = exchanged(k, worst)
-                continue
-            # the last row goes on below, as the master's own (no exchange, so no screen, follows it)
-        if k == n and not final:
-            break                                       # a window's last row: the next window's first
+            if k >= n:
+                return n, None                          # the last row goes on as the master's own
+            # its exchange stopped or flagged a run at sample k: k + 1 is checked in full when flagged
+            full_checks = exchanged(k, worst)
+            k += 1
+        return k, None
+
+    def command(k):
+        """Row k of every run going: the single-run master's checks, measurement and law, over the runs."""
+        nonlocal seen, idx, sel, mm, some_measured
         if seen != stopped[0]:                             # a run stopped: the others go on
             seen = stopped[0]
             idx = np.flatnonzero(active)
             if idx.size == 0:
-                break
+                return ALL_STOPPED
             sel = slice(None) if idx.size == N else idx    # views while every run is going
             mm = measured[sel]
             some_measured = bool(mm.any())
@@ -292,7 +301,7 @@ def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Call
                 run_idx, x, v, Fe = idx[keep], x[keep], v[keep], Fe[keep]
                 run_sel, run_mm = run_idx, mm[keep]
                 if run_idx.size == 0:
-                    break
+                    return ALL_STOPPED
         xs, vs, Fs = x, v, Fe
         if some_measured:                             # quantisation, differences, noise, delay per run
             ri = run_idx
@@ -338,14 +347,19 @@ def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Call
                 found = first_non_finite(float(v[j]), float(Fe[j]), float(f[j]), tl[k])
                 if found is not None:
                     stop(i, k, found)
-        if k == n:
-            break
+        return None
+
+    def step(k):
+        """Every run going steps from t_k: one compiled call, or the Python exchange run by run."""
+        nonlocal full_checks
         if many is not None:
             flagged.value = 0
             full_checks = exchanged(k, many(ctxs, N, k, act_ptr, st_ptr, flag_ptr, bound, flagged_ref))
-            continue
-        for i in np.flatnonzero(active):             # the Python exchange, run by run
+            return
+        for i in np.flatnonzero(active):
             _python_exchange(i, k, F_c, Y, n_out, strides, fns[i], plants[i], tl, h, stop)
+
+    run_samples(n, command, step, final=final, stretch=stretch)
     t_frames = time.perf_counter()
     batch = LockstepBatch(prep, list(plants), t, Y, Y_all, F_c, refs, M if measured.any() else None, measured,
                           status, error, last, fault)

@@ -42,6 +42,7 @@ from ..errors import FmuError
 from ..interface import MODES, SIGNAL_UNITS
 from ..pipeline import sample_times, step_count
 from ..recording import check_memory, record_bytes
+from ..sample_loop import run_samples
 from ..provenance import fmu_provenance, package_version
 from ..status import Fault, RunStatus, diverged
 from ..trajectory import trajectory_for
@@ -386,32 +387,42 @@ class _ArmRun:
         return self._frame()
 
     def _loop(self) -> None:
-        plant, law, stretch, rows, bound = self.plant, self.law, self.stretch, self.rows, self.bound
+        """The run on the package's sample loop (:func:`fmu_switch.sample_loop.run_samples`)."""
+        plant, law, rows, bound = self.plant, self.law, self.rows, self.bound
         t, n, h = self.t, self.n, self.h
         x_d, dx_d, ddx_d, F_d = self.refs
-        k = 0
-        while k <= n:
-            if stretch is not None and k < n:       # rows k .. in C; the loop checks the row it stops at
-                k, failure = stretch(k)
-                self.last = max(self.last, k - 1)
-                if failure is not None:
-                    self.last = k
-                    raise failure
+        held = None                                 # the torques of the row commanded last
+
+        def command(k):
+            """Measure row k, check it by the plant's bound, the arm's law: None, or how the run stops."""
+            nonlocal held
             y = plant.outputs()
             x_n, v_n = y["x_n"], y["v_n"]
             if not (math.isfinite(x_n) and math.isfinite(v_n)) or abs(x_n) > bound:   # the plant's own bound
                 name, value = ("v_n", v_n) if math.isfinite(x_n) and abs(x_n) <= bound else ("x_n", x_n)
-                self.status = RunStatus.DIVERGED
-                self.error, self.fault = diverged(name, value, float(t[k]), " m" if name == "x_n" else " m/s")
-                return
+                return (RunStatus.DIVERGED, *diverged(name, value, float(t[k]), " m" if name == "x_n" else " m/s"))
             c = law.command(t[k], y, x_d[k], dx_d[k], ddx_d[k], F_d[k])
             rows[k, :10] = (t[k], x_n, v_n, y["F_e"], c.F_n, x_d[k], dx_d[k], ddx_d[k], F_d[k],
                             1.0 if c.contact else 0.0)
             rows[k, 10:] = c.extra
+            self.last, held = k, c.tau
+            return None
+
+        def step(k):
+            plant.step(held, h)
+
+        def stretch(k):
+            """Rows k .. in C; the loop checks the row it stops at (a failure stops the run there)."""
+            k_next, failure = self.stretch(k)
+            self.last = max(self.last, k_next - 1)
+            return k_next, failure
+
+        k, stop = run_samples(n, command, step, stretch=None if self.stretch is None else stretch)
+        if isinstance(stop, Exception):          # an FMU call of the stretch failed: rows up to k are complete
             self.last = k
-            if k < n:
-                plant.step(c.tau, h)
-            k += 1
+            raise stop
+        if stop is not None:
+            self.status, self.error, self.fault = stop
 
     def _frame(self) -> pd.DataFrame:
         scenario, law, columns, status, last, t = self.scenario, self.law, self.columns, self.status, self.last, self.t
