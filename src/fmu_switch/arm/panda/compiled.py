@@ -11,7 +11,8 @@ forward kinematics, the tool Jacobian and ``dJ/dt dq``, ``M(q)`` by CRBA,
 
 * the **PandaPlant FMU** (:func:`compiled_panda_fmu`; ``_native/panda_fmu.c``:
   FMI 2.0 Co-Simulation, the shared Dormand-Prince 5(4) tableau of
-  ``fmus/include/dopri5.h``, contact make and break located), the same
+  ``fmus/include/dopri5.h`` and ``dopri5_step.h``, contact make and break located by
+  ``contact_locate.h``, as PlanarArm's), the same
   variables as the pythonfmu plant (:data:`~fmu_switch.arm.panda.plant.PLANT_VARIABLES`);
   self-contained: its binary needs the C library and libm only;
 * the **law's library** (:func:`law_library`; ``_native/panda_law.c``: the
@@ -339,7 +340,7 @@ def law_library(arm: Panda | None = None):
     prefix = fastpath.law_c_source() + model_constants(arm) + (_NATIVE / "panda_dynamics.c").read_text()
     if prefix not in _LIBRARIES:
         # advance.c's exchange with the paper's (3a)/(3b) in front, the arm's model and panda_law.c after it
-        lib = fastpath._library(prefix, "panda_law.c")
+        lib = fastpath.load_native(prefix, "panda_law.c")
         if lib is not None:
             for name in ("fmu_switch_panda_command", "fmu_switch_panda_terms", "fmu_switch_panda_log3"):
                 getattr(lib, name).restype = None
