@@ -26,6 +26,7 @@ from fmu_switch.controller import SwitchedController
 from fmu_switch.cosim import run, simulate
 from fmu_switch.params import load_scenario
 from fmu_switch.plant import PlantFMU, reference_fmu
+from fmu_switch.status import RunStatus
 
 K, T_FAULT = 100, 0.05
 
@@ -229,3 +230,23 @@ def test_cli_rate_not_dividing_the_run_exits_2_before_running(tmp_path):
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert "t_end" in res.stderr and "rate = 3000 Hz" in res.stderr
     assert not (tmp_path / "run.csv").exists()
+
+
+def test_the_divergence_bound_is_the_plants_own(monkeypatch):
+    """The 1-DOF rule is declared by the plant (PlantFMU.DIVERGED, 1e3 m), as each arm's plant
+    declares its own: from x0 = -5 um paper-fig2 swings out to x = -1.09 mm, so a plant with a
+    bound of 0.5 mm ends the run at the first sample past it, in the single run from Python and
+    in a lockstep batch with the law in C alike (the C screen reads the same bound)."""
+    from fmu_switch.lockstep import run_lockstep
+    s = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.2, "x0": -5e-6})
+    with PlantFMU(reference_fmu()) as plant:
+        free = run(s, plant)
+        monkeypatch.setattr(PlantFMU, "DIVERGED", 5e-4)
+        single = run(s, plant, native=False)
+        (batch,) = run_lockstep([s], [plant])
+    assert free.attrs["status"] == RunStatus.OK and free["x"].min() < -1e-3
+    k = int(np.flatnonzero(np.abs(free["x"].to_numpy()) >= 5e-4)[0])      # the first sample past it
+    for df in (single, batch):
+        assert df.attrs["status"] == RunStatus.DIVERGED and df.attrs["fault"]["variable"] == "x"
+        assert len(df) == k + 1 and df.attrs["stopped_at"] == free["time"].iloc[k]
+        np.testing.assert_array_equal(df["x"].to_numpy(), free["x"].to_numpy()[: k + 1])

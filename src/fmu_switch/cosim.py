@@ -207,7 +207,7 @@ def _loop(p, plant: PlantFMU, native: bool) -> RunArrays:
         q, delay = meas.encoder_resolution, meas.delay
     xm_prev = None
     fname = plant.function_names
-    lo, hi = -DIVERGED, DIVERGED                        # locals: no global look-up per step
+    lo, hi = -plant.DIVERGED, plant.DIVERGED            # the plant's rule; locals: no look-up per step
     terminate_requested = plant.terminate_requested
     # One exchange per sample: set F_c[k], step over [t_k, t_k + h), get the
     # outputs of t_(k+1) into row k + 1 of Y; compiled when possible (fastpath).

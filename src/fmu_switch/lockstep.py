@@ -31,7 +31,7 @@ import numpy as np
 import pandas as pd
 
 from .controller import batch_law
-from .pipeline import DIVERGED, prepare_run, reference_key, result_frame, sample_times, step_count
+from .pipeline import prepare_run, reference_key, result_frame, sample_times, step_count
 from .recording import check_memory, full_record_bytes
 from .sample_loop import run_samples
 from .errors import FmuCallError, ParameterError
@@ -185,6 +185,10 @@ def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Call
     stopped = [0]                             # runs stopped so far (the index of those going is rebuilt then)
 
     fns = [p.step_functions for p in plants]
+    bounds = {float(p.DIVERGED) for p in plants}       # each plant's divergence rule (one per batch)
+    if len(bounds) > 1:
+        raise ParameterError("plants", sorted(bounds), "plants of one divergence bound (DIVERGED) in a batch")
+    limit = bounds.pop()
     many = load_advance_many() if native and all(f.addresses is not None for f in fns) else None
     if many is not None:
         ctxs = (AdvanceContext * N)(*[make_context(p, F_c[:, i], Y[i], prep[i].scenario.t0, h,
@@ -196,7 +200,7 @@ def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Call
         flag = np.zeros(N, dtype=np.uint8)       # the compiled screen of each sample (fastpath)
         flag_ptr = flag.ctypes.data_as(ctypes.c_void_p)
         flagged = ctypes.c_int(0)
-        flagged_ref, bound = ctypes.byref(flagged), ctypes.c_double(DIVERGED)
+        flagged_ref, bound = ctypes.byref(flagged), ctypes.c_double(limit)
     # a law with a C translation on ideal measurements: stretches of samples in C,
     # law and exchange, from the same Python (the paper's (3a)/(3b):
     # fastpath.law_c_source; a user's: fastpath.user_law_c); the master takes
@@ -291,7 +295,7 @@ def run_prepared(prep: Sequence, plants: Sequence[PlantFMU], *, controller: Call
             x, v, Fe = Yk[idx, 0], Yk[idx, 1], Yk[idx, 2]
         run_idx, run_sel, run_mm = idx, sel, mm
         if full_checks:
-            bad = ~((-DIVERGED < x) & (x < DIVERGED))
+            bad = ~((-limit < x) & (x < limit))
             if bad.any():
                 for j in np.flatnonzero(bad):
                     i = idx[j]

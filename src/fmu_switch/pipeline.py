@@ -42,8 +42,8 @@ __all__ = ["UNITS", "DIVERGED", "MAX_STEPS", "whole_periods", "step_count", "Pre
 
 #: units of the result columns (the plant contract's table)
 UNITS = SIGNAL_UNITS
-#: a position beyond this is a diverged run [m]
-DIVERGED = 1e3
+#: a position beyond this is a diverged run [m] (the 1-DOF plant's rule, PlantFMU.DIVERGED)
+DIVERGED = PlantFMU.DIVERGED
 #: most samples of one run (1e8 samples of x, v, F_e, F_c, ... take about 10 GB)
 MAX_STEPS = 100_000_000
 

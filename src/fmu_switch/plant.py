@@ -396,6 +396,10 @@ class PlantFMU:
     and removes the temporary folder the FMU was extracted into.
     """
 
+    #: a position ``|x|`` beyond this [m] (or a nan) ends a run as diverged: the 1-DOF plant's rule,
+    #: declared here as each arm's plant declares its own (the sample loop's kinds read it)
+    DIVERGED = 1e3
+
     def __init__(self, path, mapping: Mapping[str, str] | None = None, *, interface: str | None = None,
                  rtol: float | None = None, atol: float | None = None, _shared_dir: Path | None = None,
                  _like: "PlantFMU | None" = None):
