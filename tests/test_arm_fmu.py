@@ -234,3 +234,16 @@ def test_fmu_switch_simulate_takes_the_interface_of_an_arm_and_refuses_it_by_nam
     assert fs.simulate("planar-press", t_end=0.002, interface="me").attrs["interface"] == "me"
     with pytest.raises(ParameterError, match="interface.*Co-Simulation only"):
         fs.simulate("panda-press", t_end=0.01, interface="me")
+
+
+def test_a_failed_model_exchange_period_is_an_fmu_error_naming_the_call_and_the_fmus_reason():
+    """k_p = 1e9 flings the arm into a singularity: in Model Exchange the FMU refuses the state
+    CVode hands it; the fault names the integration and its status as a 1-DOF ME plant's would,
+    and the message carries the FMU's own error."""
+    from fmu_switch.arm.planar.cosim import simulate_planar
+    df = simulate_planar("planar-press", t_end=0.05, overrides={"k_p": 1e9}, interface="me")
+    f = df.attrs["fault"]
+    assert df.attrs["status"] == "fmu-error" and df.attrs["interface"] == "me"
+    assert (f["function"], f["status"], f["status_name"]) == ("fmi2 Model Exchange integration", 3, "Error")
+    assert f["time"] == df.attrs["stopped_at"] == df["time"].iloc[-1]
+    assert "the FMU said: [Error] SetContinuousStates: x[0] = nan is not finite" in df.attrs["error"]

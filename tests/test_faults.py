@@ -250,3 +250,15 @@ def test_the_divergence_bound_is_the_plants_own(monkeypatch):
         assert df.attrs["status"] == RunStatus.DIVERGED and df.attrs["fault"]["variable"] == "x"
         assert len(df) == k + 1 and df.attrs["stopped_at"] == free["time"].iloc[k]
         np.testing.assert_array_equal(df["x"].to_numpy(), free["x"].to_numpy()[: k + 1])
+
+
+def test_a_batch_of_plants_with_other_divergence_bounds_is_refused_by_name():
+    from fmu_switch.errors import ParameterError
+    from fmu_switch.lockstep import run_lockstep
+
+    class Strict(PlantFMU):
+        DIVERGED = 0.5
+    s = load_scenario("paper-fig2", overrides={"rate": 10_000, "t_end": 0.01})
+    with PlantFMU(reference_fmu()) as a, Strict(reference_fmu()) as b:
+        with pytest.raises(ParameterError, match=r"\[0.5, 1000.0\].*one divergence bound"):
+            run_lockstep([s, s], [a, b])

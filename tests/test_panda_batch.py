@@ -111,3 +111,25 @@ def test_each_run_of_a_panda_press_sweep_batch_is_its_single_run(monkeypatch):
     for (_, params), got in zip(items, frames):
         single = fs.simulate("panda-press", overrides=params, t_end=T_END, fmu=got.attrs["fmu"])
         _same(got, single)
+
+
+def test_a_failed_get_of_a_pooled_panda_is_an_fmu_error_and_frees_the_instance(empty_pool, monkeypatch):
+    """A get that fails inside a run (the law from Python, so the loop reads every row through
+    outputs()) ends it as "fmu-error" naming fmi2GetReal, as a failure inside the C stretch does,
+    and the instance is freed, not handed back to the pool."""
+    from fmpy.fmi1 import FMICallException
+    from fmpy.fmi2 import FMU2Slave
+    calls = [0]
+    get_real = FMU2Slave.getReal
+
+    def failing(self, vr):
+        calls[0] += 1
+        if calls[0] == 5:
+            raise FMICallException("fmi2GetReal", 3)
+        return get_real(self, vr)
+    monkeypatch.setattr(FMU2Slave, "getReal", failing)
+    df = simulate_panda("panda-press", t_end=0.01, pooled=True, law="python")
+    f = df.attrs["fault"]
+    assert df.attrs["status"] == RunStatus.FMU_ERROR and (f["function"], f["status"]) == ("fmi2GetReal", 3)
+    assert len(df) == 4                                    # rows 0 .. 3; the get of row 4 failed
+    assert sum(len(v) for v in plant_module._POOL.values()) == 0

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import HealthCheck, assume, event, example, given, settings
 from hypothesis import strategies as st
 
 from fmu_switch import AnalysisError, ParameterError
@@ -287,6 +287,9 @@ def _well_posed(K1, B1, K2, B2):
 @settings(max_examples=120, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.filter_too_much, HealthCheck.too_slow])
 @given(gain_sets())
+# a solution trapped along mode 1's visible eigenvector decays to exactly 0, where the event of
+# the other line fired (a fresh checkout's run drew it): the reference now calls it trapped
+@example(gains=(3.1622776601683795, 3.5565588200778455, 10.000000000000002, 25.298221281347036))
 def test_property_closed_form_matches_numerics(gains):
     K1, B1, K2, B2 = gains
     assume(_well_posed(*gains))

@@ -77,6 +77,12 @@ def half_turns(K1, B1, K2, B2, n=2, rtol=1e-12, start="axis"):
             visits.append((i, None, None))
             return visits
         z_new = sol.y_events[0][0]
+        if not np.linalg.norm(z_new) > 1e-250 * np.linalg.norm(z):
+            # the "crossing" is the origin itself: a solution trapped along an eigenvector decays
+            # below the doubles (atol 1e-300) and the event function, 0 on both lines there,
+            # fires at 0; it never reached the other line
+            visits.append((i, None, None))
+            return visits
         if other == "axis":
             z_new = np.array([z_new[0], 0.0])  # exactly on the line found
         visits.append((i, float(np.linalg.norm(z_new) / np.linalg.norm(z)), float(sol.t_events[0][0])))

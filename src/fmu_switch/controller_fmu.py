@@ -57,7 +57,7 @@ from typing import Any, Mapping
 from .errors import FmuError
 from .params import Scenario, load_scenario, wall_estimates
 
-__all__ = ["build_controller_fmu", "complete_model_description", "SLAVE_CLASS", "CONTROLLER_PARAMETERS",
+__all__ = ["pythonfmu_build", "build_controller_fmu", "complete_model_description", "SLAVE_CLASS", "CONTROLLER_PARAMETERS",
            "REFERENCE_OUTPUTS"]
 
 #: class name of the slave, hence the FMU's model identifier
@@ -282,10 +282,6 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
         law_source(law)                      # a law with no C translation fails before anything is built
         return build_native_controller_fmu(sc, dest, feedthrough=feedthrough, switch_on=switch_on, law=law,
                                            fmi_version=fmi_version)
-    try:
-        from pythonfmu.builder import FmuBuilder
-    except ImportError:  # pragma: no cover - pythonfmu is a test dependency
-        raise FmuError("building the controller FMU needs pythonfmu: pip install pythonfmu") from None
     dest.parent.mkdir(parents=True, exist_ok=True)
     package = Path(__file__).resolve().parent
     with tempfile.TemporaryDirectory(prefix="fmu_switch_ctrl_") as tmp:
@@ -298,14 +294,51 @@ def build_controller_fmu(scenario: str | Scenario = "paper-fig2", out=None, *,
         pkg.mkdir()
         for name in _MODULES:
             shutil.copy2(package / name, pkg / name)
-        built = tmp / "build" / dest.name
-        built.parent.mkdir()
-        try:
-            FmuBuilder.build_FMU(script, dest=built, project_files=[spec_file, pkg])
-        except Exception as exc:
-            raise FmuError(f"pythonfmu could not build the controller FMU: {exc}") from None
+        built = pythonfmu_build(script, tmp / "build", [spec_file, pkg], "the controller FMU")
         complete_model_description(built, dest)
     return dest
+
+
+def pythonfmu_build(script: Path, folder: Path, project_files, what: str) -> Path:
+    """Build an FMU with pythonfmu's command line, in a child process; the ``.fmu`` it wrote.
+
+    In a child, because a pythonfmu FMU loaded into this process puts its
+    resources folder first on ``sys.path``: the ``pythonfmu`` imported after
+    that is the FMU's copy, without the builder's binaries, and a Panda plant
+    FMU built after the tests' pythonfmu twin had run came out with none.
+
+    Parameters
+    ----------
+    script : Path
+        The Python file of the slave class.
+    folder : Path
+        Where the FMU is written (created).
+    project_files : sequence of Path
+        Files and folders shipped in its resources.
+    what : str
+        What is built, for the error message.
+
+    Returns
+    -------
+    Path
+
+    Raises
+    ------
+    FmuError
+        pythonfmu missing or the build failed (its message's end).
+    """
+    import subprocess
+    import sys
+    folder.mkdir(parents=True, exist_ok=True)
+    proc = subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(script), "-d", str(folder),
+                           *(str(p) for p in project_files)], capture_output=True, text=True, cwd=folder)
+    built = sorted(folder.glob("*.fmu"))
+    if proc.returncode != 0 or len(built) != 1:
+        tail = (proc.stderr or proc.stdout).strip()[-600:]
+        if "No module named pythonfmu" in tail:
+            raise FmuError(f"building {what} needs pythonfmu: pip install pythonfmu")
+        raise FmuError(f"pythonfmu could not build {what} (exit {proc.returncode}): {tail}")
+    return built[0]
 
 
 def complete_model_description(fmu: Path, dest: Path) -> None:

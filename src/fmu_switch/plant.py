@@ -269,18 +269,22 @@ def _register_logging(plant) -> int:
     return key
 
 
-def _fmi2_logger():
-    """The process's one FMI 2 logger callback (see above)."""
-    global _FMI2_LOGGER
-    if _FMI2_LOGGER is None:
-        from fmpy import fmi2
+_LOGGING_LOCK = threading.Lock()
 
-        def log(env, *rest):
-            plant = _LOG_TARGETS.get(env) if env is not None else None
-            if plant is not None:
-                plant._logger(env, *rest)
-        _FMI2_LOGGER = fmi2.fmi2CallbackLoggerTYPE(log)
-    return _FMI2_LOGGER
+
+def _fmi2_logger():
+    """The process's one FMI 2 logger callback (see above), made once under a lock (never two)."""
+    global _FMI2_LOGGER
+    with _LOGGING_LOCK:
+        if _FMI2_LOGGER is None:
+            from fmpy import fmi2
+
+            def log(env, *rest):
+                plant = _LOG_TARGETS.get(env) if env is not None else None
+                if plant is not None:
+                    plant._logger(env, *rest)
+            _FMI2_LOGGER = fmi2.fmi2CallbackLoggerTYPE(log)
+        return _FMI2_LOGGER
 
 
 def fmi2_callbacks(owner):
@@ -319,19 +323,29 @@ def fmi2_callbacks(owner):
     return cb
 
 
+#: the package's FMI 2 logger proxy once looked up: [address or None, the callback its C target holds]
 _PROXY: list = []
+_PROXY_LOCK = threading.Lock()
 
 
 def _log_proxy() -> "int | None":
-    """The address of the package's FMI 2 logger proxy (``_native/advance.c``), its target set; None without a C compiler."""
-    if not _PROXY:
-        from .fastpath import load_log_proxy
-        found = load_log_proxy()
-        if found is not None:
-            address, set_target = found
-            set_target(ctypes.cast(_fmi2_logger(), ctypes.c_void_p))
-        _PROXY.append(None if found is None else found[0])
-    return _PROXY[0]
+    """The address of the package's FMI 2 logger proxy (``_native/advance.c``), its target set; None without a C compiler.
+
+    The callback the C target points at is kept here for the process's life;
+    at exit the target is cleared first, so that an FMU freed later in the
+    shutdown logs into nothing rather than into a collected callback.
+    """
+    with _PROXY_LOCK:
+        if not _PROXY:
+            from .fastpath import load_log_proxy
+            found = load_log_proxy()
+            target = _fmi2_logger()
+            if found is not None:
+                address, set_target = found
+                set_target(ctypes.cast(target, ctypes.c_void_p))
+                atexit.register(set_target, None)       # runs before _close_pool (registered earlier)
+            _PROXY.extend([None if found is None else found[0], target])
+        return _PROXY[0]
 
 
 def claim_fmi2_logging() -> None:
@@ -342,7 +356,10 @@ def claim_fmi2_logging() -> None:
     ``FMU2Slave.instantiate()``) replaces with a callback freed with that FMU
     object; a plant started after such a call claims it back. Without a C
     compiler only (with one, the plants' logger is the package's own,
-    :func:`fmi2_callbacks`).
+    ``fmi2_callbacks``, and nothing can take it). The claim is made at
+    each start: a message between a foreign fmpy call and the next start
+    (another thread's run, a ``close``) can still reach the freed callback,
+    which only the package's own proxy rules out.
     """
     if _log_proxy() is not None:
         return

@@ -33,7 +33,7 @@ __all__ = ["run_samples"]
 
 def run_samples(n: int, command: Callable[[int], object], step: Callable[[int], None], *,
                 final: bool = True, stretch: Callable[[int], tuple] | None = None) -> tuple[int, object]:
-    """Run rows ``0 .. n`` of a run: ``command(k)``, then ``step(k)`` but at the last row.
+    """Run the rows of a run, 0 to n: command each, then step each but the last.
 
     Parameters
     ----------

@@ -294,7 +294,9 @@ def run_arm_batch(scenarios: Sequence, plants: Sequence, laws: Sequence[ArmLaw])
     advance together sample by sample in one C call, time-major; whatever is
     left of each run (its last row, a row to check in full, a run without a
     compiled law) goes on in Python, run by run. A run that fails or diverges
-    stops alone. Every plant is closed at the end.
+    stops alone. Every plant is closed at the end. A plant that does not start
+    (a refused parameter) raises for the whole batch, before any sample: a
+    sweep then runs the family one by one to record the run that breaks it.
 
     Parameters
     ----------
@@ -324,9 +326,12 @@ def run_arm_batch(scenarios: Sequence, plants: Sequence, laws: Sequence[ArmLaw])
     if N == 0:
         return []
     s0 = scenarios[0]
-    # before anything is allocated: every run's rows, time and references, and the frames' copies
-    check_memory(record_bytes(step_count(s0.t0, s0.t_end, s0.rate),
-                              max(len(ONE_DOF_COLUMNS) + len(law.columns) for law in laws) + 5, runs=N), s0)
+    # before anything is allocated: every run's rows, time and references, the frames' copies and,
+    # for a compiled stretch, its buffers (the plant's outputs, the torques, the law's values)
+    width = max(len(ONE_DOF_COLUMNS) + len(law.columns) + 5
+                + (len(getattr(p, "_out", ())) + len(getattr(p, "_in", ())) + 5 if law.native is not None else 0)
+                for p, law in zip(plants, laws))
+    check_memory(record_bytes(step_count(s0.t0, s0.t_end, s0.rate), width, runs=N), s0)
     runs, results = [], []
     try:
         for s, p, law in zip(scenarios, plants, laws):

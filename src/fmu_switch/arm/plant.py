@@ -30,7 +30,7 @@ class ArmFMUInstance:
     :meth:`advanced_to` and :meth:`call_failed`; ``borrowed`` (the planar arm's
     and the Panda's) is :meth:`pooled`.
 
-    Between runs the process's pool (:func:`fmu_switch.plant.pool_take` /
+    Between runs the process's pool (``fmu_switch.plant.pool_take`` /
     ``pool_give``, shared with the 1-DOF plants, with its bound on idle
     instances) keeps the instance, its loaded library and bound calls:
     :meth:`close` (the arm loop's, at the run's end) terminates and resets it
@@ -76,7 +76,11 @@ class ArmFMUInstance:
         if plant is None:
             plant = make()
         else:
-            configure(plant)
+            try:
+                configure(plant)
+            except BaseException:                   # a bad value for the run: the instance is not lost
+                plant._free()
+                raise
         plant._keep = key is not None
         try:
             yield plant
@@ -106,7 +110,7 @@ class ArmFMUInstance:
 
         from ..fastpath import AdvanceContext, address
         version = 2 if self._v2 else 3
-        set_fn, step_fn, get_fn = exchange_addresses(ctypes.CDLL(self._fmu.dll._name), version)
+        set_fn, step_fn, get_fn = exchange_addresses(self._fmu.dll, version)     # fmpy's handle: no second one
         n_in, n_out = len(self._in), len(self._out)
         self._vr_in_c = (ctypes.c_uint32 * n_in)(*self._in)        # kept alive with the instance
         self._vr_out_c = (ctypes.c_uint32 * n_out)(*self._out)

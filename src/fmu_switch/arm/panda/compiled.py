@@ -13,7 +13,7 @@ forward kinematics, the tool Jacobian and ``dJ/dt dq``, ``M(q)`` by CRBA,
   FMI 2.0 Co-Simulation, the shared Dormand-Prince 5(4) tableau of
   ``fmus/include/dopri5.h`` and ``dopri5_step.h``, contact make and break located by
   ``contact_locate.h``, as PlanarArm's), the same
-  variables as the pythonfmu plant (:data:`~fmu_switch.arm.panda.plant.PLANT_VARIABLES`);
+  variables as the pythonfmu plant (``fmu_switch.arm.panda.plant.PLANT_VARIABLES``);
   self-contained: its binary needs the C library and libm only;
 * the **law's library** (:func:`law_library`; ``_native/panda_law.c``: the
   operational-space law of :class:`~fmu_switch.arm.panda.controller.PandaController`

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FMI_STATUS, FmuError
-from ...plant import fmi2_callbacks, fmpy_object
+from ...plant import claim_fmi2_logging, fmi2_callbacks, fmpy_object
 from ..plant import ArmFMUInstance, ReferencePlant, hold_through_contact
 from ..model import ContactPlane
 from .model import Panda, panda_urdf
@@ -60,11 +60,7 @@ def build_panda_fmu(out=None) -> Path:
     FmuError
         When pythonfmu is missing or the build fails.
     """
-    try:
-        from pythonfmu.builder import FmuBuilder
-    except ImportError:  # pragma: no cover - pythonfmu is a test dependency
-        raise FmuError("building the Panda FMU needs pythonfmu: pip install pythonfmu") from None
-    from ...controller_fmu import complete_model_description   # units, InitialUnknowns
+    from ...controller_fmu import complete_model_description, pythonfmu_build   # units, InitialUnknowns
     out = Path(out) if out is not None else Path.cwd()
     dest = out if out.suffix == ".fmu" else out / "PandaPlant.fmu"
     dest.parent.mkdir(parents=True, exist_ok=True)
@@ -74,12 +70,7 @@ def build_panda_fmu(out=None) -> Path:
         shutil.copy2(_SLAVE, script)
         urdf = tmp / "panda.urdf"
         urdf.write_text(panda_urdf(), encoding="utf-8")
-        built = tmp / "build" / dest.name
-        built.parent.mkdir()
-        try:
-            FmuBuilder.build_FMU(script, dest=built, project_files=[urdf])
-        except Exception as exc:
-            raise FmuError(f"pythonfmu could not build the Panda FMU: {exc}") from None
+        built = pythonfmu_build(script, tmp / "build", [urdf], "the Panda FMU")
         complete_model_description(built, dest)
     return dest
 
@@ -172,6 +163,7 @@ class PandaFMU:
         """
         from fmpy import fmi2
         md = self._md
+        claim_fmi2_logging()
         try:
             if self._fmu is None:          # else an instance kept by CompiledPandaFMU.borrowed, reset by close()
                 unzipped = self._extract()
@@ -200,8 +192,17 @@ class PandaFMU:
         return self._dir
 
     def outputs(self) -> dict[str, float]:
-        """The plant's outputs (:data:`OUTPUTS`) now."""
-        return dict(zip(OUTPUTS, self._fmu.getReal(self._out)))
+        """The plant's outputs (:data:`OUTPUTS`) now.
+
+        Raises
+        ------
+        FmuError
+            When the FMU's get call fails (the instance is then not reused).
+        """
+        try:
+            return dict(zip(OUTPUTS, self._fmu.getReal(self._out)))
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
 
     def step(self, tau, h: float) -> None:
         """Hold ``tau`` (7) over ``[time, time + h)``.

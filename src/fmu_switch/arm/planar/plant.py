@@ -299,15 +299,35 @@ class PlanarArmFMU(ArmFMUInstance):
             self._set(self._in, [float(tau[0]), float(tau[1])])
             if self._stepper is None:
                 self._fmu.doStep(currentCommunicationPoint=t_k, communicationStepSize=h)
-            elif self._stepper.step(None, t_k, h) > 1 or self._stepper.terminated:
-                self._failed = True
-                raise FmuError(f"{self.path.name}: {self._stepper.error or 'the FMU asked to stop'} "
-                               f"(Model Exchange, the period from t = {t_k:.9g} s)")
+            else:
+                st = self._stepper.step(None, t_k, h)
+                if st > 1 or self._stepper.terminated:
+                    raise self._integration_failed(st, t_k)
         except FmuError:
             raise
         except Exception as exc:
             raise FmuError(self._failure(exc)) from None
         self.advanced_to(self._k + 1, h)
+
+    def _integration_failed(self, status: int, t_k: float) -> FmuError:
+        """The error of a failed Model Exchange period, named as the 1-DOF Model Exchange plant names it.
+
+        Its message has the integration's failure and the FMU's own last error
+        before it (e.g. a state that is not finite); its context is the call
+        (``function``, ``status``), which the run's fault reports.
+        """
+        from fmpy.fmi1 import FMICallException
+        self._failed = True
+        stopped = self._stepper.terminated
+        version = "fmi2" if self._v2 else "fmi3"
+        function = f"{version} Model Exchange " + ("(terminateSimulation)" if stopped else "integration")
+        own = next((m for m in reversed(self.log) if m.startswith(("[Error]", "[Fatal]"))
+                    and "Model Exchange integration" not in m), None)
+        why = "the FMU asked to stop" if stopped else (self._stepper.error or "failed")
+        error = FmuError(f"{self.path.name}: {function} of the period from t = {t_k:.9g} s: {why}"
+                         + (f"; the FMU said: {own}" if own else ""))
+        error.__context__ = FMICallException(function, status if status > 1 else 2)
+        return error
 
     def _free(self) -> None:
         self._idle = False
