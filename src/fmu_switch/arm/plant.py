@@ -38,8 +38,9 @@ class ArmFMUInstance:
     instead of freeing it. An instance whose run saw a failed FMI call is
     freed, not kept; a file changed on disk (size, mtime, inode) is opened
     anew. A subclass has ``_fmu`` (fmpy's object, None once freed), ``_in``
-    and ``_out`` (the value references of its torques and outputs), ``_t0``,
-    sets ``_failed`` when an FMI call fails (``_failure(exc)``), and gives ``_free()``.
+    and ``_out`` (the value references of its torques and outputs), ``_set``
+    (its set call), ``_t0``, sets ``_failed`` when an FMI call fails
+    (``_failure(exc)``), and gives ``_free()``.
     """
 
     _v2 = True             # FMI 2 (else 3)
@@ -117,6 +118,30 @@ class ArmFMUInstance:
         return AdvanceContext(self._fmu.component, set_fn, step_fn, get_fn, ctypes.addressof(self._vr_in_c),
                               ctypes.addressof(self._vr_out_c), n_out, address(U), address(Y),
                               self._t0, float(h), version, -1, n_out, n_in, n_in)
+
+    def step(self, tau, h: float) -> None:
+        """Hold ``tau`` over ``[t_k, t_k + h)``, ``t_k = t0 + k h`` from the count of steps (never accumulated).
+
+        Raises
+        ------
+        FmuError
+            With the FMU's message (e.g. the arm reached a singularity).
+        """
+        if self.time != self._t0 + self._k * h:    # set from outside (an FMU state restored): count from there
+            self._t0, self._k = self.time, 0
+        t_k = self._t0 + self._k * h
+        try:
+            self._set(self._in, [float(a) for a in tau])
+            self._period(t_k, h)
+        except FmuError:
+            raise
+        except Exception as exc:
+            raise FmuError(self._failure(exc)) from None
+        self.advanced_to(self._k + 1, h)
+
+    def _period(self, t_k: float, h: float) -> None:
+        """The FMU over one period with the torques set: its Co-Simulation step."""
+        self._fmu.doStep(currentCommunicationPoint=t_k, communicationStepSize=h)
 
     def advanced_to(self, k: int, h: float) -> None:
         """The instance has been stepped ``k`` times from ``t0`` (by its ``step`` or the compiled stretch)."""

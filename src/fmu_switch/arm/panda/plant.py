@@ -314,6 +314,7 @@ class CompiledPandaFMU(ArmFMUInstance, PandaFMU):
         self.log.clear()
         self._failed = self._idle = False
         super().start(t0)
+        self._set = self._fmu.setReal
         self._t0, self._k = float(t0), 0
 
     def _failure(self, exc) -> str:
@@ -327,23 +328,6 @@ class CompiledPandaFMU(ArmFMUInstance, PandaFMU):
     def _extract(self) -> str:
         """The cache's extracted folder (kept), else a temporary extraction."""
         return str(self._unzipped) if self._unzipped is not None else super()._extract()
-
-    def step(self, tau, h: float) -> None:
-        """Hold ``tau`` (7) over ``[t_k, t_k + h)``, ``t_k = t0 + k h`` from the step count.
-
-        Raises
-        ------
-        FmuError
-            With the FMU's message.
-        """
-        if self.time != self._t0 + self._k * h:    # set from outside: count from there
-            self._t0, self._k = self.time, 0
-        try:
-            self._fmu.setReal(self._in, [float(a) for a in tau])
-            self._fmu.doStep(currentCommunicationPoint=self._t0 + self._k * h, communicationStepSize=h)
-        except Exception as exc:
-            raise FmuError(self._failure(exc)) from None
-        self.advanced_to(self._k + 1, h)
 
 
 class ReferencePanda(ReferencePlant):

@@ -284,30 +284,14 @@ class PlanarArmFMU(ArmFMUInstance):
         except Exception as exc:
             raise FmuError(self._failure(exc)) from None
 
-    def step(self, tau, h: float) -> None:
-        """Hold ``tau`` over ``[t_k, t_k + h)``, ``t_k = t0 + k h`` from the count of steps (never accumulated).
-
-        Raises
-        ------
-        FmuError
-            With the FMU's message (e.g. the arm reached a singularity).
-        """
-        if self.time != self._t0 + self._k * h:    # set from outside (an FMU state restored): count from there
-            self._t0, self._k = self.time, 0
-        t_k = self._t0 + self._k * h
-        try:
-            self._set(self._in, [float(tau[0]), float(tau[1])])
-            if self._stepper is None:
-                self._fmu.doStep(currentCommunicationPoint=t_k, communicationStepSize=h)
-            else:
-                st = self._stepper.step(None, t_k, h)
-                if st > 1 or self._stepper.terminated:
-                    raise self._integration_failed(st, t_k)
-        except FmuError:
-            raise
-        except Exception as exc:
-            raise FmuError(self._failure(exc)) from None
-        self.advanced_to(self._k + 1, h)
+    def _period(self, t_k: float, h: float) -> None:
+        """The FMU over one period: its Co-Simulation step, or the master's Model Exchange integration."""
+        if self._stepper is None:
+            self._fmu.doStep(currentCommunicationPoint=t_k, communicationStepSize=h)
+            return
+        st = self._stepper.step(None, t_k, h)
+        if st > 1 or self._stepper.terminated:
+            raise self._integration_failed(st, t_k)
 
     def _integration_failed(self, status: int, t_k: float) -> FmuError:
         """The error of a failed Model Exchange period, named as the 1-DOF Model Exchange plant names it.
